@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
+pirouette_component(NAME common
+  SOURCES src/log.cpp
+  PUBLIC_LIBS Eigen3::Eigen)

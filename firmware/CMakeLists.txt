@@ -1,0 +1,11 @@
+# SPDX-License-Identifier: Apache-2.0
+# firmware: the frame loop, the composition roots (one per board flavour) and
+# the `pirouette` CLI. Each subcommand is one file in cli/, added below under
+# the condition that its component is built.
+add_executable(pirouette main.cpp)
+target_compile_options(pirouette PRIVATE ${PIROUETTE_WARNINGS})
+target_include_directories(pirouette PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pirouette PRIVATE common)
+target_compile_definitions(pirouette PRIVATE PIROUETTE_VERSION="${PROJECT_VERSION}")
+
+# Subcommands (one block per file in cli/):

@@ -1,0 +1,3 @@
+# SPDX-License-Identifier: Apache-2.0
+pirouette_add_test(NAME common_status_test SOURCES status_test.cpp LIBS common)
+pirouette_add_test(NAME common_log_test SOURCES log_test.cpp LIBS common)
