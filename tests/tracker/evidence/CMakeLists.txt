@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
+if(TARGET tracker_evidence)
+  pirouette_add_test(NAME evidence_appearance_test SOURCES appearance_test.cpp LIBS tracker_evidence)
+endif()
