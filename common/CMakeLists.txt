@@ -1,4 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
 pirouette_component(NAME common
-  SOURCES src/log.cpp
-  PUBLIC_LIBS Eigen3::Eigen)
+  SOURCES src/log.cpp src/rig.cpp
+  PUBLIC_LIBS Eigen3::Eigen
+  PRIVATE_LIBS OpenCV::runtime)
