@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/body/features.h"
+
+#include <string>
+
+namespace pirouette::body {
+
+const char *featureName(int i)
+{
+	// Built once (host and init paths only; the hot path never asks for names).
+	static const std::array<std::string, kNumFeatures> names = [] {
+		std::array<std::string, kNumFeatures> n;
+		for (int d = 0; d < kNumDof; ++d) {
+			n[kFeatTheta + d] = kDofs[d].name;
+			n[kFeatThetaDot + d] = std::string("d_") + kDofs[d].name;
+		}
+		n[kFeatRootVel + 0] = "root_wx";
+		n[kFeatRootVel + 1] = "root_wy";
+		n[kFeatRootVel + 2] = "root_wz";
+		return n;
+	}();
+	if (i < 0 || i >= kNumFeatures)
+		return "";
+	return names[i].c_str();
+}
+
+template<typename T>
+void computeFeatures(const Pose<T> &prev, const Pose<T> &cur, T fps, std::span<T, kNumFeatures> y)
+{
+	for (int d = 0; d < kNumDof; ++d) {
+		y[kFeatTheta + d] = cur.theta[d];
+		y[kFeatThetaDot + d] = (cur.theta[d] - prev.theta[d]) * fps;
+	}
+	// §3: q̇ = q_{i-1}^{-1} q_i, in the previous pelvis frame.
+	const Quat<T> qdot = prev.root.conjugate() * cur.root;
+	const Vec3<T> w = logMap(qdot) * fps;
+	y[kFeatRootVel + 0] = w.x();
+	y[kFeatRootVel + 1] = w.y();
+	y[kFeatRootVel + 2] = w.z();
+}
+
+template<typename T>
+void poseFromFeatures(const Pose<T> &prev, std::span<const T, kNumFeatures> y, T fps, Pose<T> &cur)
+{
+	for (int d = 0; d < kNumDof; ++d)
+		cur.theta[d] = y[kFeatTheta + d];
+	const Vec3<T> w(y[kFeatRootVel + 0], y[kFeatRootVel + 1], y[kFeatRootVel + 2]);
+	// §5.4: the new orientation concatenates q̇ to the previous one.
+	cur.root = (prev.root * expMap<T>(w / fps)).normalized();
+	cur.rootPos = prev.rootPos;
+}
+
+template<typename T>
+void unwrapSequence(std::span<Pose<T>> poses)
+{
+	for (size_t i = 1; i < poses.size(); ++i) {
+		for (int d = 0; d < kNumDof; ++d)
+			poses[i].theta[d] = unwrapAngle(poses[i - 1].theta[d], poses[i].theta[d]);
+		if (poses[i].root.dot(poses[i - 1].root) < T(0))
+			poses[i].root.coeffs() = -poses[i].root.coeffs();
+	}
+}
+
+template void computeFeatures<float>(const Pose<float> &, const Pose<float> &, float, std::span<float, kNumFeatures>);
+template void computeFeatures<double>(const Pose<double> &, const Pose<double> &, double, std::span<double, kNumFeatures>);
+template void poseFromFeatures<float>(const Pose<float> &, std::span<const float, kNumFeatures>, float, Pose<float> &);
+template void poseFromFeatures<double>(const Pose<double> &, std::span<const double, kNumFeatures>, double, Pose<double> &);
+template void unwrapSequence<float>(std::span<Pose<float>>);
+template void unwrapSequence<double>(std::span<Pose<double>>);
+
+} // namespace pirouette::body
