@@ -1,0 +1,5 @@
+# SPDX-License-Identifier: Apache-2.0
+if(TARGET tracker_learn)
+  pirouette_add_test(NAME learn_lbfgs_test SOURCES lbfgs_test.cpp LIBS tracker_learn)
+  pirouette_add_test(NAME learn_gplvm_test SOURCES gplvm_test.cpp LIBS tracker_learn)
+endif()

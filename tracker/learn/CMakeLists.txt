@@ -1,0 +1,14 @@
+# SPDX-License-Identifier: Apache-2.0
+# tracker_learn (host only): sparse back-constrained GPLVM, latent uncertainty,
+# clustering with uncertainty, VLMM/PFSA, the training pipeline.
+find_package(OpenMP COMPONENTS CXX)
+pirouette_component(NAME tracker_learn
+  SOURCES
+    src/lbfgs.cpp
+    src/gplvm.cpp
+  PUBLIC_LIBS Eigen3::Eigen
+  PRIVATE_LIBS common)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(tracker_learn PUBLIC OpenMP::OpenMP_CXX)
+  target_compile_definitions(tracker_learn PRIVATE PIROUETTE_LEARN_OPENMP)
+endif()

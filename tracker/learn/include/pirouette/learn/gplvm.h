@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+namespace pirouette::learn {
+
+// Kernel of eq. (2): k(x, x') = alpha exp(-gamma/2 |x - x'|^2) + bias + delta/beta.
+struct KernelParams {
+	double alpha = 1.0;
+	double gamma = 1.0;
+	double bias = 1e-2;
+	double beta = 100.0;
+};
+
+// Squared Euclidean distances between the rows of a and b.
+Eigen::MatrixXd squaredDistances(const Eigen::MatrixXd &a, const Eigen::MatrixXd &b);
+// exp(-gamma/2 |a_i - b_j|^2), no amplitude, no bias (also the back-constraint kernel).
+Eigen::MatrixXd rbf(const Eigen::MatrixXd &a, const Eigen::MatrixXd &b, double gamma);
+
+// Negative log likelihood eq. (1) under the DTC sparse approximation
+// (Quiñonero-Candela & Rasmussen 2005, sec. 5): Y ~ N(0, Q + I/beta) with
+// Q = K_nm K_mm^-1 K_mn over M pseudo-inputs U, plus the prior 1/2 sum |x_i|^2.
+// With a back-constraint matrix Kbc (N x N, k_bc(y_i, y_j)) the latent points
+// are X = Kbc A and the free parameters are A; without one they are X itself.
+//
+// Parameter vector layout: [A or X (N*q, column-major) | U (M*q, column-major)
+// | log alpha, log gamma, log bias, log beta].
+class DtcObjective {
+public:
+	DtcObjective(const Eigen::MatrixXd &Y, const Eigen::MatrixXd *Kbc, int latentDim,
+		     int numInducing, double jitter = 1e-6);
+
+	int size() const { return static_cast<int>(n_ * q_ + m_ * q_ + 4); }
+	int latentDim() const { return q_; }
+	int numInducing() const { return m_; }
+
+	// f(theta); gradient when grad != nullptr (resized). +inf when a
+	// Cholesky factorisation fails (the optimiser then shortens its step).
+	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
+
+	Eigen::VectorXd pack(const Eigen::MatrixXd &free, const Eigen::MatrixXd &U,
+			     const KernelParams &k) const;
+	void unpack(const Eigen::VectorXd &theta, Eigen::MatrixXd &free, Eigen::MatrixXd &U,
+		    KernelParams &k) const;
+	// Latent points X for a parameter vector (Kbc A or the free X).
+	Eigen::MatrixXd latent(const Eigen::VectorXd &theta) const;
+
+private:
+	const Eigen::MatrixXd &Y_;
+	const Eigen::MatrixXd *Kbc_;
+	Eigen::Index n_, d_;
+	int q_, m_;
+	double jitter_;
+};
+
+enum class OutputScaling { Global, PerDimension };
+
+struct GplvmOptions {
+	int latentDim = 3;
+	int numInducing = 100;
+	bool backConstrained = true;
+	// Back-constraint kernel width: gamma_bc = bcGammaScale / median |y_i - y_j|^2
+	// (scaled outputs), unless bcGamma > 0 gives it directly.
+	double bcGammaScale = 2.0;
+	double bcGamma = 0;
+	int maxIterations = 1000;
+	double gradTolerance = 1e-6;
+	double relTolerance = 1e-12;
+	OutputScaling scaling = OutputScaling::Global;
+	double jitter = 1e-6;
+	int threads = 0; // 0: leave Eigen/OpenMP default
+	KernelParams initKernel{};
+};
+
+// A trained model: everything prediction and back-mapping need.
+struct GplvmModel {
+	int q = 0;
+	Eigen::VectorXd outMean; // D, raw units
+	Eigen::VectorXd outScale; // D, y_scaled = (y - outMean) / outScale
+	Eigen::MatrixXd Y; // N x D scaled training outputs (for g)
+	double bcGamma = 0; // 0 when not back-constrained
+	Eigen::MatrixXd bcWeights; // N x q, x = sum_j A_j k_bc(y, y_j)
+	Eigen::MatrixXd X; // N x q training latent points
+	Eigen::MatrixXd U; // M x q pseudo-inputs
+	KernelParams kernel;
+	Eigen::MatrixXd meanWeights; // M x D: mean(x) = k(x, U) meanWeights (scaled)
+	Eigen::MatrixXd varWeights; // M x M: var(x) = k(x,x) - k(x,U) varWeights k(U,x)
+	std::vector<double> objectiveTrace;
+	int iterations = 0;
+	std::string stopReason;
+
+	// Recomputes meanWeights and varWeights from X, U, kernel, Y.
+	void computePredictor(double jitter = 1e-6);
+
+	// GP mean (raw units) and variance (scaled units, without the noise
+	// 1/beta; the per-dimension raw variance is var * outScale^2).
+	void predict(const Eigen::VectorXd &x, Eigen::VectorXd &mean, double &var) const;
+	Eigen::MatrixXd predictMean(const Eigen::MatrixXd &Xs) const; // raw units, rows
+	Eigen::VectorXd predictVariance(const Eigen::MatrixXd &Xs) const;
+	// Back-mapping g(y) of raw feature vectors (rows).
+	Eigen::MatrixXd backMap(const Eigen::MatrixXd &Yraw) const;
+	// Latent point whose predicted mean best fits y (least squares), from x0.
+	Eigen::VectorXd fitLatent(const Eigen::VectorXd &yRaw, const Eigen::VectorXd &x0,
+				  int maxIterations = 100) const;
+};
+
+using GplvmProgress = std::function<void(int iteration, double objective)>;
+
+// PCA initialisation, then L-BFGS over (A, U, log-hyperparameters).
+GplvmModel trainGplvm(const Eigen::MatrixXd &Yraw, const GplvmOptions &options,
+		      const GplvmProgress &progress = {});
+
+} // namespace pirouette::learn

@@ -1,0 +1,310 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/learn/gplvm.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+#ifdef PIROUETTE_LEARN_OPENMP
+#include <omp.h>
+#endif
+
+#include "pirouette/learn/lbfgs.h"
+
+namespace pirouette::learn {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+MatrixXd squaredDistances(const MatrixXd &a, const MatrixXd &b)
+{
+	MatrixXd r = (-2.0 * a) * b.transpose();
+	r.colwise() += a.rowwise().squaredNorm();
+	r.rowwise() += b.rowwise().squaredNorm().transpose();
+	return r.cwiseMax(0.0);
+}
+
+MatrixXd rbf(const MatrixXd &a, const MatrixXd &b, double gamma)
+{
+	return (squaredDistances(a, b) * (-0.5 * gamma)).array().exp().matrix();
+}
+
+DtcObjective::DtcObjective(const MatrixXd &Y, const MatrixXd *Kbc, int latentDim, int numInducing,
+			   double jitter)
+	: Y_(Y), Kbc_(Kbc), n_(Y.rows()), d_(Y.cols()), q_(latentDim), m_(numInducing), jitter_(jitter)
+{
+}
+
+VectorXd DtcObjective::pack(const MatrixXd &free, const MatrixXd &U, const KernelParams &k) const
+{
+	VectorXd t(size());
+	t.head(n_ * q_) = Eigen::Map<const VectorXd>(free.data(), n_ * q_);
+	t.segment(n_ * q_, m_ * q_) = Eigen::Map<const VectorXd>(U.data(), m_ * q_);
+	t.tail(4) << std::log(k.alpha), std::log(k.gamma), std::log(k.bias), std::log(k.beta);
+	return t;
+}
+
+void DtcObjective::unpack(const VectorXd &t, MatrixXd &free, MatrixXd &U, KernelParams &k) const
+{
+	free = Eigen::Map<const MatrixXd>(t.data(), n_, q_);
+	U = Eigen::Map<const MatrixXd>(t.data() + n_ * q_, m_, q_);
+	const auto h = t.tail(4);
+	k = {std::exp(h[0]), std::exp(h[1]), std::exp(h[2]), std::exp(h[3])};
+}
+
+MatrixXd DtcObjective::latent(const VectorXd &t) const
+{
+	const Eigen::Map<const MatrixXd> free(t.data(), n_, q_);
+	return Kbc_ ? MatrixXd(*Kbc_ * free) : MatrixXd(free);
+}
+
+double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
+{
+	constexpr double kInf = std::numeric_limits<double>::infinity();
+	MatrixXd free, U;
+	KernelParams k;
+	unpack(theta, free, U, k);
+	const MatrixXd X = Kbc_ ? MatrixXd(*Kbc_ * free) : free;
+	const double N = static_cast<double>(n_), D = static_cast<double>(d_);
+	const double s2 = 1.0 / k.beta;
+
+	const MatrixXd R2nm = squaredDistances(X, U);
+	const MatrixXd KrNm = (R2nm * (-0.5 * k.gamma)).array().exp() * k.alpha;
+	const MatrixXd R2mm = squaredDistances(U, U);
+	const MatrixXd KrMm = (R2mm * (-0.5 * k.gamma)).array().exp() * k.alpha;
+	MatrixXd Kmm = KrMm.array() + k.bias;
+	Kmm.diagonal().array() += jitter_;
+	const MatrixXd Kmn = (KrNm.array() + k.bias).matrix().transpose();
+
+	const Eigen::LLT<MatrixXd> L(Kmm);
+	if (L.info() != Eigen::Success)
+		return kInf;
+	const MatrixXd V = L.matrixL().solve(Kmn); // M x N
+	MatrixXd B = MatrixXd::Identity(m_, m_);
+	B.selfadjointView<Eigen::Lower>().rankUpdate(V, k.beta);
+	B.triangularView<Eigen::StrictlyUpper>() = B.transpose();
+	const Eigen::LLT<MatrixXd> LB(B);
+	if (LB.info() != Eigen::Success)
+		return kInf;
+	const MatrixXd C = LB.matrixL().solve(V); // M x N
+	const MatrixXd CY = C * Y_; // M x D
+	const MatrixXd W = k.beta * (Y_ - k.beta * C.transpose() * CY); // Sigma^-1 Y
+	const double logdetB = 2.0 * LB.matrixLLT().diagonal().array().log().sum();
+
+	// eq. (1): D/2 ln|Sigma| + 1/2 tr(Sigma^-1 Y Y^T) + 1/2 sum |x|^2 + const,
+	// ln|Sigma| = N ln(1/beta) + ln|B| (matrix determinant lemma).
+	const double f = 0.5 * D * (N * std::log(s2) + logdetB) + 0.5 * Y_.cwiseProduct(W).sum() +
+			 0.5 * N * D * std::log(2.0 * M_PI) + 0.5 * X.squaredNorm();
+	if (!grad)
+		return f;
+
+	// dL/dK_nm = G K_nm K_mm^-1 with G = D Sigma^-1 - W W^T, written via
+	// Sigma^-1 K_nm = K_nm A^-1 K_mm, A = K_mm/beta + K_mn K_nm.
+	const MatrixXd P = L.matrixU().solve(V); // K_mm^-1 K_mn, M x N
+	const MatrixXd E = L.matrixU().solve(LB.solve(V)); // L^-T B^-1 V = A^-1 K_mn / beta
+	const MatrixXd GnT = (D * k.beta) * E - (P * W) * W.transpose(); // M x N
+	MatrixXd Gm = -0.5 * P * GnT.transpose(); // dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1
+	Gm = 0.5 * (Gm + Gm.transpose()).eval();
+	const MatrixXd LBinv = LB.matrixL().solve(MatrixXd::Identity(m_, m_));
+	const double trBinv = LBinv.squaredNorm();
+	const double trG = D * k.beta * (N - m_ + trBinv) - W.squaredNorm();
+
+	const MatrixXd TnT = GnT.cwiseProduct(KrNm.transpose()); // M x N
+	const MatrixXd Sm = Gm.cwiseProduct(KrMm);
+	grad->resize(size());
+	VectorXd &g = *grad;
+	auto h = g.tail(4);
+	h[0] = TnT.sum() + Sm.sum();
+	h[1] = -0.5 * k.gamma * (TnT.cwiseProduct(R2nm.transpose()).sum() + Sm.cwiseProduct(R2mm).sum());
+	h[2] = k.bias * (GnT.sum() + Gm.sum());
+	h[3] = -0.5 * s2 * trG;
+
+	// d k_rbf(x_i, u_j) / d x_i = -gamma k_rbf (x_i - u_j)
+	MatrixXd dX = -k.gamma * (TnT.colwise().sum().transpose().asDiagonal() * X - TnT.transpose() * U);
+	dX += X;
+	MatrixXd dU = -k.gamma * (TnT.rowwise().sum().asDiagonal() * U - TnT * X);
+	dU -= 2.0 * k.gamma * (Sm.rowwise().sum().asDiagonal() * U - Sm * U);
+	if (Kbc_)
+		Eigen::Map<MatrixXd>(g.data(), n_, q_) = Kbc_->transpose() * dX;
+	else
+		Eigen::Map<MatrixXd>(g.data(), n_, q_) = dX;
+	Eigen::Map<MatrixXd>(g.data() + n_ * q_, m_, q_) = dU;
+	return f;
+}
+
+void GplvmModel::computePredictor(double jitter)
+{
+	const Eigen::Index m = U.rows();
+	MatrixXd Kmm = (rbf(U, U, kernel.gamma) * kernel.alpha).array() + kernel.bias;
+	Kmm.diagonal().array() += jitter;
+	const MatrixXd Kmn = ((rbf(X, U, kernel.gamma) * kernel.alpha).array() + kernel.bias).matrix().transpose();
+	const Eigen::LLT<MatrixXd> L(Kmm);
+	const MatrixXd V = L.matrixL().solve(Kmn);
+	MatrixXd B = MatrixXd::Identity(m, m) + kernel.beta * V * V.transpose();
+	const Eigen::LLT<MatrixXd> LB(B);
+	// mean = k A^-1 K_mn Y, A^-1 = beta L^-T B^-1 L^-1 (DTC predictive mean)
+	meanWeights = kernel.beta * L.matrixU().solve(LB.solve(V * Y));
+	// var = k** - k (K_mm^-1 - A^-1/beta) k^T = k** - k L^-T (I - B^-1) L^-1 k^T
+	const MatrixXd Linv = L.matrixL().solve(MatrixXd::Identity(m, m));
+	const MatrixXd inner = MatrixXd::Identity(m, m) - LB.solve(MatrixXd::Identity(m, m));
+	varWeights = Linv.transpose() * inner * Linv;
+	varWeights = 0.5 * (varWeights + varWeights.transpose()).eval();
+}
+
+void GplvmModel::predict(const VectorXd &x, VectorXd &mean, double &var) const
+{
+	const MatrixXd xs = x.transpose();
+	const VectorXd kx = ((rbf(xs, U, kernel.gamma) * kernel.alpha).array() + kernel.bias).transpose();
+	mean = outMean + outScale.cwiseProduct(meanWeights.transpose() * kx);
+	var = std::max(0.0, kernel.alpha + kernel.bias - kx.dot(varWeights * kx));
+}
+
+MatrixXd GplvmModel::predictMean(const MatrixXd &Xs) const
+{
+	const MatrixXd K = (rbf(Xs, U, kernel.gamma) * kernel.alpha).array() + kernel.bias;
+	MatrixXd m = K * meanWeights;
+	m.array().rowwise() *= outScale.transpose().array();
+	m.rowwise() += outMean.transpose();
+	return m;
+}
+
+VectorXd GplvmModel::predictVariance(const MatrixXd &Xs) const
+{
+	const MatrixXd K = (rbf(Xs, U, kernel.gamma) * kernel.alpha).array() + kernel.bias;
+	const VectorXd quad = (K * varWeights).cwiseProduct(K).rowwise().sum();
+	return (kernel.alpha + kernel.bias - quad.array()).cwiseMax(0.0);
+}
+
+MatrixXd GplvmModel::backMap(const MatrixXd &Yraw) const
+{
+	MatrixXd ys = Yraw.rowwise() - outMean.transpose();
+	ys.array().rowwise() /= outScale.transpose().array();
+	if (bcGamma <= 0)
+		throw std::logic_error("backMap: model is not back-constrained");
+	return rbf(ys, Y, bcGamma) * bcWeights;
+}
+
+VectorXd GplvmModel::fitLatent(const VectorXd &yRaw, const VectorXd &x0, int maxIterations) const
+{
+	const VectorXd ys = (yRaw - outMean).cwiseQuotient(outScale);
+	auto f = [&](const VectorXd &x, VectorXd &g) {
+		const MatrixXd xs = x.transpose();
+		const VectorXd kr = (rbf(xs, U, kernel.gamma) * kernel.alpha).transpose();
+		const VectorXd k = kr.array() + kernel.bias;
+		const VectorXd r = meanWeights.transpose() * k - ys;
+		const VectorXd dk = meanWeights * r; // M
+		// d k_j / dx = -gamma kr_j (x - u_j)
+		const VectorXd w = dk.cwiseProduct(kr);
+		g = -kernel.gamma * (w.sum() * x - U.transpose() * w);
+		return 0.5 * r.squaredNorm();
+	};
+	VectorXd x = x0;
+	LbfgsOptions o;
+	o.maxIterations = maxIterations;
+	o.gradTolerance = 1e-9;
+	minimizeLbfgs(f, x, o);
+	return x;
+}
+
+namespace {
+
+double medianSquaredDistance(const MatrixXd &Y)
+{
+	// Subsample for large N: the median of ~250k pairs is plenty.
+	const Eigen::Index n = Y.rows();
+	const Eigen::Index step = std::max<Eigen::Index>(1, n / 500);
+	std::vector<double> d;
+	for (Eigen::Index i = 0; i < n; i += step)
+		for (Eigen::Index j = i + step; j < n; j += step)
+			d.push_back((Y.row(i) - Y.row(j)).squaredNorm());
+	if (d.empty())
+		return 1.0;
+	std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+	return std::max(d[d.size() / 2], 1e-12);
+}
+
+} // namespace
+
+GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const GplvmProgress &progress)
+{
+	const Eigen::Index n = Yraw.rows(), d = Yraw.cols();
+	const int q = opt.latentDim, m = opt.numInducing;
+	if (q < 1 || q >= d)
+		throw std::invalid_argument("latent dimension must be in [1, D)");
+	if (m < 1 || m > n)
+		throw std::invalid_argument("number of pseudo-inputs must be in [1, N]");
+#ifdef PIROUETTE_LEARN_OPENMP
+	if (opt.threads > 0) {
+		omp_set_num_threads(opt.threads);
+		Eigen::setNbThreads(opt.threads);
+	}
+#endif
+	GplvmModel model;
+	model.q = q;
+	model.outMean = Yraw.colwise().mean().transpose();
+	MatrixXd Yc = Yraw.rowwise() - model.outMean.transpose();
+	const VectorXd sd = (Yc.colwise().squaredNorm() / std::max<double>(1, n - 1)).cwiseSqrt().transpose();
+	if (opt.scaling == OutputScaling::Global) {
+		const double s = std::sqrt(sd.squaredNorm() / d);
+		model.outScale = VectorXd::Constant(d, s > 0 ? s : 1.0);
+	} else {
+		const double floor = 1e-3 * std::max(1e-12, sd.maxCoeff());
+		model.outScale = sd.cwiseMax(floor);
+	}
+	Yc.array().rowwise() /= model.outScale.transpose().array();
+	model.Y = Yc;
+
+	// PCA initialisation, each latent dimension scaled to unit variance.
+	Eigen::SelfAdjointEigenSolver<MatrixXd> es(Yc.transpose() * Yc);
+	MatrixXd X0 = Yc * es.eigenvectors().rightCols(q).rowwise().reverse();
+	for (int j = 0; j < q; ++j) {
+		const double s = std::sqrt(X0.col(j).squaredNorm() / std::max<double>(1, n - 1));
+		if (s > 0)
+			X0.col(j) /= s;
+	}
+
+	MatrixXd Kbc;
+	MatrixXd free = X0;
+	if (opt.backConstrained) {
+		model.bcGamma = opt.bcGamma > 0 ? opt.bcGamma : opt.bcGammaScale / medianSquaredDistance(Yc);
+		Kbc = rbf(Yc, Yc, model.bcGamma);
+		// A such that Kbc A ~ X0 (ridge-regularised).
+		MatrixXd Kr = Kbc;
+		Kr.diagonal().array() += 1e-3;
+		free = Kr.llt().solve(X0);
+	}
+	// Pseudo-inputs: evenly spaced training points (the rows are time-ordered,
+	// so this spreads them along the trajectories).
+	MatrixXd U(m, q);
+	const MatrixXd Xinit = opt.backConstrained ? MatrixXd(Kbc * free) : X0;
+	for (int j = 0; j < m; ++j)
+		U.row(j) = Xinit.row(static_cast<Eigen::Index>((static_cast<double>(j) + 0.5) * n / m));
+
+	const DtcObjective obj(model.Y, opt.backConstrained ? &Kbc : nullptr, q, m, opt.jitter);
+	VectorXd theta = obj.pack(free, U, opt.initKernel);
+	LbfgsOptions lo;
+	lo.maxIterations = opt.maxIterations;
+	lo.gradTolerance = opt.gradTolerance;
+	lo.relTolerance = opt.relTolerance;
+	auto fn = [&](const VectorXd &t, VectorXd &g) { return obj.evaluate(t, &g); };
+	auto cb = [&](int it, double f, const VectorXd &) {
+		model.objectiveTrace.push_back(f);
+		if (progress)
+			progress(it, f);
+		return true;
+	};
+	const LbfgsResult r = minimizeLbfgs(fn, theta, lo, cb);
+	model.iterations = r.iterations;
+	model.stopReason = r.stopReason;
+
+	obj.unpack(theta, free, model.U, model.kernel);
+	model.X = obj.latent(theta);
+	if (opt.backConstrained)
+		model.bcWeights = free;
+	model.computePredictor(opt.jitter);
+	return model;
+}
+
+} // namespace pirouette::learn
