@@ -25,6 +25,8 @@
 
 #include "pirouette/common/status.h"
 #include "pirouette/image/diagnostic.h"
+#include "pirouette/image/mapping.h"
+#include "pirouette/image/slots.h"
 
 namespace pirouette::model {
 
@@ -210,6 +212,9 @@ struct LoadOptions {
 	const uint8_t *publicKey = nullptr;
 	// Capacities (compile-time maxima, possibly lowered from the rig config).
 	ModelLimits limits = kCompiledLimits;
+	// Bytes after the image are accepted (set automatically for block
+	// devices, whose partition is larger than the image).
+	bool allowTrailingBytes = false;
 };
 
 class ModelView
@@ -276,12 +281,6 @@ private:
 Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, ModelView &out,
 		  image::Diagnostic *why = nullptr);
 
-} // namespace pirouette::model
-
-#include "pirouette/image/mapping.h"
-#include "pirouette/image/slots.h"
-
-namespace pirouette::model {
 
 // A model image mapped read-only from a file or a flash partition (block
 // device). Owns the mapping; move-only.
@@ -295,6 +294,8 @@ public:
 
 private:
 	friend Status loadModel(const char *, const LoadOptions &, LoadedModel &, image::Diagnostic *);
+	friend Status loadModelFromSlots(const char *, const char *, const LoadOptions &, LoadedModel &,
+					 image::SlotReport *);
 	image::Mapping mapping_;
 	ModelView view_;
 	std::string path_;
@@ -308,5 +309,9 @@ Status loadModel(const char *path, const LoadOptions &opts, LoadedModel &out,
 // empty or half-written. report says which slot is used and why.
 Status loadModelFromSlots(const char *slotA, const char *slotB, const LoadOptions &opts,
 			  LoadedModel &out, image::SlotReport *report = nullptr);
+
+// The full model validation as an A/B slot validator, for image::installImage
+// (`pirouette model install`). opts must outlive the validator.
+image::SlotValidator slotValidator(const LoadOptions &opts);
 
 } // namespace pirouette::model
