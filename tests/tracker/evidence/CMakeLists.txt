@@ -1,4 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 if(TARGET tracker_evidence)
   pirouette_add_test(NAME evidence_appearance_test SOURCES appearance_test.cpp LIBS tracker_evidence)
+  pirouette_add_test(NAME evidence_silhouette_test SOURCES silhouette_test.cpp LIBS tracker_evidence)
+  pirouette_add_test(NAME evidence_voxels_test SOURCES voxels_test.cpp LIBS tracker_evidence)
 endif()

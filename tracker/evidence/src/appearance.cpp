@@ -111,6 +111,7 @@ void AppearanceModel::updateColours(const BlobMixture &fitted, float rate)
 			continue;
 		for (int k = 0; k < 3; k++)
 			shapes_[i].colour[k] += rate * (fitted.colour[i][k] - shapes_[i].colour[k]);
+		shapes_[i].colourVar += rate * (fitted.colourVar[i] - shapes_[i].colourVar);
 	}
 }
 

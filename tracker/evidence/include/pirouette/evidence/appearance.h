@@ -90,7 +90,9 @@ public:
 
 	// The subject's colours are learnt from the first tracked frames and then
 	// follow slowly: colour_i += rate * (fitted_i - colour_i), for blobs the fit
-	// supported (fitted.weight > 0). rate in (0, 1].
+	// supported (fitted.weight > 0); colourVar likewise. rate in (0, 1].
+	// Before learning, give the shapes a large colourVar (e.g. 1): the fit
+	// then effectively ignores colour.
 	void updateColours(const BlobMixture &fitted, float rate);
 
 private:

@@ -1,0 +1,81 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Per-camera colour background model and foreground masks (first step of the
+// image evidence, paper §6 / ref [4]). Pixels are tested with the brightness
+// and chromaticity distortions of Horprasert, Harwood & Davis (1999): a pixel
+// whose colour is a scaled copy of the background colour (0.45 < α < 1.3 and a
+// small chromatic distortion) is background or a cast shadow / highlight, so
+// shadows on the floor and slow global illumination changes do not become
+// foreground. The per-pixel mean follows background pixels slowly (drift).
+//
+// Lifecycle: init() allocates everything; then step() per frame set. The first
+// `learnFrames` frames of each camera are the learning phase (empty scene):
+// step() returns state Learning and no mask until they are in.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "pirouette/common/status.h"
+
+namespace pirouette::evidence {
+
+inline constexpr int kMaxCameras = 8;
+inline constexpr int kMaxImagePixels = 1280 * 720;
+
+// An 8-bit RGB image (RGB24, rows of `stride` bytes). data == nullptr means the
+// camera delivered nothing for this frame set.
+struct ImageView {
+	const uint8_t *data = nullptr;
+	int width = 0;
+	int height = 0;
+	int stride = 0;
+};
+
+struct SilhouetteConfig {
+	int learnFrames = 20;        // empty-scene frames averaged per camera
+	float noiseFloor = 2.5f;     // minimum per-channel σ (8-bit levels): sensor noise
+	float chromaSigma = 4.0f;    // chromatic distortion (in σ) above which a pixel is foreground
+	float brightSigma = 5.0f;    // brightness change (in σ) needed outside the shadow band
+	float shadowLow = 0.45f;     // α ≥ shadowLow with small chroma distortion: shadow, not foreground
+	float highlightHigh = 1.3f;  // α ≤ highlightHigh: highlight / drift, not foreground
+	float adaptRate = 0.02f;     // per-frame blend of the mean towards background pixels
+	float maxForeground = 0.6f;  // more foreground than this share of the image: camera failed
+};
+
+enum class SilhouetteState : uint8_t { Learning, Ready };
+
+// One camera's background model. Buffers sized at init.
+class BackgroundModel
+{
+public:
+	Status init(int width, int height, const SilhouetteConfig &config);
+
+	// Learning: accumulates the frame. Ready: writes mask (width*height bytes,
+	// 1 = foreground, 0 = background/shadow) and adapts the model. Returns the
+	// foreground pixel count (0 while learning), or -1 for a size mismatch.
+	int step(const ImageView &image, uint8_t *mask);
+
+	SilhouetteState state() const { return state_; }
+	int learnedFrames() const { return learned_; }
+	int width() const { return width_; }
+	int height() const { return height_; }
+
+private:
+	void finishLearning();
+
+	SilhouetteConfig config_;
+	int width_ = 0;
+	int height_ = 0;
+	int learned_ = 0;
+	SilhouetteState state_ = SilhouetteState::Learning;
+	// Planar per-pixel model: mean colour and 1/σ² per channel.
+	std::vector<float> mean_[3];
+	std::vector<float> invVar_[3];
+	// Learning accumulators (sum, sum of squares).
+	std::vector<float> sum_[3];
+	std::vector<float> sumSq_[3];
+};
+
+} // namespace pirouette::evidence

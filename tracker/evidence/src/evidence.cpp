@@ -1,0 +1,93 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/evidence/evidence.h"
+
+#include <algorithm>
+
+#include "pirouette/common/log.h"
+
+namespace pirouette::evidence {
+
+Status EvidenceStage::init(const common::Rig &rig, int blobCount, const EvidenceConfig &config)
+{
+	if (blobCount < 1 || blobCount > kMaxBlobs)
+		return Status::error(-E2BIG, "evidence: blob count outside [1, kMaxBlobs]");
+	config_ = config;
+	blobCount_ = blobCount;
+	cameraCount_ = rig.cameraCount();
+	Status st = carver_.init(rig, config.voxels);
+	if (!st)
+		return st;
+	for (int c = 0; c < cameraCount_; c++) {
+		const common::CameraCalibration &cal = rig.cameras[size_t(c)];
+		st = background_[c].init(cal.imageWidth, cal.imageHeight, config.silhouette);
+		if (!st)
+			return st;
+		masks_[c].assign(size_t(cal.imageWidth) * size_t(cal.imageHeight), 0);
+	}
+	carver_.initOutput(voxels_);
+	return fitter_.init(voxels_.fit.capacity, config.fit);
+}
+
+Status EvidenceStage::step(std::span<const ImageView> images, std::span<const BlobMixture> candidates,
+			   EvidenceOutput &out)
+{
+	out.missingCameras = 0;
+	out.failedCameras = 0;
+	out.camerasUsed = 0;
+	out.voxels = 0;
+	out.fitPoints = 0;
+	out.fit.lost = true;
+	const uint8_t *use[kMaxCameras] = {};
+	bool learning = false;
+	int learned = config_.silhouette.learnFrames;
+	for (int c = 0; c < cameraCount_; c++) {
+		out.foreground[c] = 0.f;
+		const ImageView im = size_t(c) < images.size() ? images[size_t(c)] : ImageView{};
+		BackgroundModel &bg = background_[c];
+		// The frame that completes learning gives no mask yet.
+		const bool wasLearning = bg.state() == SilhouetteState::Learning;
+		const int fg = bg.step(im, masks_[c].data());
+		if (fg < 0) {
+			out.missingCameras |= 1u << c;
+			continue;
+		}
+		if (wasLearning) {
+			learning = true;
+			learned = std::min(learned, bg.learnedFrames());
+			continue;
+		}
+		const float share = float(fg) / float(bg.width() * bg.height());
+		out.foreground[c] = share;
+		if (share > config_.silhouette.maxForeground) {
+			out.failedCameras |= 1u << c; // exposure jump, covered lens...
+			continue;
+		}
+		use[c] = masks_[c].data();
+		out.camerasUsed++;
+	}
+	out.learnedFrames = learned;
+	if (learning) {
+		out.state = EvidenceState::Learning;
+		return Status::ok();
+	}
+	Status st = carver_.step({ use, size_t(cameraCount_) }, images, voxels_);
+	out.voxels = voxels_.count;
+	out.fitPoints = voxels_.fit.count;
+	if (st.code() == -ENODATA) {
+		out.state = EvidenceState::NoData;
+		return Status::ok();
+	}
+	if (!st)
+		PLOG(Tracker, Warn, "evidence: %s (%d cells dropped)", st.message(), voxels_.overflow);
+	if (candidates.empty()) {
+		out.state = EvidenceState::Lost;
+		return Status::ok();
+	}
+	st = fitter_.fit(voxels_.fit, candidates, out.fit);
+	if (!st)
+		return st;
+	out.state = out.fit.lost ? EvidenceState::Lost : EvidenceState::Tracking;
+	return Status::ok();
+}
+
+} // namespace pirouette::evidence

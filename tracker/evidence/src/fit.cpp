@@ -1,0 +1,227 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "pirouette/evidence/evidence.h"
+
+namespace pirouette::evidence {
+
+Status BlobFitter::init(int maxPoints, const FitConfig &config)
+{
+	if (maxPoints < 1 || maxPoints > kMaxVoxels)
+		return Status::error(-E2BIG, "fit: point capacity outside [1, kMaxVoxels]");
+	if (config.screenIterations < 1 || config.iterations < 0)
+		return Status::error(-EINVAL, "fit: need at least one screening iteration");
+	if (!(config.gateSigma > 0.f) || !(config.colourVarFloor > 0.f))
+		return Status::error(-EINVAL, "fit: gateSigma and colourVarFloor must be > 0");
+	config_ = config;
+	capacity_ = maxPoints;
+	best_.assign(size_t(maxPoints), 0.f);
+	cost_.assign(size_t(maxPoints), 0.f);
+	label_.assign(size_t(maxPoints), 0);
+	return Status::ok();
+}
+
+// E-step (hard): label each point with the blob of least cost
+// c = (x-μ)ᵀΣ⁻¹(x-μ) + v tr(Σ⁻¹) + ln|Σ| - 2 ln β + colour term, i.e. -2 ln of
+// the blob's density (the v tr(Σ⁻¹) term is the expectation of the Mahalanobis
+// distance over the point's own cell). Returns the volume-weighted mean cost.
+float BlobFitter::assign(const FitPoints &points, const BlobMixture &m)
+{
+	const int n = points.count;
+	float *__restrict best = best_.data();
+	int32_t *__restrict label = label_.data();
+	const float *__restrict px = points.x.data();
+	const float *__restrict py = points.y.data();
+	const float *__restrict pz = points.z.data();
+	const float *__restrict pv = points.var.data();
+	const float *__restrict pr = points.r.data();
+	const float *__restrict pg = points.g.data();
+	const float *__restrict pb = points.b.data();
+	const float *__restrict ph = points.hasColour.data();
+	std::fill(best, best + n, std::numeric_limits<float>::max());
+	for (int j = 0; j < m.count; j++) {
+		const Eigen::Matrix3f &A = m.covInv[size_t(j)];
+		const float a00 = A(0, 0), a11 = A(1, 1), a22 = A(2, 2);
+		const float a01 = 2.f * A(0, 1), a02 = 2.f * A(0, 2), a12 = 2.f * A(1, 2);
+		const float tr = a00 + a11 + a22;
+		const float mx = m.mean[size_t(j)].x(), my = m.mean[size_t(j)].y(), mz = m.mean[size_t(j)].z();
+		const float w = std::max(m.weight[size_t(j)], 1e-6f);
+		const float base = m.logDet[size_t(j)] - 2.f * std::log(w);
+		const float cv = std::max(m.colourVar[size_t(j)], config_.colourVarFloor);
+		const float ck = config_.colourWeight / cv;
+		const float cconst = config_.colourWeight * 3.f * std::log(cv);
+		const float cr = m.colour[size_t(j)].x(), cg = m.colour[size_t(j)].y(), cb = m.colour[size_t(j)].z();
+		for (int p = 0; p < n; p++) {
+			const float dx = px[p] - mx, dy = py[p] - my, dz = pz[p] - mz;
+			const float maha = a00 * dx * dx + a11 * dy * dy + a22 * dz * dz + a01 * dx * dy +
+					   a02 * dx * dz + a12 * dy * dz;
+			const float er = pr[p] - cr, eg = pg[p] - cg, eb = pb[p] - cb;
+			const float col = ck * (er * er + eg * eg + eb * eb) + cconst;
+			const float c = maha + pv[p] * tr + base + ph[p] * col;
+			const bool better = c < best[p];
+			best[p] = better ? c : best[p];
+			label[p] = better ? j : label[p];
+		}
+	}
+	double sum = 0, wsum = 0;
+	for (int p = 0; p < n; p++) {
+		sum += double(points.weight[size_t(p)]) * double(best[p]);
+		wsum += double(points.weight[size_t(p)]);
+	}
+	return wsum > 0 ? float(sum / wsum) : 0.f;
+}
+
+// M-step for hard labels: per-blob volume-weighted moments, covariance MAP
+// towards the prior (candidate) shape, colour mean and variance, weights.
+void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m)
+{
+	struct Acc {
+		double w, x, y, z, xx, xy, xz, yy, yz, zz, v, cw, r, g, b, cq;
+	};
+	Acc acc[kMaxBlobs] = {};
+	const int n = points.count;
+	for (int p = 0; p < n; p++) {
+		Acc &a = acc[label_[size_t(p)]];
+		const double w = points.weight[size_t(p)];
+		const double x = points.x[size_t(p)], y = points.y[size_t(p)], z = points.z[size_t(p)];
+		a.w += w;
+		a.x += w * x;
+		a.y += w * y;
+		a.z += w * z;
+		a.xx += w * x * x;
+		a.xy += w * x * y;
+		a.xz += w * x * z;
+		a.yy += w * y * y;
+		a.yz += w * y * z;
+		a.zz += w * z * z;
+		a.v += w * points.var[size_t(p)];
+		const double cw = w * points.hasColour[size_t(p)];
+		const double r = points.r[size_t(p)], g = points.g[size_t(p)], b = points.b[size_t(p)];
+		a.cw += cw;
+		a.r += cw * r;
+		a.g += cw * g;
+		a.b += cw * b;
+		a.cq += cw * (r * r + g * g + b * b);
+	}
+	double total = 0;
+	for (int j = 0; j < m.count; j++)
+		total += acc[j].w;
+	const float floor2 = config_.covFloorMm * config_.covFloorMm;
+	const double tau = config_.priorStrength;
+	for (int j = 0; j < m.count; j++) {
+		const Acc &a = acc[j];
+		const size_t s = size_t(j);
+		if (a.w >= double(config_.minSupport)) {
+			const double mx = a.x / a.w, my = a.y / a.w, mz = a.z / a.w;
+			const double v = a.v / a.w;
+			Eigen::Matrix3d S;
+			S << a.xx / a.w - mx * mx + v, a.xy / a.w - mx * my, a.xz / a.w - mx * mz,
+			     0, a.yy / a.w - my * my + v, a.yz / a.w - my * mz,
+			     0, 0, a.zz / a.w - mz * mz + v;
+			S(1, 0) = S(0, 1);
+			S(2, 0) = S(0, 2);
+			S(2, 1) = S(1, 2);
+			const Eigen::Matrix3d P = prior.cov[s].cast<double>();
+			const Eigen::Matrix3d C = (a.w * S + tau * P) / (a.w + tau);
+			m.mean[s] = Eigen::Vector3f(float(mx), float(my), float(mz));
+			m.cov[s] = C.cast<float>() + floor2 * Eigen::Matrix3f::Identity();
+		} else {
+			m.mean[s] = prior.mean[s];
+			m.cov[s] = prior.cov[s];
+		}
+		m.refresh(j);
+		if (a.cw >= double(config_.minSupport)) {
+			const double r = a.r / a.cw, g = a.g / a.cw, b = a.b / a.cw;
+			const double var = (a.cq / a.cw - (r * r + g * g + b * b)) / 3.0;
+			m.colour[s] = Eigen::Vector3f(float(r), float(g), float(b));
+			m.colourVar[s] = std::max(float(var), config_.colourVarFloor);
+		} else {
+			m.colour[s] = prior.colour[s];
+			m.colourVar[s] = prior.colourVar[s];
+		}
+		m.weight[s] = float(total > 0 ? std::max(a.w, 1e-3 * total) : 1.0);
+	}
+	double wsum = 0;
+	for (int j = 0; j < m.count; j++)
+		wsum += m.weight[size_t(j)];
+	for (int j = 0; j < m.count; j++)
+		m.weight[size_t(j)] = float(m.weight[size_t(j)] / wsum);
+}
+
+Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> candidates,
+		       FitResult &out)
+{
+	out.lost = true;
+	out.candidate = -1;
+	out.quality = 0.f;
+	out.supportedBlobs = 0;
+	double volume = 0;
+	for (int p = 0; p < points.count; p++)
+		volume += points.weight[size_t(p)];
+	out.volume = float(volume);
+	if (candidates.empty())
+		return Status::error(-EINVAL, "fit: no candidate mixtures");
+	if (candidates.size() > size_t(kMaxCandidates))
+		return Status::error(-E2BIG, "fit: more candidates than kMaxCandidates");
+	if (points.count > capacity_)
+		return Status::error(-E2BIG, "fit: more points than the fitter's capacity");
+	const int blobs = candidates[0].count;
+	for (const BlobMixture &c : candidates)
+		if (c.count != blobs || c.count < 1 || c.count > kMaxBlobs)
+			return Status::error(-EINVAL, "fit: candidates differ in blob count");
+	if (points.count == 0 || volume < double(config_.minVolume)) {
+		out.mixture = candidates[0];
+		return Status::ok(); // no subject in view: lost
+	}
+
+	// Screening: a few iterations from every initialisation (last pose,
+	// VLMM predictions, §6.1), keep the one that explains the voxels best.
+	float bestCost = std::numeric_limits<float>::max();
+	int bestIdx = 0;
+	for (size_t c = 0; c < candidates.size(); c++) {
+		work_ = candidates[c];
+		for (int it = 0; it < config_.screenIterations; it++) {
+			assign(points, work_);
+			update(points, candidates[c], work_);
+		}
+		const float cost = assign(points, work_);
+		if (cost < bestCost) {
+			bestCost = cost;
+			bestIdx = int(c);
+			bestMix_ = work_;
+		}
+	}
+	const BlobMixture &prior = candidates[size_t(bestIdx)];
+	for (int it = 0; it < config_.iterations; it++) {
+		assign(points, bestMix_);
+		update(points, prior, bestMix_);
+	}
+	bestCost = assign(points, bestMix_);
+
+	// Quality: share of the volume within gateSigma (Mahalanobis) of its blob.
+	const float gate2 = config_.gateSigma * config_.gateSigma;
+	double explained = 0;
+	float support[kMaxBlobs] = {};
+	for (int p = 0; p < points.count; p++) {
+		const int j = label_[size_t(p)];
+		const Eigen::Vector3f d(points.x[size_t(p)] - bestMix_.mean[size_t(j)].x(),
+					points.y[size_t(p)] - bestMix_.mean[size_t(j)].y(),
+					points.z[size_t(p)] - bestMix_.mean[size_t(j)].z());
+		const float maha = d.dot(bestMix_.covInv[size_t(j)] * d);
+		if (maha < gate2)
+			explained += points.weight[size_t(p)];
+		support[j] += points.weight[size_t(p)];
+	}
+	for (int j = 0; j < blobs; j++)
+		out.supportedBlobs += support[j] >= config_.minSupport;
+	out.mixture = bestMix_;
+	out.candidate = bestIdx;
+	out.meanCost = bestCost;
+	out.quality = float(explained / volume);
+	out.lost = out.quality < config_.lostQuality;
+	return Status::ok();
+}
+
+} // namespace pirouette::evidence

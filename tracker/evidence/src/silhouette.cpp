@@ -1,0 +1,120 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/evidence/silhouette.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pirouette/common/log.h"
+
+namespace pirouette::evidence {
+
+Status BackgroundModel::init(int width, int height, const SilhouetteConfig &config)
+{
+	if (width <= 0 || height <= 0 || width * height > kMaxImagePixels)
+		return Status::error(-E2BIG, "silhouette: image size outside (0, kMaxImagePixels]");
+	if (config.learnFrames < 1)
+		return Status::error(-EINVAL, "silhouette: learnFrames must be >= 1");
+	if (!(config.noiseFloor > 0.f) || !(config.shadowLow > 0.f) || !(config.shadowLow < 1.f) ||
+	    !(config.highlightHigh > 1.f))
+		return Status::error(-EINVAL, "silhouette: bad noise floor or shadow band");
+	config_ = config;
+	width_ = width;
+	height_ = height;
+	learned_ = 0;
+	state_ = SilhouetteState::Learning;
+	const size_t n = size_t(width) * size_t(height);
+	for (int k = 0; k < 3; k++) {
+		mean_[k].assign(n, 0.f);
+		invVar_[k].assign(n, 0.f);
+		sum_[k].assign(n, 0.f);
+		sumSq_[k].assign(n, 0.f);
+	}
+	return Status::ok();
+}
+
+void BackgroundModel::finishLearning()
+{
+	const float inv = 1.f / float(learned_);
+	const float floor2 = config_.noiseFloor * config_.noiseFloor;
+	const size_t n = mean_[0].size();
+	for (int k = 0; k < 3; k++) {
+		for (size_t i = 0; i < n; i++) {
+			const float m = sum_[k][i] * inv;
+			const float var = std::max(sumSq_[k][i] * inv - m * m, floor2);
+			mean_[k][i] = m;
+			invVar_[k][i] = 1.f / var;
+		}
+	}
+	state_ = SilhouetteState::Ready;
+	PLOG(Tracker, Info, "silhouette: background learnt from %d frames (%dx%d)", learned_, width_,
+	     height_);
+}
+
+int BackgroundModel::step(const ImageView &image, uint8_t *mask)
+{
+	if (image.data == nullptr || image.width != width_ || image.height != height_)
+		return -1;
+
+	if (state_ == SilhouetteState::Learning) {
+		for (int y = 0; y < height_; y++) {
+			const uint8_t *row = image.data + size_t(y) * size_t(image.stride);
+			const size_t o = size_t(y) * size_t(width_);
+			for (int x = 0; x < width_; x++) {
+				for (int k = 0; k < 3; k++) {
+					const float v = row[3 * x + k];
+					sum_[k][o + x] += v;
+					sumSq_[k][o + x] += v * v;
+				}
+			}
+		}
+		if (++learned_ >= config_.learnFrames)
+			finishLearning();
+		return 0;
+	}
+
+	const float chroma2 = config_.chromaSigma * config_.chromaSigma;
+	const float bright2 = config_.brightSigma * config_.brightSigma;
+	const float lo = config_.shadowLow;
+	const float hi = config_.highlightHigh;
+	const float rate = config_.adaptRate;
+	int count = 0;
+	for (int y = 0; y < height_; y++) {
+		const uint8_t *row = image.data + size_t(y) * size_t(image.stride);
+		const size_t o = size_t(y) * size_t(width_);
+		float *__restrict er = mean_[0].data() + o;
+		float *__restrict eg = mean_[1].data() + o;
+		float *__restrict eb = mean_[2].data() + o;
+		const float *__restrict wr = invVar_[0].data() + o;
+		const float *__restrict wg = invVar_[1].data() + o;
+		const float *__restrict wb = invVar_[2].data() + o;
+		uint8_t *__restrict m = mask + o;
+		int rowCount = 0;
+		for (int x = 0; x < width_; x++) {
+			const float r = row[3 * x], g = row[3 * x + 1], b = row[3 * x + 2];
+			// Brightness distortion α: the scale of the background colour
+			// closest to the pixel in σ-weighted RGB (Horprasert et al.).
+			const float num = r * er[x] * wr[x] + g * eg[x] * wg[x] + b * eb[x] * wb[x];
+			const float den = er[x] * er[x] * wr[x] + eg[x] * eg[x] * wg[x] +
+					  eb[x] * eb[x] * wb[x] + 1e-3f;
+			const float a = num / den;
+			const float dr = r - a * er[x], dg = g - a * eg[x], db = b - a * eb[x];
+			const float cd2 = dr * dr * wr[x] + dg * dg * wg[x] + db * db * wb[x];
+			const float bd2 = (a - 1.f) * (a - 1.f) * den;
+			const bool outsideBand = (a < lo) | (a > hi);
+			const bool fg = (cd2 > chroma2) | (outsideBand & (bd2 > bright2));
+			m[x] = uint8_t(fg);
+			rowCount += int(fg);
+			// Follow slow drift with pixels that look like plain background
+			// (not shadows: α close to 1).
+			const bool adapt = !fg & (std::fabs(a - 1.f) < 0.15f);
+			const float s = adapt ? rate : 0.f;
+			er[x] += s * (r - er[x]);
+			eg[x] += s * (g - eg[x]);
+			eb[x] += s * (b - eb[x]);
+		}
+		count += rowCount;
+	}
+	return count;
+}
+
+} // namespace pirouette::evidence
