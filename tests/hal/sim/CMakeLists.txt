@@ -1,0 +1,2 @@
+# SPDX-License-Identifier: Apache-2.0
+pirouette_add_test(NAME hal_sim_rig_test SOURCES rig_test.cpp LIBS common OpenCV::host)
