@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <cmath>
+
+#include "pirouette/mocap/mocap.h"
+
+namespace pirouette::mocap {
+
+using body::Pose;
+
+std::vector<Pose<double>> resample(const std::vector<Pose<double>> &poses, double fpsIn, double fpsOut)
+{
+	if (!(fpsIn > 0) || !(fpsOut > 0))
+		throw std::invalid_argument("resample: fps must be positive");
+	std::vector<Pose<double>> out;
+	if (poses.empty())
+		return out;
+	const double duration = double(poses.size() - 1) / fpsIn;
+	// Frame k at time k / fpsOut; a tiny epsilon keeps the exact last frame
+	// (e.g. 120 -> 30 fps on 4k+1 frames).
+	const size_t n = size_t(std::floor(duration * fpsOut + 1e-9)) + 1;
+	out.resize(n);
+	for (size_t k = 0; k < n; ++k) {
+		const double x = double(k) * fpsIn / fpsOut; // input frame index
+		size_t i = size_t(std::floor(x + 1e-9));
+		if (i >= poses.size() - 1) {
+			out[k] = poses.back();
+			continue;
+		}
+		double t = x - double(i);
+		if (t < 1e-9) {
+			out[k] = poses[i];
+			continue;
+		}
+		const Pose<double> &a = poses[i], &b = poses[i + 1];
+		Pose<double> &p = out[k];
+		for (int d = 0; d < body::kNumDof; ++d)
+			p.theta[size_t(d)] = a.theta[size_t(d)] + t * (b.theta[size_t(d)] - a.theta[size_t(d)]);
+		p.rootPos = a.rootPos + t * (b.rootPos - a.rootPos);
+		p.root = body::slerpShortest(a.root, b.root, t);
+	}
+	return out;
+}
+
+std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::vector<Pose<double>> &poses,
+								      double fps)
+{
+	std::vector<std::array<double, body::kNumFeatures>> y(poses.size());
+	for (size_t i = 0; i < poses.size(); ++i)
+		body::computeFeatures<double>(poses[i > 0 ? i - 1 : 0], poses[i], fps, y[i]);
+	return y;
+}
+
+} // namespace pirouette::mocap
