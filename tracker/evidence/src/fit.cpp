@@ -27,8 +27,10 @@ Status BlobFitter::init(int maxPoints, const FitConfig &config)
 // c = (x-μ)ᵀΣ⁻¹(x-μ) + v tr(Σ⁻¹) + ln|Σ| - 2 ln β + colour term, i.e. -2 ln of
 // the blob's density (the v tr(Σ⁻¹) term is the expectation of the Mahalanobis
 // distance over the point's own cell). Returns the volume-weighted mean cost.
-float BlobFitter::assign(const FitPoints &points, const BlobMixture &m)
+float BlobFitter::assign(const FitPoints &points, const BlobMixture &m, float inflate)
 {
+	const float ik = 1.f / inflate;
+	const float logInflate = 3.f * std::log(inflate);
 	const int n = points.count;
 	float *__restrict best = best_.data();
 	int32_t *__restrict label = label_.data();
@@ -43,12 +45,12 @@ float BlobFitter::assign(const FitPoints &points, const BlobMixture &m)
 	std::fill(best, best + n, std::numeric_limits<float>::max());
 	for (int j = 0; j < m.count; j++) {
 		const Eigen::Matrix3f &A = m.covInv[size_t(j)];
-		const float a00 = A(0, 0), a11 = A(1, 1), a22 = A(2, 2);
-		const float a01 = 2.f * A(0, 1), a02 = 2.f * A(0, 2), a12 = 2.f * A(1, 2);
+		const float a00 = ik * A(0, 0), a11 = ik * A(1, 1), a22 = ik * A(2, 2);
+		const float a01 = ik * 2.f * A(0, 1), a02 = ik * 2.f * A(0, 2), a12 = ik * 2.f * A(1, 2);
 		const float tr = a00 + a11 + a22;
 		const float mx = m.mean[size_t(j)].x(), my = m.mean[size_t(j)].y(), mz = m.mean[size_t(j)].z();
 		const float w = std::max(m.weight[size_t(j)], 1e-6f);
-		const float base = m.logDet[size_t(j)] - 2.f * std::log(w);
+		const float base = m.logDet[size_t(j)] + logInflate - 2.f * std::log(w);
 		const float cv = std::max(m.colourVar[size_t(j)], config_.colourVarFloor);
 		const float ck = config_.colourWeight / cv;
 		const float cconst = config_.colourWeight * 3.f * std::log(cv);
@@ -75,7 +77,7 @@ float BlobFitter::assign(const FitPoints &points, const BlobMixture &m)
 
 // M-step for hard labels: per-blob volume-weighted moments, covariance MAP
 // towards the prior (candidate) shape, colour mean and variance, weights.
-void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m)
+void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m, bool final)
 {
 	struct Acc {
 		double w, x, y, z, xx, xy, xz, yy, yz, zz, v, cw, r, g, b, cq;
@@ -132,7 +134,10 @@ void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobM
 			m.cov[s] = prior.cov[s];
 		}
 		m.refresh(j);
-		if (a.cw >= double(config_.minSupport)) {
+		// While iterating, blob colours stay the model's (learnt slowly
+		// across frames): re-estimating them per iteration lets a blob that
+		// took a neighbour's voxels adopt its colour and keep them.
+		if (final && a.cw >= double(config_.minSupport)) {
 			const double r = a.r / a.cw, g = a.g / a.cw, b = a.b / a.cw;
 			const double var = (a.cq / a.cw - (r * r + g * g + b * b)) / 3.0;
 			m.colour[s] = Eigen::Vector3f(float(r), float(g), float(b));
@@ -141,7 +146,10 @@ void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobM
 			m.colour[s] = prior.colour[s];
 			m.colourVar[s] = prior.colourVar[s];
 		}
-		m.weight[s] = float(total > 0 ? std::max(a.w, 1e-3 * total) : 1.0);
+		// Likewise the weights: the E-step uses the model's α (body-part
+		// volumes); a blob that lost its voxels for one iteration must not
+		// be priced out of getting them back. β is measured at the end.
+		m.weight[s] = final ? float(total > 0 ? std::max(a.w, 1e-3 * total) : 1.0) : prior.weight[s];
 	}
 	double wsum = 0;
 	for (int j = 0; j < m.count; j++)
@@ -183,10 +191,12 @@ Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> can
 	for (size_t c = 0; c < candidates.size(); c++) {
 		work_ = candidates[c];
 		for (int it = 0; it < config_.screenIterations; it++) {
-			assign(points, work_);
-			update(points, candidates[c], work_);
+			// First pass with blobs twice as wide, so a blob whose part
+			// moved a little out of its reach still finds it.
+			assign(points, work_, it == 0 ? config_.firstInflation : 1.f);
+			update(points, candidates[c], work_, false);
 		}
-		const float cost = assign(points, work_);
+		const float cost = assign(points, work_, 1.f);
 		if (cost < bestCost) {
 			bestCost = cost;
 			bestIdx = int(c);
@@ -195,10 +205,14 @@ Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> can
 	}
 	const BlobMixture &prior = candidates[size_t(bestIdx)];
 	for (int it = 0; it < config_.iterations; it++) {
-		assign(points, bestMix_);
-		update(points, prior, bestMix_);
+		assign(points, bestMix_, 1.f);
+		update(points, prior, bestMix_, false);
 	}
-	bestCost = assign(points, bestMix_);
+	// Last M-step also measures the colours seen (the evidence's colours,
+	// which AppearanceModel::updateColours learns from).
+	assign(points, bestMix_, 1.f);
+	update(points, prior, bestMix_, true);
+	bestCost = assign(points, bestMix_, 1.f);
 
 	// Quality: share of the volume within gateSigma (Mahalanobis) of its blob.
 	const float gate2 = config_.gateSigma * config_.gateSigma;
@@ -214,12 +228,26 @@ Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> can
 			explained += points.weight[size_t(p)];
 		support[j] += points.weight[size_t(p)];
 	}
-	for (int j = 0; j < blobs; j++)
-		out.supportedBlobs += support[j] >= config_.minSupport;
+	// Shape term: a blob that had to swell to take voxels far from it (or
+	// found none) is a poor fit even if its Mahalanobis gate is met.
+	// inflation = (|Σ_fit| / |Σ_shape|)^(1/3), a variance scale; up to
+	// maxInflation is accepted as the visual hull's own swelling.
+	double shape = 0, alpha = 0;
+	for (int j = 0; j < blobs; j++) {
+		const size_t s = size_t(j);
+		alpha += prior.weight[s];
+		if (support[j] < config_.minSupport)
+			continue;
+		out.supportedBlobs++;
+		const float inflation = std::exp((bestMix_.logDet[s] - prior.logDet[s]) / 3.f);
+		shape += prior.weight[s] * std::min(1.f, config_.maxInflation / inflation);
+	}
 	out.mixture = bestMix_;
 	out.candidate = bestIdx;
 	out.meanCost = bestCost;
-	out.quality = float(explained / volume);
+	out.explained = float(explained / volume);
+	out.shape = alpha > 0 ? float(shape / alpha) : 0.f;
+	out.quality = out.explained * out.shape;
 	out.lost = out.quality < config_.lostQuality;
 	return Status::ok();
 }

@@ -31,19 +31,23 @@ inline constexpr int kMaxCandidates = 16;
 struct FitConfig {
 	int screenIterations = 2;  // EM iterations given to every candidate
 	int iterations = 4;        // further iterations for the best candidate
+	float firstInflation = 4.f; // covariance scale of each candidate's first E-step
 	float colourWeight = 1.f;  // scale of the colour term of the cost
 	float colourVarFloor = 0.004f; // lower bound of a blob's colour variance
 	float priorStrength = 40.f;    // MAP pull of Σ towards the candidate's (finest-cell volumes)
 	float covFloorMm = 10.f;       // σ floor added to every fitted Σ
 	float minSupport = 4.f;        // blobs with less volume keep the candidate's Σ and μ
 	float gateSigma = 3.f;         // a point is explained within this Mahalanobis distance
-	float lostQuality = 0.6f;      // best fit explaining less of the volume: lost
+	float maxInflation = 1.6f;     // fitted/shape variance scale accepted without penalty
+	float lostQuality = 0.6f;      // best fit of lower quality: lost
 	float minVolume = 500.f;       // less occupied volume (finest cells): no subject, lost
 };
 
 struct FitResult {
 	BlobMixture mixture;    // the image evidence G (weights β_i)
-	float quality = 0.f;    // share of the voxel volume within gateSigma of its blob, [0, 1]
+	float quality = 0.f;    // explained * shape, [0, 1]; below lostQuality: lost
+	float explained = 0.f;  // share of the voxel volume within gateSigma of its blob
+	float shape = 0.f;      // α-weighted share of blobs found with their modelled size
 	float meanCost = 0.f;   // mean per-volume -2 ln p of the best fit (lower is better)
 	float volume = 0.f;     // occupied volume seen, finest cells
 	int candidate = -1;     // index of the winning initialisation
@@ -62,8 +66,8 @@ public:
 	const FitConfig &config() const { return config_; }
 
 private:
-	float assign(const FitPoints &points, const BlobMixture &m);
-	void update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m);
+	float assign(const FitPoints &points, const BlobMixture &m, float inflate);
+	void update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m, bool final);
 
 	FitConfig config_;
 	int capacity_ = 0;
