@@ -187,7 +187,7 @@ TEST(SimRender, BodyMasksMatchAnalyticSilhouettes)
 		size_t area = 0;
 		for (uint8_t m : truth)
 			area += m != 0;
-		EXPECT_GT(area, 800u) << "camera " << i; // the body is a sizeable part of the image
+		EXPECT_GT(area, 300u) << "camera " << i; // the body covers a sizeable area (~500 px at 160x120)
 	}
 }
 
