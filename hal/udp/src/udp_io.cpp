@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/udp/udp_io.h"
+
+#include <cerrno>
+#include <cstring>
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+namespace pirouette::udp {
+
+bool parseIpv4(const char *text, uint32_t &addrBe)
+{
+	struct in_addr a;
+	if (inet_pton(AF_INET, text, &a) != 1)
+		return false;
+	addrBe = a.s_addr;
+	return true;
+}
+
+int SystemUdpIo::open(const SocketOptions &o)
+{
+	int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+	if (fd < 0)
+		return -errno;
+	if (o.multicast) {
+		unsigned char ttl = o.ttl;
+		unsigned char loop = o.loop ? 1 : 0;
+		if (::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &ttl, sizeof(ttl)) < 0 ||
+		    ::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof(loop)) < 0) {
+			int e = -errno;
+			::close(fd);
+			return e;
+		}
+		if (o.interfaceBe) {
+			struct in_addr ifa;
+			ifa.s_addr = o.interfaceBe;
+			if (::setsockopt(fd, IPPROTO_IP, IP_MULTICAST_IF, &ifa, sizeof(ifa)) < 0) {
+				int e = -errno;
+				::close(fd);
+				return e;
+			}
+		}
+	}
+	return fd;
+}
+
+int SystemUdpIo::close(int fd)
+{
+	return ::close(fd) < 0 ? -errno : 0;
+}
+
+int SystemUdpIo::sendTo(int fd, const void *data, size_t size, const Endpoint &to)
+{
+	struct sockaddr_in sa;
+	std::memset(&sa, 0, sizeof(sa));
+	sa.sin_family = AF_INET;
+	sa.sin_port = htons(to.port);
+	sa.sin_addr.s_addr = to.addrBe;
+	ssize_t r = ::sendto(fd, data, size, MSG_DONTWAIT | MSG_NOSIGNAL,
+			     reinterpret_cast<const struct sockaddr *>(&sa), sizeof(sa));
+	return r < 0 ? -errno : static_cast<int>(r);
+}
+
+} // namespace pirouette::udp

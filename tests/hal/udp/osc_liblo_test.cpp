@@ -1,0 +1,242 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <arpa/inet.h>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <lo/lo.h>
+#include <lo/lo_lowlevel.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "manual_clock.h"
+#include "pirouette/udp/osc_sink.h"
+
+namespace pirouette::udp {
+namespace {
+
+// What liblo decoded: address -> (type tags, args as doubles / strings).
+struct Decoded {
+	std::string types;
+	std::vector<double> num;
+	std::vector<std::string> str;
+};
+
+int collect(const char *path, const char *types, lo_arg **argv, int argc, lo_message, void *user)
+{
+	auto *out = static_cast<std::multimap<std::string, Decoded> *>(user);
+	Decoded d;
+	d.types = types;
+	// liblo packs arguments without 8-byte alignment: read them bytewise
+	// (member access trips UBSan).
+	for (int i = 0; i < argc; ++i) {
+		const void *a = argv[i];
+		switch (types[i]) {
+		case 'i': {
+			int32_t v;
+			std::memcpy(&v, a, 4);
+			d.num.push_back(v);
+			break;
+		}
+		case 'h': {
+			int64_t v;
+			std::memcpy(&v, a, 8);
+			d.num.push_back(static_cast<double>(v));
+			break;
+		}
+		case 'f': {
+			float v;
+			std::memcpy(&v, a, 4);
+			d.num.push_back(v);
+			break;
+		}
+		case 's':
+			d.str.push_back(static_cast<const char *>(a));
+			break;
+		default:
+			ADD_FAILURE() << "unexpected type " << types[i];
+		}
+	}
+	out->emplace(path, d);
+	return 0;
+}
+
+// A UDP receiver on 127.0.0.1 (ephemeral port); liblo decodes the datagram
+// through a unix-socket server so nothing but loopback is ever bound.
+class LoopbackReceiver
+{
+public:
+	LoopbackReceiver()
+	{
+		fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+		struct sockaddr_in sa;
+		std::memset(&sa, 0, sizeof(sa));
+		sa.sin_family = AF_INET;
+		sa.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+		sa.sin_port = 0;
+		ok_ = fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr *>(&sa), sizeof(sa)) == 0;
+		socklen_t len = sizeof(sa);
+		ok_ = ok_ && ::getsockname(fd_, reinterpret_cast<sockaddr *>(&sa), &len) == 0;
+		port_ = ntohs(sa.sin_port);
+		std::snprintf(unixPath_, sizeof(unixPath_), "/tmp/pirouette-lo-%d", static_cast<int>(getpid()));
+		server_ = lo_server_new_with_proto(unixPath_, LO_UNIX, nullptr);
+		if (server_)
+			lo_server_add_method(server_, nullptr, nullptr, collect, &messages);
+	}
+	~LoopbackReceiver()
+	{
+		if (server_)
+			lo_server_free(server_);
+		::unlink(unixPath_);
+		if (fd_ >= 0)
+			::close(fd_);
+	}
+	bool ok() const { return ok_ && server_; }
+	uint16_t port() const { return port_; }
+	// Receives one datagram (2 s bound) and lets liblo dispatch it.
+	bool receive()
+	{
+		struct pollfd p = { fd_, POLLIN, 0 };
+		if (::poll(&p, 1, 2000) != 1)
+			return false;
+		uint8_t buf[4096];
+		ssize_t n = ::recv(fd_, buf, sizeof(buf), 0);
+		if (n <= 0)
+			return false;
+		bytes = static_cast<size_t>(n);
+		return lo_server_dispatch_data(server_, buf, bytes) > 0;
+	}
+	std::multimap<std::string, Decoded> messages;
+	size_t bytes = 0;
+
+private:
+	int fd_ = -1;
+	bool ok_ = false;
+	uint16_t port_ = 0;
+	char unixPath_[64] = {};
+	lo_server server_ = nullptr;
+};
+
+hal::PoseMessage samplePose()
+{
+	hal::PoseMessage p;
+	p.frameSeq = 123456789012ull;
+	p.exposureMidNs = 9'876'543'210'123ll;
+	p.publishNs = p.exposureMidNs + 21'000'000;
+	p.status = hal::kPoseTracking;
+	p.confidence = 0.75f;
+	p.camerasUsed = 4;
+	p.camerasTotal = 4;
+	p.rootPositionMm[0] = 100.f;
+	p.rootPositionMm[1] = 950.f;
+	p.rootPositionMm[2] = -300.f;
+	p.rootQuat[0] = 0.5f;
+	p.rootQuat[1] = 0.5f;
+	p.rootQuat[2] = -0.5f;
+	p.rootQuat[3] = 0.5f;
+	for (int i = 0; i < hal::PoseMessage::kJointAngles; ++i)
+		p.jointAnglesRad[i] = 0.1f * static_cast<float>(i) - 0.9f;
+	for (int j = 0; j < hal::PoseMessage::kEvalJoints; ++j)
+		for (int k = 0; k < 3; ++k)
+			p.jointsMm[j][k] = static_cast<float>(j * 100 + k * 10);
+	return p;
+}
+
+TEST(OscLiblo, NativeSchemaDecodes)
+{
+	LoopbackReceiver rx;
+	ASSERT_TRUE(rx.ok()) << "cannot bind 127.0.0.1 / create the liblo server";
+	SystemUdpIo io;
+	hal::test::ManualClock clock;
+	OscSinkOptions o;
+	o.port = rx.port();
+	OscSink sink(io, clock, o);
+	ASSERT_TRUE(sink.open());
+	hal::PoseMessage p = samplePose();
+	ASSERT_TRUE(sink.publish(p));
+	ASSERT_TRUE(rx.receive()) << "no datagram on loopback";
+	std::printf("native bundle: %zu bytes, %zu messages\n", rx.bytes, rx.messages.size());
+	auto &m = rx.messages;
+	ASSERT_EQ(m.size(), 4u + hal::PoseMessage::kEvalJoints);
+
+	const Decoded &frame = m.find("/pirouette/frame")->second;
+	EXPECT_EQ(frame.types, "hhhi");
+	EXPECT_EQ(frame.num[0], static_cast<double>(p.frameSeq));
+	EXPECT_EQ(frame.num[1], static_cast<double>(p.exposureMidNs));
+	EXPECT_EQ(frame.num[2], static_cast<double>(p.publishNs));
+	EXPECT_EQ(frame.num[3], p.status);
+
+	const Decoded &conf = m.find("/pirouette/confidence")->second;
+	EXPECT_EQ(conf.types, "fii");
+	EXPECT_FLOAT_EQ(conf.num[0], 0.75f);
+	EXPECT_EQ(conf.num[1], 4);
+
+	const Decoded &root = m.find("/pirouette/root")->second;
+	ASSERT_EQ(root.types, "fffffff");
+	for (int k = 0; k < 3; ++k)
+		EXPECT_FLOAT_EQ(root.num[k], p.rootPositionMm[k]);
+	for (int k = 0; k < 4; ++k)
+		EXPECT_FLOAT_EQ(root.num[3 + k], p.rootQuat[k]);
+
+	const Decoded &ang = m.find("/pirouette/angles")->second;
+	ASSERT_EQ(ang.num.size(), static_cast<size_t>(hal::PoseMessage::kJointAngles));
+	for (int i = 0; i < hal::PoseMessage::kJointAngles; ++i)
+		EXPECT_FLOAT_EQ(ang.num[i], p.jointAnglesRad[i]);
+
+	const Decoded &wrist = m.find("/pirouette/joint/r_wrist")->second;
+	EXPECT_EQ(wrist.types, "fff");
+	EXPECT_FLOAT_EQ(wrist.num[0], 800.f);
+	EXPECT_FLOAT_EQ(wrist.num[2], 820.f);
+}
+
+TEST(OscLiblo, VmcSchemaDecodes)
+{
+	LoopbackReceiver rx;
+	ASSERT_TRUE(rx.ok());
+	SystemUdpIo io;
+	hal::test::ManualClock clock;
+	OscSinkOptions o;
+	o.schema = OscSinkOptions::Schema::Vmc;
+	o.port = rx.port();
+	OscSink sink(io, clock, o);
+	ASSERT_TRUE(sink.open());
+	hal::PoseMessage p = samplePose();
+	ASSERT_TRUE(sink.publish(p));
+	ASSERT_TRUE(rx.receive());
+	std::printf("VMC bundle: %zu bytes\n", rx.bytes);
+	auto &m = rx.messages;
+	EXPECT_EQ(m.find("/VMC/Ext/OK")->second.num[0], 1);
+	EXPECT_NEAR(m.find("/VMC/Ext/T")->second.num[0], p.exposureMidNs * 1e-9, 1e-2);
+	const Decoded &root = m.find("/VMC/Ext/Root/Pos")->second;
+	ASSERT_EQ(root.types, "sfffffff");
+	EXPECT_EQ(root.str[0], "root");
+	EXPECT_FLOAT_EQ(root.num[0], 0.1f);
+	EXPECT_FLOAT_EQ(root.num[1], 0.95f);
+	EXPECT_FLOAT_EQ(root.num[2], 0.3f) << "Z mirrored into Unity's left-handed frame";
+	// q(w .5, x .5, y -.5, z .5) -> Unity (x -.5, y .5, z .5, w .5)
+	EXPECT_FLOAT_EQ(root.num[3], -0.5f);
+	EXPECT_FLOAT_EQ(root.num[4], 0.5f);
+	EXPECT_FLOAT_EQ(root.num[5], 0.5f);
+	EXPECT_FLOAT_EQ(root.num[6], 0.5f);
+	EXPECT_EQ(m.count("/VMC/Ext/Tra/Pos"), static_cast<size_t>(hal::PoseMessage::kEvalJoints));
+	auto range = m.equal_range("/VMC/Ext/Tra/Pos");
+	bool sawHead = false;
+	for (auto it = range.first; it != range.second; ++it) {
+		if (it->second.str[0] == "head") {
+			sawHead = true;
+			EXPECT_FLOAT_EQ(it->second.num[0], 0.2f);
+			EXPECT_FLOAT_EQ(it->second.num[2], -0.22f);
+			EXPECT_FLOAT_EQ(it->second.num[6], 1.f);
+		}
+	}
+	EXPECT_TRUE(sawHead);
+}
+
+} // namespace
+} // namespace pirouette::udp
