@@ -1,0 +1,18 @@
+# SPDX-License-Identifier: Apache-2.0
+# Google Benchmark binaries, one per component. To add yours: put
+# <component>_bench.cpp here and one block below,
+#   if(TARGET <your_lib>)
+#     pirouette_add_bench(NAME <component>_bench SOURCES <component>_bench.cpp LIBS <your_lib>)
+#   endif()
+# (guarded so the tree builds while components land).
+# `cmake --build <dir> --target bench` builds them all. Each is also a ctest
+# entry <name>_smoke with label `bench` (one very short run): CI smoke-runs them
+# under ASan/UBSan (test preset host-asan-bench) to catch crashes, not to time.
+# Numbers worth quoting come from Release: `cmake --workflow --preset host-release`,
+# or run build/host-release/tests/bench/<name> directly. Benchmarks print
+# numbers; they never assert on time. See docs/ci.md.
+
+# The harness's own benchmark: the hot-path logging call, enabled and filtered.
+pirouette_add_bench(NAME common_bench SOURCES common_bench.cpp LIBS common)
+
+# Component benchmarks (one block each, below this line):
