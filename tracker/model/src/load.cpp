@@ -106,7 +106,9 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 	d.featureDim = h.dims[kDimFeature];
 	d.prototypes = h.dims[kDimPrototypes];
 	d.vlmmStates = h.dims[kDimStates];
-	d.joints = h.dims[kDimJoints];
+	d.dofs = h.dims[kDimDofs];
+	d.segments = h.dims[kDimSegments];
+	d.evalJoints = h.dims[kDimEvalJoints];
 	d.blobs = h.dims[kDimBlobs];
 	d.particles = h.dims[kDimParticles];
 	d.vlmmMaxMemory = h.dims[kDimVlmmMemory];
@@ -120,8 +122,7 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 		{"feature dim D", d.featureDim, 1, lim.maxFeatureDim},
 		{"prototypes K", d.prototypes, 1, lim.maxPrototypes},
 		{"VLMM states Q", d.vlmmStates, 1, lim.maxVlmmStates},
-		{"joints", d.joints, 1, lim.maxJoints},
-		{"blobs", d.blobs, 0, lim.maxBlobs},
+		{"blobs", d.blobs, 1, lim.maxBlobs},
 		{"particles", d.particles, 0, lim.maxParticles},
 		{"defaults", d.defaults, 0, lim.maxDefaults},
 	};
@@ -133,6 +134,20 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 			return fail(why, Status::error(-E2BIG, "dimension above capacity"),
 				    "%s = %u exceeds the capacity %u", c.name, c.value, c.max);
 	}
+	// The runtime's body model is compiled in: the image must match it.
+	struct {
+		const char *name;
+		uint32_t value, want;
+	} fixed[] = {
+		{"feature dim D", d.featureDim, uint32_t(body::kNumFeatures)},
+		{"body DOFs", d.dofs, uint32_t(body::kNumDof)},
+		{"body segments", d.segments, uint32_t(body::kNumSegments)},
+		{"evaluation joints", d.evalJoints, uint32_t(body::kNumEvalJoints)},
+	};
+	for (const auto &c : fixed)
+		if (c.value != c.want)
+			return fail(why, Status::error(-EINVAL, "dimension does not match this build's body model"),
+				    "%s = %u, this build's body model needs %u", c.name, c.value, c.want);
 	for (uint32_t i = kDimUsed; i < image::kDimCount; ++i)
 		if (h.dims[i])
 			return bad(why, "unknown dimension set", "header dims[%u] = %u, unused in schema v%u", i,
@@ -168,8 +183,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 	const uint32_t q = d.latentDim, M = d.pseudoPoints, D = d.featureDim, K = d.prototypes, Q = d.vlmmStates;
 	const uint32_t A = 2 * q, A2 = A * A;
 
-	const void *kern = nullptr, *xu, *w, *vm, *ym, *ys, *pw, *pm, *pc, *pl, *tau, *gam, *ini, *jt, *bl,
-		   *df;
+	const void *kern = nullptr, *xu, *w, *vm, *ym, *ys, *pw, *pm, *pc, *pl, *tau, *gam, *ini, *bl,
+		   *df, *dof, *seg, *geo;
 	struct Req {
 		uint32_t id;
 		ElemType type;
@@ -190,8 +205,10 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 		{kSecTau, ElemType::I32, Q, K, "Q x K", &tau},
 		{kSecGamma, ElemType::F32, Q, K, "Q x K", &gam},
 		{kSecInitial, ElemType::F32, 1, Q, "1 x Q", &ini},
-		{kSecJoints, ElemType::U8, d.joints, sizeof(JointRecord), "joints x 128", &jt},
-		{kSecBlobs, ElemType::U8, d.blobs, sizeof(BlobRecord), "blobs x 128", &bl},
+		{kSecDofs, ElemType::U8, d.dofs, sizeof(DofRecord), "dofs x 64", &dof},
+		{kSecSegments, ElemType::U8, d.segments, sizeof(SegmentRecord), "segments x 32", &seg},
+		{kSecBodyGeometry, ElemType::F32, 1, uint32_t(body::BodyModelF::kFlatSize), "1 x 150", &geo},
+		{kSecBlobs, ElemType::U8, d.blobs, sizeof(BlobRecord), "blobs x 64", &bl},
 		{kSecDefaults, ElemType::U8, d.defaults, sizeof(DefaultRecord), "defaults x 32", &df},
 	};
 	for (const Req &r : reqs)
@@ -278,45 +295,42 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 	if (!(s = probabilities(v.initial_, Q, "initial-state distribution s", 0, why)))
 		return s;
 
-	v.joints_ = static_cast<const JointRecord *>(jt);
-	for (uint32_t j = 0; j < d.joints; ++j) {
-		const JointRecord &r = v.joints_[j];
-		if (!terminated(r.name, sizeof(r.name)))
-			return bad(why, "bad joint name", "joint %u: name not NUL-terminated", j);
-		if (j == 0 ? r.parent != -1 : (r.parent < 0 || r.parent >= int32_t(j)))
-			return bad(why, "bad joint parent", "joint %u '%s': parent %d (must be %s)", j, r.name, r.parent,
-				   j == 0 ? "-1 for the root" : "an earlier joint");
-		if (r.dofCount > 3 || r.flags)
-			return bad(why, "bad joint record", "joint %u '%s': dofCount %u (max 3), flags 0x%x (must be 0)",
-				   j, r.name, r.dofCount, r.flags);
-		if (!(s = allFinite(r.offset, 3 + 1 + 9 + 3 + 3 + 3, "joint record", why)))
-			return s;
-		for (uint32_t a = 0; a < r.dofCount; ++a) {
-			const float n2 = r.axes[a][0] * r.axes[a][0] + r.axes[a][1] * r.axes[a][1] +
-					 r.axes[a][2] * r.axes[a][2];
-			if (std::fabs(n2 - 1.0f) > 1e-3f || !(r.lower[a] <= r.upper[a]))
-				return bad(why, "bad joint axis or limits",
-					   "joint %u '%s' dof %u: axis not unit length or lower %g > upper %g", j, r.name, a,
-					   double(r.lower[a]), double(r.upper[a]));
-		}
-		if (r.length < 0)
-			return bad(why, "bad segment length", "joint %u '%s': length %g < 0", j, r.name,
-				   double(r.length));
+	v.dofs_ = static_cast<const DofRecord *>(dof);
+	for (uint32_t i = 0; i < d.dofs; ++i) {
+		const DofRecord &r = v.dofs_[i];
+		const body::DofInfo &b = body::kDofs[i];
+		if (!terminated(r.name, sizeof(r.name)) || strcmp(r.name, b.name) || r.segment != b.segment ||
+		    r.axis != b.axis || r.sign != b.sign || r.minRad != b.minRad || r.maxRad != b.maxRad)
+			return bad(why, "joint table does not match this build's body model",
+				   "DOF %u ('%.*s'): differs from this build's '%s' (segment/axis/sign/limits)", i,
+				   int(sizeof(r.name)), r.name, b.name);
+	}
+	v.segments_ = static_cast<const SegmentRecord *>(seg);
+	for (uint32_t i = 0; i < d.segments; ++i) {
+		const SegmentRecord &r = v.segments_[i];
+		const body::SegmentInfo &b = body::kSegments[i];
+		if (!terminated(r.name, sizeof(r.name)) || strcmp(r.name, b.name) || r.parent != b.parent ||
+		    r.firstDof != b.firstDof || r.dofCount != b.dofCount)
+			return bad(why, "segment table does not match this build's body model",
+				   "segment %u ('%.*s'): differs from this build's '%s' (parent/DOFs)", i,
+				   int(sizeof(r.name)), r.name, b.name);
+	}
+	v.bodyFlat_ = static_cast<const float *>(geo);
+	for (int i = 0; i < body::kNumSegments; ++i) {
+		const float radius = v.bodyFlat_[body::kNumSegments * 6 + i];
+		if (radius < 0)
+			return bad(why, "bad body geometry", "segment %d radius %g < 0", i, double(radius));
 	}
 	v.blobs_ = static_cast<const BlobRecord *>(bl);
 	for (uint32_t b = 0; b < d.blobs; ++b) {
 		const BlobRecord &r = v.blobs_[b];
-		if (r.bone < 0 || r.bone >= int32_t(d.joints))
-			return bad(why, "bad blob bone", "blob %u: bone %d not in 0..%u", b, r.bone, d.joints - 1);
-		if (!(s = allFinite(&r.weight, 1 + 3 + 9 + 3 + 9 + 6, "blob record", why)))
+		if (!(s = allFinite(r.mean, 3 + 6 + 3 + 1 + 1, "blob record", why)))
 			return s;
-		if (r.weight < 0 || !(r.cov[0] > 0 && r.cov[4] > 0 && r.cov[8] > 0))
-			return bad(why, "bad blob", "blob %u: weight %g < 0 or position variance not > 0", b,
-				   double(r.weight));
-		if (!(s = symmetric(r.cov, 3, "blob position covariance", b, why)) ||
-		    !(s = symmetric(r.colourCov, 3, "blob colour covariance", b, why)))
-			return s;
+		if (r.bone < 0 || r.bone >= int32_t(d.segments))
+			return bad(why, "bad blob bone", "blob %u: bone %d not in 0..%u", b, r.bone, d.segments - 1);
 	}
+	if (Status e = evidence::validateShapes(v.blobs(), int(d.segments)); !e)
+		return bad(why, "bad blob shapes", "blob shapes refused: %s", e.message());
 	v.defaults_ = static_cast<const DefaultRecord *>(df);
 	for (uint32_t i = 0; i < d.defaults; ++i) {
 		const DefaultRecord &r = v.defaults_[i];
@@ -349,6 +363,13 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 	info.sizeBytes = h.imageSize;
 	out = v;
 	return Status::ok();
+}
+
+body::BodyModelF ModelView::body() const
+{
+	body::BodyModelF m;
+	m.fromFlat(bodyFlat());
+	return m;
 }
 
 float ModelView::param(const char *key, float fallback) const

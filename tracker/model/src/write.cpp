@@ -79,12 +79,32 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, std::vecto
 	    !(s = shape(why, "gamma", m.gamma.rows(), m.gamma.cols(), Q, K, "Q x K")) ||
 	    !(s = shape(why, "initial", m.initial.size(), 1, Q, 1, "Q")))
 		return s;
-	if (m.defaults.size() > kCompiledLimits.maxDefaults || m.joints.size() > kCompiledLimits.maxJoints ||
-	    m.blobs.size() > kCompiledLimits.maxBlobs)
+	if (m.defaults.size() > kCompiledLimits.maxDefaults || m.blobs.size() > kCompiledLimits.maxBlobs)
 		return fail(why, Status::error(-E2BIG, "ModelData above capacity"),
-			    "ModelData: %zu joints / %zu blobs / %zu defaults exceed %u / %u / %u", m.joints.size(),
-			    m.blobs.size(), m.defaults.size(), kCompiledLimits.maxJoints, kCompiledLimits.maxBlobs,
-			    kCompiledLimits.maxDefaults);
+			    "ModelData: %zu blobs / %zu defaults exceed %u / %u", m.blobs.size(), m.defaults.size(),
+			    kCompiledLimits.maxBlobs, kCompiledLimits.maxDefaults);
+
+	// The compiled joint table, and the subject geometry as float.
+	std::vector<DofRecord> dofs(body::kNumDof);
+	for (int i = 0; i < body::kNumDof; ++i) {
+		const body::DofInfo &b = body::kDofs[size_t(i)];
+		dofs[size_t(i)].segment = b.segment;
+		dofs[size_t(i)].axis = b.axis;
+		dofs[size_t(i)].sign = b.sign;
+		dofs[size_t(i)].minRad = b.minRad;
+		dofs[size_t(i)].maxRad = b.maxRad;
+		snprintf(dofs[size_t(i)].name, sizeof(dofs[size_t(i)].name), "%s", b.name);
+	}
+	std::vector<SegmentRecord> segs(body::kNumSegments);
+	for (int i = 0; i < body::kNumSegments; ++i) {
+		const body::SegmentInfo &b = body::kSegments[size_t(i)];
+		segs[size_t(i)].parent = b.parent;
+		segs[size_t(i)].firstDof = b.firstDof;
+		segs[size_t(i)].dofCount = b.dofCount;
+		snprintf(segs[size_t(i)].name, sizeof(segs[size_t(i)].name), "%s", b.name);
+	}
+	std::vector<float> geo(body::BodyModelF::kFlatSize);
+	m.body.cast<float>().toFlat(std::span<float, body::BodyModelF::kFlatSize>(geo.data(), geo.size()));
 
 	std::vector<float> covs, chols;
 	covs.reserve(size_t(K) * A * A);
@@ -126,7 +146,9 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, std::vecto
 	b.setDim(kDimFeature, uint32_t(D));
 	b.setDim(kDimPrototypes, uint32_t(K));
 	b.setDim(kDimStates, uint32_t(Q));
-	b.setDim(kDimJoints, uint32_t(m.joints.size()));
+	b.setDim(kDimDofs, uint32_t(body::kNumDof));
+	b.setDim(kDimSegments, uint32_t(body::kNumSegments));
+	b.setDim(kDimEvalJoints, uint32_t(body::kNumEvalJoints));
 	b.setDim(kDimBlobs, uint32_t(m.blobs.size()));
 	b.setDim(kDimParticles, uint32_t(particles));
 	b.setDim(kDimVlmmMemory, m.vlmmMaxMemory);
@@ -152,8 +174,11 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, std::vecto
 		  addF(kSecProtoChols, uint32_t(K), uint32_t(A * A), chols) &&
 		  b.addSection(kSecTau, ElemType::I32, uint32_t(Q), uint32_t(K), tau.data(), tau.size() * 4) &&
 		  addF(kSecGamma, uint32_t(Q), uint32_t(K), rowMajor(m.gamma)) && addF(kSecInitial, 1, uint32_t(Q), ini) &&
-		  b.addSection(kSecJoints, ElemType::U8, uint32_t(m.joints.size()), sizeof(JointRecord),
-			       m.joints.data(), m.joints.size() * sizeof(JointRecord)) &&
+		  b.addSection(kSecDofs, ElemType::U8, uint32_t(dofs.size()), sizeof(DofRecord), dofs.data(),
+			       dofs.size() * sizeof(DofRecord)) &&
+		  b.addSection(kSecSegments, ElemType::U8, uint32_t(segs.size()), sizeof(SegmentRecord), segs.data(),
+			       segs.size() * sizeof(SegmentRecord)) &&
+		  addF(kSecBodyGeometry, 1, uint32_t(geo.size()), geo) &&
 		  b.addSection(kSecBlobs, ElemType::U8, uint32_t(m.blobs.size()), sizeof(BlobRecord), m.blobs.data(),
 			       m.blobs.size() * sizeof(BlobRecord)) &&
 		  b.addSection(kSecDefaults, ElemType::U8, uint32_t(m.defaults.size()), sizeof(DefaultRecord),

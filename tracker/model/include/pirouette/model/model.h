@@ -23,7 +23,10 @@
 
 #include <Eigen/Core>
 
+#include "pirouette/body/body_model.h"
+#include "pirouette/body/features.h"
 #include "pirouette/common/status.h"
+#include "pirouette/evidence/appearance.h"
 #include "pirouette/image/diagnostic.h"
 #include "pirouette/image/mapping.h"
 #include "pirouette/image/slots.h"
@@ -40,8 +43,7 @@ struct ModelLimits {
 	uint32_t maxFeatureDim = 256;    // D
 	uint32_t maxPrototypes = 128;    // K
 	uint32_t maxVlmmStates = 4096;   // Q
-	uint32_t maxJoints = 64;
-	uint32_t maxBlobs = 128;
+	uint32_t maxBlobs = uint32_t(evidence::kMaxBlobs);
 	uint32_t maxParticles = 8192;
 	uint32_t maxDefaults = 64;
 };
@@ -55,7 +57,9 @@ struct ModelDims {
 	uint32_t featureDim = 0;   // D (41 for the 19-DOF body: theta 19, theta-dot 19, exp(q-dot) 3)
 	uint32_t prototypes = 0;   // K, also the PFSA alphabet size
 	uint32_t vlmmStates = 0;   // Q
-	uint32_t joints = 0;       // rows of the joint table
+	uint32_t dofs = 0;         // body joint angles (body::kNumDof = 19)
+	uint32_t segments = 0;     // body segments / bone frames (body::kNumSegments = 15)
+	uint32_t evalJoints = 0;   // evaluation joints (body::kNumEvalJoints = 15)
 	uint32_t blobs = 0;        // appearance-model blobs
 	uint32_t particles = 0;    // particle count the model was tuned for (a capacity)
 	uint32_t vlmmMaxMemory = 0; // maximum VLMM memory L (informational; eq. 5)
@@ -72,36 +76,30 @@ struct KernelParams {
 	float beta = 1.0f; // noise precision
 };
 
-// One joint of the articulated body (fixed 128-byte on-disk record). Plain
-// arrays so the runtime does not need the host's body-model classes; the body
-// library converts to/from its own BodyModel.
-struct JointRecord {
-	int32_t parent = -1;    // index of the parent joint, -1 for the root; parent < own index
-	uint32_t dofCount = 0;  // 0..3 rotational degrees of freedom
-	uint32_t firstDof = 0;  // index of this joint's first angle in theta
-	uint32_t flags = 0;     // reserved, 0
-	float offset[3] = {};   // joint origin in the parent's frame (mm)
-	float length = 0;       // segment length (mm)
-	float axes[3][3] = {};  // rotation axes (unit vectors, parent frame), rows 0..dofCount-1 used
-	float lower[3] = {};    // joint limits (rad), per dof
-	float upper[3] = {};
-	char name[24] = {};     // NUL-terminated
-	float reserved[3] = {};
+// The body model (sec. 3) is compiled into the runtime (tracker/body): the
+// image stores a copy of the compiled joint table so a model trained against
+// a different table (other DOF order, axes, signs or limits) is refused, and
+// the subject's geometry (body::BodyModelT flat form, mm).
+struct DofRecord {
+	uint32_t segment = 0; // body::Segment it rotates
+	uint32_t axis = 0;    // 0 = X, 1 = Y, 2 = Z
+	int32_t sign = 1;     // +1 / -1
+	float minRad = 0;     // limits (rad)
+	float maxRad = 0;
+	char name[44] = {};   // NUL-terminated
 };
-static_assert(sizeof(JointRecord) == 128);
+static_assert(sizeof(DofRecord) == 64);
 
-// One Gaussian blob of the appearance model (sec. 6.1), fixed 128-byte record:
-// a distribution over 3-D position (bone frame) and colour.
-struct BlobRecord {
-	int32_t bone = 0;         // joint index whose frame the blob lives in
-	float weight = 0;         // mixture weight alpha_i (eq. 6)
-	float mean[3] = {};       // position mean in the bone frame (mm)
-	float cov[9] = {};        // 3x3 position covariance, row-major (mm^2)
-	float colourMean[3] = {}; // colour mean (space as in evidence/appearance.h)
-	float colourCov[9] = {};  // 3x3 colour covariance, row-major
-	float reserved[6] = {};
+struct SegmentRecord {
+	int32_t parent = -1;  // -1 for the pelvis
+	int32_t firstDof = -1; // -1 if rigid
+	int32_t dofCount = 0;
+	char name[20] = {};
 };
-static_assert(sizeof(BlobRecord) == 128);
+static_assert(sizeof(SegmentRecord) == 32);
+
+// Blobs are stored verbatim as evidence::BlobShape (64-byte records, sec. 6.1).
+using BlobRecord = evidence::BlobShape;
 
 // A tracker default (particle count, lambda of sec. 5.4, noise scales, lost
 // threshold...). Key/value so the tracker can grow parameters without a
@@ -141,8 +139,9 @@ struct ModelData {
 	Eigen::VectorXf initial;                  // Q, s: initial-state distribution, sums to 1
 	uint32_t vlmmMaxMemory = 0;               // L, informational
 
-	// Body model and appearance model.
-	std::vector<JointRecord> joints;
+	// Subject geometry (the joint table itself comes from this build's
+	// tracker/body) and the appearance model's blob shapes.
+	body::BodyModel body = body::defaultBodyModel();
 	std::vector<BlobRecord> blobs;
 
 	// Tracker defaults; "particles" (if present) also fills ModelDims::particles.
@@ -239,7 +238,13 @@ public:
 	ConstMatrixMap gamma() const { return {gamma_, dims_.vlmmStates, dims_.prototypes}; } // Q x K
 	ConstVectorMap initial() const { return {initial_, dims_.vlmmStates}; }               // s, Q
 
-	std::span<const JointRecord> joints() const { return {joints_, dims_.joints}; }
+	std::span<const DofRecord> dofs() const { return {dofs_, dims_.dofs}; }
+	std::span<const SegmentRecord> segments() const { return {segments_, dims_.segments}; }
+	std::span<const float, body::BodyModelF::kFlatSize> bodyFlat() const
+	{
+		return std::span<const float, body::BodyModelF::kFlatSize>(bodyFlat_, body::BodyModelF::kFlatSize);
+	}
+	body::BodyModelF body() const; // copy of the subject geometry (init time)
 	std::span<const BlobRecord> blobs() const { return {blobs_, dims_.blobs}; }
 	std::span<const DefaultRecord> defaults() const { return {defaults_, dims_.defaults}; }
 	// The default named key, or fallback when the image does not set it.
@@ -269,7 +274,9 @@ private:
 	const int32_t *tau_ = nullptr;
 	const float *gamma_ = nullptr;
 	const float *initial_ = nullptr;
-	const JointRecord *joints_ = nullptr;
+	const DofRecord *dofs_ = nullptr;
+	const SegmentRecord *segments_ = nullptr;
+	const float *bodyFlat_ = nullptr;
 	const BlobRecord *blobs_ = nullptr;
 	const DefaultRecord *defaults_ = nullptr;
 };

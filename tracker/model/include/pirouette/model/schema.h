@@ -20,12 +20,14 @@ enum Dim : uint32_t {
 	kDimFeature = 2,   // D
 	kDimPrototypes = 3, // K
 	kDimStates = 4,    // Q
-	kDimJoints = 5,
-	kDimBlobs = 6,
-	kDimParticles = 7,
-	kDimVlmmMemory = 8,
-	kDimDefaults = 9,
-	kDimUsed = 10, // dims[10..31] must be zero in v1
+	kDimDofs = 5,
+	kDimSegments = 6,
+	kDimEvalJoints = 7,
+	kDimBlobs = 8,
+	kDimParticles = 9,
+	kDimVlmmMemory = 10,
+	kDimDefaults = 11,
+	kDimUsed = 12, // dims[12..31] must be zero in v1
 };
 
 // Sections, in the order the writer lays them out.
@@ -42,8 +44,10 @@ constexpr uint32_t kSecProtoChols = image::fourcc("PRCH");   // F32 K x (2q)^2, 
 constexpr uint32_t kSecTau = image::fourcc("VTAU");          // I32 Q x K
 constexpr uint32_t kSecGamma = image::fourcc("VGAM");        // F32 Q x K
 constexpr uint32_t kSecInitial = image::fourcc("VINI");      // F32 1 x Q
-constexpr uint32_t kSecJoints = image::fourcc("BJNT");       // U8 joints x 128 (JointRecord)
-constexpr uint32_t kSecBlobs = image::fourcc("BBLB");        // U8 blobs x 128 (BlobRecord)
+constexpr uint32_t kSecDofs = image::fourcc("BDOF");         // U8 dofs x 64 (DofRecord)
+constexpr uint32_t kSecSegments = image::fourcc("BSEG");     // U8 segments x 32 (SegmentRecord)
+constexpr uint32_t kSecBodyGeometry = image::fourcc("BGEO"); // F32 1 x 150 (body::BodyModelF flat)
+constexpr uint32_t kSecBlobs = image::fourcc("BBLB");        // U8 blobs x 64 (evidence::BlobShape)
 constexpr uint32_t kSecDefaults = image::fourcc("TDEF");     // U8 defaults x 32 (DefaultRecord)
 
 // Tolerances the loader applies to numbers that must sum to one or match
