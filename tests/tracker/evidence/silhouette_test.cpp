@@ -86,14 +86,14 @@ TEST(Silhouette, CleanIoU)
 {
 	const double iou = runIoU(0.f, 0.f, false);
 	std::printf("silhouette IoU clean: %.4f\n", iou);
-	EXPECT_GT(iou, 0.95);
+	EXPECT_GT(iou, 0.99);
 }
 
 TEST(Silhouette, NoiseAndShadowsIoU)
 {
 	const double iou = runIoU(4.f, 0.f, true);
 	std::printf("silhouette IoU noise 4 + shadows: %.4f\n", iou);
-	EXPECT_GT(iou, 0.9);
+	EXPECT_GT(iou, 0.96);
 }
 
 TEST(Silhouette, IlluminationDriftIoU)
@@ -101,7 +101,7 @@ TEST(Silhouette, IlluminationDriftIoU)
 	// 10 % brighter over the run: brightness distortion keeps it background.
 	const double iou = runIoU(3.f, 0.1f, true);
 	std::printf("silhouette IoU noise 3 + shadows + 10%% gain drift: %.4f\n", iou);
-	EXPECT_GT(iou, 0.88);
+	EXPECT_GT(iou, 0.96);
 }
 
 TEST(Silhouette, RejectsBadConfigAndSize)

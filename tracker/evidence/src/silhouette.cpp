@@ -38,9 +38,23 @@ void BackgroundModel::finishLearning()
 	const float floor2 = config_.noiseFloor * config_.noiseFloor;
 	const size_t n = mean_[0].size();
 	for (int k = 0; k < 3; k++) {
+		// Few learning frames give noisy per-pixel variances; pixels whose
+		// estimate came out low would fire on plain sensor noise. The
+		// camera-wide mean variance (sensor noise is much the same
+		// everywhere) is a second floor.
+		double meanVar = 0;
 		for (size_t i = 0; i < n; i++) {
 			const float m = sum_[k][i] * inv;
-			const float var = std::max(sumSq_[k][i] * inv - m * m, floor2);
+			meanVar += std::max(sumSq_[k][i] * inv - m * m, 0.f);
+		}
+		meanVar /= double(n);
+		// Unbiased: the sample variance of N frames is (N-1)/N of the true one.
+		if (learned_ > 1)
+			meanVar *= double(learned_) / double(learned_ - 1);
+		const float floorK = std::max(floor2, float(meanVar));
+		for (size_t i = 0; i < n; i++) {
+			const float m = sum_[k][i] * inv;
+			const float var = std::max(sumSq_[k][i] * inv - m * m, floorK);
 			mean_[k][i] = m;
 			invVar_[k][i] = 1.f / var;
 		}
