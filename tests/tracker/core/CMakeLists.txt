@@ -1,0 +1,6 @@
+# SPDX-License-Identifier: Apache-2.0
+foreach(t rng kl resample dynamics gp_mean particle_filter)
+  pirouette_add_test(NAME core_${t}_test SOURCES ${t}_test.cpp LIBS tracker_core)
+endforeach()
+pirouette_add_test(NAME core_no_alloc_test SOURCES no_alloc_test.cpp
+  LIBS tracker_core tracker_core_tripwire)

@@ -1,0 +1,390 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/core/particle_filter.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pirouette/common/log.h"
+#include "pirouette/core/dynamics.h"
+#include "pirouette/core/resample.h"
+
+namespace pirouette::core {
+
+namespace detail {
+
+void expMapToQuat(const float *v, float *q)
+{
+	const float theta2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+	const float theta = std::sqrt(theta2);
+	float s; // sin(theta/2) / theta
+	if (theta < 1e-3f)
+		s = 0.5f - theta2 / 48.f; // Taylor series (Grassia 1998, §4)
+	else
+		s = std::sin(0.5f * theta) / theta;
+	q[0] = std::cos(0.5f * theta);
+	q[1] = s * v[0];
+	q[2] = s * v[1];
+	q[3] = s * v[2];
+}
+
+void quatMul(const float *a, const float *b, float *out)
+{
+	const float w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+	const float x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+	const float y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+	const float z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+	out[0] = w;
+	out[1] = x;
+	out[2] = y;
+	out[3] = z;
+}
+
+void quatNormalise(float *q)
+{
+	const float n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+	if (!(n2 > 1e-20f)) {
+		q[0] = 1.f;
+		q[1] = q[2] = q[3] = 0.f;
+		return;
+	}
+	const float inv = 1.f / std::sqrt(n2);
+	for (int i = 0; i < 4; ++i)
+		q[i] *= inv;
+}
+
+void perturbQuat(float *q, float sigma, Rng &rng)
+{
+	if (!(sigma > 0.f))
+		return;
+	float v[3] = { sigma * rng.normal(), sigma * rng.normal(), sigma * rng.normal() };
+	float dq[4], out[4];
+	expMapToQuat(v, dq);
+	quatMul(q, dq, out);
+	quatNormalise(out);
+	for (int i = 0; i < 4; ++i)
+		q[i] = out[i];
+}
+
+void weightedMeanPose(const PoseBatch &b, const float *w, Pose &out)
+{
+	const int J = b.jointAngleCount;
+	out.jointAngleCount = J;
+	double ang[kMaxJointAngles] = {};
+	double pos[3] = {}, quat[4] = {};
+	double total = 0.0;
+	int ref = 0;
+	for (int i = 1; i < b.count; ++i)
+		if (w[i] > w[ref])
+			ref = i;
+	const float *qr = b.rootQuat + size_t(ref) * 4;
+	for (int i = 0; i < b.count; ++i) {
+		const double wi = w[i];
+		if (!(wi > 0.0))
+			continue;
+		total += wi;
+		const float *a = b.jointAngles + size_t(i) * J;
+		for (int j = 0; j < J; ++j)
+			ang[j] += wi * a[j];
+		const float *p = b.rootPos + size_t(i) * 3;
+		for (int c = 0; c < 3; ++c)
+			pos[c] += wi * p[c];
+		const float *qi = b.rootQuat + size_t(i) * 4;
+		const double sign = (qi[0] * qr[0] + qi[1] * qr[1] + qi[2] * qr[2] + qi[3] * qr[3]) < 0.f ? -1.0 : 1.0;
+		for (int c = 0; c < 4; ++c)
+			quat[c] += sign * wi * qi[c];
+	}
+	if (!(total > 0.0))
+		return;
+	for (int j = 0; j < J; ++j)
+		out.jointAngles[j] = float(ang[j] / total);
+	for (int c = 0; c < 3; ++c)
+		out.rootPos[c] = float(pos[c] / total);
+	for (int c = 0; c < 4; ++c)
+		out.rootQuat[c] = float(quat[c]);
+	quatNormalise(out.rootQuat);
+}
+
+} // namespace detail
+
+bool divergenceToWeights(const float *divergence, int n, float power, float eps, float *weights)
+{
+	// In the log domain, so that high powers do not underflow:
+	// log w_i = -power * log(D_i + eps), shifted by the maximum.
+	float maxLog = -INFINITY;
+	for (int i = 0; i < n; ++i) {
+		const float d = divergence[i];
+		const float lw = std::isfinite(d) && d >= 0.f ? -power * std::log(d + eps) : -INFINITY;
+		weights[i] = lw;
+		maxLog = std::max(maxLog, lw);
+	}
+	if (!std::isfinite(maxLog)) {
+		for (int i = 0; i < n; ++i)
+			weights[i] = 1.f / float(n);
+		return false;
+	}
+	double total = 0.0;
+	for (int i = 0; i < n; ++i) {
+		weights[i] = std::isfinite(weights[i]) ? std::exp(weights[i] - maxLog) : 0.f;
+		total += weights[i];
+	}
+	const float inv = float(1.0 / total);
+	for (int i = 0; i < n; ++i)
+		weights[i] *= inv;
+	return true;
+}
+
+Status LatentParticleFilter::init(const LatentModel &model, const FilterConfig &config, const char *name)
+{
+	initialised_ = false;
+	if (Status s = validate(model); !s)
+		return s;
+	if (config.particles < 1 || config.particles > kMaxParticles) {
+		PLOG(Tracker, Error, "particle count %d outside 1..%d", config.particles, kMaxParticles);
+		return Status::error(-EINVAL, "particle count outside 1..kMaxParticles");
+	}
+	if (config.predictedPoses < 0 || config.predictedPoses > kMaxPredictedPoses)
+		return Status::error(-EINVAL, "predicted pose count outside 0..kMaxPredictedPoses");
+	name_ = name;
+	model_ = model;
+	config_ = config;
+	n_ = config.particles;
+	q_ = model.gp.latentDim;
+	dim_ = 2 * q_;
+	joints_ = model.layout.thetaCount;
+
+	int outputs[kMaxJointAngles + 3];
+	for (int j = 0; j < joints_; ++j)
+		outputs[j] = model.layout.thetaOffset + j;
+	for (int c = 0; c < 3; ++c)
+		outputs[joints_ + c] = model.layout.expMapOffset + c;
+	if (Status s = gp_.init(model.gp, outputs, joints_ + 3); !s)
+		return s;
+
+	const size_t N = size_t(n_);
+	state_.assign(N * dim_, 0.f);
+	state2_.assign(N * dim_, 0.f);
+	quat_.assign(N * 4, 0.f);
+	quat2_.assign(N * 4, 0.f);
+	pos_.assign(N * 3, 0.f);
+	pos2_.assign(N * 3, 0.f);
+	joints_a_.assign(N * joints_, 0.f);
+	joints2_.assign(N * joints_, 0.f);
+	vlmm_.assign(N, 0);
+	vlmm2_.assign(N, 0);
+	label_.assign(N, 0);
+	label2_.assign(N, 0);
+	weights_.assign(N, 1.f / float(n_));
+	divergence_.assign(N, 0.f);
+	maskW_.assign(N, 0.f);
+	indices_.assign(N, 0);
+	gpOut_.assign(size_t(joints_ + 3), 0.f);
+	scratch_.assign(size_t(4 * dim_), 0.f);
+	labelMass_.assign(size_t(model.prototypes.count), 0.f);
+	rng_.reseed(config.seed);
+	counters_ = {};
+	frame_ = 0;
+	started_ = false;
+	initialised_ = true;
+	RootHint hint;
+	reinitialise(hint);
+	counters_.reinitialisations = 0;
+	return Status::ok();
+}
+
+void LatentParticleFilter::setConfig(const FilterConfig &c)
+{
+	const int particles = config_.particles;
+	config_ = c;
+	config_.particles = particles;
+	config_.predictedPoses = std::clamp(c.predictedPoses, 0, kMaxPredictedPoses);
+}
+
+PoseBatch LatentParticleFilter::poses() const
+{
+	PoseBatch b;
+	b.count = n_;
+	b.jointAngleCount = joints_;
+	b.jointAngles = joints_a_.data();
+	b.rootQuat = quat_.data();
+	b.rootPos = pos_.data();
+	return b;
+}
+
+void LatentParticleFilter::posesFromLatent(int i)
+{
+	gp_.evaluate(&state_[size_t(i) * dim_], gpOut_.data());
+	float *a = &joints_a_[size_t(i) * joints_];
+	for (int j = 0; j < joints_; ++j)
+		a[j] = gpOut_[j];
+}
+
+void LatentParticleFilter::reinitialise(const RootHint &hint)
+{
+	if (!initialised_)
+		return;
+	for (int i = 0; i < n_; ++i) {
+		PfsaStep st = pfsaStart(model_.pfsa, rng_);
+		if (st.symbol < 0) {
+			st.symbol = int32_t(rng_.below(uint32_t(model_.prototypes.count)));
+			st.state = 0;
+		}
+		label_[i] = st.symbol;
+		vlmm_[i] = st.state;
+		sampleFromPrototype(model_.prototypes, st.symbol, rng_, &state_[size_t(i) * dim_], scratch_.data());
+		// Yaw about the world's vertical (Y up), then the hint's orientation.
+		const float yaw = hint.yawSigmaRad * rng_.normal();
+		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+		float *q = &quat_[size_t(i) * 4];
+		detail::quatMul(qy, hint.rootQuat, q);
+		detail::quatNormalise(q);
+		float *p = &pos_[size_t(i) * 3];
+		for (int c = 0; c < 3; ++c)
+			p[c] = hint.rootPos[c] + hint.posSigmaMm * rng_.normal();
+		posesFromLatent(i);
+		weights_[i] = 1.f / float(n_);
+	}
+	started_ = true;
+	counters_.reinitialisations++;
+	computePredictions();
+}
+
+Status LatentParticleFilter::predict()
+{
+	if (!initialised_)
+		return Status::error(-EPERM, "particle filter: predict() before init()");
+	const PrototypeView &protos = model_.prototypes;
+	for (int i = 0; i < n_; ++i) {
+		float *x = &state_[size_t(i) * dim_];
+		// Global dynamics (§5.3).
+		const PfsaStep st = pfsaStep(model_.pfsa, vlmm_[i], rng_);
+		int32_t k = st.symbol;
+		if (st.restarted)
+			counters_.pfsaRestarts++;
+		if (k < 0) {
+			k = label_[i];
+		} else if (k != label_[i]) {
+			if (!(config_.switchKeepGate > 0.f) ||
+			    !switchKeepingPosition(protos, k, config_.switchKeepGate, rng_, x, scratch_.data()))
+				sampleFromPrototype(protos, k, rng_, x, scratch_.data());
+			counters_.prototypeSwitches++;
+		} else {
+			// Local dynamics (§5.4).
+			localDynamics(protos, k, config_.lambda, rng_, x, scratch_.data());
+		}
+		label_[i] = k;
+		vlmm_[i] = st.state >= 0 ? st.state : vlmm_[i];
+
+		// Pose from the GP mean at x_t (§5.4): theta_t directly, the root
+		// orientation as q_t = q_{t-1} q_dot_t, both root terms with noise.
+		gp_.evaluate(x, gpOut_.data());
+		float *a = &joints_a_[size_t(i) * joints_];
+		for (int j = 0; j < joints_; ++j)
+			a[j] = gpOut_[j];
+		float dq[4], qn[4];
+		detail::expMapToQuat(&gpOut_[joints_], dq);
+		float *q = &quat_[size_t(i) * 4];
+		detail::quatMul(q, dq, qn);
+		detail::perturbQuat(qn, config_.rootRotSigmaRad, rng_);
+		for (int c = 0; c < 4; ++c)
+			q[c] = qn[c];
+		float *p = &pos_[size_t(i) * 3];
+		for (int c = 0; c < 3; ++c)
+			p[c] += config_.rootPosSigmaMm * rng_.normal();
+	}
+	computePredictions();
+	return Status::ok();
+}
+
+void LatentParticleFilter::computePredictions()
+{
+	predictedCount_ = 0;
+	const int want = config_.predictedPoses;
+	if (want <= 0)
+		return;
+	std::fill(labelMass_.begin(), labelMass_.end(), 0.f);
+	for (int i = 0; i < n_; ++i)
+		labelMass_[label_[i]] += weights_[i];
+	const PoseBatch b = poses();
+	for (int p = 0; p < want; ++p) {
+		int best = -1;
+		for (int k = 0; k < int(labelMass_.size()); ++k)
+			if (labelMass_[k] > 0.f && (best < 0 || labelMass_[k] > labelMass_[best]))
+				best = k;
+		if (best < 0)
+			break;
+		labelMass_[best] = 0.f;
+		for (int i = 0; i < n_; ++i)
+			maskW_[i] = label_[i] == best ? weights_[i] : 0.f;
+		predicted_[predictedCount_] = Pose{};
+		detail::weightedMeanPose(b, maskW_.data(), predicted_[predictedCount_]);
+		predictedCount_++;
+	}
+}
+
+int LatentParticleFilter::predictedPoses(Pose *out, int max) const
+{
+	const int n = std::min(max, predictedCount_);
+	for (int i = 0; i < n; ++i)
+		out[i] = predicted_[i];
+	return n;
+}
+
+void LatentParticleFilter::computeEstimate(uint64_t frame)
+{
+	PoseEstimate &e = estimate_;
+	e.frame = frame;
+	detail::weightedMeanPose(poses(), weights_.data(), e.pose);
+	double meanD = 0.0;
+	float minD = INFINITY;
+	std::fill(labelMass_.begin(), labelMass_.end(), 0.f);
+	for (int i = 0; i < n_; ++i) {
+		if (std::isfinite(divergence_[i])) {
+			meanD += double(weights_[i]) * divergence_[i];
+			minD = std::min(minD, divergence_[i]);
+		}
+		labelMass_[label_[i]] += weights_[i];
+	}
+	e.meanDivergence = float(meanD);
+	e.minDivergence = minD;
+	e.confidence = float(1.0 / (1.0 + meanD));
+	e.effectiveSampleSize = effectiveSampleSize(weights_.data(), n_);
+	e.dominantPrototype = int32_t(std::max_element(labelMass_.begin(), labelMass_.end()) - labelMass_.begin());
+}
+
+Status LatentParticleFilter::update(Scorer &scorer)
+{
+	if (!initialised_)
+		return Status::error(-EPERM, "particle filter: update() before init()");
+	if (Status s = scorer.score(poses(), divergence_.data()); !s)
+		return s;
+	if (!divergenceToWeights(divergence_.data(), n_, config_.weightPower, config_.weightEps, weights_.data()))
+		counters_.degenerateWeights++;
+	computeEstimate(frame_);
+	frame_++;
+	counters_.frames++;
+
+	if (estimate_.effectiveSampleSize < config_.resampleEssRatio * float(n_) ||
+	    config_.resampleEssRatio >= 1.f) {
+		systematicResample(weights_.data(), n_, rng_, indices_.data());
+		for (int i = 0; i < n_; ++i) {
+			const int s = indices_[i];
+			std::copy_n(&state_[size_t(s) * dim_], dim_, &state2_[size_t(i) * dim_]);
+			std::copy_n(&quat_[size_t(s) * 4], 4, &quat2_[size_t(i) * 4]);
+			std::copy_n(&pos_[size_t(s) * 3], 3, &pos2_[size_t(i) * 3]);
+			std::copy_n(&joints_a_[size_t(s) * joints_], joints_, &joints2_[size_t(i) * joints_]);
+			vlmm2_[i] = vlmm_[s];
+			label2_[i] = label_[s];
+		}
+		state_.swap(state2_);
+		quat_.swap(quat2_);
+		pos_.swap(pos2_);
+		joints_a_.swap(joints2_);
+		vlmm_.swap(vlmm2_);
+		label_.swap(label2_);
+		std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
+		counters_.resamples++;
+	}
+	return Status::ok();
+}
+
+} // namespace pirouette::core
