@@ -10,7 +10,7 @@ namespace {
 
 using pirouette::log::Level;
 
-void BM_PlogFiltered(benchmark::State &state)
+void plogFiltered(benchmark::State &state)
 {
 	pirouette::log::setAllLevels(Level::Error);
 	int i = 0;
@@ -19,9 +19,9 @@ void BM_PlogFiltered(benchmark::State &state)
 		benchmark::DoNotOptimize(++i);
 	}
 }
-BENCHMARK(BM_PlogFiltered);
+BENCHMARK(plogFiltered);
 
-void BM_StatusPropagation(benchmark::State &state)
+void statusPropagation(benchmark::State &state)
 {
 	int i = 0;
 	for (auto _ : state) {
@@ -30,7 +30,7 @@ void BM_StatusPropagation(benchmark::State &state)
 		benchmark::DoNotOptimize(r);
 	}
 }
-BENCHMARK(BM_StatusPropagation);
+BENCHMARK(statusPropagation);
 
 } // namespace
 
