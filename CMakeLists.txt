@@ -41,3 +41,7 @@ if(PIROUETTE_TESTS)
     add_subdirectory(toolchain/canary)
   endif()
 endif()
+
+# The dependency rule (tracker never links hal or firmware, ...), checked on
+# every configure: see pirouette_check_layering() in PirouetteHelpers.cmake.
+pirouette_check_layering()
