@@ -16,3 +16,6 @@
 pirouette_add_bench(NAME common_bench SOURCES common_bench.cpp LIBS common)
 
 # Component benchmarks (one block each, below this line):
+if(TARGET tracker_evidence)
+  pirouette_add_bench(NAME evidence_bench SOURCES evidence_bench.cpp LIBS tracker_evidence)
+endif()

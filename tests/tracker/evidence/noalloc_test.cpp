@@ -1,0 +1,177 @@
+// SPDX-License-Identifier: Apache-2.0
+// Proves the evidence stage does not allocate after init(): a counting
+// operator new (and, outside ASan, malloc/calloc/realloc) hook plus Eigen's
+// EIGEN_RUNTIME_NO_MALLOC guard, armed over a long run of frames that goes
+// through every path (tracking, dead camera, failed camera, no data, lost,
+// several candidates).
+#define EIGEN_RUNTIME_NO_MALLOC
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "pirouette/evidence/evidence.h"
+#include "synthetic_scene.h"
+
+namespace {
+std::atomic<bool> gArmed{ false };
+std::atomic<long> gAllocs{ 0 };
+
+void *counted(size_t n)
+{
+	if (gArmed.load(std::memory_order_relaxed))
+		gAllocs.fetch_add(1, std::memory_order_relaxed);
+	void *p = std::malloc(n ? n : 1);
+	if (!p)
+		throw std::bad_alloc();
+	return p;
+}
+
+void *countedAligned(size_t n, std::align_val_t a)
+{
+	if (gArmed.load(std::memory_order_relaxed))
+		gAllocs.fetch_add(1, std::memory_order_relaxed);
+	const size_t al = size_t(a);
+	void *p = std::aligned_alloc(al, (n + al - 1) / al * al);
+	if (!p)
+		throw std::bad_alloc();
+	return p;
+}
+} // namespace
+
+void *operator new(size_t n) { return counted(n); }
+void *operator new[](size_t n) { return counted(n); }
+void *operator new(size_t n, const std::nothrow_t &) noexcept { return std::malloc(n ? n : 1); }
+void *operator new[](size_t n, const std::nothrow_t &) noexcept { return std::malloc(n ? n : 1); }
+void *operator new(size_t n, std::align_val_t a) { return countedAligned(n, a); }
+void *operator new[](size_t n, std::align_val_t a) { return countedAligned(n, a); }
+void operator delete(void *p) noexcept { std::free(p); }
+void operator delete[](void *p) noexcept { std::free(p); }
+void operator delete(void *p, size_t) noexcept { std::free(p); }
+void operator delete[](void *p, size_t) noexcept { std::free(p); }
+void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void *p, size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void *p, size_t, std::align_val_t) noexcept { std::free(p); }
+
+#if !defined(__SANITIZE_ADDRESS__)
+// glibc's own entry points, so C allocations (and anything calling malloc
+// directly) are counted too. ASan owns malloc, so only operator new is hooked
+// there.
+extern "C" void *__libc_malloc(size_t);
+extern "C" void *__libc_calloc(size_t, size_t);
+extern "C" void *__libc_realloc(void *, size_t);
+extern "C" void *malloc(size_t n)
+{
+	if (gArmed.load(std::memory_order_relaxed))
+		gAllocs.fetch_add(1, std::memory_order_relaxed);
+	return __libc_malloc(n);
+}
+extern "C" void *calloc(size_t n, size_t s)
+{
+	if (gArmed.load(std::memory_order_relaxed))
+		gAllocs.fetch_add(1, std::memory_order_relaxed);
+	return __libc_calloc(n, s);
+}
+extern "C" void *realloc(void *p, size_t n)
+{
+	if (gArmed.load(std::memory_order_relaxed))
+		gAllocs.fetch_add(1, std::memory_order_relaxed);
+	return __libc_realloc(p, n);
+}
+#endif
+
+using namespace pirouette;
+using namespace pirouette::evidence;
+using namespace pirouette::evidence::testing;
+
+TEST(EvidenceNoAlloc, LongRun)
+{
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+	const int frames = 1000;
+#else
+	const int frames = 100;
+#endif
+	const common::Rig rig = makeRig(5);
+	Renderer renderer(rig);
+	AppearanceModel model;
+	ASSERT_TRUE(model.init(makeShapes(renderer.parts()), kBones).isOk());
+	EvidenceConfig cfg;
+	cfg.silhouette.learnFrames = 3;
+	EvidenceStage stage;
+	ASSERT_TRUE(stage.init(rig, model.blobCount(), cfg).isOk());
+
+	// Frames rendered before arming: backgrounds and a few poses.
+	BoneFrame bones[kBones];
+	poseBones(motion(0), bones);
+	Frame empty;
+	RenderOptions o;
+	o.subject = false;
+	o.noiseSigma = 3.f;
+	renderer.render(bones, o, empty);
+	std::vector<Frame> scenes(4);
+	std::vector<std::vector<ImageView>> views(4);
+	BlobMixture cands[4][3];
+	for (int i = 0; i < 4; i++) {
+		poseBones(motion(5 * i), bones);
+		RenderOptions so;
+		so.noiseSigma = 3.f;
+		so.seed = uint64_t(i + 9);
+		renderer.render(bones, so, scenes[size_t(i)]);
+		views[size_t(i)] = scenes[size_t(i)].views();
+		for (int c = 0; c < 3; c++) {
+			PoseParams p = motion(5 * i - c);
+			p.root.x() += 40.f * float(c);
+			poseBones(p, bones);
+			model.generate(bones, cands[i][c]);
+		}
+	}
+	const std::vector<ImageView> emptyViews = empty.views();
+	std::vector<uint8_t> white(320 * 240 * 3, 255);
+
+	EvidenceOutput out;
+	for (int i = 0; i < cfg.silhouette.learnFrames; i++)
+		ASSERT_TRUE(stage.step(emptyViews, {}, out).isOk());
+
+	// Warm-up frame (first use of every path), then arm.
+	ASSERT_TRUE(stage.step(views[0], { cands[0], 3 }, out).isOk());
+	gAllocs = 0;
+	gArmed = true;
+	Eigen::internal::set_is_malloc_allowed(false);
+	int tracking = 0, lost = 0, noData = 0;
+	for (int f = 0; f < frames; f++) {
+		const int s = f % 4;
+		std::vector<ImageView> &v = views[size_t(s)];
+		const ImageView keep1 = v[1], keep3 = v[3];
+		if (f % 7 == 3)
+			v[3].data = nullptr; // dead camera
+		if (f % 11 == 5)
+			v[1].data = white.data(); // failed camera
+		Status st;
+		if (f % 13 == 6) {
+			std::vector<ImageView> &e = const_cast<std::vector<ImageView> &>(emptyViews);
+			st = stage.step(e, { cands[s], 1 }, out); // nobody there: lost
+		} else if (f % 17 == 8) {
+			const ImageView only[1] = { v[0] };
+			st = stage.step(only, { cands[s], 1 }, out); // 4 missing: no data
+		} else {
+			st = stage.step(v, { cands[s], size_t(1 + f % 3) }, out);
+		}
+		v[1] = keep1;
+		v[3] = keep3;
+		ASSERT_TRUE(st.isOk()) << st.message();
+		tracking += out.state == EvidenceState::Tracking;
+		lost += out.state == EvidenceState::Lost;
+		noData += out.state == EvidenceState::NoData;
+	}
+	Eigen::internal::set_is_malloc_allowed(true);
+	gArmed = false;
+	std::printf("%d frames: %d tracking, %d lost, %d no data; %ld allocations\n", frames, tracking, lost,
+		    noData, gAllocs.load());
+	EXPECT_EQ(gAllocs.load(), 0);
+	EXPECT_GT(tracking, frames / 2);
+	EXPECT_GT(lost, 0);
+	EXPECT_GT(noData, 0);
+}
