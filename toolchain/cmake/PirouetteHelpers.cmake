@@ -21,6 +21,26 @@ file(CONFIGURE OUTPUT ${PIROUETTE_PATHS_HEADER} CONTENT [=[
 #endif
 ]=] @ONLY)
 
+# Libraries that exist only when PIROUETTE_HOST_TOOLS=ON (host presets). A test
+# or benchmark linking one of them is host-only: in builds without host tools
+# (the cross presets) it is left out with a STATUS line instead of failing the
+# configure. It still runs in host-asan. Unknown targets still fail (typos).
+set(PIROUETTE_HOST_ONLY_LIBS OpenCV::host PkgConfig::LIBLO tracker_mocap tracker_learn)
+
+function(_pirouette_host_only_skip name libs out)
+  set(${out} FALSE PARENT_SCOPE)
+  if(PIROUETTE_HOST_TOOLS)
+    return()
+  endif()
+  foreach(l ${libs})
+    if(l IN_LIST PIROUETTE_HOST_ONLY_LIBS)
+      message(STATUS "host-only, not in this build: ${name} (links ${l})")
+      set(${out} TRUE PARENT_SCOPE)
+      return()
+    endif()
+  endforeach()
+endfunction()
+
 function(_pirouette_test_paths target)
   target_compile_options(${target} PRIVATE "SHELL:-include ${PIROUETTE_PATHS_HEADER}")
 endfunction()
@@ -53,11 +73,16 @@ endfunction()
 
 # pirouette_add_test(NAME <name> SOURCES ... [LIBS ...] [LABELS unit|integration|slow] [TIMEOUT s]
 #                    [NO_GTEST_MAIN])
-# One test binary = one ctest entry. A test that needs hardware the host lacks
+# One test binary = one ctest entry. Linking a host-only library (see
+# PIROUETTE_HOST_ONLY_LIBS) makes the test host-only. A test that needs hardware the host lacks
 # exits 77 and is reported as skipped (SKIP_RETURN_CODE), never as passed.
 # Cross builds run the binary through CMAKE_CROSSCOMPILING_EMULATOR (qemu).
 function(pirouette_add_test)
   cmake_parse_arguments(P "NO_GTEST_MAIN" "NAME;TIMEOUT" "SOURCES;LIBS;LABELS" ${ARGN})
+  _pirouette_host_only_skip(${P_NAME} "${P_LIBS}" skip)
+  if(skip)
+    return()
+  endif()
   add_executable(${P_NAME} ${P_SOURCES})
   target_compile_options(${P_NAME} PRIVATE ${PIROUETTE_WARNINGS})
   _pirouette_test_paths(${P_NAME})
@@ -83,6 +108,10 @@ endfunction()
 # smoke-runs them (ctest label `bench`, one short repetition).
 function(pirouette_add_bench)
   cmake_parse_arguments(P "" "NAME" "SOURCES;LIBS" ${ARGN})
+  _pirouette_host_only_skip(${P_NAME} "${P_LIBS}" skip)
+  if(skip)
+    return()
+  endif()
   add_executable(${P_NAME} ${P_SOURCES})
   target_compile_options(${P_NAME} PRIVATE ${PIROUETTE_WARNINGS})
   _pirouette_test_paths(${P_NAME})
