@@ -12,7 +12,9 @@ host_pkgs=(build-essential cmake ninja-build ccache pkg-config git
   libgtest-dev libgmock-dev googletest libbenchmark-dev liblo-dev liblo-tools
   clang-14 libclang-rt-14-dev valgrind can-utils)
 # Libraries the box itself links (multi-arch -dev packages that co-install).
-target_libs=(libeigen3-dev libopencv-core-dev libopencv-imgproc-dev libsodium-dev
+# Eigen is header-only and Architecture: all, so the host entry covers every
+# target (asking for libeigen3-dev:arm64 never reads as installed).
+target_libs=(libopencv-core-dev libopencv-imgproc-dev libsodium-dev
   libgpiod-dev libcamera-dev libgtest-dev libgmock-dev libbenchmark-dev)
 
 want=("${host_pkgs[@]}")
