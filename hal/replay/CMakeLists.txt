@@ -1,0 +1,9 @@
+# SPDX-License-Identifier: Apache-2.0
+# hal_replay: a recording (docs/recording-format.md) played back behind the
+# Camera and Trigger interfaces. Host-only: PNG decoding needs imgcodecs.
+if(TARGET OpenCV::host)
+  pirouette_component(NAME hal_replay
+    SOURCES src/recording.cpp src/replay.cpp src/writer.cpp
+    PUBLIC_LIBS hal common
+    PRIVATE_LIBS OpenCV::host)
+endif()

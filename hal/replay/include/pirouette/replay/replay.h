@@ -1,0 +1,159 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Replay of a recording (docs/recording-format.md) through the HAL: a
+// Trigger that emits the recorded edges and Cameras that deliver the recorded
+// PNGs with their recorded trigger sequence, timestamps and flags. Timing is
+// either as recorded (the session sleeps on the given Clock until each
+// recorded time, mapped so the first edge is at start()) or as fast as
+// possible (no sleeping; timestamps still the recorded ones, shifted the same
+// way). Host-side: decoding PNG uses OpenCV imgcodecs and allocates.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pirouette/common/rig.h"
+#include "pirouette/hal/camera.h"
+#include "pirouette/hal/clock.h"
+#include "pirouette/hal/trigger.h"
+
+namespace pirouette::replay {
+
+inline constexpr int kMaxCameras = common::Rig::kMaxCameras;
+
+struct RecordingRow {
+	uint64_t frame = 0;
+	uint64_t triggerSeq = 0;
+	int64_t triggerNs = 0;
+	bool background = false;
+	std::array<int64_t, kMaxCameras> camNs{};
+	std::array<uint8_t, kMaxCameras> dropped{};
+	std::array<uint32_t, kMaxCameras> flags{};
+};
+
+struct GroundTruthFrame {
+	uint64_t frame = 0;
+	std::array<std::array<double, 3>, 15> jointsMm{}; // body::kEvalJointNames order
+	std::array<bool, 15> present{};
+};
+
+class Recording
+{
+public:
+	// Reads rig.yaml and frames.csv (and checks their consistency). The
+	// message names the file, line and field on failure.
+	Status open(const std::string &dir, std::string *error = nullptr);
+	const std::string &dir() const { return dir_; }
+	const common::Rig &rig() const { return rig_; }
+	const std::vector<RecordingRow> &rows() const { return rows_; }
+	int cameraCount() const { return rig_.cameraCount(); }
+	int backgroundFrames() const;
+	std::string imagePath(int camera, uint64_t frame) const;
+	std::string maskPath(int camera, uint64_t frame) const;
+	// Reads groundtruth.csv; `jointNames` gives the column order (15 names).
+	Status loadGroundTruth(const std::array<const char *, 15> &jointNames, std::vector<GroundTruthFrame> &out,
+			       std::string *error = nullptr) const;
+
+private:
+	std::string dir_;
+	common::Rig rig_;
+	std::vector<RecordingRow> rows_;
+};
+
+enum class Timing : uint8_t {
+	Recorded,       // sleep on the Clock until each recorded time
+	AsFastAsPossible,
+};
+
+class ReplaySession;
+
+class ReplayTrigger : public hal::Trigger
+{
+public:
+	Status configure(const hal::TriggerConfig &config) override;
+	Status start() override;
+	Status stop() override;
+	// -ENODATA at the end of the recording.
+	Status waitEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
+
+private:
+	friend class ReplaySession;
+	ReplaySession *session_ = nullptr;
+	size_t cursor_ = 0;
+	bool running_ = false;
+};
+
+class ReplayCamera : public hal::Camera
+{
+public:
+	const char *name() const override { return name_.c_str(); }
+	hal::CameraState state() const override { return state_; }
+	Status configure(const hal::CameraConfig &config) override;
+	Status start() override;
+	Status stop() override;
+	// Next recorded frame of this camera (rows where it dropped are skipped,
+	// the next frame then carries kFrameGapBefore). -ENODATA at the end,
+	// -EIO when the PNG is missing or has the wrong size.
+	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
+	Status release(const hal::FrameBuffer &frame) override;
+
+	// Recording row of the last dequeued frame.
+	size_t lastRow() const { return lastRow_; }
+
+private:
+	friend class ReplaySession;
+	struct Slot {
+		std::vector<uint8_t> pixels;
+		bool lent = false;
+	};
+	ReplaySession *session_ = nullptr;
+	int index_ = 0;
+	std::string name_;
+	hal::CameraState state_ = hal::CameraState::Opened;
+	hal::CameraConfig config_;
+	std::vector<Slot> slots_;
+	size_t cursor_ = 0;
+	size_t lastRow_ = 0;
+	uint64_t sequence_ = 0;
+	bool gap_ = false;
+};
+
+class ReplaySession
+{
+public:
+	ReplaySession(const Recording &recording, hal::Clock &clock, Timing timing);
+	ReplayTrigger &trigger() { return trigger_; }
+	ReplayCamera &camera(int i) { return *cameras_[static_cast<size_t>(i)]; }
+	int cameraCount() const { return static_cast<int>(cameras_.size()); }
+	const Recording &recording() const { return rec_; }
+	// Recorded time -> Clock time (origin fixed at the first start()).
+	int64_t mapNs(int64_t recordedNs) const { return recordedNs - rec0_ + origin_; }
+
+private:
+	friend class ReplayTrigger;
+	friend class ReplayCamera;
+	void ensureOrigin();
+	// Waits until `t` (Recorded timing) if t <= now + timeout; false on timeout.
+	bool waitUntil(int64_t t, int64_t timeoutNs);
+
+	const Recording &rec_;
+	hal::Clock &clock_;
+	Timing timing_;
+	ReplayTrigger trigger_;
+	std::vector<std::unique_ptr<ReplayCamera>> cameras_;
+	bool haveOrigin_ = false;
+	int64_t origin_ = 0, rec0_ = 0;
+};
+
+// CLOCK_MONOTONIC as a hal::Clock, for replay at recorded speed.
+class MonotonicClock : public hal::Clock
+{
+public:
+	int64_t nowNs() const override;
+	void sleepUntilNs(int64_t t) override;
+};
+
+} // namespace pirouette::replay
