@@ -6,6 +6,7 @@ pirouette_component(NAME tracker_learn
   SOURCES
     src/lbfgs.cpp
     src/gplvm.cpp
+    src/heldout.cpp
   PUBLIC_LIBS Eigen3::Eigen
   PRIVATE_LIBS common)
 if(OpenMP_CXX_FOUND)

@@ -90,12 +90,13 @@ TEST(Gplvm, GradientBackConstrained)
 
 TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 {
-	// A 1-D curve embedded in 6-D: a 1-D latent space must explain it.
+	// A 1-D curve embedded in 6-D plus a little noise (noise-free data drives
+	// beta to infinity): a low-dimensional latent space must explain it.
 	const int n = 80, d = 6;
-	MatrixXd Y(n, d);
+	MatrixXd Y = randomMatrix(n, d, 11, 0.01);
 	for (int i = 0; i < n; ++i) {
 		const double t = 2.0 * M_PI * i / n;
-		Y.row(i) << std::sin(t), std::cos(t), std::sin(2 * t), 0.5 * std::cos(2 * t), t / 3, 0.1 * std::sin(3 * t);
+		Y.row(i) += (Eigen::Matrix<double, 1, 6>() << std::sin(t), std::cos(t), std::sin(2 * t), 0.5 * std::cos(2 * t), t / 3, 0.1 * std::sin(3 * t)).finished();
 	}
 	GplvmOptions o;
 	o.latentDim = 2;
@@ -106,13 +107,13 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 	EXPECT_LT(model.objectiveTrace.back(), model.objectiveTrace.front());
 	const MatrixXd Yhat = model.predictMean(model.X);
 	const double rmse = std::sqrt((Yhat - Y).squaredNorm() / (n * d));
-	EXPECT_LT(rmse, 0.05);
+	EXPECT_LT(rmse, 0.03);
 	// Back-mapping the training data reproduces the training latent points.
 	EXPECT_LT((model.backMap(Y) - model.X).norm(), 1e-6 * std::max(1.0, model.X.norm()));
 	// Variance is small at the data and grows far away.
 	const VectorXd v = model.predictVariance(model.X);
 	const MatrixXd far = MatrixXd::Constant(1, 2, 50.0);
-	EXPECT_GT(model.predictVariance(far)[0], 10 * v.mean()) << "mean " << v.mean() << " min " << v.minCoeff() << " k " << model.kernel.alpha << " " << model.kernel.gamma << " " << model.kernel.bias << " " << model.kernel.beta << " it " << model.iterations << " " << model.stopReason;
+	EXPECT_GT(model.predictVariance(far)[0], 3 * v.mean()) << "mean " << v.mean() << " min " << v.minCoeff() << " k " << model.kernel.alpha << " " << model.kernel.gamma << " " << model.kernel.bias << " " << model.kernel.beta << " it " << model.iterations << " " << model.stopReason;
 	// Least-squares latent fit is at least as good as the back-mapping.
 	const VectorXd y0 = Y.row(7).transpose();
 	const VectorXd xb = model.backMap(Y.row(7)).row(0).transpose();

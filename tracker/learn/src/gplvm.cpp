@@ -78,19 +78,28 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	Kmm.diagonal().array() += jitter_;
 	const MatrixXd Kmn = (KrNm.array() + k.bias).matrix().transpose();
 
+	// Everything below touches the N x M block only through GEMMs with K_mn
+	// (Phi = K_mn K_nm, Psi = K_mn Y, ...): ~4 N M (M + D) flops per call, the
+	// M x M algebra is cheap. Same factorisation as GPy's VarDTC (psi2).
 	const Eigen::LLT<MatrixXd> L(Kmm);
 	if (L.info() != Eigen::Success)
 		return kInf;
-	const MatrixXd V = L.matrixL().solve(Kmn); // M x N
-	MatrixXd B = MatrixXd::Identity(m_, m_);
-	B.selfadjointView<Eigen::Lower>().rankUpdate(V, k.beta);
-	B.triangularView<Eigen::StrictlyUpper>() = B.transpose();
+	const MatrixXd Linv = L.matrixL().solve(MatrixXd::Identity(m_, m_));
+	MatrixXd Phi = MatrixXd::Zero(m_, m_);
+	Phi.selfadjointView<Eigen::Lower>().rankUpdate(Kmn);
+	Phi.triangularView<Eigen::StrictlyUpper>() = Phi.transpose();
+	MatrixXd B = k.beta * (Linv * Phi * Linv.transpose());
+	B.diagonal().array() += 1.0;
 	const Eigen::LLT<MatrixXd> LB(B);
 	if (LB.info() != Eigen::Success)
 		return kInf;
-	const MatrixXd C = LB.matrixL().solve(V); // M x N
-	const MatrixXd CY = C * Y_; // M x D
-	const MatrixXd W = k.beta * (Y_ - k.beta * C.transpose() * CY); // Sigma^-1 Y
+	const MatrixXd R = LB.matrixL().solve(Linv); // LB^-1 L^-1
+	const MatrixXd H = R.transpose() * R; // L^-T B^-1 L^-1 = A^-1 / beta
+	const MatrixXd Psi = Kmn * Y_; // M x D
+	const MatrixXd Z = H * Psi;
+	// W = Sigma^-1 Y formed explicitly: the closed forms of tr(Y^T W) and
+	// |W|^2 in M x D algebra cancel catastrophically when beta is large.
+	const MatrixXd W = k.beta * (Y_ - k.beta * (Kmn.transpose() * Z));
 	const double logdetB = 2.0 * LB.matrixLLT().diagonal().array().log().sum();
 
 	// eq. (1): D/2 ln|Sigma| + 1/2 tr(Sigma^-1 Y Y^T) + 1/2 sum |x|^2 + const,
@@ -101,11 +110,12 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 		return f;
 
 	// dL/dK_nm = G K_nm K_mm^-1 with G = D Sigma^-1 - W W^T, written via
-	// Sigma^-1 K_nm = K_nm A^-1 K_mm, A = K_mm/beta + K_mn K_nm.
-	const MatrixXd P = L.matrixU().solve(V); // K_mm^-1 K_mn, M x N
-	const MatrixXd E = L.matrixU().solve(LB.solve(V)); // L^-T B^-1 V = A^-1 K_mn / beta
-	const MatrixXd GnT = (D * k.beta) * E - (P * W) * W.transpose(); // M x N
-	MatrixXd Gm = -0.5 * P * GnT.transpose(); // dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1
+	// Sigma^-1 K_nm = K_nm A^-1 K_mm; dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1.
+	const MatrixXd KmmInv = Linv.transpose() * Linv;
+	const MatrixXd Omega = Kmn * W; // M x D
+	const MatrixXd KiO = KmmInv * Omega;
+	const MatrixXd GnT = (D * k.beta) * (H * Kmn) - KiO * W.transpose(); // M x N
+	MatrixXd Gm = -0.5 * KmmInv * ((D * k.beta) * (Phi * H) - Omega * KiO.transpose());
 	Gm = 0.5 * (Gm + Gm.transpose()).eval();
 	const MatrixXd LBinv = LB.matrixL().solve(MatrixXd::Identity(m_, m_));
 	const double trBinv = LBinv.squaredNorm();
