@@ -9,3 +9,18 @@ target_link_libraries(pirouette PRIVATE common)
 target_compile_definitions(pirouette PRIVATE PIROUETTE_VERSION="${PROJECT_VERSION}")
 
 # Subcommands (one block per file in cli/):
+
+if(TARGET tracker_mocap)
+  target_sources(pirouette PRIVATE cli/mocap.cpp)
+  target_link_libraries(pirouette PRIVATE tracker_mocap)
+endif()
+
+if(TARGET tracker_model)
+  target_sources(pirouette PRIVATE cli/model.cpp)
+  target_link_libraries(pirouette PRIVATE tracker_model PkgConfig::SODIUM)
+endif()
+
+if(TARGET hal_sim AND TARGET hal_replay AND TARGET tracker_mocap)
+  target_sources(pirouette PRIVATE cli/sim.cpp)
+  target_link_libraries(pirouette PRIVATE hal_sim hal_replay tracker_mocap tracker_body)
+endif()
