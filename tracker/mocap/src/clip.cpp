@@ -80,6 +80,26 @@ std::array<int, body::kNumEvalJoints> mapEvalJoints(const Skeleton &skel)
 		return -1;
 	};
 	std::array<int, body::kNumEvalJoints> m{};
+	if (skel.find("l_upper_arm") >= 0 && skel.find("torso") >= 0) {
+		// Our own writer (writeBvh): one joint per body segment.
+		const int headSeg = skel.find("head");
+		m[body::JPelvis] = 0;
+		m[body::JThorax] = headSeg;
+		m[body::JHead] = headSeg >= 0 ? skel.childEndSite(headSeg) : -1;
+		m[body::JLShoulder] = skel.find("l_upper_arm");
+		m[body::JRShoulder] = skel.find("r_upper_arm");
+		m[body::JLElbow] = skel.find("l_forearm");
+		m[body::JRElbow] = skel.find("r_forearm");
+		m[body::JLWrist] = skel.find("l_hand");
+		m[body::JRWrist] = skel.find("r_hand");
+		m[body::JLHip] = skel.find("l_thigh");
+		m[body::JRHip] = skel.find("r_thigh");
+		m[body::JLKnee] = skel.find("l_shin");
+		m[body::JRKnee] = skel.find("r_shin");
+		m[body::JLAnkle] = skel.find("l_foot");
+		m[body::JRAnkle] = skel.find("r_foot");
+		return m;
+	}
 	m[body::JPelvis] = skel.joints.empty() ? -1 : 0;
 	m[body::JThorax] = pick(L{ "lowerneck", "Neck", "neck" });
 	const int head = pick(L{ "head", "Head" });

@@ -19,6 +19,7 @@
 
 #include <Eigen/Dense>
 
+#include "euler.h"
 #include "pirouette/mocap/mocap.h"
 
 namespace pirouette::mocap {
@@ -52,24 +53,6 @@ Matrix3d frameFromXY(Vector3d x, Vector3d y)
 	a.col(1) = y;
 	a.col(2) = x.cross(y);
 	return a;
-}
-
-// R = R_i(a) R_j(b) R_k(c) with (i, j, k) distinct axes; returns the solution
-// closest to `prev` of the two Tait-Bryan solutions.
-Vector3d eulerDecompose(const Matrix3d &r, int i, int j, int k, const Vector3d &prev)
-{
-	const double e = ((j - i + 3) % 3 == 1) ? 1.0 : -1.0; // cyclic order (XYZ, YZX, ZXY)
-	const double sb = std::clamp(e * r(i, k), -1.0, 1.0);
-	Vector3d s1(std::atan2(-e * r(j, k), r(k, k)), std::asin(sb), std::atan2(-e * r(i, j), r(i, i)));
-	Vector3d s2(s1[0] + M_PI, M_PI - s1[1], s1[2] + M_PI);
-	double d1 = 0, d2 = 0;
-	for (int c = 0; c < 3; ++c) {
-		s1[c] = unwrapAngle(prev[c], s1[c]);
-		s2[c] = unwrapAngle(prev[c], s2[c]);
-		d1 += std::fabs(s1[c] - prev[c]);
-		d2 += std::fabs(s2[c] - prev[c]);
-	}
-	return d1 <= d2 ? s1 : s2;
 }
 
 double hingeAngle(const Matrix3d &rel, const Vector3d &axis)
@@ -197,7 +180,7 @@ Retargeted retarget(const Clip &clip)
 				const int d0 = dof3(s);
 				const Vector3d pr(prev.theta[size_t(d0)] * kDofs[d0].sign, prev.theta[size_t(d0 + 1)] * kDofs[d0 + 1].sign,
 						  prev.theta[size_t(d0 + 2)] * kDofs[d0 + 2].sign);
-				const Vector3d e = eulerDecompose(local, kDofs[d0].axis, kDofs[d0 + 1].axis, kDofs[d0 + 2].axis, pr);
+				const Vector3d e = detail::eulerDecompose(local, kDofs[d0].axis, kDofs[d0 + 1].axis, kDofs[d0 + 2].axis, pr);
 				for (int c = 0; c < 3; ++c)
 					pose.theta[size_t(d0 + c)] = e[c] * kDofs[d0 + c].sign;
 			};
