@@ -4,7 +4,6 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <strings.h>
 
 #include <fcntl.h>
 #include <linux/videodev2.h>
@@ -50,6 +49,28 @@ const char *stateName(CameraState s)
 		return "Recovering";
 	}
 	return "?";
+}
+
+// v4l2-ctl's spelling of a control name: lower case, every run of other
+// characters one '_', none at the ends ("Exposure Time, Absolute" ->
+// "exposure_time_absolute"). Both spellings match.
+void normaliseControlName(const char *in, size_t inSize, char *out, size_t outSize)
+{
+	size_t n = 0;
+	bool pendingSep = false;
+	for (size_t i = 0; i < inSize && in[i] && n + 2 < outSize; ++i) {
+		unsigned char c = static_cast<unsigned char>(in[i]);
+		bool alnum = (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z');
+		if (!alnum) {
+			pendingSep = n > 0;
+			continue;
+		}
+		if (pendingSep)
+			out[n++] = '_';
+		pendingSep = false;
+		out[n++] = static_cast<char>(c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c);
+	}
+	out[n] = '\0';
 }
 
 int64_t timevalNs(const struct timeval &tv)
@@ -250,6 +271,8 @@ Status V4l2Camera::setupInterval()
 
 int V4l2Camera::findControl(const char *wanted, uint32_t &id)
 {
+	char want[64], have[64];
+	normaliseControlName(wanted, kMaxControlName, want, sizeof(want));
 	struct v4l2_queryctrl q;
 	std::memset(&q, 0, sizeof(q));
 	q.id = V4L2_CTRL_FLAG_NEXT_CTRL;
@@ -258,8 +281,8 @@ int V4l2Camera::findControl(const char *wanted, uint32_t &id)
 		int r = io_.ioctl(fd_, VIDIOC_QUERYCTRL, &q);
 		if (r < 0)
 			return r == -EINVAL ? -ENOENT : r;
-		if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) &&
-		    strncasecmp(reinterpret_cast<const char *>(q.name), wanted, sizeof(q.name)) == 0) {
+		normaliseControlName(reinterpret_cast<const char *>(q.name), sizeof(q.name), have, sizeof(have));
+		if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) && std::strcmp(have, want) == 0) {
 			id = q.id;
 			return 0;
 		}

@@ -25,7 +25,7 @@ class V4l2CameraTest : public ::testing::Test
 protected:
 	V4l2CameraTest()
 	{
-		std::strcpy(options.triggerControl, "trigger mode");
+		std::strcpy(options.triggerControl, "trigger_mode"); // v4l2-ctl spelling
 		config.width = 640;
 		config.height = 480;
 		config.format = PixelFormat::Yuyv;
@@ -212,7 +212,7 @@ TEST_F(V4l2CameraTest, TriggerControlFreeRunAndMissing)
 		config.trigger = TriggerMode::FreeRun;
 		EXPECT_TRUE(cam.configure(config)) << "no control needed in free run";
 	}
-	std::strcpy(options.triggerControl, "Trigger Mode");
+	std::strcpy(options.triggerControl, "  TRIGGER mode ");
 	options.triggerOnValue = 7; // out of the control's range
 	config.trigger = TriggerMode::External;
 	{

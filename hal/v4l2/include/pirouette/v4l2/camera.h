@@ -26,7 +26,8 @@ struct V4l2Options {
 	char device[kMaxPath] = "/dev/video0";
 	uint32_t cameraIndex = 0; // index in the rig, copied into every FrameBuffer
 	// External trigger: V4L2 has no standard control for it, so the control is
-	// named here (matched against VIDIOC_QUERYCTRL names, case-insensitive) with
+	// named here (matched against VIDIOC_QUERYCTRL names, case-insensitive, and
+	// v4l2-ctl's spelling works too: "trigger_mode" == "Trigger Mode") with
 	// the values that switch it on (TriggerMode::External) and off (FreeRun).
 	// Empty name: the camera has no trigger control (External then fails).
 	char triggerControl[kMaxControlName] = "";
