@@ -1,15 +1,17 @@
 # SPDX-License-Identifier: Apache-2.0
 # tracker_core: the runtime particle filter (latent space + VLMM), its
 # likelihoods (blob KL, 2-D keypoints), the §7 baselines. Box-side: links
-# only common and Eigen (and, when they exist, the body model, model image
-# and appearance model targets through the adapters below).
+# common, Eigen, the body model (FK), the appearance model (blobs) and the
+# model image schema (zero-copy views; model_adapter.cpp).
 pirouette_component(NAME tracker_core
   SOURCES
     src/latent_model.cpp
     src/gp_mean.cpp
     src/dynamics.cpp
     src/particle_filter.cpp
-  PUBLIC_LIBS common Eigen3::Eigen)
+    src/blob_scorer.cpp
+    src/model_adapter.cpp
+  PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)
 
 # Test-only: the allocation tripwire (replaces global operator new / malloc).
 # Never link it into the firmware.

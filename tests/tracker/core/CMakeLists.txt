@@ -4,3 +4,4 @@ foreach(t rng kl resample dynamics gp_mean particle_filter)
 endforeach()
 pirouette_add_test(NAME core_no_alloc_test SOURCES no_alloc_test.cpp
   LIBS tracker_core tracker_core_tripwire)
+pirouette_add_test(NAME core_blob_scorer_test SOURCES blob_scorer_test.cpp LIBS tracker_core)

@@ -101,7 +101,7 @@ bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &
 }
 
 void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, float *state,
-		   float *scratch)
+		   float *scratch, float velScale)
 {
 	const int d = protos.dim;
 	const int q = d / 2;
@@ -121,7 +121,7 @@ void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, f
 	float *xdot = state + q;
 	for (int c = 0; c < q; ++c) {
 		xdot[c] += lambda * noise[q + c];
-		x[c] += xdot[c] + lambda * noise[c];
+		x[c] += velScale * xdot[c] + lambda * noise[c];
 	}
 }
 

@@ -269,7 +269,7 @@ Status LatentParticleFilter::predict()
 			counters_.prototypeSwitches++;
 		} else {
 			// Local dynamics (§5.4).
-			localDynamics(protos, k, config_.lambda, rng_, x, scratch_.data());
+			localDynamics(protos, k, config_.lambda, rng_, x, scratch_.data(), model_.latentVelocityScale);
 		}
 		label_[i] = k;
 		vlmm_[i] = st.state >= 0 ? st.state : vlmm_[i];
@@ -281,7 +281,9 @@ Status LatentParticleFilter::predict()
 		for (int j = 0; j < joints_; ++j)
 			a[j] = gpOut_[j];
 		float dq[4], qn[4];
-		detail::expMapToQuat(&gpOut_[joints_], dq);
+		const float s = model_.layout.expMapScale;
+		const float w[3] = { s * gpOut_[joints_], s * gpOut_[joints_ + 1], s * gpOut_[joints_ + 2] };
+		detail::expMapToQuat(w, dq);
 		float *q = &quat_[size_t(i) * 4];
 		detail::quatMul(q, dq, qn);
 		detail::perturbQuat(qn, config_.rootRotSigmaRad, rng_);

@@ -40,9 +40,10 @@ bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &
 // Local dynamics (§5.4) with [dx, dx_dot] ~ N(0, Sigma_k) scaled by lambda:
 //   x_dot_t = x_dot_{t-1} + lambda dx_dot
 //   x_t     = x_{t-1} + x_dot_t + lambda dx
+// (x_dot_t times velScale when velocities are not per frame).
 // state: [x (q), x_dot (q)], updated in place. scratch: 2 * dim floats.
 void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, float *state,
-		   float *scratch);
+		   float *scratch, float velScale = 1.f);
 
 // First-order Markov chain over the prototypes, as a PFSA with one state per
 // prototype (state k = "the last prototype was k", tau(k, k') = k'), derived

@@ -51,6 +51,10 @@ struct FeatureLayout {
 	int thetaOffset = 0;
 	int thetaCount = 19;
 	int expMapOffset = 38; // 3 values
+	// Multiplies the exp(q_dot) features into the rotation vector of one
+	// tracking frame: 1 when the features are per frame, 1/fps when they are
+	// per second (the body library's convention, features.h).
+	float expMapScale = 1.f;
 };
 
 struct LatentModel {
@@ -58,6 +62,9 @@ struct LatentModel {
 	PrototypeView prototypes;
 	PfsaView pfsa;
 	FeatureLayout layout;
+	// Multiplies x_dot into latent units per tracking frame in §5.4's
+	// x_t = x_{t-1} + x_dot_t (1 when the prototypes' velocities are per frame).
+	float latentVelocityScale = 1.f;
 };
 
 // Checks every dimension against the compile-time maxima and the views

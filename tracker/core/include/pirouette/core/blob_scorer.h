@@ -1,0 +1,60 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+#include <array>
+
+#include "pirouette/body/body_model.h"
+#include "pirouette/core/tracker.h"
+#include "pirouette/evidence/appearance.h"
+
+namespace pirouette::core {
+
+struct BlobScorerConfig {
+	// Scale of the colour part of each blob's divergence. Blobs are Gaussians
+	// over position x colour with no cross terms, so D_KL of the 6-D blob is
+	// D_KL(position) + D_KL(colour) exactly; 0 drops colour (e.g. before the
+	// subject's colours are learnt).
+	float colourWeight = 1.f;
+	float betaFloor = 1e-3f; // eq. (6): evidence blob with no support
+};
+
+// The likelihood of §6.2: for each particle, generate its appearance model
+// (float FK + blobs attached to the bones, §6.1) and compare it with the image
+// evidence by eq. (6) with the standard closed form of D_KL(f_i || g_i) (see
+// kl.h for the direction and the eq. (7) erratum). The evidence blobs' inverse
+// covariances and log-determinants come prepared with the BlobMixture; the
+// particle blobs' log-determinants are rotation-invariant, so they are taken
+// from the shapes once. Allocation-free.
+class BlobKlScorer : public Scorer
+{
+public:
+	// appearance must outlive the scorer (its colours are learnt at run time).
+	Status init(const body::BodyModelF &body, const evidence::AppearanceModel &appearance,
+		    const BlobScorerConfig &config = {});
+	// The evidence G for this frame (kept by reference until the next call).
+	void setEvidence(const evidence::BlobMixture &observed) { observed_ = &observed; }
+	void setConfig(const BlobScorerConfig &c) { config_ = c; }
+
+	Status score(const PoseBatch &poses, float *divergence) override;
+
+	// Divergence of one pose (for tests and the estimate's report).
+	float scorePose(const Pose &pose);
+
+private:
+	float divergenceOf(const std::array<body::BoneFrame<float>, body::kNumSegments> &bones);
+
+	body::BodyModelF body_{};
+	const evidence::AppearanceModel *appearance_ = nullptr;
+	const evidence::BlobMixture *observed_ = nullptr;
+	BlobScorerConfig config_{};
+	int blobs_ = 0;
+	std::array<Eigen::Matrix3f, evidence::kMaxBlobs> shapeCov_{}; // bone frame
+	std::array<float, evidence::kMaxBlobs> shapeLogDet_{};
+	std::array<float, evidence::kMaxBlobs> alpha_{};
+};
+
+// Converts one row of a batch into the body model's pose type.
+void poseFromBatch(const PoseBatch &b, int i, body::Pose<float> &out);
+void poseFromEstimate(const Pose &p, body::Pose<float> &out);
+
+} // namespace pirouette::core

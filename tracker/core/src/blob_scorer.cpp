@@ -1,0 +1,117 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/core/blob_scorer.h"
+
+#include <cmath>
+
+#include "pirouette/core/kl.h"
+
+namespace pirouette::core {
+
+void poseFromBatch(const PoseBatch &b, int i, body::Pose<float> &out)
+{
+	const float *a = b.jointAngles + size_t(i) * b.jointAngleCount;
+	const int n = b.jointAngleCount < body::kNumDof ? b.jointAngleCount : body::kNumDof;
+	for (int j = 0; j < n; ++j)
+		out.theta[j] = a[j];
+	for (int j = n; j < body::kNumDof; ++j)
+		out.theta[j] = 0.f;
+	const float *q = b.rootQuat + size_t(i) * 4;
+	out.root = Eigen::Quaternionf(q[0], q[1], q[2], q[3]);
+	const float *p = b.rootPos + size_t(i) * 3;
+	out.rootPos = Eigen::Vector3f(p[0], p[1], p[2]);
+}
+
+void poseFromEstimate(const Pose &p, body::Pose<float> &out)
+{
+	PoseBatch b;
+	b.count = 1;
+	b.jointAngleCount = p.jointAngleCount;
+	b.jointAngles = p.jointAngles;
+	b.rootQuat = p.rootQuat;
+	b.rootPos = p.rootPos;
+	poseFromBatch(b, 0, out);
+}
+
+Status BlobKlScorer::init(const body::BodyModelF &body, const evidence::AppearanceModel &appearance,
+			  const BlobScorerConfig &config)
+{
+	if (appearance.blobCount() < 1 || appearance.blobCount() > evidence::kMaxBlobs)
+		return Status::error(-EINVAL, "blob scorer: appearance model has no blobs or too many");
+	if (appearance.boneCount() > body::kNumSegments)
+		return Status::error(-EINVAL, "blob scorer: appearance model uses more bones than the body model has");
+	body_ = body;
+	appearance_ = &appearance;
+	config_ = config;
+	blobs_ = appearance.blobCount();
+	const auto shapes = appearance.shapes();
+	for (int i = 0; i < blobs_; ++i) {
+		const evidence::BlobShape &s = shapes[i];
+		Eigen::Matrix3f c;
+		c << s.cov[0], s.cov[1], s.cov[2], s.cov[1], s.cov[3], s.cov[4], s.cov[2], s.cov[4], s.cov[5];
+		shapeCov_[i] = c;
+		const float det = c.determinant();
+		if (!(det > 0.f))
+			return Status::error(-EINVAL, "blob scorer: blob covariance not positive definite");
+		shapeLogDet_[i] = std::log(det);
+		alpha_[i] = s.weight;
+	}
+	return Status::ok();
+}
+
+float BlobKlScorer::divergenceOf(const std::array<body::BoneFrame<float>, body::kNumSegments> &bones)
+{
+	const evidence::BlobMixture &g = *observed_;
+	const auto shapes = appearance_->shapes();
+	float blobKl[evidence::kMaxBlobs];
+	float beta[evidence::kMaxBlobs];
+	const int n = g.count < blobs_ ? g.count : blobs_;
+	for (int i = 0; i < n; ++i) {
+		const evidence::BlobShape &s = shapes[i];
+		const body::BoneFrame<float> &b = bones[size_t(s.bone)];
+		const Eigen::Vector3f mf = b.rotation * Eigen::Vector3f(s.mean[0], s.mean[1], s.mean[2]) + b.origin;
+		const Eigen::Matrix3f cf = b.rotation * shapeCov_[i] * b.rotation.transpose();
+		const Eigen::Vector3f d = g.mean[i] - mf;
+		const float trace = g.covInv[i].cwiseProduct(cf).sum();
+		const float maha = d.dot(g.covInv[i] * d);
+		float kl = 0.5f * (g.logDet[i] - shapeLogDet_[i] - 3.f + trace + maha);
+		if (config_.colourWeight > 0.f && g.colourVar[i] > 0.f && s.colourVar > 0.f) {
+			// Isotropic colour Gaussians: D_KL(N(cf, vf I) || N(cg, vg I)), 3-D.
+			const float vf = s.colourVar, vg = g.colourVar[i];
+			const Eigen::Vector3f dc = g.colour[i] - Eigen::Vector3f(s.colour[0], s.colour[1], s.colour[2]);
+			const float klc = 0.5f * (3.f * std::log(vg / vf) - 3.f + 3.f * vf / vg + dc.squaredNorm() / vg);
+			kl += config_.colourWeight * klc;
+		}
+		blobKl[i] = kl > 0.f ? kl : 0.f;
+		beta[i] = g.weight[i];
+	}
+	return mixtureKl(n, alpha_.data(), beta, blobKl, config_.betaFloor);
+}
+
+Status BlobKlScorer::score(const PoseBatch &poses, float *divergence)
+{
+	if (!appearance_ || !observed_)
+		return Status::error(-EPERM, "blob scorer: no evidence set");
+	if (observed_->count != blobs_)
+		return Status::error(-EINVAL, "blob scorer: evidence and appearance blob counts differ");
+	body::Pose<float> pose;
+	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+	for (int i = 0; i < poses.count; ++i) {
+		poseFromBatch(poses, i, pose);
+		body::boneFrames(body_, pose, bones);
+		divergence[i] = divergenceOf(bones);
+	}
+	return Status::ok();
+}
+
+float BlobKlScorer::scorePose(const Pose &p)
+{
+	if (!appearance_ || !observed_)
+		return INFINITY;
+	body::Pose<float> pose;
+	poseFromEstimate(p, pose);
+	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+	body::boneFrames(body_, pose, bones);
+	return divergenceOf(bones);
+}
+
+} // namespace pirouette::core

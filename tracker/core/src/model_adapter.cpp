@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/core/model_adapter.h"
+
+#include <cmath>
+
+#include "pirouette/body/features.h"
+
+namespace pirouette::core {
+
+Status latentModelFromView(const model::ModelView &v, float trackingFps, LatentModel &out)
+{
+	if (!v.isValid())
+		return Status::error(-EINVAL, "model adapter: no model loaded");
+	if (!(trackingFps > 0.f))
+		return Status::error(-EINVAL, "model adapter: tracking rate must be positive");
+	const model::ModelDims &d = v.dims();
+	out = LatentModel{};
+	out.gp.latentDim = int(d.latentDim);
+	out.gp.pseudoCount = int(d.pseudoPoints);
+	out.gp.featureDim = int(d.featureDim);
+	out.gp.pseudoInputs = v.pseudoInputs().data();
+	out.gp.meanWeights = v.meanWeights().data();
+	out.gp.alphaRbf = v.kernel().alphaRbf;
+	out.gp.gamma = v.kernel().gamma;
+	out.gp.alphaBias = v.kernel().alphaBias;
+	out.gp.outputMean = v.outputMean().data();
+	out.gp.outputScale = v.outputScale().data();
+	out.prototypes.count = int(d.prototypes);
+	out.prototypes.dim = int(d.augmentedDim());
+	out.prototypes.means = v.protoMeans().data();
+	out.prototypes.chol = d.prototypes ? v.protoChol(0).data() : nullptr;
+	out.pfsa.states = int(d.vlmmStates);
+	out.pfsa.symbols = int(d.prototypes);
+	out.pfsa.tau = v.tau().data();
+	out.pfsa.gamma = v.gamma().data();
+	out.pfsa.initial = v.initial().data();
+	out.layout.thetaOffset = body::kFeatTheta;
+	out.layout.thetaCount = body::kNumDof;
+	out.layout.expMapOffset = body::kFeatRootVel;
+	// Features are per second (features.h): one frame's rotation is w / fps.
+	out.layout.expMapScale = v.param("features_per_frame", 0.f) > 0.5f ? 1.f : 1.f / trackingFps;
+	out.latentVelocityScale = v.param("latent_velocity_per_second", 0.f) > 0.5f ? 1.f / trackingFps : 1.f;
+	if (int(d.featureDim) != body::kNumFeatures)
+		return Status::error(-EINVAL, "model adapter: feature dimension is not the body model's 41");
+	return validate(out);
+}
+
+void filterConfigFromView(const model::ModelView &v, FilterConfig &c)
+{
+	c.particles = int(v.param("particles", float(c.particles)));
+	c.lambda = v.param("lambda", c.lambda);
+	c.rootPosSigmaMm = v.param("root_pos_sigma_mm", c.rootPosSigmaMm);
+	c.rootRotSigmaRad = v.param("root_rot_sigma_rad", c.rootRotSigmaRad);
+	c.weightPower = v.param("weight_power", c.weightPower);
+	c.switchKeepGate = v.param("switch_keep_gate", c.switchKeepGate);
+}
+
+int blobShapesFromView(const model::ModelView &v, std::span<evidence::BlobShape> out)
+{
+	const auto blobs = v.blobs();
+	if (blobs.size() > out.size())
+		return -1;
+	for (size_t i = 0; i < blobs.size(); ++i)
+		out[i] = blobs[i];
+	return int(blobs.size());
+}
+
+int defaultBlobShapes(const body::BodyModelF &body, std::span<evidence::BlobShape> out)
+{
+	int n = 0;
+	for (int s = 0; s < body::kNumSegments && size_t(n) < out.size(); ++s) {
+		const Eigen::Vector3f tip = body.tip[s];
+		const float len = tip.norm();
+		if (!(len > 1.f))
+			continue;
+		const Eigen::Vector3f axis = tip / len;
+		const float along = len / 4.f;
+		const float across = body.radius[s] > 1.f ? body.radius[s] / 2.f : 20.f;
+		const Eigen::Matrix3f c = across * across * Eigen::Matrix3f::Identity() +
+					  (along * along - across * across) * axis * axis.transpose();
+		evidence::BlobShape &b = out[size_t(n++)];
+		b = evidence::BlobShape{};
+		b.bone = s;
+		for (int k = 0; k < 3; ++k) {
+			b.mean[k] = 0.5f * tip[k];
+			b.colour[k] = 0.5f;
+		}
+		b.cov[0] = c(0, 0);
+		b.cov[1] = c(0, 1);
+		b.cov[2] = c(0, 2);
+		b.cov[3] = c(1, 1);
+		b.cov[4] = c(1, 2);
+		b.cov[5] = c(2, 2);
+		b.colourVar = 0.25f;
+	}
+	for (int i = 0; i < n; ++i)
+		out[size_t(i)].weight = 1.f / float(n);
+	return n;
+}
+
+} // namespace pirouette::core
