@@ -20,6 +20,8 @@ FakeV4l2Device::FakeV4l2Device()
 	controls[V4L2_CID_BRIGHTNESS] = { "Brightness", 128, 0, 255 };
 	controls[V4L2_CID_EXPOSURE_ABSOLUTE] = { "Exposure Time, Absolute", 50, 1, 5000 }; // 5 ms
 	controls[V4L2_CID_USER_BASE + 0x1090] = { "Trigger Mode", 0, 0, 1 };
+	queued_.reserve(64);
+	done_.reserve(64);
 }
 
 int FakeV4l2Device::open(const char *path, int)
@@ -70,7 +72,7 @@ bool FakeV4l2Device::produce()
 	if (queued_.empty())
 		return false;
 	uint32_t i = queued_.front();
-	queued_.pop_front();
+	queued_.erase(queued_.begin());
 	Buf &b = buffers_[i];
 	sequence_ += skipSequence;
 	skipSequence = 0;
@@ -253,7 +255,7 @@ int FakeV4l2Device::doIoctl(unsigned long request, void *arg)
 		if (done_.empty())
 			return -EAGAIN;
 		uint32_t i = done_.front();
-		done_.pop_front();
+		done_.erase(done_.begin());
 		const Buf &buf = buffers_[i];
 		b->index = i;
 		b->bytesused = buf.bytesused;

@@ -2,7 +2,6 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <string>
 #include <utility>
@@ -85,8 +84,10 @@ private:
 	std::map<unsigned long, std::pair<int, int>> failures_;
 	std::vector<Buf> buffers_;
 	std::vector<std::vector<uint8_t>> zombies_;
-	std::deque<uint32_t> queued_;
-	std::deque<uint32_t> done_;
+	// Vectors with reserved capacity (not deques) so the fake itself never
+	// allocates while streaming: the no-allocation tripwire test relies on it.
+	std::vector<uint32_t> queued_;
+	std::vector<uint32_t> done_;
 	uint32_t sequence_ = 0;
 	uint32_t bytesPerLine_ = 0, sizeImage_ = 0;
 	int nextFd_ = 10;

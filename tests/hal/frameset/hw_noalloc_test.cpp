@@ -1,0 +1,190 @@
+// SPDX-License-Identifier: Apache-2.0
+// After start-up, the hardware path must not allocate: a counting global
+// operator new is armed and thousands of frame sets go through two V4L2
+// cameras (fake devices), the GPIO trigger (fake line), the frame-set
+// assembler and the CAN, candump and OSC sinks (fake sockets).
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "fake_v4l2_device.h"
+#include "manual_clock.h"
+#include "pirouette/frameset/assembler.h"
+#include "pirouette/gpiod/trigger.h"
+#include "pirouette/socketcan/sinks.h"
+#include "pirouette/udp/osc_sink.h"
+#include "pirouette/v4l2/camera.h"
+
+namespace {
+std::atomic<bool> gArmed{ false };
+std::atomic<uint64_t> gAllocs{ 0 };
+
+void *counted(size_t n)
+{
+	if (gArmed.load(std::memory_order_relaxed))
+		gAllocs.fetch_add(1, std::memory_order_relaxed);
+	void *p = std::malloc(n ? n : 1);
+	if (!p)
+		throw std::bad_alloc();
+	return p;
+}
+} // namespace
+
+void *operator new(size_t n)
+{
+	return counted(n);
+}
+void *operator new[](size_t n)
+{
+	return counted(n);
+}
+void *operator new(size_t n, const std::nothrow_t &) noexcept
+{
+	try {
+		return counted(n);
+	} catch (...) {
+		return nullptr;
+	}
+}
+void operator delete(void *p) noexcept
+{
+	std::free(p);
+}
+void operator delete[](void *p) noexcept
+{
+	std::free(p);
+}
+void operator delete(void *p, size_t) noexcept
+{
+	std::free(p);
+}
+void operator delete[](void *p, size_t) noexcept
+{
+	std::free(p);
+}
+
+namespace pirouette {
+namespace {
+
+class QuietLine : public gpiod::GpioLine
+{
+public:
+	int requestOutput(const char *, unsigned, bool, int) override { return 0; }
+	int requestEdges(const char *, unsigned, bool) override { return 0; }
+	int setValue(int) override { return 0; }
+	int waitEdge(int64_t) override { return 0; }
+	int readEdge(Edge &) override { return -EAGAIN; }
+	void release() override {}
+};
+
+class CountingCanIo : public socketcan::CanIo
+{
+public:
+	int open(const char *) override { return 3; }
+	int close(int) override { return 0; }
+	int write(int, const socketcan::CanFrame &) override { return ++frames, 0; }
+	int read(int, socketcan::CanFrame &, bool &) override { return 0; }
+	uint64_t frames = 0;
+};
+
+class CountingUdpIo : public udp::UdpIo
+{
+public:
+	int open(const SocketOptions &) override { return 4; }
+	int close(int) override { return 0; }
+	int sendTo(int, const void *, size_t n, const Endpoint &) override
+	{
+		++datagrams;
+		return static_cast<int>(n);
+	}
+	uint64_t datagrams = 0;
+};
+
+TEST(HardwarePath, NoAllocationOnceStreaming)
+{
+	hal::test::ManualClock clock;
+	v4l2::test::FakeV4l2Device dev0, dev1;
+	dev1.paths = { "/dev/video1" };
+	v4l2::V4l2Options o0, o1;
+	std::strcpy(o1.device, "/dev/video1");
+	o1.cameraIndex = 1;
+	v4l2::V4l2Camera cam0(dev0, clock, o0), cam1(dev1, clock, o1);
+	hal::CameraConfig cc;
+	cc.format = hal::PixelFormat::Grey;
+	cc.trigger = hal::TriggerMode::FreeRun;
+	for (v4l2::V4l2Camera *c : { &cam0, &cam1 }) {
+		ASSERT_TRUE(c->configure(cc));
+		ASSERT_TRUE(c->start());
+	}
+
+	QuietLine line;
+	gpiod::GpioTrigger trigger(line, clock, gpiod::GpioTriggerOptions{});
+	hal::TriggerConfig tc;
+	tc.rateNum = 60;
+	ASSERT_TRUE(trigger.configure(tc));
+	ASSERT_TRUE(trigger.start());
+
+	frameset::FrameSetAssembler assembler;
+	hal::Camera *cams[2] = { &cam0, &cam1 };
+	frameset::FrameSetOptions fo;
+	fo.matchByTime = false; // the fake devices keep their own time base
+	ASSERT_TRUE(assembler.init(trigger, cams, 2, clock, fo));
+
+	CountingCanIo canIo;
+	socketcan::SocketCanSink can(canIo, clock, socketcan::CanSinkOptions{});
+	ASSERT_TRUE(can.open());
+	socketcan::CandumpSink candump(clock);
+	int devnull = ::open("/dev/null", O_WRONLY);
+	ASSERT_GE(devnull, 0);
+	candump.attach(devnull);
+	CountingUdpIo udpIo;
+	udp::OscSink osc(udpIo, clock, udp::OscSinkOptions{});
+	ASSERT_TRUE(osc.open());
+	udp::OscSinkOptions vo;
+	vo.schema = udp::OscSinkOptions::Schema::Vmc;
+	udp::OscSink vmc(udpIo, clock, vo);
+	ASSERT_TRUE(vmc.open());
+
+	// The tripwire itself works (volatile: the pair must not be elided).
+	gArmed = true;
+	int *volatile probe = new int(1);
+	delete probe;
+	gArmed = false;
+	ASSERT_EQ(gAllocs.exchange(0), 1u);
+
+	const int kWarmUp = 10, kSets = 3000;
+	uint64_t complete = 0;
+	for (int i = 0; i < kWarmUp + kSets; ++i) {
+		if (i == kWarmUp)
+			gArmed = true;
+		frameset::FrameSet set;
+		ASSERT_TRUE(assembler.next(set));
+		complete += set.partial ? 0 : 1;
+		hal::PoseMessage pose;
+		pose.frameSeq = set.triggerSeq;
+		pose.exposureMidNs = set.triggerNs;
+		pose.camerasUsed = static_cast<uint8_t>(set.presentCount());
+		pose.camerasTotal = 2;
+		ASSERT_TRUE(can.publish(pose));
+		ASSERT_TRUE(candump.publish(pose));
+		ASSERT_TRUE(osc.publish(pose));
+		ASSERT_TRUE(vmc.publish(pose));
+		ASSERT_TRUE(assembler.release(set));
+	}
+	gArmed = false;
+	::close(devnull);
+	EXPECT_EQ(gAllocs.load(), 0u) << "operator new called on the streaming path";
+	EXPECT_EQ(complete, static_cast<uint64_t>(kWarmUp + kSets));
+	EXPECT_EQ(canIo.frames, static_cast<uint64_t>(kWarmUp + kSets) * socketcan::kFramesPerPose);
+	EXPECT_EQ(udpIo.datagrams, 2u * (kWarmUp + kSets));
+	std::printf("%d frame sets, %llu CAN frames, %llu datagrams, %llu allocations while armed\n", kSets,
+		    static_cast<unsigned long long>(canIo.frames), static_cast<unsigned long long>(udpIo.datagrams),
+		    static_cast<unsigned long long>(gAllocs.load()));
+}
+
+} // namespace
+} // namespace pirouette
