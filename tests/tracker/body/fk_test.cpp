@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <atomic>
+#include <fstream>
+#include <string>
 #include <cstdlib>
 #include <new>
 #include <random>
@@ -165,4 +167,29 @@ TEST(BodyModel, FlatRoundTripAndClamp)
 	clampToLimits(p);
 	for (int d = 0; d < kNumDof; ++d)
 		EXPECT_FLOAT_EQ(float(p.theta[d]), kDofs[d].maxRad);
+}
+
+// config/body/joints.yaml documents kDofs; keep them equal.
+TEST(Tables, MatchConfigJointsYaml)
+{
+	std::ifstream in(std::string(PIROUETTE_SOURCE_DIR) + "/config/body/joints.yaml");
+	ASSERT_TRUE(in) << "config/body/joints.yaml";
+	std::string line;
+	int d = 0;
+	while (std::getline(in, line)) {
+		if (line.find("{ index: ") == std::string::npos)
+			continue;
+		ASSERT_LT(d, kNumDof);
+		const DofInfo &k = kDofs[d];
+		auto has = [&](const std::string &s) { return line.find(s) != std::string::npos; };
+		EXPECT_TRUE(has("index: " + std::to_string(d) + ",")) << line;
+		EXPECT_TRUE(has(std::string("name: ") + k.name + ",")) << line;
+		EXPECT_TRUE(has(std::string("segment: ") + kSegments[k.segment].name + ",")) << line;
+		EXPECT_TRUE(has(std::string("axis: ") + "XYZ"[k.axis] + ",")) << line;
+		EXPECT_TRUE(has("sign: " + std::to_string(k.sign) + ",")) << line;
+		EXPECT_TRUE(has("min_deg: " + std::to_string(int(std::lround(k.minRad / kDeg))) + ",")) << line;
+		EXPECT_TRUE(has("max_deg: " + std::to_string(int(std::lround(k.maxRad / kDeg))) + " }")) << line;
+		++d;
+	}
+	EXPECT_EQ(d, kNumDof);
 }
