@@ -37,6 +37,7 @@ void usage(FILE *out)
 		"  install <image> --slot-a A --slot-b B [--pubkey K]\n"
 		"                                           write into the inactive A/B slot, atomically\n"
 		"  slots   --slot-a A --slot-b B [--pubkey K]  which slot the tracker would use, and why\n"
+		"  example <out> [--key SECRET]             write a tiny valid UNTRAINED model (tests, demos)\n"
 		"K / SECRET: a key file written by keygen, or the hex key itself.\n"
 		"limits: --max-particles N --max-pseudo-points N (as the rig config would lower them)\n");
 }
@@ -399,6 +400,24 @@ int slots(const Args &a, bool install)
 	return ok ? 0 : 1;
 }
 
+int example(const Args &a)
+{
+	model::WriteOptions o;
+	uint8_t sk[image::kSecretKeySize];
+	if (a.key) {
+		if (!readKey(a.key, sk, sizeof(sk), "secret key"))
+			return 2;
+		o.secretKey = sk;
+	}
+	image::Diagnostic why;
+	if (!model::writeModelImage(model::exampleModel(), a.image, o, &why)) {
+		fprintf(stderr, "pirouette model example: %s: %s\n", a.image, why.message());
+		return 1;
+	}
+	printf("%s: example model written (untrained)\n", a.image);
+	return 0;
+}
+
 int run(int argc, char **argv)
 {
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
@@ -429,6 +448,8 @@ int run(int argc, char **argv)
 		return slots(a, true);
 	if (action == "slots")
 		return slots(a, false);
+	if (action == "example")
+		return example(a);
 	fprintf(stderr, "pirouette model: unknown action '%s'\n", action.c_str());
 	usage(stderr);
 	return 2;

@@ -156,7 +156,11 @@ Status selectSlot(const char *slotA, const char *slotB, const SlotValidator &val
 		return Status::error(-ENOENT, "no usable model image in either slot");
 	}
 	const int other = 1 - pick;
-	if (report.slot[other].valid)
+	if (report.slot[other].valid && report.slot[other].createdUnixSeconds == report.slot[pick].createdUnixSeconds)
+		snprintf(report.reason, sizeof(report.reason),
+			 "slot A: both slots valid and created at %" PRIu64 " (tie goes to A)",
+			 report.slot[pick].createdUnixSeconds);
+	else if (report.slot[other].valid)
 		snprintf(report.reason, sizeof(report.reason),
 			 "slot %s: newest valid image (created %" PRIu64 "; slot %s created %" PRIu64 ")",
 			 slotName(pick), report.slot[pick].createdUnixSeconds, slotName(other),

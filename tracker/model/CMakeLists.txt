@@ -4,7 +4,7 @@
 # tracker_body / tracker_evidence for the joint table and the blob record
 # (both light: common + Eigen); never on tracker_learn.
 pirouette_component(NAME tracker_model
-  SOURCES src/load.cpp src/write.cpp
+  SOURCES src/load.cpp src/write.cpp src/example.cpp
   PUBLIC_LIBS image tracker_body tracker_evidence common Eigen3::Eigen
   PRIVATE_LIBS PkgConfig::SODIUM)
 target_compile_definitions(tracker_model PRIVATE

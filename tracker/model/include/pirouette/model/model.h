@@ -168,6 +168,11 @@ Status encodeModelImage(const ModelData &data, const WriteOptions &opts,
 Status writeModelImage(const ModelData &data, const std::string &path,
 		       const WriteOptions &opts = {}, image::Diagnostic *why = nullptr);
 
+// A small, valid, untrained model (q = 2, M pseudo-points, K = 2, Q = 3,
+// 3 blobs): for tests, fuzz seeds and `pirouette model example`, never for
+// tracking anyone.
+ModelData exampleModel(int pseudoPoints = 4);
+
 // Incremental SHA-256 for WriteOptions::sourceHash: feed every training file
 // and the training config, in a fixed order.
 class SourceHasher
