@@ -11,6 +11,7 @@ pirouette_component(NAME tracker_core
     src/particle_filter.cpp
     src/blob_scorer.cpp
     src/model_adapter.cpp
+    src/baselines.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)
 
 # Test-only: the allocation tripwire (replaces global operator new / malloc).

@@ -50,10 +50,11 @@ struct PfsaView {
 struct FeatureLayout {
 	int thetaOffset = 0;
 	int thetaCount = 19;
-	int expMapOffset = 38; // 3 values
-	// Multiplies the exp(q_dot) features into the rotation vector of one
-	// tracking frame: 1 when the features are per frame, 1/fps when they are
-	// per second (the body library's convention, features.h).
+	int thetaDotOffset = 19; // used by the pose-space baseline only
+	int expMapOffset = 38;   // 3 values
+	// Multiplies the velocity features (theta_dot, exp(q_dot)) into one
+	// tracking frame's change: 1 when the features are per frame, 1/fps when
+	// they are per second (the body library's convention, features.h).
 	float expMapScale = 1.f;
 };
 

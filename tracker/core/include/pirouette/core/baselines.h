@@ -1,0 +1,138 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// The comparison trackers of §7, on the same PoseTracker interface and the
+// same likelihood (Scorer) as ours:
+//   (a) BC-GPLVM latent space + first-order Markov model (FOMM) instead of
+//       the VLMM: FirstOrderModel + LatentParticleFilter.
+//   (b) VLMM propagation in the full pose space (Caillette et al. 2005):
+//       PoseSpaceVlmmFilter.
+//   (c) Annealed particle filter in the full pose space (Deutscher et al.
+//       2000), 5 layers by default: AnnealedParticleFilter.
+
+#include <cstdint>
+#include <vector>
+
+#include "pirouette/common/status.h"
+#include "pirouette/core/gp_mean.h"
+#include "pirouette/core/latent_model.h"
+#include "pirouette/core/particle_filter.h"
+#include "pirouette/core/rng.h"
+#include "pirouette/core/tracker.h"
+
+namespace pirouette::core {
+
+// (a) Owns the first-order chain derived from the model's VLMM
+// (deriveFirstOrderChain) and a LatentModel that uses it.
+struct FirstOrderModel {
+	std::vector<int32_t> tau;
+	std::vector<float> gamma, initial;
+	LatentModel model;
+	Status build(const LatentModel &vlmmModel);
+};
+
+struct PoseSpaceConfig {
+	int particles = 500;
+	float lambda = 0.2f;
+	float rootPosSigmaMm = 15.f;
+	float rootRotSigmaRad = 0.02f;
+	float weightPower = 1.f;
+	float weightEps = 1e-3f;
+	int samplesPerPrototype = 400; // Monte-Carlo samples to move a prototype into pose space
+	float thetaVarFloor = 1e-4f;   // rad^2, keeps the pose-space Gaussians SPD
+	bool clampToLimits = true;     // the body model's joint limits
+	uint64_t seed = 1;
+};
+
+// (b) VLMM dynamics in the full pose space [theta, theta_dot] (38-D): the
+// same PFSA drives the same prototype labels, but each prototype is a
+// Gaussian over joint angles and their per-frame velocities, and the
+// particles live in that space (no latent constraint: nothing keeps a
+// particle on the manifold of plausible poses, which is §7's point). Caillette
+// et al. clustered the pose space directly; we obtain the pose-space
+// prototypes by pushing each latent prototype through the GP mean
+// (Monte-Carlo: samples of [x, x_dot] -> [theta(x), theta_dot(x)], sample mean
+// and covariance), so both trackers share the same segmentation of the
+// motion and differ only in where the particles live.
+class PoseSpaceVlmmFilter : public PoseTracker
+{
+public:
+	Status init(const LatentModel &model, const PoseSpaceConfig &config);
+	const char *name() const override { return "pose-vlmm"; }
+	void reinitialise(const RootHint &hint) override;
+	Status predict() override;
+	int predictedPoses(Pose *out, int max) const override;
+	Status update(Scorer &scorer) override;
+	const PoseEstimate &estimate() const override { return estimate_; }
+	const TrackerCounters &counters() const override { return counters_; }
+	int particleCount() const override { return n_; }
+	PoseBatch poses() const;
+
+private:
+	void sample(int k, float *state);
+	void clamp(float *theta) const;
+
+	LatentModel model_{};
+	PoseSpaceConfig config_{};
+	Rng rng_;
+	int n_ = 0, J_ = 0, dim_ = 0, K_ = 0;
+	std::vector<float> protoMean_, protoChol_; // K x 2J, K x 2J x 2J
+	std::vector<float> state_, state2_;         // N x 2J: [theta, theta_dot]
+	std::vector<float> quat_, quat2_, pos_, pos2_, joints_;
+	std::vector<int32_t> vlmm_, vlmm2_, label_, label2_, indices_;
+	std::vector<float> weights_, divergence_, scratch_;
+	PoseEstimate estimate_{};
+	TrackerCounters counters_{};
+};
+
+struct AnnealingConfig {
+	int particles = 500;       // per layer (the paper's Fig. 3: 5 layers x 500)
+	int layers = 5;
+	float survivalRate = 0.5f; // alpha_m of Deutscher et al.: target ESS / N per layer
+	float thetaSigmaRad = 0.15f; // diffusion of the first layer, per joint angle
+	float rootPosSigmaMm = 40.f;
+	float rootRotSigmaRad = 0.05f;
+	bool clampToLimits = true;
+	uint64_t seed = 1;
+};
+
+// (c) Annealed particle filtering in the full pose space: each frame runs
+// `layers` rounds of (diffuse, weight with w = exp(-beta_m D), resample),
+// beta_m chosen by bisection so that the layer's effective sample size is
+// survivalRate * N, and the diffusion shrinking by sqrt(survivalRate) per
+// layer (Deutscher et al. 2000, §3). No motion model beyond diffusion.
+class AnnealedParticleFilter : public PoseTracker
+{
+public:
+	Status init(int jointAngleCount, const AnnealingConfig &config);
+	const char *name() const override { return "apf"; }
+	void reinitialise(const RootHint &hint) override;
+	// Sets the starting pose of reinitialise() (APF has no prior to draw from).
+	void setInitialPose(const Pose &p) { initialPose_ = p; }
+	Status predict() override; // nothing: diffusion happens inside the layers
+	int predictedPoses(Pose *out, int max) const override;
+	Status update(Scorer &scorer) override;
+	const PoseEstimate &estimate() const override { return estimate_; }
+	const TrackerCounters &counters() const override { return counters_; }
+	int particleCount() const override { return n_; }
+	PoseBatch poses() const;
+
+private:
+	void diffuse(float scale);
+	void resample();
+
+	AnnealingConfig config_{};
+	Rng rng_;
+	int n_ = 0, J_ = 0;
+	Pose initialPose_{};
+	std::vector<float> theta_, theta2_, quat_, quat2_, pos_, pos2_;
+	std::vector<float> weights_, divergence_;
+	std::vector<int32_t> indices_;
+	PoseEstimate estimate_{};
+	TrackerCounters counters_{};
+};
+
+// Joint limits of the body model (kDofs), in place on count angles.
+void clampJointAngles(float *theta, int count);
+
+} // namespace pirouette::core

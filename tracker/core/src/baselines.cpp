@@ -1,0 +1,445 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pirouette/core/baselines.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "pirouette/body/body_model.h"
+#include "pirouette/common/log.h"
+#include "pirouette/core/dynamics.h"
+#include "pirouette/core/resample.h"
+
+namespace pirouette::core {
+
+void clampJointAngles(float *theta, int count)
+{
+	const int n = std::min(count, int(body::kNumDof));
+	for (int j = 0; j < n; ++j)
+		theta[j] = std::clamp(theta[j], body::kDofs[j].minRad, body::kDofs[j].maxRad);
+}
+
+Status FirstOrderModel::build(const LatentModel &vlmm)
+{
+	const int K = vlmm.prototypes.count;
+	tau.assign(size_t(K) * K, -1);
+	gamma.assign(size_t(K) * K, 0.f);
+	initial.assign(size_t(K), 0.f);
+	if (Status s = deriveFirstOrderChain(vlmm.pfsa, tau.data(), gamma.data(), initial.data()); !s)
+		return s;
+	model = vlmm;
+	model.pfsa.states = K;
+	model.pfsa.symbols = K;
+	model.pfsa.tau = tau.data();
+	model.pfsa.gamma = gamma.data();
+	model.pfsa.initial = initial.data();
+	return validate(model);
+}
+
+// ---------------------------------------------------------------------------
+// (b) VLMM in the full pose space
+
+Status PoseSpaceVlmmFilter::init(const LatentModel &model, const PoseSpaceConfig &config)
+{
+	if (Status s = validate(model); !s)
+		return s;
+	if (config.particles < 1 || config.particles > kMaxParticles)
+		return Status::error(-EINVAL, "pose-space VLMM: particle count outside 1..kMaxParticles");
+	model_ = model;
+	config_ = config;
+	n_ = config.particles;
+	J_ = model.layout.thetaCount;
+	dim_ = 2 * J_;
+	K_ = model.prototypes.count;
+
+	// Push each latent prototype through the GP mean (init time: allocates):
+	// theta = m(x), and its per-frame velocity by the chain rule as a finite
+	// difference along the latent velocity, theta_dot = m(x + x_dot) - m(x)
+	// (independent of the theta_dot feature head, which only training uses).
+	std::vector<int> outputs(static_cast<size_t>(J_));
+	for (int j = 0; j < J_; ++j)
+		outputs[size_t(j)] = model.layout.thetaOffset + j;
+	GpMean gp;
+	if (Status s = gp.init(model.gp, outputs.data(), J_); !s)
+		return s;
+	Rng rng(config.seed ^ 0x5eedull);
+	const int S = std::max(config.samplesPerPrototype, dim_ + 2);
+	const int ld = model.prototypes.dim;
+	const int q = ld / 2;
+	std::vector<float> x(static_cast<size_t>(ld)), scratch(static_cast<size_t>(2 * ld));
+	std::vector<float> y0(static_cast<size_t>(J_)), y1(static_cast<size_t>(J_)), xn(static_cast<size_t>(q));
+	protoMean_.assign(size_t(K_) * dim_, 0.f);
+	protoChol_.assign(size_t(K_) * dim_ * dim_, 0.f);
+	const float vs = model.latentVelocityScale;
+	for (int k = 0; k < K_; ++k) {
+		Eigen::VectorXd mean = Eigen::VectorXd::Zero(dim_);
+		Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(dim_, dim_);
+		for (int s = 0; s < S; ++s) {
+			sampleFromPrototype(model.prototypes, k, rng, x.data(), scratch.data());
+			gp.evaluate(x.data(), y0.data());
+			for (int c = 0; c < q; ++c)
+				xn[size_t(c)] = x[size_t(c)] + vs * x[size_t(q + c)];
+			gp.evaluate(xn.data(), y1.data());
+			Eigen::VectorXd v(dim_);
+			for (int j = 0; j < J_; ++j) {
+				v[j] = y0[size_t(j)];
+				v[J_ + j] = y1[size_t(j)] - y0[size_t(j)];
+			}
+			mean += v;
+			cov += v * v.transpose();
+		}
+		mean /= S;
+		cov = cov / S - mean * mean.transpose();
+		for (int c = 0; c < dim_; ++c)
+			cov(c, c) += c < J_ ? config.thetaVarFloor : 0.01 * config.thetaVarFloor;
+		Eigen::LLT<Eigen::MatrixXd> llt(cov);
+		if (llt.info() != Eigen::Success)
+			return Status::error(-EINVAL, "pose-space VLMM: prototype covariance not SPD");
+		const Eigen::MatrixXd L = llt.matrixL();
+		for (int r = 0; r < dim_; ++r) {
+			protoMean_[size_t(k) * dim_ + r] = float(mean[r]);
+			for (int c = 0; c <= r; ++c)
+				protoChol_[(size_t(k) * dim_ + r) * dim_ + c] = float(L(r, c));
+		}
+	}
+	const size_t N = size_t(n_);
+	state_.assign(N * dim_, 0.f);
+	state2_.assign(N * dim_, 0.f);
+	quat_.assign(N * 4, 0.f);
+	quat2_.assign(N * 4, 0.f);
+	pos_.assign(N * 3, 0.f);
+	pos2_.assign(N * 3, 0.f);
+	joints_.assign(N * J_, 0.f);
+	vlmm_.assign(N, 0);
+	vlmm2_.assign(N, 0);
+	label_.assign(N, 0);
+	label2_.assign(N, 0);
+	indices_.assign(N, 0);
+	weights_.assign(N, 1.f / float(n_));
+	divergence_.assign(N, 0.f);
+	scratch_.assign(size_t(2 * dim_), 0.f);
+	rng_.reseed(config.seed);
+	counters_ = {};
+	reinitialise(RootHint{});
+	counters_.reinitialisations = 0;
+	return Status::ok();
+}
+
+void PoseSpaceVlmmFilter::clamp(float *theta) const
+{
+	if (config_.clampToLimits)
+		clampJointAngles(theta, J_);
+}
+
+void PoseSpaceVlmmFilter::sample(int k, float *state)
+{
+	const float *m = &protoMean_[size_t(k) * dim_];
+	const float *L = &protoChol_[size_t(k) * dim_ * dim_];
+	float *z = scratch_.data();
+	rng_.normals(z, dim_);
+	for (int r = 0; r < dim_; ++r) {
+		float v = m[r];
+		const float *row = L + size_t(r) * dim_;
+		for (int c = 0; c <= r; ++c)
+			v += row[c] * z[c];
+		state[r] = v;
+	}
+	clamp(state);
+}
+
+PoseBatch PoseSpaceVlmmFilter::poses() const
+{
+	PoseBatch b;
+	b.count = n_;
+	b.jointAngleCount = J_;
+	b.jointAngles = joints_.data();
+	b.rootQuat = quat_.data();
+	b.rootPos = pos_.data();
+	return b;
+}
+
+void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
+{
+	for (int i = 0; i < n_; ++i) {
+		PfsaStep st = pfsaStart(model_.pfsa, rng_);
+		if (st.symbol < 0) {
+			st.symbol = int32_t(rng_.below(uint32_t(K_)));
+			st.state = 0;
+		}
+		label_[i] = st.symbol;
+		vlmm_[i] = st.state;
+		float *s = &state_[size_t(i) * dim_];
+		sample(st.symbol, s);
+		std::copy_n(s, J_, &joints_[size_t(i) * J_]);
+		const float yaw = hint.yawSigmaRad * rng_.normal();
+		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+		detail::quatMul(qy, hint.rootQuat, &quat_[size_t(i) * 4]);
+		detail::quatNormalise(&quat_[size_t(i) * 4]);
+		for (int c = 0; c < 3; ++c)
+			pos_[size_t(i) * 3 + c] = hint.rootPos[c] + hint.posSigmaMm * rng_.normal();
+		weights_[i] = 1.f / float(n_);
+	}
+	counters_.reinitialisations++;
+}
+
+Status PoseSpaceVlmmFilter::predict()
+{
+	for (int i = 0; i < n_; ++i) {
+		float *s = &state_[size_t(i) * dim_];
+		const PfsaStep st = pfsaStep(model_.pfsa, vlmm_[i], rng_);
+		if (st.restarted)
+			counters_.pfsaRestarts++;
+		int32_t k = st.symbol >= 0 ? st.symbol : label_[i];
+		if (k != label_[i]) {
+			sample(k, s);
+			counters_.prototypeSwitches++;
+		} else {
+			// §5.4's local dynamics, in pose space.
+			const float *L = &protoChol_[size_t(k) * dim_ * dim_];
+			float *z = scratch_.data();
+			float *noise = z + dim_;
+			rng_.normals(z, dim_);
+			for (int r = 0; r < dim_; ++r) {
+				float v = 0.f;
+				const float *row = L + size_t(r) * dim_;
+				for (int c = 0; c <= r; ++c)
+					v += row[c] * z[c];
+				noise[r] = v;
+			}
+			for (int j = 0; j < J_; ++j) {
+				s[J_ + j] += config_.lambda * noise[J_ + j];
+				s[j] += s[J_ + j] + config_.lambda * noise[j];
+			}
+			clamp(s);
+		}
+		label_[i] = k;
+		if (st.state >= 0)
+			vlmm_[i] = st.state;
+		std::copy_n(s, J_, &joints_[size_t(i) * J_]);
+		detail::perturbQuat(&quat_[size_t(i) * 4], config_.rootRotSigmaRad, rng_);
+		for (int c = 0; c < 3; ++c)
+			pos_[size_t(i) * 3 + c] += config_.rootPosSigmaMm * rng_.normal();
+	}
+	return Status::ok();
+}
+
+int PoseSpaceVlmmFilter::predictedPoses(Pose *out, int max) const
+{
+	if (max < 1)
+		return 0;
+	out[0] = estimate_.pose;
+	return 1;
+}
+
+Status PoseSpaceVlmmFilter::update(Scorer &scorer)
+{
+	if (Status s = scorer.score(poses(), divergence_.data()); !s)
+		return s;
+	if (!divergenceToWeights(divergence_.data(), n_, config_.weightPower, config_.weightEps, weights_.data()))
+		counters_.degenerateWeights++;
+	detail::weightedMeanPose(poses(), weights_.data(), estimate_.pose);
+	double meanD = 0.0;
+	float minD = INFINITY;
+	for (int i = 0; i < n_; ++i) {
+		meanD += double(weights_[i]) * divergence_[i];
+		minD = std::min(minD, divergence_[i]);
+	}
+	estimate_.meanDivergence = float(meanD);
+	estimate_.minDivergence = minD;
+	estimate_.confidence = float(1.0 / (1.0 + meanD));
+	estimate_.effectiveSampleSize = effectiveSampleSize(weights_.data(), n_);
+	estimate_.frame = counters_.frames++;
+	systematicResample(weights_.data(), n_, rng_, indices_.data());
+	for (int i = 0; i < n_; ++i) {
+		const int s = indices_[i];
+		std::copy_n(&state_[size_t(s) * dim_], dim_, &state2_[size_t(i) * dim_]);
+		std::copy_n(&quat_[size_t(s) * 4], 4, &quat2_[size_t(i) * 4]);
+		std::copy_n(&pos_[size_t(s) * 3], 3, &pos2_[size_t(i) * 3]);
+		vlmm2_[i] = vlmm_[s];
+		label2_[i] = label_[s];
+	}
+	state_.swap(state2_);
+	quat_.swap(quat2_);
+	pos_.swap(pos2_);
+	vlmm_.swap(vlmm2_);
+	label_.swap(label2_);
+	for (int i = 0; i < n_; ++i)
+		std::copy_n(&state_[size_t(i) * dim_], J_, &joints_[size_t(i) * J_]);
+	std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
+	counters_.resamples++;
+	return Status::ok();
+}
+
+// ---------------------------------------------------------------------------
+// (c) Annealed particle filter
+
+Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &config)
+{
+	if (config.particles < 1 || config.particles > kMaxParticles)
+		return Status::error(-EINVAL, "APF: particle count outside 1..kMaxParticles");
+	if (config.layers < 1 || config.layers > kMaxAnnealingLayers)
+		return Status::error(-EINVAL, "APF: layer count outside 1..kMaxAnnealingLayers");
+	if (jointAngleCount < 1 || jointAngleCount > kMaxJointAngles)
+		return Status::error(-EINVAL, "APF: joint angle count out of range");
+	if (!(config.survivalRate > 0.f && config.survivalRate < 1.f))
+		return Status::error(-EINVAL, "APF: survival rate must be in (0, 1)");
+	config_ = config;
+	n_ = config.particles;
+	J_ = jointAngleCount;
+	const size_t N = size_t(n_);
+	theta_.assign(N * J_, 0.f);
+	theta2_.assign(N * J_, 0.f);
+	quat_.assign(N * 4, 0.f);
+	quat2_.assign(N * 4, 0.f);
+	pos_.assign(N * 3, 0.f);
+	pos2_.assign(N * 3, 0.f);
+	weights_.assign(N, 1.f / float(n_));
+	divergence_.assign(N, 0.f);
+	indices_.assign(N, 0);
+	rng_.reseed(config.seed);
+	initialPose_.jointAngleCount = J_;
+	counters_ = {};
+	reinitialise(RootHint{});
+	counters_.reinitialisations = 0;
+	return Status::ok();
+}
+
+PoseBatch AnnealedParticleFilter::poses() const
+{
+	PoseBatch b;
+	b.count = n_;
+	b.jointAngleCount = J_;
+	b.jointAngles = theta_.data();
+	b.rootQuat = quat_.data();
+	b.rootPos = pos_.data();
+	return b;
+}
+
+void AnnealedParticleFilter::reinitialise(const RootHint &hint)
+{
+	for (int i = 0; i < n_; ++i) {
+		float *t = &theta_[size_t(i) * J_];
+		for (int j = 0; j < J_; ++j)
+			t[j] = initialPose_.jointAngles[j] + config_.thetaSigmaRad * rng_.normal();
+		if (config_.clampToLimits)
+			clampJointAngles(t, J_);
+		const float yaw = hint.yawSigmaRad * rng_.normal();
+		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+		detail::quatMul(qy, hint.rootQuat, &quat_[size_t(i) * 4]);
+		detail::quatNormalise(&quat_[size_t(i) * 4]);
+		for (int c = 0; c < 3; ++c)
+			pos_[size_t(i) * 3 + c] = hint.rootPos[c] + hint.posSigmaMm * rng_.normal();
+		weights_[i] = 1.f / float(n_);
+	}
+	counters_.reinitialisations++;
+}
+
+Status AnnealedParticleFilter::predict() { return Status::ok(); }
+
+int AnnealedParticleFilter::predictedPoses(Pose *out, int max) const
+{
+	if (max < 1)
+		return 0;
+	out[0] = estimate_.pose;
+	return 1;
+}
+
+void AnnealedParticleFilter::diffuse(float scale)
+{
+	const float st = config_.thetaSigmaRad * scale;
+	const float sp = config_.rootPosSigmaMm * scale;
+	const float sr = config_.rootRotSigmaRad * scale;
+	for (int i = 0; i < n_; ++i) {
+		float *t = &theta_[size_t(i) * J_];
+		for (int j = 0; j < J_; ++j)
+			t[j] += st * rng_.normal();
+		if (config_.clampToLimits)
+			clampJointAngles(t, J_);
+		detail::perturbQuat(&quat_[size_t(i) * 4], sr, rng_);
+		for (int c = 0; c < 3; ++c)
+			pos_[size_t(i) * 3 + c] += sp * rng_.normal();
+	}
+}
+
+void AnnealedParticleFilter::resample()
+{
+	systematicResample(weights_.data(), n_, rng_, indices_.data());
+	for (int i = 0; i < n_; ++i) {
+		const int s = indices_[i];
+		std::copy_n(&theta_[size_t(s) * J_], J_, &theta2_[size_t(i) * J_]);
+		std::copy_n(&quat_[size_t(s) * 4], 4, &quat2_[size_t(i) * 4]);
+		std::copy_n(&pos_[size_t(s) * 3], 3, &pos2_[size_t(i) * 3]);
+	}
+	theta_.swap(theta2_);
+	quat_.swap(quat2_);
+	pos_.swap(pos2_);
+	std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
+	counters_.resamples++;
+}
+
+namespace {
+// w_i = exp(-beta (D_i - Dmin)), normalised; returns the ESS.
+float annealWeights(const float *d, int n, float beta, float dmin, float *w)
+{
+	double total = 0.0;
+	for (int i = 0; i < n; ++i) {
+		w[i] = std::isfinite(d[i]) ? std::exp(-beta * (d[i] - dmin)) : 0.f;
+		total += w[i];
+	}
+	if (!(total > 0.0))
+		return 0.f;
+	const float inv = float(1.0 / total);
+	for (int i = 0; i < n; ++i)
+		w[i] *= inv;
+	return effectiveSampleSize(w, n);
+}
+} // namespace
+
+Status AnnealedParticleFilter::update(Scorer &scorer)
+{
+	float scale = 1.f;
+	const float shrink = std::sqrt(config_.survivalRate);
+	const float target = config_.survivalRate * float(n_);
+	for (int m = 0; m < config_.layers; ++m) {
+		diffuse(scale);
+		if (Status s = scorer.score(poses(), divergence_.data()); !s)
+			return s;
+		float dmin = INFINITY;
+		for (int i = 0; i < n_; ++i)
+			if (std::isfinite(divergence_[i]))
+				dmin = std::min(dmin, divergence_[i]);
+		if (!std::isfinite(dmin)) {
+			std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
+			counters_.degenerateWeights++;
+		} else {
+			// Bisection on log beta for ESS(beta) = alpha N (ESS falls as beta grows).
+			float lo = -12.f, hi = 12.f;
+			for (int it = 0; it < 30; ++it) {
+				const float mid = 0.5f * (lo + hi);
+				if (annealWeights(divergence_.data(), n_, std::exp(mid), dmin, weights_.data()) > target)
+					lo = mid;
+				else
+					hi = mid;
+			}
+			annealWeights(divergence_.data(), n_, std::exp(0.5f * (lo + hi)), dmin, weights_.data());
+		}
+		if (m == config_.layers - 1) {
+			detail::weightedMeanPose(poses(), weights_.data(), estimate_.pose);
+			double meanD = 0.0;
+			for (int i = 0; i < n_; ++i)
+				meanD += double(weights_[i]) * divergence_[i];
+			estimate_.meanDivergence = float(meanD);
+			estimate_.minDivergence = dmin;
+			estimate_.confidence = float(1.0 / (1.0 + meanD));
+			estimate_.effectiveSampleSize = effectiveSampleSize(weights_.data(), n_);
+		}
+		resample();
+		scale *= shrink;
+	}
+	estimate_.frame = counters_.frames++;
+	return Status::ok();
+}
+
+} // namespace pirouette::core
