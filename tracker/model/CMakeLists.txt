@@ -9,3 +9,6 @@ pirouette_component(NAME tracker_model
   PRIVATE_LIBS PkgConfig::SODIUM)
 target_compile_definitions(tracker_model PRIVATE
   PIROUETTE_VERSION_NUMBER=${PROJECT_VERSION_MAJOR}*65536+${PROJECT_VERSION_MINOR}*256+${PROJECT_VERSION_PATCH})
+if(PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  target_compile_options(tracker_model PRIVATE -fsanitize=fuzzer-no-link)
+endif()
