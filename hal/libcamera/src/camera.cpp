@@ -91,6 +91,9 @@ struct LibcameraCamera::Impl {
 	bool disconnected = false;
 	bool stopping = false;
 
+	bool running = false; // Camera::start() done, stop() not yet
+	bool gapPending = false;
+	int64_t nextRetryNs = 0;
 	bool haveSeq = false;
 	uint32_t lastSeq = 0;
 	uint64_t seq64 = 0;
@@ -131,9 +134,13 @@ struct LibcameraCamera::Impl {
 	void releaseCamera()
 	{
 		if (camera) {
-			if (state == CameraState::Streaming) {
-				stopping = true;
+			if (running) {
+				{
+					std::lock_guard<std::mutex> g(lock);
+					stopping = true;
+				}
 				camera->stop();
+				running = false;
 			}
 			camera->requestCompleted.disconnect(this);
 			camera->disconnected.disconnect(this);
@@ -178,6 +185,67 @@ struct LibcameraCamera::Impl {
 		camera->requestCompleted.connect(this, &Impl::requestCompleted);
 		camera->disconnected.connect(this, &Impl::cameraDisconnected);
 		disconnected = false;
+		return Status::ok();
+	}
+
+	Status startStreaming()
+	{
+		lc::ControlList controls(lc::controls::controls);
+		int64_t frameUs = static_cast<int64_t>(1000000ull * config.fpsDen / config.fpsNum);
+		int64_t limits[2] = { frameUs, frameUs };
+		controls.set(lc::controls::FrameDurationLimits, lc::Span<const int64_t, 2>(limits));
+		{
+			std::lock_guard<std::mutex> g(lock);
+			doneCount = 0;
+			doneHead = 0;
+			stopping = false;
+		}
+		if (camera->start(&controls) < 0)
+			return Status::error(-EIO, "libcamera: Camera::start failed");
+		running = true;
+		for (auto &r : requests) {
+			if (camera->queueRequest(r.get()) < 0) {
+				{
+					std::lock_guard<std::mutex> g(lock);
+					stopping = true;
+				}
+				camera->stop();
+				running = false;
+				return Status::error(-EIO, "libcamera: queueRequest failed");
+			}
+		}
+		lent = {};
+		haveSeq = false;
+		return Status::ok();
+	}
+
+	// Called from dequeue() in Recovering: find the camera again and restart.
+	Status recover()
+	{
+		for (uint32_t i = 0; i < nBuffers; ++i)
+			if (lent[i])
+				return Status::error(-ENODEV, "libcamera: camera gone, waiting for lent frames");
+		int64_t now = clock.nowNs();
+		if (now < nextRetryNs)
+			return Status::error(-ENODEV, "libcamera: camera gone");
+		nextRetryNs = now + options.reopenIntervalNs;
+		releaseCamera();
+		Status s = acquire();
+		if (s)
+			s = setup();
+		if (s)
+			s = startStreaming();
+		if (!s) {
+			releaseCamera();
+			return Status::error(-ENODEV, "libcamera: camera gone");
+		}
+		{
+			std::lock_guard<std::mutex> g(lock);
+			++stats.recoveries;
+		}
+		gapPending = true;
+		state = CameraState::Streaming;
+		PLOG(Camera, Info, "libcamera: %s is back", name);
 		return Status::ok();
 	}
 
@@ -297,27 +365,9 @@ Status LibcameraCamera::start()
 	Impl &d = *impl_;
 	if (d.state != CameraState::Configured)
 		return Status::error(-EBUSY, "libcamera: start() needs state Configured");
-	lc::ControlList controls(lc::controls::controls);
-	int64_t frameUs = static_cast<int64_t>(1000000ull * d.config.fpsDen / d.config.fpsNum);
-	int64_t limits[2] = { frameUs, frameUs };
-	controls.set(lc::controls::FrameDurationLimits, lc::Span<const int64_t, 2>(limits));
-	{
-		std::lock_guard<std::mutex> g(d.lock);
-		d.doneCount = 0;
-		d.doneHead = 0;
-		d.stopping = false;
-	}
-	if (d.camera->start(&controls) < 0)
-		return Status::error(-EIO, "libcamera: Camera::start failed");
-	for (auto &r : d.requests) {
-		if (d.camera->queueRequest(r.get()) < 0) {
-			d.stopping = true;
-			d.camera->stop();
-			return Status::error(-EIO, "libcamera: queueRequest failed");
-		}
-	}
-	d.lent = {};
-	d.haveSeq = false;
+	Status s = d.startStreaming();
+	if (!s)
+		return s;
 	d.state = CameraState::Streaming;
 	return Status::ok();
 }
@@ -336,6 +386,7 @@ Status LibcameraCamera::stop()
 		d.stopping = true;
 	}
 	d.camera->stop(); // completes every queued request as cancelled
+	d.running = false;
 	{
 		std::lock_guard<std::mutex> g(d.lock);
 		d.doneCount = 0;
@@ -351,8 +402,9 @@ Status LibcameraCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 {
 	Impl &d = *impl_;
 	if (d.state == CameraState::Recovering) {
-		// Hot-plug back: a new configure() once the manager sees it again.
-		return Status::error(-ENODEV, "libcamera: camera gone");
+		Status s = d.recover();
+		if (!s)
+			return s;
 	}
 	if (d.state != CameraState::Streaming)
 		return Status::error(-EBUSY, "libcamera: dequeue() needs state Streaming");
@@ -365,6 +417,7 @@ Status LibcameraCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 			g.unlock();
 			PLOG(Camera, Warn, "libcamera: %s disconnected", d.name);
 			d.state = CameraState::Recovering;
+			d.nextRetryNs = d.clock.nowNs();
 			return Status::error(-ENODEV, "libcamera: camera gone");
 		}
 		if (d.doneCount == 0) {
@@ -383,7 +436,10 @@ Status LibcameraCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	uint32_t seq = md.sequence;
 	if (!d.haveSeq) {
 		d.haveSeq = true;
-		out.sequence = d.seq64;
+		out.sequence = d.seq64 + (d.stats.frames ? 1 : 0);
+		if (d.gapPending)
+			out.flags |= hal::kFrameGapBefore;
+		d.gapPending = false;
 	} else {
 		uint32_t delta = seq - d.lastSeq;
 		out.sequence = d.seq64 + delta;
@@ -434,8 +490,11 @@ Status LibcameraCamera::release(const hal::FrameBuffer &frame)
 	uint32_t index = frame.bufferIndex & 0xff;
 	if ((frame.bufferIndex >> 8) != (d.generation & 0xffffff))
 		return Status::ok(); // lent before a stop: nothing to requeue
-	if (d.state == CameraState::Recovering)
+	if (d.state == CameraState::Recovering) {
+		if (index < d.nBuffers)
+			d.lent[index] = false; // the mapping may go now
 		return Status::ok();
+	}
 	if (d.state != CameraState::Streaming)
 		return Status::error(-EBUSY, "libcamera: release() needs state Streaming");
 	if (index >= d.nBuffers || !d.lent[index])

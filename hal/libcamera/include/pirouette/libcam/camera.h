@@ -46,6 +46,8 @@ struct LibcameraOptions {
 	// Exposure for the mid-exposure estimate when the request metadata has no
 	// ExposureTime; 0 = assume the sensor timestamp is mid-exposure.
 	uint32_t exposureUs = 0;
+	// After an unplug: how often dequeue() tries to find and restart the camera.
+	int64_t reopenIntervalNs = 1'000'000'000;
 };
 
 struct LibcameraStats {
@@ -54,6 +56,7 @@ struct LibcameraStats {
 	uint64_t cancelled = 0;     // requests completed as cancelled
 	uint64_t timeouts = 0;
 	uint64_t queueOverflows = 0;
+	uint64_t recoveries = 0;
 };
 
 // A libcamera camera behind hal::Camera. Buffers are allocated once in
@@ -61,7 +64,9 @@ struct LibcameraStats {
 // and recycled in release(); completed requests go from libcamera's thread to
 // a bounded queue that dequeue() waits on with the caller's timeout.
 // States: Closed -configure()-> Configured (acquired) -start()-> Streaming;
-// camera unplugged -> Recovering (dequeue() -> -ENODEV until it is back).
+// camera unplugged -> Recovering: dequeue() returns -ENODEV and, once every
+// lent frame is back, re-acquires and restarts the camera (same id) every
+// reopenIntervalNs until it is there again.
 class LibcameraCamera final : public hal::Camera
 {
 public:
