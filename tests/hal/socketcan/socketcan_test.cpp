@@ -376,6 +376,38 @@ TEST(CandumpSink, LogDecodesWithTheDbc)
 	expectDecodesTo(Dbc::load(kDbcPath), frames.data() + kFramesPerPose, kFramesPerPose, p);
 }
 
+TEST(CandumpSink, CanUtilsParseTheLog)
+{
+	// can-utils' own parser (log2long) must read every line of our log.
+	if (::access("/usr/bin/log2long", X_OK) != 0)
+		GTEST_SKIP() << "can-utils (log2long) not installed";
+	hal::test::ManualClock clock;
+	char path[] = "/tmp/pirouette-candump-XXXXXX";
+	int tmp = mkstemp(path);
+	ASSERT_GE(tmp, 0);
+	::close(tmp);
+	{
+		CandumpSink sink(clock);
+		ASSERT_TRUE(sink.open(path));
+		ASSERT_TRUE(sink.publish(samplePose()));
+	}
+	std::string cmd = std::string("/usr/bin/log2long < ") + path;
+	FILE *p = ::popen(cmd.c_str(), "r");
+	ASSERT_NE(p, nullptr);
+	char line[256];
+	int n = 0;
+	bool sawHeader = false;
+	while (std::fgets(line, sizeof(line), p)) {
+		++n;
+		if (std::strstr(line, " 300   [8]"))
+			sawHeader = true;
+	}
+	EXPECT_EQ(::pclose(p), 0);
+	::unlink(path);
+	EXPECT_EQ(n, kFramesPerPose);
+	EXPECT_TRUE(sawHeader);
+}
+
 TEST(CandumpSink, UnwritableFifoDropsInsteadOfBlocking)
 {
 	hal::test::ManualClock clock;
