@@ -7,6 +7,8 @@ pirouette_component(NAME tracker_learn
     src/lbfgs.cpp
     src/gplvm.cpp
     src/heldout.cpp
+    src/uncertainty.cpp
+    src/cluster.cpp
   PUBLIC_LIBS Eigen3::Eigen
   PRIVATE_LIBS common)
 if(OpenMP_CXX_FOUND)

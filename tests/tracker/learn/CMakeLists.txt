@@ -2,4 +2,5 @@
 if(TARGET tracker_learn)
   pirouette_add_test(NAME learn_lbfgs_test SOURCES lbfgs_test.cpp LIBS tracker_learn)
   pirouette_add_test(NAME learn_gplvm_test SOURCES gplvm_test.cpp LIBS tracker_learn)
+  pirouette_add_test(NAME learn_cluster_test SOURCES cluster_test.cpp LIBS tracker_learn)
 endif()
