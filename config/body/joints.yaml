@@ -7,10 +7,11 @@
 # previous DOF of the same segment) by sign * theta; a segment's rotation is the
 # product of its DOFs in table order. At theta = 0 the model stands in a T-pose
 # facing +Z, left side +X, Y up (world frame: mm, Y up, floor at Y = 0).
-# Limits are anatomical ranges (CMU ASF limits, widened); angles in degrees.
+# Limits: CMU ASF limits widened to the range of the shared clips; degrees.
+# clampToLimits leaves full-circle DOFs (shoulders) alone.
 dofs:
-  - { index: 0, name: spine_x, segment: torso, parent: pelvis, axis: X, sign: 1, min_deg: -30, max_deg: 90 }
-  - { index: 1, name: spine_z, segment: torso, parent: pelvis, axis: Z, sign: 1, min_deg: -45, max_deg: 45 }
+  - { index: 0, name: spine_x, segment: torso, parent: pelvis, axis: X, sign: 1, min_deg: -80, max_deg: 100 }
+  - { index: 1, name: spine_z, segment: torso, parent: pelvis, axis: Z, sign: 1, min_deg: -60, max_deg: 60 }
   - { index: 2, name: spine_y, segment: torso, parent: pelvis, axis: Y, sign: 1, min_deg: -60, max_deg: 60 }
   - { index: 3, name: l_shoulder_z, segment: l_upper_arm, parent: torso, axis: Z, sign: 1, min_deg: -180, max_deg: 180 }
   - { index: 4, name: l_shoulder_y, segment: l_upper_arm, parent: torso, axis: Y, sign: 1, min_deg: -180, max_deg: 180 }
@@ -20,11 +21,11 @@ dofs:
   - { index: 8, name: r_shoulder_y, segment: r_upper_arm, parent: torso, axis: Y, sign: 1, min_deg: -180, max_deg: 180 }
   - { index: 9, name: r_shoulder_x, segment: r_upper_arm, parent: torso, axis: X, sign: 1, min_deg: -180, max_deg: 180 }
   - { index: 10, name: r_elbow, segment: r_forearm, parent: r_upper_arm, axis: Y, sign: 1, min_deg: -10, max_deg: 170 }
-  - { index: 11, name: l_hip_x, segment: l_thigh, parent: pelvis, axis: X, sign: 1, min_deg: -160, max_deg: 45 }
+  - { index: 11, name: l_hip_x, segment: l_thigh, parent: pelvis, axis: X, sign: 1, min_deg: -180, max_deg: 60 }
   - { index: 12, name: l_hip_z, segment: l_thigh, parent: pelvis, axis: Z, sign: 1, min_deg: -70, max_deg: 120 }
   - { index: 13, name: l_hip_y, segment: l_thigh, parent: pelvis, axis: Y, sign: 1, min_deg: -90, max_deg: 90 }
   - { index: 14, name: l_knee, segment: l_shin, parent: l_thigh, axis: X, sign: 1, min_deg: -10, max_deg: 170 }
-  - { index: 15, name: r_hip_x, segment: r_thigh, parent: pelvis, axis: X, sign: 1, min_deg: -160, max_deg: 45 }
+  - { index: 15, name: r_hip_x, segment: r_thigh, parent: pelvis, axis: X, sign: 1, min_deg: -180, max_deg: 60 }
   - { index: 16, name: r_hip_z, segment: r_thigh, parent: pelvis, axis: Z, sign: 1, min_deg: -120, max_deg: 70 }
   - { index: 17, name: r_hip_y, segment: r_thigh, parent: pelvis, axis: Y, sign: 1, min_deg: -90, max_deg: 90 }
   - { index: 18, name: r_knee, segment: r_shin, parent: r_thigh, axis: X, sign: 1, min_deg: -10, max_deg: 170 }

@@ -165,8 +165,10 @@ TEST(BodyModel, FlatRoundTripAndClamp)
 	Pose<double> p;
 	p.theta.fill(10.0);
 	clampToLimits(p);
-	for (int d = 0; d < kNumDof; ++d)
-		EXPECT_FLOAT_EQ(float(p.theta[d]), kDofs[d].maxRad);
+	for (int d = 0; d < kNumDof; ++d) {
+		const bool fullCircle = kDofs[d].maxRad - kDofs[d].minRad > 6.2f;
+		EXPECT_FLOAT_EQ(float(p.theta[d]), fullCircle ? 10.f : kDofs[d].maxRad) << kDofs[d].name;
+	}
 }
 
 // config/body/joints.yaml documents kDofs; keep them equal.

@@ -156,7 +156,8 @@ template<typename T>
 void clampToLimits(Pose<T> &pose)
 {
 	for (int d = 0; d < kNumDof; ++d)
-		pose.theta[d] = std::clamp(pose.theta[d], T(kDofs[d].minRad), T(kDofs[d].maxRad));
+		if (kDofs[d].maxRad - kDofs[d].minRad < 1.99f * 3.14159265f)
+			pose.theta[d] = std::clamp(pose.theta[d], T(kDofs[d].minRad), T(kDofs[d].maxRad));
 }
 
 template struct BodyModelT<float>;

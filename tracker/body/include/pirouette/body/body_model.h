@@ -86,7 +86,7 @@ struct DofInfo {
 	uint8_t segment;
 	uint8_t axis;
 	int8_t sign;
-	float minRad; // anatomical limits (from the CMU ASF limits), radians
+	float minRad; // limits, radians: CMU ASF limits widened to the shared clips' range
 	float maxRad;
 };
 
@@ -100,8 +100,8 @@ inline constexpr float kDeg = 3.14159265358979f / 180.f;
 // (flexion, as CMU); knee > 0 flexes; elbow > 0 flexes (forearm forward when
 // the upper arm points sideways).
 inline constexpr std::array<DofInfo, kNumDof> kDofs{ {
-	{ "spine_x", Torso, 0, 1, -30 * kDeg, 90 * kDeg },
-	{ "spine_z", Torso, 2, 1, -45 * kDeg, 45 * kDeg },
+	{ "spine_x", Torso, 0, 1, -80 * kDeg, 100 * kDeg },
+	{ "spine_z", Torso, 2, 1, -60 * kDeg, 60 * kDeg },
 	{ "spine_y", Torso, 1, 1, -60 * kDeg, 60 * kDeg },
 	{ "l_shoulder_z", LUpperArm, 2, 1, -180 * kDeg, 180 * kDeg },
 	{ "l_shoulder_y", LUpperArm, 1, 1, -180 * kDeg, 180 * kDeg },
@@ -111,11 +111,11 @@ inline constexpr std::array<DofInfo, kNumDof> kDofs{ {
 	{ "r_shoulder_y", RUpperArm, 1, 1, -180 * kDeg, 180 * kDeg },
 	{ "r_shoulder_x", RUpperArm, 0, 1, -180 * kDeg, 180 * kDeg },
 	{ "r_elbow", RForearm, 1, 1, -10 * kDeg, 170 * kDeg },
-	{ "l_hip_x", LThigh, 0, 1, -160 * kDeg, 45 * kDeg },
+	{ "l_hip_x", LThigh, 0, 1, -180 * kDeg, 60 * kDeg },
 	{ "l_hip_z", LThigh, 2, 1, -70 * kDeg, 120 * kDeg },
 	{ "l_hip_y", LThigh, 1, 1, -90 * kDeg, 90 * kDeg },
 	{ "l_knee", LShin, 0, 1, -10 * kDeg, 170 * kDeg },
-	{ "r_hip_x", RThigh, 0, 1, -160 * kDeg, 45 * kDeg },
+	{ "r_hip_x", RThigh, 0, 1, -180 * kDeg, 60 * kDeg },
 	{ "r_hip_z", RThigh, 2, 1, -120 * kDeg, 70 * kDeg },
 	{ "r_hip_y", RThigh, 1, 1, -90 * kDeg, 90 * kDeg },
 	{ "r_knee", RShin, 0, 1, -10 * kDeg, 170 * kDeg },
@@ -246,7 +246,9 @@ template<typename T>
 void boneFrames(const BodyModelT<T> &model, const Pose<T> &pose,
 		std::array<BoneFrame<T>, kNumSegments> &out);
 
-// Clamps θ to the kDofs limits.
+// Clamps θ to the kDofs limits. DOFs whose range is the full circle (the
+// shoulders) are left alone: retargeted sequences are unwrapped and may wind
+// past ±180° near gimbal lock (docs/body-model.md).
 template<typename T>
 void clampToLimits(Pose<T> &pose);
 
