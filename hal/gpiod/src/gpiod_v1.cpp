@@ -1,31 +1,22 @@
 // SPDX-License-Identifier: Apache-2.0
 // Everything that depends on the libgpiod 1.x API lives in this file.
-#include "pirouette/gpiod/gpio_line.h"
+#include <gpiod.h>
 
 #include <cerrno>
 #include <ctime>
 
-#include <gpiod.h>
+#include "pirouette/gpiod/gpio_line.h"
 
 namespace pirouette::gpiod {
 
 namespace {
-gpiod_chip *chipOf(void *p)
-{
-	return static_cast<gpiod_chip *>(p);
-}
-gpiod_line *lineOf(void *p)
-{
-	return static_cast<gpiod_line *>(p);
-}
+gpiod_chip *chipOf(void *p) { return static_cast<gpiod_chip *>(p); }
+gpiod_line *lineOf(void *p) { return static_cast<gpiod_line *>(p); }
 } // namespace
 
 GpiodV1Line::GpiodV1Line(const char *consumer) : consumer_(consumer) {}
 
-GpiodV1Line::~GpiodV1Line()
-{
-	release();
-}
+GpiodV1Line::~GpiodV1Line() { release(); }
 
 int GpiodV1Line::open(const char *chip, unsigned offset)
 {

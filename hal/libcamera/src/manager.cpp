@@ -1,17 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cstdio>
 
-#include "manager_impl.h"
 #include "pirouette/common/log.h"
+
+#include "manager_impl.h"
 
 namespace pirouette::libcam {
 
 Manager::Manager() : impl_(std::make_unique<Impl>()) {}
 
-Manager::~Manager()
-{
-	stop();
-}
+Manager::~Manager() { stop(); }
 
 Status Manager::start()
 {
@@ -37,10 +35,7 @@ void Manager::stop()
 	impl_->cm.reset();
 }
 
-bool Manager::started() const
-{
-	return impl_->started;
-}
+bool Manager::started() const { return impl_->started; }
 
 uint32_t Manager::cameraCount() const
 {

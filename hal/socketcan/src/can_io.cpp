@@ -1,9 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/socketcan/can_io.h"
 
-#include <cerrno>
-#include <cstring>
-
 #include <fcntl.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
@@ -12,6 +9,9 @@
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 namespace pirouette::socketcan {
 
@@ -30,7 +30,8 @@ int SystemCanIo::open(const char *ifname)
 	}
 	// We only send: receive no data frames, only error frames.
 	::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, nullptr, 0);
-	can_err_mask_t errMask = CAN_ERR_BUSOFF | CAN_ERR_CRTL | CAN_ERR_RESTARTED | CAN_ERR_TX_TIMEOUT;
+	can_err_mask_t errMask =
+		CAN_ERR_BUSOFF | CAN_ERR_CRTL | CAN_ERR_RESTARTED | CAN_ERR_TX_TIMEOUT;
 	::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errMask, sizeof(errMask));
 	struct sockaddr_can addr;
 	std::memset(&addr, 0, sizeof(addr));
@@ -44,10 +45,7 @@ int SystemCanIo::open(const char *ifname)
 	return fd;
 }
 
-int SystemCanIo::close(int fd)
-{
-	return ::close(fd) < 0 ? -errno : 0;
-}
+int SystemCanIo::close(int fd) { return ::close(fd) < 0 ? -errno : 0; }
 
 int SystemCanIo::write(int fd, const CanFrame &frame)
 {

@@ -1,14 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "pirouette/socketcan/sinks.h"
+#include <fcntl.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include "pirouette/common/log.h"
+#include "pirouette/socketcan/sinks.h"
 
 namespace pirouette::socketcan {
 
@@ -17,10 +16,7 @@ CandumpSink::CandumpSink(hal::Clock &clock, const char *interfaceName) : clock_(
 	std::snprintf(ifname_, sizeof(ifname_), "%s", interfaceName);
 }
 
-CandumpSink::~CandumpSink()
-{
-	close();
-}
+CandumpSink::~CandumpSink() { close(); }
 
 Status CandumpSink::open(const char *path)
 {
@@ -49,11 +45,13 @@ void CandumpSink::close()
 	fd_ = -1;
 }
 
-int CandumpSink::formatLine(char *buf, size_t size, int64_t timeNs, const char *ifname, const CanFrame &f)
+int CandumpSink::formatLine(char *buf, size_t size, int64_t timeNs, const char *ifname,
+			    const CanFrame &f)
 {
 	static const char kHex[] = "0123456789ABCDEF";
 	int64_t us = timeNs / 1000;
-	int n = std::snprintf(buf, size, "(%lld.%06lld) %s %03X#", static_cast<long long>(us / 1000000),
+	int n = std::snprintf(buf, size, "(%lld.%06lld) %s %03X#",
+			      static_cast<long long>(us / 1000000),
 			      static_cast<long long>(us % 1000000), ifname, f.id & 0x7ff);
 	if (n < 0 || static_cast<size_t>(n) + 2u * f.len + 1 > size)
 		return -1;

@@ -1,13 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "pirouette/socketcan/sinks.h"
+#include <linux/can/error.h>
 
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 
-#include <linux/can/error.h>
-
 #include "pirouette/common/log.h"
+#include "pirouette/socketcan/sinks.h"
 
 namespace pirouette::socketcan {
 
@@ -17,10 +16,7 @@ SocketCanSink::SocketCanSink(CanIo &io, hal::Clock &clock, const CanSinkOptions 
 	options_.interface[sizeof(options_.interface) - 1] = '\0';
 }
 
-SocketCanSink::~SocketCanSink()
-{
-	close();
-}
+SocketCanSink::~SocketCanSink() { close(); }
 
 Status SocketCanSink::open()
 {
@@ -28,7 +24,8 @@ Status SocketCanSink::open()
 		return Status::error(-EBUSY, "socketcan: open() needs state Closed");
 	int fd = io_.open(options_.interface);
 	if (fd < 0) {
-		PLOG(Can, Error, "socketcan: cannot open %s: %s", options_.interface, std::strerror(-fd));
+		PLOG(Can, Error, "socketcan: cannot open %s: %s", options_.interface,
+		     std::strerror(-fd));
 		return Status::error(fd, "socketcan: cannot open the CAN interface");
 	}
 	fd_ = fd;
@@ -136,11 +133,13 @@ Status SocketCanSink::service()
 		return Status::error(-EBUSY, "socketcan: not open");
 	if (state_ == CanSinkState::Recovering) {
 		if (clock_.nowNs() < nextReopenNs_)
-			return Status::error(-ENETDOWN, "socketcan: interface down, waiting to reopen");
+			return Status::error(-ENETDOWN,
+					     "socketcan: interface down, waiting to reopen");
 		int fd = io_.open(options_.interface);
 		if (fd < 0) {
 			nextReopenNs_ = clock_.nowNs() + options_.reopenIntervalNs;
-			return Status::error(-ENETDOWN, "socketcan: interface down, waiting to reopen");
+			return Status::error(-ENETDOWN,
+					     "socketcan: interface down, waiting to reopen");
 		}
 		fd_ = fd;
 		state_ = CanSinkState::Open;

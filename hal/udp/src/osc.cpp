@@ -63,15 +63,9 @@ void OscWriter::beginMessage(const char *address, const char *tags)
 	raw(zeros, 4 - ((n + 1) % 4));
 }
 
-void OscWriter::i(int32_t v)
-{
-	be32(static_cast<uint32_t>(v));
-}
+void OscWriter::i(int32_t v) { be32(static_cast<uint32_t>(v)); }
 
-void OscWriter::h(int64_t v)
-{
-	be64(static_cast<uint64_t>(v));
-}
+void OscWriter::h(int64_t v) { be64(static_cast<uint64_t>(v)); }
 
 void OscWriter::f(float v)
 {
@@ -80,15 +74,9 @@ void OscWriter::f(float v)
 	be32(u);
 }
 
-void OscWriter::s(const char *v)
-{
-	str(v);
-}
+void OscWriter::s(const char *v) { str(v); }
 
-void OscWriter::t(uint64_t v)
-{
-	be64(v);
-}
+void OscWriter::t(uint64_t v) { be64(v); }
 
 void OscWriter::endMessage()
 {

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/udp/udp_io.h"
 
-#include <cerrno>
-#include <cstring>
-
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 namespace pirouette::udp {
 
@@ -47,10 +47,7 @@ int SystemUdpIo::open(const SocketOptions &o)
 	return fd;
 }
 
-int SystemUdpIo::close(int fd)
-{
-	return ::close(fd) < 0 ? -errno : 0;
-}
+int SystemUdpIo::close(int fd) { return ::close(fd) < 0 ? -errno : 0; }
 
 int SystemUdpIo::sendTo(int fd, const void *data, size_t size, const Endpoint &to)
 {

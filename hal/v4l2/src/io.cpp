@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/v4l2/io.h"
 
-#include <cerrno>
-#include <ctime>
-
 #include <fcntl.h>
 #include <sys/ioctl.h>
 #include <sys/mman.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <ctime>
 
 namespace pirouette::v4l2 {
 
@@ -17,10 +17,7 @@ int SystemV4l2Io::open(const char *path, int flags)
 	return fd < 0 ? -errno : fd;
 }
 
-int SystemV4l2Io::close(int fd)
-{
-	return ::close(fd) < 0 ? -errno : 0;
-}
+int SystemV4l2Io::close(int fd) { return ::close(fd) < 0 ? -errno : 0; }
 
 int SystemV4l2Io::ioctl(int fd, unsigned long request, void *arg)
 {

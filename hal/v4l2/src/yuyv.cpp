@@ -5,10 +5,7 @@ namespace pirouette::v4l2 {
 
 namespace {
 
-inline uint8_t clamp8(int v)
-{
-	return static_cast<uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v));
-}
+inline uint8_t clamp8(int v) { return static_cast<uint8_t>(v < 0 ? 0 : (v > 255 ? 255 : v)); }
 
 } // namespace
 

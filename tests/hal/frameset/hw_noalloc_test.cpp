@@ -3,21 +3,22 @@
 // operator new is armed and thousands of frame sets go through two V4L2
 // cameras (fake devices), the GPIO trigger (fake line), the frame-set
 // assembler and the CAN, candump and OSC sinks (fake sockets).
-#include <atomic>
-#include <cstdlib>
-#include <new>
-
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include "fake_v4l2_device.h"
-#include "manual_clock.h"
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
 #include "pirouette/frameset/assembler.h"
 #include "pirouette/gpiod/trigger.h"
 #include "pirouette/socketcan/sinks.h"
 #include "pirouette/udp/osc_sink.h"
 #include "pirouette/v4l2/camera.h"
+
+#include "fake_v4l2_device.h"
+#include "manual_clock.h"
 
 namespace {
 std::atomic<bool> gArmed{ false };
@@ -34,14 +35,8 @@ void *counted(size_t n)
 }
 } // namespace
 
-void *operator new(size_t n)
-{
-	return counted(n);
-}
-void *operator new[](size_t n)
-{
-	return counted(n);
-}
+void *operator new(size_t n) { return counted(n); }
+void *operator new[](size_t n) { return counted(n); }
 void *operator new(size_t n, const std::nothrow_t &) noexcept
 {
 	try {
@@ -50,22 +45,10 @@ void *operator new(size_t n, const std::nothrow_t &) noexcept
 		return nullptr;
 	}
 }
-void operator delete(void *p) noexcept
-{
-	std::free(p);
-}
-void operator delete[](void *p) noexcept
-{
-	std::free(p);
-}
-void operator delete(void *p, size_t) noexcept
-{
-	std::free(p);
-}
-void operator delete[](void *p, size_t) noexcept
-{
-	std::free(p);
-}
+void operator delete(void *p) noexcept { std::free(p); }
+void operator delete[](void *p) noexcept { std::free(p); }
+void operator delete(void *p, size_t) noexcept { std::free(p); }
+void operator delete[](void *p, size_t) noexcept { std::free(p); }
 
 namespace pirouette {
 namespace {
@@ -181,9 +164,11 @@ TEST(HardwarePath, NoAllocationOnceStreaming)
 	EXPECT_EQ(complete, static_cast<uint64_t>(kWarmUp + kSets));
 	EXPECT_EQ(canIo.frames, static_cast<uint64_t>(kWarmUp + kSets) * socketcan::kFramesPerPose);
 	EXPECT_EQ(udpIo.datagrams, 2u * (kWarmUp + kSets));
-	std::printf("%d frame sets, %llu CAN frames, %llu datagrams, %llu allocations while armed\n", kSets,
-		    static_cast<unsigned long long>(canIo.frames), static_cast<unsigned long long>(udpIo.datagrams),
-		    static_cast<unsigned long long>(gAllocs.load()));
+	std::printf(
+		"%d frame sets, %llu CAN frames, %llu datagrams, %llu allocations while armed\n",
+		kSets, static_cast<unsigned long long>(canIo.frames),
+		static_cast<unsigned long long>(udpIo.datagrams),
+		static_cast<unsigned long long>(gAllocs.load()));
 }
 
 } // namespace

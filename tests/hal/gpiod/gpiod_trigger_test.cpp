@@ -1,14 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <gtest/gtest.h>
+
 #include <cerrno>
 #include <cstring>
 #include <deque>
 #include <string>
 #include <vector>
 
-#include <gtest/gtest.h>
+#include "pirouette/gpiod/trigger.h"
 
 #include "manual_clock.h"
-#include "pirouette/gpiod/trigger.h"
 
 namespace pirouette::gpiod {
 namespace {
@@ -173,7 +174,8 @@ TEST(GpioTrigger, PulseTrainAtRateWithWidthAndNoDrift)
 	for (int k = 0; k < n; ++k) {
 		EXPECT_EQ(line.changes[2 * k].v, 1);
 		EXPECT_EQ(line.changes[2 * k + 1].v, 0);
-		EXPECT_EQ(line.changes[2 * k + 1].t - line.changes[2 * k].t, 500'000) << "pulse width";
+		EXPECT_EQ(line.changes[2 * k + 1].t - line.changes[2 * k].t, 500'000)
+			<< "pulse width";
 	}
 	EXPECT_EQ(trig.stats().pulses, static_cast<uint64_t>(n));
 	EXPECT_EQ(trig.stats().skippedSlots, 0u);

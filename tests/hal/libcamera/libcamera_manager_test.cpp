@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <gtest/gtest.h>
+
 #include <cerrno>
 #include <cstring>
 
-#include <gtest/gtest.h>
+#include "pirouette/libcam/camera.h"
 
 #include "manual_clock.h"
-#include "pirouette/libcam/camera.h"
 
 namespace pirouette::libcam {
 namespace {

@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <cerrno>
-#include <cstring>
-
 #include <gtest/gtest.h>
 #include <linux/videodev2.h>
 
+#include <cerrno>
+#include <cstring>
+
+#include "pirouette/v4l2/camera.h"
+
 #include "fake_v4l2_device.h"
 #include "manual_clock.h"
-#include "pirouette/v4l2/camera.h"
 
 namespace pirouette::v4l2 {
 namespace {
@@ -139,7 +140,8 @@ TEST_F(V4l2CameraTest, NegotiatesEachFormatAndSize)
 			EXPECT_EQ(f.width, s[0]);
 			if (formats[fi] == PixelFormat::Mjpeg) {
 				EXPECT_EQ(f.stride, 0u);
-				EXPECT_LT(f.bytes, static_cast<size_t>(cam.sizeImage())) << "bytesused, not length";
+				EXPECT_LT(f.bytes, static_cast<size_t>(cam.sizeImage()))
+					<< "bytesused, not length";
 			}
 			ASSERT_TRUE(cam.release(f));
 		}

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 
-#include <cstddef>
-#include <cstdint>
-
 #include <poll.h>
 #include <sys/types.h>
+
+#include <cstddef>
+#include <cstdint>
 
 namespace pirouette::v4l2 {
 
