@@ -24,3 +24,16 @@ if(TARGET hal_sim AND TARGET hal_replay AND TARGET tracker_mocap)
   target_sources(pirouette PRIVATE cli/sim.cpp)
   target_link_libraries(pirouette PRIVATE hal_sim hal_replay tracker_mocap tracker_body)
 endif()
+
+# Frame loop (core engineer): pure steps + runner, the tracking pipeline, the
+# composition roots, and the `track` / `bench` subcommands.
+if(TARGET tracker_core AND TARGET hal_frameset)
+  pirouette_component(NAME firmware_loop
+    SOURCES loop.cpp loop_pipeline.cpp roots/trackers.cpp
+    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body hal hal_frameset common Threads::Threads)
+  target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  if(TARGET hal_replay AND TARGET tracker_mocap)
+    target_sources(pirouette PRIVATE loop_replay.cpp cli/track.cpp)
+    target_link_libraries(pirouette PRIVATE firmware_loop hal_replay tracker_mocap OpenCV::host)
+  endif()
+endif()

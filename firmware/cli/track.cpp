@@ -1,0 +1,240 @@
+// SPDX-License-Identifier: Apache-2.0
+// `pirouette track RECORDING --model M --out DIR`: offline tracking of a
+// recording (docs/recording-format.md) through the real frame loop (replay
+// trigger + cameras -> frame-set assembly -> evidence -> tracker), writing
+//   DIR/poses.csv     frame,joint,x,y,z (mm) -- the layout of groundtruth.csv
+//   DIR/poses.bvh     the tracked 19-DOF motion (mocap's BVH writer)
+//   DIR/errors.csv    per frame: mean 3-D error over the 15 joints vs ground truth
+//   DIR/summary.json  counts, errors, timings
+//   DIR/overlay/      PNGs of the tracked skeleton over each camera
+// Everything is written into DIR.tmp-<pid> and renamed at the end.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <unistd.h>
+#include <unordered_map>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "cli/command.h"
+#include "loop_replay.h"
+#include "pirouette/mocap/mocap.h"
+#include "pirouette/replay/replay.h"
+
+namespace fs = std::filesystem;
+using namespace pirouette;
+
+namespace pirouette::cli {
+
+namespace {
+
+constexpr int kBones[][2] = {
+	{ body::JPelvis, body::JThorax }, { body::JThorax, body::JHead },
+	{ body::JThorax, body::JLShoulder }, { body::JLShoulder, body::JLElbow }, { body::JLElbow, body::JLWrist },
+	{ body::JThorax, body::JRShoulder }, { body::JRShoulder, body::JRElbow }, { body::JRElbow, body::JRWrist },
+	{ body::JPelvis, body::JLHip }, { body::JLHip, body::JLKnee }, { body::JLKnee, body::JLAnkle },
+	{ body::JPelvis, body::JRHip }, { body::JRHip, body::JRKnee }, { body::JRKnee, body::JRAnkle },
+};
+
+void usage(FILE *out)
+{
+	fprintf(out,
+		"usage: pirouette track RECORDING --model M --out DIR [options]\n"
+		"  --tracker ours|fomm|pose-vlmm|apf   which tracker (default ours; baselines of paper sec. 7)\n"
+		"  --particles N     particle count (default: the model's, else 500)\n"
+		"  --seed S          random seed (default 1)\n"
+		"  --frames N        track only the first N frames after the background ones\n"
+		"  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
+		"  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
+		"  --quiet           only the summary line\n");
+}
+
+void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t frame,
+		 const std::array<std::array<float, 3>, 15> &joints, const GroundTruthRow *gt, const std::string &dir)
+{
+	for (int c = 0; c < rig.cameraCount(); ++c) {
+		cv::Mat img = cv::imread(rec.imagePath(c, frame), cv::IMREAD_COLOR);
+		if (img.empty())
+			continue;
+		auto proj = [&](const float *p, cv::Point &out) {
+			Eigen::Vector2d px;
+			if (!rig.cameras[size_t(c)].project(Eigen::Vector3d(p[0], p[1], p[2]), px))
+				return false;
+			out = cv::Point(int(std::lround(px.x())), int(std::lround(px.y())));
+			return true;
+		};
+		for (const auto &b : kBones) {
+			cv::Point a, bb;
+			if (gt) {
+				float ga[3], gb[3];
+				for (int k = 0; k < 3; ++k) {
+					ga[k] = float(gt->joints[size_t(b[0])][size_t(k)]);
+					gb[k] = float(gt->joints[size_t(b[1])][size_t(k)]);
+				}
+				if (proj(ga, a) && proj(gb, bb))
+					cv::line(img, a, bb, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+			}
+			if (proj(joints[size_t(b[0])].data(), a) && proj(joints[size_t(b[1])].data(), bb))
+				cv::line(img, a, bb, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+		}
+		char name[64];
+		snprintf(name, sizeof(name), "/cam%d_%06llu.png", c, (unsigned long long)frame);
+		cv::imwrite(dir + name, img);
+	}
+}
+
+int runTrack(int argc, char **argv)
+{
+	TrackRunOptions opt;
+	std::string recording, outDir;
+	int overlayEvery = 10;
+	bool quiet = false;
+	for (int i = 1; i < argc; ++i) {
+		const std::string a = argv[i];
+		auto next = [&](const char *what) -> const char * {
+			if (i + 1 >= argc) {
+				fprintf(stderr, "pirouette track: %s needs a value\n", what);
+				exit(2);
+			}
+			return argv[++i];
+		};
+		if (a == "--help" || a == "-h") {
+			usage(stdout);
+			return 0;
+		} else if (a == "--model")
+			opt.modelPath = next("--model");
+		else if (a == "--out")
+			outDir = next("--out");
+		else if (a == "--tracker") {
+			const char *k = next("--tracker");
+			if (!firmware::parseTrackerKind(k, opt.tracker.kind)) {
+				fprintf(stderr, "pirouette track: unknown tracker '%s' (ours, fomm, pose-vlmm, apf)\n", k);
+				return 2;
+			}
+		} else if (a == "--particles")
+			opt.tracker.particles = atoi(next("--particles"));
+		else if (a == "--seed")
+			opt.tracker.seed = strtoull(next("--seed"), nullptr, 10);
+		else if (a == "--frames")
+			opt.maxFrames = atoi(next("--frames"));
+		else if (a == "--overlay-every")
+			overlayEvery = atoi(next("--overlay-every"));
+		else if (a == "--force-loss")
+			opt.forceLossFrames.push_back(strtoull(next("--force-loss"), nullptr, 10));
+		else if (a == "--quiet")
+			quiet = true;
+		else if (!a.empty() && a[0] == '-') {
+			fprintf(stderr, "pirouette track: unknown option %s\n", a.c_str());
+			usage(stderr);
+			return 2;
+		} else if (recording.empty())
+			recording = a;
+		else {
+			usage(stderr);
+			return 2;
+		}
+	}
+	if (recording.empty() || opt.modelPath.empty() || outDir.empty()) {
+		usage(stderr);
+		return 2;
+	}
+	opt.recordingDir = recording;
+	opt.verbose = !quiet;
+	TrackRunResult res;
+	std::string error;
+	if (!runTrackOnRecording(opt, res, &error)) {
+		fprintf(stderr, "pirouette track: %s\n", error.c_str());
+		return 1;
+	}
+
+	// Output into a temporary sibling, renamed at the end.
+	const fs::path out(outDir);
+	const fs::path tmp = out.string() + ".tmp-" + std::to_string(getpid());
+	std::error_code ec;
+	fs::remove_all(tmp, ec);
+	fs::create_directories(tmp / "overlay", ec);
+	if (ec) {
+		fprintf(stderr, "pirouette track: cannot create %s: %s\n", tmp.c_str(), ec.message().c_str());
+		return 1;
+	}
+	{
+		std::ofstream f(tmp / "poses.csv");
+		f << "frame,joint,x,y,z\n";
+		char line[160];
+		for (const TrackedFrame &t : res.frames) {
+			if (!t.tracked)
+				continue;
+			for (int j = 0; j < body::kNumEvalJoints; ++j) {
+				snprintf(line, sizeof(line), "%llu,%s,%.1f,%.1f,%.1f\n", (unsigned long long)t.frame,
+					 body::kEvalJointNames[size_t(j)], t.joints[size_t(j)][0], t.joints[size_t(j)][1],
+					 t.joints[size_t(j)][2]);
+				f << line;
+			}
+		}
+		std::ofstream e(tmp / "errors.csv");
+		e << "frame,tracked,confidence,mean_error_mm,max_error_mm\n";
+		for (const TrackedFrame &t : res.frames) {
+			if (!t.hasGroundTruth)
+				continue;
+			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f\n", (unsigned long long)t.frame, t.tracked ? 1 : 0,
+				 t.confidence, t.tracked ? t.meanErrorMm : -1.0, t.tracked ? t.maxErrorMm : -1.0);
+			e << line;
+		}
+		std::ofstream s(tmp / "summary.json");
+		s << summaryJson(opt, res) << "\n";
+	}
+	// BVH of the tracked motion (lost frames repeat the last estimate).
+	{
+		std::vector<body::Pose<double>> poses;
+		body::Pose<double> last;
+		last.rootPos = Eigen::Vector3d(0, 950, 0);
+		bool any = false;
+		for (const TrackedFrame &t : res.frames) {
+			if (t.tracked) {
+				last = t.pose.cast<double>();
+				any = true;
+			}
+			if (any)
+				poses.push_back(last);
+		}
+		if (!poses.empty()) {
+			try {
+				mocap::writeBvh((tmp / "poses.bvh").string(), res.body.cast<double>(), poses, res.fps);
+			} catch (const std::exception &ex) {
+				fprintf(stderr, "pirouette track: writing poses.bvh: %s\n", ex.what());
+				return 1;
+			}
+		}
+	}
+	if (overlayEvery > 0) {
+		replay::Recording rec;
+		if (rec.open(recording)) {
+			int n = 0;
+			for (const TrackedFrame &t : res.frames)
+				if (t.tracked && (n++ % overlayEvery) == 0)
+					drawOverlay(rec.rig(), rec, t.frame, t.joints, t.hasGroundTruth ? &t.gt : nullptr,
+						    (tmp / "overlay").string());
+		}
+	}
+	fs::remove_all(out, ec);
+	fs::rename(tmp, out, ec);
+	if (ec) {
+		fprintf(stderr, "pirouette track: cannot rename %s to %s: %s\n", tmp.c_str(), out.c_str(), ec.message().c_str());
+		return 1;
+	}
+	printf("%s\n", summaryLine(opt, res).c_str());
+	return 0;
+}
+
+} // namespace
+
+static const Registrar kReg{ { "track", "track a recording offline (poses.csv, poses.bvh, errors, overlays)", runTrack } };
+
+} // namespace pirouette::cli

@@ -1,0 +1,174 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "loop_pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pirouette/common/log.h"
+
+namespace pirouette::firmware {
+
+Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &body,
+			      std::span<const evidence::BlobShape> shapes, core::PoseTracker &tracker,
+			      hal::Clock &perfClock, const PipelineConfig &config)
+{
+	if (rig.cameraCount() < 1 || rig.cameraCount() > kMaxCameras)
+		return Status::error(-EINVAL, "pipeline: camera count outside 1..kMaxCameras");
+	config_ = config;
+	body_ = body;
+	cameras_ = rig.cameraCount();
+	if (Status s = appearance_.init(shapes, body::kNumSegments); !s)
+		return s;
+	if (Status s = stage_.init(rig, appearance_.blobCount(), config.evidence); !s)
+		return s;
+	core::BlobScorerConfig sc = config.scorer;
+	sc.colourWeight = 0.f; // until the subject's colours are learnt
+	if (Status s = scorer_.init(body_, appearance_, sc); !s)
+		return s;
+	tracker_ = &tracker;
+	perf_ = &perfClock;
+	started_ = tracking_ = haveEstimate_ = false;
+	counters_ = {};
+	frame_ = 0;
+	return Status::ok();
+}
+
+void TrackingPipeline::generateFor(const core::Pose &pose, evidence::BlobMixture &out) const
+{
+	body::Pose<float> p;
+	core::poseFromEstimate(pose, p);
+	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+	body::boneFrames(body_, p, bones);
+	std::array<evidence::BoneFrame, body::kNumSegments> eb;
+	for (int i = 0; i < body::kNumSegments; ++i) {
+		eb[size_t(i)].rotation = bones[size_t(i)].rotation;
+		eb[size_t(i)].origin = bones[size_t(i)].origin;
+	}
+	appearance_.generate(eb, out);
+}
+
+void TrackingPipeline::rootHint(core::RootHint &hint) const
+{
+	// The centroid of the reconstructed volume: where the body is, roughly
+	// at pelvis height for a standing subject.
+	const evidence::FitPoints &fp = stage_.voxels().fit;
+	double sx = 0, sy = 0, sz = 0, sw = 0;
+	for (int i = 0; i < fp.count; ++i) {
+		const double w = fp.weight[size_t(i)];
+		sx += w * fp.x[size_t(i)];
+		sy += w * fp.y[size_t(i)];
+		sz += w * fp.z[size_t(i)];
+		sw += w;
+	}
+	if (sw > 0) {
+		hint.rootPos[0] = float(sx / sw);
+		hint.rootPos[1] = float(sy / sw);
+		hint.rootPos[2] = float(sz / sw);
+	} else if (haveEstimate_) {
+		for (int c = 0; c < 3; ++c)
+			hint.rootPos[c] = tracker_->estimate().pose.rootPos[c];
+	} else {
+		hint.rootPos[0] = hint.rootPos[2] = 0.f;
+		hint.rootPos[1] = config_.rootHeightMm;
+	}
+	if (haveEstimate_)
+		for (int c = 0; c < 4; ++c)
+			hint.rootQuat[c] = tracker_->estimate().pose.rootQuat[c];
+	hint.posSigmaMm = config_.reinitPosSigmaMm;
+	hint.yawSigmaRad = config_.reinitYawSigmaRad;
+}
+
+Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
+{
+	frame_++;
+	for (int c = 0; c < cameras_; ++c) {
+		const FrameImage &im = in.images[size_t(c)];
+		images_[size_t(c)] = evidence::ImageView{ im.data, im.width, im.height, im.stride };
+	}
+
+	// Predict: propagate and build the fit's initialisations (§6.1): the last
+	// estimate and the VLMM's predicted poses.
+	const int64_t t0 = perf_->nowNs();
+	int nc = 0;
+	if (started_) {
+		if (Status s = tracker_->predict(); !s)
+			return s;
+		if (haveEstimate_ && tracking_)
+			generateFor(tracker_->estimate().pose, candidates_[size_t(nc++)]);
+		const int np = tracker_->predictedPoses(predicted_.data(), int(predicted_.size()));
+		for (int i = 0; i < np && nc < evidence::kMaxCandidates; ++i)
+			generateFor(predicted_[size_t(i)], candidates_[size_t(nc++)]);
+	}
+	const int64_t t1 = perf_->nowNs();
+	times.predictNs = t1 - t0;
+
+	Status s = stage_.step({ images_.data(), size_t(cameras_) }, { candidates_.data(), size_t(nc) }, ev_);
+	const int64_t t2 = perf_->nowNs();
+	times.evidenceNs = t2 - t1;
+	if (!s)
+		return s;
+
+	out.status = 0;
+	switch (ev_.state) {
+	case evidence::EvidenceState::Learning:
+		counters_.learningFrames++;
+		out.status |= hal::kPoseLearningBackground;
+		return Status::ok();
+	case evidence::EvidenceState::NoData:
+		counters_.noDataFrames++;
+		out.status |= hal::kPoseLost;
+		return Status::ok();
+	case evidence::EvidenceState::Lost: {
+		// §6.1: a poor best fit -> re-initialise from s around the volume.
+		counters_.lostFrames++;
+		if (tracking_ || !started_)
+			lostSince_ = frame_;
+		tracking_ = false;
+		core::RootHint hint;
+		rootHint(hint);
+		tracker_->reinitialise(hint);
+		counters_.reinitialisations++;
+		started_ = true;
+		out.status |= started_ && counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
+		return Status::ok();
+	}
+	case evidence::EvidenceState::Tracking:
+		break;
+	}
+
+	scorer_.setEvidence(ev_.fit.mixture);
+	if (Status us = tracker_->update(scorer_); !us)
+		return us;
+	const int64_t t3 = perf_->nowNs();
+	times.updateNs = t3 - t2;
+	if (!tracking_ && counters_.trackedFrames > 0) {
+		counters_.reacquisitions++;
+		counters_.lastReacquisitionFrames = frame_ - lostSince_;
+		counters_.reacquisitionFrames += frame_ - lostSince_;
+	}
+	tracking_ = true;
+	haveEstimate_ = true;
+	counters_.trackedFrames++;
+	appearance_.updateColours(ev_.fit.mixture, config_.colourLearnRate);
+	if (counters_.trackedFrames == uint64_t(config_.colourWarmupFrames))
+		scorer_.setConfig(config_.scorer);
+
+	const core::PoseEstimate &e = tracker_->estimate();
+	body::Pose<float> p;
+	core::poseFromEstimate(e.pose, p);
+	body::forwardKinematics(body_, p, fk_);
+	out.status |= hal::kPoseTracking;
+	out.confidence = e.confidence;
+	for (int c = 0; c < 3; ++c)
+		out.rootPositionMm[c] = e.pose.rootPos[c];
+	for (int c = 0; c < 4; ++c)
+		out.rootQuat[c] = e.pose.rootQuat[c];
+	for (int j = 0; j < hal::PoseMessage::kJointAngles && j < e.pose.jointAngleCount; ++j)
+		out.jointAnglesRad[j] = e.pose.jointAngles[j];
+	for (int j = 0; j < hal::PoseMessage::kEvalJoints; ++j)
+		for (int c = 0; c < 3; ++c)
+			out.jointsMm[j][c] = fk_.joints[size_t(j)][c];
+	return Status::ok();
+}
+
+} // namespace pirouette::firmware

@@ -1,0 +1,91 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// The processing step of the frame loop (paper Fig. 1): predict the particles
+// (VLMM + local dynamics), hand the predicted appearances to the evidence
+// stage as extra initialisations of the blob fit (§6.1), fit, and weight the
+// particles against the fitted blobs (§6.2) -- or, when the evidence says the
+// track is lost, re-initialise from the VLMM's s (§6.1). Pure: no HAL, no
+// clock except the perf clock for stage timings.
+
+#include <array>
+#include <cstdint>
+
+#include "loop.h"
+#include "pirouette/body/body_model.h"
+#include "pirouette/common/rig.h"
+#include "pirouette/core/blob_scorer.h"
+#include "pirouette/core/tracker.h"
+#include "pirouette/evidence/appearance.h"
+#include "pirouette/evidence/evidence.h"
+
+namespace pirouette::firmware {
+
+struct PipelineConfig {
+	evidence::EvidenceConfig evidence{};
+	core::BlobScorerConfig scorer{};
+	float colourLearnRate = 0.05f;  // AppearanceModel::updateColours while tracking
+	int colourWarmupFrames = 30;    // tracked frames before the colour term is used
+	float reinitPosSigmaMm = 150.f; // root spread on re-initialisation
+	float reinitYawSigmaRad = 3.14159f; // unknown heading: nearly uniform
+	float rootHeightMm = 950.f;     // pelvis height used when no voxels give one
+};
+
+// Counters of the tracking state machine.
+struct PipelineCounters {
+	uint64_t learningFrames = 0;
+	uint64_t trackedFrames = 0;
+	uint64_t lostFrames = 0;
+	uint64_t noDataFrames = 0;
+	uint64_t reinitialisations = 0;
+	uint64_t reacquisitions = 0;      // lost -> tracking transitions
+	uint64_t reacquisitionFrames = 0; // sum over reacquisitions of the frames spent lost
+	uint64_t lastReacquisitionFrames = 0;
+};
+
+class TrackingPipeline : public FrameProcessor
+{
+public:
+	// tracker: ours or a baseline, initialised by the caller (not owned).
+	// shapes: the appearance blobs (model image), body: the subject.
+	Status init(const common::Rig &rig, const body::BodyModelF &body, std::span<const evidence::BlobShape> shapes,
+		    core::PoseTracker &tracker, hal::Clock &perfClock, const PipelineConfig &config = {});
+
+	Status process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times) override;
+
+	evidence::EvidenceState state() const { return ev_.state; }
+	const evidence::EvidenceOutput &evidence() const { return ev_; }
+	const evidence::EvidenceStage &evidenceStage() const { return stage_; }
+	const PipelineCounters &counters() const { return counters_; }
+	const core::PoseEstimate &estimate() const { return tracker_->estimate(); }
+	// FK of the last estimate (world mm, body::kEvalJointNames order).
+	const body::FkResult<float> &lastFk() const { return fk_; }
+	const body::BodyModelF &body() const { return body_; }
+	bool tracking() const { return tracking_; }
+
+private:
+	void rootHint(core::RootHint &hint) const;
+	void generateFor(const core::Pose &pose, evidence::BlobMixture &out) const;
+
+	PipelineConfig config_{};
+	body::BodyModelF body_{};
+	evidence::AppearanceModel appearance_;
+	evidence::EvidenceStage stage_;
+	evidence::EvidenceOutput ev_{};
+	core::BlobKlScorer scorer_;
+	core::PoseTracker *tracker_ = nullptr;
+	hal::Clock *perf_ = nullptr;
+	int cameras_ = 0;
+	bool started_ = false;  // background learnt, tracker seeded
+	bool tracking_ = false;
+	bool haveEstimate_ = false;
+	uint64_t lostSince_ = 0;
+	uint64_t frame_ = 0;
+	std::array<evidence::ImageView, kMaxCameras> images_{};
+	std::array<evidence::BlobMixture, evidence::kMaxCandidates> candidates_{};
+	std::array<core::Pose, core::kMaxPredictedPoses> predicted_{};
+	body::FkResult<float> fk_{};
+	PipelineCounters counters_{};
+};
+
+} // namespace pirouette::firmware

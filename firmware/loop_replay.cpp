@@ -1,0 +1,268 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "loop_replay.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <unordered_map>
+
+#include "pirouette/replay/replay.h"
+
+namespace pirouette::cli {
+
+namespace {
+
+class CollectSink : public hal::PoseSink
+{
+public:
+	std::vector<hal::PoseMessage> poses;
+	const char *name() const override { return "collect"; }
+	Status publish(const hal::PoseMessage &p) override
+	{
+		poses.push_back(p); // host tool: the vector is reserved up front
+		return Status::ok();
+	}
+};
+
+// Forces losses at given recording frames (re-acquisition measurements).
+class ForcedLoss : public firmware::FrameProcessor
+{
+public:
+	firmware::FrameProcessor *inner = nullptr;
+	core::PoseTracker *tracker = nullptr;
+	const std::unordered_map<uint64_t, uint64_t> *seqToFrame = nullptr;
+	std::vector<uint64_t> frames;
+	core::RootHint hint;
+	Status process(const firmware::FrameInput &in, hal::PoseMessage &out, firmware::StageTimes &t) override
+	{
+		auto it = seqToFrame->find(in.triggerSeq);
+		if (it != seqToFrame->end() && std::find(frames.begin(), frames.end(), it->second) != frames.end())
+			tracker->reinitialise(hint);
+		return inner->process(in, out, t);
+	}
+};
+
+double nowSeconds()
+{
+	timespec ts{};
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+} // namespace
+
+bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::string *error)
+{
+	replay::Recording rec;
+	if (Status s = rec.open(opt.recordingDir, error); !s)
+		return false;
+	const common::Rig &rig = rec.rig();
+	firmware::TrackerBundle bundle;
+	if (Status s = bundle.build(opt.modelPath, float(rig.frameRateHz), opt.tracker, error); !s)
+		return false;
+	out.body = bundle.body;
+	out.fps = rig.frameRateHz;
+	out.trackerName = bundle.tracker->name();
+	out.particles = bundle.tracker->particleCount();
+
+	replay::MonotonicClock clock;
+	replay::ReplaySession session(rec, clock, replay::Timing::AsFastAsPossible);
+	std::array<hal::Camera *, firmware::kMaxCameras> cams{};
+	const int nc = session.cameraCount();
+	if (nc > firmware::kMaxCameras) {
+		*error = "recording has more cameras than the frame loop supports";
+		return false;
+	}
+	for (int c = 0; c < nc; ++c) {
+		hal::CameraConfig cc;
+		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
+		cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
+		cc.format = hal::PixelFormat::Rgb24;
+		if (Status s = session.camera(c).configure(cc); !s) {
+			*error = std::string("camera ") + std::to_string(c) + ": " + s.message();
+			return false;
+		}
+		(void)session.camera(c).start();
+		cams[size_t(c)] = &session.camera(c);
+	}
+	(void)session.trigger().configure(hal::TriggerConfig{});
+	(void)session.trigger().start();
+
+	firmware::TrackingPipeline pipeline;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, clock); !s) {
+		*error = std::string("pipeline: ") + s.message();
+		return false;
+	}
+	std::unordered_map<uint64_t, uint64_t> seqToFrame;
+	int background = 0;
+	for (const replay::RecordingRow &r : rec.rows()) {
+		seqToFrame[r.triggerSeq] = r.frame;
+		background += r.background ? 1 : 0;
+	}
+	ForcedLoss forced;
+	forced.inner = &pipeline;
+	forced.tracker = bundle.tracker;
+	forced.seqToFrame = &seqToFrame;
+	forced.frames = opt.forceLossFrames;
+	forced.hint.rootPos[1] = 950.f;
+	forced.hint.posSigmaMm = 300.f;
+	forced.hint.yawSigmaRad = 3.14159f;
+
+	CollectSink sink;
+	sink.poses.reserve(rec.rows().size() + 8);
+	hal::PoseSink *sinks[1] = { &sink };
+	firmware::FrameLoop loop;
+	firmware::LoopConfig lc;
+	lc.frameSet.matchByTime = false; // as fast as possible: take frames in order
+	lc.frameSet.edgeTimeoutNs = 200'000'000;
+	if (Status s = loop.init(session.trigger(), cams.data(), nc, clock, clock, forced, sinks, 1, lc); !s) {
+		*error = std::string("frame loop: ") + s.message();
+		return false;
+	}
+	const double t0 = nowSeconds();
+	const size_t limit = opt.maxFrames > 0 ? size_t(background + opt.maxFrames) : rec.rows().size();
+	while (sink.poses.size() < limit) {
+		const Status s = loop.runOnce();
+		if (s.code() == -ENODATA)
+			break;
+		if (opt.verbose && loop.counters().frames % 50 == 0 && s)
+			fprintf(stderr, "  frame %llu, %s, tracked %llu, lost %llu\n", (unsigned long long)loop.counters().frames,
+				pipeline.tracking() ? "tracking" : "not tracking",
+				(unsigned long long)pipeline.counters().trackedFrames,
+				(unsigned long long)pipeline.counters().lostFrames);
+	}
+	out.wallSeconds = nowSeconds() - t0;
+	out.loop = loop.counters();
+	out.pipeline = pipeline.counters();
+
+	std::vector<replay::GroundTruthFrame> gt;
+	std::string gtError;
+	(void)rec.loadGroundTruth(body::kEvalJointNames, gt, &gtError);
+	std::unordered_map<uint64_t, size_t> gtIndex;
+	for (size_t i = 0; i < gt.size(); ++i)
+		gtIndex[gt[i].frame] = i;
+
+	std::vector<double> errors;
+	for (const hal::PoseMessage &p : sink.poses) {
+		auto it = seqToFrame.find(p.frameSeq);
+		if (it == seqToFrame.end())
+			continue;
+		if (p.status & hal::kPoseLearningBackground)
+			continue;
+		TrackedFrame t;
+		t.frame = it->second;
+		t.tracked = (p.status & hal::kPoseTracking) != 0;
+		t.confidence = p.confidence;
+		for (int j = 0; j < body::kNumEvalJoints; ++j)
+			for (int c = 0; c < 3; ++c)
+				t.joints[size_t(j)][size_t(c)] = p.jointsMm[j][c];
+		for (int j = 0; j < body::kNumDof; ++j)
+			t.pose.theta[size_t(j)] = p.jointAnglesRad[j];
+		t.pose.root = Eigen::Quaternionf(p.rootQuat[0], p.rootQuat[1], p.rootQuat[2], p.rootQuat[3]);
+		t.pose.rootPos = Eigen::Vector3f(p.rootPositionMm[0], p.rootPositionMm[1], p.rootPositionMm[2]);
+		auto g = gtIndex.find(t.frame);
+		if (g != gtIndex.end()) {
+			bool all = true;
+			for (int j = 0; j < 15; ++j) {
+				all = all && gt[g->second].present[size_t(j)];
+				t.gt.joints[size_t(j)] = gt[g->second].jointsMm[size_t(j)];
+			}
+			t.hasGroundTruth = all;
+		}
+		if (t.hasGroundTruth) {
+			out.gtFrames++;
+			if (t.tracked) {
+				double sum = 0, mx = 0;
+				for (int j = 0; j < 15; ++j) {
+					double d2 = 0;
+					for (int c = 0; c < 3; ++c) {
+						const double d = double(t.joints[size_t(j)][size_t(c)]) - t.gt.joints[size_t(j)][size_t(c)];
+						d2 += d * d;
+					}
+					sum += std::sqrt(d2);
+					mx = std::max(mx, std::sqrt(d2));
+				}
+				t.meanErrorMm = sum / 15.0;
+				t.maxErrorMm = mx;
+				errors.push_back(t.meanErrorMm);
+				out.trackedGtFrames++;
+			}
+		}
+		out.frames.push_back(t);
+	}
+	if (!errors.empty()) {
+		double s = 0;
+		int over = 0;
+		for (double e : errors) {
+			s += e;
+			over += e > 150.0;
+		}
+		out.meanErrorMm = s / double(errors.size());
+		std::vector<double> sorted = errors;
+		std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+		out.medianErrorMm = sorted[sorted.size() / 2];
+		const int untracked = out.gtFrames - out.trackedGtFrames;
+		out.shareOver150 = out.gtFrames ? double(over + untracked) / double(out.gtFrames) : 0.0;
+	}
+	for (uint64_t f : opt.forceLossFrames) {
+		int n = -1;
+		for (const TrackedFrame &t : out.frames) {
+			if (t.frame < f)
+				continue;
+			if (t.tracked && t.hasGroundTruth && t.meanErrorMm < 150.0) {
+				n = int(t.frame - f);
+				break;
+			}
+		}
+		out.reacquisitionFrames.push_back(n);
+	}
+	return true;
+}
+
+std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
+{
+	char buf[2048];
+	const auto &st = r.loop.stage;
+	auto ms = [](const firmware::PerfCounter &c) { return c.meanNs() * 1e-6; };
+	char reacq[512] = "[";
+	for (size_t i = 0; i < r.reacquisitionFrames.size() && i < 32; ++i) {
+		char one[16];
+		snprintf(one, sizeof(one), "%s%d", i ? "," : "", r.reacquisitionFrames[i]);
+		strncat(reacq, one, sizeof(reacq) - strlen(reacq) - 2);
+	}
+	strncat(reacq, "]", sizeof(reacq) - strlen(reacq) - 1);
+	snprintf(buf, sizeof(buf),
+		 "{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
+		 "\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
+		 "\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
+		 "\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
+		 "\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
+		 opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
+		 (unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
+		 r.medianErrorMm, r.shareOver150, (unsigned long long)r.pipeline.lostFrames,
+		 (unsigned long long)r.pipeline.reinitialisations, reacq, r.wallSeconds,
+		 r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0, ms(st[size_t(firmware::Stage::Predict)]),
+		 ms(st[size_t(firmware::Stage::Evidence)]), ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame),
+		 (unsigned long long)r.loop.deadlineMisses);
+	return buf;
+}
+
+std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r)
+{
+	(void)opt;
+	char buf[512];
+	const auto &st = r.loop.stage;
+	snprintf(buf, sizeof(buf),
+		 "%s, %d particles: %zu frames, %.1f fps (predict %.2f ms, evidence %.2f ms, update %.2f ms per frame); "
+		 "3-D error over 15 joints: mean %.1f mm, median %.1f mm, %.1f%% of frames > 150 mm; lost %llu frames",
+		 r.trackerName.c_str(), r.particles, r.frames.size(),
+		 r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		 st[size_t(firmware::Stage::Predict)].meanNs() * 1e-6, st[size_t(firmware::Stage::Evidence)].meanNs() * 1e-6,
+		 st[size_t(firmware::Stage::Update)].meanNs() * 1e-6, r.meanErrorMm, r.medianErrorMm, 100.0 * r.shareOver150,
+		 (unsigned long long)r.pipeline.lostFrames);
+	return buf;
+}
+
+} // namespace pirouette::cli

@@ -1,0 +1,64 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Replay composition root (host): a recording -> replay trigger + cameras ->
+// FrameLoop (frame sets, evidence, tracker) -> collected poses, with 3-D
+// errors against the recording's ground truth. Used by `pirouette track` and
+// `pirouette bench accuracy`.
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "loop.h"
+#include "loop_pipeline.h"
+#include "pirouette/body/body_model.h"
+#include "roots/trackers.h"
+
+namespace pirouette::cli {
+
+struct TrackRunOptions {
+	std::string recordingDir;
+	std::string modelPath;
+	firmware::TrackerOptions tracker{};
+	int maxFrames = 0;                     // 0 = all
+	std::vector<uint64_t> forceLossFrames; // recording frames at which the tracker is re-initialised
+	bool verbose = false;
+};
+
+struct GroundTruthRow {
+	std::array<std::array<double, 3>, 15> joints{};
+};
+
+struct TrackedFrame {
+	uint64_t frame = 0;
+	bool tracked = false;
+	bool hasGroundTruth = false;
+	float confidence = 0.f;
+	double meanErrorMm = 0.0, maxErrorMm = 0.0;
+	std::array<std::array<float, 3>, 15> joints{};
+	body::Pose<float> pose;
+	GroundTruthRow gt;
+};
+
+struct TrackRunResult {
+	std::vector<TrackedFrame> frames; // non-background frames, in order
+	body::BodyModelF body;
+	double fps = 30.0;
+	std::string trackerName;
+	int particles = 0;
+	firmware::LoopCounters loop;
+	firmware::PipelineCounters pipeline;
+	double wallSeconds = 0.0;
+	// Accuracy over frames with ground truth (lost frames count as > 150 mm).
+	int gtFrames = 0, trackedGtFrames = 0;
+	double meanErrorMm = 0.0, medianErrorMm = 0.0, shareOver150 = 0.0;
+	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
+	std::vector<int> reacquisitionFrames;
+};
+
+bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::string *error);
+std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r);
+std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r);
+
+} // namespace pirouette::cli

@@ -1,0 +1,106 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "roots/trackers.h"
+
+#include <cstring>
+
+namespace pirouette::firmware {
+
+bool parseTrackerKind(const char *name, TrackerKind &out)
+{
+	if (!strcmp(name, "ours") || !strcmp(name, "latent-vlmm"))
+		out = TrackerKind::Ours;
+	else if (!strcmp(name, "fomm") || !strcmp(name, "latent-fomm"))
+		out = TrackerKind::LatentFomm;
+	else if (!strcmp(name, "pose-vlmm"))
+		out = TrackerKind::PoseVlmm;
+	else if (!strcmp(name, "apf"))
+		out = TrackerKind::Annealed;
+	else
+		return false;
+	return true;
+}
+
+const char *trackerKindName(TrackerKind k)
+{
+	switch (k) {
+	case TrackerKind::Ours:
+		return "ours";
+	case TrackerKind::LatentFomm:
+		return "fomm";
+	case TrackerKind::PoseVlmm:
+		return "pose-vlmm";
+	case TrackerKind::Annealed:
+		return "apf";
+	}
+	return "?";
+}
+
+Status TrackerBundle::build(const std::string &modelPath, float trackingFps, const TrackerOptions &opts,
+			    std::string *error)
+{
+	image::Diagnostic why;
+	if (Status s = model::loadModel(modelPath.c_str(), model::LoadOptions{}, loaded, &why); !s) {
+		if (error)
+			*error = modelPath + ": " + s.message();
+		return s;
+	}
+	const model::ModelView &v = loaded.view();
+	if (Status s = core::latentModelFromView(v, trackingFps, latent); !s) {
+		if (error)
+			*error = modelPath + ": " + s.message();
+		return s;
+	}
+	body = v.body();
+	blobCount = core::blobShapesFromView(v, shapes);
+	if (blobCount <= 0)
+		blobCount = core::defaultBlobShapes(body, shapes);
+
+	core::FilterConfig fc;
+	core::filterConfigFromView(v, fc);
+	if (opts.particles > 0)
+		fc.particles = opts.particles;
+	if (opts.weightPower > 0.f)
+		fc.weightPower = opts.weightPower;
+	if (opts.switchKeepGate >= 0.f)
+		fc.switchKeepGate = opts.switchKeepGate;
+	fc.seed = opts.seed;
+	Status s;
+	switch (opts.kind) {
+	case TrackerKind::Ours:
+		s = latentFilter.init(latent, fc, "ours");
+		tracker = &latentFilter;
+		break;
+	case TrackerKind::LatentFomm:
+		s = fomm.build(latent);
+		if (s)
+			s = latentFilter.init(fomm.model, fc, "fomm");
+		tracker = &latentFilter;
+		break;
+	case TrackerKind::PoseVlmm: {
+		core::PoseSpaceConfig pc;
+		pc.particles = fc.particles;
+		pc.lambda = fc.lambda;
+		pc.rootPosSigmaMm = fc.rootPosSigmaMm;
+		pc.rootRotSigmaRad = fc.rootRotSigmaRad;
+		pc.weightPower = fc.weightPower;
+		pc.seed = fc.seed;
+		s = poseFilter.init(latent, pc);
+		tracker = &poseFilter;
+		break;
+	}
+	case TrackerKind::Annealed: {
+		core::AnnealingConfig ac;
+		ac.particles = fc.particles;
+		ac.layers = opts.apfLayers;
+		ac.seed = fc.seed;
+		s = apf.init(latent.layout.thetaCount, ac);
+		tracker = &apf;
+		break;
+	}
+	}
+	if (!s && error)
+		*error = std::string("tracker: ") + s.message();
+	return s;
+}
+
+} // namespace pirouette::firmware

@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Composition helper shared by the roots and the CLI: loads a model image and
+// builds the requested tracker (ours or one of §7's baselines) on it.
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "pirouette/body/body_model.h"
+#include "pirouette/core/baselines.h"
+#include "pirouette/core/model_adapter.h"
+#include "pirouette/core/particle_filter.h"
+#include "pirouette/evidence/appearance.h"
+#include "pirouette/model/model.h"
+
+namespace pirouette::firmware {
+
+enum class TrackerKind : uint8_t { Ours, LatentFomm, PoseVlmm, Annealed };
+// "ours" (latent + VLMM), "fomm" (latent + first-order), "pose-vlmm", "apf".
+bool parseTrackerKind(const char *name, TrackerKind &out);
+const char *trackerKindName(TrackerKind k);
+
+struct TrackerOptions {
+	TrackerKind kind = TrackerKind::Ours;
+	int particles = 0; // 0: the model's default (or 500)
+	uint64_t seed = 1;
+	int apfLayers = 5;
+	float weightPower = 0.f; // 0: the model's default (or the filter's)
+	float switchKeepGate = -1.f; // < 0: the model's default
+};
+
+struct TrackerBundle {
+	model::LoadedModel loaded;
+	core::LatentModel latent;
+	core::FirstOrderModel fomm;
+	body::BodyModelF body;
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};
+	int blobCount = 0;
+	core::LatentParticleFilter latentFilter;
+	core::PoseSpaceVlmmFilter poseFilter;
+	core::AnnealedParticleFilter apf;
+	core::PoseTracker *tracker = nullptr;
+
+	// Loads the image (path), builds the tracker. error: a readable reason.
+	Status build(const std::string &modelPath, float trackingFps, const TrackerOptions &opts, std::string *error);
+	std::span<const evidence::BlobShape> blobShapes() const { return { shapes.data(), size_t(blobCount) }; }
+};
+
+} // namespace pirouette::firmware
