@@ -11,8 +11,8 @@
 namespace pirouette::sim {
 namespace {
 
-constexpr int kShadowCells = 64;
-constexpr float kShadowExtentMm = 2400.f; // shadow map covers |x|, |z| < this
+constexpr int kShadowCells = ShadowMap::kCells;
+constexpr float kShadowExtentMm = ShadowMap::kExtentMm;
 constexpr float kShadowCellMm = 2.f * kShadowExtentMm / kShadowCells;
 constexpr int kNoiseTable = 1 << 16;
 constexpr float kInf = std::numeric_limits<float>::infinity();
@@ -117,7 +117,7 @@ bool CameraRenderer::init(const common::CameraCalibration &cam, const RenderPara
 	background_.assign(n * 3, 0);
 	bgDepth_.assign(n, kInf);
 	zbuf_.assign(n, kInf);
-	shadowMap_.assign(kShadowCells * kShadowCells, 0.f);
+	ownShadow_.darkening.assign(kShadowCells * kShadowCells, 0.f);
 	floorPix_.clear();
 	floorXZ_.clear();
 
@@ -177,8 +177,9 @@ bool CameraRenderer::init(const common::CameraCalibration &cam, const RenderPara
 				bgDepth_[idx] = static_cast<float>(best * dc.z());
 				if (surface == 0 && std::fabs(P.x()) < kShadowExtentMm && std::fabs(P.z()) < kShadowExtentMm) {
 					floorPix_.push_back(static_cast<int32_t>(idx));
-					floorXZ_.push_back(static_cast<float>(P.x()));
-					floorXZ_.push_back(static_cast<float>(P.z()));
+					// Stored in shadow-map cell units (saves a divide per pixel per frame).
+					floorXZ_.push_back(static_cast<float>((P.x() + kShadowExtentMm) / kShadowCellMm - 0.5));
+					floorXZ_.push_back(static_cast<float>((P.z() + kShadowExtentMm) / kShadowCellMm - 0.5));
 				}
 			}
 			for (int k = 0; k < 3; ++k)
@@ -186,15 +187,18 @@ bool CameraRenderer::init(const common::CameraCalibration &cam, const RenderPara
 		}
 	}
 	noise_.resize(kNoiseTable);
+	noiseScaled_.assign(kNoiseTable, 0);
+	scaledSigma_ = 0.f;
 	for (int i = 0; i < kNoiseTable; ++i)
 		noise_[i] = static_cast<float>(hashGaussian(params.backgroundSeed, 99, static_cast<uint64_t>(i)));
 	return true;
 }
 
-void CameraRenderer::applyShadows(const Scene &scene, uint8_t *rgb)
+void ShadowMap::build(const Scene &scene, float strength)
 {
-	std::fill(shadowMap_.begin(), shadowMap_.end(), 0.f);
-	bool any = false;
+	darkening.assign(kShadowCells * kShadowCells, 0.f);
+	i0 = j0 = kShadowCells;
+	i1 = j1 = -1;
 	// Light mostly from above: each body part darkens the floor below it with
 	// a Gaussian footprint that widens and fades with height (soft shadow).
 	auto splat = [&](float x, float y, float z, float r) {
@@ -202,21 +206,26 @@ void CameraRenderer::applyShadows(const Scene &scene, uint8_t *rgb)
 			return;
 		const float h = std::max(y, 0.f);
 		const float sigma = 0.7f * r + 0.18f * h;
-		const float amp = params_.shadowStrength * std::exp(-h / 1100.f) * std::min(1.f, r / sigma);
+		const float amp = strength * std::exp(-h / 1100.f) * std::min(1.f, r / sigma);
 		const float cxf = (x + kShadowExtentMm) / kShadowCellMm - 0.5f;
 		const float czf = (z + kShadowExtentMm) / kShadowCellMm - 0.5f;
 		const float rad = 2.5f * sigma / kShadowCellMm;
-		const int i0 = std::max(0, static_cast<int>(std::floor(cxf - rad)));
-		const int i1 = std::min(kShadowCells - 1, static_cast<int>(std::ceil(cxf + rad)));
-		const int j0 = std::max(0, static_cast<int>(std::floor(czf - rad)));
-		const int j1 = std::min(kShadowCells - 1, static_cast<int>(std::ceil(czf + rad)));
+		const int a0 = std::max(0, static_cast<int>(std::floor(cxf - rad)));
+		const int a1 = std::min(kShadowCells - 1, static_cast<int>(std::ceil(cxf + rad)));
+		const int b0 = std::max(0, static_cast<int>(std::floor(czf - rad)));
+		const int b1 = std::min(kShadowCells - 1, static_cast<int>(std::ceil(czf + rad)));
+		if (a0 > a1 || b0 > b1)
+			return;
 		const float inv = kShadowCellMm * kShadowCellMm / (2.f * sigma * sigma);
-		for (int j = j0; j <= j1; ++j)
-			for (int i = i0; i <= i1; ++i) {
+		for (int j = b0; j <= b1; ++j)
+			for (int i = a0; i <= a1; ++i) {
 				const float dx = i - cxf, dz = j - czf;
-				shadowMap_[j * kShadowCells + i] += amp * std::exp(-(dx * dx + dz * dz) * inv);
+				darkening[j * kShadowCells + i] += amp * std::exp(-(dx * dx + dz * dz) * inv);
 			}
-		any = true;
+		i0 = std::min(i0, a0);
+		i1 = std::max(i1, a1);
+		j0 = std::min(j0, b0);
+		j1 = std::max(j1, b1);
 	};
 	for (int p = 0; p < scene.count; ++p) {
 		const Primitive &q = scene.prims[p];
@@ -238,18 +247,30 @@ void CameraRenderer::applyShadows(const Scene &scene, uint8_t *rgb)
 			splat(q.a[0], q.a[1], q.a[2], r);
 		}
 	}
-	if (!any)
-		return;
-	for (float &s : shadowMap_)
+	for (float &s : darkening)
 		s = std::min(s, 0.85f);
+}
+
+void CameraRenderer::shadeFloor(const ShadowMap &map, uint8_t *rgb)
+{
+	if (map.empty())
+		return;
+	// Floor points outside the map's non-zero box are skipped cheaply.
+	const float lo0 = static_cast<float>(map.i0) - 1.f, hi0 = static_cast<float>(map.i1) + 1.f;
+	const float lo1 = static_cast<float>(map.j0) - 1.f, hi1 = static_cast<float>(map.j1) + 1.f;
+	const float *dk = map.darkening.data();
 	const size_t nf = floorPix_.size();
 	for (size_t k = 0; k < nf; ++k) {
-		const float fx = (floorXZ_[2 * k] + kShadowExtentMm) / kShadowCellMm - 0.5f;
-		const float fz = (floorXZ_[2 * k + 1] + kShadowExtentMm) / kShadowCellMm - 0.5f;
+		const float fx = floorXZ_[2 * k];
+		if (fx < lo0 || fx > hi0)
+			continue;
+		const float fz = floorXZ_[2 * k + 1];
+		if (fz < lo1 || fz > hi1)
+			continue;
 		const int i = std::clamp(static_cast<int>(std::floor(fx)), 0, kShadowCells - 2);
 		const int j = std::clamp(static_cast<int>(std::floor(fz)), 0, kShadowCells - 2);
 		const float tx = std::clamp(fx - i, 0.f, 1.f), tz = std::clamp(fz - j, 0.f, 1.f);
-		const float *m = &shadowMap_[j * kShadowCells + i];
+		const float *m = &dk[j * kShadowCells + i];
 		const float s = (m[0] * (1 - tx) + m[1] * tx) * (1 - tz) +
 				(m[kShadowCells] * (1 - tx) + m[kShadowCells + 1] * tx) * tz;
 		if (s < 0.004f)
@@ -421,28 +442,48 @@ void CameraRenderer::drawPrimitive(const Primitive &p, uint8_t *rgb, uint8_t *ma
 }
 
 void CameraRenderer::render(const Scene &scene, uint8_t *rgb, uint8_t *mask, float gain,
-			    float noiseSigma, uint64_t noiseSeed)
+			    float noiseSigma, uint64_t noiseSeed, const ShadowMap *shadow)
 {
 	const size_t n = static_cast<size_t>(width_) * height_;
 	memcpy(rgb, background_.data(), n * 3);
 	memcpy(zbuf_.data(), bgDepth_.data(), n * sizeof(float));
 	if (mask)
 		memset(mask, 0, n);
-	if (params_.shadows && scene.count > 0)
-		applyShadows(scene, rgb);
+	if (params_.shadows && scene.count > 0) {
+		if (!shadow) {
+			ownShadow_.build(scene, params_.shadowStrength);
+			shadow = &ownShadow_;
+		}
+		shadeFloor(*shadow, rgb);
+	}
 	for (int p = 0; p < scene.count; ++p)
 		drawPrimitive(scene.prims[p], rgb, mask);
 	if (gain == 1.f && noiseSigma <= 0.f)
 		return;
+	// Integer pass (vectorises): noise table pre-scaled to this sigma, gain in Q8.
+	if (noiseSigma != scaledSigma_) {
+		for (int i = 0; i < kNoiseTable; ++i)
+			noiseScaled_[static_cast<size_t>(i)] = static_cast<int16_t>(std::lround(std::clamp(noise_[static_cast<size_t>(i)] * noiseSigma, -255.f, 255.f)));
+		scaledSigma_ = noiseSigma;
+	}
+	const int gq = static_cast<int>(std::lround(std::clamp(gain, 0.f, 64.f) * 256.f));
 	const size_t rowBytes = static_cast<size_t>(width_) * 3;
+	const int16_t *nz = noiseScaled_.data();
 	for (int v = 0; v < height_; ++v) {
 		uint8_t *row = rgb + v * rowBytes;
-		const uint32_t off = static_cast<uint32_t>(hashKey(noiseSeed, 5, static_cast<uint64_t>(v)));
-		const uint32_t start = off & (kNoiseTable - 1);
-		const float *nz = noise_.data();
-		for (size_t i = 0; i < rowBytes; ++i) {
-			const float val = row[i] * gain + nz[(start + i) & (kNoiseTable - 1)] * noiseSigma + 0.5f;
-			row[i] = static_cast<uint8_t>(std::clamp(val, 0.f, 255.f));
+		const uint32_t start = static_cast<uint32_t>(hashKey(noiseSeed, 5, static_cast<uint64_t>(v))) & (kNoiseTable - 1);
+		// Contiguous run from `start`, wrapping once at the table end.
+		size_t i = 0;
+		while (i < rowBytes) {
+			const size_t base = (start + i) & (kNoiseTable - 1);
+			const size_t run = std::min(rowBytes - i, static_cast<size_t>(kNoiseTable) - base);
+			const int16_t *nzr = nz + base;
+			uint8_t *r = row + i;
+			for (size_t k = 0; k < run; ++k) {
+				const int val = ((r[k] * gq + 128) >> 8) + nzr[k];
+				r[k] = static_cast<uint8_t>(val < 0 ? 0 : (val > 255 ? 255 : val));
+			}
+			i += run;
 		}
 	}
 }

@@ -220,7 +220,8 @@ const uint8_t *SimCamera::maskOf(const hal::FrameBuffer &frame) const
 	return slots_[frame.bufferIndex].mask.data();
 }
 
-void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, bool background, bool occluder)
+void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const ShadowMap *shadow, bool background,
+		       bool occluder)
 {
 	const SimConfig &cfg = world_->config_;
 	const CameraSimConfig &cc = cfg.cameras[static_cast<size_t>(index_)];
@@ -263,7 +264,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, bool back
 	const bool direct = config_.format != hal::PixelFormat::Grey;
 	uint8_t *rgb = direct ? slot.pixels.data() : rgbScratch_.data();
 	renderer_.render(scene, rgb, mask, static_cast<float>(gain), static_cast<float>(sigma),
-			 hashKey(cfg.seed, kStreamNoise, cam, k));
+			 hashKey(cfg.seed, kStreamNoise, cam, k), shadow);
 	const size_t px = static_cast<size_t>(config_.width) * config_.height;
 	if (config_.format == hal::PixelFormat::Bgr24) {
 		for (size_t i = 0; i < px; ++i)
@@ -330,6 +331,8 @@ Status SimWorld::init(const common::Rig &rig, const SimConfig &config, SceneSour
 	RenderParams rp = render;
 	rp.shadows = render.shadows && config.shadows;
 	rp.shadowStrength = static_cast<float>(config.shadowStrength);
+	shadows_ = rp.shadows;
+	shadow_.darkening.assign(ShadowMap::kCells * ShadowMap::kCells, 0.f);
 	cameras_.clear();
 	for (int i = 0; i < rig.cameraCount(); ++i) {
 		auto cam = std::make_unique<SimCamera>();
@@ -424,10 +427,12 @@ void SimWorld::processSlot(uint64_t k)
 				scene_.add(Primitive::capsule(a, b, oc.radiusMm, oc.rgb, Primitive::kOccluderPart, false));
 				occluder = true;
 			}
+			if (shadows_ && scene_.count > 0)
+				shadow_.build(scene_, static_cast<float>(config_.shadowStrength));
 			lastSceneSlot_ = k;
 			sceneBuilt = true;
 		}
-		cam.expose(k, t, scene_, background, occluder);
+		cam.expose(k, t, scene_, shadows_ ? &shadow_ : nullptr, background, occluder);
 	}
 }
 

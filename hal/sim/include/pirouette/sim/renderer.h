@@ -25,6 +25,17 @@ struct RenderParams {
 	float ambient = 0.45f;        // shading of primitives: ambient + (1-ambient) * lambert
 };
 
+// Top-down soft-shadow map of a scene on the floor (light mostly from above):
+// the same for every camera, so the world builds it once per trigger slot.
+struct ShadowMap {
+	static constexpr int kCells = 64;
+	static constexpr float kExtentMm = 2400.f; // covers |x|, |z| < this
+	std::vector<float> darkening;              // kCells^2, 0..0.85
+	int i0 = 0, i1 = -1, j0 = 0, j1 = -1;      // bounding box of the non-zero cells
+	void build(const Scene &scene, float strength);
+	bool empty() const { return i1 < i0; }
+};
+
 class CameraRenderer
 {
 public:
@@ -40,8 +51,10 @@ public:
 	// (illumination drift, exposure), `noiseSigma` is the std-dev of additive
 	// Gaussian noise in grey levels, `noiseSeed` picks the noise pattern
 	// (deterministic per frame and camera).
+	// `shadow` (optional) is the scene's shadow map built by the caller; when
+	// null and shadows are on, the renderer builds its own.
 	void render(const Scene &scene, uint8_t *rgb, uint8_t *mask, float gain, float noiseSigma,
-		    uint64_t noiseSeed);
+		    uint64_t noiseSeed, const ShadowMap *shadow = nullptr);
 
 	// The static background (no subject, gain 1, no noise), RGB.
 	const uint8_t *background() const { return background_.data(); }
@@ -49,7 +62,7 @@ public:
 private:
 	struct Prepared;
 	void drawPrimitive(const Primitive &p, uint8_t *rgb, uint8_t *mask);
-	void applyShadows(const Scene &scene, uint8_t *rgb);
+	void shadeFloor(const ShadowMap &map, uint8_t *rgb);
 
 	int width_ = 0, height_ = 0;
 	RenderParams params_;
@@ -59,9 +72,11 @@ private:
 	std::vector<float> bgDepth_;    // camera-frame z of the background surface
 	std::vector<float> zbuf_;
 	std::vector<int32_t> floorPix_; // pixels whose background is the floor
-	std::vector<float> floorXZ_;    // their floor point (x, z) world mm
-	std::vector<float> shadowMap_;  // top-down darkening, kShadowCells^2
+	std::vector<float> floorXZ_;    // their floor point (x, z) in shadow-map cells
+	ShadowMap ownShadow_;
 	std::vector<float> noise_;      // N(0,1) table
+	std::vector<int16_t> noiseScaled_; // noise_ * scaledSigma_, rounded
+	float scaledSigma_ = 0.f;
 	float lightCam_[3] = {};        // direction towards the light, camera frame
 	float rw_[9] = {};              // camera -> world rotation (R^T), row-major
 };

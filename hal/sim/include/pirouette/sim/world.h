@@ -117,7 +117,8 @@ private:
 		int64_t readyNs = 0;
 		enum class Use : uint8_t { Free, Queued, Lent } use = Use::Free;
 	};
-	void expose(uint64_t slot, int64_t slotNs, const Scene &scene, bool background, bool occluder);
+	void expose(uint64_t slot, int64_t slotNs, const Scene &scene, const ShadowMap *shadow, bool background,
+		    bool occluder);
 	void flushQueue();
 	int64_t nextReadyNs() const;
 
@@ -186,6 +187,8 @@ private:
 	SimTrigger trigger_;
 	std::vector<std::unique_ptr<SimCamera>> cameras_;
 	Scene scene_;
+	ShadowMap shadow_; // of scene_, shared by all cameras
+	bool shadows_ = true;
 	uint64_t lastSceneSlot_ = 0;
 	uint64_t nextSlot_ = 0;
 	bool renderMasks_ = false;
