@@ -74,6 +74,16 @@ void normaliseControlName(const char *in, size_t inSize, char *out, size_t outSi
 	out[n] = '\0';
 }
 
+struct v4l2_buffer mmapBuffer(uint32_t index)
+{
+	struct v4l2_buffer b;
+	std::memset(&b, 0, sizeof(b));
+	b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+	b.memory = V4L2_MEMORY_MMAP;
+	b.index = index;
+	return b;
+}
+
 int64_t timevalNs(const struct timeval &tv)
 {
 	return static_cast<int64_t>(tv.tv_sec) * 1000000000 +
@@ -190,13 +200,7 @@ Status V4l2Camera::configure(const hal::CameraConfig &config)
 		state_ = CameraState::Opened;
 	}
 	config_ = config;
-	Status s = setupFormat();
-	if (s)
-		s = setupInterval();
-	if (s)
-		s = setupTrigger();
-	if (s)
-		s = setupBuffers();
+	Status s = setupAll();
 	if (!s) {
 		freeBuffers();
 		return s;
@@ -204,6 +208,18 @@ Status V4l2Camera::configure(const hal::CameraConfig &config)
 	configured_ = true;
 	state_ = CameraState::Configured;
 	return Status::ok();
+}
+
+Status V4l2Camera::setupAll()
+{
+	Status s = setupFormat();
+	if (s)
+		s = setupInterval();
+	if (s)
+		s = setupTrigger();
+	if (s)
+		s = setupBuffers();
+	return s;
 }
 
 Status V4l2Camera::setupFormat()
@@ -337,11 +353,7 @@ Status V4l2Camera::setupBuffers()
 	}
 	nBuffers_ = req.count;
 	for (uint32_t i = 0; i < nBuffers_; ++i) {
-		struct v4l2_buffer b;
-		std::memset(&b, 0, sizeof(b));
-		b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-		b.memory = V4L2_MEMORY_MMAP;
-		b.index = i;
+		struct v4l2_buffer b = mmapBuffer(i);
 		r = io_.ioctl(fd_, VIDIOC_QUERYBUF, &b);
 		if (r < 0)
 			return Status::error(r, "v4l2: VIDIOC_QUERYBUF failed");
@@ -377,11 +389,7 @@ void V4l2Camera::freeBuffers()
 Status V4l2Camera::streamOn()
 {
 	for (uint32_t i = 0; i < nBuffers_; ++i) {
-		struct v4l2_buffer b;
-		std::memset(&b, 0, sizeof(b));
-		b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-		b.memory = V4L2_MEMORY_MMAP;
-		b.index = i;
+		struct v4l2_buffer b = mmapBuffer(i);
 		int r = io_.ioctl(fd_, VIDIOC_QBUF, &b);
 		if (r < 0)
 			return Status::error(r, "v4l2: VIDIOC_QBUF failed");
@@ -468,13 +476,7 @@ Status V4l2Camera::tryRecover()
 	nextReopenNs_ = now + options_.reopenIntervalNs;
 	Status s = openDevice();
 	if (s) {
-		s = setupFormat();
-		if (s)
-			s = setupInterval();
-		if (s)
-			s = setupTrigger();
-		if (s)
-			s = setupBuffers();
+		s = setupAll();
 		if (s)
 			s = streamOn();
 		if (!s)
@@ -517,10 +519,7 @@ Status V4l2Camera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	}
 	// POLLERR: not streaming any more or unplugged; DQBUF tells which.
 
-	struct v4l2_buffer b;
-	std::memset(&b, 0, sizeof(b));
-	b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-	b.memory = V4L2_MEMORY_MMAP;
+	struct v4l2_buffer b = mmapBuffer(0);
 	int r = io_.ioctl(fd_, VIDIOC_DQBUF, &b);
 	if (r < 0) {
 		switch (-r) {
@@ -624,11 +623,7 @@ Status V4l2Camera::release(const hal::FrameBuffer &frame)
 		return Status::error(-EINVAL, "v4l2: release() of a buffer that is not lent");
 	buffers_[index].lent = false;
 	--lent_;
-	struct v4l2_buffer b;
-	std::memset(&b, 0, sizeof(b));
-	b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-	b.memory = V4L2_MEMORY_MMAP;
-	b.index = index;
+	struct v4l2_buffer b = mmapBuffer(index);
 	int r = io_.ioctl(fd_, VIDIOC_QBUF, &b);
 	if (r < 0) {
 		if (r == -ENODEV) {

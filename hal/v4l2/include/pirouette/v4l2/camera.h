@@ -97,6 +97,7 @@ private:
 	};
 
 	Status openDevice();
+	Status setupAll(); // format, interval, trigger, buffers, in that order
 	Status setupFormat();
 	Status setupInterval();
 	Status setupTrigger();
