@@ -9,6 +9,7 @@ pirouette_component(NAME tracker_learn
     src/heldout.cpp
     src/uncertainty.cpp
     src/cluster.cpp
+    src/vlmm.cpp
   PUBLIC_LIBS Eigen3::Eigen
   PRIVATE_LIBS common)
 if(OpenMP_CXX_FOUND)
