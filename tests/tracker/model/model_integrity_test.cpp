@@ -87,6 +87,7 @@ TEST(ModelIntegrity, EverySingleBitFlipIsRejected)
 		p[bit / 8] ^= uint8_t(1u << (bit % 8));
 	}
 	EXPECT_EQ(accepted, 0u) << "of " << good.size() * 8 << " flips";
+	printf("single-bit flips refused: %zu of %zu\n", good.size() * 8 - accepted, good.size() * 8);
 }
 
 TEST(ModelIntegrity, EverySingleBitFlipOfASignedImageIsRejectedWithTheKey)

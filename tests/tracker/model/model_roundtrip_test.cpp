@@ -181,3 +181,27 @@ TEST(ModelWriter, FailedWriteLeavesNoFile)
 	EXPECT_NE(access((path + ".tmp").c_str(), F_OK), 0);
 	rmdir(dir);
 }
+
+TEST(ModelRoundTrip, NoBlobsNoDefaults)
+{
+	ModelData m = fixture::smallModel();
+	m.blobs.clear();
+	m.defaults.clear();
+	const std::vector<uint8_t> img = encode(m);
+	ModelView v;
+	image::Diagnostic why;
+	ASSERT_TRUE(parseModel(img, {}, v, &why)) << why.message();
+	EXPECT_EQ(v.blobs().size(), 0u);
+	EXPECT_EQ(v.dims().particles, 0u);
+	EXPECT_EQ(v.param("lambda", 0.25f), 0.25f);
+}
+
+TEST(ModelRoundTrip, SourceHasherIsSha256)
+{
+	SourceHasher h;
+	h.update("ab", 2);
+	h.update("c", 1);
+	EXPECT_EQ(h.finish(), image::sha256("abc", 3));
+	SourceHasher f;
+	EXPECT_FALSE(f.updateFile("/nonexistent/clip.bvh"));
+}

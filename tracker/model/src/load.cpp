@@ -122,7 +122,7 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 		{"feature dim D", d.featureDim, 1, lim.maxFeatureDim},
 		{"prototypes K", d.prototypes, 1, lim.maxPrototypes},
 		{"VLMM states Q", d.vlmmStates, 1, lim.maxVlmmStates},
-		{"blobs", d.blobs, 1, lim.maxBlobs},
+		{"blobs", d.blobs, 0, lim.maxBlobs},
 		{"particles", d.particles, 0, lim.maxParticles},
 		{"defaults", d.defaults, 0, lim.maxDefaults},
 	};
@@ -329,7 +329,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 		if (r.bone < 0 || r.bone >= int32_t(d.segments))
 			return bad(why, "bad blob bone", "blob %u: bone %d not in 0..%u", b, r.bone, d.segments - 1);
 	}
-	if (Status e = evidence::validateShapes(v.blobs(), int(d.segments)); !e)
+	// No blobs is allowed: the tracker then derives default shapes from the body.
+	if (Status e = d.blobs ? evidence::validateShapes(v.blobs(), int(d.segments)) : Status::ok(); !e)
 		return bad(why, "bad blob shapes", "blob shapes refused: %s", e.message());
 	v.defaults_ = static_cast<const DefaultRecord *>(df);
 	for (uint32_t i = 0; i < d.defaults; ++i) {
