@@ -100,8 +100,20 @@ void BM_ProjectorPoints(benchmark::State &state)
 	state.SetItemsProcessed(state.iterations() * 1024);
 }
 
+// World init: per-pixel ray tables and the room texture for 5 cameras.
+void BM_SimWorldInit(benchmark::State &state)
+{
+	const common::Rig rig = loadSim5();
+	sim::SimConfig cfg;
+	for (auto _ : state) {
+		sim::SimWorld world;
+		benchmark::DoNotOptimize(world.init(rig, cfg, nullptr).isOk());
+	}
+}
+
 } // namespace
 
+BENCHMARK(BM_SimWorldInit)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SimFrameSet)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SimFrameSetNoShadowNoNoise)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SimFrameSetEmptyScene)->Unit(benchmark::kMillisecond);
