@@ -3,6 +3,7 @@
 // the 19-DOF body model (tracker_mocap, docs/mocap.md). Host tool.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -24,7 +25,8 @@ const char *kUsage =
 	"  info CLIP [--json]                  frames, fps, duration, joints, retargeting residual\n"
 	"  convert CLIP OUT.bvh [--fps F]      retarget onto the 19-DOF model and write BVH (mm)\n"
 	"  features CLIP [--fps F] -o OUT.csv  paper §3 features y = [θ, θ̇, exp(q̇)] (rates per second)\n"
-	"  table DIR [--json]                  info for every clip under DIR (AMC paired with DIR/**/<subject>.asf)\n"
+	"  table DIR [--json] [--angles]       info for every clip under DIR (AMC paired with DIR/**/<subject>.asf);\n"
+	"                                      --angles adds the θ range per DOF over all clips vs the joint limits\n"
 	"CLIP is a BVH file, or an ASF and an AMC file (either order): `info 13.asf 13_29.amc`.\n"
 	"Options: --unit-mm U (mm per BVH unit; default: guessed from the skeleton).\n";
 
@@ -38,6 +40,7 @@ bool hasExt(const std::string &p, const char *ext)
 struct Args {
 	std::vector<std::string> pos;
 	bool json = false;
+	bool angles = false;
 	double fps = 0;
 	double unitMm = 0;
 	std::string out;
@@ -56,6 +59,8 @@ bool parseArgs(int argc, char **argv, int first, Args &a)
 		};
 		if (s == "--json") {
 			a.json = true;
+		} else if (s == "--angles") {
+			a.angles = true;
 		} else if (s == "--fps" || s == "--unit-mm") {
 			const char *v = value(s.c_str());
 			if (!v)
@@ -121,6 +126,41 @@ std::string jsonEscape(const std::string &s)
 	return o;
 }
 
+struct AngleStats {
+	std::array<double, body::kNumDof> lo, hi;
+	std::array<long, body::kNumDof> outside{};
+	long frames = 0;
+	AngleStats()
+	{
+		lo.fill(1e300);
+		hi.fill(-1e300);
+	}
+	void add(const std::vector<body::Pose<double>> &poses)
+	{
+		for (const auto &p : poses) {
+			++frames;
+			for (int d = 0; d < body::kNumDof; ++d) {
+				const double t = p.theta[size_t(d)];
+				lo[size_t(d)] = std::min(lo[size_t(d)], t);
+				hi[size_t(d)] = std::max(hi[size_t(d)], t);
+				if (t < body::kDofs[size_t(d)].minRad || t > body::kDofs[size_t(d)].maxRad)
+					++outside[size_t(d)];
+			}
+		}
+	}
+	void print() const
+	{
+		std::printf("\n| DOF | θ min deg | θ max deg | limits deg | frames outside |\n|---|---|---|---|---|\n");
+		for (int d = 0; d < body::kNumDof; ++d) {
+			const auto &k = body::kDofs[size_t(d)];
+			std::printf("| %s | %.1f | %.1f | %.0f … %.0f | %.2f %% |\n", k.name, lo[size_t(d)] * 180 / M_PI,
+				    hi[size_t(d)] * 180 / M_PI, k.minRad / body::kDeg, k.maxRad / body::kDeg,
+				    frames ? 100.0 * double(outside[size_t(d)]) / double(frames) : 0.0);
+		}
+		std::printf("(%ld retargeted frames)\n", frames);
+	}
+};
+
 struct Info {
 	std::string clip;
 	int frames = 0;
@@ -133,7 +173,7 @@ struct Info {
 	std::string error;
 };
 
-Info infoOf(const mocap::Clip &c)
+Info infoOf(const mocap::Clip &c, AngleStats *angles = nullptr)
 {
 	Info i;
 	i.clip = c.path;
@@ -147,6 +187,8 @@ Info infoOf(const mocap::Clip &c)
 		i.retargeted = true;
 		i.mean = r.residualMeanMm;
 		i.max = r.residualMaxMm;
+		if (angles)
+			angles->add(r.poses);
 	} catch (const std::exception &e) {
 		i.error = e.what();
 	}
@@ -280,6 +322,7 @@ int cmdTable(Args &a)
 	mocap::LoadOptions opt;
 	opt.bvhUnitMm = a.unitMm;
 	int failures = 0;
+	AngleStats angles;
 	if (!a.json)
 		std::printf("| clip | format | frames | fps | duration_s | joints | residual mean mm | residual max mm |\n"
 			    "|---|---|---|---|---|---|---|---|\n");
@@ -302,7 +345,7 @@ int cmdTable(Args &a)
 			} else {
 				c = mocap::loadBvh(f, opt);
 			}
-			i = infoOf(c);
+			i = infoOf(c, a.angles ? &angles : nullptr);
 		} catch (const std::exception &e) {
 			i.error = e.what();
 			++failures;
@@ -318,6 +361,8 @@ int cmdTable(Args &a)
 				    i.fps > 0 ? i.frames / i.fps : 0.0, i.joints, i.error.c_str());
 		}
 	}
+	if (a.angles && !a.json)
+		angles.print();
 	return failures ? 1 : 0;
 }
 
