@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cerrno>
 #include <cinttypes>
+#include <cstdint>
 #include <cstring>
 #include <fcntl.h>
 #include <linux/fs.h>
@@ -84,7 +85,8 @@ Status Mapping::open(const char *path, Diagnostic *why)
 	// A partition may be larger than any image: map only what an image can use.
 	if (block && size > kMaxImageSize)
 		size = kMaxImageSize;
-	if (size > kMaxImageSize) {
+	// 32-bit boards: the mapping length must fit size_t with room to spare.
+	if (size > kMaxImageSize || size > SIZE_MAX / 2) {
 		::close(fd);
 		return fail(why, Status::error(-EFBIG, "image too large"), "%s: %" PRIu64 " bytes is too large", path,
 			    size);
