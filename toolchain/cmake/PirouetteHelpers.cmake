@@ -5,7 +5,7 @@ set(PIROUETTE_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wshadow=local -Wno-psab
 
 # Tests under qemu run ~5-6x slower than native; cross presets scale every
 # test's TIMEOUT by this factor so a bound that fits the host still fits qemu.
-set(PIROUETTE_TEST_TIMEOUT_SCALE 1 CACHE STRING "Multiplier for every test's TIMEOUT (qemu: 3)")
+set(PIROUETTE_TEST_TIMEOUT_SCALE 1 CACHE STRING "Multiplier for every test's TIMEOUT (cross presets: 5)")
 
 # Paths the tests and benchmarks need, in one force-included header instead of
 # -D flags: the compile command line then carries no absolute path, so ccache
