@@ -477,7 +477,7 @@ Status LibcameraCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 
 	const Impl::Mapping &m = d.maps[index];
 	out.data = m.data;
-	out.bytes = md.planes().size() ? md.planes()[0].bytesused : m.length;
+	out.bytes = !md.planes().empty() ? md.planes()[0].bytesused : m.length;
 	out.width = d.config.width;
 	out.height = d.config.height;
 	out.stride = d.config.format == PixelFormat::Mjpeg ? 0 : d.stride;

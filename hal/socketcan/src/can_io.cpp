@@ -69,7 +69,8 @@ int SystemCanIo::read(int fd, CanFrame &frame, bool &errorFrame)
 	if (r != sizeof(f))
 		return 0;
 	errorFrame = (f.can_id & CAN_ERR_FLAG) != 0;
-	frame.id = errorFrame ? (f.can_id & CAN_ERR_MASK) : (f.can_id & CAN_EFF_MASK);
+	// CAN_ERR_MASK and CAN_EFF_MASK are the same 29 bits: error class or identifier.
+	frame.id = f.can_id & CAN_EFF_MASK;
 	frame.len = f.can_dlc;
 	std::memcpy(frame.data, f.data, 8);
 	return 1;
