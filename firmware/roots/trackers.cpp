@@ -94,6 +94,32 @@ Status TrackerBundle::build(const std::string &modelPath, float trackingFps, con
 		ac.layers = opts.apfLayers;
 		ac.seed = fc.seed;
 		s = apf.init(latent.layout.thetaCount, ac);
+		if (s) {
+			// APF has no prior to draw from: start it at the pose of the
+			// most likely first prototype (GP mean at its latent mean).
+			const core::PfsaView &pf = latent.pfsa;
+			int best = 0;
+			double bestMass = -1.0;
+			for (int k = 0; k < pf.symbols; ++k) {
+				double m = 0.0;
+				for (int q = 0; q < pf.states; ++q)
+					m += double(pf.initial[q]) * pf.gamma[size_t(q) * pf.symbols + k];
+				if (m > bestMass) {
+					bestMass = m;
+					best = k;
+				}
+			}
+			core::GpMean gp;
+			int outputs[core::kMaxJointAngles];
+			for (int j = 0; j < latent.layout.thetaCount; ++j)
+				outputs[j] = latent.layout.thetaOffset + j;
+			core::Pose p0;
+			p0.jointAngleCount = latent.layout.thetaCount;
+			if (gp.init(latent.gp, outputs, latent.layout.thetaCount))
+				gp.evaluate(latent.prototypes.means + size_t(best) * latent.prototypes.dim, p0.jointAngles);
+			apf.setInitialPose(p0);
+			apf.reinitialise(core::RootHint{});
+		}
 		tracker = &apf;
 		break;
 	}

@@ -1,0 +1,246 @@
+// SPDX-License-Identifier: Apache-2.0
+// `pirouette bench speed --model M`: per-frame tracker-core time (predict +
+//   blob-KL update + resample) against the particle count, on one core.
+// `pirouette bench accuracy RECORDING --model M`: ours vs the baselines of
+//   paper §7 over several seeded runs of `pirouette track`'s pipeline; prints a
+//   markdown table (mean / median 3-D error over 15 joints, share > 150 mm).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <string>
+#include <vector>
+
+#include "cli/command.h"
+#include "loop_replay.h"
+#include "pirouette/core/blob_scorer.h"
+
+using namespace pirouette;
+
+namespace pirouette::cli {
+
+namespace {
+
+double threadCpuSeconds()
+{
+	timespec ts{};
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+	return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+std::vector<int> parseList(const char *s)
+{
+	std::vector<int> out;
+	while (*s) {
+		out.push_back(atoi(s));
+		const char *c = strchr(s, ',');
+		if (!c)
+			break;
+		s = c + 1;
+	}
+	return out;
+}
+
+int benchSpeed(int argc, char **argv)
+{
+	std::string modelPath;
+	std::vector<int> counts = { 100, 200, 500, 1000, 2000 };
+	int frames = 300;
+	firmware::TrackerOptions topt;
+	for (int i = 1; i < argc; ++i) {
+		const std::string a = argv[i];
+		if (a == "--model" && i + 1 < argc)
+			modelPath = argv[++i];
+		else if (a == "--particles" && i + 1 < argc)
+			counts = parseList(argv[++i]);
+		else if (a == "--frames" && i + 1 < argc)
+			frames = atoi(argv[++i]);
+		else if (a == "--tracker" && i + 1 < argc) {
+			if (!firmware::parseTrackerKind(argv[++i], topt.kind)) {
+				fprintf(stderr, "pirouette bench speed: unknown tracker %s\n", argv[i]);
+				return 2;
+			}
+		} else {
+			fprintf(stderr, "usage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n");
+			return 2;
+		}
+	}
+	if (modelPath.empty()) {
+		fprintf(stderr, "pirouette bench speed: --model is required\n");
+		return 2;
+	}
+	printf("| tracker | particles | core us/frame (CPU) | ns/particle |\n|---|---:|---:|---:|\n");
+	for (int n : counts) {
+		topt.particles = n;
+		firmware::TrackerBundle b;
+		std::string error;
+		if (!b.build(modelPath, 30.f, topt, &error)) {
+			fprintf(stderr, "pirouette bench speed: %s\n", error.c_str());
+			return 1;
+		}
+		evidence::AppearanceModel appearance;
+		if (!appearance.init(b.blobShapes(), body::kNumSegments)) {
+			fprintf(stderr, "pirouette bench speed: bad blob shapes in the model\n");
+			return 1;
+		}
+		core::BlobKlScorer scorer;
+		(void)scorer.init(b.body, appearance);
+		// Evidence: the appearance of the tracker's first predicted pose, a
+		// stand-in of the same size as a real blob fit.
+		(void)b.tracker->predict();
+		core::Pose pred[1];
+		if (b.tracker->predictedPoses(pred, 1) < 1)
+			pred[0] = b.tracker->estimate().pose;
+		body::Pose<float> p;
+		core::poseFromEstimate(pred[0], p);
+		std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+		body::boneFrames(b.body, p, bones);
+		std::array<evidence::BoneFrame, body::kNumSegments> eb;
+		for (int i = 0; i < body::kNumSegments; ++i) {
+			eb[size_t(i)].rotation = bones[size_t(i)].rotation;
+			eb[size_t(i)].origin = bones[size_t(i)].origin;
+		}
+		evidence::BlobMixture g;
+		appearance.generate(eb, g);
+		scorer.setEvidence(g);
+		for (int w = 0; w < 20; ++w) {
+			(void)b.tracker->predict();
+			(void)b.tracker->update(scorer);
+		}
+		const double t0 = threadCpuSeconds();
+		for (int f = 0; f < frames; ++f) {
+			(void)b.tracker->predict();
+			(void)b.tracker->update(scorer);
+		}
+		const double us = (threadCpuSeconds() - t0) * 1e6 / frames;
+		printf("| %s | %d | %.0f | %.0f |\n", b.tracker->name(), n, us, us * 1000.0 / n);
+		fflush(stdout);
+	}
+	return 0;
+}
+
+int benchAccuracy(int argc, char **argv)
+{
+	TrackRunOptions base;
+	int runs = 5;
+	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf" };
+	std::vector<int> counts = { 200 };
+	for (int i = 1; i < argc; ++i) {
+		const std::string a = argv[i];
+		if (a == "--model" && i + 1 < argc)
+			base.modelPath = argv[++i];
+		else if (a == "--runs" && i + 1 < argc)
+			runs = atoi(argv[++i]);
+		else if (a == "--particles" && i + 1 < argc)
+			counts = parseList(argv[++i]);
+		else if (a == "--frames" && i + 1 < argc)
+			base.maxFrames = atoi(argv[++i]);
+		else if (a == "--force-loss" && i + 1 < argc)
+			base.forceLossFrames.push_back(strtoull(argv[++i], nullptr, 10));
+		else if (a == "--trackers" && i + 1 < argc) {
+			trackers.clear();
+			std::string s = argv[++i];
+			size_t p = 0;
+			while (p <= s.size()) {
+				const size_t c = s.find(',', p);
+				trackers.push_back(s.substr(p, c == std::string::npos ? std::string::npos : c - p));
+				if (c == std::string::npos)
+					break;
+				p = c + 1;
+			}
+		} else if (a[0] != '-' && base.recordingDir.empty())
+			base.recordingDir = a;
+		else {
+			fprintf(stderr, "usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
+					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F]\n");
+			return 2;
+		}
+	}
+	if (base.recordingDir.empty() || base.modelPath.empty()) {
+		fprintf(stderr, "pirouette bench accuracy: RECORDING and --model are required\n");
+		return 2;
+	}
+	printf("| tracker | particles | runs | mean error mm (mean ± sd over runs) | median mm | > 150 mm | lost frames | re-acq. frames | fps |\n");
+	printf("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+	for (const std::string &t : trackers) {
+		for (int n : counts) {
+			std::vector<double> means, medians, shares, fps, lost, reacq;
+			for (int r = 0; r < runs; ++r) {
+				TrackRunOptions o = base;
+				if (!firmware::parseTrackerKind(t.c_str(), o.tracker.kind)) {
+					fprintf(stderr, "pirouette bench accuracy: unknown tracker %s\n", t.c_str());
+					return 2;
+				}
+				o.tracker.particles = n;
+				o.tracker.seed = uint64_t(r + 1);
+				TrackRunResult res;
+				std::string error;
+				if (!runTrackOnRecording(o, res, &error)) {
+					fprintf(stderr, "pirouette bench accuracy: %s\n", error.c_str());
+					return 1;
+				}
+				means.push_back(res.trackedGtFrames ? res.meanErrorMm : NAN);
+				medians.push_back(res.medianErrorMm);
+				shares.push_back(res.shareOver150);
+				fps.push_back(res.wallSeconds > 0 ? double(res.loop.frames) / res.wallSeconds : 0.0);
+				lost.push_back(double(res.pipeline.lostFrames));
+				for (int f : res.reacquisitionFrames)
+					reacq.push_back(f);
+				fprintf(stderr, "  %s %d particles run %d: %s\n", t.c_str(), n, r + 1, summaryLine(o, res).c_str());
+			}
+			auto mean = [](const std::vector<double> &v) {
+				double s = 0;
+				int k = 0;
+				for (double x : v)
+					if (std::isfinite(x)) {
+						s += x;
+						k++;
+					}
+				return k ? s / k : NAN;
+			};
+			auto sd = [&](const std::vector<double> &v) {
+				const double m = mean(v);
+				double s = 0;
+				int k = 0;
+				for (double x : v)
+					if (std::isfinite(x)) {
+						s += (x - m) * (x - m);
+						k++;
+					}
+				return k > 1 ? std::sqrt(s / (k - 1)) : 0.0;
+			};
+			char re[32] = "-";
+			if (!reacq.empty())
+				snprintf(re, sizeof(re), "%.1f", mean(reacq));
+			printf("| %s | %d | %d | %.1f ± %.1f | %.1f | %.1f%% | %.0f | %s | %.1f |\n", t.c_str(), n, runs,
+			       mean(means), sd(means), mean(medians), 100.0 * mean(shares), mean(lost), re, mean(fps));
+			fflush(stdout);
+		}
+	}
+	return 0;
+}
+
+int runBench(int argc, char **argv)
+{
+	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
+		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
+		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F]\n");
+		return argc < 2 ? 2 : 0;
+	}
+	if (!strcmp(argv[1], "speed"))
+		return benchSpeed(argc - 1, argv + 1);
+	if (!strcmp(argv[1], "accuracy"))
+		return benchAccuracy(argc - 1, argv + 1);
+	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy)\n", argv[1]);
+	return 2;
+}
+
+} // namespace
+
+static const Registrar kReg{ { "bench", "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines)", runBench } };
+
+} // namespace pirouette::cli
