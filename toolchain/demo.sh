@@ -38,17 +38,32 @@ mkdir -p "$out"
 
 # ---- the demo itself: edit from here -----------------------------------------
 run_demo() {
-	step "pirouette version"
-	"$pirouette" version
-	step "pirouette help"
-	"$pirouette" help
-	# Every registered subcommand describes itself (`pirouette <cmd> --help`).
-	local cmd
-	for cmd in $("$pirouette" help | awk '/^commands:/{on=1; next} on && NF==0 {exit} on {print $1}'); do
-		case "$cmd" in version | help) continue ;; esac
-		step "pirouette $cmd --help"
-		"$pirouette" "$cmd" --help || echo "(pirouette $cmd --help exited $?)"
-	done
+	# The simulated-rig demo: learn the jumping-jack model from the repo's CMU
+	# clips of subject 13, render subject 14's jumping jacks (a clip and a
+	# subject not used for training) on the 4-camera rig, track it through the
+	# frame loop, and report fps and 3-D joint errors against the ground truth.
+	local cfg=$out/jumping-jacks-13.yaml model=$out/jj-model/model.bin
+	local rec=$out/rec-14_14 trk=$out/track-14_14
+	local frames=${PIROUETTE_DEMO_FRAMES:-150}
+	step "train: config/train/jumping-jacks.yaml without subject 14 (held out for testing)"
+	# Same settings, clips of subject 13 only; paths stay relative to the repo.
+	awk '/14_14_jj.amc/ {skip=2} skip > 0 {skip--; next} {print}' config/train/jumping-jacks.yaml >"$cfg"
+	if [ -f "$model" ] && [ "$model" -nt "$cfg" ] && [ "${PIROUETTE_DEMO_RETRAIN:-0}" = 0 ]; then
+		echo "reusing $model (PIROUETTE_DEMO_RETRAIN=1 to train again)"
+	else
+		"$pirouette" train "$cfg" --out "$out/jj-model"
+	fi
+	step "render: subject 14's jumping jacks (14_14), $frames frames, rig config/rigs/sim4.yaml"
+	"$pirouette" sim render tests/data/learn/clips/14.asf tests/data/learn/clips/14_14_jj.amc \
+		--rig config/rigs/sim4.yaml --out "$rec" --frames "$frames" --force
+	step "track: pirouette track $rec --model $model --out $trk"
+	"$pirouette" track "$rec" --model "$model" --out "$trk" --quiet
+	step "results"
+	cat "$trk/summary.json"
+	echo
+	echo "poses:    $trk/poses.csv (groundtruth.csv layout), $trk/poses.bvh"
+	echo "errors:   $trk/errors.csv (per frame, mm)"
+	echo "overlays: $trk/overlay/ (red: tracked, green: ground truth)"
 }
 # ---- to here -----------------------------------------------------------------
 
