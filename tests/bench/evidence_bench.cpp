@@ -2,7 +2,7 @@
 // Speed of the image-evidence stage on the synthetic 5-camera 320x240 rig
 // (tests/tracker/evidence/synthetic_scene.h): silhouettes, voxels, blob fit and
 // the whole stage, plus the per-frame time distribution (p50/p99/max) over a
-// 64-frame sequence. `evidence_bench --frames=N` skips Google Benchmark and just
+// 32-frame sequence. `evidence_bench --frames=N` skips Google Benchmark and just
 // runs N whole-stage frames (for valgrind --tool=callgrind).
 #include <algorithm>
 #include <chrono>
@@ -22,7 +22,7 @@ using namespace pirouette::evidence::testing;
 
 namespace {
 
-constexpr int kFrames = 64;
+constexpr int kFrames = 32;
 
 struct Fixture {
 	common::Rig rig = makeRig(5);
@@ -31,6 +31,7 @@ struct Fixture {
 	std::vector<std::vector<ImageView>> views;
 	std::vector<std::array<BlobMixture, 3>> cands;
 	Frame empty;
+	std::vector<Frame> learn; // empty scenes, independent noise
 
 	Fixture()
 	{
@@ -43,6 +44,11 @@ struct Fixture {
 		o.subject = false;
 		o.noiseSigma = 3.f;
 		renderer.render(bones, o, empty);
+		learn.resize(8);
+		for (int i = 0; i < 8; i++) {
+			o.seed = uint64_t(1000 + i);
+			renderer.render(bones, o, learn[size_t(i)]);
+		}
 		frames.resize(kFrames);
 		for (int f = 0; f < kFrames; f++) {
 			poseBones(motion(f), bones);
@@ -68,13 +74,14 @@ struct Fixture {
 		(void)candidates;
 		auto stage = std::make_unique<EvidenceStage>();
 		EvidenceConfig cfg;
-		cfg.silhouette.learnFrames = 5;
+		cfg.silhouette.learnFrames = int(learn.size());
 		if (!stage->init(rig, model.blobCount(), cfg).isOk())
 			std::abort();
 		EvidenceOutput out;
-		const std::vector<ImageView> e = empty.views();
-		for (int i = 0; i < cfg.silhouette.learnFrames; i++)
+		for (const Frame &l : learn) {
+			const std::vector<ImageView> e = l.views();
 			stage->step(e, {}, out);
+		}
 		return stage;
 	}
 };
@@ -91,12 +98,11 @@ void BM_Silhouettes5(benchmark::State &state)
 	std::vector<BackgroundModel> bg(5);
 	std::vector<uint8_t> mask(320 * 240);
 	SilhouetteConfig cfg;
-	cfg.learnFrames = 5;
-	const std::vector<ImageView> e = fx.empty.views();
+	cfg.learnFrames = int(fx.learn.size());
 	for (int c = 0; c < 5; c++) {
 		bg[size_t(c)].init(320, 240, cfg);
-		for (int i = 0; i < 5; i++)
-			bg[size_t(c)].step(e[size_t(c)], mask.data());
+		for (const Frame &l : fx.learn)
+			bg[size_t(c)].step(l.views()[size_t(c)], mask.data());
 	}
 	int f = 0;
 	for (auto _ : state) {
@@ -200,6 +206,11 @@ int runFrames(int n)
 		const auto t1 = std::chrono::steady_clock::now();
 		ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
 		tracking += out.state == EvidenceState::Tracking;
+		if (i < 3)
+			std::printf("frame %d: %.3f ms, %d voxels, %d fit points, fg %.3f %.3f %.3f %.3f %.3f, cells %u\n", i,
+				    ms.back(), out.voxels, out.fitPoints, double(out.foreground[0]), double(out.foreground[1]),
+				    double(out.foreground[2]), double(out.foreground[3]), double(out.foreground[4]),
+				    stage->carver().stats().cellsTested);
 	}
 	std::sort(ms.begin(), ms.end());
 	std::printf("%d frames (3 candidates): p50 %.3f ms, p99 %.3f ms, max %.3f ms, tracking %d\n", n,

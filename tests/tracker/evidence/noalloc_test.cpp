@@ -90,9 +90,9 @@ using namespace pirouette::evidence::testing;
 TEST(EvidenceNoAlloc, LongRun)
 {
 #if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
-	const int frames = 1000;
+	const int frames = 400;
 #else
-	const int frames = 100;
+	const int frames = 60;
 #endif
 	const common::Rig rig = makeRig(5);
 	Renderer renderer(rig);

@@ -62,9 +62,10 @@ float BlobFitter::assign(const FitPoints &points, const BlobMixture &m, float in
 			const float er = pr[p] - cr, eg = pg[p] - cg, eb = pb[p] - cb;
 			const float col = ck * (er * er + eg * eg + eb * eb) + cconst;
 			const float c = maha + pv[p] * tr + base + ph[p] * col;
-			const bool better = c < best[p];
-			best[p] = better ? c : best[p];
-			label[p] = better ? j : label[p];
+			// Branch-free select so the loop vectorises.
+			const int32_t take = -int32_t(c < best[p]);
+			label[p] = (label[p] & ~take) | (j & take);
+			best[p] = std::min(c, best[p]);
 		}
 	}
 	double sum = 0, wsum = 0;

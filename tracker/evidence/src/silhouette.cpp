@@ -23,6 +23,9 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 	learned_ = 0;
 	state_ = SilhouetteState::Learning;
 	const size_t n = size_t(width) * size_t(height);
+	rowR_.assign(size_t(width), 0.f);
+	rowG_.assign(size_t(width), 0.f);
+	rowB_.assign(size_t(width), 0.f);
 	for (int k = 0; k < 3; k++) {
 		mean_[k].assign(n, 0.f);
 		invVar_[k].assign(n, 0.f);
@@ -91,10 +94,17 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 	const float lo = config_.shadowLow;
 	const float hi = config_.highlightHigh;
 	const float rate = config_.adaptRate;
+	const int W = width_, H = height_;
+	const size_t stride = size_t(image.stride);
+	// The mean follows drift on one row in kAdaptRows per frame (a moving
+	// stripe): the effective rate is adaptRate / kAdaptRows per frame, and
+	// the other rows run a loop without the read-modify-write of the mean.
+	constexpr int kAdaptRows = 4;
+	const int phase = int(frames_++ % kAdaptRows);
 	int count = 0;
-	for (int y = 0; y < height_; y++) {
-		const uint8_t *row = image.data + size_t(y) * size_t(image.stride);
-		const size_t o = size_t(y) * size_t(width_);
+	for (int y = 0; y < H; y++) {
+		const uint8_t *__restrict row = image.data + size_t(y) * stride;
+		const size_t o = size_t(y) * size_t(W);
 		float *__restrict er = mean_[0].data() + o;
 		float *__restrict eg = mean_[1].data() + o;
 		float *__restrict eb = mean_[2].data() + o;
@@ -102,29 +112,50 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 		const float *__restrict wg = invVar_[1].data() + o;
 		const float *__restrict wb = invVar_[2].data() + o;
 		uint8_t *__restrict m = mask + o;
+		const bool adaptRow = (y % kAdaptRows) == phase;
+		const float s = adaptRow ? rate : 0.f;
+		// Deinterleave to float rows first: the arithmetic below then
+		// vectorises (SSE2 / NEON) over plain float arrays.
+		float *__restrict pr = rowR_.data();
+		float *__restrict pg = rowG_.data();
+		float *__restrict pb = rowB_.data();
+		for (int x = 0; x < W; x++) {
+			pr[x] = row[3 * x];
+			pg[x] = row[3 * x + 1];
+			pb[x] = row[3 * x + 2];
+		}
 		int rowCount = 0;
-		for (int x = 0; x < width_; x++) {
-			const float r = row[3 * x], g = row[3 * x + 1], b = row[3 * x + 2];
+		for (int x = 0; x < W; x++) {
+			const float r = pr[x], g = pg[x], b = pb[x];
 			// Brightness distortion α: the scale of the background colour
-			// closest to the pixel in σ-weighted RGB (Horprasert et al.).
-			const float num = r * er[x] * wr[x] + g * eg[x] * wg[x] + b * eb[x] * wb[x];
-			const float den = er[x] * er[x] * wr[x] + eg[x] * eg[x] * wg[x] +
-					  eb[x] * eb[x] * wb[x] + 1e-3f;
+			// closest to the pixel in σ-weighted RGB (Horprasert et al.);
+			// chromatic distortion: the σ-weighted distance left over.
+			const float ar = er[x] * wr[x], ag = eg[x] * wg[x], ab = eb[x] * wb[x];
+			const float num = r * ar + g * ag + b * ab;
+			const float den = er[x] * ar + eg[x] * ag + eb[x] * ab + 1e-3f;
 			const float a = num / den;
-			const float dr = r - a * er[x], dg = g - a * eg[x], db = b - a * eb[x];
-			const float cd2 = dr * dr * wr[x] + dg * dg * wg[x] + db * db * wb[x];
+			const float q = r * r * wr[x] + g * g * wg[x] + b * b * wb[x];
+			const float cd2 = q - a * num; // = Σ w (I - αE)²
 			const float bd2 = (a - 1.f) * (a - 1.f) * den;
-			const bool outsideBand = (a < lo) | (a > hi);
-			const bool fg = (cd2 > chroma2) | (outsideBand & (bd2 > bright2));
+			const int outsideBand = int(a < lo) | int(a > hi);
+			const int fg = int(cd2 > chroma2) | (outsideBand & int(bd2 > bright2));
 			m[x] = uint8_t(fg);
-			rowCount += int(fg);
+			rowCount += fg;
+		}
+		if (adaptRow) {
 			// Follow slow drift with pixels that look like plain background
-			// (not shadows: α close to 1).
-			const bool adapt = !fg & (std::fabs(a - 1.f) < 0.15f);
-			const float s = adapt ? rate : 0.f;
-			er[x] += s * (r - er[x]);
-			eg[x] += s * (g - eg[x]);
-			eb[x] += s * (b - eb[x]);
+			// (α close to 1: not shadows).
+			for (int x = 0; x < W; x++) {
+				const float r = pr[x], g = pg[x], b = pb[x];
+				const float num = r * er[x] * wr[x] + g * eg[x] * wg[x] + b * eb[x] * wb[x];
+				const float den = er[x] * er[x] * wr[x] + eg[x] * eg[x] * wg[x] +
+						  eb[x] * eb[x] * wb[x] + 1e-3f;
+				const float a = num / den;
+				const float k = float(int(m[x] == 0) & int(a > 0.85f) & int(a < 1.15f)) * s;
+				er[x] += k * (r - er[x]);
+				eg[x] += k * (g - eg[x]);
+				eb[x] += k * (b - eb[x]);
+			}
 		}
 		count += rowCount;
 	}

@@ -11,6 +11,24 @@ namespace pirouette::evidence {
 
 namespace {
 constexpr float kNearMm = 50.f;
+
+typedef float V4 __attribute__((vector_size(16)));
+constexpr V4 kCornerX = { 0.f, 1.f, 0.f, 1.f };
+constexpr V4 kCornerY = { 0.f, 0.f, 1.f, 1.f };
+
+inline V4 vmin(V4 a, V4 b) { return a < b ? a : b; }
+inline V4 vmax(V4 a, V4 b) { return a > b ? a : b; }
+inline float hmin(V4 a) { return std::min(std::min(a[0], a[1]), std::min(a[2], a[3])); }
+inline float hmax(V4 a) { return std::max(std::max(a[0], a[1]), std::max(a[2], a[3])); }
+
+// floor() for the pixel ranges here, without a libm call on baseline x86-64.
+inline int roundDown(float x)
+{
+	if (!(x > -1e6f && x < 1e6f))
+		return x > 0.f ? 1000000 : -1000000;
+	const int t = int(x);
+	return t - int(float(t) > x);
+}
 } // namespace
 
 void FitPoints::init(int cap)
@@ -170,37 +188,36 @@ void VoxelCarver::visit(int i, int j, int k, int size, VoxelSet &out)
 	const bool finest = size == 1;
 	const float s = float(size);
 	int seen = 0, empty = 0, partial = 0;
-	for (int n = 0; n < usableCount_; n++) {
+	// Start with the camera that carved the last cell: neighbouring cells
+	// are mostly carved by the same view, so the early exit comes sooner.
+	const int first = lastCarver_;
+	for (int t = 0; t < usableCount_; t++) {
+		int n = first + t;
+		if (n >= usableCount_)
+			n -= usableCount_;
 		const Cam &c = cams_[usable_[n]];
 		stats_.cameraTests++;
-		float h0[3], ex[3], ey[3], ez[3];
-		for (int a = 0; a < 3; a++) {
-			h0[a] = c.base[a] + float(i) * c.dx[a] + float(j) * c.dy[a] + float(k) * c.dz[a];
-			ex[a] = s * c.dx[a];
-			ey[a] = s * c.dy[a];
-			ez[a] = s * c.dz[a];
-		}
-		float umin = std::numeric_limits<float>::max(), vmin = umin;
-		float umax = -umin, vmax = -umin;
-		bool behind = false;
-		for (int corner = 0; corner < 8; corner++) {
-			const float fx = float(corner & 1), fy = float((corner >> 1) & 1),
-				    fz = float(corner >> 2);
-			const float hx = h0[0] + fx * ex[0] + fy * ey[0] + fz * ez[0];
-			const float hy = h0[1] + fx * ex[1] + fy * ey[1] + fz * ez[1];
-			const float hz = h0[2] + fx * ex[2] + fy * ey[2] + fz * ez[2];
-			behind |= hz < kNearMm;
-			const float inv = 1.f / hz;
-			const float u = hx * inv, v = hy * inv;
-			umin = std::min(umin, u);
-			umax = std::max(umax, u);
-			vmin = std::min(vmin, v);
-			vmax = std::max(vmax, v);
-		}
+		// Homogeneous corners h = h0 + {0,1}ex + {0,1}ey + {0,1}ez, four at a
+		// time with GCC vector extensions (SSE on x86, NEON on ARM): corners
+		// 0-3 have z offset 0, corners 4-7 have z offset s.
+		const float h0x = c.base[0] + float(i) * c.dx[0] + float(j) * c.dy[0] + float(k) * c.dz[0];
+		const float h0y = c.base[1] + float(i) * c.dx[1] + float(j) * c.dy[1] + float(k) * c.dz[1];
+		const float h0z = c.base[2] + float(i) * c.dx[2] + float(j) * c.dy[2] + float(k) * c.dz[2];
+		const V4 fx = kCornerX * s, fy = kCornerY * s;
+		const V4 ax = h0x + fx * c.dx[0] + fy * c.dy[0];
+		const V4 ay = h0y + fx * c.dx[1] + fy * c.dy[1];
+		const V4 az = h0z + fx * c.dx[2] + fy * c.dy[2];
+		const V4 bx = ax + s * c.dz[0], by = ay + s * c.dz[1], bz = az + s * c.dz[2];
+		const V4 ia = 1.f / az, ib = 1.f / bz;
+		const V4 ua = ax * ia, ub = bx * ib, va = ay * ia, vb = by * ib;
+		const V4 zlo = vmin(az, bz);
+		const V4 ulo = vmin(ua, ub), uhi = vmax(ua, ub), vlo = vmin(va, vb), vhi = vmax(va, vb);
+		const bool behind = hmin(zlo) < kNearMm;
+		const float umin = hmin(ulo), umax = hmax(uhi), vmin_ = hmin(vlo), vmax_ = hmax(vhi);
 		if (behind)
 			continue; // no vote: the cell straddles the camera plane
-		int x0 = int(std::floor(umin + 0.5f)), x1 = int(std::floor(umax + 0.5f));
-		int y0 = int(std::floor(vmin + 0.5f)), y1 = int(std::floor(vmax + 0.5f));
+		int x0 = roundDown(umin + 0.5f), x1 = roundDown(umax + 0.5f);
+		int y0 = roundDown(vmin_ + 0.5f), y1 = roundDown(vmax_ + 0.5f);
 		if (x1 < 0 || y1 < 0 || x0 >= c.width || y0 >= c.height)
 			continue; // outside this camera's view: no vote
 		x0 = std::max(x0, 0);
@@ -222,8 +239,10 @@ void VoxelCarver::visit(int i, int j, int k, int size, VoxelSet &out)
 			isEmpty = sum == 0;
 			partial += sum != 0 && sum < area;
 		}
-		if (isEmpty && ++empty > config_.maxEmptyVotes)
+		if (isEmpty && ++empty > config_.maxEmptyVotes) {
+			lastCarver_ = n;
 			return; // carved
+		}
 	}
 	if (seen < config_.minViews)
 		return;
@@ -260,8 +279,8 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 			if (hz < kNearMm)
 				continue;
 			const float inv = 1.f / hz;
-			const int u = int(std::floor((c.base[0] + fi * c.dx[0] + fj * c.dy[0] + fk * c.dz[0]) * inv + 0.5f));
-			const int w = int(std::floor((c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1]) * inv + 0.5f));
+			const int u = roundDown((c.base[0] + fi * c.dx[0] + fj * c.dy[0] + fk * c.dz[0]) * inv + 0.5f);
+			const int w = roundDown((c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1]) * inv + 0.5f);
 			if (u < 0 || w < 0 || u >= c.width || w >= c.height)
 				continue;
 			float &z = c.zbuf[size_t(w >> zs) * size_t(c.zw) + size_t(u >> zs)];
@@ -285,8 +304,8 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 			if (hz < kNearMm)
 				continue;
 			const float inv = 1.f / hz;
-			const int u = int(std::floor((c.base[0] + fi * c.dx[0] + fj * c.dy[0] + fk * c.dz[0]) * inv + 0.5f));
-			const int w = int(std::floor((c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1]) * inv + 0.5f));
+			const int u = roundDown((c.base[0] + fi * c.dx[0] + fj * c.dy[0] + fk * c.dz[0]) * inv + 0.5f);
+			const int w = roundDown((c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1]) * inv + 0.5f);
 			if (u < 0 || w < 0 || u >= c.width || w >= c.height)
 				continue;
 			if (hz > c.zbuf[size_t(w >> zs) * size_t(c.zw) + size_t(u >> zs)] + tol)
@@ -421,6 +440,7 @@ Status VoxelCarver::step(std::span<const uint8_t *const> masks, std::span<const 
 		usable_[usableCount_++] = c;
 	}
 	out.camerasUsed = usableCount_;
+	lastCarver_ = 0;
 	if (usableCount_ < config_.minViews)
 		return Status::error(-ENODATA, "voxels: fewer usable cameras than minViews");
 

@@ -40,7 +40,8 @@ struct SilhouetteConfig {
 	float brightSigma = 5.0f;    // brightness change (in σ) needed outside the shadow band
 	float shadowLow = 0.45f;     // α ≥ shadowLow with small chroma distortion: shadow, not foreground
 	float highlightHigh = 1.3f;  // α ≤ highlightHigh: highlight / drift, not foreground
-	float adaptRate = 0.02f;     // per-frame blend of the mean towards background pixels
+	float adaptRate = 0.05f;     // blend of the mean towards background pixels, per visit of a
+				     // row (each row is visited every 4th frame)
 	float maxForeground = 0.6f;  // more foreground than this share of the image: camera failed
 };
 
@@ -69,6 +70,7 @@ private:
 	int width_ = 0;
 	int height_ = 0;
 	int learned_ = 0;
+	uint64_t frames_ = 0;
 	SilhouetteState state_ = SilhouetteState::Learning;
 	// Planar per-pixel model: mean colour and 1/σ² per channel.
 	std::vector<float> mean_[3];
@@ -76,6 +78,7 @@ private:
 	// Learning accumulators (sum, sum of squares).
 	std::vector<float> sum_[3];
 	std::vector<float> sumSq_[3];
+	std::vector<float> rowR_, rowG_, rowB_; // one deinterleaved row
 };
 
 } // namespace pirouette::evidence

@@ -151,6 +151,7 @@ private:
 	Cam cams_[kMaxCameras];
 	int usable_[kMaxCameras] = {};
 	int usableCount_ = 0;
+	int lastCarver_ = 0; // index into usable_ of the camera that carved last
 	int rootSize_ = 1; // in finest cells
 	int roots_[3] = {};
 	float rootMm_ = 0.f;
