@@ -186,8 +186,17 @@ Status installImage(std::span<const uint8_t> image, const char *slotA, const cha
 	{
 		SlotReport report;
 		Mapping active;
-		if (selectSlot(slotA, slotB, validator, report, active))
+		if (selectSlot(slotA, slotB, validator, report, active)) {
 			target = 1 - report.active;
+			// Newest wins at boot: an image that is not newer would be
+			// written and then never used.
+			const uint64_t activeCreated = report.slot[report.active].createdUnixSeconds;
+			if (created <= activeCreated)
+				return fail(why, Status::error(-EEXIST, "image not newer than the active one"),
+					    "new image (created %" PRIu64 ") is not newer than slot %s (created %" PRIu64
+					    "), so it would never be used; nothing written",
+					    created, slotName(report.active), activeCreated);
+		}
 	}
 	const char *path = target == 0 ? slotA : slotB;
 	if (!path || !*path)

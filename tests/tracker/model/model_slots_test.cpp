@@ -241,6 +241,10 @@ TEST_F(Slots, InstallGoesToTheInactiveSlotAndRefusesBadImages)
 	ASSERT_TRUE(image::installImage(imageCreatedAt(300), a_.c_str(), b_.c_str(), v, &slot));
 	EXPECT_EQ(slot, 0); // A held the older one
 	EXPECT_EQ(createdOfActive(), 300u);
+	image::Diagnostic older;
+	EXPECT_FALSE(image::installImage(imageCreatedAt(300), a_.c_str(), b_.c_str(), v, &slot, image::systemFileIo(),
+					 &older));
+	EXPECT_NE(std::string(older.message()).find("not newer"), std::string::npos) << older.message();
 	auto bad = imageCreatedAt(400);
 	bad[2000] ^= 1;
 	image::Diagnostic why;

@@ -65,7 +65,8 @@ Status selectSlot(const char *slotA, const char *slotB, const SlotValidator &val
 // fsync + rename. Block devices: header zeroed first, body, fsync, header
 // last, fsync; a torn write therefore leaves an image with a bad magic or a
 // bad checksum, which selectSlot rejects. The new image is validated before
-// and read back after writing. *installedSlot gets 0 or 1.
+// and read back after writing; one that is not newer than the active image
+// is refused (it would never be chosen). *installedSlot gets 0 or 1.
 Status installImage(std::span<const uint8_t> image, const char *slotA, const char *slotB,
 		    const SlotValidator &validator, int *installedSlot = nullptr, FileIo &io = systemFileIo(),
 		    Diagnostic *why = nullptr);
