@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: Apache-2.0
+// The whole frame: simulated rig (walker) -> frame sets -> evidence (learning,
+// then blob fits seeded by the tracker's predictions) -> particle filter ->
+// sink, with a model image written and loaded through the real schema
+// (a synthetic latent model: this checks the plumbing, not the accuracy).
+#include <gtest/gtest.h>
+#include <vector>
+
+#include "../tracker/core/synthetic_model.h"
+#include "loop.h"
+#include "loop_pipeline.h"
+#include "pirouette/common/rig.h"
+#include "pirouette/core/model_adapter.h"
+#include "pirouette/model/model.h"
+#include "pirouette/sim/figure.h"
+#include "pirouette/sim/world.h"
+
+using namespace pirouette;
+using namespace pirouette::firmware;
+
+namespace {
+
+class Walker : public sim::SceneSource
+{
+public:
+	void sceneAt(uint64_t slot, int64_t, bool background, sim::Scene &scene) override
+	{
+		if (background)
+			return;
+		sim::Skeleton s = sim::syntheticWalker(double(slot) / 30.0);
+		sim::buildBody(s, sim::BodyShape{}, scene);
+	}
+};
+
+class Sink : public hal::PoseSink
+{
+public:
+	int tracking = 0, lost = 0, learning = 0;
+	const char *name() const override { return "test"; }
+	Status publish(const hal::PoseMessage &p) override
+	{
+		tracking += (p.status & hal::kPoseTracking) != 0;
+		lost += (p.status & hal::kPoseLost) != 0;
+		learning += (p.status & hal::kPoseLearningBackground) != 0;
+		return Status::ok();
+	}
+};
+
+model::ModelData modelFrom(const core::coretest::SyntheticModel &sm)
+{
+	model::ModelData d;
+	const int q = sm.q, M = sm.M, D = sm.D, K = sm.K, dim = 2 * q;
+	d.kernel.alphaRbf = sm.model.gp.alphaRbf;
+	d.kernel.gamma = sm.model.gp.gamma;
+	d.kernel.alphaBias = sm.model.gp.alphaBias;
+	d.pseudoInputs = Eigen::Map<const model::RowMatrixXf>(sm.pseudo.data(), M, q);
+	d.meanWeights = Eigen::Map<const model::RowMatrixXf>(sm.weights.data(), M, D);
+	d.varianceMatrix = Eigen::MatrixXf::Identity(M, M) * 0.01f;
+	d.outputMean = Eigen::Map<const Eigen::VectorXf>(sm.outMean.data(), D);
+	d.outputScale = Eigen::Map<const Eigen::VectorXf>(sm.outScale.data(), D);
+	d.protoWeights = Eigen::VectorXf::Constant(K, 1.f / float(K));
+	d.protoMeans = Eigen::Map<const model::RowMatrixXf>(sm.means.data(), K, dim);
+	for (int k = 0; k < K; ++k) {
+		Eigen::MatrixXf L = Eigen::Map<const model::RowMatrixXf>(sm.chol.data() + size_t(k) * dim * dim, dim, dim);
+		d.protoCovs.push_back(L * L.transpose());
+	}
+	d.tau = Eigen::Map<const Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(sm.tau.data(), K, K);
+	d.gamma = Eigen::Map<const model::RowMatrixXf>(sm.gamma.data(), K, K);
+	d.initial = Eigen::Map<const Eigen::VectorXf>(sm.initial.data(), K);
+	d.vlmmMaxMemory = 1;
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};
+	const int n = core::defaultBlobShapes(d.body.cast<float>(), shapes);
+	d.blobs.assign(shapes.begin(), shapes.begin() + n);
+	d.setDefault("features_per_frame", 1.f);
+	return d;
+}
+
+} // namespace
+
+TEST(Pipeline, SimRigThroughEvidenceAndTracker)
+{
+	core::coretest::SyntheticModel sm(3, 40, 8);
+	const model::ModelData data = modelFrom(sm);
+	std::vector<uint8_t> bytes;
+	image::Diagnostic why;
+	ASSERT_TRUE(model::encodeModelImage(data, model::WriteOptions{}, bytes, &why));
+	std::vector<uint8_t> aligned(bytes.size() + 64);
+	uint8_t *base = aligned.data() + (16 - reinterpret_cast<uintptr_t>(aligned.data()) % 16) % 16;
+	std::copy(bytes.begin(), bytes.end(), base);
+	model::ModelView view;
+	ASSERT_TRUE(model::parseModel({ base, bytes.size() }, model::LoadOptions{}, view, &why));
+	core::LatentModel latent;
+	ASSERT_TRUE(core::latentModelFromView(view, 30.f, latent));
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};
+	const int nb = core::blobShapesFromView(view, shapes);
+	ASSERT_GT(nb, 0);
+
+	common::Rig rig;
+	std::string err;
+	ASSERT_TRUE(common::loadRig(std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/sim4.yaml", rig, &err)) << err;
+	Walker walker;
+	sim::SimWorld world;
+	sim::SimConfig sc;
+	sc.backgroundFrames = 22; // the evidence stage learns its background from 20
+	ASSERT_TRUE(world.init(rig, sc, &walker));
+	std::array<hal::Camera *, kMaxCameras> cams{};
+	for (int c = 0; c < world.cameraCount(); ++c) {
+		hal::CameraConfig cc;
+		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
+		cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
+		ASSERT_TRUE(world.camera(c).configure(cc));
+		ASSERT_TRUE(world.camera(c).start());
+		cams[size_t(c)] = &world.camera(c);
+	}
+	ASSERT_TRUE(world.trigger().configure(hal::TriggerConfig{}));
+	ASSERT_TRUE(world.trigger().start());
+	world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
+
+	core::FilterConfig fc;
+	fc.particles = 100;
+	core::LatentParticleFilter pf;
+	ASSERT_TRUE(pf.init(latent, fc));
+	TrackingPipeline pipeline;
+	ASSERT_TRUE(pipeline.init(rig, view.body(), { shapes.data(), size_t(nb) }, pf, world.clock()));
+	Sink sink;
+	hal::PoseSink *sinks[1] = { &sink };
+	FrameLoop loop;
+	ASSERT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
+			      sinks, 1));
+	const int frames = 40;
+	for (int i = 0; i < frames; ++i) {
+		const Status s = loop.runOnce();
+		ASSERT_TRUE(s) << s.message();
+	}
+	EXPECT_EQ(loop.counters().processErrors, 0u);
+	EXPECT_GE(sink.learning, 19);
+	EXPECT_EQ(sink.learning + sink.tracking + sink.lost, frames);
+	const PipelineCounters &pc = pipeline.counters();
+	EXPECT_EQ(pc.learningFrames + pc.trackedFrames + pc.lostFrames + pc.noDataFrames, uint64_t(frames));
+	// After learning, the subject is in view: evidence is computed every frame,
+	// and the tracker is (re)initialised when the fit is poor.
+	EXPECT_GT(pc.trackedFrames + pc.reinitialisations, 0u);
+}
