@@ -47,6 +47,7 @@ const char *kUsage =
 	"  --girth X --limb-scale X --torso-width X   fine shape control (1 = default body)\n"
 	"  --masks                also write true silhouettes to mask<i>/\n"
 	"  --no-center            keep the clip's root position (default: centre its mean XZ at 0)\n"
+	"  --no-ground            keep the clip's height (default: lowest shoe point of the clip on Y = 0)\n"
 	"  --no-bvh               do not write groundtruth.bvh\n"
 	"  --unit-mm U            mm per BVH unit (default: guessed)\n"
 	"  --force                replace DIR if it exists\n";
@@ -179,7 +180,7 @@ int render(int argc, char **argv)
 	std::string rigPath, out, faults, shapeName = "default";
 	long long seed = -1, frames = -1, bgFrames = -1;
 	double girth = -1, limb = -1, torso = -1, unitMm = 0;
-	bool masks = false, center = true, bvh = true, force = false;
+	bool masks = false, center = true, ground = true, bvh = true, force = false;
 	for (int i = 2; i < argc; ++i) {
 		const std::string s = argv[i];
 		auto value = [&]() -> const char * {
@@ -213,6 +214,8 @@ int render(int argc, char **argv)
 			masks = true;
 		else if (s == "--no-center")
 			center = false;
+		else if (s == "--no-ground")
+			ground = false;
 		else if (s == "--no-bvh")
 			bvh = false;
 		else if (s == "--force")
@@ -297,6 +300,24 @@ int render(int argc, char **argv)
 				p.rootPos.x() -= mean.x();
 				p.rootPos.z() -= mean.z();
 			}
+		}
+		if (ground) {
+			// Some sources put the floor elsewhere (e.g. the MotionBuilder BVH of
+			// CMU 16_15 stands ~1 m up): put the lowest shoe point of the clip on Y = 0.
+			double minY = 1e18;
+			for (const auto &p : motion.poses) {
+				body::FkResult<double> fk;
+				body::forwardKinematics(motion.model, p, fk);
+				const sim::Skeleton sk = skeletonFromFk(motion.model, fk);
+				for (sim::Joint j : { sim::kLAnkle, sim::kRAnkle, sim::kLToe, sim::kRToe })
+					minY = std::min(minY, static_cast<double>(sk.p[j][1]));
+			}
+			const double shift = 42.0 * motion.shape.girth - minY;
+			for (auto &p : motion.poses)
+				p.rootPos.y() += shift;
+			if (std::abs(shift) > 50.0)
+				fprintf(stderr, "pirouette sim render: %s: moved the clip %+.0f mm in Y to put its feet on the floor "
+						"(--no-ground keeps it)\n", clipName.c_str(), shift);
 		}
 		motion.frames = motion.poses.size();
 		if (frames > 0)

@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The renderer against analytic silhouettes, occlusion order, determinism.
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <set>
 
@@ -15,50 +17,82 @@ using namespace pirouette::sim::test;
 
 namespace {
 
-// Does the camera ray through normalised point (x, y) hit primitive p?
+// Does the camera ray through a normalised image point hit a primitive?
 // Computed independently of the renderer, in double: an ellipsoid's
 // silhouette is the conic d^T (q q^T - q44 Q33) d >= 0 of its quadric Q
-// (camera frame); a capsule is hit iff the ray passes within r of its segment.
-bool analyticHit(const common::CameraCalibration &cam, const Primitive &p, double x, double y)
-{
-	const Eigen::Vector3d d(x, y, 1.0);
-	if (p.kind == Primitive::Kind::Ellipsoid) {
-		Eigen::Matrix3d A; // rows: axes in camera frame
-		for (int k = 0; k < 3; ++k)
-			A.row(k) = (cam.R * Eigen::Vector3d(p.axes[3 * k], p.axes[3 * k + 1], p.axes[3 * k + 2])).transpose();
-		const Eigen::Vector3d c = cam.R * Eigen::Vector3d(p.a[0], p.a[1], p.a[2]) + cam.T;
-		const Eigen::Vector3d r(p.radii[0], p.radii[1], p.radii[2]);
-		// Q33 = A^T diag(1/r^2) A, q = -Q33 c, q44 = c^T Q33 c - 1.
-		const Eigen::Matrix3d Q33 = A.transpose() * r.cwiseInverse().cwiseAbs2().asDiagonal() * A;
-		const Eigen::Vector3d q = -Q33 * c;
-		const double q44 = c.dot(Q33 * c) - 1.0;
-		const Eigen::Matrix3d C = q * q.transpose() - q44 * Q33;
-		return d.dot(C * d) >= 0.0;
+// (camera frame); a capsule is hit iff the ray passes within r of its
+// segment (exact ray-segment distance, closed form). Set up once per
+// (camera, primitive); the per-pixel test is plain arithmetic (fast under ASan).
+struct AnalyticPrimitive {
+	bool ellipsoid = false;
+	double C[9] = {};          // conic, row-major
+	double a[3] = {}, b[3] = {}, r = 0; // capsule, camera frame
+
+	AnalyticPrimitive(const common::CameraCalibration &cam, const Primitive &p)
+	{
+		if (p.kind == Primitive::Kind::Ellipsoid) {
+			ellipsoid = true;
+			Eigen::Matrix3d A; // rows: axes in camera frame
+			for (int k = 0; k < 3; ++k)
+				A.row(k) = (cam.R * Eigen::Vector3d(p.axes[3 * k], p.axes[3 * k + 1], p.axes[3 * k + 2])).transpose();
+			const Eigen::Vector3d c = cam.R * Eigen::Vector3d(p.a[0], p.a[1], p.a[2]) + cam.T;
+			const Eigen::Vector3d rr(p.radii[0], p.radii[1], p.radii[2]);
+			// Q33 = A^T diag(1/r^2) A, q = -Q33 c, q44 = c^T Q33 c - 1.
+			const Eigen::Matrix3d Q33 = A.transpose() * rr.cwiseInverse().cwiseAbs2().asDiagonal() * A;
+			const Eigen::Vector3d q = -Q33 * c;
+			const double q44 = c.dot(Q33 * c) - 1.0;
+			const Eigen::Matrix3d Cm = q * q.transpose() - q44 * Q33;
+			for (int i = 0; i < 3; ++i)
+				for (int j = 0; j < 3; ++j)
+					C[3 * i + j] = Cm(i, j);
+			return;
+		}
+		const Eigen::Vector3d ca = cam.R * Eigen::Vector3d(p.a[0], p.a[1], p.a[2]) + cam.T;
+		const Eigen::Vector3d cb = cam.R * Eigen::Vector3d(p.b[0], p.b[1], p.b[2]) + cam.T;
+		for (int k = 0; k < 3; ++k) {
+			a[k] = ca[k];
+			b[k] = cb[k];
+		}
+		r = p.radii[0];
 	}
-	const Eigen::Vector3d a = cam.R * Eigen::Vector3d(p.a[0], p.a[1], p.a[2]) + cam.T;
-	const Eigen::Vector3d b = cam.R * Eigen::Vector3d(p.b[0], p.b[1], p.b[2]) + cam.T;
-	// Distance between the ray {t d, t >= 0} and segment [a, b], by minimising
-	// over the segment parameter s in [0, 1] (convex in s): golden search.
-	const Eigen::Vector3d u = d.normalized();
-	// Bounding-sphere reject keeps the search for pixels near the capsule.
-	const Eigen::Vector3d mid = 0.5 * (a + b);
-	if ((mid - std::max(0.0, mid.dot(u)) * u).norm() > 0.5 * (b - a).norm() + p.radii[0])
-		return false;
-	auto dist = [&](double s) {
-		const Eigen::Vector3d q = a + s * (b - a);
-		const double t = std::max(0.0, q.dot(u));
-		return (q - t * u).norm();
-	};
-	double lo = 0, hi = 1;
-	for (int i = 0; i < 60; ++i) {
-		const double m1 = lo + (hi - lo) * 0.382, m2 = lo + (hi - lo) * 0.618;
-		if (dist(m1) < dist(m2))
-			hi = m2;
-		else
-			lo = m1;
+
+	static double dot(const double *x, const double *y) { return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]; }
+
+	bool hit(double x, double y) const
+	{
+		if (ellipsoid) {
+			const double d[3] = { x, y, 1.0 };
+			double v = 0;
+			for (int i = 0; i < 3; ++i)
+				for (int j = 0; j < 3; ++j)
+					v += d[i] * C[3 * i + j] * d[j];
+			return v >= 0.0;
+		}
+		const double n = std::sqrt(x * x + y * y + 1.0);
+		const double u[3] = { x / n, y / n, 1.0 / n };
+		const double e[3] = { b[0] - a[0], b[1] - a[1], b[2] - a[2] };
+		// Squared distance between ray point t u (t >= 0) and segment point a + s e (s in [0, 1]):
+		// a convex quadratic on a box; its minimum is the interior stationary point or on an edge.
+		auto dist2 = [&](double s, double t) {
+			const double w[3] = { a[0] + s * e[0] - t * u[0], a[1] + s * e[1] - t * u[1], a[2] + s * e[2] - t * u[2] };
+			return dot(w, w);
+		};
+		const double ee = dot(e, e), eu = dot(e, u), ae = dot(a, e), au = dot(a, u);
+		double best = 1e300;
+		const double det = ee - eu * eu; // |u| = 1
+		if (det > 1e-12) {
+			const double s = (eu * au - ae) / det;
+			const double t = au + s * eu;
+			if (s >= 0 && s <= 1 && t >= 0)
+				best = dist2(s, t);
+		}
+		best = std::min(best, dist2(0.0, std::max(0.0, au)));                 // s = 0
+		best = std::min(best, dist2(1.0, std::max(0.0, au + eu)));            // s = 1
+		if (ee > 0)
+			best = std::min(best, dist2(std::clamp(-ae / ee, 0.0, 1.0), 0.0)); // t = 0
+		return best <= r * r;
 	}
-	return std::min({ dist(0.0), dist(1.0), dist(0.5 * (lo + hi)) }) <= p.radii[0];
-}
+};
 
 // Analytic subject mask of a scene (union of subject primitives; ignores
 // floor and occluders, so tests keep the subject clear of those).
@@ -76,11 +110,15 @@ std::vector<uint8_t> analyticMask(const common::CameraCalibration &cam, const Sc
 	for (int k = 0; k < 5; ++k)
 		dist.at<double>(0, k) = cam.distortion[k];
 	cv::undistortPoints(px, nrm, K, dist, cv::noArray(), cv::noArray(),
-				cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+			    cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+	std::vector<AnalyticPrimitive> prims;
+	for (int k = 0; k < scene.count; ++k)
+		if (scene.prims[k].subject)
+			prims.emplace_back(cam, scene.prims[k]);
 	std::vector<uint8_t> mask(px.size(), 0);
 	for (size_t i = 0; i < px.size(); ++i)
-		for (int k = 0; k < scene.count; ++k)
-			if (scene.prims[k].subject && analyticHit(cam, scene.prims[k], nrm[i].x, nrm[i].y)) {
+		for (const AnalyticPrimitive &p : prims)
+			if (p.hit(nrm[i].x, nrm[i].y)) {
 				mask[i] = 255;
 				break;
 			}
