@@ -169,6 +169,33 @@ Shot shoot(SimWorld &world, uint64_t slot)
 
 constexpr double kIouThreshold = 0.97; // stated: rendered vs analytic silhouette
 
+// Renders `src` on 3 distorted 160x120 cameras and compares each mask with
+// the analytic silhouette (IoU >= kIouThreshold, and a sizeable silhouette).
+void checkMasksAgainstAnalytic(StaticSource &src, const char *what)
+{
+	SimWorld world;
+	SimConfig cfg;
+	cfg.backgroundFrames = 0;
+	const common::Rig rig = smallRig(3, 160, 120);
+	ASSERT_TRUE(world.init(rig, cfg, &src).isOk());
+	world.setRenderMasks(true);
+	startAll(world);
+	const Shot s = shoot(world, 0);
+	for (int i = 0; i < 3; ++i) {
+		const auto truth = analyticMask(rig.cameras[static_cast<size_t>(i)], src.scene);
+		const auto &mask = s.mask[static_cast<size_t>(i)];
+		const double v = iou(truth.data(), mask.data(), truth.size());
+		size_t area = 0, differ = 0;
+		for (size_t k = 0; k < truth.size(); ++k) {
+			area += truth[k] != 0;
+			differ += (truth[k] != 0) != (mask[k] != 0);
+		}
+		EXPECT_GT(area, 300u) << what << " camera " << i; // ~400-600 px at 160x120
+		EXPECT_GE(v, kIouThreshold) << what << " camera " << i;
+		printf("%s silhouette camera %d: IoU %.4f, %zu of %zu px differ\n", what, i, v, differ, area);
+	}
+}
+
 } // namespace
 
 TEST(SimRender, SphereAndEllipsoidMatchAnalyticSilhouette)
@@ -181,24 +208,7 @@ TEST(SimRender, SphereAndEllipsoidMatchAnalyticSilhouette)
 	const float ax[9] = { 0.8f, 0.6f, 0.f, -0.6f, 0.8f, 0.f, 0.f, 0.f, 1.f };
 	const float r2[3] = { 320.f, 140.f, 200.f };
 	src.scene.add(Primitive::ellipsoid(c2, ax, r2, col));
-	SimWorld world;
-	SimConfig cfg;
-	cfg.backgroundFrames = 0;
-	const common::Rig rig = smallRig(3, 160, 120);
-	ASSERT_TRUE(world.init(rig, cfg, &src).isOk());
-	world.setRenderMasks(true);
-	startAll(world);
-	const Shot s = shoot(world, 0);
-	for (int i = 0; i < 3; ++i) {
-		const auto truth = analyticMask(rig.cameras[static_cast<size_t>(i)], src.scene);
-		const double v = iou(truth.data(), s.mask[static_cast<size_t>(i)].data(), truth.size());
-		size_t area = 0;
-		for (uint8_t m : truth)
-			area += m != 0;
-		EXPECT_GT(area, 300u) << "camera " << i;
-		EXPECT_GE(v, kIouThreshold) << "camera " << i;
-		printf("sphere+ellipsoid silhouette IoU camera %d: %.4f\n", i, v);
-	}
+	checkMasksAgainstAnalytic(src, "sphere+ellipsoid");
 }
 
 TEST(SimRender, BodyMasksMatchAnalyticSilhouettes)
@@ -208,25 +218,7 @@ TEST(SimRender, BodyMasksMatchAnalyticSilhouettes)
 	for (auto &p : sk.p)
 		p[1] += 60.f; // keep the feet clear of the floor (the analytic mask ignores it)
 	buildBody(sk, BodyShape(), src.scene);
-	SimWorld world;
-	SimConfig cfg;
-	cfg.backgroundFrames = 0;
-	const common::Rig rig = smallRig(3, 160, 120);
-	ASSERT_TRUE(world.init(rig, cfg, &src).isOk());
-	world.setRenderMasks(true);
-	startAll(world);
-	const Shot s = shoot(world, 0);
-	for (int i = 0; i < 3; ++i) {
-		const auto truth = analyticMask(rig.cameras[static_cast<size_t>(i)], src.scene);
-		const double v = iou(truth.data(), s.mask[static_cast<size_t>(i)].data(), truth.size());
-		EXPECT_GE(v, kIouThreshold) << "camera " << i;
-		RecordProperty("iou_cam" + std::to_string(i), std::to_string(v));
-		printf("body silhouette IoU camera %d: %.4f\n", i, v);
-		size_t area = 0;
-		for (uint8_t m : truth)
-			area += m != 0;
-		EXPECT_GT(area, 300u) << "camera " << i; // the body covers a sizeable area (~500 px at 160x120)
-	}
+	checkMasksAgainstAnalytic(src, "body");
 }
 
 TEST(SimRender, NearerPrimitiveOccludesFartherOne)
