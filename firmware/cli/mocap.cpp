@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <string>
 #include <vector>
 
@@ -222,30 +221,6 @@ void printText(const Info &i)
 		std::printf("residual_mm n/a: %s\n", i.error.c_str());
 }
 
-// Writes via a temporary file and renames, so a failure leaves no half file.
-void writeAtomically(const std::string &path, const std::string &text)
-{
-	const std::string tmp = path + ".tmp";
-	{
-		std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-		if (!o)
-			throw std::runtime_error(path + ": cannot create " + tmp);
-		o << text;
-		o.flush();
-		if (!o) {
-			std::error_code ec;
-			fs::remove(tmp, ec);
-			throw std::runtime_error(path + ": write failed");
-		}
-	}
-	std::error_code ec;
-	fs::rename(tmp, path, ec);
-	if (ec) {
-		fs::remove(tmp, ec);
-		throw std::runtime_error(path + ": cannot rename into place: " + ec.message());
-	}
-}
-
 int cmdInfo(Args &a)
 {
 	mocap::Clip c = loadFromArgs(a.pos, a);
@@ -300,7 +275,7 @@ int cmdFeatures(Args &a)
 		}
 		s += '\n';
 	}
-	writeAtomically(a.out, s);
+	mocap::writeFileAtomically(a.out, s);
 	std::fprintf(stderr, "wrote %s: %zu frames x %d features at %.6g fps\n", a.out.c_str(), y.size(), body::kNumFeatures,
 		     fps);
 	return 0;

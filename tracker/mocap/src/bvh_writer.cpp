@@ -88,9 +88,8 @@ std::string bvhText(const BodyModel &model, const std::vector<Pose<double>> &pos
 	return s;
 }
 
-void writeBvh(const std::string &path, const BodyModel &model, const std::vector<Pose<double>> &poses, double fps)
+void writeFileAtomically(const std::string &path, const std::string &text)
 {
-	const std::string text = bvhText(model, poses, fps);
 	const std::string tmp = path + ".tmp";
 	{
 		std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -108,8 +107,13 @@ void writeBvh(const std::string &path, const BodyModel &model, const std::vector
 	std::filesystem::rename(tmp, path, ec);
 	if (ec) {
 		std::filesystem::remove(tmp, ec);
-		throw std::runtime_error(path + ": cannot rename " + tmp + " into place");
+		throw std::runtime_error(path + ": cannot rename " + tmp + " into place: " + ec.message());
 	}
+}
+
+void writeBvh(const std::string &path, const BodyModel &model, const std::vector<Pose<double>> &poses, double fps)
+{
+	writeFileAtomically(path, bvhText(model, poses, fps));
 }
 
 } // namespace pirouette::mocap

@@ -141,6 +141,10 @@ void writeBvh(const std::string &path, const body::BodyModel &model,
 	      const std::vector<body::Pose<double>> &poses, double fps);
 std::string bvhText(const body::BodyModel &model, const std::vector<body::Pose<double>> &poses, double fps);
 
+// Writes `text` to <path>.tmp and renames it to path, so a failure never
+// leaves a half-written file; throws std::runtime_error naming the path.
+void writeFileAtomically(const std::string &path, const std::string &text);
+
 // Features y (paper §3, per-second rates, see body/features.h) of a pose
 // sequence: row i from poses i-1, i; row 0 uses pose 0 twice (zero velocity).
 std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::vector<body::Pose<double>> &poses,
