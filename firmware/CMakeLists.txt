@@ -20,11 +20,6 @@ if(TARGET tracker_model)
   target_link_libraries(pirouette PRIVATE tracker_model PkgConfig::SODIUM)
 endif()
 
-if(TARGET tracker_learn)
-  target_sources(pirouette PRIVATE cli/train.cpp)
-  target_link_libraries(pirouette PRIVATE tracker_learn)
-endif()
-
 if(TARGET hal_sim AND TARGET hal_replay AND TARGET tracker_mocap)
   target_sources(pirouette PRIVATE cli/sim.cpp)
   target_link_libraries(pirouette PRIVATE hal_sim hal_replay tracker_mocap tracker_body)
