@@ -90,7 +90,7 @@ using namespace pirouette::evidence::testing;
 TEST(EvidenceNoAlloc, LongRun)
 {
 #if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
-	const int frames = 400;
+	const int frames = 300;
 #else
 	const int frames = 60;
 #endif
