@@ -20,6 +20,11 @@ if(TARGET tracker_model)
   target_link_libraries(pirouette PRIVATE tracker_model PkgConfig::SODIUM)
 endif()
 
+if(TARGET tracker_learn)
+  target_sources(pirouette PRIVATE cli/train.cpp)
+  target_link_libraries(pirouette PRIVATE tracker_learn)
+endif()
+
 if(TARGET hal_sim AND TARGET hal_replay AND TARGET tracker_mocap)
   target_sources(pirouette PRIVATE cli/sim.cpp)
   target_link_libraries(pirouette PRIVATE hal_sim hal_replay tracker_mocap tracker_body)
@@ -36,4 +41,27 @@ if(TARGET tracker_core AND TARGET hal_frameset)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/track.cpp cli/bench.cpp)
     target_link_libraries(pirouette PRIVATE firmware_loop hal_replay tracker_mocap OpenCV::host)
   endif()
+  if(TARGET hal_sim)
+    target_sources(pirouette PRIVATE roots/sim_root.cpp cli/run.cpp)
+    target_link_libraries(pirouette PRIVATE firmware_loop hal_sim)
+  endif()
+endif()
+
+# Board composition roots and `pirouette run` (firmware integration): the
+# firmware config, the shared run (outputs, model, loop, report), the linux
+# board (box-side libs only) and the sim board (host: replays a recording).
+if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_socketcan AND TARGET hal_udp)
+  pirouette_component(NAME firmware_board
+    SOURCES config.cpp roots/board.cpp roots/board_linux.cpp
+    PUBLIC_LIBS firmware_loop hal_socketcan hal_udp hal_v4l2 hal_gpiod OpenCV::runtime)
+  if(TARGET hal_replay AND TARGET hal_sim)
+    pirouette_component(NAME firmware_board_sim
+      SOURCES roots/board_sim.cpp
+      PUBLIC_LIBS firmware_board hal_replay hal_sim)
+    target_link_libraries(pirouette PRIVATE firmware_board_sim)
+  else()
+    target_sources(firmware_board PRIVATE roots/board_sim_none.cpp)
+  endif()
+  target_sources(pirouette PRIVATE cli/run.cpp)
+  target_link_libraries(pirouette PRIVATE firmware_board)
 endif()

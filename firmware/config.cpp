@@ -1,0 +1,339 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "config.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <unistd.h>
+
+#include <opencv2/core.hpp>
+
+namespace pirouette::firmware {
+
+namespace {
+
+// Collects the first error with "file: field: expected ..." context.
+struct Reader {
+	std::string file;
+	std::string error;
+	bool failed() const { return !error.empty(); }
+	void fail(const std::string &field, const std::string &what)
+	{
+		if (error.empty())
+			error = file + ": " + field + ": " + what;
+	}
+
+	void str(const cv::FileNode &parent, const char *key, const std::string &prefix, std::string &out)
+	{
+		const cv::FileNode n = parent[key];
+		if (n.empty() || n.isNone())
+			return;
+		if (!n.isString()) {
+			fail(prefix + key, "expected a string");
+			return;
+		}
+		out = std::string(n);
+	}
+	bool number(const cv::FileNode &parent, const char *key, const std::string &prefix, double &out)
+	{
+		const cv::FileNode n = parent[key];
+		if (n.empty() || n.isNone())
+			return false;
+		if (!n.isInt() && !n.isReal()) {
+			fail(prefix + key, "expected a number");
+			return false;
+		}
+		out = double(n);
+		return true;
+	}
+	template<typename T>
+	void integer(const cv::FileNode &parent, const char *key, const std::string &prefix, T &out, double lo, double hi)
+	{
+		double v = 0;
+		if (!number(parent, key, prefix, v))
+			return;
+		if (v != std::floor(v) || v < lo || v > hi) {
+			char b[96];
+			snprintf(b, sizeof(b), "expected an integer in [%.0f, %.0f], got %g", lo, hi, v);
+			fail(prefix + key, b);
+			return;
+		}
+		out = T(v);
+	}
+	void flag(const cv::FileNode &parent, const char *key, const std::string &prefix, bool &out)
+	{
+		int v = out ? 1 : 0;
+		integer(parent, key, prefix, v, 0, 1);
+		out = v != 0;
+	}
+	// One of `names` (index into it).
+	int choice(const cv::FileNode &parent, const char *key, const std::string &prefix,
+		   std::initializer_list<const char *> names, int current)
+	{
+		std::string s;
+		str(parent, key, prefix, s);
+		if (s.empty())
+			return current;
+		int i = 0;
+		std::string list;
+		for (const char *n : names) {
+			if (s == n)
+				return i;
+			list += (i ? ", " : "") + std::string(n);
+			++i;
+		}
+		fail(prefix + key, "expected one of " + list + ", got '" + s + "'");
+		return current;
+	}
+	cv::FileNode section(const cv::FileNode &root, const char *key)
+	{
+		const cv::FileNode n = root[key];
+		if (!n.empty() && !n.isNone() && !n.isMap())
+			fail(key, "expected a map");
+		return n;
+	}
+};
+
+bool ipv4(const std::string &s, uint32_t &hostOrder)
+{
+	unsigned a, b, c, d;
+	char tail;
+	if (sscanf(s.c_str(), "%u.%u.%u.%u%c", &a, &b, &c, &d, &tail) != 4 || a > 255 || b > 255 || c > 255 || d > 255)
+		return false;
+	hostOrder = (a << 24) | (b << 16) | (c << 8) | d;
+	return true;
+}
+
+Status bad(std::string *error, const std::string &msg)
+{
+	if (error)
+		*error = msg;
+	return Status::error(-EINVAL, "invalid firmware config");
+}
+
+} // namespace
+
+const char *boardName(Board b)
+{
+	return b == Board::Linux ? "linux" : "sim";
+}
+
+Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, std::string *error)
+{
+	const TriggerSettings &t = c.trigger;
+	if (t.rateNum == 0 || t.rateDen == 0)
+		return bad(error, src + ": trigger.rate_num/rate_den: expected > 0");
+	const double periodUs = 1e6 * double(t.rateDen) / double(t.rateNum);
+	if (t.pulseWidthUs == 0 || double(t.pulseWidthUs) >= periodUs)
+		return bad(error, src + ": trigger.pulse_width_us: expected > 0 and shorter than the trigger period (" +
+					  std::to_string(int(periodUs)) + " us)");
+	if (c.board == Board::Linux && t.gpioChip.empty())
+		return bad(error, src + ": trigger.gpio_chip: expected a chip name for the linux board");
+	for (size_t i = 0; i < c.cameras.size(); ++i) {
+		const std::string f = src + ": cameras[" + std::to_string(i) + "]";
+		if (c.cameras[i].name.empty())
+			return bad(error, f + ".name: expected the rig camera name");
+		if (c.cameras[i].device.empty())
+			return bad(error, f + ".device: expected a device path");
+		for (size_t j = 0; j < i; ++j)
+			if (c.cameras[j].name == c.cameras[i].name)
+				return bad(error, f + ".name: '" + c.cameras[i].name + "' listed twice");
+	}
+	if (c.board == Board::Linux && c.cameras.empty())
+		return bad(error, src + ": cameras: expected one device per rig camera for the linux board");
+	if (c.can.enabled) {
+		if (c.can.interface.empty() || c.can.interface.size() >= 16)
+			return bad(error, src + ": outputs.can.interface: expected 1..15 characters");
+		if (c.can.mode == CanOutput::Mode::Candump && c.can.logPath.empty())
+			return bad(error, src + ": outputs.can.log_path: expected a file for mode candump");
+	}
+	if (c.osc.enabled) {
+		uint32_t a = 0;
+		if (!ipv4(c.osc.host, a))
+			return bad(error, src + ": outputs.osc.host: expected a dotted IPv4 address, got '" + c.osc.host + "'");
+		const bool mc = (a >> 28) == 0xE;
+		if (mc != c.osc.multicast)
+			return bad(error, src + ": outputs.osc.multicast: " + (mc ? "host is a multicast address, expected 1"
+										  : "host is not in 224.0.0.0/4, expected 0"));
+		if (c.osc.port == 0)
+			return bad(error, src + ": outputs.osc.port: expected 1..65535");
+		if (!c.osc.multicastInterface.empty() && !ipv4(c.osc.multicastInterface, a))
+			return bad(error, src + ": outputs.osc.multicast_interface: expected a dotted IPv4 address");
+	}
+	const TrackerSettings &k = c.tracker;
+	if (!k.model.empty() && (!k.slotA.empty() || !k.slotB.empty()))
+		return bad(error, src + ": tracker.model: expected either model or slot_a/slot_b, not both");
+	if (k.slotA.empty() != k.slotB.empty())
+		return bad(error, src + ": tracker.slot_b: expected both slot_a and slot_b");
+	if (k.particles < 0)
+		return bad(error, src + ": tracker.particles: expected >= 0");
+	if (!(k.deadlineMs > 0.0) || k.deadlineMs > 10000.0)
+		return bad(error, src + ": tracker.deadline_ms: expected 0 < ms <= 10000");
+	return Status::ok();
+}
+
+Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::string *error)
+{
+	cv::FileStorage fs;
+	try {
+		if (!fs.open(path, cv::FileStorage::READ))
+			return bad(error, path + ": cannot open (expected a YAML firmware config)");
+	} catch (const cv::Exception &e) {
+		return bad(error, path + ": not valid YAML: " + e.msg);
+	}
+	FirmwareConfig c;
+	Reader r{ path, {} };
+	const cv::FileNode root = fs.root();
+	c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
+
+	const cv::FileNode t = r.section(root, "trigger");
+	const std::string tp = "trigger.";
+	c.trigger.mode = TriggerSettings::Mode(r.choice(t, "mode", tp, { "output", "external" }, 0));
+	r.integer(t, "rate_num", tp, c.trigger.rateNum, 1, 1000000);
+	r.integer(t, "rate_den", tp, c.trigger.rateDen, 1, 1000000);
+	r.integer(t, "pulse_width_us", tp, c.trigger.pulseWidthUs, 1, 1000000);
+	r.str(t, "gpio_chip", tp, c.trigger.gpioChip);
+	r.integer(t, "gpio_line", tp, c.trigger.gpioLine, 0, 4095);
+	r.flag(t, "active_high", tp, c.trigger.activeHigh);
+
+	const cv::FileNode cams = root["cameras"];
+	if (!cams.empty() && !cams.isNone() && !cams.isSeq())
+		r.fail("cameras", "expected a sequence of {name, device}");
+	else if (cams.isSeq())
+		for (int i = 0; i < int(cams.size()); ++i) {
+			const cv::FileNode n = cams[i];
+			const std::string cp = "cameras[" + std::to_string(i) + "].";
+			if (!n.isMap()) {
+				r.fail(cp.substr(0, cp.size() - 1), "expected a map {name, device}");
+				break;
+			}
+			CameraDevice d;
+			r.str(n, "name", cp, d.name);
+			r.str(n, "device", cp, d.device);
+			r.str(n, "trigger_control", cp, d.triggerControl);
+			r.integer(n, "trigger_on", cp, d.triggerOn, -2147483648.0, 2147483647.0);
+			r.integer(n, "trigger_off", cp, d.triggerOff, -2147483648.0, 2147483647.0);
+			r.integer(n, "exposure_us", cp, d.exposureUs, 0, 1000000);
+			c.cameras.push_back(d);
+		}
+
+	const cv::FileNode o = r.section(root, "outputs");
+	if (!o.empty() && o.isMap()) {
+		const cv::FileNode can = o["can"];
+		const std::string kp = "outputs.can.";
+		if (!can.empty() && can.isMap()) {
+			c.can.enabled = true;
+			r.flag(can, "enabled", kp, c.can.enabled);
+			c.can.mode = CanOutput::Mode(r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
+			r.str(can, "interface", kp, c.can.interface);
+			r.str(can, "log_path", kp, c.can.logPath);
+			r.integer(can, "bitrate", kp, c.can.bitrate, 10000, 8000000);
+		} else if (!can.empty() && !can.isNone())
+			r.fail("outputs.can", "expected a map");
+		const cv::FileNode osc = o["osc"];
+		const std::string op = "outputs.osc.";
+		if (!osc.empty() && osc.isMap()) {
+			c.osc.enabled = true;
+			r.flag(osc, "enabled", op, c.osc.enabled);
+			r.str(osc, "host", op, c.osc.host);
+			r.integer(osc, "port", op, c.osc.port, 1, 65535);
+			r.flag(osc, "multicast", op, c.osc.multicast);
+			r.integer(osc, "multicast_ttl", op, c.osc.multicastTtl, 0, 255);
+			r.str(osc, "multicast_interface", op, c.osc.multicastInterface);
+			c.osc.schema = OscOutput::Schema(r.choice(osc, "schema", op, { "pirouette", "vmc" }, 0));
+		} else if (!osc.empty() && !osc.isNone())
+			r.fail("outputs.osc", "expected a map");
+	}
+
+	const cv::FileNode k = r.section(root, "tracker");
+	const std::string kp = "tracker.";
+	r.str(k, "model", kp, c.tracker.model);
+	r.str(k, "slot_a", kp, c.tracker.slotA);
+	r.str(k, "slot_b", kp, c.tracker.slotB);
+	r.str(k, "public_key", kp, c.tracker.publicKey);
+	r.integer(k, "particles", kp, c.tracker.particles, 0, 100000);
+	r.integer(k, "seed", kp, c.tracker.seed, 0, 9007199254740992.0);
+	r.number(k, "deadline_ms", kp, c.tracker.deadlineMs);
+
+	if (r.failed())
+		return bad(error, r.error);
+	if (Status s = validateFirmwareConfig(c, path, error); !s)
+		return s;
+	out = std::move(c);
+	return Status::ok();
+}
+
+Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std::string *error)
+{
+	if (Status s = validateFirmwareConfig(c, path, error); !s)
+		return s;
+	const std::string tmp = path + ".tmp-" + std::to_string(::getpid()) + ".yaml";
+	try {
+		cv::FileStorage fs(tmp, cv::FileStorage::WRITE);
+		if (!fs.isOpened())
+			return bad(error, tmp + ": cannot write");
+		fs << "board" << boardName(c.board);
+		fs << "trigger" << "{";
+		fs << "mode" << (c.trigger.mode == TriggerSettings::Mode::Output ? "output" : "external");
+		fs << "rate_num" << int(c.trigger.rateNum) << "rate_den" << int(c.trigger.rateDen);
+		fs << "pulse_width_us" << int(c.trigger.pulseWidthUs);
+		fs << "gpio_chip" << c.trigger.gpioChip << "gpio_line" << int(c.trigger.gpioLine);
+		fs << "active_high" << int(c.trigger.activeHigh);
+		fs << "}";
+		fs << "cameras" << "[";
+		for (const CameraDevice &d : c.cameras) {
+			fs << "{" << "name" << d.name << "device" << d.device << "trigger_control" << d.triggerControl;
+			fs << "trigger_on" << d.triggerOn << "trigger_off" << d.triggerOff;
+			fs << "exposure_us" << int(d.exposureUs) << "}";
+		}
+		fs << "]";
+		fs << "outputs" << "{";
+		fs << "can" << "{" << "enabled" << int(c.can.enabled);
+		fs << "mode" << (c.can.mode == CanOutput::Mode::SocketCan ? "socketcan" : "candump");
+		fs << "interface" << c.can.interface << "log_path" << c.can.logPath << "bitrate" << int(c.can.bitrate) << "}";
+		fs << "osc" << "{" << "enabled" << int(c.osc.enabled) << "host" << c.osc.host << "port" << int(c.osc.port);
+		fs << "multicast" << int(c.osc.multicast) << "multicast_ttl" << int(c.osc.multicastTtl);
+		fs << "multicast_interface" << c.osc.multicastInterface;
+		fs << "schema" << (c.osc.schema == OscOutput::Schema::Vmc ? "vmc" : "pirouette") << "}";
+		fs << "}";
+		fs << "tracker" << "{" << "model" << c.tracker.model << "slot_a" << c.tracker.slotA << "slot_b"
+		   << c.tracker.slotB << "public_key" << c.tracker.publicKey << "particles" << c.tracker.particles
+		   << "seed" << double(c.tracker.seed) << "deadline_ms" << c.tracker.deadlineMs << "}";
+		fs.release();
+	} catch (const cv::Exception &e) {
+		::unlink(tmp.c_str());
+		return bad(error, tmp + ": " + e.msg);
+	}
+	if (::rename(tmp.c_str(), path.c_str()) != 0) {
+		::unlink(tmp.c_str());
+		return bad(error, path + ": rename failed");
+	}
+	return Status::ok();
+}
+
+bool operator==(const FirmwareConfig &a, const FirmwareConfig &b)
+{
+	auto camEq = [](const CameraDevice &x, const CameraDevice &y) {
+		return x.name == y.name && x.device == y.device && x.triggerControl == y.triggerControl &&
+		       x.triggerOn == y.triggerOn && x.triggerOff == y.triggerOff && x.exposureUs == y.exposureUs;
+	};
+	if (a.cameras.size() != b.cameras.size())
+		return false;
+	for (size_t i = 0; i < a.cameras.size(); ++i)
+		if (!camEq(a.cameras[i], b.cameras[i]))
+			return false;
+	const auto &t = a.trigger, &u = b.trigger;
+	return a.board == b.board && t.mode == u.mode && t.rateNum == u.rateNum && t.rateDen == u.rateDen &&
+	       t.pulseWidthUs == u.pulseWidthUs && t.gpioChip == u.gpioChip && t.gpioLine == u.gpioLine &&
+	       t.activeHigh == u.activeHigh && a.can.enabled == b.can.enabled && a.can.mode == b.can.mode &&
+	       a.can.interface == b.can.interface && a.can.logPath == b.can.logPath && a.can.bitrate == b.can.bitrate &&
+	       a.osc.enabled == b.osc.enabled && a.osc.host == b.osc.host && a.osc.port == b.osc.port &&
+	       a.osc.multicast == b.osc.multicast && a.osc.multicastTtl == b.osc.multicastTtl &&
+	       a.osc.multicastInterface == b.osc.multicastInterface && a.osc.schema == b.osc.schema &&
+	       a.tracker.model == b.tracker.model && a.tracker.slotA == b.tracker.slotA &&
+	       a.tracker.slotB == b.tracker.slotB && a.tracker.publicKey == b.tracker.publicKey &&
+	       a.tracker.particles == b.tracker.particles && a.tracker.seed == b.tracker.seed &&
+	       a.tracker.deadlineMs == b.tracker.deadlineMs;
+}
+
+} // namespace pirouette::firmware

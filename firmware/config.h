@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// Firmware configuration, split by concern (CONVENTIONS.md): the rig YAML
+// (common/rig.h) holds cameras and calibration; this file holds the rest --
+// trigger, camera devices (linux board), outputs, tracker -- parsed once at
+// start-up into plain structs and validated. Errors name the file, the field
+// and what was expected. Init-time code: std::string is fine here, nothing of
+// this is touched on the hot path.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pirouette/common/status.h"
+
+namespace pirouette::firmware {
+
+enum class Board : uint8_t { Sim, Linux };
+const char *boardName(Board b);
+
+struct TriggerSettings {
+	enum class Mode : uint8_t { Output, External };
+	Mode mode = Mode::Output;
+	uint32_t rateNum = 30, rateDen = 1; // pulses per second as a fraction
+	uint32_t pulseWidthUs = 1000;
+	std::string gpioChip = "gpiochip0"; // name, /dev path, label or number
+	uint32_t gpioLine = 0;
+	bool activeHigh = true;
+};
+
+// One V4L2 device per rig camera, matched by the rig camera's name.
+struct CameraDevice {
+	std::string name;           // rig camera name
+	std::string device;         // /dev/videoN, /dev/v4l/by-path/..., or a by-id name
+	std::string triggerControl; // V4L2 control that enables external trigger ("" = none)
+	int32_t triggerOn = 1, triggerOff = 0;
+	uint32_t exposureUs = 0; // 0 = ask the driver
+};
+
+struct CanOutput {
+	enum class Mode : uint8_t { SocketCan, Candump };
+	bool enabled = false;
+	Mode mode = Mode::Candump;
+	std::string interface = "can0"; // SocketCAN interface (also the name in the candump log)
+	std::string logPath;            // candump mode: the log file
+	uint32_t bitrate = 1000000;     // documentation only: set with `ip link` (docs/hardware.md)
+};
+
+struct OscOutput {
+	enum class Schema : uint8_t { Pirouette, Vmc };
+	bool enabled = false;
+	std::string host = "127.0.0.1"; // IPv4, unicast or multicast
+	uint16_t port = 9000;
+	bool multicast = false; // must agree with host (224.0.0.0/4)
+	uint8_t multicastTtl = 1;
+	std::string multicastInterface;
+	Schema schema = Schema::Pirouette;
+};
+
+struct TrackerSettings {
+	std::string model;              // one image, or
+	std::string slotA, slotB;       // A/B slots (newest valid wins)
+	std::string publicKey;          // hex key file (pirouette model keygen); "" = unsigned accepted
+	int particles = 0;              // 0 = the model's default
+	uint64_t seed = 1;
+	double deadlineMs = 33.3;       // per-frame processing deadline, counted when missed
+};
+
+struct FirmwareConfig {
+	Board board = Board::Sim;
+	TriggerSettings trigger;
+	std::vector<CameraDevice> cameras; // linux board only
+	CanOutput can;
+	OscOutput osc;
+	TrackerSettings tracker;
+};
+
+// Parses and validates `path`. Relative paths inside (model, log, key) stay
+// as written (relative to the working directory).
+Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::string *error);
+// Checks a config in memory; `source` names it in messages.
+Status validateFirmwareConfig(const FirmwareConfig &cfg, const std::string &source, std::string *error);
+// Writes a config that loadFirmwareConfig reads back equal (tmp + rename).
+Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &cfg, std::string *error);
+
+bool operator==(const FirmwareConfig &a, const FirmwareConfig &b);
+
+} // namespace pirouette::firmware

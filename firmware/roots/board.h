@@ -1,0 +1,93 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// What the board composition roots share: a root (board_sim.cpp,
+// board_linux.cpp) builds and starts its backends and hands them over as a
+// BoardIo; runFirmware() does the rest, the same for every board: outputs
+// from the config (SocketCAN or candump, UDP/OSC), the model image (one file
+// or A/B slots, signature when a key is configured), the tracking pipeline,
+// the frame loop, and the end-of-run report.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config.h"
+#include "loop.h"
+#include "pirouette/common/rig.h"
+
+namespace pirouette::firmware {
+
+struct RunOptions {
+	std::string recordingDir; // sim board: the recording to replay
+	std::string modelPath;    // overrides tracker.model of the config
+	uint64_t frames = 0;      // stop after this many processed frame sets (0 = until the end / a signal)
+	const std::atomic<bool> *stop = nullptr; // set from a signal handler
+};
+
+// The backends of one board, built, configured and started by its root.
+struct BoardIo {
+	hal::Trigger *trigger = nullptr;
+	std::array<hal::Camera *, kMaxCameras> cameras{};
+	int cameraCount = 0;
+	std::array<std::string, kMaxCameras> cameraNames{}; // rig name -> device, for the report
+	hal::Clock *clock = nullptr;     // rig time base (virtual in the simulator)
+	hal::Clock *perfClock = nullptr; // CLOCK_MONOTONIC: stage timings
+	LoopConfig loop{};
+};
+
+class BoardRoot
+{
+public:
+	virtual ~BoardRoot() = default;
+	virtual const char *name() const = 0;
+	// Builds the backends; error names the device / file that failed.
+	virtual Status build(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
+			     std::string *error) = 0;
+};
+
+std::unique_ptr<BoardRoot> makeLinuxBoard();
+std::unique_ptr<BoardRoot> makeSimBoard(); // only when hal_replay is built (host)
+
+struct StageSummary {
+	const char *name = "";
+	uint64_t count = 0;
+	double medianMs = 0, p99Ms = 0, maxMs = 0;
+};
+
+struct SinkSummary {
+	std::string name;   // "candump /tmp/x.log", "osc 127.0.0.1:9000", ...
+	uint64_t published = 0;
+	uint64_t errors = 0; // publish() failures
+	uint64_t dropped = 0; // dropped inside the sink (full queue / socket buffer)
+};
+
+struct RunReport {
+	std::string board, model, modelSlot, tracker;
+	bool signatureChecked = false;
+	int particles = 0;
+	uint64_t frames = 0;       // frame sets processed
+	uint64_t poses = 0;        // poses handed to the sinks
+	uint64_t trackedPoses = 0;
+	uint64_t edgeTimeouts = 0, partialSets = 0, processErrors = 0;
+	uint64_t droppedFrames = 0; // camera frames missing from sets (frame-set assembler)
+	uint64_t deadlineMisses = 0; // over tracker.deadline_ms
+	double deadlineMs = 0;
+	uint64_t lostFrames = 0, reinitialisations = 0, reacquisitions = 0;
+	std::vector<SinkSummary> sinks;
+	std::vector<StageSummary> stages; // acquire .. publish, then "frame" (processing)
+	std::vector<std::string> cameras; // "name=device"
+	double wallSeconds = 0;
+};
+
+// Runs the loop on a built board until the end of the stream, opts.frames or
+// opts.stop. false + error on a setup failure.
+bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
+		 RunReport &report, std::string *error);
+
+std::string formatReport(const RunReport &r);
+
+} // namespace pirouette::firmware

@@ -1,0 +1,146 @@
+// SPDX-License-Identifier: Apache-2.0
+// Linux board composition root (the box): V4L2 cameras (one device per rig
+// camera, matched by name in the firmware config), a GPIO trigger (libgpiod),
+// CLOCK_MONOTONIC. Outputs are built by runFirmware() from the config. Box-side
+// code: links only hal_v4l2 / hal_gpiod (libgpiod) and the loop. A device that
+// cannot be opened is an error naming it -- the run never starts half a rig.
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+
+#include "pirouette/gpiod/gpio_line.h"
+#include "pirouette/gpiod/trigger.h"
+#include "pirouette/v4l2/camera.h"
+#include "pirouette/v4l2/io.h"
+#include "roots/board.h"
+
+namespace pirouette::firmware {
+
+namespace {
+
+class SteadyClock final : public hal::Clock
+{
+public:
+	int64_t nowNs() const override
+	{
+		timespec ts{};
+		clock_gettime(CLOCK_MONOTONIC, &ts);
+		return int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+	}
+	void sleepUntilNs(int64_t t) override
+	{
+		timespec ts{ time_t(t / 1'000'000'000), long(t % 1'000'000'000) };
+		while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+		}
+	}
+};
+
+template<size_t N>
+void copyTo(char (&dst)[N], const std::string &s)
+{
+	snprintf(dst, N, "%s", s.c_str());
+}
+
+class LinuxBoard final : public BoardRoot
+{
+public:
+	const char *name() const override { return "linux"; }
+	Status build(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &, BoardIo &io,
+		     std::string *error) override
+	{
+		const int n = rig.cameraCount();
+		if (n > kMaxCameras) {
+			*error = "linux board: the rig has " + std::to_string(n) + " cameras, at most " +
+				 std::to_string(kMaxCameras) + " supported";
+			return Status::error(-EINVAL, "too many cameras");
+		}
+		// Trigger first: without it no camera gets an exposure.
+		gpiod::GpioTriggerOptions go;
+		copyTo(go.chip, cfg.trigger.gpioChip);
+		go.line = cfg.trigger.gpioLine;
+		trigger_ = std::make_unique<gpiod::GpioTrigger>(line_, clock_, go);
+		hal::TriggerConfig tc;
+		tc.mode = cfg.trigger.mode == TriggerSettings::Mode::Output ? hal::TriggerConfig::Mode::Output
+									     : hal::TriggerConfig::Mode::External;
+		tc.rateNum = cfg.trigger.rateNum;
+		tc.rateDen = cfg.trigger.rateDen;
+		tc.pulseWidthUs = cfg.trigger.pulseWidthUs;
+		tc.activeHigh = cfg.trigger.activeHigh;
+		const std::string gpio = "GPIO trigger " + cfg.trigger.gpioChip + " line " + std::to_string(cfg.trigger.gpioLine);
+		if (Status s = trigger_->configure(tc); !s) {
+			*error = gpio + ": " + s.message();
+			return s;
+		}
+		for (int c = 0; c < n; ++c) {
+			const common::CameraCalibration &cal = rig.cameras[size_t(c)];
+			const CameraDevice *dev = nullptr;
+			for (const CameraDevice &d : cfg.cameras)
+				if (d.name == cal.name)
+					dev = &d;
+			if (!dev) {
+				*error = "linux board: rig camera '" + cal.name +
+					 "' has no device in the firmware config (cameras: - { name: " + cal.name +
+					 ", device: /dev/videoN })";
+				return Status::error(-EINVAL, "camera without device");
+			}
+			v4l2::V4l2Options vo;
+			copyTo(vo.device, dev->device);
+			vo.cameraIndex = uint32_t(c);
+			copyTo(vo.triggerControl, dev->triggerControl);
+			vo.triggerOnValue = dev->triggerOn;
+			vo.triggerOffValue = dev->triggerOff;
+			vo.exposureUs = dev->exposureUs;
+			cams_[size_t(c)] = std::make_unique<v4l2::V4l2Camera>(v4l2_, clock_, vo);
+			const std::string what = "camera " + cal.name + " (" + dev->device + ")";
+			if (Status s = cams_[size_t(c)]->open(); !s) {
+				*error = what + ": cannot open: " + s.message();
+				return s;
+			}
+			hal::CameraConfig cc;
+			cc.width = uint32_t(cal.imageWidth);
+			cc.height = uint32_t(cal.imageHeight);
+			cc.format = hal::PixelFormat::Rgb24; // the evidence stage takes 3-channel colour
+			cc.fpsNum = cfg.trigger.rateNum;
+			cc.fpsDen = cfg.trigger.rateDen;
+			cc.trigger = dev->triggerControl.empty() ? hal::TriggerMode::FreeRun : hal::TriggerMode::External;
+			if (Status s = cams_[size_t(c)]->configure(cc); !s) {
+				*error = what + ": configure " + std::to_string(cc.width) + "x" + std::to_string(cc.height) +
+					 " RGB24: " + s.message();
+				return s;
+			}
+			if (Status s = cams_[size_t(c)]->start(); !s) {
+				*error = what + ": start streaming: " + s.message();
+				return s;
+			}
+			io.cameras[size_t(c)] = cams_[size_t(c)].get();
+			io.cameraNames[size_t(c)] = cal.name + "=" + dev->device;
+		}
+		if (Status s = trigger_->start(); !s) {
+			*error = gpio + ": start: " + s.message();
+			return s;
+		}
+		io.cameraCount = n;
+		io.trigger = trigger_.get();
+		io.clock = &clock_;
+		io.perfClock = &clock_;
+		return Status::ok();
+	}
+
+private:
+	SteadyClock clock_;
+	v4l2::SystemV4l2Io v4l2_;
+	gpiod::GpiodV1Line line_;
+	std::unique_ptr<gpiod::GpioTrigger> trigger_;
+	std::array<std::unique_ptr<v4l2::V4l2Camera>, kMaxCameras> cams_{};
+};
+
+} // namespace
+
+std::unique_ptr<BoardRoot> makeLinuxBoard()
+{
+	return std::make_unique<LinuxBoard>();
+}
+
+} // namespace pirouette::firmware
