@@ -10,8 +10,10 @@ pirouette_component(NAME tracker_learn
     src/uncertainty.cpp
     src/cluster.cpp
     src/vlmm.cpp
+    src/config.cpp
+    src/pipeline.cpp
   PUBLIC_LIBS Eigen3::Eigen
-  PRIVATE_LIBS common)
+  PRIVATE_LIBS common tracker_mocap tracker_body tracker_model OpenCV::host)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(tracker_learn PUBLIC OpenMP::OpenMP_CXX)
   target_compile_definitions(tracker_learn PRIVATE PIROUETTE_LEARN_OPENMP)

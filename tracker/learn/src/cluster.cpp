@@ -231,10 +231,13 @@ ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, cons
 		const double k = m.size();
 		return 0.5 * nPar * s + 0.5 * k * std::log(n / 12.0) + 0.5 * k * (nPar + 1) - loglik;
 	};
+	bool first = true;
 	while (true) {
 		double prev = std::numeric_limits<double>::infinity();
 		double loglik = 0, cost = 0;
-		for (int it = 0; it < o.maxIterations; ++it) {
+		const int iterations = first ? o.maxIterations : std::min(o.maxIterations, o.descentIterations);
+		first = false;
+		for (int it = 0; it < iterations; ++it) {
 			loglik = emIteration(X, C, mix, o);
 			++total;
 			cost = o.annihilate ? mml(mix, loglik) : -loglik;

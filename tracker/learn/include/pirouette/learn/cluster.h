@@ -20,11 +20,12 @@ struct Mixture {
 struct ClusterOptions {
 	int maxComponents = 30; // Figueiredo-Jain start
 	int minComponents = 1;
-	int maxIterations = 300; // EM iterations per component count
+	int maxIterations = 300; // EM iterations of the first run (k = maxComponents)
+	int descentIterations = 40; // EM iterations after each annihilation (warm start)
 	double tolerance = 1e-5; // relative change of the cost that ends one EM run
 	int covIterations = 3; // alternations of eq. (3) and eq. (4) per M-step
 	double regularization = 1e-3; // eigenvalue floor of each Sigma_m, relative to the mean data variance
-	double minResponsibility = 1e-8; // points below it are skipped in the M-step sums
+	double minResponsibility = 1e-5; // points below it are skipped in the M-step sums
 	bool annihilate = true; // Figueiredo & Jain 2002 weight update + MML model selection
 	uint64_t seed = 1;
 };

@@ -1,0 +1,40 @@
+%YAML:1.0
+---
+# Subject 05's dances (CMU 05_02 ... 05_20, ballet-like: arabesques,
+# pirouettes, jetes), as the paper's ballet model (§7): q = 5, M = 200,
+# VLMM memory L = 10. Copies in tests/data/learn/clips. Paths relative to this file.
+name: dance
+clips:
+  - { motion: ../../tests/data/learn/clips/05_02.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_03.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_04.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_05.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_06.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_07.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_10.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_13.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+  - { motion: ../../tests/data/learn/clips/05_20.amc, skeleton: ../../tests/data/learn/clips/05.asf }
+fps: 30
+super_fps: 300
+heldout_every: 10
+gplvm:
+  latent_dim: 5
+  pseudo_inputs: 200
+  iterations: 400
+  scaling: per_dim
+  bc_gamma_scale: 2.0
+  threads: 1
+uncertainty:
+  samples: 50
+cluster:
+  max_components: 90
+  max_points: 5000
+  iterations: 200
+  cov_iterations: 2
+vlmm:
+  max_memory: 10
+  min_context_prob: 0.001
+  min_gain: 0.001
+  smoothing: 0.001
+  phase_offsets: 10
+  heldout_fraction: 0.2

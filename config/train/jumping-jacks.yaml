@@ -1,0 +1,39 @@
+%YAML:1.0
+---
+# Jumping jacks of two CMU subjects (13 and 14), as in paper §7: q = 3,
+# M = 100 pseudo-inputs, VLMM memory L = 5. The clips are the jumping-jack
+# segments of 13_29, 13_30 and 14_14 (120 fps), truncated copies in
+# tests/data/learn/clips (see its README for the frame ranges and the CMU
+# acknowledgement). Paths are relative to this file.
+name: jumping-jacks
+clips:
+  - motion: ../../tests/data/learn/clips/13_29_jj.amc
+    skeleton: ../../tests/data/learn/clips/13.asf
+  - motion: ../../tests/data/learn/clips/13_30_jj.amc
+    skeleton: ../../tests/data/learn/clips/13.asf
+  - motion: ../../tests/data/learn/clips/14_14_jj.amc
+    skeleton: ../../tests/data/learn/clips/14.asf
+fps: 30
+super_fps: 300
+heldout_every: 10
+gplvm:
+  latent_dim: 3
+  pseudo_inputs: 100
+  iterations: 1000
+  scaling: per_dim
+  bc_gamma_scale: 2.0
+  threads: 1
+uncertainty:
+  samples: 100
+cluster:
+  max_components: 40
+  max_points: 6000
+  iterations: 300
+  cov_iterations: 3
+vlmm:
+  max_memory: 5
+  min_context_prob: 0.001
+  min_gain: 0.001
+  smoothing: 0.001
+  phase_offsets: 10
+  heldout_fraction: 0.2

@@ -1,0 +1,111 @@
+// SPDX-License-Identifier: Apache-2.0
+// `pirouette train CONFIG.yaml --out DIR`: the motion-model learning pipeline
+// (paper §4–5, docs/learning.md). `pirouette train --bench CSV`: the GPLVM
+// side-by-side benchmark on a plain matrix (docs/learning.md, "Speed").
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <exception>
+#include <iostream>
+#include <string>
+
+#include "cli/command.h"
+#include "pirouette/learn/heldout.h"
+#include "pirouette/learn/pipeline.h"
+
+namespace {
+
+int usage()
+{
+	std::fprintf(stderr, "usage: pirouette train CONFIG.yaml --out DIR\n"
+			     "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 1000]\n"
+			     "                       [--bc-gamma-scale 2] [--scaling global|per_dim] [--threads 1]\n");
+	return 2;
+}
+
+int runBench(int argc, char **argv)
+{
+	std::string csv;
+	pirouette::learn::GplvmOptions o;
+	o.latentDim = 3;
+	o.numInducing = 100;
+	o.maxIterations = 1000;
+	o.threads = 1;
+	for (int i = 1; i < argc; ++i) {
+		const std::string a = argv[i];
+		auto next = [&]() -> const char * { return i + 1 < argc ? argv[++i] : nullptr; };
+		const char *v = nullptr;
+		if (a == "--bench" && (v = next()))
+			csv = v;
+		else if (a == "--q" && (v = next()))
+			o.latentDim = std::atoi(v);
+		else if (a == "--m" && (v = next()))
+			o.numInducing = std::atoi(v);
+		else if (a == "--iterations" && (v = next()))
+			o.maxIterations = std::atoi(v);
+		else if (a == "--bc-gamma-scale" && (v = next()))
+			o.bcGammaScale = std::atof(v);
+		else if (a == "--threads" && (v = next()))
+			o.threads = std::atoi(v);
+		else if (a == "--scaling" && (v = next()))
+			o.scaling = std::strcmp(v, "per_dim") == 0 ? pirouette::learn::OutputScaling::PerDimension
+								  : pirouette::learn::OutputScaling::Global;
+		else
+			return usage();
+	}
+	try {
+		const Eigen::MatrixXd Y = pirouette::learn::readCsvMatrix(csv);
+		std::printf("matrix %s: %ld x %ld, q=%d M=%d iterations=%d\n", csv.c_str(), long(Y.rows()), long(Y.cols()),
+			    o.latentDim, o.numInducing, o.maxIterations);
+		const std::clock_t c0 = std::clock();
+		const auto r = pirouette::learn::heldoutBenchmark(Y, o, 10, [](int it, double f) {
+			if (it % 100 == 0)
+				std::printf("  iteration %d objective %.3f\n", it, f);
+		});
+		const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
+		std::printf("train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit; %d iterations (%s), objective %.3f\n"
+			    "held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
+			    "(units of the matrix)\n",
+			    r.trainSeconds, cpu, r.iterations, r.stopReason.c_str(), r.finalObjective, r.rmseBackMap,
+			    r.rmseFitted, r.rmseTrain);
+		return 0;
+	} catch (const std::exception &e) {
+		std::fprintf(stderr, "pirouette train: %s\n", e.what());
+		return 1;
+	}
+}
+
+int runTrain(int argc, char **argv)
+{
+	if (argc >= 2 && std::strcmp(argv[1], "--bench") == 0)
+		return runBench(argc, argv);
+	std::string config, out;
+	for (int i = 1; i < argc; ++i) {
+		if (std::strcmp(argv[i], "--out") == 0 && i + 1 < argc)
+			out = argv[++i];
+		else if (argv[i][0] != '-' && config.empty())
+			config = argv[i];
+		else
+			return usage();
+	}
+	if (config.empty() || out.empty())
+		return usage();
+	try {
+		// Parsed and validated up front: a bad config fails before any work.
+		const pirouette::learn::TrainConfig c = pirouette::learn::loadTrainConfig(config);
+		const auto rep = pirouette::learn::runTraining(c, out, std::cout);
+		std::printf("wrote %s/model.bin, report.json, report.md: %d prototypes, %d VLMM states, "
+			    "held-out RMSE %.4f rad, %.1f s\n",
+			    out.c_str(), rep.prototypes, rep.vlmmStates, rep.heldoutRmseRad, rep.trainSeconds);
+		return 0;
+	} catch (const std::exception &e) {
+		std::fprintf(stderr, "pirouette train: %s\n", e.what());
+		return 1;
+	}
+}
+
+const pirouette::cli::Registrar kReg{{"train", "learn a motion model (GPLVM, prototypes, VLMM) from mocap clips",
+				      runTrain}};
+
+} // namespace

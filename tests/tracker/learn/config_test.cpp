@@ -1,0 +1,73 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "pirouette/learn/pipeline.h"
+
+using namespace pirouette::learn;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Writes a config next to the test clips so relative paths resolve.
+std::string writeConfig(const std::string &name, const std::string &body)
+{
+	const fs::path dir = fs::path(PIROUETTE_TEST_DATA_DIR) / "learn";
+	const fs::path tmp = fs::temp_directory_path() / ("pirouette_learn_" + name + ".yaml");
+	std::ofstream(tmp) << "%YAML:1.0\n---\nclips:\n  - motion: " << (dir / "clips/13_30_jj.amc").string()
+			   << "\n    skeleton: " << (dir / "clips/13.asf").string() << "\n"
+			   << body;
+	return tmp.string();
+}
+
+std::string errorOf(const std::string &path)
+{
+	try {
+		loadTrainConfig(path);
+	} catch (const ConfigError &e) {
+		return e.what();
+	}
+	return "";
+}
+
+} // namespace
+
+TEST(TrainConfig, ShippedConfigsParse)
+{
+	for (const char *n : {"jumping-jacks.yaml", "dance.yaml"}) {
+		const TrainConfig c = loadTrainConfig(std::string(PIROUETTE_SOURCE_DIR) + "/config/train/" + n);
+		EXPECT_FALSE(c.clips.empty()) << n;
+		for (const ClipSpec &s : c.clips)
+			EXPECT_TRUE(fs::is_regular_file(s.motion)) << s.motion;
+	}
+	const TrainConfig jj = loadTrainConfig(std::string(PIROUETTE_SOURCE_DIR) + "/config/train/jumping-jacks.yaml");
+	EXPECT_EQ(jj.gplvm.latentDim, 3);
+	EXPECT_EQ(jj.gplvm.numInducing, 100);
+	EXPECT_EQ(jj.vlmm.maxMemory, 5);
+}
+
+TEST(TrainConfig, ValidConfigParses)
+{
+	const TrainConfig c = loadTrainConfig(writeConfig("ok", "gplvm:\n  latent_dim: 2\n  pseudo_inputs: 20\n"));
+	EXPECT_EQ(c.gplvm.latentDim, 2);
+	EXPECT_EQ(c.gplvm.numInducing, 20);
+}
+
+TEST(TrainConfig, BadConfigsNameTheField)
+{
+	EXPECT_NE(errorOf("/nonexistent/x.yaml").find("no such file"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("dim", "gplvm:\n  latent_dim: 41\n")).find("gplvm.latent_dim"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("typo", "gplvm:\n  latent_dims: 3\n")).find("gplvm.latent_dims: unknown key"),
+		  std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("m", "gplvm:\n  pseudo_inputs: 0\n")).find("gplvm.pseudo_inputs"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("scal", "gplvm:\n  scaling: maybe\n")).find("gplvm.scaling"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("L", "vlmm:\n  max_memory: 0\n")).find("vlmm.max_memory"), std::string::npos);
+	const std::string missing = writeConfig("clip", "") + ".missing.yaml";
+	{
+		std::ofstream(missing) << "%YAML:1.0\n---\nclips:\n  - motion: nowhere.amc\n    skeleton: nowhere.asf\n";
+	}
+	const std::string e = errorOf(missing);
+	EXPECT_NE(e.find("clips[0].motion: no such file"), std::string::npos) << e;
+}

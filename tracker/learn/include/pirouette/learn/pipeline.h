@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+#include <ostream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "pirouette/learn/cluster.h"
+#include "pirouette/learn/gplvm.h"
+#include "pirouette/learn/vlmm.h"
+
+namespace pirouette::learn {
+
+// A training config error: what() names the file and the field.
+class ConfigError : public std::runtime_error {
+public:
+	using std::runtime_error::runtime_error;
+};
+
+struct ClipSpec {
+	std::string motion; // .amc or .bvh, absolute after loading
+	std::string skeleton; // .asf for AMC clips
+	int startFrame = 0; // source frames [start, end), end < 0: to the end
+	int endFrame = -1;
+};
+
+// config/train/*.yaml, parsed once and validated before any work.
+struct TrainConfig {
+	std::string path;
+	std::string name;
+	std::vector<ClipSpec> clips;
+	double fps = 30; // training / tracking frame rate (§7)
+	double superFps = 300; // super-sampling for clustering (§7)
+	int heldoutEvery = 10; // every n-th 30 fps frame is held out for the RMSE
+	GplvmOptions gplvm;
+	int uncertaintySamples = 100;
+	ClusterOptions cluster;
+	int clusterMaxPoints = 6000; // evenly subsampled super-sampled points used by EM
+	VlmmOptions vlmm;
+	int phaseOffsets = 10; // label sequences at fps from this many offsets of the super-sampled data
+	double vlmmHeldoutFraction = 0.2; // tail of every sequence kept for the log-loss
+	bool writePngs = true;
+};
+
+// Throws ConfigError("<file>: <field>: <what was expected>").
+TrainConfig loadTrainConfig(const std::string &path);
+
+struct StageTime {
+	std::string stage;
+	double seconds;
+};
+
+struct TrainReport {
+	int trainFrames = 0, heldoutFrames = 0, superFrames = 0;
+	int gplvmIterations = 0;
+	std::string gplvmStop;
+	std::vector<double> objectiveTrace;
+	double heldoutRmseRad = 0; // joint angles, latent by back-mapping
+	double heldoutRmseFittedRad = 0; // latent by least squares
+	int prototypes = 0;
+	std::vector<std::pair<int, double>> messageLengths;
+	int vlmmStates = 0;
+	int vlmmMaxContext = 0;
+	double vlmmLogLossBits = 0, fommLogLossBits = 0;
+	double trainSeconds = 0;
+	std::vector<StageTime> stages;
+	std::string modelFile; // model.bin (image) written
+};
+
+// Runs the whole §4–5 pipeline and writes DIR/model.bin, DIR/report.json,
+// DIR/report.md and the PNGs (each through a temporary file + rename).
+// Progress lines go to `log`.
+TrainReport runTraining(const TrainConfig &config, const std::string &outDir, std::ostream &log);
+
+} // namespace pirouette::learn

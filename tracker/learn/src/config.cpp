@@ -1,0 +1,165 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <filesystem>
+#include <set>
+
+#include <opencv2/core.hpp>
+
+#include "pirouette/body/features.h"
+#include "pirouette/learn/pipeline.h"
+
+namespace pirouette::learn {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Reader {
+	std::string file;
+	[[noreturn]] void fail(const std::string &field, const std::string &what) const
+	{
+		throw ConfigError(file + ": " + field + ": " + what);
+	}
+	void allowOnly(const cv::FileNode &n, const std::string &where, std::set<std::string> keys) const
+	{
+		for (const std::string &k : n.keys())
+			if (!keys.count(k))
+				fail(where.empty() ? k : where + "." + k, "unknown key");
+	}
+	double real(const cv::FileNode &n, const std::string &field, double def, double lo, double hi) const
+	{
+		if (n.empty())
+			return def;
+		if (!n.isReal() && !n.isInt())
+			fail(field, "expected a number");
+		const double v = static_cast<double>(n);
+		if (!(v >= lo && v <= hi))
+			fail(field, "expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+					    std::to_string(v));
+		return v;
+	}
+	int integer(const cv::FileNode &n, const std::string &field, int def, int lo, int hi) const
+	{
+		if (n.empty())
+			return def;
+		if (!n.isInt())
+			fail(field, "expected an integer");
+		const int v = static_cast<int>(n);
+		if (v < lo || v > hi)
+			fail(field, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
+					    std::to_string(v));
+		return v;
+	}
+	std::string string(const cv::FileNode &n, const std::string &field, const std::string &def, bool required) const
+	{
+		if (n.empty()) {
+			if (required)
+				fail(field, "missing (required)");
+			return def;
+		}
+		if (!n.isString())
+			fail(field, "expected a string");
+		return static_cast<std::string>(n);
+	}
+};
+
+} // namespace
+
+TrainConfig loadTrainConfig(const std::string &path)
+{
+	if (!fs::exists(path))
+		throw ConfigError(path + ": cannot open (no such file)");
+	cv::FileStorage store;
+	try {
+		store.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
+	} catch (const cv::Exception &e) {
+		throw ConfigError(path + ": not valid YAML (" + e.msg + ")");
+	}
+	if (!store.isOpened())
+		throw ConfigError(path + ": cannot parse as YAML");
+	const Reader r{path};
+	const cv::FileNode root = store.root();
+	r.allowOnly(root, "", {"name", "clips", "fps", "super_fps", "heldout_every", "gplvm", "uncertainty", "cluster", "vlmm",
+			       "png"});
+	TrainConfig c;
+	c.path = path;
+	c.name = r.string(root["name"], "name", fs::path(path).stem().string(), false);
+	const fs::path base = fs::path(path).parent_path();
+
+	const cv::FileNode clips = root["clips"];
+	if (clips.empty() || !clips.isSeq() || clips.size() == 0)
+		r.fail("clips", "expected a non-empty list of {motion, skeleton, start, end}");
+	for (size_t i = 0; i < clips.size(); ++i) {
+		const std::string f = "clips[" + std::to_string(i) + "]";
+		const cv::FileNode n = clips[static_cast<int>(i)];
+		if (!n.isMap())
+			r.fail(f, "expected a mapping with motion, skeleton, start, end");
+		r.allowOnly(n, f, {"motion", "skeleton", "start", "end"});
+		ClipSpec s;
+		s.motion = (base / r.string(n["motion"], f + ".motion", "", true)).lexically_normal().string();
+		if (!fs::is_regular_file(s.motion))
+			r.fail(f + ".motion", "no such file: " + s.motion);
+		const bool amc = fs::path(s.motion).extension() == ".amc";
+		const std::string skel = r.string(n["skeleton"], f + ".skeleton", "", amc);
+		if (!skel.empty()) {
+			s.skeleton = (base / skel).lexically_normal().string();
+			if (!fs::is_regular_file(s.skeleton))
+				r.fail(f + ".skeleton", "no such file: " + s.skeleton);
+		}
+		s.startFrame = r.integer(n["start"], f + ".start", 0, 0, 100'000'000);
+		s.endFrame = r.integer(n["end"], f + ".end", -1, -1, 100'000'000);
+		if (s.endFrame >= 0 && s.endFrame <= s.startFrame)
+			r.fail(f + ".end", "expected end > start (or -1 for the whole clip)");
+		c.clips.push_back(s);
+	}
+	c.fps = r.real(root["fps"], "fps", 30, 1, 1000);
+	c.superFps = r.real(root["super_fps"], "super_fps", 300, 1, 10000);
+	if (c.superFps < c.fps)
+		r.fail("super_fps", "expected >= fps");
+	c.heldoutEvery = r.integer(root["heldout_every"], "heldout_every", 10, 2, 1000);
+
+	const cv::FileNode g = root["gplvm"];
+	r.allowOnly(g, "gplvm", {"latent_dim", "pseudo_inputs", "iterations", "scaling", "bc_gamma_scale", "threads"});
+	c.gplvm.latentDim = r.integer(g["latent_dim"], "gplvm.latent_dim", 3, 1, 8);
+	if (c.gplvm.latentDim >= body::kNumFeatures)
+		r.fail("gplvm.latent_dim", "expected < the feature dimension " + std::to_string(body::kNumFeatures));
+	c.gplvm.numInducing = r.integer(g["pseudo_inputs"], "gplvm.pseudo_inputs", 100, 1, 1024);
+	c.gplvm.maxIterations = r.integer(g["iterations"], "gplvm.iterations", 1000, 1, 100000);
+	const std::string scaling = r.string(g["scaling"], "gplvm.scaling", "per_dim", false);
+	if (scaling == "per_dim")
+		c.gplvm.scaling = OutputScaling::PerDimension;
+	else if (scaling == "global")
+		c.gplvm.scaling = OutputScaling::Global;
+	else
+		r.fail("gplvm.scaling", "expected per_dim or global, got '" + scaling + "'");
+	c.gplvm.bcGammaScale = r.real(g["bc_gamma_scale"], "gplvm.bc_gamma_scale", 2.0, 1e-6, 1e6);
+	c.gplvm.threads = r.integer(g["threads"], "gplvm.threads", 1, 0, 64);
+
+	const cv::FileNode u = root["uncertainty"];
+	r.allowOnly(u, "uncertainty", {"samples"});
+	c.uncertaintySamples = r.integer(u["samples"], "uncertainty.samples", 100, 2, 100000);
+
+	const cv::FileNode cl = root["cluster"];
+	r.allowOnly(cl, "cluster", {"max_components", "min_components", "max_points", "iterations", "cov_iterations",
+				    "regularization"});
+	c.cluster.maxComponents = r.integer(cl["max_components"], "cluster.max_components", 30, 1, 128);
+	c.cluster.minComponents = r.integer(cl["min_components"], "cluster.min_components", 1, 1, 128);
+	if (c.cluster.minComponents > c.cluster.maxComponents)
+		r.fail("cluster.min_components", "expected <= cluster.max_components");
+	c.clusterMaxPoints = r.integer(cl["max_points"], "cluster.max_points", 6000, 10, 10'000'000);
+	c.cluster.maxIterations = r.integer(cl["iterations"], "cluster.iterations", 300, 1, 100000);
+	c.cluster.covIterations = r.integer(cl["cov_iterations"], "cluster.cov_iterations", 3, 1, 100);
+	c.cluster.regularization = r.real(cl["regularization"], "cluster.regularization", 1e-3, 0, 1);
+
+	const cv::FileNode v = root["vlmm"];
+	r.allowOnly(v, "vlmm", {"max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "heldout_fraction"});
+	c.vlmm.maxMemory = r.integer(v["max_memory"], "vlmm.max_memory", 5, 1, 64);
+	c.vlmm.minContextProb = r.real(v["min_context_prob"], "vlmm.min_context_prob", 1e-3, 0, 1);
+	c.vlmm.minGain = r.real(v["min_gain"], "vlmm.min_gain", 1e-3, 0, 1e6);
+	c.vlmm.smoothing = r.real(v["smoothing"], "vlmm.smoothing", 1e-3, 1e-12, 0.5);
+	c.phaseOffsets = r.integer(v["phase_offsets"], "vlmm.phase_offsets", 10, 1, 1000);
+	c.vlmmHeldoutFraction = r.real(v["heldout_fraction"], "vlmm.heldout_fraction", 0.2, 0.01, 0.9);
+	c.writePngs = r.integer(root["png"], "png", 1, 0, 1) == 1;
+	return c;
+}
+
+} // namespace pirouette::learn
