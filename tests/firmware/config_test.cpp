@@ -1,0 +1,128 @@
+// SPDX-License-Identifier: Apache-2.0
+// Firmware config: the shipped configs load, save and load back equal; bad
+// values are refused with the file, the field and what was expected.
+#include <unistd.h>
+
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "config.h"
+
+using namespace pirouette;
+using namespace pirouette::firmware;
+
+namespace {
+
+std::string tmpPath(const char *name)
+{
+	return testing::TempDir() + "/fwcfg_" + name + "_" + std::to_string(::getpid()) + ".yaml";
+}
+
+std::string src(const char *rel)
+{
+	return std::string(PIROUETTE_SOURCE_DIR) + "/" + rel;
+}
+
+// Loads `yaml` from a temp file; returns the error ("" when it loaded).
+std::string loadText(const std::string &yaml, FirmwareConfig *out = nullptr)
+{
+	const std::string p = tmpPath("t");
+	{
+		std::ofstream f(p);
+		f << "%YAML:1.0\n---\n" << yaml;
+	}
+	FirmwareConfig c;
+	std::string err;
+	const bool ok = bool(loadFirmwareConfig(p, c, &err));
+	::unlink(p.c_str());
+	if (out)
+		*out = c;
+	return ok ? std::string() : err;
+}
+
+} // namespace
+
+TEST(FirmwareConfig, ShippedConfigsRoundTrip)
+{
+	for (const char *rel : { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml" }) {
+		FirmwareConfig a, b;
+		std::string err;
+		ASSERT_TRUE(loadFirmwareConfig(src(rel), a, &err)) << err;
+		const std::string p = tmpPath("rt");
+		ASSERT_TRUE(saveFirmwareConfig(p, a, &err)) << err;
+		ASSERT_TRUE(loadFirmwareConfig(p, b, &err)) << err;
+		EXPECT_TRUE(a == b) << rel;
+		::unlink(p.c_str());
+	}
+}
+
+TEST(FirmwareConfig, ShippedValues)
+{
+	FirmwareConfig s, l;
+	std::string err;
+	ASSERT_TRUE(loadFirmwareConfig(src("config/firmware/sim.yaml"), s, &err)) << err;
+	EXPECT_EQ(s.board, Board::Sim);
+	EXPECT_TRUE(s.can.enabled);
+	EXPECT_EQ(s.can.mode, CanOutput::Mode::Candump);
+	EXPECT_TRUE(s.osc.enabled);
+	EXPECT_EQ(s.osc.host, "127.0.0.1");
+	EXPECT_EQ(s.osc.port, 9000);
+	ASSERT_TRUE(loadFirmwareConfig(src("config/firmware/linux-example.yaml"), l, &err)) << err;
+	EXPECT_EQ(l.board, Board::Linux);
+	EXPECT_EQ(l.cameras.size(), 4u);
+	EXPECT_EQ(l.cameras[0].name, "office0");
+	EXPECT_EQ(l.can.mode, CanOutput::Mode::SocketCan);
+	EXPECT_EQ(l.trigger.gpioLine, 17u);
+	EXPECT_EQ(l.tracker.slotA, "/var/lib/pirouette/model.a");
+	EXPECT_EQ(l.tracker.particles, 500);
+}
+
+TEST(FirmwareConfig, DefaultsWhenSectionsAreMissing)
+{
+	FirmwareConfig c;
+	EXPECT_EQ(loadText("board: sim\n", &c), "");
+	EXPECT_FALSE(c.can.enabled);
+	EXPECT_FALSE(c.osc.enabled);
+	EXPECT_EQ(c.trigger.rateNum, 30u);
+}
+
+TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
+{
+	struct Case {
+		const char *yaml, *field, *expected;
+	};
+	const Case cases[] = {
+		{ "board: box\n", "board", "expected one of sim, linux" },
+		{ "trigger: { mode: sometimes }\n", "trigger.mode", "expected one of output, external" },
+		{ "trigger: { rate_num: 0 }\n", "trigger.rate_num", "expected an integer in [1" },
+		{ "trigger: { pulse_width_us: 40000 }\n", "trigger.pulse_width_us", "shorter than the trigger period" },
+		{ "trigger: { gpio_line: \"x\" }\n", "trigger.gpio_line", "expected a number" },
+		{ "outputs: { osc: { port: 70000 } }\n", "outputs.osc.port", "expected an integer in [1, 65535]" },
+		{ "outputs: { osc: { host: \"localhost\" } }\n", "outputs.osc.host", "dotted IPv4" },
+		{ "outputs: { osc: { host: \"239.1.2.3\" } }\n", "outputs.osc.multicast", "expected 1" },
+		{ "outputs: { can: { mode: candump } }\n", "outputs.can.log_path", "expected a file" },
+		{ "outputs: { can: { mode: flexray } }\n", "outputs.can.mode", "expected one of socketcan, candump" },
+		{ "tracker: { model: \"m\", slot_a: \"a\", slot_b: \"b\" }\n", "tracker.model", "not both" },
+		{ "tracker: { slot_a: \"a\" }\n", "tracker.slot_b", "expected both" },
+		{ "tracker: { deadline_ms: 0 }\n", "tracker.deadline_ms", "expected 0 < ms" },
+		{ "board: linux\n", "cameras", "one device per rig camera" },
+		{ "cameras:\n  - { name: \"c0\" }\n", "cameras[0].device", "expected a device path" },
+		{ "cameras: 3\n", "cameras", "expected a sequence" },
+	};
+	for (const Case &c : cases) {
+		const std::string err = loadText(c.yaml);
+		EXPECT_NE(err.find("fwcfg_t_"), std::string::npos) << c.yaml << " -> " << err;
+		EXPECT_NE(err.find(c.field), std::string::npos) << c.yaml << " -> " << err;
+		EXPECT_NE(err.find(c.expected), std::string::npos) << c.yaml << " -> " << err;
+	}
+}
+
+TEST(FirmwareConfig, MissingFileIsNamed)
+{
+	FirmwareConfig c;
+	std::string err;
+	EXPECT_FALSE(loadFirmwareConfig("/nonexistent/fw.yaml", c, &err));
+	EXPECT_NE(err.find("/nonexistent/fw.yaml"), std::string::npos) << err;
+}

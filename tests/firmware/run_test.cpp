@@ -1,0 +1,248 @@
+// SPDX-License-Identifier: Apache-2.0
+// `pirouette run` on the sim board: a tiny recording (sim world -> capture())
+// replayed through the replay Trigger/Cameras on a virtual clock, the model
+// engineer's exampleModel(), poses to a candump log and to OSC over UDP
+// loopback. Checks what left the box; and that the linux board fails cleanly
+// on a host without its devices.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "../hal/sim/sim_test_util.h"
+#include "config.h"
+#include "pirouette/model/model.h"
+#include "pirouette/replay/writer.h"
+#include "pirouette/socketcan/encoder.h"
+#include "roots/board.h"
+
+using namespace pirouette;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string tmp(const char *name)
+{
+	return testing::TempDir() + "/fwrun_" + name + "_" + std::to_string(::getpid());
+}
+
+constexpr uint64_t kBackground = 22; // the evidence stage learns its background from 20
+constexpr uint64_t kSlots = 30;
+
+void makeRecording(const std::string &dir)
+{
+	sim::SimWorld world;
+	sim::test::WalkerSource src;
+	sim::SimConfig cfg;
+	cfg.backgroundFrames = kBackground;
+	ASSERT_TRUE(world.init(sim::test::smallRig(3, 96, 72), cfg, &src).isOk());
+	sim::test::startAll(world);
+	hal::Camera *cams[3] = { &world.camera(0), &world.camera(1), &world.camera(2) };
+	replay::RecordingWriter w;
+	std::string err;
+	ASSERT_TRUE(w.begin(dir, world.rig(), true, &err).isOk()) << err;
+	replay::CaptureOptions co;
+	co.slots = kSlots;
+	co.backgroundSlots = kBackground;
+	replay::CaptureStats st;
+	struct NoHook : replay::CaptureHook {
+		bool onRow(uint64_t, uint64_t, bool, replay::RecordingWriter &) override { return true; }
+	} hook;
+	ASSERT_TRUE(replay::capture(world.trigger(), cams, 3, world.clock(), co, w, &hook, st, &err).isOk()) << err;
+	replay::RecordingMeta meta;
+	meta.generator = "firmware_run_test";
+	ASSERT_TRUE(w.finish(meta, &err).isOk()) << err;
+}
+
+// A UDP receiver on 127.0.0.1, ephemeral port.
+struct Receiver {
+	int fd = -1;
+	uint16_t port = 0;
+	Receiver()
+	{
+		fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+		int big = 1 << 20;
+		(void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &big, sizeof(big));
+		sockaddr_in a{};
+		a.sin_family = AF_INET;
+		a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+		a.sin_port = 0;
+		if (::bind(fd, reinterpret_cast<sockaddr *>(&a), sizeof(a)) == 0) {
+			socklen_t len = sizeof(a);
+			(void)getsockname(fd, reinterpret_cast<sockaddr *>(&a), &len);
+			port = ntohs(a.sin_port);
+		}
+	}
+	~Receiver() { ::close(fd); }
+	// Datagrams waiting that are OSC bundles.
+	int bundles(int &other)
+	{
+		int n = 0;
+		other = 0;
+		uint8_t buf[2048];
+		for (;;) {
+			const ssize_t r = ::recv(fd, buf, sizeof(buf), 0);
+			if (r < 0)
+				break;
+			if (r >= 16 && memcmp(buf, "#bundle", 8) == 0)
+				n++;
+			else
+				other++;
+		}
+		return n;
+	}
+};
+
+} // namespace
+
+TEST(FirmwareRun, SimBoardEmitsEveryPoseToCandumpAndOsc)
+{
+	const std::string rec = tmp("rec");
+	makeRecording(rec);
+	if (HasFatalFailure())
+		return;
+	const std::string modelPath = tmp("model") + ".pmdl";
+	image::Diagnostic why;
+	ASSERT_TRUE(model::writeModelImage(model::exampleModel(), modelPath, {}, &why)) << why.message();
+
+	Receiver rx;
+	ASSERT_NE(rx.port, 0);
+	firmware::FirmwareConfig cfg;
+	std::string err;
+	ASSERT_TRUE(firmware::loadFirmwareConfig(std::string(PIROUETTE_SOURCE_DIR) + "/config/firmware/sim.yaml", cfg, &err))
+		<< err;
+	const std::string log = tmp("poses") + ".candump";
+	cfg.can.logPath = log;
+	cfg.osc.port = rx.port;
+	cfg.tracker.particles = 50;
+
+	common::Rig rig;
+	ASSERT_TRUE(common::loadRig(rec + "/rig.yaml", rig, &err)) << err;
+	firmware::RunOptions opts;
+	opts.recordingDir = rec;
+	opts.modelPath = modelPath;
+	auto root = firmware::makeSimBoard();
+	ASSERT_TRUE(root);
+	firmware::BoardIo io;
+	ASSERT_TRUE(root->build(cfg, rig, opts, io, &err)) << err;
+	firmware::RunReport rep;
+	rep.board = root->name();
+	ASSERT_TRUE(firmware::runFirmware(cfg, rig, opts, io, rep, &err)) << err;
+	printf("%s", firmware::formatReport(rep).c_str());
+
+	EXPECT_EQ(rep.frames, kSlots);
+	EXPECT_EQ(rep.poses, kSlots); // every frame set gives a pose (lost or not)
+	ASSERT_EQ(rep.sinks.size(), 2u);
+	EXPECT_EQ(rep.sinks[0].published, kSlots);
+	EXPECT_EQ(rep.sinks[1].published, kSlots);
+	EXPECT_EQ(rep.sinks[0].errors + rep.sinks[1].errors, 0u);
+	EXPECT_EQ(rep.cameras.size(), 3u);
+	ASSERT_EQ(rep.stages.size(), size_t(firmware::Stage::Count) + 1);
+	EXPECT_EQ(rep.stages[0].count, kSlots); // acquire
+
+	// The candump log decodes to one 26-frame pose per frame set, in order.
+	std::ifstream in(log);
+	ASSERT_TRUE(in) << log;
+	std::string line;
+	int lines = 0, headers = 0;
+	while (std::getline(in, line)) {
+		char ifname[16];
+		unsigned id = 0;
+		double t = 0;
+		ASSERT_EQ(sscanf(line.c_str(), "(%lf) %15s %x#", &t, ifname, &id), 3) << line;
+		EXPECT_STREQ(ifname, "can0");
+		lines++;
+		headers += id == socketcan::kIdHeader;
+	}
+	EXPECT_EQ(headers, int(kSlots));
+	EXPECT_EQ(lines, int(kSlots) * socketcan::kFramesPerPose);
+
+	int other = 0;
+	EXPECT_EQ(rx.bundles(other), int(kSlots));
+	EXPECT_EQ(other, 0);
+
+	fs::remove_all(rec);
+	::unlink(modelPath.c_str());
+	::unlink(log.c_str());
+}
+
+TEST(FirmwareRun, FramesLimitStopsEarly)
+{
+	const std::string rec = tmp("rec2");
+	makeRecording(rec);
+	if (HasFatalFailure())
+		return;
+	const std::string modelPath = tmp("model2") + ".pmdl";
+	image::Diagnostic why;
+	ASSERT_TRUE(model::writeModelImage(model::exampleModel(), modelPath, {}, &why)) << why.message();
+	firmware::FirmwareConfig cfg;
+	cfg.can.enabled = true;
+	cfg.can.logPath = tmp("poses2") + ".candump";
+	cfg.tracker.particles = 20;
+	common::Rig rig;
+	std::string err;
+	ASSERT_TRUE(common::loadRig(rec + "/rig.yaml", rig, &err)) << err;
+	firmware::RunOptions opts;
+	opts.recordingDir = rec;
+	opts.modelPath = modelPath;
+	opts.frames = 5;
+	auto root = firmware::makeSimBoard();
+	firmware::BoardIo io;
+	ASSERT_TRUE(root->build(cfg, rig, opts, io, &err)) << err;
+	firmware::RunReport rep;
+	ASSERT_TRUE(firmware::runFirmware(cfg, rig, opts, io, rep, &err)) << err;
+	EXPECT_EQ(rep.frames, 5u);
+	EXPECT_EQ(rep.sinks.at(0).published, 5u);
+	fs::remove_all(rec);
+	::unlink(modelPath.c_str());
+	::unlink(cfg.can.logPath.c_str());
+}
+
+TEST(FirmwareRun, SimBoardErrors)
+{
+	firmware::FirmwareConfig cfg;
+	common::Rig rig = sim::test::smallRig(2, 96, 72);
+	firmware::RunOptions opts;
+	std::string err;
+	firmware::BoardIo io;
+	auto root = firmware::makeSimBoard();
+	EXPECT_FALSE(root->build(cfg, rig, opts, io, &err));
+	EXPECT_NE(err.find("--recording"), std::string::npos) << err;
+	opts.recordingDir = "/nonexistent/recording";
+	auto root2 = firmware::makeSimBoard();
+	EXPECT_FALSE(root2->build(cfg, rig, opts, io, &err));
+	EXPECT_NE(err.find("/nonexistent/recording"), std::string::npos) << err;
+}
+
+TEST(FirmwareRun, LinuxBoardWithoutDevicesFailsNamingTheDevice)
+{
+	firmware::FirmwareConfig cfg;
+	cfg.board = firmware::Board::Linux;
+	cfg.trigger.gpioChip = "pirouette-no-such-chip";
+	common::Rig rig = sim::test::smallRig(1, 320, 240);
+	firmware::CameraDevice d;
+	d.name = rig.cameras[0].name;
+	d.device = "/dev/pirouette-no-such-video";
+	cfg.cameras.push_back(d);
+	firmware::RunOptions opts;
+	std::string err;
+	firmware::BoardIo io;
+	auto root = firmware::makeLinuxBoard();
+	EXPECT_FALSE(root->build(cfg, rig, opts, io, &err));
+	EXPECT_TRUE(err.find("pirouette-no-such-chip") != std::string::npos ||
+		    err.find("/dev/pirouette-no-such-video") != std::string::npos)
+		<< err;
+	// A rig camera without a device entry is named too.
+	cfg.cameras[0].name = "other";
+	auto root2 = firmware::makeLinuxBoard();
+	err.clear();
+	EXPECT_FALSE(root2->build(cfg, rig, opts, io, &err));
+	EXPECT_FALSE(err.empty());
+}
