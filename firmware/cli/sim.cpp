@@ -342,7 +342,7 @@ int render(int argc, char **argv)
 		cc.height = static_cast<uint32_t>(rig.cameras[static_cast<size_t>(i)].imageHeight);
 		cc.fpsNum = tc.rateNum;
 		cc.fpsDen = tc.rateDen;
-		cc.bufferCount = 4;
+		cc.bufferCount = 8; // frames of up to ~4 open edges are held by capture()
 		Status c = world.camera(i).configure(cc);
 		if (!c || !(c = world.camera(i).start()))
 			throw std::runtime_error(std::string(world.camera(i).name()) + ": " + c.message());

@@ -7,6 +7,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -183,82 +184,130 @@ Status capture(hal::Trigger &trigger, hal::Camera *const *cameras, int n, hal::C
 	       std::string *error)
 {
 	constexpr int kMax = common::Rig::kMaxCameras;
+	constexpr int kOpen = 16; // edges whose frames may still come in
 	if (n < 1 || n > kMax)
 		return fail(error, "capture: 1..8 cameras");
 	stats = CaptureStats{};
 	stats.dropped.assign(static_cast<size_t>(n), 0);
 	stats.late.assign(static_cast<size_t>(n), 0);
 	stats.errors.assign(static_cast<size_t>(n), 0);
-	hal::FrameBuffer held[kMax];
-	bool haveHeld[kMax] = {};
-	for (;;) {
+	// Rows stay open until every camera delivered or gave up, or frameWaitNs
+	// passed; frames are routed to their row by trigger sequence, so a camera
+	// that is slow for one edge does not delay (or make late) the others.
+	struct Row {
 		hal::TriggerEdge edge;
-		Status s = trigger.waitEdge(edge, options.edgeTimeoutNs);
-		if (!s)
-			break; // no more edges (timeout or end of a replay)
-		if (options.slots && edge.seq >= options.slots)
-			break;
 		hal::FrameBuffer got[kMax];
-		const hal::FrameBuffer *ptr[kMax] = {};
-		for (int i = 0; i < n; ++i) {
-			if (haveHeld[i] && held[i].triggerSeq == edge.seq) {
-				got[i] = held[i];
-				haveHeld[i] = false;
-				ptr[i] = &got[i];
-				continue;
+		bool have[kMax];
+		bool gone[kMax];
+	};
+	Row rows[kOpen];
+	int head = 0, count = 0;
+	bool edgesDone = false;
+	auto release = [&](Row &r) {
+		for (int i = 0; i < n; ++i)
+			if (r.have[i])
+				cameras[i]->release(r.got[i]);
+	};
+	for (;;) {
+		// New edges.
+		while (!edgesDone && count < kOpen) {
+			hal::TriggerEdge e;
+			const Status s = trigger.waitEdge(e, count == 0 ? options.edgeTimeoutNs : 0);
+			if (!s) {
+				if (count == 0)
+					edgesDone = true; // nothing pending and no edge: the stream ended
+				break;
 			}
-			if (haveHeld[i])
-				continue; // held frame is for a later edge: this camera missed this one
-			const int64_t deadline = edge.timestampNs + options.frameWaitNs;
+			if (options.slots && e.seq >= options.slots) {
+				edgesDone = true;
+				break;
+			}
+			Row &r = rows[(head + count) % kOpen];
+			r.edge = e;
+			for (int i = 0; i < n; ++i)
+				r.have[i] = r.gone[i] = false;
+			++count;
+			if (options.slots && e.seq + 1 >= options.slots)
+				edgesDone = true;
+		}
+		if (count == 0)
+			break;
+		// Frames.
+		bool progressed = false;
+		for (int i = 0; i < n; ++i) {
 			for (;;) {
-				const int64_t left = deadline - clock.nowNs();
 				hal::FrameBuffer f;
-				Status d = cameras[i]->dequeue(f, left > 0 ? left : 0);
+				const Status d = cameras[i]->dequeue(f, 0);
 				if (!d) {
-					if (d.code() != -EAGAIN && d.code() != -ENODATA)
-						++stats.errors[static_cast<size_t>(i)];
+					if (d.code() != -EAGAIN) {
+						if (d.code() != -ENODATA && d.code() != -ENODEV)
+							++stats.errors[static_cast<size_t>(i)];
+						for (int k = 0; k < count; ++k) // gone for the edges seen so far
+							rows[(head + k) % kOpen].gone[i] = true;
+					}
 					break;
 				}
-				if (f.triggerSeq < edge.seq) { // stale: its edge is gone
+				progressed = true;
+				Row *dst = nullptr;
+				for (int k = 0; k < count; ++k) {
+					Row &r = rows[(head + k) % kOpen];
+					if (r.edge.seq == f.triggerSeq && !r.have[i] && !r.gone[i])
+						dst = &r;
+				}
+				if (!dst) { // stale (its row was closed) or unknown
 					cameras[i]->release(f);
 					continue;
 				}
-				if (f.triggerSeq > edge.seq) { // early: keep for its own edge
-					held[i] = f;
-					haveHeld[i] = true;
-					break;
-				}
-				if (f.dequeueNs > edge.timestampNs + options.lateAfterNs) {
+				if (f.dequeueNs > dst->edge.timestampNs + options.lateAfterNs) {
 					f.flags |= hal::kFrameLate;
 					++stats.late[static_cast<size_t>(i)];
 				}
-				got[i] = f;
-				ptr[i] = &got[i];
-				break;
+				dst->got[i] = f;
+				dst->have[i] = true;
 			}
-			if (!ptr[i])
-				++stats.dropped[static_cast<size_t>(i)];
 		}
-		const bool background = edge.seq < options.backgroundSlots;
-		const uint8_t *masks[kMax] = {};
-		if (hook)
-			hook->masksFor(ptr, n, masks);
-		uint64_t frame = 0;
-		Status w = writer.addFrame(edge.seq, edge.timestampNs, background, ptr, masks, frame, error);
-		for (int i = 0; i < n; ++i)
-			if (ptr[i])
-				cameras[i]->release(*ptr[i]);
-		if (!w)
-			return w;
-		++stats.rows;
-		if (hook && !hook->onRow(frame, edge.seq, background, writer))
-			return fail(error, "capture: aborted by the caller");
-		if (options.slots && edge.seq + 1 >= options.slots)
-			break;
+		// Close finished rows, in order.
+		while (count > 0) {
+			Row &r = rows[head];
+			bool complete = true;
+			for (int i = 0; i < n; ++i)
+				complete = complete && (r.have[i] || r.gone[i]);
+			if (!complete && clock.nowNs() < r.edge.timestampNs + options.frameWaitNs)
+				break;
+			const hal::FrameBuffer *ptr[kMax] = {};
+			for (int i = 0; i < n; ++i) {
+				if (r.have[i])
+					ptr[i] = &r.got[i];
+				else
+					++stats.dropped[static_cast<size_t>(i)];
+			}
+			const bool background = r.edge.seq < options.backgroundSlots;
+			const uint8_t *masks[kMax] = {};
+			if (hook)
+				hook->masksFor(ptr, n, masks);
+			uint64_t frame = 0;
+			const Status w = writer.addFrame(r.edge.seq, r.edge.timestampNs, background, ptr, masks, frame, error);
+			release(r);
+			head = (head + 1) % kOpen;
+			--count;
+			progressed = true;
+			if (!w) {
+				for (int k = 0; k < count; ++k)
+					release(rows[(head + k) % kOpen]);
+				return w;
+			}
+			++stats.rows;
+			if (hook && !hook->onRow(frame, r.edge.seq, background, writer)) {
+				for (int k = 0; k < count; ++k)
+					release(rows[(head + k) % kOpen]);
+				return fail(error, "capture: aborted by the caller");
+			}
+		}
+		if (!progressed && count > 0) {
+			const int64_t now = clock.nowNs();
+			clock.sleepUntilNs(std::min(now + options.pollNs, rows[head].edge.timestampNs + options.frameWaitNs));
+		}
 	}
-	for (int i = 0; i < n; ++i)
-		if (haveHeld[i])
-			cameras[i]->release(held[i]);
 	return Status::ok();
 }
 

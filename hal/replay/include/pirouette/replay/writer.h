@@ -57,6 +57,7 @@ struct CaptureOptions {
 	int64_t edgeTimeoutNs = 2'000'000'000;
 	int64_t frameWaitNs = 100'000'000; // how long after an edge to wait for each camera's frame
 	int64_t lateAfterNs = 50'000'000;  // frames dequeued later than this after the edge get kFrameLate
+	int64_t pollNs = 1'000'000;        // poll period while frames of an edge are outstanding
 };
 
 // Called for every row written (ground truth, masks). Return false to abort.
@@ -81,7 +82,10 @@ struct CaptureStats {
 
 // Reads edges from `trigger` and one frame per camera per edge (matched by
 // trigger sequence; stale frames are released, early ones held for their
-// edge) and writes them. Trigger and cameras must be started.
+// edge; cameras are polled every pollNs so each frame's dequeue time is
+// within pollNs of its arrival) and writes them. A camera that delivers
+// nothing by frameWaitNs after the edge, or reports -ENODEV, is recorded as
+// dropped for that edge. Trigger and cameras must be started.
 Status capture(hal::Trigger &trigger, hal::Camera *const *cameras, int n, hal::Clock &clock,
 	       const CaptureOptions &options, RecordingWriter &writer, CaptureHook *hook, CaptureStats &stats,
 	       std::string *error = nullptr);
