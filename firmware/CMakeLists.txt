@@ -41,13 +41,9 @@ if(TARGET tracker_core AND TARGET hal_frameset)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/track.cpp cli/bench.cpp)
     target_link_libraries(pirouette PRIVATE firmware_loop hal_replay tracker_mocap OpenCV::host)
   endif()
-  if(TARGET hal_sim)
-    target_sources(pirouette PRIVATE roots/sim_root.cpp cli/run.cpp)
-    target_link_libraries(pirouette PRIVATE firmware_loop hal_sim)
-  endif()
 endif()
 
-# Board composition roots and `pirouette run` (firmware integration): the
+# Board composition roots and `pirouette firmware` (firmware integration): the
 # firmware config, the shared run (outputs, model, loop, report), the linux
 # board (box-side libs only) and the sim board (host: replays a recording).
 if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_socketcan AND TARGET hal_udp)
@@ -62,6 +58,6 @@ if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_
   else()
     target_sources(firmware_board PRIVATE roots/board_sim_none.cpp)
   endif()
-  target_sources(pirouette PRIVATE cli/run.cpp)
+  target_sources(pirouette PRIVATE cli/firmware.cpp)
   target_link_libraries(pirouette PRIVATE firmware_board)
 endif()

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// `pirouette run --sim --rig RIG --model M`: the firmware as it runs on the
+// `pirouette firmware --sim --rig RIG --model M`: the firmware as it runs on the
 // box, on the simulated rig (sim composition root): threaded frame loop,
 // evidence, tracker, pose sink; prints the per-stage perf counters at the end.
 #include <chrono>
@@ -74,11 +74,11 @@ int runRun(int argc, char **argv)
 			topt.particles = atoi(argv[++i]);
 		else if (a == "--tracker" && i + 1 < argc) {
 			if (!firmware::parseTrackerKind(argv[++i], topt.kind)) {
-				fprintf(stderr, "pirouette run: unknown tracker %s\n", argv[i]);
+				fprintf(stderr, "pirouette firmware: unknown tracker %s\n", argv[i]);
 				return 2;
 			}
 		} else {
-			printf("usage: pirouette run --sim --model M [--rig RIG] [--faults FILE] [--frames N]\n"
+			printf("usage: pirouette firmware --sim --model M [--rig RIG] [--faults FILE] [--frames N]\n"
 			       "                     [--particles N] [--tracker ours|fomm|pose-vlmm|apf]\n"
 			       "Runs the firmware (threaded frame loop) on the simulated rig with the sim's\n"
 			       "synthetic walker as the subject; hardware roots come with the hardware backends.\n");
@@ -86,24 +86,24 @@ int runRun(int argc, char **argv)
 		}
 	}
 	if (!sim || modelPath.empty()) {
-		fprintf(stderr, "pirouette run: only the simulated rig is wired up (--sim), and --model is required\n");
+		fprintf(stderr, "pirouette firmware: only the simulated rig is wired up (--sim), and --model is required\n");
 		return 2;
 	}
 	firmware::SimRoot root;
 	std::string error;
 	if (!root.build(rigPath, simConfig, 1, &error)) {
-		fprintf(stderr, "pirouette run: %s\n", error.c_str());
+		fprintf(stderr, "pirouette firmware: %s\n", error.c_str());
 		return 1;
 	}
 	firmware::TrackerBundle bundle;
 	if (!bundle.build(modelPath, float(root.rig.frameRateHz), topt, &error)) {
-		fprintf(stderr, "pirouette run: %s\n", error.c_str());
+		fprintf(stderr, "pirouette firmware: %s\n", error.c_str());
 		return 1;
 	}
 	MonotonicPerfClock perf;
 	firmware::TrackingPipeline pipeline;
 	if (Status s = pipeline.init(root.rig, bundle.body, bundle.blobShapes(), *bundle.tracker, perf); !s) {
-		fprintf(stderr, "pirouette run: pipeline: %s\n", s.message());
+		fprintf(stderr, "pirouette firmware: pipeline: %s\n", s.message());
 		return 1;
 	}
 	PrintSink sink;
@@ -112,7 +112,7 @@ int runRun(int argc, char **argv)
 	if (Status s = loop.init(root.world.trigger(), root.cameras.data(), root.cameraCount, root.world.clock(), perf,
 				 pipeline, sinks, 1);
 	    !s) {
-		fprintf(stderr, "pirouette run: frame loop: %s\n", s.message());
+		fprintf(stderr, "pirouette firmware: frame loop: %s\n", s.message());
 		return 1;
 	}
 	firmware::LoopRunner runner;
