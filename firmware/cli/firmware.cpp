@@ -1,20 +1,19 @@
 // SPDX-License-Identifier: Apache-2.0
-// `pirouette firmware --sim --rig RIG --model M`: the firmware as it runs on the
-// box, on the simulated rig (sim composition root): threaded frame loop,
-// evidence, tracker, pose sink; prints the per-stage perf counters at the end.
-#include <chrono>
+// `pirouette firmware --config CFG --rig RIG [--recording DIR] [--model M] [--frames N]`:
+// the box firmware entry point. Loads the firmware config (config.h) and the
+// rig, lets the board's composition root (roots/board_*.cpp) build the
+// backends, runs the frame loop until the end of the stream, N frames or
+// SIGINT/SIGTERM, and prints what it did (docs/firmware.md).
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <ctime>
 #include <string>
-#include <thread>
 
 #include "cli/command.h"
-#include "loop.h"
-#include "loop_pipeline.h"
-#include "roots/sim_root.h"
-#include "roots/trackers.h"
+#include "config.h"
+#include "roots/board.h"
 
 using namespace pirouette;
 
@@ -22,123 +21,112 @@ namespace pirouette::cli {
 
 namespace {
 
-class MonotonicPerfClock : public hal::Clock
-{
-public:
-	int64_t nowNs() const override
-	{
-		timespec ts{};
-		clock_gettime(CLOCK_MONOTONIC, &ts);
-		return int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-	}
-	void sleepUntilNs(int64_t) override {}
-};
+std::atomic<bool> gStop{ false };
 
-// Prints one line per second of rig time (never blocks: stdout is the host's).
-class PrintSink : public hal::PoseSink
+void onSignal(int)
 {
-public:
-	uint64_t published = 0, tracking = 0;
-	const char *name() const override { return "stdout"; }
-	Status publish(const hal::PoseMessage &p) override
-	{
-		published++;
-		tracking += (p.status & hal::kPoseTracking) != 0;
-		if (p.frameSeq % 30 == 0)
-			printf("frame %6llu  status 0x%02x  confidence %.3f  root %.0f %.0f %.0f mm\n",
-			       (unsigned long long)p.frameSeq, p.status, p.confidence, p.rootPositionMm[0], p.rootPositionMm[1],
-			       p.rootPositionMm[2]);
-		return Status::ok();
-	}
-};
+	gStop.store(true);
+}
 
-int runRun(int argc, char **argv)
+void usage(FILE *out)
 {
-	std::string rigPath = "config/rigs/sim4.yaml", modelPath, simConfig;
-	int frames = 300;
-	bool sim = false;
-	firmware::TrackerOptions topt;
+	fprintf(out, "usage: pirouette firmware --config CFG.yaml --rig RIG.yaml [options]\n"
+		     "  --recording DIR    sim board: the recording to replay (pirouette sim render)\n"
+		     "  --model M          model image (overrides tracker.model / slots of the config)\n"
+		     "  --frames N         stop after N frame sets (default: end of stream or Ctrl-C)\n"
+		     "  --board sim|linux  override the config's board\n");
+}
+
+int runFirmwareCommand(int argc, char **argv)
+{
+	std::string cfgPath, rigPath, board;
+	firmware::RunOptions opts;
 	for (int i = 1; i < argc; ++i) {
 		const std::string a = argv[i];
-		if (a == "--sim")
-			sim = true;
-		else if (a == "--rig" && i + 1 < argc)
-			rigPath = argv[++i];
-		else if (a == "--model" && i + 1 < argc)
-			modelPath = argv[++i];
-		else if (a == "--faults" && i + 1 < argc)
-			simConfig = argv[++i];
-		else if (a == "--frames" && i + 1 < argc)
-			frames = atoi(argv[++i]);
-		else if (a == "--particles" && i + 1 < argc)
-			topt.particles = atoi(argv[++i]);
-		else if (a == "--tracker" && i + 1 < argc) {
-			if (!firmware::parseTrackerKind(argv[++i], topt.kind)) {
-				fprintf(stderr, "pirouette firmware: unknown tracker %s\n", argv[i]);
+		auto next = [&](const char *what) -> const char * {
+			if (i + 1 >= argc) {
+				fprintf(stderr, "pirouette firmware: %s needs a value\n", what);
+				exit(2);
+			}
+			return argv[++i];
+		};
+		if (a == "--help" || a == "-h") {
+			usage(stdout);
+			return 0;
+		} else if (a == "--config")
+			cfgPath = next("--config");
+		else if (a == "--rig")
+			rigPath = next("--rig");
+		else if (a == "--recording")
+			opts.recordingDir = next("--recording");
+		else if (a == "--model")
+			opts.modelPath = next("--model");
+		else if (a == "--board")
+			board = next("--board");
+		else if (a == "--frames") {
+			char *end = nullptr;
+			const char *v = next("--frames");
+			opts.frames = strtoull(v, &end, 10);
+			if (!end || *end) {
+				fprintf(stderr, "pirouette firmware: --frames: expected a number, got '%s'\n", v);
 				return 2;
 			}
 		} else {
-			printf("usage: pirouette firmware --sim --model M [--rig RIG] [--faults FILE] [--frames N]\n"
-			       "                     [--particles N] [--tracker ours|fomm|pose-vlmm|apf]\n"
-			       "Runs the firmware (threaded frame loop) on the simulated rig with the sim's\n"
-			       "synthetic walker as the subject; hardware roots come with the hardware backends.\n");
-			return a == "--help" || a == "-h" ? 0 : 2;
+			fprintf(stderr, "pirouette firmware: unknown argument %s\n", a.c_str());
+			usage(stderr);
+			return 2;
 		}
 	}
-	if (!sim || modelPath.empty()) {
-		fprintf(stderr, "pirouette firmware: only the simulated rig is wired up (--sim), and --model is required\n");
+	if (cfgPath.empty() || rigPath.empty()) {
+		usage(stderr);
 		return 2;
 	}
-	firmware::SimRoot root;
-	std::string error;
-	if (!root.build(rigPath, simConfig, 1, &error)) {
-		fprintf(stderr, "pirouette firmware: %s\n", error.c_str());
+	std::string err;
+	firmware::FirmwareConfig cfg;
+	if (!firmware::loadFirmwareConfig(cfgPath, cfg, &err)) {
+		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
 		return 1;
 	}
-	firmware::TrackerBundle bundle;
-	if (!bundle.build(modelPath, float(root.rig.frameRateHz), topt, &error)) {
-		fprintf(stderr, "pirouette firmware: %s\n", error.c_str());
+	if (board == "sim")
+		cfg.board = firmware::Board::Sim;
+	else if (board == "linux")
+		cfg.board = firmware::Board::Linux;
+	else if (!board.empty()) {
+		fprintf(stderr, "pirouette firmware: --board: expected sim or linux, got '%s'\n", board.c_str());
+		return 2;
+	}
+	common::Rig rig;
+	if (!common::loadRig(rigPath, rig, &err)) {
+		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
 		return 1;
 	}
-	MonotonicPerfClock perf;
-	firmware::TrackingPipeline pipeline;
-	if (Status s = pipeline.init(root.rig, bundle.body, bundle.blobShapes(), *bundle.tracker, perf); !s) {
-		fprintf(stderr, "pirouette firmware: pipeline: %s\n", s.message());
+	std::unique_ptr<firmware::BoardRoot> root =
+		cfg.board == firmware::Board::Linux ? firmware::makeLinuxBoard() : firmware::makeSimBoard();
+	if (!root) {
+		fprintf(stderr, "pirouette firmware: the sim board is not in this build (it needs hal_replay, host only)\n");
 		return 1;
 	}
-	PrintSink sink;
-	hal::PoseSink *sinks[1] = { &sink };
-	firmware::FrameLoop loop;
-	if (Status s = loop.init(root.world.trigger(), root.cameras.data(), root.cameraCount, root.world.clock(), perf,
-				 pipeline, sinks, 1);
-	    !s) {
-		fprintf(stderr, "pirouette firmware: frame loop: %s\n", s.message());
+	firmware::BoardIo io;
+	if (!root->build(cfg, rig, opts, io, &err)) {
+		fprintf(stderr, "pirouette firmware: %s board: %s\n", root->name(), err.c_str());
 		return 1;
 	}
-	firmware::LoopRunner runner;
-	runner.start(loop);
-	while (runner.running() && sink.published < uint64_t(frames))
-		std::this_thread::sleep_for(std::chrono::milliseconds(20));
-	runner.stop();
-
-	const firmware::LoopCounters &c = loop.counters();
-	printf("\n%llu frames, %llu tracking, deadline misses %llu, partial sets %llu\n", (unsigned long long)c.frames,
-	       (unsigned long long)sink.tracking, (unsigned long long)c.deadlineMisses, (unsigned long long)c.partialSets);
-	printf("%-10s %10s %10s %10s %12s\n", "stage", "mean ms", "max ms", "budget ms", "over budget");
-	for (const auto &b : firmware::kStageBudgets) {
-		const firmware::PerfCounter &pc = c.stage[size_t(b.stage)];
-		printf("%-10s %10.3f %10.3f %10.3f %12llu\n", b.name, pc.meanNs() * 1e-6, double(pc.maxNs) * 1e-6,
-		       double(b.budgetNs) * 1e-6, (unsigned long long)pc.overBudget);
+	std::signal(SIGINT, onSignal);
+	std::signal(SIGTERM, onSignal);
+	opts.stop = &gStop;
+	firmware::RunReport rep;
+	rep.board = root->name();
+	if (!firmware::runFirmware(cfg, rig, opts, io, rep, &err)) {
+		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
+		return 1;
 	}
-	const firmware::PipelineCounters &p = pipeline.counters();
-	printf("learning %llu, tracked %llu, lost %llu, re-initialisations %llu, re-acquisitions %llu\n",
-	       (unsigned long long)p.learningFrames, (unsigned long long)p.trackedFrames, (unsigned long long)p.lostFrames,
-	       (unsigned long long)p.reinitialisations, (unsigned long long)p.reacquisitions);
+	fputs(firmware::formatReport(rep).c_str(), stdout);
 	return 0;
 }
 
 } // namespace
 
-static const Registrar kReg{ { "run", "run the firmware frame loop (simulated rig: --sim)", runRun } };
+static const Registrar kReg{ { "firmware", "the box firmware: config + rig -> cameras, trigger, tracker, CAN/OSC",
+			       runFirmwareCommand } };
 
 } // namespace pirouette::cli
