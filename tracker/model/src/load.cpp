@@ -434,6 +434,35 @@ image::SlotValidator slotValidator(const LoadOptions &opts)
 	return {validateSlot, const_cast<LoadOptions *>(&opts)};
 }
 
+namespace {
+// Remembers the views made while validating both slots, so the chosen one is
+// not validated (and hashed) a second time.
+struct SlotContext {
+	LoadOptions opts;
+	ModelView views[2];
+	const uint8_t *data[2] = {};
+	int count = 0;
+};
+
+Status validateAndKeep(std::span<const uint8_t> bytes, bool blockDevice, void *ctx, uint64_t *created,
+		       Diagnostic *why)
+{
+	auto *c = static_cast<SlotContext *>(ctx);
+	LoadOptions o = c->opts;
+	o.allowTrailingBytes = o.allowTrailingBytes || blockDevice;
+	ModelView v;
+	Status s = parseModel(bytes, o, v, why);
+	if (s) {
+		*created = v.info().createdUnixSeconds;
+		if (c->count < 2) {
+			c->views[c->count] = v;
+			c->data[c->count++] = bytes.data();
+		}
+	}
+	return s;
+}
+} // namespace
+
 Status loadModelFromSlots(const char *slotA, const char *slotB, const LoadOptions &opts, LoadedModel &out,
 			  image::SlotReport *report)
 {
@@ -441,20 +470,21 @@ Status loadModelFromSlots(const char *slotA, const char *slotB, const LoadOption
 	image::SlotReport local;
 	image::SlotReport &rep = report ? *report : local;
 	image::Mapping m;
-	Status s = image::selectSlot(slotA, slotB, slotValidator(opts), rep, m);
+	SlotContext ctx;
+	ctx.opts = opts;
+	Status s = image::selectSlot(slotA, slotB, {validateAndKeep, &ctx}, rep, m);
 	if (!s) {
 		PLOG(Image, Error, "model: %s", rep.reason);
 		return s;
 	}
-	LoadOptions o = opts;
-	o.allowTrailingBytes = opts.allowTrailingBytes || m.isBlockDevice();
-	ModelView v;
-	s = parseModel(m.bytes(), o, v, nullptr); // already validated by selectSlot; re-derives the view
-	if (!s)
-		return s;
+	// The mapping moved into m keeps its address: find the view made from it.
+	for (int i = 0; i < ctx.count; ++i)
+		if (ctx.data[i] == m.bytes().data())
+			out.view_ = ctx.views[i];
+	if (!out.view_.isValid())
+		return Status::error(-EFAULT, "internal: validated slot view lost");
 	PLOG(Image, Info, "model: %s", rep.reason);
 	out.mapping_ = std::move(m);
-	out.view_ = v;
 	out.path_ = rep.active == 0 ? slotA : slotB;
 	return Status::ok();
 }

@@ -261,7 +261,6 @@ public:
 private:
 	friend Status parseModel(std::span<const uint8_t>, const LoadOptions &, ModelView &,
 				 image::Diagnostic *);
-	friend class ModelViewBuilder;
 	size_t aug2() const { return size_t(dims_.augmentedDim()) * dims_.augmentedDim(); }
 
 	ModelDims dims_;
