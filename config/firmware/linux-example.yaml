@@ -4,7 +4,7 @@
 # trigger driving the cameras' trigger inputs, SocketCAN + OSC outputs, the
 # model from A/B slots checked against a public key. Names and numbers are
 # an example rig (docs/hardware.md): adapt devices, line and controls.
-#   pirouette run --config config/firmware/linux-example.yaml --rig config/rigs/sim4.yaml
+#   pirouette firmware --config config/firmware/linux-example.yaml --rig config/rigs/sim4.yaml
 board: linux
 trigger:
   mode: output

@@ -2,7 +2,7 @@
 ---
 # Sim board: a recording from `pirouette sim render` replayed at its recorded
 # timing on a virtual clock. Poses go to a candump log and OSC on loopback.
-#   pirouette run --config config/firmware/sim.yaml --rig config/rigs/sim4.yaml \
+#   pirouette firmware --config config/firmware/sim.yaml --rig config/rigs/sim4.yaml \
 #     --recording out/rec --model out/model.pmdl
 board: sim
 trigger:
