@@ -7,3 +7,10 @@ if(TARGET tracker_evidence)
   pirouette_add_test(NAME evidence_stage_test SOURCES evidence_stage_test.cpp LIBS tracker_evidence)
   pirouette_add_test(NAME evidence_noalloc_test SOURCES noalloc_test.cpp LIBS tracker_evidence)
 endif()
+# The synthetic renderer is Eigen-heavy per pixel: unoptimised (Debug/ASan) it
+# takes minutes. -O2 keeps the sanitizers and brings it to seconds.
+foreach(t evidence_silhouette_test evidence_voxels_test evidence_fit_test evidence_stage_test evidence_noalloc_test)
+  if(TARGET ${t})
+    target_compile_options(${t} PRIVATE -O2)
+  endif()
+endforeach()

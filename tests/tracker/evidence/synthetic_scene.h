@@ -188,9 +188,27 @@ public:
 			cam.h = cal.imageHeight;
 			cam.eye = cal.centreWorld().cast<float>();
 			cam.proj = cal.projector();
+			cam.ray.reserve(size_t(cam.w) * size_t(cam.h));
+			// Pixel rays (undistorted by fixed-point iteration, as
+			// cv::undistortPoints); inline here so it is optimised with the
+			// test even in Debug builds.
+			const Eigen::Matrix3f Rt = cal.R.transpose().cast<float>();
+			const common::Projector &pj = cam.proj;
 			for (int v = 0; v < cam.h; v++)
-				for (int u = 0; u < cam.w; u++)
-					cam.ray.push_back(cal.pixelRayWorld(Eigen::Vector2d(u, v)).cast<float>());
+				for (int u = 0; u < cam.w; u++) {
+					const float yd = (float(v) - pj.cy) / pj.fy;
+					const float xd = (float(u) - pj.cx - pj.skew * yd) / pj.fx;
+					float x = xd, y = yd;
+					for (int it = 0; it < 10; it++) {
+						const float r2 = x * x + y * y;
+						const float radial = 1.f + r2 * (pj.k1 + r2 * (pj.k2 + r2 * pj.k3));
+						const float dx = 2.f * pj.p1 * x * y + pj.p2 * (r2 + 2.f * x * x);
+						const float dy = pj.p1 * (r2 + 2.f * y * y) + 2.f * pj.p2 * x * y;
+						x = (xd - dx) / radial;
+						y = (yd - dy) / radial;
+					}
+					cam.ray.push_back((Rt * Eigen::Vector3f(x, y, 1.f)).normalized());
+				}
 			// Static background: floor checker + wall stripes.
 			for (int i = 0; i < cam.w * cam.h; i++) {
 				const Eigen::Vector3f &d = cam.ray[size_t(i)];
