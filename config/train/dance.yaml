@@ -27,10 +27,11 @@ gplvm:
 uncertainty:
   samples: 50
 cluster:
-  max_components: 90
-  max_points: 5000
-  iterations: 200
-  cov_iterations: 2
+  max_components: 80
+  min_components: 40
+  max_points: 2500
+  iterations: 60
+  cov_iterations: 1
 vlmm:
   max_memory: 10
   min_context_prob: 0.001

@@ -25,11 +25,15 @@ gplvm:
   threads: 1
 uncertainty:
   samples: 100
+# Figueiredo-Jain from 24 down to 8 components (the paper found 15); EM over
+# an evenly subsampled 2000 of the ~3000 super-sampled points keeps this
+# stage to seconds.
 cluster:
-  max_components: 40
-  max_points: 6000
-  iterations: 300
-  cov_iterations: 3
+  max_components: 24
+  min_components: 8
+  max_points: 2000
+  iterations: 100
+  cov_iterations: 2
 vlmm:
   max_memory: 5
   min_context_prob: 0.001
