@@ -21,6 +21,10 @@ struct Reader {
 	}
 	void allowOnly(const cv::FileNode &n, const std::string &where, std::set<std::string> keys) const
 	{
+		if (n.empty() || n.isNone())
+			return; // absent section: defaults
+		if (!n.isMap())
+			fail(where.empty() ? "(top level)" : where, "expected a mapping");
 		for (const std::string &k : n.keys())
 			if (!keys.count(k))
 				fail(where.empty() ? k : where + "." + k, "unknown key");
