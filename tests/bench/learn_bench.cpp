@@ -23,6 +23,8 @@ const Eigen::MatrixXd &matrix()
 
 void BM_DtcObjectiveGradient(benchmark::State &state)
 {
+	// One thread: the training default (OpenMP GEMMs do not pay at this size, docs/learning.md).
+	Eigen::setNbThreads(1);
 	const int m = static_cast<int>(state.range(0)), q = static_cast<int>(state.range(1));
 	const Eigen::MatrixXd &Y = matrix();
 	const Eigen::MatrixXd Kbc = rbf(Y, Y, 0.02);
