@@ -12,6 +12,7 @@ pirouette_component(NAME tracker_core
     src/blob_scorer.cpp
     src/model_adapter.cpp
     src/baselines.cpp
+    src/keypoint_scorer.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)
 
 # Test-only: the allocation tripwire (replaces global operator new / malloc).
