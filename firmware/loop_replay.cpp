@@ -192,9 +192,9 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		}
 		out.frames.push_back(t);
 	}
+	int over = 0;
 	if (!errors.empty()) {
 		double s = 0;
-		int over = 0;
 		for (double e : errors) {
 			s += e;
 			over += e > 150.0;
@@ -203,9 +203,12 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		std::vector<double> sorted = errors;
 		std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
 		out.medianErrorMm = sorted[sorted.size() / 2];
-		const int untracked = out.gtFrames - out.trackedGtFrames;
-		out.shareOver150 = out.gtFrames ? double(over + untracked) / double(out.gtFrames) : 0.0;
+	} else {
+		out.meanErrorMm = out.medianErrorMm = -1.0; // nothing tracked: no error (-1 in summary.json)
 	}
+	// Frames the tracker did not track count as above 150 mm.
+	const int untracked = out.gtFrames - out.trackedGtFrames;
+	out.shareOver150 = out.gtFrames ? double(over + untracked) / double(out.gtFrames) : 0.0;
 	for (uint64_t f : opt.forceLossFrames) {
 		int n = -1;
 		for (const TrackedFrame &t : out.frames) {

@@ -183,6 +183,8 @@ int benchAccuracy(int argc, char **argv)
 					return 1;
 				}
 				means.push_back(res.trackedGtFrames ? res.meanErrorMm : NAN);
+				if (!res.trackedGtFrames)
+					res.medianErrorMm = NAN;
 				medians.push_back(res.medianErrorMm);
 				shares.push_back(res.shareOver150);
 				fps.push_back(res.wallSeconds > 0 ? double(res.loop.frames) / res.wallSeconds : 0.0);
