@@ -41,10 +41,6 @@ if(TARGET tracker_core AND TARGET hal_frameset)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/track.cpp cli/bench.cpp)
     target_link_libraries(pirouette PRIVATE firmware_loop hal_replay tracker_mocap OpenCV::host)
   endif()
-  if(TARGET hal_sim)
-    target_sources(pirouette PRIVATE roots/sim_root.cpp cli/run.cpp)
-    target_link_libraries(pirouette PRIVATE firmware_loop hal_sim)
-  endif()
 endif()
 
 # Board composition roots and `pirouette firmware` (firmware integration): the

@@ -1,7 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 # One way to declare a component library, a test and a benchmark.
 
-set(PIROUETTE_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wshadow=local -Wno-psabi)
+set(PIROUETTE_WARNINGS -Wall -Wextra -Wpedantic -Werror)
+# GCC-only flags: clang (fuzz builds) would reject them as unknown.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND PIROUETTE_WARNINGS -Wshadow=local -Wno-psabi)
+endif()
 
 # Tests under qemu run ~5-6x slower than native; cross presets scale every
 # test's TIMEOUT by this factor so a bound that fits the host still fits qemu.
