@@ -58,6 +58,10 @@ run_demo() {
 		--rig config/rigs/sim4.yaml --out "$rec" --frames "$frames" --force
 	step "track: pirouette track $rec --model $model --out $trk"
 	"$pirouette" track "$rec" --model "$model" --out "$trk" --quiet
+	step "firmware: the box's frame loop (sim board) on $rec -> candump log + OSC to 127.0.0.1:9000"
+	(cd "$out" && "$pirouette" firmware --config "$root/config/firmware/sim.yaml" \
+		--rig "$rec/rig.yaml" --recording "$rec" --model "$model")
+	echo "CAN frames (candump format): $out/pirouette-poses.candump"
 	step "results"
 	cat "$trk/summary.json"
 	echo
