@@ -15,7 +15,8 @@
 #   toolchain/test.sh --quick    host-asan only (developers)
 #   toolchain/test.sh --all      host-asan + aarch64 + armhf
 #   PIROUETTE_TEST_PRESETS="aarch64 armhf" toolchain/test.sh   any list
-# Options: --no-deps (skip apt), --no-canary (skip the failure check).
+# Options: --no-deps (skip apt), --no-canary (skip the failure check),
+# --no-fuzz (skip the libFuzzer smoke run of the model-image loader, ~1 min).
 # PIROUETTE_CANARY=1 also builds the deliberately failing canary tests into
 # every preset: the run must then fail (see docs/ci.md).
 set -euo pipefail
@@ -25,12 +26,14 @@ cd "$root"
 presets="host-asan aarch64"
 deps=1
 canary_check=1
+fuzz_check=1
 for arg in "$@"; do
 	case "$arg" in
 	--quick) presets="host-asan" ;;
 	--all) presets="host-asan aarch64 armhf" ;;
 	--no-deps) deps=0 ;;
 	--no-canary) canary_check=0 ;;
+	--no-fuzz) fuzz_check=0 ;;
 	-h | --help) sed -n '3,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
 	*) echo "test.sh: unknown option '$arg' (see --help)" >&2; exit 2 ;;
 	esac
@@ -61,6 +64,26 @@ if [ "$canary_check" = 1 ]; then
 		note "canary      ok: a failing assertion / ASan / UBSan error fails ctest ($((SECONDS - s)) s)"
 	else
 		note "canary      FAILED: the harness lets failures pass (see build/canary/ctest.log)"
+		failed=1
+	fi
+fi
+
+if [ "$fuzz_check" = 1 ]; then
+	# The model-image loader faces files from the field: a short libFuzzer run
+	# (clang, ASan/UBSan) on every CI run; longer runs in docs/model-image.md.
+	echo "== fuzz smoke: model-image loader (libFuzzer, build/fuzz)"
+	s=$SECONDS
+	if {
+		CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$root/build/fuzz" -G Ninja \
+			-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPIROUETTE_SANITIZE=ON -DPIROUETTE_FUZZ=ON \
+			-DPIROUETTE_BENCH=OFF -DPIROUETTE_HOST_TOOLS=OFF &&
+			cmake --build "$root/build/fuzz" --target fuzz_model_loader -j2 &&
+			ctest --test-dir "$root/build/fuzz" -R fuzz_model_loader_smoke --output-on-failure
+	} >"$logs/fuzz.log" 2>&1; then
+		note "fuzz        ok: model-image loader smoke run ($((SECONDS - s)) s)"
+	else
+		tail -n 30 "$logs/fuzz.log"
+		note "fuzz        FAILED: see build/logs/fuzz.log"
 		failed=1
 	fi
 fi
