@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 #include "cli/command.h"
+#include "pirouette/common/log.h"
 
 namespace pirouette::cli {
 namespace {
@@ -44,6 +46,12 @@ static void usage(FILE *out)
 
 int main(int argc, char **argv)
 {
+	// PIROUETTE_LOG=debug or PIROUETTE_LOG=Tracker=debug,Camera=warn (see common/log.h).
+	if (const char *spec = getenv("PIROUETTE_LOG"); spec && *spec && !pirouette::log::parseLevels(spec)) {
+		fprintf(stderr, "pirouette: PIROUETTE_LOG='%s': expected a level (debug|info|warn|error|off) or "
+				"Category=level pairs separated by commas\n", spec);
+		return 2;
+	}
 	if (argc < 2) {
 		usage(stderr);
 		return 2;
