@@ -228,20 +228,20 @@ public:
 	const ImageInfo &info() const { return info_; }
 	const KernelParams &kernel() const { return kernel_; }
 
-	ConstMatrixMap pseudoInputs() const { return {pseudoInputs_, dims_.pseudoPoints, dims_.latentDim}; }      // M x q
-	ConstMatrixMap meanWeights() const { return {meanWeights_, dims_.pseudoPoints, dims_.featureDim}; }       // M x D
-	ConstMatrixMap varianceMatrix() const { return {varianceMatrix_, dims_.pseudoPoints, dims_.pseudoPoints}; } // M x M
-	ConstVectorMap outputMean() const { return {outputMean_, dims_.featureDim}; }
-	ConstVectorMap outputScale() const { return {outputScale_, dims_.featureDim}; }
+	ConstMatrixMap pseudoInputs() const { return {pseudoInputs_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.latentDim)}; }      // M x q
+	ConstMatrixMap meanWeights() const { return {meanWeights_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.featureDim)}; }       // M x D
+	ConstMatrixMap varianceMatrix() const { return {varianceMatrix_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.pseudoPoints)}; } // M x M
+	ConstVectorMap outputMean() const { return {outputMean_, Eigen::Index(dims_.featureDim)}; }
+	ConstVectorMap outputScale() const { return {outputScale_, Eigen::Index(dims_.featureDim)}; }
 
-	ConstVectorMap protoWeights() const { return {protoWeights_, dims_.prototypes}; }
-	ConstMatrixMap protoMeans() const { return {protoMeans_, dims_.prototypes, dims_.augmentedDim()}; } // K x 2q
-	ConstMatrixMap protoCov(uint32_t k) const { return {protoCovs_ + size_t(k) * aug2(), dims_.augmentedDim(), dims_.augmentedDim()}; }
-	ConstMatrixMap protoChol(uint32_t k) const { return {protoChols_ + size_t(k) * aug2(), dims_.augmentedDim(), dims_.augmentedDim()}; } // lower, L L^T = cov
+	ConstVectorMap protoWeights() const { return {protoWeights_, Eigen::Index(dims_.prototypes)}; }
+	ConstMatrixMap protoMeans() const { return {protoMeans_, Eigen::Index(dims_.prototypes), Eigen::Index(dims_.augmentedDim())}; } // K x 2q
+	ConstMatrixMap protoCov(uint32_t k) const { return {protoCovs_ + size_t(k) * aug2(), Eigen::Index(dims_.augmentedDim()), Eigen::Index(dims_.augmentedDim())}; }
+	ConstMatrixMap protoChol(uint32_t k) const { return {protoChols_ + size_t(k) * aug2(), Eigen::Index(dims_.augmentedDim()), Eigen::Index(dims_.augmentedDim())}; } // lower, L L^T = cov
 
-	ConstIntMatrixMap tau() const { return {tau_, dims_.vlmmStates, dims_.prototypes}; } // Q x K, -1 = none
-	ConstMatrixMap gamma() const { return {gamma_, dims_.vlmmStates, dims_.prototypes}; } // Q x K
-	ConstVectorMap initial() const { return {initial_, dims_.vlmmStates}; }               // s, Q
+	ConstIntMatrixMap tau() const { return {tau_, Eigen::Index(dims_.vlmmStates), Eigen::Index(dims_.prototypes)}; } // Q x K, -1 = none
+	ConstMatrixMap gamma() const { return {gamma_, Eigen::Index(dims_.vlmmStates), Eigen::Index(dims_.prototypes)}; } // Q x K
+	ConstVectorMap initial() const { return {initial_, Eigen::Index(dims_.vlmmStates)}; }               // s, Q
 
 	std::span<const DofRecord> dofs() const { return {dofs_, dims_.dofs}; }
 	std::span<const SegmentRecord> segments() const { return {segments_, dims_.segments}; }
