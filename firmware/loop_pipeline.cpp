@@ -19,7 +19,7 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	cameras_ = rig.cameraCount();
 	if (Status s = appearance_.init(shapes, body::kNumSegments); !s)
 		return s;
-	if (Status s = stage_.init(rig, appearance_.blobCount(), config.evidence); !s)
+	if (Status s = stage_.init(rig, appearance_.blobCount(), config_.evidence); !s)
 		return s;
 	core::BlobScorerConfig sc = config.scorer;
 	sc.colourWeight = 0.f; // until the subject's colours are learnt
@@ -78,6 +78,53 @@ void TrackingPipeline::rootHint(core::RootHint &hint) const
 	hint.yawSigmaRad = config_.reinitYawSigmaRad;
 }
 
+// Lost: instead of scattering the particles over every heading (which the
+// next frame's fit, started from their averaged poses, cannot resolve), fit
+// the voxels from the prior's likely poses at evenly spaced headings and
+// re-initialise around the heading of the best fit. Uses only the
+// PoseTracker interface, so the baselines get the same search.
+bool TrackingPipeline::search(core::RootHint &hint)
+{
+	const int headings = std::clamp(config_.searchHeadings, 1, evidence::kMaxCandidates);
+	const int perHeading = std::max(1, evidence::kMaxCandidates / headings);
+	float yawOf[evidence::kMaxCandidates];
+	int nc = 0;
+	for (int h = 0; h < headings; ++h) {
+		const float yaw = 2.f * float(M_PI) * float(h) / float(headings);
+		core::RootHint probe = hint;
+		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+		for (int c = 0; c < 4; ++c)
+			probe.rootQuat[c] = qy[c];
+		probe.yawSigmaRad = 0.f;
+		probe.posSigmaMm = 0.f;
+		tracker_->reinitialise(probe);
+		const int np = tracker_->predictedPoses(predicted_.data(), std::min(perHeading, int(predicted_.size())));
+		for (int i = 0; i < np && nc < evidence::kMaxCandidates; ++i) {
+			generateFor(predicted_[size_t(i)], candidates_[size_t(nc)]);
+			yawOf[nc++] = yaw;
+		}
+	}
+	if (nc == 0)
+		return false;
+	if (Status s = stage_.refit({ candidates_.data(), size_t(nc) }, ev_); !s)
+		return false;
+	const float yaw = yawOf[std::max(0, ev_.fit.candidate)];
+	const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+	for (int c = 0; c < 4; ++c)
+		hint.rootQuat[c] = qy[c];
+	hint.yawSigmaRad = config_.searchYawSigmaRad;
+	PLOG(Tracker, Debug, "search: %d candidates over %d headings, best heading %.0f deg, quality %.3f (%s)", nc,
+	     headings, double(yaw) * 180.0 / M_PI, double(ev_.fit.quality), ev_.fit.lost ? "lost" : "found");
+	return ev_.state == evidence::EvidenceState::Tracking;
+}
+
+void TrackingPipeline::seed(const core::RootHint &hint)
+{
+	tracker_->reinitialise(hint);
+	counters_.reinitialisations++;
+	started_ = true;
+}
+
 Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
 {
 	frame_++;
@@ -119,17 +166,22 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		out.status |= hal::kPoseLost;
 		return Status::ok();
 	case evidence::EvidenceState::Lost: {
-		// §6.1: a poor best fit -> re-initialise from s around the volume.
-		counters_.lostFrames++;
+		// §6.1: a poor best fit -> re-initialise from s around the volume,
+		// at the heading the search finds. If the search's fit is good the
+		// particles are weighted against it this very frame.
 		if (tracking_ || !started_)
 			lostSince_ = frame_;
 		tracking_ = false;
 		core::RootHint hint;
 		rootHint(hint);
+		const bool found = ev_.fit.volume >= config_.evidence.fit.minVolume && search(hint);
 		tracker_->reinitialise(hint);
 		counters_.reinitialisations++;
 		started_ = true;
-		out.status |= started_ && counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
+		if (found)
+			break;
+		counters_.lostFrames++;
+		out.status |= counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
 		return Status::ok();
 	}
 	case evidence::EvidenceState::Tracking:

@@ -29,6 +29,11 @@ struct PipelineConfig {
 	float reinitPosSigmaMm = 150.f; // root spread on re-initialisation
 	float reinitYawSigmaRad = 3.14159f; // unknown heading: nearly uniform
 	float rootHeightMm = 950.f;     // pelvis height used when no voxels give one
+	// Re-initialisation search (§6.1 "re-initialise"): on a lost frame the
+	// fit is retried from the prior's likely poses at this many headings
+	// about the vertical; the best fit's heading seeds the particles.
+	int searchHeadings = 8;
+	float searchYawSigmaRad = 0.3f; // particle spread about the found heading
 };
 
 // Counters of the tracking state machine.
@@ -53,6 +58,12 @@ public:
 
 	Status process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times) override;
 
+	// Starts (or restarts) the particles around a known root instead of the
+	// search, e.g. the ground-truth start of an evaluation run ("tracking
+	// from a known initial pose"). The next frame's fit starts from the
+	// particles' predicted poses.
+	void seed(const core::RootHint &hint);
+
 	evidence::EvidenceState state() const { return ev_.state; }
 	const evidence::EvidenceOutput &evidence() const { return ev_; }
 	const evidence::EvidenceStage &evidenceStage() const { return stage_; }
@@ -65,6 +76,7 @@ public:
 
 private:
 	void rootHint(core::RootHint &hint) const;
+	bool search(core::RootHint &hint);
 	void generateFor(const core::Pose &pose, evidence::BlobMixture &out) const;
 
 	PipelineConfig config_{};

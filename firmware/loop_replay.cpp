@@ -26,23 +26,55 @@ public:
 	}
 };
 
-// Forces losses at given recording frames (re-acquisition measurements).
-class ForcedLoss : public firmware::FrameProcessor
+// Evaluation hooks around the pipeline: forced losses at given recording
+// frames (re-acquisition measurements) and the optional ground-truth start.
+class EvalHooks : public firmware::FrameProcessor
 {
 public:
-	firmware::FrameProcessor *inner = nullptr;
+	firmware::TrackingPipeline *inner = nullptr;
 	core::PoseTracker *tracker = nullptr;
 	const std::unordered_map<uint64_t, uint64_t> *seqToFrame = nullptr;
 	std::vector<uint64_t> frames;
 	core::RootHint hint;
+	// Ground-truth start: recording frame -> root hint, used once.
+	std::unordered_map<uint64_t, core::RootHint> gtStart;
+	bool seeded = false;
 	Status process(const firmware::FrameInput &in, hal::PoseMessage &out, firmware::StageTimes &t) override
 	{
 		auto it = seqToFrame->find(in.triggerSeq);
-		if (it != seqToFrame->end() && std::find(frames.begin(), frames.end(), it->second) != frames.end())
-			tracker->reinitialise(hint);
+		if (it != seqToFrame->end()) {
+			if (std::find(frames.begin(), frames.end(), it->second) != frames.end())
+				tracker->reinitialise(hint);
+			auto g = gtStart.find(it->second);
+			if (!seeded && g != gtStart.end()) {
+				inner->seed(g->second);
+				seeded = true;
+			}
+		}
 		return inner->process(in, out, t);
 	}
 };
+
+// Root hint from one ground-truth frame: pelvis position, and the heading
+// that turns the model's rest-pose hip axis (left hip - right hip) onto the
+// ground truth's, about the vertical (Y up).
+core::RootHint hintFromGroundTruth(const body::BodyModelF &body, const replay::GroundTruthFrame &g)
+{
+	core::RootHint h;
+	body::FkResult<float> fk;
+	body::forwardKinematics(body, body::Pose<float>{}, fk);
+	const Eigen::Vector3f a = fk.joints[body::JLHip] - fk.joints[body::JRHip];
+	const auto &l = g.jointsMm[body::JLHip], &r = g.jointsMm[body::JRHip];
+	const double bx = l[0] - r[0], bz = l[2] - r[2];
+	const float yaw = std::atan2(a.z(), a.x()) - float(std::atan2(bz, bx));
+	h.rootQuat[0] = std::cos(0.5f * yaw);
+	h.rootQuat[2] = std::sin(0.5f * yaw);
+	for (int c = 0; c < 3; ++c)
+		h.rootPos[c] = float(g.jointsMm[body::JPelvis][size_t(c)]);
+	h.posSigmaMm = 30.f;
+	h.yawSigmaRad = 0.1f;
+	return h;
+}
 
 double nowSeconds()
 {
@@ -97,12 +129,27 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	}
 	std::unordered_map<uint64_t, uint64_t> seqToFrame;
 	int background = 0;
+	std::unordered_map<uint64_t, bool> isBackground; // by recording frame
 	for (const replay::RecordingRow &r : rec.rows()) {
 		seqToFrame[r.triggerSeq] = r.frame;
+		isBackground[r.frame] = r.background;
 		background += r.background ? 1 : 0;
 	}
-	ForcedLoss forced;
+	std::vector<replay::GroundTruthFrame> gt;
+	std::string gtError;
+	const bool haveGt = bool(rec.loadGroundTruth(body::kEvalJointNames, gt, &gtError));
+	if (opt.initFromGroundTruth && (!haveGt || gt.empty())) {
+		*error = opt.recordingDir + ": --init-from-groundtruth needs groundtruth.csv (" + gtError + ")";
+		return false;
+	}
+	EvalHooks forced;
 	forced.inner = &pipeline;
+	if (opt.initFromGroundTruth)
+		for (const replay::GroundTruthFrame &g : gt)
+			if (g.present[body::JPelvis] && g.present[body::JLHip] && g.present[body::JRHip]) {
+				forced.gtStart[g.frame] = hintFromGroundTruth(bundle.body, g);
+				break;
+			}
 	forced.tracker = bundle.tracker;
 	forced.seqToFrame = &seqToFrame;
 	forced.frames = opt.forceLossFrames;
@@ -137,9 +184,6 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	out.loop = loop.counters();
 	out.pipeline = pipeline.counters();
 
-	std::vector<replay::GroundTruthFrame> gt;
-	std::string gtError;
-	(void)rec.loadGroundTruth(body::kEvalJointNames, gt, &gtError);
 	std::unordered_map<uint64_t, size_t> gtIndex;
 	for (size_t i = 0; i < gt.size(); ++i)
 		gtIndex[gt[i].frame] = i;
@@ -149,7 +193,9 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		auto it = seqToFrame.find(p.frameSeq);
 		if (it == seqToFrame.end())
 			continue;
-		if (p.status & hal::kPoseLearningBackground)
+		// Empty-scene frames (flagged in frames.csv) are no tracking frames:
+		// the ones after the background is learnt report "no subject".
+		if ((p.status & hal::kPoseLearningBackground) || isBackground[it->second])
 			continue;
 		TrackedFrame t;
 		t.frame = it->second;
@@ -190,6 +236,7 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				out.trackedGtFrames++;
 			}
 		}
+		out.lostFrames += t.tracked ? 0 : 1;
 		out.frames.push_back(t);
 	}
 	int over = 0;
@@ -244,7 +291,7 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		 "\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		 opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
 		 (unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
-		 r.medianErrorMm, r.shareOver150, (unsigned long long)r.pipeline.lostFrames,
+		 r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
 		 (unsigned long long)r.pipeline.reinitialisations, reacq, r.wallSeconds,
 		 r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0, ms(st[size_t(firmware::Stage::Predict)]),
 		 ms(st[size_t(firmware::Stage::Evidence)]), ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame),
@@ -264,7 +311,7 @@ std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r)
 		 r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		 st[size_t(firmware::Stage::Predict)].meanNs() * 1e-6, st[size_t(firmware::Stage::Evidence)].meanNs() * 1e-6,
 		 st[size_t(firmware::Stage::Update)].meanNs() * 1e-6, r.meanErrorMm, r.medianErrorMm, 100.0 * r.shareOver150,
-		 (unsigned long long)r.pipeline.lostFrames);
+		 (unsigned long long)r.lostFrames);
 	return buf;
 }
 

@@ -23,6 +23,9 @@ struct TrackRunOptions {
 	firmware::TrackerOptions tracker{};
 	int maxFrames = 0;                     // 0 = all
 	std::vector<uint64_t> forceLossFrames; // recording frames at which the tracker is re-initialised
+	// Start from the ground truth's root (pelvis position, heading from the
+	// hips) at the first frame with ground truth, instead of the search.
+	bool initFromGroundTruth = false;
 	bool verbose = false;
 };
 
@@ -52,6 +55,7 @@ struct TrackRunResult {
 	double wallSeconds = 0.0;
 	// Accuracy over frames with ground truth (lost frames count as > 150 mm).
 	int gtFrames = 0, trackedGtFrames = 0;
+	int lostFrames = 0; // subject frames (not the flagged empty-scene ones) without a tracked pose
 	double meanErrorMm = 0.0, medianErrorMm = 0.0, shareOver150 = 0.0;
 	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
 	std::vector<int> reacquisitionFrames;

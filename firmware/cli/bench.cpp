@@ -138,6 +138,8 @@ int benchAccuracy(int argc, char **argv)
 			counts = parseList(argv[++i]);
 		else if (a == "--frames" && i + 1 < argc)
 			base.maxFrames = atoi(argv[++i]);
+		else if (a == "--init-from-groundtruth")
+			base.initFromGroundTruth = true;
 		else if (a == "--force-loss" && i + 1 < argc)
 			base.forceLossFrames.push_back(strtoull(argv[++i], nullptr, 10));
 		else if (a == "--trackers" && i + 1 < argc) {
@@ -155,7 +157,7 @@ int benchAccuracy(int argc, char **argv)
 			base.recordingDir = a;
 		else {
 			fprintf(stderr, "usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
-					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F]\n");
+					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth]\n");
 			return 2;
 		}
 	}
@@ -188,7 +190,7 @@ int benchAccuracy(int argc, char **argv)
 				medians.push_back(res.medianErrorMm);
 				shares.push_back(res.shareOver150);
 				fps.push_back(res.wallSeconds > 0 ? double(res.loop.frames) / res.wallSeconds : 0.0);
-				lost.push_back(double(res.pipeline.lostFrames));
+				lost.push_back(double(res.lostFrames));
 				for (int f : res.reacquisitionFrames)
 					reacq.push_back(f);
 				fprintf(stderr, "  %s %d particles run %d: %s\n", t.c_str(), n, r + 1, summaryLine(o, res).c_str());
@@ -230,7 +232,7 @@ int runBench(int argc, char **argv)
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
-		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F]\n");
+		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth]\n");
 		return argc < 2 ? 2 : 0;
 	}
 	if (!strcmp(argv[1], "speed"))

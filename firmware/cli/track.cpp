@@ -53,6 +53,7 @@ void usage(FILE *out)
 		"  --frames N        track only the first N frames after the background ones\n"
 		"  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		"  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
+		"  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		"  --quiet           only the summary line\n");
 }
 
@@ -126,6 +127,8 @@ int runTrack(int argc, char **argv)
 			opt.maxFrames = atoi(next("--frames"));
 		else if (a == "--overlay-every")
 			overlayEvery = atoi(next("--overlay-every"));
+		else if (a == "--init-from-groundtruth")
+			opt.initFromGroundTruth = true;
 		else if (a == "--force-loss")
 			opt.forceLossFrames.push_back(strtoull(next("--force-loss"), nullptr, 10));
 		else if (a == "--quiet")

@@ -93,8 +93,20 @@ int defaultBlobShapes(const body::BodyModelF &body, std::span<evidence::BlobShap
 		b.cov[5] = c(2, 2);
 		b.colourVar = 0.25f;
 	}
+	// Mixture weights α_i (§6.1) in proportion to the blobs' volumes
+	// (√|Σ|): a voxel is a priori as likely to be torso as its share of the
+	// body's volume, which keeps the big blobs from being priced out of the
+	// E-step (and the thin ones from taking the torso's voxels).
+	double total = 0.0;
+	for (int i = 0; i < n; ++i) {
+		const float *c = out[size_t(i)].cov;
+		Eigen::Matrix3f C;
+		C << c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5];
+		out[size_t(i)].weight = std::sqrt(std::max(C.determinant(), 1e-6f));
+		total += out[size_t(i)].weight;
+	}
 	for (int i = 0; i < n; ++i)
-		out[size_t(i)].weight = 1.f / float(n);
+		out[size_t(i)].weight = float(out[size_t(i)].weight / total);
 	return n;
 }
 

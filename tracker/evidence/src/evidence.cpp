@@ -79,11 +79,23 @@ Status EvidenceStage::step(std::span<const ImageView> images, std::span<const Bl
 	}
 	if (!st)
 		PLOG(Tracker, Warn, "evidence: %s (%d cells dropped)", st.message(), voxels_.overflow);
+	return fitCandidates(candidates, out);
+}
+
+Status EvidenceStage::refit(std::span<const BlobMixture> candidates, EvidenceOutput &out)
+{
+	if (out.state == EvidenceState::Learning || out.state == EvidenceState::NoData)
+		return Status::error(-ENODATA, "evidence: refit without voxels from step()");
+	return fitCandidates(candidates, out);
+}
+
+Status EvidenceStage::fitCandidates(std::span<const BlobMixture> candidates, EvidenceOutput &out)
+{
 	if (candidates.empty()) {
 		out.state = EvidenceState::Lost;
 		return Status::ok();
 	}
-	st = fitter_.fit(voxels_.fit, candidates, out.fit);
+	Status st = fitter_.fit(voxels_.fit, candidates, out.fit);
 	if (!st)
 		return st;
 	out.state = out.fit.lost ? EvidenceState::Lost : EvidenceState::Tracking;

@@ -39,7 +39,9 @@ struct FitConfig {
 	float minSupport = 4.f;        // blobs with less volume keep the candidate's Σ and μ
 	float gateSigma = 3.f;         // a point is explained within this Mahalanobis distance
 	float maxInflation = 1.6f;     // fitted/shape variance scale accepted without penalty
-	float lostQuality = 0.6f;      // best fit of lower quality: lost
+	// Best fit of lower quality: lost. Fits started from the true pose on
+	// sim4 recordings score 0.62-0.80 (docs/results.md, "fit from the truth").
+	float lostQuality = 0.5f;
 	float minVolume = 500.f;       // less occupied volume (finest cells): no subject, lost
 };
 
@@ -116,12 +118,19 @@ public:
 	Status step(std::span<const ImageView> images, std::span<const BlobMixture> candidates,
 		    EvidenceOutput &out);
 
+	// Fits again to the voxels of the last step() (which must have produced
+	// some: state Tracking or Lost) from other candidates, e.g. the
+	// re-initialisation search over headings. Allocation-free.
+	Status refit(std::span<const BlobMixture> candidates, EvidenceOutput &out);
+
 	const uint8_t *mask(int c) const { return masks_[size_t(c)].data(); }
 	const VoxelSet &voxels() const { return voxels_; }
 	const VoxelCarver &carver() const { return carver_; }
 	int cameraCount() const { return cameraCount_; }
 
 private:
+	Status fitCandidates(std::span<const BlobMixture> candidates, EvidenceOutput &out);
+
 	EvidenceConfig config_;
 	int cameraCount_ = 0;
 	int blobCount_ = 0;
