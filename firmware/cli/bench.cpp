@@ -138,6 +138,8 @@ int benchAccuracy(int argc, char **argv)
 			counts = parseList(argv[++i]);
 		else if (a == "--frames" && i + 1 < argc)
 			base.maxFrames = atoi(argv[++i]);
+		else if (a == "--weight-power" && i + 1 < argc)
+			base.tracker.weightPower = float(atof(argv[++i]));
 		else if (a == "--init-from-groundtruth")
 			base.initFromGroundTruth = true;
 		else if (a == "--force-loss" && i + 1 < argc)
@@ -157,7 +159,7 @@ int benchAccuracy(int argc, char **argv)
 			base.recordingDir = a;
 		else {
 			fprintf(stderr, "usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
-					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth]\n");
+					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--weight-power P]\n");
 			return 2;
 		}
 	}
@@ -232,7 +234,7 @@ int runBench(int argc, char **argv)
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
-		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth]\n");
+		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--weight-power P]\n");
 		return argc < 2 ? 2 : 0;
 	}
 	if (!strcmp(argv[1], "speed"))

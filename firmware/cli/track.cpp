@@ -53,6 +53,7 @@ void usage(FILE *out)
 		"  --frames N        track only the first N frames after the background ones\n"
 		"  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		"  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
+		"  --weight-power P  particle weights (D + eps)^-P (default: the model's, 1 = the paper's rule)\n"
 		"  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		"  --quiet           only the summary line\n");
 }
@@ -127,6 +128,8 @@ int runTrack(int argc, char **argv)
 			opt.maxFrames = atoi(next("--frames"));
 		else if (a == "--overlay-every")
 			overlayEvery = atoi(next("--overlay-every"));
+		else if (a == "--weight-power")
+			opt.tracker.weightPower = float(atof(next("--weight-power")));
 		else if (a == "--init-from-groundtruth")
 			opt.initFromGroundTruth = true;
 		else if (a == "--force-loss")
