@@ -55,6 +55,15 @@ public:
 	}
 };
 
+double nowSeconds()
+{
+	timespec ts{};
+	clock_gettime(CLOCK_MONOTONIC, &ts);
+	return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
+
+} // namespace
+
 // Root hint from one ground-truth frame: pelvis position, and the heading
 // that turns the model's rest-pose hip axis (left hip - right hip) onto the
 // ground truth's, about the vertical (Y up).
@@ -75,15 +84,6 @@ core::RootHint hintFromGroundTruth(const body::BodyModelF &body, const replay::G
 	h.yawSigmaRad = 0.1f;
 	return h;
 }
-
-double nowSeconds()
-{
-	timespec ts{};
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-
-} // namespace
 
 bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::string *error)
 {

@@ -13,6 +13,7 @@
 #include "loop.h"
 #include "loop_pipeline.h"
 #include "pirouette/body/body_model.h"
+#include "pirouette/replay/replay.h"
 #include "roots/trackers.h"
 
 namespace pirouette::cli {
@@ -60,6 +61,10 @@ struct TrackRunResult {
 	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
 	std::vector<int> reacquisitionFrames;
 };
+
+// Root hint from one ground-truth frame: pelvis position and the heading of
+// the hips (the known start of an evaluation run).
+core::RootHint hintFromGroundTruth(const body::BodyModelF &body, const replay::GroundTruthFrame &g);
 
 bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::string *error);
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r);

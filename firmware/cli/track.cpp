@@ -5,6 +5,7 @@
 //   DIR/poses.csv     frame,joint,x,y,z (mm) -- the layout of groundtruth.csv
 //   DIR/poses.bvh     the tracked 19-DOF motion (mocap's BVH writer)
 //   DIR/errors.csv    per frame: mean 3-D error over the 15 joints vs ground truth
+//   DIR/errors.png    the same over time (with ground truth only)
 //   DIR/summary.json  counts, errors, timings
 //   DIR/overlay/      PNGs of the tracked skeleton over each camera
 // Everything is written into DIR.tmp-<pid> and renamed at the end.
@@ -90,6 +91,58 @@ void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t 
 		snprintf(name, sizeof(name), "/cam%d_%06llu.png", c, (unsigned long long)frame);
 		cv::imwrite(dir + name, img);
 	}
+}
+
+// Error over time (the paper's Fig. 4 style): mean 3-D error per frame,
+// untracked frames as red ticks at the top, 150 mm as a dashed line.
+void plotErrors(const TrackRunResult &r, const std::string &path)
+{
+	const int W = 900, H = 360, L = 60, R = 20, T = 30, B = 40;
+	cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+	double maxE = 200.0;
+	uint64_t f0 = UINT64_MAX, f1 = 0;
+	for (const TrackedFrame &t : r.frames) {
+		if (!t.hasGroundTruth)
+			continue;
+		f0 = std::min(f0, t.frame);
+		f1 = std::max(f1, t.frame);
+		if (t.tracked)
+			maxE = std::max(maxE, std::min(t.meanErrorMm, 1000.0));
+	}
+	if (f1 <= f0)
+		return;
+	maxE = std::ceil(maxE / 50.0) * 50.0;
+	auto px = [&](uint64_t f) { return L + int(double(f - f0) / double(f1 - f0) * (W - L - R)); };
+	auto py = [&](double e) { return H - B - int(std::min(e, maxE) / maxE * (H - T - B)); };
+	for (double e = 0; e <= maxE; e += 50.0) {
+		cv::line(img, { L, py(e) }, { W - R, py(e) }, cv::Scalar(230, 230, 230), 1);
+		cv::putText(img, std::to_string(int(e)), { 8, py(e) + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+	}
+	for (int x = L; x < W - R; x += 12)
+		cv::line(img, { x, py(150.0) }, { x + 6, py(150.0) }, cv::Scalar(0, 140, 255), 1);
+	cv::Point prev(-1, -1);
+	for (const TrackedFrame &t : r.frames) {
+		if (!t.hasGroundTruth)
+			continue;
+		if (!t.tracked) {
+			cv::line(img, { px(t.frame), T }, { px(t.frame), T + 8 }, cv::Scalar(0, 0, 255), 1);
+			prev = { -1, -1 };
+			continue;
+		}
+		const cv::Point p(px(t.frame), py(t.meanErrorMm));
+		if (prev.x >= 0)
+			cv::line(img, prev, p, cv::Scalar(160, 60, 0), 2, cv::LINE_AA);
+		prev = p;
+	}
+	cv::rectangle(img, { L, T }, { W - R, H - B }, cv::Scalar(0, 0, 0), 1);
+	char title[200];
+	snprintf(title, sizeof(title), "%s, %d particles: mean 3-D error over 15 joints (mm) per frame; mean %.1f, median %.1f",
+		 r.trackerName.c_str(), r.particles, r.meanErrorMm, r.medianErrorMm);
+	cv::putText(img, title, { L, 20 }, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	cv::putText(img, "frame " + std::to_string(f0), { L, H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+	const std::string last = "frame " + std::to_string(f1);
+	cv::putText(img, last, { W - R - 8 * int(last.size()), H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+	cv::imwrite(path, img);
 }
 
 int runTrack(int argc, char **argv)
@@ -196,6 +249,8 @@ int runTrack(int argc, char **argv)
 		std::ofstream s(tmp / "summary.json");
 		s << summaryJson(opt, res) << "\n";
 	}
+	if (res.gtFrames > 0)
+		plotErrors(res, (tmp / "errors.png").string());
 	// BVH of the tracked motion (lost frames repeat the last estimate).
 	{
 		std::vector<body::Pose<double>> poses;

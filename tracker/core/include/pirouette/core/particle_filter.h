@@ -17,7 +17,11 @@ struct FilterConfig {
 	float lambda = 0.2f;          // §5.4 noise scale on the prototype covariance
 	float rootPosSigmaMm = 15.f;  // per-frame random walk of the root position
 	float rootRotSigmaRad = 0.02f; // per-frame random rotation of the root (each axis)
-	float weightPower = 1.f;      // see divergenceToWeights(); 1 = the paper's rule
+	// See divergenceToWeights(); 1 = the paper's literal rule. 3 measured
+	// better on sim recordings (jumping jacks, sim4: mean error 111 -> 91
+	// mm, docs/results.md): at 1 the weights are too flat to follow the
+	// fast phases of the motion.
+	float weightPower = 3.f;
 	float weightEps = 1e-3f;
 	float resampleEssRatio = 1.f; // resample when ESS < ratio * N; 1 = every frame (SIR)
 	int predictedPoses = 4;       // handed to the evidence stage (<= kMaxPredictedPoses)
