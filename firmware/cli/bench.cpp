@@ -138,8 +138,13 @@ int benchAccuracy(int argc, char **argv)
 			counts = parseList(argv[++i]);
 		else if (a == "--frames" && i + 1 < argc)
 			base.maxFrames = atoi(argv[++i]);
-		else if (a == "--weight-power" && i + 1 < argc)
-			base.tracker.weightPower = float(atof(argv[++i]));
+		else if (a == "--param" && i + 1 < argc) {
+			std::string perr;
+			if (!firmware::parseTrackerParam(argv[++i], base.tracker, &perr)) {
+				fprintf(stderr, "pirouette bench accuracy: %s\n", perr.c_str());
+				return 2;
+			}
+		}
 		else if (a == "--init-from-groundtruth")
 			base.initFromGroundTruth = true;
 		else if (a == "--force-loss" && i + 1 < argc)
@@ -159,7 +164,7 @@ int benchAccuracy(int argc, char **argv)
 			base.recordingDir = a;
 		else {
 			fprintf(stderr, "usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
-					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--weight-power P]\n");
+					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n");
 			return 2;
 		}
 	}
@@ -234,7 +239,7 @@ int runBench(int argc, char **argv)
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
-		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--weight-power P]\n");
+		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n");
 		return argc < 2 ? 2 : 0;
 	}
 	if (!strcmp(argv[1], "speed"))

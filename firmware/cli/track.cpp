@@ -54,7 +54,8 @@ void usage(FILE *out)
 		"  --frames N        track only the first N frames after the background ones\n"
 		"  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		"  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
-		"  --weight-power P  particle weights (D + eps)^-P (default: the model's, 1 = the paper's rule)\n"
+		"  --param NAME=V    override a tracker parameter of the model image (particles, lambda,\n"
+		"                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate)\n"
 		"  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		"  --quiet           only the summary line\n");
 }
@@ -181,8 +182,13 @@ int runTrack(int argc, char **argv)
 			opt.maxFrames = atoi(next("--frames"));
 		else if (a == "--overlay-every")
 			overlayEvery = atoi(next("--overlay-every"));
-		else if (a == "--weight-power")
-			opt.tracker.weightPower = float(atof(next("--weight-power")));
+		else if (a == "--param") {
+			std::string perr;
+			if (!firmware::parseTrackerParam(next("--param"), opt.tracker, &perr)) {
+				fprintf(stderr, "pirouette track: %s\n", perr.c_str());
+				return 2;
+			}
+		}
 		else if (a == "--init-from-groundtruth")
 			opt.initFromGroundTruth = true;
 		else if (a == "--force-loss")

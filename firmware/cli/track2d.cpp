@@ -49,7 +49,7 @@ void usage(FILE *f)
 		"  --sigma PX        likelihood pixel scale (default 5)\n"
 		"  --gt-root         pin the root position to the ground truth (the paper's helped test)\n"
 		"  --tracker K       ours | fomm | pose-vlmm | apf (default ours)\n"
-		"  --particles N, --seed S, --weight-power P, --frames N\n");
+		"  --particles N, --seed S, --frames N, --param NAME=V (as pirouette track)\n");
 }
 
 // Reads `frame,joint,u,v`; names a bad line and what was expected.
@@ -128,8 +128,13 @@ int runTrack2d(int argc, char **argv)
 			topt.particles = atoi(next("--particles"));
 		else if (a == "--seed")
 			topt.seed = strtoull(next("--seed"), nullptr, 10);
-		else if (a == "--weight-power")
-			topt.weightPower = float(atof(next("--weight-power")));
+		else if (a == "--param") {
+			std::string perr;
+			if (!firmware::parseTrackerParam(next("--param"), topt, &perr)) {
+				fprintf(stderr, "pirouette track2d: %s\n", perr.c_str());
+				return 2;
+			}
+		}
 		else if (a == "--frames")
 			maxFrames = atoi(next("--frames"));
 		else if (a == "--tracker") {

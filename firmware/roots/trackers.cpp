@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "roots/trackers.h"
 
+#include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 namespace pirouette::firmware {
@@ -35,6 +37,31 @@ const char *trackerKindName(TrackerKind k)
 	return "?";
 }
 
+bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *error)
+{
+	static const char *const kNames[] = { "particles", "lambda", "root_pos_sigma_mm", "root_rot_sigma_rad",
+					      "weight_power", "switch_keep_gate" };
+	const std::string t = text;
+	const size_t eq = t.find('=');
+	const std::string name = t.substr(0, eq);
+	bool known = false;
+	for (const char *n : kNames)
+		known = known || name == n;
+	if (eq == std::string::npos || !known) {
+		*error = "--param " + t + ": expected name=value with name one of particles, lambda, root_pos_sigma_mm, "
+					  "root_rot_sigma_rad, weight_power, switch_keep_gate";
+		return false;
+	}
+	char *end = nullptr;
+	const float value = strtof(t.c_str() + eq + 1, &end);
+	if (end == t.c_str() + eq + 1 || *end || !std::isfinite(value) || value < 0.f) {
+		*error = "--param " + t + ": expected a finite value >= 0 after '='";
+		return false;
+	}
+	opts.params.emplace_back(name, value);
+	return true;
+}
+
 Status TrackerBundle::build(const std::string &modelPath, float trackingFps, const TrackerOptions &opts,
 			    std::string *error)
 {
@@ -57,12 +84,22 @@ Status TrackerBundle::build(const std::string &modelPath, float trackingFps, con
 
 	core::FilterConfig fc;
 	core::filterConfigFromView(v, fc);
+	for (const auto &[name, value] : opts.params) {
+		if (name == "particles")
+			fc.particles = int(value);
+		else if (name == "lambda")
+			fc.lambda = value;
+		else if (name == "root_pos_sigma_mm")
+			fc.rootPosSigmaMm = value;
+		else if (name == "root_rot_sigma_rad")
+			fc.rootRotSigmaRad = value;
+		else if (name == "weight_power")
+			fc.weightPower = value;
+		else if (name == "switch_keep_gate")
+			fc.switchKeepGate = value;
+	}
 	if (opts.particles > 0)
 		fc.particles = opts.particles;
-	if (opts.weightPower > 0.f)
-		fc.weightPower = opts.weightPower;
-	if (opts.switchKeepGate >= 0.f)
-		fc.switchKeepGate = opts.switchKeepGate;
 	fc.seed = opts.seed;
 	Status s;
 	switch (opts.kind) {
@@ -83,6 +120,7 @@ Status TrackerBundle::build(const std::string &modelPath, float trackingFps, con
 		pc.rootPosSigmaMm = fc.rootPosSigmaMm;
 		pc.rootRotSigmaRad = fc.rootRotSigmaRad;
 		pc.weightPower = fc.weightPower;
+		pc.predictedPoses = fc.predictedPoses;
 		pc.seed = fc.seed;
 		s = poseFilter.init(latent, pc);
 		tracker = &poseFilter;

@@ -7,6 +7,8 @@
 #include <array>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "pirouette/body/body_model.h"
 #include "pirouette/core/baselines.h"
@@ -27,9 +29,15 @@ struct TrackerOptions {
 	int particles = 0; // 0: the model's default (or 500)
 	uint64_t seed = 1;
 	int apfLayers = 5;
-	float weightPower = 0.f; // 0: the model's default (or the filter's)
-	float switchKeepGate = -1.f; // < 0: the model's default
+	// Overrides of the model image's tracker parameters, by their image
+	// names (particles, lambda, root_pos_sigma_mm, root_rot_sigma_rad,
+	// weight_power, switch_keep_gate): `--param name=value` on the CLI.
+	std::vector<std::pair<std::string, float>> params;
 };
+
+// Parses `name=value` into opts.params; false with a message naming the
+// accepted names or the bad value.
+bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *error);
 
 struct TrackerBundle {
 	model::LoadedModel loaded;

@@ -120,6 +120,8 @@ Status PoseSpaceVlmmFilter::init(const LatentModel &model, const PoseSpaceConfig
 	weights_.assign(N, 1.f / float(n_));
 	divergence_.assign(N, 0.f);
 	scratch_.assign(size_t(2 * dim_), 0.f);
+	labelMass_.assign(size_t(K_), 0.f);
+	maskW_.assign(N, 0.f);
 	rng_.reseed(config.seed);
 	counters_ = {};
 	reinitialise(RootHint{});
@@ -182,6 +184,13 @@ void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
 		weights_[i] = 1.f / float(n_);
 	}
 	counters_.reinitialisations++;
+	computePredictions();
+}
+
+void PoseSpaceVlmmFilter::computePredictions()
+{
+	predictedCount_ = detail::predictionsByLabel(poses(), weights_.data(), label_.data(), K_, config_.predictedPoses,
+						     labelMass_.data(), maskW_.data(), predicted_);
 }
 
 Status PoseSpaceVlmmFilter::predict()
@@ -222,15 +231,16 @@ Status PoseSpaceVlmmFilter::predict()
 		for (int c = 0; c < 3; ++c)
 			pos_[size_t(i) * 3 + c] += config_.rootPosSigmaMm * rng_.normal();
 	}
+	computePredictions();
 	return Status::ok();
 }
 
 int PoseSpaceVlmmFilter::predictedPoses(Pose *out, int max) const
 {
-	if (max < 1)
-		return 0;
-	out[0] = estimate_.pose;
-	return 1;
+	const int n = std::min(max, predictedCount_);
+	for (int i = 0; i < n; ++i)
+		out[i] = predicted_[i];
+	return n;
 }
 
 Status PoseSpaceVlmmFilter::update(Scorer &scorer)
@@ -340,9 +350,12 @@ Status AnnealedParticleFilter::predict() { return Status::ok(); }
 
 int AnnealedParticleFilter::predictedPoses(Pose *out, int max) const
 {
+	// No dynamics to predict with: the particles' current mean (after a
+	// re-initialisation, the hinted start rather than the stale estimate).
 	if (max < 1)
 		return 0;
-	out[0] = estimate_.pose;
+	out[0] = Pose{};
+	detail::weightedMeanPose(poses(), weights_.data(), out[0]);
 	return 1;
 }
 

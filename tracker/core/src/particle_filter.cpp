@@ -104,6 +104,31 @@ void weightedMeanPose(const PoseBatch &b, const float *w, Pose &out)
 	quatNormalise(out.rootQuat);
 }
 
+int predictionsByLabel(const PoseBatch &b, const float *w, const int32_t *label, int K, int max, float *labelMass,
+		       float *maskW, Pose *out)
+{
+	if (max <= 0)
+		return 0;
+	std::fill(labelMass, labelMass + K, 0.f);
+	for (int i = 0; i < b.count; ++i)
+		labelMass[label[i]] += w[i];
+	int n = 0;
+	for (; n < max; ++n) {
+		int best = -1;
+		for (int k = 0; k < K; ++k)
+			if (labelMass[k] > 0.f && (best < 0 || labelMass[k] > labelMass[best]))
+				best = k;
+		if (best < 0)
+			break;
+		labelMass[best] = 0.f;
+		for (int i = 0; i < b.count; ++i)
+			maskW[i] = label[i] == best ? w[i] : 0.f;
+		out[n] = Pose{};
+		weightedMeanPose(b, maskW, out[n]);
+	}
+	return n;
+}
+
 } // namespace detail
 
 bool divergenceToWeights(const float *divergence, int n, float power, float eps, float *weights)
@@ -299,28 +324,8 @@ Status LatentParticleFilter::predict()
 
 void LatentParticleFilter::computePredictions()
 {
-	predictedCount_ = 0;
-	const int want = config_.predictedPoses;
-	if (want <= 0)
-		return;
-	std::fill(labelMass_.begin(), labelMass_.end(), 0.f);
-	for (int i = 0; i < n_; ++i)
-		labelMass_[label_[i]] += weights_[i];
-	const PoseBatch b = poses();
-	for (int p = 0; p < want; ++p) {
-		int best = -1;
-		for (int k = 0; k < int(labelMass_.size()); ++k)
-			if (labelMass_[k] > 0.f && (best < 0 || labelMass_[k] > labelMass_[best]))
-				best = k;
-		if (best < 0)
-			break;
-		labelMass_[best] = 0.f;
-		for (int i = 0; i < n_; ++i)
-			maskW_[i] = label_[i] == best ? weights_[i] : 0.f;
-		predicted_[predictedCount_] = Pose{};
-		detail::weightedMeanPose(b, maskW_.data(), predicted_[predictedCount_]);
-		predictedCount_++;
-	}
+	predictedCount_ = detail::predictionsByLabel(poses(), weights_.data(), label_.data(), int(labelMass_.size()),
+						     config_.predictedPoses, labelMass_.data(), maskW_.data(), predicted_);
 }
 
 int LatentParticleFilter::predictedPoses(Pose *out, int max) const

@@ -38,6 +38,7 @@ struct PoseSpaceConfig {
 	float rootRotSigmaRad = 0.02f;
 	float weightPower = 1.f;
 	float weightEps = 1e-3f;
+	int predictedPoses = 4;        // handed to the evidence stage (<= kMaxPredictedPoses)
 	int samplesPerPrototype = 400; // Monte-Carlo samples to move a prototype into pose space
 	float thetaVarFloor = 1e-4f;   // rad^2, keeps the pose-space Gaussians SPD
 	bool clampToLimits = true;     // the body model's joint limits
@@ -81,6 +82,10 @@ private:
 	std::vector<float> quat_, quat2_, pos_, pos2_, joints_;
 	std::vector<int32_t> vlmm_, vlmm2_, label_, label2_, indices_;
 	std::vector<float> weights_, divergence_, scratch_;
+	std::vector<float> labelMass_, maskW_; // K, N: predictionsByLabel scratch
+	Pose predicted_[kMaxPredictedPoses];
+	int predictedCount_ = 0;
+	void computePredictions();
 	PoseEstimate estimate_{};
 	TrackerCounters counters_{};
 };

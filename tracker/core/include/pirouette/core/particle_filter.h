@@ -15,7 +15,7 @@ namespace pirouette::core {
 struct FilterConfig {
 	int particles = 500;
 	float lambda = 0.2f;          // §5.4 noise scale on the prototype covariance
-	float rootPosSigmaMm = 15.f;  // per-frame random walk of the root position
+	float rootPosSigmaMm = 30.f;  // per-frame random walk of the root position (15 lagged the jumps: docs/results.md)
 	float rootRotSigmaRad = 0.02f; // per-frame random rotation of the root (each axis)
 	// See divergenceToWeights(); 1 = the paper's literal rule. 3 measured
 	// better on sim recordings (jumping jacks, sim4: mean error 111 -> 91
@@ -120,6 +120,13 @@ void perturbQuat(float *q, float sigma, Rng &rng);
 // Weighted mean pose of the rows of a batch (quaternions sign-aligned to the
 // heaviest one, then normalised).
 void weightedMeanPose(const PoseBatch &b, const float *w, Pose &out);
+// The evidence stage's extra initialisations (§6.1): the weighted mean pose
+// of the particles of each of the `max` heaviest prototype labels, heaviest
+// first. labelMass (K floats) and maskW (b.count floats) are scratch.
+// Returns the number of poses written. Shared by ours and the baselines, so
+// every tracker hands the evidence the same kind of predictions.
+int predictionsByLabel(const PoseBatch &b, const float *w, const int32_t *label, int K, int max, float *labelMass,
+		       float *maskW, Pose *out);
 } // namespace detail
 
 } // namespace pirouette::core
