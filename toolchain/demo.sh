@@ -66,7 +66,7 @@ run_demo() {
 	cat "$trk/summary.json"
 	echo
 	echo "poses:    $trk/poses.csv (groundtruth.csv layout), $trk/poses.bvh"
-	echo "errors:   $trk/errors.csv (per frame, mm)"
+	echo "errors:   $trk/errors.csv (per frame, mm), $trk/errors.png (over time)"
 	echo "overlays: $trk/overlay/ (red: tracked, green: ground truth)"
 }
 # ---- to here -----------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/bench_evidence.h"
 #include "cli/command.h"
 #include "loop_replay.h"
 #include "pirouette/core/blob_scorer.h"
@@ -239,19 +240,22 @@ int runBench(int argc, char **argv)
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
-		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n");
+		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n"
+		       "       pirouette bench evidence RECORDING [--yaw 0,45,90,180]\n");
 		return argc < 2 ? 2 : 0;
 	}
 	if (!strcmp(argv[1], "speed"))
 		return benchSpeed(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "accuracy"))
 		return benchAccuracy(argc - 1, argv + 1);
-	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy)\n", argv[1]);
+	if (!strcmp(argv[1], "evidence"))
+		return benchEvidence(argc - 1, argv + 1);
+	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy, evidence)\n", argv[1]);
 	return 2;
 }
 
 } // namespace
 
-static const Registrar kReg{ { "bench", "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines)", runBench } };
+static const Registrar kReg{ { "bench", "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines), evidence (fit from the truth)", runBench } };
 
 } // namespace pirouette::cli

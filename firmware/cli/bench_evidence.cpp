@@ -1,0 +1,158 @@
+// SPDX-License-Identifier: Apache-2.0
+// `pirouette bench evidence RECORDING --model M`: how good the image evidence
+// can be on a recording. For every subject frame the blob fit (§6.1) starts
+// from the TRUE pose (the recording's groundtruth.bvh, the rendered
+// subject's own body and default blob shapes), optionally turned by a yaw
+// offset; printed: the fit quality (explained x shape, what `lostQuality`
+// is compared with) and the distance of the fitted blob centres from the
+// true ones. With --yaw 0 this calibrates lostQuality for a rig; with a yaw
+// offset it shows how well the quality separates a wrong heading.
+// Only the fit's configuration of the model image / defaults is used.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "cli/bench_evidence.h"
+#include "pirouette/core/model_adapter.h"
+#include "pirouette/evidence/evidence.h"
+#include "pirouette/mocap/mocap.h"
+#include "pirouette/replay/replay.h"
+
+namespace pirouette::cli {
+
+int benchEvidence(int argc, char **argv)
+{
+	std::string recording;
+	std::vector<float> yaws;
+	for (int i = 1; i < argc; ++i) {
+		const std::string a = argv[i];
+		if (a == "--yaw" && i + 1 < argc) {
+			for (std::string s = argv[++i]; !s.empty();) {
+				const size_t c = s.find(',');
+				yaws.push_back(float(atof(s.substr(0, c).c_str()) * M_PI / 180.0));
+				s = c == std::string::npos ? "" : s.substr(c + 1);
+			}
+		} else if (a == "--help" || a == "-h") {
+			printf("usage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n");
+			return 0;
+		} else if (a[0] != '-' && recording.empty())
+			recording = a;
+		else {
+			fprintf(stderr, "usage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n");
+			return 2;
+		}
+	}
+	if (recording.empty()) {
+		fprintf(stderr, "pirouette bench evidence: RECORDING is required\n");
+		return 2;
+	}
+	if (yaws.empty())
+		yaws = { 0.f, float(M_PI / 4), float(M_PI / 2), float(M_PI) };
+
+	replay::Recording rec;
+	std::string err;
+	if (Status s = rec.open(recording, &err); !s) {
+		fprintf(stderr, "pirouette bench evidence: %s\n", err.c_str());
+		return 1;
+	}
+	mocap::Retargeted truth;
+	try {
+		mocap::LoadOptions lo;
+		lo.bvhUnitMm = 1.0; // written by `pirouette sim render` in mm
+		truth = mocap::retarget(mocap::loadBvh(recording + "/groundtruth.bvh", lo));
+	} catch (const std::exception &e) {
+		fprintf(stderr, "pirouette bench evidence: %s/groundtruth.bvh: %s\n", recording.c_str(), e.what());
+		return 1;
+	}
+	const body::BodyModelF body = truth.model.cast<float>();
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes;
+	const int nb = core::defaultBlobShapes(body, shapes);
+	evidence::AppearanceModel app;
+	if (Status s = app.init({ shapes.data(), size_t(nb) }, body::kNumSegments); !s) {
+		fprintf(stderr, "pirouette bench evidence: blob shapes: %s\n", s.message());
+		return 1;
+	}
+	printf("| yaw offset | frames | quality min | p10 | median | max | lost (< %.2f) | blob centre error mm (mean) |\n",
+	       double(evidence::FitConfig{}.lostQuality));
+	printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+	const int bg = rec.backgroundFrames();
+	for (const float yaw : yaws) {
+		evidence::EvidenceStage stage;
+		if (Status s = stage.init(rec.rig(), nb, evidence::EvidenceConfig{}); !s) {
+			fprintf(stderr, "pirouette bench evidence: %s\n", s.message());
+			return 1;
+		}
+		std::vector<cv::Mat> mats(size_t(rec.cameraCount()));
+		std::vector<evidence::ImageView> views(size_t(rec.cameraCount()));
+		std::vector<float> quality;
+		double centreErr = 0;
+		int lost = 0;
+		for (const replay::RecordingRow &row : rec.rows()) {
+			for (int c = 0; c < rec.cameraCount(); ++c) {
+				cv::Mat m = cv::imread(rec.imagePath(c, row.frame), cv::IMREAD_COLOR);
+				if (m.empty()) {
+					views[size_t(c)] = {};
+					continue;
+				}
+				cv::cvtColor(m, mats[size_t(c)], cv::COLOR_BGR2RGB);
+				const cv::Mat &im = mats[size_t(c)];
+				views[size_t(c)] = { im.data, im.cols, im.rows, int(im.step) };
+			}
+			evidence::BlobMixture start, want;
+			const int k = int(row.frame) - bg;
+			const bool subject = !row.background && k >= 0 && k < int(truth.poses.size());
+			if (subject) {
+				body::Pose<float> p = truth.poses[size_t(k)].cast<float>();
+				std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+				std::array<evidence::BoneFrame, body::kNumSegments> eb;
+				auto generate = [&](evidence::BlobMixture &out) {
+					body::boneFrames(body, p, bones);
+					for (int i = 0; i < body::kNumSegments; ++i) {
+						eb[size_t(i)].rotation = bones[size_t(i)].rotation;
+						eb[size_t(i)].origin = bones[size_t(i)].origin;
+					}
+					app.generate(eb, out);
+				};
+				generate(want);
+				p.root = Eigen::Quaternionf(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY())) * p.root;
+				generate(start);
+			}
+			evidence::EvidenceOutput out;
+			if (Status s = stage.step(views, { &start, size_t(subject ? 1 : 0) }, out); !s) {
+				fprintf(stderr, "pirouette bench evidence: frame %llu: %s\n", (unsigned long long)row.frame,
+					s.message());
+				return 1;
+			}
+			if (!subject || out.state == evidence::EvidenceState::Learning ||
+			    out.state == evidence::EvidenceState::NoData)
+				continue;
+			quality.push_back(out.fit.quality);
+			lost += out.fit.lost ? 1 : 0;
+			double e = 0;
+			for (int j = 0; j < nb; ++j)
+				e += double((out.fit.mixture.mean[size_t(j)] - want.mean[size_t(j)]).norm());
+			centreErr += e / nb;
+		}
+		if (quality.empty()) {
+			fprintf(stderr, "pirouette bench evidence: %s: no subject frames with ground truth\n", recording.c_str());
+			return 1;
+		}
+		std::vector<float> q = quality;
+		std::sort(q.begin(), q.end());
+		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(yaw) * 180.0 / M_PI, q.size(),
+		       double(q.front()), double(q[q.size() / 10]), double(q[q.size() / 2]), double(q.back()), lost,
+		       centreErr / double(q.size()));
+		fflush(stdout);
+	}
+	return 0;
+}
+
+} // namespace pirouette::cli
