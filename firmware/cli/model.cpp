@@ -277,7 +277,7 @@ int verify(const Args &a)
 	return 0;
 }
 
-bool readFile(const char *path, std::vector<uint8_t> &out)
+bool readFile(const char *path, image::ImageBuffer &out)
 {
 	image::Mapping m;
 	image::Diagnostic why;
@@ -305,7 +305,7 @@ int sign(const Args &a)
 	uint8_t sk[image::kSecretKeySize];
 	if (!readKey(a.key, sk, sizeof(sk), "secret key"))
 		return 2;
-	std::vector<uint8_t> in, out;
+	image::ImageBuffer in, out;
 	if (!readFile(a.image, in))
 		return 1;
 	image::Diagnostic why;
@@ -372,7 +372,7 @@ int slots(const Args &a, bool install)
 		lo.publicKey = pk;
 	}
 	if (install) {
-		std::vector<uint8_t> img;
+		image::ImageBuffer img;
 		if (!readFile(a.image, img))
 			return 1;
 		int slot = -1;

@@ -11,7 +11,7 @@ constexpr uint64_t alignUp(uint64_t v, uint64_t a) { return (v + a - 1) / a * a;
 
 // Fills size, CRCs and digest (and the signature) of a laid-out image whose
 // header fields other than the checksums are already set.
-void seal(std::vector<uint8_t> &img, const uint8_t *secretKey)
+void seal(ImageBuffer &img, const uint8_t *secretKey)
 {
 	ImageHeader h;
 	memcpy(&h, img.data(), sizeof(h));
@@ -65,7 +65,7 @@ bool ImageBuilder::addSection(uint32_t id, ElemType type, uint32_t rows, uint32_
 	return true;
 }
 
-std::vector<uint8_t> ImageBuilder::finish(const uint8_t *secretKey) const
+ImageBuffer ImageBuilder::finish(const uint8_t *secretKey) const
 {
 	uint64_t cursor = alignUp(kHeaderSize + sections_.size() * kSectionEntrySize, kSectionAlign);
 	std::vector<SectionEntry> table;
@@ -75,7 +75,7 @@ std::vector<uint8_t> ImageBuilder::finish(const uint8_t *secretKey) const
 		table.push_back(e);
 		cursor = alignUp(cursor + e.size, kSectionAlign);
 	}
-	std::vector<uint8_t> img(cursor, 0);
+	ImageBuffer img(cursor, 0);
 
 	ImageHeader h{};
 	memcpy(h.magic, kMagic, sizeof(kMagic));
@@ -100,7 +100,7 @@ std::vector<uint8_t> ImageBuilder::finish(const uint8_t *secretKey) const
 	return img;
 }
 
-Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, std::vector<uint8_t> &out,
+Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, ImageBuffer &out,
 		   Diagnostic *why)
 {
 	ImageView view;

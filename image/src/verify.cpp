@@ -43,6 +43,11 @@ Status verifyImage(std::span<const uint8_t> bytes, const VerifyOptions &opts, Im
 	const uint8_t *base = bytes.data();
 	const uint64_t avail = bytes.size();
 
+	// Before anything is read: the header and table are read in place below.
+	if (const size_t off = reinterpret_cast<uintptr_t>(base) % kImageAlign)
+		return fail(why, Status::error(-EINVAL, "misaligned buffer"),
+			    "image buffer not %zu-byte aligned (address %% %zu = %zu): use image::ImageBuffer or a mapping",
+			    kImageAlign, kImageAlign, off);
 	if (avail < kHeaderSize)
 		return fail(why, Status::error(-EBADMSG, "image too short"),
 			    "image too short: %" PRIu64 " bytes, a header needs %u", avail, kHeaderSize);

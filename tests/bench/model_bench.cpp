@@ -17,9 +17,9 @@ using namespace pirouette;
 namespace {
 
 // M = 256 pseudo-points, K = 32 prototypes, Q = 512 PFSA states.
-const std::vector<uint8_t> &realisticImage()
+const image::ImageBuffer &realisticImage()
 {
-	static const std::vector<uint8_t> img = [] {
+	static const image::ImageBuffer img = [] {
 		model::ModelData m = model::exampleModel(256);
 		const int K = 32, Q = 512, A = 4;
 		m.protoWeights = Eigen::VectorXf::Constant(K, 1.0f / K);
@@ -31,7 +31,7 @@ const std::vector<uint8_t> &realisticImage()
 				m.tau(s, k) = (s * K + k) % Q;
 		m.gamma = Eigen::MatrixXf::Constant(Q, K, 1.0f / K);
 		m.initial = Eigen::VectorXf::Constant(Q, 1.0f / Q);
-		std::vector<uint8_t> out;
+		image::ImageBuffer out;
 		image::Diagnostic why;
 		if (!model::encodeModelImage(m, {}, out, &why))
 			abort();
@@ -43,18 +43,12 @@ const std::vector<uint8_t> &realisticImage()
 void BM_ParseModel(benchmark::State &state)
 {
 	const auto &img = realisticImage();
-	void *mem = nullptr;
-	if (posix_memalign(&mem, 64, img.size()))
-		abort();
-	memcpy(mem, img.data(), img.size());
-	const std::span<const uint8_t> bytes(static_cast<const uint8_t *>(mem), img.size());
 	for (auto _ : state) {
 		model::ModelView v;
-		benchmark::DoNotOptimize(model::parseModel(bytes, {}, v).isOk());
+		benchmark::DoNotOptimize(model::parseModel(img, {}, v).isOk());
 	}
 	state.counters["image_bytes"] = double(img.size());
 	state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(img.size()));
-	free(mem);
 }
 BENCHMARK(BM_ParseModel)->Unit(benchmark::kMillisecond);
 

@@ -81,14 +81,11 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 {
 	core::coretest::SyntheticModel sm(3, 40, 8);
 	const model::ModelData data = modelFrom(sm);
-	std::vector<uint8_t> bytes;
+	image::ImageBuffer bytes;
 	image::Diagnostic why;
-	ASSERT_TRUE(model::encodeModelImage(data, model::WriteOptions{}, bytes, &why));
-	std::vector<uint8_t> aligned(bytes.size() + 64);
-	uint8_t *base = aligned.data() + (16 - reinterpret_cast<uintptr_t>(aligned.data()) % 16) % 16;
-	std::copy(bytes.begin(), bytes.end(), base);
+	ASSERT_TRUE(model::encodeModelImage(data, model::WriteOptions{}, bytes, &why)) << why.message();
 	model::ModelView view;
-	ASSERT_TRUE(model::parseModel({ base, bytes.size() }, model::LoadOptions{}, view, &why));
+	ASSERT_TRUE(model::parseModel(bytes, model::LoadOptions{}, view, &why)) << why.message();
 	core::LatentModel latent;
 	ASSERT_TRUE(core::latentModelFromView(view, 30.f, latent));
 	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};

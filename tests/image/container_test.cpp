@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <string>
@@ -18,7 +19,7 @@ namespace {
 constexpr uint32_t kTestSchema = fourcc("TEST");
 
 // A tiny image: two sections, one of them empty.
-std::vector<uint8_t> tinyImage(const uint8_t *sk = nullptr)
+ImageBuffer tinyImage(const uint8_t *sk = nullptr)
 {
 	ImageBuilder b(kTestSchema, 3);
 	b.setDim(0, 7);
@@ -32,7 +33,7 @@ std::vector<uint8_t> tinyImage(const uint8_t *sk = nullptr)
 	return b.finish(sk);
 }
 
-std::string check(const std::vector<uint8_t> &img, const VerifyOptions &o = {})
+std::string check(std::span<const uint8_t> img, const VerifyOptions &o = {})
 {
 	ImageView v;
 	Diagnostic why;
@@ -95,6 +96,22 @@ TEST(Container, TruncationAtEveryLength)
 		EXPECT_NE(check({good.begin(), good.begin() + long(n)}), "") << n;
 }
 
+// The header and section table are read in place: a buffer that does not
+// start on kImageAlign is refused before any byte of it is read (on 32-bit
+// ARM std::vector<uint8_t> storage is only 8-byte aligned).
+TEST(Container, MisalignedBufferIsRefused)
+{
+	const auto good = tinyImage();
+	ImageBuffer shifted(good.size() + kImageAlign);
+	for (size_t off = 1; off < kImageAlign; ++off) {
+		std::copy(good.begin(), good.end(), shifted.begin() + long(off));
+		EXPECT_NE(check({shifted.data() + off, good.size()}).find("not 16-byte aligned"), std::string::npos)
+			<< off;
+	}
+	EXPECT_EQ(reinterpret_cast<uintptr_t>(good.data()) % kImageAlign, 0u);
+	EXPECT_EQ(check(good), "");
+}
+
 TEST(Container, SchemaAndDuplicates)
 {
 	VerifyOptions o;
@@ -152,7 +169,7 @@ TEST(Container, SignAndResign)
 	EXPECT_EQ(s.size(), tinyImage().size() + kSignatureSize);
 	o.publicKey = pk2;
 	EXPECT_NE(check(s, o).find("signature"), std::string::npos);
-	std::vector<uint8_t> r;
+	ImageBuffer r;
 	ASSERT_TRUE(resignImage(s, sk2, r));
 	EXPECT_EQ(check(r, o), "");
 	ASSERT_TRUE(resignImage(s, nullptr, r));

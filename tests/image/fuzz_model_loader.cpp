@@ -28,7 +28,7 @@ using namespace pirouette;
 
 namespace {
 
-std::vector<uint8_t> gPlain, gSigned;
+image::ImageBuffer gPlain, gSigned;
 uint8_t gPk[crypto_sign_PUBLICKEYBYTES], gSk[crypto_sign_SECRETKEYBYTES];
 
 float touch(const model::ModelView &v)
@@ -73,7 +73,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	if (size < 1)
 		return 0;
 	const uint8_t mode = data[0];
-	std::vector<uint8_t> img;
+	image::ImageBuffer img;
 	if (mode & 4) {
 		img.assign(data + 1, data + size);
 	} else {
@@ -101,9 +101,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	if (mode & 1)
 		image::testutil::reseal(img, (mode & 2) ? gSk : nullptr);
 
-	// 16-byte aligned copy, exactly img.size() long so reads past it trap.
+	// Aligned copy, exactly img.size() long so reads past it trap.
 	void *mem = nullptr;
-	if (posix_memalign(&mem, 16, img.size() ? img.size() : 1))
+	if (posix_memalign(&mem, image::kImageAlign, img.size() ? img.size() : 1))
 		return 0;
 	uint8_t *buf = static_cast<uint8_t *>(mem);
 	if (!img.empty())

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -15,36 +16,38 @@ using image::ImageHeader;
 
 namespace {
 
-std::vector<uint8_t> smallImage(const uint8_t *secretKey = nullptr)
+image::ImageBuffer smallImage(const uint8_t *secretKey = nullptr)
 {
 	WriteOptions o = fixture::fixedOptions();
 	o.secretKey = secretKey;
-	std::vector<uint8_t> img;
+	image::ImageBuffer img;
 	image::Diagnostic why;
 	EXPECT_TRUE(encodeModelImage(fixture::smallModel(), o, img, &why)) << why.message();
 	return img;
 }
 
-// parseModel on a 16-byte aligned copy (as mmap would give).
-std::string refusal(const std::vector<uint8_t> &img, const LoadOptions &opts = {})
+std::string refusal(std::span<const uint8_t> img, const LoadOptions &opts = {})
 {
-	std::vector<uint64_t> buf((img.size() + 7) / 8 + 1);
-	if (!img.empty())
-		memcpy(buf.data(), img.data(), img.size());
 	ModelView v;
 	image::Diagnostic why;
-	Status s = parseModel({reinterpret_cast<const uint8_t *>(buf.data()), img.size()}, opts, v, &why);
+	Status s = parseModel(img, opts, v, &why);
 	return s ? std::string() : std::string(why.message());
 }
 
-ImageHeader header(const std::vector<uint8_t> &img)
+// A zero header (and a test failure) when the image is too short to hold one,
+// e.g. when smallImage() failed: the tests below then fail, not crash.
+ImageHeader header(const image::ImageBuffer &img)
 {
-	ImageHeader h;
+	ImageHeader h{};
+	if (img.size() < sizeof(h)) {
+		ADD_FAILURE() << "image of " << img.size() << " bytes has no header";
+		return h;
+	}
 	memcpy(&h, img.data(), sizeof(h));
 	return h;
 }
 
-size_t sectionOffset(const std::vector<uint8_t> &img, uint32_t id)
+size_t sectionOffset(const image::ImageBuffer &img, uint32_t id)
 {
 	for (uint32_t i = 0; i < header(img).sectionCount; ++i) {
 		image::SectionEntry e;
@@ -55,7 +58,7 @@ size_t sectionOffset(const std::vector<uint8_t> &img, uint32_t id)
 	return 0;
 }
 
-void setHeader(std::vector<uint8_t> &img, const ImageHeader &h) { memcpy(img.data(), &h, sizeof(h)); }
+void setHeader(image::ImageBuffer &img, const ImageHeader &h) { memcpy(img.data(), &h, sizeof(h)); }
 
 struct Keys {
 	uint8_t pk[image::kPublicKeySize], sk[image::kSecretKeySize];
@@ -72,12 +75,20 @@ TEST(ModelIntegrity, SmallImageIsSmall)
 	EXPECT_EQ(refusal(img), "");
 }
 
+// 8: where std::vector<uint8_t> storage starts on 32-bit ARM glibc.
+TEST(ModelIntegrity, MisalignedBufferIsRefused)
+{
+	const auto good = smallImage();
+	image::ImageBuffer shifted(good.size() + 8);
+	std::copy(good.begin(), good.end(), shifted.begin() + 8);
+	EXPECT_NE(refusal({shifted.data() + 8, good.size()}).find("not 16-byte aligned"), std::string::npos);
+}
+
 TEST(ModelIntegrity, EverySingleBitFlipIsRejected)
 {
 	const auto good = smallImage();
-	std::vector<uint64_t> buf((good.size() + 7) / 8);
-	uint8_t *p = reinterpret_cast<uint8_t *>(buf.data());
-	memcpy(p, good.data(), good.size());
+	image::ImageBuffer img = good;
+	uint8_t *p = img.data();
 	size_t accepted = 0;
 	for (size_t bit = 0; bit < good.size() * 8; ++bit) {
 		p[bit / 8] ^= uint8_t(1u << (bit % 8));
@@ -96,9 +107,8 @@ TEST(ModelIntegrity, EverySingleBitFlipOfASignedImageIsRejectedWithTheKey)
 	const auto good = smallImage(k.sk);
 	LoadOptions o;
 	o.publicKey = k.pk;
-	std::vector<uint64_t> buf((good.size() + 7) / 8);
-	uint8_t *p = reinterpret_cast<uint8_t *>(buf.data());
-	memcpy(p, good.data(), good.size());
+	image::ImageBuffer img = good;
+	uint8_t *p = img.data();
 	size_t accepted = 0;
 	// Bits of the trailer (digest + signature) and the header, which hold what
 	// the signature protects most directly; the payload is covered above.
@@ -119,7 +129,7 @@ TEST(ModelIntegrity, TruncationAtEveryLengthIsRejected)
 {
 	const auto good = smallImage();
 	for (size_t n = 0; n < good.size(); ++n) {
-		std::vector<uint8_t> cut(good.begin(), good.begin() + n);
+		image::ImageBuffer cut(good.begin(), good.begin() + n);
 		EXPECT_NE(refusal(cut), "") << "length " << n;
 	}
 	auto longer = good;
@@ -234,16 +244,14 @@ TEST(ModelIntegrity, Signatures)
 	EXPECT_NE(refusal(tampered, o).find("signature does not verify"), std::string::npos) << refusal(tampered, o);
 
 	// Signature stripped (flag cleared, sizes and checksums fixed up).
-	std::vector<uint8_t> stripped;
+	image::ImageBuffer stripped;
 	ASSERT_TRUE(image::resignImage(signedImg, nullptr, stripped));
 	EXPECT_NE(refusal(stripped, o).find("unsigned"), std::string::npos);
 	// Re-signed by the right key: accepted; signature marked as checked.
-	std::vector<uint8_t> resigned;
+	image::ImageBuffer resigned;
 	ASSERT_TRUE(image::resignImage(unsignedImg, k.sk, resigned));
-	std::vector<uint64_t> buf((resigned.size() + 7) / 8);
-	memcpy(buf.data(), resigned.data(), resigned.size());
 	ModelView v;
-	ASSERT_TRUE(parseModel({reinterpret_cast<const uint8_t *>(buf.data()), resigned.size()}, o, v));
+	ASSERT_TRUE(parseModel(resigned, o, v));
 	EXPECT_TRUE(v.info().isSigned);
 	EXPECT_TRUE(v.info().signatureChecked);
 }

@@ -13,9 +13,9 @@ using namespace pirouette::model;
 
 namespace {
 
-std::vector<uint8_t> encode(const ModelData &m, const WriteOptions &o = fixture::fixedOptions())
+image::ImageBuffer encode(const ModelData &m, const WriteOptions &o = fixture::fixedOptions())
 {
-	std::vector<uint8_t> img;
+	image::ImageBuffer img;
 	image::Diagnostic why;
 	EXPECT_TRUE(encodeModelImage(m, o, img, &why)) << why.message();
 	return img;
@@ -36,7 +36,7 @@ void expectSame(const A &a, const B &b, const char *what)
 TEST(ModelRoundTrip, EveryNumberSurvives)
 {
 	const ModelData m = fixture::smallModel();
-	const std::vector<uint8_t> img = encode(m);
+	const image::ImageBuffer img = encode(m);
 	ModelView v;
 	image::Diagnostic why;
 	ASSERT_TRUE(parseModel(img, {}, v, &why)) << why.message();
@@ -99,7 +99,7 @@ TEST(ModelRoundTrip, EveryNumberSurvives)
 
 TEST(ModelRoundTrip, ViewsPointIntoTheBuffer)
 {
-	const std::vector<uint8_t> img = encode(fixture::smallModel());
+	const image::ImageBuffer img = encode(fixture::smallModel());
 	ModelView v;
 	ASSERT_TRUE(parseModel(img, {}, v));
 	const auto *lo = img.data(), *hi = img.data() + img.size();
@@ -160,7 +160,7 @@ TEST(ModelWriter, RefusesBadData)
 	for (const Case &c : cases) {
 		ModelData m = fixture::smallModel();
 		c.edit(m);
-		std::vector<uint8_t> img;
+		image::ImageBuffer img;
 		image::Diagnostic why;
 		EXPECT_FALSE(encodeModelImage(m, fixture::fixedOptions(), img, &why)) << c.name;
 		EXPECT_NE(std::string(why.message()).find(c.expect), std::string::npos)
@@ -187,7 +187,7 @@ TEST(ModelRoundTrip, NoBlobsNoDefaults)
 	ModelData m = fixture::smallModel();
 	m.blobs.clear();
 	m.defaults.clear();
-	const std::vector<uint8_t> img = encode(m);
+	const image::ImageBuffer img = encode(m);
 	ModelView v;
 	image::Diagnostic why;
 	ASSERT_TRUE(parseModel(img, {}, v, &why)) << why.message();

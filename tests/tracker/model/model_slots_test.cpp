@@ -18,17 +18,17 @@ using namespace pirouette::model;
 
 namespace {
 
-std::vector<uint8_t> imageCreatedAt(uint64_t t, const uint8_t *sk = nullptr, int M = 4)
+image::ImageBuffer imageCreatedAt(uint64_t t, const uint8_t *sk = nullptr, int M = 4)
 {
 	WriteOptions o = fixture::fixedOptions();
 	o.createdUnixSeconds = t;
 	o.secretKey = sk;
-	std::vector<uint8_t> img;
+	image::ImageBuffer img;
 	EXPECT_TRUE(encodeModelImage(fixture::smallModel(M), o, img));
 	return img;
 }
 
-void writeFile(const std::string &path, const std::vector<uint8_t> &bytes)
+void writeFile(const std::string &path, const image::ImageBuffer &bytes)
 {
 	std::ofstream f(path, std::ios::binary | std::ios::trunc);
 	f.write(reinterpret_cast<const char *>(bytes.data()), std::streamsize(bytes.size()));
@@ -89,7 +89,7 @@ TEST_F(Slots, FallsBackWhenEitherSlotIsCorruptOrEmpty)
 	for (int bad = 0; bad < 2; ++bad) {
 		const std::string &badPath = bad ? b_ : a_;
 		const std::string &goodPath = bad ? a_ : b_;
-		std::vector<uint8_t> newer = imageCreatedAt(200), older = imageCreatedAt(100);
+		image::ImageBuffer newer = imageCreatedAt(200), older = imageCreatedAt(100);
 		newer[newer.size() / 2] ^= 4; // corrupt the newer image
 		writeFile(badPath, newer);
 		writeFile(goodPath, older);
@@ -104,7 +104,7 @@ TEST_F(Slots, FallsBackWhenEitherSlotIsCorruptOrEmpty)
 		EXPECT_NE(std::string(r.slot[bad].why.message()).find("empty"), std::string::npos);
 		unlink(badPath.c_str()); // missing
 		EXPECT_EQ(load({}, &r), 1 - bad);
-		std::vector<uint8_t> erased(4096, 0xff); // erased flash
+		image::ImageBuffer erased(4096, 0xff); // erased flash
 		writeFile(badPath, erased);
 		EXPECT_EQ(load({}, &r), 1 - bad);
 		EXPECT_NE(std::string(r.slot[bad].why.message()).find("erased"), std::string::npos);

@@ -160,8 +160,6 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, ModelView &out, Diagnostic *why)
 {
 	out = ModelView();
-	if (reinterpret_cast<uintptr_t>(bytes.data()) % 16)
-		return fail(why, Status::error(-EINVAL, "misaligned buffer"), "image buffer not 16-byte aligned");
 	image::VerifyOptions vo;
 	vo.publicKey = opts.publicKey;
 	vo.expectSchemaId = kSchemaId;

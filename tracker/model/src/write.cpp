@@ -62,7 +62,7 @@ void ModelData::setDefault(const char *key, float value)
 	defaults.push_back(r);
 }
 
-Status encodeModelImage(const ModelData &m, const WriteOptions &opts, std::vector<uint8_t> &out, Diagnostic *why)
+Status encodeModelImage(const ModelData &m, const WriteOptions &opts, image::ImageBuffer &out, Diagnostic *why)
 {
 	out.clear();
 	const long q = m.pseudoInputs.cols(), M = m.pseudoInputs.rows(), D = m.meanWeights.cols();
@@ -185,7 +185,7 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, std::vecto
 			       m.defaults.data(), m.defaults.size() * sizeof(DefaultRecord));
 	if (!ok)
 		return fail(why, Status::error(-EINVAL, "cannot build image"), "internal: section rejected by the builder");
-	std::vector<uint8_t> img = b.finish(opts.secretKey);
+	image::ImageBuffer img = b.finish(opts.secretKey);
 
 	// One validation path: the writer refuses exactly what the loader would.
 	ModelView v;
@@ -198,7 +198,7 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, std::vecto
 
 Status writeModelImage(const ModelData &data, const std::string &path, const WriteOptions &opts, Diagnostic *why)
 {
-	std::vector<uint8_t> img;
+	image::ImageBuffer img;
 	Status s = encodeModelImage(data, opts, img, why);
 	if (!s)
 		return s;

@@ -32,6 +32,12 @@ constexpr uint32_t kSignatureSize = 64;
 constexpr uint32_t kMaxSections = 64;
 constexpr uint32_t kDimCount = 32;
 constexpr uint64_t kMaxImageSize = uint64_t(1) << 32; // 4 GiB: far above any model
+// Alignment of the first byte of an image in memory. The header, the section
+// table (uint64_t fields) and the sections (float/int32 arrays, records) are
+// read in place, and a misaligned uint64_t load is undefined behaviour (it
+// faults on some ARM cores). mmap gives a page; in-memory copies use
+// ImageBuffer (buffer.h). 16 also leaves 128-bit SIMD loads of a section safe.
+constexpr size_t kImageAlign = 16;
 
 constexpr uint32_t kFlagSigned = 1u << 0;
 constexpr uint32_t kKnownFlags = kFlagSigned;

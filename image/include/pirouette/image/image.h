@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pirouette/common/status.h"
+#include "pirouette/image/buffer.h"
 #include "pirouette/image/diagnostic.h"
 #include "pirouette/image/format.h"
 
@@ -52,7 +53,8 @@ private:
 	bool signatureChecked_ = false;
 };
 
-// Checks, in this order, each with its own message: size for a header, magic,
+// Checks, in this order, each with its own message: alignment of bytes.data()
+// (kImageAlign; refused, never read), size for a header, magic,
 // endianness, format version, header size, header CRC, flags, reserved bytes,
 // image size vs the bytes present, section count, table CRC, each section
 // (type, shape, size overflow, alignment, bounds, order/overlap, duplicate id,
@@ -74,7 +76,7 @@ public:
 	// or size != rows * cols * elemSize.
 	bool addSection(uint32_t id, ElemType type, uint32_t rows, uint32_t cols, const void *data, size_t size);
 	// Lays out, checksums and (with a 64-byte libsodium secret key) signs.
-	std::vector<uint8_t> finish(const uint8_t *secretKey = nullptr) const;
+	ImageBuffer finish(const uint8_t *secretKey = nullptr) const;
 
 private:
 	struct Pending {
@@ -92,7 +94,7 @@ private:
 
 // Re-signs an existing (verified) image with secretKey, or strips the
 // signature with secretKey == nullptr; out is a new, complete image.
-Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, std::vector<uint8_t> &out,
+Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, ImageBuffer &out,
 		   Diagnostic *why = nullptr);
 
 // Ed25519 keys (libsodium): public 32 bytes, secret 64 bytes.

@@ -27,6 +27,7 @@
 #include "pirouette/body/features.h"
 #include "pirouette/common/status.h"
 #include "pirouette/evidence/appearance.h"
+#include "pirouette/image/buffer.h"
 #include "pirouette/image/diagnostic.h"
 #include "pirouette/image/mapping.h"
 #include "pirouette/image/slots.h"
@@ -162,7 +163,7 @@ struct WriteOptions {
 // shapes, finite numbers, index ranges, probabilities, positive-definite
 // covariances; why says which field is wrong.
 Status encodeModelImage(const ModelData &data, const WriteOptions &opts,
-			std::vector<uint8_t> &out, image::Diagnostic *why = nullptr);
+			image::ImageBuffer &out, image::Diagnostic *why = nullptr);
 // Writes path via path.tmp + fsync + rename (+ fsync of the directory):
 // a crash leaves either the old file or the complete new one.
 Status writeModelImage(const ModelData &data, const std::string &path,
@@ -288,7 +289,8 @@ private:
 // Validates bytes (header, section table, per-section CRC32C, whole-image
 // SHA-256, signature, then the schema: shapes vs header dims, limits, index
 // ranges, finite numbers, probabilities) and points out into them. Zero copy:
-// out is valid while bytes are. Must be 16-byte aligned (mmap/new are).
+// out is valid while bytes are. bytes.data() must be image::kImageAlign-aligned
+// (a mapping or an image::ImageBuffer is; a misaligned buffer is refused).
 Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, ModelView &out,
 		  image::Diagnostic *why = nullptr);
 
