@@ -37,7 +37,8 @@ public:
 			throw std::bad_array_new_length();
 		return static_cast<T *>(::operator new(n * sizeof(T), std::align_val_t(Align)));
 	}
-	void deallocate(T *p, size_t n) noexcept { ::operator delete(p, n * sizeof(T), std::align_val_t(Align)); }
+	// Unsized: clang (the fuzz build) declares sized delete only with -fsized-deallocation.
+	void deallocate(T *p, size_t) noexcept { ::operator delete(p, std::align_val_t(Align)); }
 
 	template<typename U>
 	bool operator==(const AlignedAllocator<U, Align> &) const noexcept
