@@ -3,3 +3,4 @@ pirouette_component(NAME common
   SOURCES src/log.cpp src/rig.cpp
   PUBLIC_LIBS Eigen3::Eigen
   PRIVATE_LIBS OpenCV::runtime)
+add_subdirectory(testing)

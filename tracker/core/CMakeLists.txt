@@ -14,10 +14,3 @@ pirouette_component(NAME tracker_core
     src/baselines.cpp
     src/keypoint_scorer.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)
-
-# Test-only: the allocation tripwire (replaces global operator new / malloc).
-# Never link it into the firmware.
-pirouette_component(NAME tracker_core_tripwire
-  SOURCES src/testing/alloc_tripwire.cpp
-  PUBLIC_LIBS Eigen3::Eigen)
-target_compile_definitions(tracker_core_tripwire PUBLIC EIGEN_RUNTIME_NO_MALLOC)

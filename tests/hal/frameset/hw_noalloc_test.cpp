@@ -1,16 +1,16 @@
 // SPDX-License-Identifier: Apache-2.0
-// After start-up, the hardware path must not allocate: a counting global
-// operator new is armed and thousands of frame sets go through two V4L2
-// cameras (fake devices), the GPIO trigger (fake line), the frame-set
-// assembler and the CAN, candump and OSC sinks (fake sockets).
+// After start-up, the hardware path must not allocate: the allocation tripwire
+// (counting operator new and, outside ASan, malloc) is armed and thousands of
+// frame sets go through two V4L2 cameras (fake devices), the GPIO trigger
+// (fake line), the frame-set assembler and the CAN, candump and OSC sinks
+// (fake sockets).
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <atomic>
-#include <cstdlib>
-#include <new>
+#include <cstdio>
 
+#include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/frameset/assembler.h"
 #include "pirouette/gpiod/trigger.h"
 #include "pirouette/socketcan/sinks.h"
@@ -20,38 +20,10 @@
 #include "fake_v4l2_device.h"
 #include "manual_clock.h"
 
-namespace {
-std::atomic<bool> gArmed{ false };
-std::atomic<uint64_t> gAllocs{ 0 };
-
-void *counted(size_t n)
-{
-	if (gArmed.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	void *p = std::malloc(n ? n : 1);
-	if (!p)
-		throw std::bad_alloc();
-	return p;
-}
-} // namespace
-
-void *operator new(size_t n) { return counted(n); }
-void *operator new[](size_t n) { return counted(n); }
-void *operator new(size_t n, const std::nothrow_t &) noexcept
-{
-	try {
-		return counted(n);
-	} catch (...) {
-		return nullptr;
-	}
-}
-void operator delete(void *p) noexcept { std::free(p); }
-void operator delete[](void *p) noexcept { std::free(p); }
-void operator delete(void *p, size_t) noexcept { std::free(p); }
-void operator delete[](void *p, size_t) noexcept { std::free(p); }
-
 namespace pirouette {
 namespace {
+
+namespace tripwire = common::tripwire;
 
 class QuietLine : public gpiod::GpioLine
 {
@@ -133,17 +105,19 @@ TEST(HardwarePath, NoAllocationOnceStreaming)
 	ASSERT_TRUE(vmc.open());
 
 	// The tripwire itself works (volatile: the pair must not be elided).
-	gArmed = true;
+	tripwire::reset();
+	tripwire::arm();
 	int *volatile probe = new int(1);
 	delete probe;
-	gArmed = false;
-	ASSERT_EQ(gAllocs.exchange(0), 1u);
+	tripwire::disarm();
+	ASSERT_EQ(tripwire::allocations(), 1u);
+	tripwire::reset();
 
 	const int kWarmUp = 10, kSets = 3000;
 	uint64_t complete = 0;
 	for (int i = 0; i < kWarmUp + kSets; ++i) {
 		if (i == kWarmUp)
-			gArmed = true;
+			tripwire::arm();
 		frameset::FrameSet set;
 		ASSERT_TRUE(assembler.next(set));
 		complete += set.partial ? 0 : 1;
@@ -158,9 +132,10 @@ TEST(HardwarePath, NoAllocationOnceStreaming)
 		ASSERT_TRUE(vmc.publish(pose));
 		ASSERT_TRUE(assembler.release(set));
 	}
-	gArmed = false;
+	tripwire::disarm();
 	::close(devnull);
-	EXPECT_EQ(gAllocs.load(), 0u) << "operator new called on the streaming path";
+	EXPECT_EQ(tripwire::allocations(), 0u) << "allocation on the streaming path, last "
+					       << tripwire::lastAllocationBytes() << " bytes";
 	EXPECT_EQ(complete, static_cast<uint64_t>(kWarmUp + kSets));
 	EXPECT_EQ(canIo.frames, static_cast<uint64_t>(kWarmUp + kSets) * socketcan::kFramesPerPose);
 	EXPECT_EQ(udpIo.datagrams, 2u * (kWarmUp + kSets));
@@ -168,7 +143,7 @@ TEST(HardwarePath, NoAllocationOnceStreaming)
 		"%d frame sets, %llu CAN frames, %llu datagrams, %llu allocations while armed\n",
 		kSets, static_cast<unsigned long long>(canIo.frames),
 		static_cast<unsigned long long>(udpIo.datagrams),
-		static_cast<unsigned long long>(gAllocs.load()));
+		static_cast<unsigned long long>(tripwire::allocations()));
 }
 
 } // namespace

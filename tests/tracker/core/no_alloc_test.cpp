@@ -5,11 +5,12 @@
 #include <gtest/gtest.h>
 #include <vector>
 
-#include "pirouette/core/alloc_tripwire.h"
+#include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/core/particle_filter.h"
 #include "synthetic_model.h"
 
 using namespace pirouette::core;
+namespace tripwire = pirouette::common::tripwire;
 
 TEST(Tripwire, CatchesAnAllocation)
 {

@@ -5,7 +5,8 @@ if(TARGET tracker_evidence)
   pirouette_add_test(NAME evidence_voxels_test SOURCES voxels_test.cpp LIBS tracker_evidence LABELS slow)
   pirouette_add_test(NAME evidence_fit_test SOURCES fit_test.cpp LIBS tracker_evidence LABELS slow)
   pirouette_add_test(NAME evidence_stage_test SOURCES evidence_stage_test.cpp LIBS tracker_evidence LABELS slow)
-  pirouette_add_test(NAME evidence_noalloc_test SOURCES noalloc_test.cpp LIBS tracker_evidence LABELS slow)
+  pirouette_add_test(NAME evidence_noalloc_test SOURCES noalloc_test.cpp LIBS tracker_evidence common_testing
+    LABELS slow)
 endif()
 # Label slow: under ASan on the shared 2-core machine each takes 30-45 s.
 # The synthetic renderer is Eigen-heavy per pixel: unoptimised (Debug/ASan) it

@@ -1,91 +1,21 @@
 // SPDX-License-Identifier: Apache-2.0
-// Proves the evidence stage does not allocate after init(): a counting
-// operator new (and, outside ASan, malloc/calloc/realloc) hook plus Eigen's
-// EIGEN_RUNTIME_NO_MALLOC guard, armed over a long run of frames that goes
+// Proves the evidence stage does not allocate after init(): the allocation
+// tripwire (counting operator new and, outside ASan, malloc hooks plus Eigen's
+// EIGEN_RUNTIME_NO_MALLOC guard), armed over a long run of frames that goes
 // through every path (tracking, dead camera, failed camera, no data, lost,
 // several candidates).
-#define EIGEN_RUNTIME_NO_MALLOC
-#include <atomic>
 #include <cstdio>
-#include <cstdlib>
-#include <new>
 
 #include <gtest/gtest.h>
 
+#include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/evidence/evidence.h"
 #include "synthetic_scene.h"
-
-namespace {
-std::atomic<bool> gArmed{ false };
-std::atomic<long> gAllocs{ 0 };
-
-void *counted(size_t n)
-{
-	if (gArmed.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	void *p = std::malloc(n ? n : 1);
-	if (!p)
-		throw std::bad_alloc();
-	return p;
-}
-
-void *countedAligned(size_t n, std::align_val_t a)
-{
-	if (gArmed.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	const size_t al = size_t(a);
-	void *p = std::aligned_alloc(al, (n + al - 1) / al * al);
-	if (!p)
-		throw std::bad_alloc();
-	return p;
-}
-} // namespace
-
-void *operator new(size_t n) { return counted(n); }
-void *operator new[](size_t n) { return counted(n); }
-void *operator new(size_t n, const std::nothrow_t &) noexcept { return std::malloc(n ? n : 1); }
-void *operator new[](size_t n, const std::nothrow_t &) noexcept { return std::malloc(n ? n : 1); }
-void *operator new(size_t n, std::align_val_t a) { return countedAligned(n, a); }
-void *operator new[](size_t n, std::align_val_t a) { return countedAligned(n, a); }
-void operator delete(void *p) noexcept { std::free(p); }
-void operator delete[](void *p) noexcept { std::free(p); }
-void operator delete(void *p, size_t) noexcept { std::free(p); }
-void operator delete[](void *p, size_t) noexcept { std::free(p); }
-void operator delete(void *p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void *p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void *p, size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void *p, size_t, std::align_val_t) noexcept { std::free(p); }
-
-#if !defined(__SANITIZE_ADDRESS__)
-// glibc's own entry points, so C allocations (and anything calling malloc
-// directly) are counted too. ASan owns malloc, so only operator new is hooked
-// there.
-extern "C" void *__libc_malloc(size_t);
-extern "C" void *__libc_calloc(size_t, size_t);
-extern "C" void *__libc_realloc(void *, size_t);
-extern "C" void *malloc(size_t n)
-{
-	if (gArmed.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	return __libc_malloc(n);
-}
-extern "C" void *calloc(size_t n, size_t s)
-{
-	if (gArmed.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	return __libc_calloc(n, s);
-}
-extern "C" void *realloc(void *p, size_t n)
-{
-	if (gArmed.load(std::memory_order_relaxed))
-		gAllocs.fetch_add(1, std::memory_order_relaxed);
-	return __libc_realloc(p, n);
-}
-#endif
 
 using namespace pirouette;
 using namespace pirouette::evidence;
 using namespace pirouette::evidence::testing;
+namespace tripwire = pirouette::common::tripwire;
 
 TEST(EvidenceNoAlloc, LongRun)
 {
@@ -137,9 +67,8 @@ TEST(EvidenceNoAlloc, LongRun)
 
 	// Warm-up frame (first use of every path), then arm.
 	ASSERT_TRUE(stage.step(views[0], { cands[0], 3 }, out).isOk());
-	gAllocs = 0;
-	gArmed = true;
-	Eigen::internal::set_is_malloc_allowed(false);
+	tripwire::reset();
+	tripwire::arm();
 	int tracking = 0, lost = 0, noData = 0;
 	for (int f = 0; f < frames; f++) {
 		const int s = f % 4;
@@ -166,11 +95,10 @@ TEST(EvidenceNoAlloc, LongRun)
 		lost += out.state == EvidenceState::Lost;
 		noData += out.state == EvidenceState::NoData;
 	}
-	Eigen::internal::set_is_malloc_allowed(true);
-	gArmed = false;
-	std::printf("%d frames: %d tracking, %d lost, %d no data; %ld allocations\n", frames, tracking, lost,
-		    noData, gAllocs.load());
-	EXPECT_EQ(gAllocs.load(), 0);
+	tripwire::disarm();
+	std::printf("%d frames: %d tracking, %d lost, %d no data; %llu allocations\n", frames, tracking, lost,
+		    noData, static_cast<unsigned long long>(tripwire::allocations()));
+	EXPECT_EQ(tripwire::allocations(), 0u) << "last allocation: " << tripwire::lastAllocationBytes() << " bytes";
 	EXPECT_GT(tracking, frames / 2);
 	EXPECT_GT(lost, 0);
 	EXPECT_GT(noData, 0);

@@ -2,7 +2,7 @@
 #ifndef EIGEN_RUNTIME_NO_MALLOC
 #define EIGEN_RUNTIME_NO_MALLOC
 #endif
-#include "pirouette/core/alloc_tripwire.h"
+#include "pirouette/common/testing/alloc_tripwire.h"
 
 #include <atomic>
 #include <cstdlib>
@@ -10,13 +10,19 @@
 
 #include <Eigen/Core>
 
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// GCC spells it __SANITIZE_ADDRESS__, clang __has_feature(address_sanitizer).
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define PIROUETTE_TRIPWIRE_SANITIZER 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || defined(PIROUETTE_TRIPWIRE_SANITIZER)
 #define PIROUETTE_TRIPWIRE_MALLOC 0
 #else
 #define PIROUETTE_TRIPWIRE_MALLOC 1
 #endif
 
-namespace pirouette::core::tripwire {
+namespace pirouette::common::tripwire {
 namespace {
 std::atomic<bool> gArmed{false};
 std::atomic<uint64_t> gCount{0};
@@ -53,10 +59,10 @@ uint64_t lastAllocationBytes() { return gLastBytes.load(); }
 void reset() { gCount.store(0); }
 bool mallocHooked() { return PIROUETTE_TRIPWIRE_MALLOC != 0; }
 
-} // namespace pirouette::core::tripwire
+} // namespace pirouette::common::tripwire
 
-using pirouette::core::tripwire::note;
-using pirouette::core::tripwire::tInNew;
+using pirouette::common::tripwire::note;
+using pirouette::common::tripwire::tInNew;
 
 #if PIROUETTE_TRIPWIRE_MALLOC
 extern "C" {
