@@ -7,7 +7,3 @@ set(PIROUETTE_CROSS_TRIPLET arm-linux-gnueabihf)
 set(PIROUETTE_CROSS_PROCESSOR armv7l)
 set(PIROUETTE_CROSS_QEMU qemu-arm)
 include(${CMAKE_CURRENT_LIST_DIR}/cross-debian.cmake)
-# GCC 12's -Wrestrict reports false overlaps in inlined std::string code on
-# 32-bit targets (GCC bug 105651); keep it a warning here rather than patch
-# each std::string use.
-set(CMAKE_CXX_FLAGS_INIT "-Wno-error=restrict")

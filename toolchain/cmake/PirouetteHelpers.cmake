@@ -5,6 +5,15 @@ set(PIROUETTE_WARNINGS -Wall -Wextra -Wpedantic -Werror)
 # GCC-only flags: clang (fuzz builds) would reject them as unknown.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   list(APPEND PIROUETTE_WARNINGS -Wshadow=local -Wno-psabi)
+  # GCC 12 (Debian 12's compiler, host and cross) reports false overlaps in
+  # inlined std::string code at -O2/-O3 (GCC bug 105651), on x86-64, arm64
+  # and armhf alike. One rule for every preset, here rather than pragmas or
+  # rewritten code at each std::string use: -Wrestrict stays on and printed
+  # (it also catches real overlapping copies) but does not fail the build.
+  # Scoped to GCC 12 so a newer compiler makes it an error again.
+  if(CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12 AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    list(APPEND PIROUETTE_WARNINGS -Wno-error=restrict)
+  endif()
 endif()
 
 # Tests under qemu run ~5-6x slower than native; cross presets scale every

@@ -1,10 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/replay/writer.h"
 
-// GCC 12 reports a false -Wrestrict inside std::string concatenation at -O3
-// (GCC bug 105651); nothing here copies overlapping memory.
-#pragma GCC diagnostic ignored "-Wrestrict"
-
 #include <unistd.h>
 
 #include <algorithm>

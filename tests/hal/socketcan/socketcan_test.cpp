@@ -90,11 +90,7 @@ void expectDecodesTo(const Dbc &dbc, const CanFrame *frames, int n, const hal::P
 		EXPECT_NEAR(v.at(std::string("PIR_ROOT_QUAT.Quat") + q[k]), p.rootQuat[k],
 			    1.0 / 16384 + 1e-7);
 	for (int a = 0; a < hal::PoseMessage::kJointAngles; ++a) {
-		// snprintf, not string operator+: GCC 12 -O3 on armhf warns falsely
-		// (-Wrestrict, GCC bug 105651) on chained concatenation.
-		char buf[48];
-		std::snprintf(buf, sizeof(buf), "PIR_ANGLES_%d.Angle%d", a / 3, a);
-		const std::string key = buf;
+		const std::string key = "PIR_ANGLES_" + std::to_string(a / 3) + ".Angle" + std::to_string(a);
 		ASSERT_TRUE(v.count(key)) << key;
 		EXPECT_NEAR(v.at(key), p.jointAnglesRad[a], 0.00005 + 1e-6) << key;
 	}
