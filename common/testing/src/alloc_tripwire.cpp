@@ -24,9 +24,9 @@
 
 namespace pirouette::common::tripwire {
 namespace {
-std::atomic<bool> gArmed{false};
-std::atomic<uint64_t> gCount{0};
-std::atomic<uint64_t> gLastBytes{0};
+std::atomic<bool> gArmed{ false };
+std::atomic<uint64_t> gCount{ 0 };
+std::atomic<uint64_t> gLastBytes{ 0 };
 // operator new calls malloc: count it once, not twice.
 thread_local int tInNew = 0;
 

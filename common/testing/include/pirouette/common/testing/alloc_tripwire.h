@@ -25,7 +25,7 @@ bool armed();
 uint64_t allocations();         // allocations seen while armed, since reset()
 uint64_t lastAllocationBytes(); // size of the most recent one, for messages
 void reset();
-bool mallocHooked();            // false in sanitizer builds (see above)
+bool mallocHooked(); // false in sanitizer builds (see above)
 
 class Scope
 {
