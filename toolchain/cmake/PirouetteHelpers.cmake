@@ -5,6 +5,15 @@ set(PIROUETTE_WARNINGS -Wall -Wextra -Wpedantic -Werror)
 # GCC-only flags: clang (fuzz builds) would reject them as unknown.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   list(APPEND PIROUETTE_WARNINGS -Wshadow=local -Wno-psabi)
+  # GCC 12 (Debian 12's compiler, host and cross) reports false overlaps in
+  # inlined std::string code at -O2/-O3 (GCC bug 105651), on x86-64, arm64
+  # and armhf alike. One rule for every preset, here rather than pragmas or
+  # rewritten code at each std::string use: -Wrestrict stays on and printed
+  # (it also catches real overlapping copies) but does not fail the build.
+  # Scoped to GCC 12 so a newer compiler makes it an error again.
+  if(CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12 AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    list(APPEND PIROUETTE_WARNINGS -Wno-error=restrict)
+  endif()
 endif()
 
 # Tests under qemu run ~5-6x slower than native; cross presets scale every
@@ -88,6 +97,7 @@ function(pirouette_add_test)
     return()
   endif()
   add_executable(${P_NAME} ${P_SOURCES})
+  set_target_properties(${P_NAME} PROPERTIES PIROUETTE_TEST_BINARY ON)
   target_compile_options(${P_NAME} PRIVATE ${PIROUETTE_WARNINGS})
   _pirouette_test_paths(${P_NAME})
   if(P_NO_GTEST_MAIN)
@@ -117,6 +127,7 @@ function(pirouette_add_bench)
     return()
   endif()
   add_executable(${P_NAME} ${P_SOURCES})
+  set_target_properties(${P_NAME} PROPERTIES PIROUETTE_TEST_BINARY ON)
   target_compile_options(${P_NAME} PRIVATE ${PIROUETTE_WARNINGS})
   _pirouette_test_paths(${P_NAME})
   target_link_libraries(${P_NAME} PRIVATE ${P_LIBS} benchmark::benchmark)
@@ -140,6 +151,8 @@ endfunction()
 # CMakeLists.txt). Layers, each may link only those to its left:
 #   common < image < tracker_* < firmware ;  common < hal, hal_* < firmware
 #   tracker_* never links hal*/firmware; hal* never links tracker_*/image/firmware.
+# Only test and benchmark binaries may link common_testing (it replaces the
+# global operator new and malloc).
 function(_pirouette_collect_targets dir out)
   get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
   get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
@@ -158,6 +171,12 @@ function(pirouette_check_layering)
     if(type STREQUAL "UTILITY")
       continue()
     endif()
+    get_target_property(libs ${t} LINK_LIBRARIES)
+    get_target_property(ilibs ${t} INTERFACE_LINK_LIBRARIES)
+    get_target_property(isTest ${t} PIROUETTE_TEST_BINARY)
+    if(NOT isTest AND ("common_testing" IN_LIST libs OR "common_testing" IN_LIST ilibs))
+      string(APPEND errors "\n  ${t} links common_testing (test binaries only)")
+    endif()
     set(forbidden "")
     if(t STREQUAL "common")
       set(forbidden "^(image|hal|hal_.*|tracker_.*|pirouette)$")
@@ -170,8 +189,6 @@ function(pirouette_check_layering)
     else()
       continue()
     endif()
-    get_target_property(libs ${t} LINK_LIBRARIES)
-    get_target_property(ilibs ${t} INTERFACE_LINK_LIBRARIES)
     foreach(l ${libs} ${ilibs})
       if(l AND l MATCHES "${forbidden}")
         string(APPEND errors "\n  ${t} links ${l}")
