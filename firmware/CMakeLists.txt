@@ -48,7 +48,7 @@ endif()
 # board (box-side libs only) and the sim board (host: replays a recording).
 if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_socketcan AND TARGET hal_udp)
   pirouette_component(NAME firmware_board
-    SOURCES config.cpp roots/board.cpp roots/board_linux.cpp
+    SOURCES config.cpp roots/board.cpp roots/board_linux.cpp roots/rgb_camera.cpp
     PUBLIC_LIBS firmware_loop hal_socketcan hal_udp hal_v4l2 hal_gpiod OpenCV::runtime)
   if(TARGET hal_replay AND TARGET hal_sim)
     pirouette_component(NAME firmware_board_sim

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "loop_pipeline.h"
+#include "pirouette/image/image.h"
 #include "pirouette/image/slots.h"
 #include "pirouette/model/model.h"
 #include "pirouette/socketcan/can_io.h"
@@ -39,25 +40,22 @@ public:
 	}
 };
 
-bool readHexKey(const std::string &path, uint8_t out[32], std::string *error)
+// tracker.public_key: the 64 hex digits themselves, or a file holding them
+// (`pirouette model keygen` writes <prefix>.pub), like `pirouette model --pubkey`.
+bool readPublicKey(const std::string &value, uint8_t out[image::kPublicKeySize], std::string *error)
 {
-	std::ifstream in(path);
-	std::string hex;
-	if (!in || !(in >> hex)) {
-		*error = path + ": cannot read the public key (expected a hex file from `pirouette model keygen`)";
+	if (image::parseHexKey(value.c_str(), out, image::kPublicKeySize))
+		return true;
+	std::ifstream in(value);
+	std::string text;
+	if (!in || !std::getline(in, text)) {
+		*error = "tracker.public_key: '" + value +
+			 "' is neither 64 hex digits nor a readable key file (`pirouette model keygen` writes one)";
 		return false;
 	}
-	if (hex.size() != 64) {
-		*error = path + ": public key: expected 64 hex digits, got " + std::to_string(hex.size());
+	if (!image::parseHexKey(text.c_str(), out, image::kPublicKeySize)) {
+		*error = "tracker.public_key: " + value + ": expected one line of 64 hex digits (an Ed25519 public key)";
 		return false;
-	}
-	for (int i = 0; i < 32; ++i) {
-		unsigned v = 0;
-		if (sscanf(hex.c_str() + 2 * i, "%2x", &v) != 1) {
-			*error = path + ": public key: expected hex digits";
-			return false;
-		}
-		out[i] = uint8_t(v);
 	}
 	return true;
 }
@@ -82,10 +80,10 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	rep.deadlineMs = cfg.tracker.deadlineMs;
 
 	// ---- model image ----
-	uint8_t key[32];
+	uint8_t key[image::kPublicKeySize];
 	model::LoadOptions lo;
 	if (!cfg.tracker.publicKey.empty()) {
-		if (!readHexKey(cfg.tracker.publicKey, key, error))
+		if (!readPublicKey(cfg.tracker.publicKey, key, error))
 			return false;
 		lo.publicKey = key;
 	}
@@ -108,6 +106,8 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		image::Diagnostic why;
 		if (Status s = model::loadModel(modelPath.c_str(), lo, checked, &why); !s) {
 			*error = modelPath + ": " + why.message();
+			if (lo.publicKey && s.code() == -EPERM)
+				*error += " (checked against tracker.public_key " + cfg.tracker.publicKey + ")";
 			return false;
 		}
 	}

@@ -19,6 +19,13 @@
 #include "loop.h"
 #include "pirouette/common/rig.h"
 
+namespace pirouette::v4l2 {
+class V4l2Io;
+}
+namespace pirouette::gpiod {
+class GpioLine;
+}
+
 namespace pirouette::firmware {
 
 struct RunOptions {
@@ -50,6 +57,9 @@ public:
 };
 
 std::unique_ptr<BoardRoot> makeLinuxBoard();
+// The same board on other system-call seams (the tests' fake V4L2 device and
+// GPIO line); both must outlive the board.
+std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio);
 std::unique_ptr<BoardRoot> makeSimBoard(); // only when hal_replay is built (host)
 
 struct StageSummary {

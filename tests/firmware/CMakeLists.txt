@@ -10,6 +10,11 @@ endif()
 if(TARGET firmware_board)
   pirouette_add_test(NAME firmware_config_test SOURCES config_test.cpp LIBS firmware_board)
 endif()
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_board_test
+    SOURCES board_test.cpp ../hal/v4l2/fake_v4l2_device.cpp
+    LIBS firmware_board hal_sim)
+endif()
 if(TARGET firmware_board_sim)
   pirouette_add_test(NAME firmware_run_test SOURCES run_test.cpp LIBS firmware_board_sim hal_replay OpenCV::host LABELS integration)
 endif()

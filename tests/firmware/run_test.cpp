@@ -2,8 +2,8 @@
 // `pirouette run` on the sim board: a tiny recording (sim world -> capture())
 // replayed through the replay Trigger/Cameras on a virtual clock, the model
 // engineer's exampleModel(), poses to a candump log and to OSC over UDP
-// loopback. Checks what left the box; and that the linux board fails cleanly
-// on a host without its devices.
+// loopback. Checks what left the box. (The linux board and the signature
+// checks are in board_test.cpp, which runs on the ARM presets too.)
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
@@ -219,30 +219,4 @@ TEST(FirmwareRun, SimBoardErrors)
 	auto root2 = firmware::makeSimBoard();
 	EXPECT_FALSE(root2->build(cfg, rig, opts, io, &err));
 	EXPECT_NE(err.find("/nonexistent/recording"), std::string::npos) << err;
-}
-
-TEST(FirmwareRun, LinuxBoardWithoutDevicesFailsNamingTheDevice)
-{
-	firmware::FirmwareConfig cfg;
-	cfg.board = firmware::Board::Linux;
-	cfg.trigger.gpioChip = "pirouette-no-such-chip";
-	common::Rig rig = sim::test::smallRig(1, 320, 240);
-	firmware::CameraDevice d;
-	d.name = rig.cameras[0].name;
-	d.device = "/dev/pirouette-no-such-video";
-	cfg.cameras.push_back(d);
-	firmware::RunOptions opts;
-	std::string err;
-	firmware::BoardIo io;
-	auto root = firmware::makeLinuxBoard();
-	EXPECT_FALSE(root->build(cfg, rig, opts, io, &err));
-	EXPECT_TRUE(err.find("pirouette-no-such-chip") != std::string::npos ||
-		    err.find("/dev/pirouette-no-such-video") != std::string::npos)
-		<< err;
-	// A rig camera without a device entry is named too.
-	cfg.cameras[0].name = "other";
-	auto root2 = firmware::makeLinuxBoard();
-	err.clear();
-	EXPECT_FALSE(root2->build(cfg, rig, opts, io, &err));
-	EXPECT_FALSE(err.empty());
 }

@@ -12,6 +12,9 @@
 
 namespace pirouette::v4l2 {
 
+static_assert(kFourccRgb24 == V4L2_PIX_FMT_RGB24 && kFourccBgr24 == V4L2_PIX_FMT_BGR24 &&
+	      kFourccYuyv == V4L2_PIX_FMT_YUYV);
+
 namespace {
 
 using hal::CameraState;
@@ -175,6 +178,36 @@ void V4l2Camera::teardown()
 	}
 	lent_ = 0;
 	++generation_;
+}
+
+int V4l2Camera::offeredFormats(uint32_t *fourccs, int max)
+{
+	if (fd_ < 0)
+		return -EBADF;
+	int n = 0;
+	for (; n < max; ++n) {
+		struct v4l2_fmtdesc d;
+		std::memset(&d, 0, sizeof(d));
+		d.index = static_cast<uint32_t>(n);
+		d.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+		int r = io_.ioctl(fd_, VIDIOC_ENUM_FMT, &d);
+		if (r == -EINVAL)
+			break; // end of the list
+		if (r < 0)
+			return r;
+		fourccs[n] = d.pixelformat;
+	}
+	return n;
+}
+
+FourccName fourccName(uint32_t fourcc)
+{
+	FourccName n{};
+	for (int i = 0; i < 4; ++i) {
+		const char c = static_cast<char>((fourcc >> (8 * i)) & 0xff);
+		n.text[i] = c >= 0x20 && c < 0x7f ? c : '?';
+	}
+	return n;
 }
 
 Status V4l2Camera::configure(const hal::CameraConfig &config)

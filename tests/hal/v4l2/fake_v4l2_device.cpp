@@ -134,7 +134,8 @@ void FakeV4l2Device::setFormat(void *arg)
 	pix.width = best.first;
 	pix.height = best.second;
 	pix.field = V4L2_FIELD_NONE;
-	uint32_t bpp = pix.pixelformat == V4L2_PIX_FMT_GREY ? 1 : 2;
+	const bool rgb = pix.pixelformat == V4L2_PIX_FMT_RGB24 || pix.pixelformat == V4L2_PIX_FMT_BGR24;
+	uint32_t bpp = pix.pixelformat == V4L2_PIX_FMT_GREY ? 1 : rgb ? 3 : 2;
 	pix.bytesperline = pix.pixelformat == V4L2_PIX_FMT_MJPEG ? 0 : pix.width * bpp;
 	pix.sizeimage = pix.width * pix.height * bpp;
 	fmtFourcc = pix.pixelformat;
@@ -153,6 +154,13 @@ int FakeV4l2Device::doIoctl(unsigned long request, void *arg)
 		std::strcpy(reinterpret_cast<char *>(cap->card), "Fake V4L2 camera");
 		cap->device_caps = V4L2_CAP_VIDEO_CAPTURE | (hasStreaming ? V4L2_CAP_STREAMING : 0);
 		cap->capabilities = cap->device_caps | V4L2_CAP_DEVICE_CAPS;
+		return 0;
+	}
+	case VIDIOC_ENUM_FMT: {
+		auto *d = static_cast<struct v4l2_fmtdesc *>(arg);
+		if (d->type != V4L2_BUF_TYPE_VIDEO_CAPTURE || d->index >= formats.size())
+			return -EINVAL;
+		d->pixelformat = formats[d->index];
 		return 0;
 	}
 	case VIDIOC_S_FMT:

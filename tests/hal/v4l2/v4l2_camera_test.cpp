@@ -148,6 +148,22 @@ TEST_F(V4l2CameraTest, NegotiatesEachFormatAndSize)
 	}
 }
 
+TEST_F(V4l2CameraTest, ListsOfferedFormats)
+{
+	V4l2Camera cam(dev, clock, options);
+	uint32_t f[8];
+	EXPECT_EQ(cam.offeredFormats(f, 8), -EBADF) << "needs an open device";
+	ASSERT_TRUE(cam.open());
+	ASSERT_EQ(cam.offeredFormats(f, 8), 3);
+	EXPECT_EQ(f[0], uint32_t(V4L2_PIX_FMT_YUYV));
+	EXPECT_EQ(f[2], uint32_t(V4L2_PIX_FMT_MJPEG));
+	EXPECT_EQ(cam.offeredFormats(f, 2), 2) << "bounded by the caller's array";
+	EXPECT_STREQ(fourccName(V4L2_PIX_FMT_MJPEG).text, "MJPG");
+	EXPECT_STREQ(fourccName(V4L2_PIX_FMT_RGB24).text, "RGB3");
+	dev.failNext(VIDIOC_ENUM_FMT, EIO);
+	EXPECT_EQ(cam.offeredFormats(f, 8), -EIO);
+}
+
 TEST_F(V4l2CameraTest, RejectsWhatTheDeviceDoesNotOffer)
 {
 	V4l2Camera cam(dev, clock, options);

@@ -74,6 +74,10 @@ public:
 
 	Status open();
 	void close();
+	// The pixel formats (fourccs) the device offers (VIDIOC_ENUM_FMT), in the
+	// driver's order; needs an open device. Returns how many were written (at
+	// most `max`), or a negative errno.
+	int offeredFormats(uint32_t *fourccs, int max);
 	Status configure(const hal::CameraConfig &config) override;
 	Status start() override;
 	Status stop() override;
@@ -143,6 +147,22 @@ private:
 
 	V4l2Stats stats_{};
 };
+
+// The V4L2 fourccs callers choose between (linux/videodev2.h values, here so
+// a composition root need not include the kernel header).
+constexpr uint32_t fourcc(char a, char b, char c, char d)
+{
+	return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 | uint32_t(uint8_t(d)) << 24;
+}
+inline constexpr uint32_t kFourccRgb24 = fourcc('R', 'G', 'B', '3');
+inline constexpr uint32_t kFourccBgr24 = fourcc('B', 'G', 'R', '3');
+inline constexpr uint32_t kFourccYuyv = fourcc('Y', 'U', 'Y', 'V');
+
+// A fourcc as its four characters ("YUYV", "MJPG"), for messages.
+struct FourccName {
+	char text[5];
+};
+FourccName fourccName(uint32_t fourcc);
 
 // BT.601 limited-range YUYV (4:2:2) to packed RGB24, for the evidence stage or
 // a debug dump. Integer arithmetic, no allocation: `rgb` holds width*height*3.
