@@ -25,9 +25,18 @@ if(TARGET tracker_learn)
   target_link_libraries(pirouette PRIVATE tracker_learn)
 endif()
 
-if(TARGET hal_sim AND TARGET hal_replay AND TARGET tracker_mocap)
+# The simulated subject from a mocap clip (host: the mocap readers), shared by
+# `pirouette sim render` and the sim board's live mode.
+if(TARGET hal_sim AND TARGET tracker_mocap)
+  pirouette_component(NAME firmware_sim_motion
+    SOURCES sim_motion.cpp
+    PUBLIC_LIBS hal_sim tracker_mocap tracker_body)
+  target_include_directories(firmware_sim_motion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
+if(TARGET firmware_sim_motion AND TARGET hal_replay)
   target_sources(pirouette PRIVATE cli/sim.cpp)
-  target_link_libraries(pirouette PRIVATE hal_sim hal_replay tracker_mocap tracker_body)
+  target_link_libraries(pirouette PRIVATE firmware_sim_motion hal_replay)
 endif()
 
 # Frame loop (core engineer): pure steps + runner, the tracking pipeline, the
@@ -45,15 +54,16 @@ endif()
 
 # Board composition roots and `pirouette firmware` (firmware integration): the
 # firmware config, the shared run (outputs, model, loop, report), the linux
-# board (box-side libs only) and the sim board (host: replays a recording).
+# board (box-side libs only) and the sim board (host: replays a recording or
+# renders a mocap clip live).
 if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_socketcan AND TARGET hal_udp)
   pirouette_component(NAME firmware_board
     SOURCES config.cpp roots/board.cpp roots/board_linux.cpp roots/rgb_camera.cpp
     PUBLIC_LIBS firmware_loop hal_socketcan hal_udp hal_v4l2 hal_gpiod OpenCV::runtime)
-  if(TARGET hal_replay AND TARGET hal_sim)
+  if(TARGET hal_replay AND TARGET firmware_sim_motion)
     pirouette_component(NAME firmware_board_sim
       SOURCES roots/board_sim.cpp
-      PUBLIC_LIBS firmware_board hal_replay hal_sim)
+      PUBLIC_LIBS firmware_board hal_replay hal_sim firmware_sim_motion)
     target_link_libraries(pirouette PRIVATE firmware_board_sim)
   else()
     target_sources(firmware_board PRIVATE roots/board_sim_none.cpp)

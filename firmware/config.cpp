@@ -4,6 +4,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <strings.h>
 #include <unistd.h>
 
 #include <opencv2/core.hpp>
@@ -85,11 +87,29 @@ struct Reader {
 		fail(prefix + key, "expected one of " + list + ", got '" + s + "'");
 		return current;
 	}
+	// Unknown keys are errors: a typo must not silently fall back to a default.
+	void known(const cv::FileNode &n, const std::string &prefix, std::initializer_list<const char *> keys)
+	{
+		if (n.empty() || !n.isMap())
+			return;
+		for (const std::string &k : n.keys()) {
+			bool ok = false;
+			std::string list;
+			for (const char *w : keys) {
+				ok = ok || k == w;
+				list += (list.empty() ? "" : ", ") + std::string(w);
+			}
+			if (!ok)
+				fail(prefix + k, "unknown field (expected one of " + list + ")");
+		}
+	}
 	cv::FileNode section(const cv::FileNode &root, const char *key)
 	{
 		const cv::FileNode n = root[key];
-		if (!n.empty() && !n.isNone() && !n.isMap())
+		if (!n.empty() && !n.isNone() && !n.isMap()) {
 			fail(key, "expected a map");
+			return {}; // reading fields of a non-map would throw
+		}
 		return n;
 	}
 };
@@ -169,6 +189,20 @@ Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, s
 		return bad(error, src + ": tracker.particles: expected >= 0");
 	if (!(k.deadlineMs > 0.0) || k.deadlineMs > 10000.0)
 		return bad(error, src + ": tracker.deadline_ms: expected 0 < ms <= 10000");
+	const SimSettings &m = c.sim;
+	auto endsWith = [](const std::string &p, const char *ext) {
+		const size_t n = strlen(ext);
+		return p.size() >= n && strcasecmp(p.c_str() + p.size() - n, ext) == 0;
+	};
+	if (!m.amc.empty() && !endsWith(m.clip, ".asf"))
+		return bad(error, src + ": sim.amc: expected only with an .asf clip (sim.clip is '" + m.clip + "')");
+	if (endsWith(m.clip, ".asf") && m.amc.empty())
+		return bad(error, src + ": sim.amc: expected the .amc motion file of the .asf clip " + m.clip);
+	if (!m.clip.empty() && m.clip != "synthetic" && !endsWith(m.clip, ".bvh") && !endsWith(m.clip, ".asf"))
+		return bad(error, src + ": sim.clip: expected a .bvh file, an .asf file (with sim.amc) or synthetic, got '" +
+					  m.clip + "'");
+	if (m.shape != "default" && m.shape != "slim" && m.shape != "heavy" && m.shape != "tall" && m.shape != "short")
+		return bad(error, src + ": sim.shape: expected one of default, slim, heavy, tall, short, got '" + m.shape + "'");
 	return Status::ok();
 }
 
@@ -184,10 +218,13 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	FirmwareConfig c;
 	Reader r{ path, {} };
 	const cv::FileNode root = fs.root();
+	r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim" });
 	c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
+	r.str(root, "rig", "", c.rig);
 
 	const cv::FileNode t = r.section(root, "trigger");
 	const std::string tp = "trigger.";
+	r.known(t, tp, { "mode", "rate_num", "rate_den", "pulse_width_us", "gpio_chip", "gpio_line", "active_high" });
 	c.trigger.mode = TriggerSettings::Mode(r.choice(t, "mode", tp, { "output", "external" }, 0));
 	r.integer(t, "rate_num", tp, c.trigger.rateNum, 1, 1000000);
 	r.integer(t, "rate_den", tp, c.trigger.rateDen, 1, 1000000);
@@ -207,6 +244,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 				r.fail(cp.substr(0, cp.size() - 1), "expected a map {name, device}");
 				break;
 			}
+			r.known(n, cp, { "name", "device", "trigger_control", "trigger_on", "trigger_off", "exposure_us" });
 			CameraDevice d;
 			r.str(n, "name", cp, d.name);
 			r.str(n, "device", cp, d.device);
@@ -219,9 +257,11 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 
 	const cv::FileNode o = r.section(root, "outputs");
 	if (!o.empty() && o.isMap()) {
+		r.known(o, "outputs.", { "can", "osc" });
 		const cv::FileNode can = o["can"];
 		const std::string kp = "outputs.can.";
 		if (!can.empty() && can.isMap()) {
+			r.known(can, kp, { "enabled", "mode", "interface", "log_path", "bitrate" });
 			c.can.enabled = true;
 			r.flag(can, "enabled", kp, c.can.enabled);
 			c.can.mode = CanOutput::Mode(r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
@@ -233,6 +273,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		const cv::FileNode osc = o["osc"];
 		const std::string op = "outputs.osc.";
 		if (!osc.empty() && osc.isMap()) {
+			r.known(osc, op, { "enabled", "host", "port", "multicast", "multicast_ttl", "multicast_interface",
+					   "schema" });
 			c.osc.enabled = true;
 			r.flag(osc, "enabled", op, c.osc.enabled);
 			r.str(osc, "host", op, c.osc.host);
@@ -247,6 +289,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 
 	const cv::FileNode k = r.section(root, "tracker");
 	const std::string kp = "tracker.";
+	r.known(k, kp, { "model", "slot_a", "slot_b", "public_key", "particles", "seed", "deadline_ms" });
 	r.str(k, "model", kp, c.tracker.model);
 	r.str(k, "slot_a", kp, c.tracker.slotA);
 	r.str(k, "slot_b", kp, c.tracker.slotB);
@@ -254,6 +297,16 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	r.integer(k, "particles", kp, c.tracker.particles, 0, 100000);
 	r.integer(k, "seed", kp, c.tracker.seed, 0, 9007199254740992.0);
 	r.number(k, "deadline_ms", kp, c.tracker.deadlineMs);
+
+	const cv::FileNode sm = r.section(root, "sim");
+	const std::string sp = "sim.";
+	r.known(sm, sp, { "clip", "amc", "frames", "background_frames", "faults", "shape" });
+	r.str(sm, "clip", sp, c.sim.clip);
+	r.str(sm, "amc", sp, c.sim.amc);
+	r.integer(sm, "frames", sp, c.sim.frames, 0, 1e7);
+	r.integer(sm, "background_frames", sp, c.sim.backgroundFrames, 0, 100000);
+	r.str(sm, "faults", sp, c.sim.faults);
+	r.str(sm, "shape", sp, c.sim.shape);
 
 	if (r.failed())
 		return bad(error, r.error);
@@ -273,6 +326,8 @@ Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std:
 		if (!fs.isOpened())
 			return bad(error, tmp + ": cannot write");
 		fs << "board" << boardName(c.board);
+		if (!c.rig.empty())
+			fs << "rig" << c.rig;
 		fs << "trigger" << "{";
 		fs << "mode" << (c.trigger.mode == TriggerSettings::Mode::Output ? "output" : "external");
 		fs << "rate_num" << int(c.trigger.rateNum) << "rate_den" << int(c.trigger.rateDen);
@@ -299,6 +354,9 @@ Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std:
 		fs << "tracker" << "{" << "model" << c.tracker.model << "slot_a" << c.tracker.slotA << "slot_b"
 		   << c.tracker.slotB << "public_key" << c.tracker.publicKey << "particles" << c.tracker.particles
 		   << "seed" << double(c.tracker.seed) << "deadline_ms" << c.tracker.deadlineMs << "}";
+		fs << "sim" << "{" << "clip" << c.sim.clip << "amc" << c.sim.amc << "frames" << double(c.sim.frames)
+		   << "background_frames" << c.sim.backgroundFrames << "faults" << c.sim.faults << "shape" << c.sim.shape
+		   << "}";
 		fs.release();
 	} catch (const cv::Exception &e) {
 		::unlink(tmp.c_str());
@@ -333,7 +391,10 @@ bool operator==(const FirmwareConfig &a, const FirmwareConfig &b)
 	       a.tracker.model == b.tracker.model && a.tracker.slotA == b.tracker.slotA &&
 	       a.tracker.slotB == b.tracker.slotB && a.tracker.publicKey == b.tracker.publicKey &&
 	       a.tracker.particles == b.tracker.particles && a.tracker.seed == b.tracker.seed &&
-	       a.tracker.deadlineMs == b.tracker.deadlineMs;
+	       a.tracker.deadlineMs == b.tracker.deadlineMs && a.rig == b.rig && a.sim.clip == b.sim.clip &&
+	       a.sim.amc == b.sim.amc && a.sim.frames == b.sim.frames &&
+	       a.sim.backgroundFrames == b.sim.backgroundFrames && a.sim.faults == b.sim.faults &&
+	       a.sim.shape == b.sim.shape;
 }
 
 } // namespace pirouette::firmware

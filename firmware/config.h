@@ -67,13 +67,26 @@ struct TrackerSettings {
 	double deadlineMs = 33.3;       // per-frame processing deadline, counted when missed
 };
 
+// Sim board, live mode (no --recording): the subject rendered on the fly from
+// a mocap clip through hal_sim. Host builds only (the mocap readers).
+struct SimSettings {
+	std::string clip;            // a .bvh, an .asf (with amc), or "synthetic" (a walker)
+	std::string amc;             // the motion of an .asf clip
+	uint64_t frames = 0;         // motion frames (0 = the whole clip; synthetic: 10 s)
+	int backgroundFrames = 30;   // empty-scene frames first (the evidence stage learns from them)
+	std::string faults;          // sim config: noise, drift, faults (docs/simulator.md); "" = defaults
+	std::string shape = "default"; // subject shape preset: default slim heavy tall short
+};
+
 struct FirmwareConfig {
 	Board board = Board::Sim;
+	std::string rig; // the rig YAML (cameras, calibration); --rig overrides
 	TriggerSettings trigger;
 	std::vector<CameraDevice> cameras; // linux board only
 	CanOutput can;
 	OscOutput osc;
 	TrackerSettings tracker;
+	SimSettings sim;
 };
 
 // Parses and validates `path`. Relative paths inside (model, log, key) stay

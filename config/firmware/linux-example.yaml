@@ -4,8 +4,9 @@
 # trigger driving the cameras' trigger inputs, SocketCAN + OSC outputs, the
 # model from A/B slots checked against a public key. Names and numbers are
 # an example rig (docs/hardware.md): adapt devices, line and controls.
-#   pirouette firmware --config config/firmware/linux-example.yaml --rig config/rigs/sim4.yaml
+#   pirouette firmware --config config/firmware/linux-example.yaml
 board: linux
+rig: "config/rigs/sim4.yaml"
 trigger:
   mode: output
   rate_num: 30

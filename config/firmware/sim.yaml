@@ -1,10 +1,13 @@
 %YAML:1.0
 ---
-# Sim board: a recording from `pirouette sim render` replayed at its recorded
-# timing on a virtual clock. Poses go to a candump log and OSC on loopback.
-#   pirouette firmware --config config/firmware/sim.yaml --rig config/rigs/sim4.yaml \
-#     --recording out/rec --model out/model.pmdl
+# Sim board on a virtual clock. Live: the simulated rig renders sim.clip on
+# the fly (no files in between); or a recording from `pirouette sim render`
+# replayed at its recorded timing (--recording). Poses go to a candump log and
+# OSC on loopback. Paths are relative to the working directory (the repo root).
+#   pirouette firmware --config config/firmware/sim.yaml --model out/model.pmdl
+#   pirouette firmware --config config/firmware/sim.yaml --recording out/rec --model out/model.pmdl
 board: sim
+rig: "config/rigs/sim4.yaml"
 trigger:
   mode: output
   rate_num: 30
@@ -28,3 +31,10 @@ tracker:
   particles: 0
   seed: 1
   deadline_ms: 33.3
+sim:
+  clip: "tests/data/mocap/16_15_mb_120.bvh"   # or an .asf with amc:, or synthetic
+  amc: ""
+  frames: 0              # motion frames, 0 = the whole clip
+  background_frames: 30  # empty-scene frames first: the evidence stage learns its background
+  faults: ""             # sim config (noise, drift, faults: docs/simulator.md), "" = defaults
+  shape: default

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// `pirouette firmware --config CFG --rig RIG [--recording DIR] [--model M] [--frames N]`:
+// `pirouette firmware --config CFG [--rig RIG] [--recording DIR] [--model M] [--frames N]`:
 // the box firmware entry point. Loads the firmware config (config.h) and the
 // rig, lets the board's composition root (roots/board_*.cpp) build the
 // backends, runs the frame loop until the end of the stream, N frames or
@@ -30,8 +30,10 @@ void onSignal(int)
 
 void usage(FILE *out)
 {
-	fprintf(out, "usage: pirouette firmware --config CFG.yaml --rig RIG.yaml [options]\n"
-		     "  --recording DIR    sim board: the recording to replay (pirouette sim render)\n"
+	fprintf(out, "usage: pirouette firmware --config CFG.yaml [options]\n"
+		     "  --rig RIG.yaml     the rig (cameras, calibration); overrides `rig:` of the config\n"
+		     "  --recording DIR    sim board: replay this recording (pirouette sim render) instead of\n"
+		     "                     rendering the config's sim.clip live\n"
 		     "  --model M          model image (overrides tracker.model / slots of the config)\n"
 		     "  --frames N         stop after N frame sets (default: end of stream or Ctrl-C)\n"
 		     "  --board sim|linux  override the config's board\n");
@@ -77,7 +79,7 @@ int runFirmwareCommand(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (cfgPath.empty() || rigPath.empty()) {
+	if (cfgPath.empty()) {
 		usage(stderr);
 		return 2;
 	}
@@ -95,6 +97,12 @@ int runFirmwareCommand(int argc, char **argv)
 		fprintf(stderr, "pirouette firmware: --board: expected sim or linux, got '%s'\n", board.c_str());
 		return 2;
 	}
+	if (rigPath.empty())
+		rigPath = cfg.rig;
+	if (rigPath.empty()) {
+		fprintf(stderr, "pirouette firmware: no rig: pass --rig RIG.yaml or set `rig:` in %s\n", cfgPath.c_str());
+		return 2;
+	}
 	common::Rig rig;
 	if (!common::loadRig(rigPath, rig, &err)) {
 		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
@@ -103,7 +111,8 @@ int runFirmwareCommand(int argc, char **argv)
 	std::unique_ptr<firmware::BoardRoot> root =
 		cfg.board == firmware::Board::Linux ? firmware::makeLinuxBoard() : firmware::makeSimBoard();
 	if (!root) {
-		fprintf(stderr, "pirouette firmware: the sim board is not in this build (it needs hal_replay, host only)\n");
+		fprintf(stderr, "pirouette firmware: the sim board is not in this build (host builds only: it needs "
+				"the recording reader and the mocap readers); use --board linux\n");
 		return 1;
 	}
 	firmware::BoardIo io;

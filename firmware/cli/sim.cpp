@@ -3,9 +3,9 @@
 // replay through the HAL (docs/simulator.md, docs/recording-format.md).
 //
 // The split that keeps `hal` free of tracking: hal_sim renders posed
-// primitives; this file (which may link tracker_body/tracker_mocap) turns a
-// clip into poses with the body model's FK, the poses into joints and the
-// joints into primitives (sim::buildBody), and writes the ground truth.
+// primitives; sim_motion.h (which links tracker_body/tracker_mocap) turns a
+// clip into poses and primitives; this file writes the recording and the
+// ground truth.
 
 #include <algorithm>
 #include <chrono>
@@ -26,6 +26,7 @@
 #include "pirouette/sim/config.h"
 #include "pirouette/sim/figure.h"
 #include "pirouette/sim/world.h"
+#include "sim_motion.h"
 
 namespace {
 
@@ -52,13 +53,6 @@ const char *kUsage =
 	"  --unit-mm U            mm per BVH unit (default: guessed)\n"
 	"  --force                replace DIR if it exists\n";
 
-bool hasExt(const std::string &p, const char *ext)
-{
-	std::string e = fs::path(p).extension().string();
-	std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-	return e == ext;
-}
-
 double number(const char *opt, const char *v, double lo, double hi)
 {
 	char *end = nullptr;
@@ -69,90 +63,9 @@ double number(const char *opt, const char *v, double lo, double hi)
 	return x;
 }
 
-// The body model's bone frames -> the renderer's joints.
-sim::Skeleton skeletonFromFk(const body::BodyModel &m, const body::FkResult<double> &fk)
-{
-	using namespace body;
-	sim::Skeleton s;
-	auto put = [&](sim::Joint j, const Eigen::Vector3d &v) {
-		for (int k = 0; k < 3; ++k)
-			s.p[j][k] = static_cast<float>(v[k]);
-	};
-	auto O = [&](Segment g) { return Eigen::Vector3d(fk.bones[g].origin); };
-	auto tip = [&](Segment g) { return Eigen::Vector3d(fk.bones[g].rotation * m.tip[g] + fk.bones[g].origin); };
-	put(sim::kPelvis, O(Pelvis));
-	put(sim::kThorax, 0.5 * (O(LUpperArm) + O(RUpperArm)));
-	put(sim::kNeck, O(Head));
-	put(sim::kHeadTop, tip(Head));
-	put(sim::kLShoulder, O(LUpperArm));
-	put(sim::kLElbow, O(LForearm));
-	put(sim::kLWrist, O(LHand));
-	put(sim::kLHand, tip(LHand));
-	put(sim::kRShoulder, O(RUpperArm));
-	put(sim::kRElbow, O(RForearm));
-	put(sim::kRWrist, O(RHand));
-	put(sim::kRHand, tip(RHand));
-	put(sim::kLHip, O(LThigh));
-	put(sim::kLKnee, O(LShin));
-	put(sim::kLAnkle, O(LFoot));
-	put(sim::kLToe, tip(LFoot));
-	put(sim::kRHip, O(RThigh));
-	put(sim::kRKnee, O(RShin));
-	put(sim::kRAnkle, O(RFoot));
-	put(sim::kRToe, tip(RFoot));
-	return s;
-}
-
-// Subject motion: either retargeted mocap through the body model, or the
-// synthetic walker. Gives the scene per slot and the 15 evaluation joints.
-struct Motion : sim::SceneSource {
-	bool synthetic = false;
-	body::BodyModel model;
-	std::vector<body::Pose<double>> poses;
-	uint64_t frames = 0;
-	uint64_t background = 0;
-	double rate = 30.0;
-	sim::BodyShape shape;
-
-	size_t index(uint64_t slot) const
-	{
-		const uint64_t i = slot >= background ? slot - background : 0;
-		return static_cast<size_t>(std::min<uint64_t>(i, frames ? frames - 1 : 0));
-	}
-	sim::Skeleton skeleton(uint64_t slot, std::array<Eigen::Vector3d, body::kNumEvalJoints> *joints) const
-	{
-		if (synthetic) {
-			const sim::Skeleton s = sim::syntheticWalker(static_cast<double>(index(slot)) / rate);
-			if (joints) {
-				static const sim::Joint kMap[body::kNumEvalJoints] = {
-					sim::kPelvis, sim::kNeck, sim::kHeadTop, sim::kLShoulder, sim::kRShoulder,
-					sim::kLElbow, sim::kRElbow, sim::kLWrist, sim::kRWrist, sim::kLHip,
-					sim::kRHip, sim::kLKnee, sim::kRKnee, sim::kLAnkle, sim::kRAnkle,
-				};
-				for (int j = 0; j < body::kNumEvalJoints; ++j)
-					(*joints)[static_cast<size_t>(j)] = Eigen::Vector3d(s.p[kMap[j]][0], s.p[kMap[j]][1], s.p[kMap[j]][2]);
-			}
-			return s;
-		}
-		body::FkResult<double> fk;
-		body::forwardKinematics(model, poses[index(slot)], fk);
-		if (joints)
-			for (int j = 0; j < body::kNumEvalJoints; ++j)
-				(*joints)[static_cast<size_t>(j)] = fk.joints[static_cast<size_t>(j)];
-		return skeletonFromFk(model, fk);
-	}
-	void sceneAt(uint64_t slot, int64_t, bool bg, sim::Scene &scene) override
-	{
-		if (bg)
-			return;
-		sim::Skeleton s = skeleton(slot, nullptr);
-		sim::buildBody(s, shape, scene);
-	}
-};
-
 // Writes ground truth per row and hands the sim's true masks to the writer.
 struct Hook : replay::CaptureHook {
-	const Motion *motion = nullptr;
+	const firmware::SimMotion *motion = nullptr;
 	sim::SimWorld *world = nullptr;
 	bool masks = false;
 	void masksFor(const hal::FrameBuffer *const *frames, int n, const uint8_t **out) override
@@ -242,88 +155,29 @@ int render(int argc, char **argv)
 	if (bgFrames >= 0)
 		cfg.backgroundFrames = static_cast<int>(bgFrames);
 
-	Motion motion;
-	motion.rate = rig.frameRateHz;
-	motion.background = static_cast<uint64_t>(cfg.backgroundFrames);
-	if (!sim::BodyShape::preset(shapeName.c_str(), motion.shape))
+	firmware::SimMotion motion;
+	firmware::MotionOptions mo;
+	mo.rateHz = rig.frameRateHz;
+	mo.background = static_cast<uint64_t>(cfg.backgroundFrames);
+	mo.bvhUnitMm = unitMm;
+	mo.center = center;
+	mo.ground = ground;
+	if (!sim::BodyShape::preset(shapeName.c_str(), mo.shape))
 		throw std::runtime_error("--shape: expected default, slim, heavy, tall or short, got '" + shapeName + "'");
 	if (girth > 0)
-		motion.shape.girth = static_cast<float>(girth);
+		mo.shape.girth = static_cast<float>(girth);
 	if (torso > 0)
-		motion.shape.torsoWidth = static_cast<float>(torso);
+		mo.shape.torsoWidth = static_cast<float>(torso);
 	if (limb > 0)
-		motion.shape.limbLength = static_cast<float>(limb);
-	std::string clipName = pos[0];
-	if (pos[0] == "synthetic") {
-		motion.synthetic = true;
-		motion.frames = frames > 0 ? static_cast<uint64_t>(frames) : static_cast<uint64_t>(10 * rig.frameRateHz);
+		mo.shape.limbLength = static_cast<float>(limb);
+	if (pos[0] == "synthetic")
 		bvh = false;
-	} else {
-		mocap::LoadOptions opt;
-		opt.bvhUnitMm = unitMm;
-		mocap::Clip clip;
-		if (pos.size() >= 2 && (hasExt(pos[0], ".asf") || hasExt(pos[1], ".asf"))) {
-			const std::string asf = hasExt(pos[0], ".asf") ? pos[0] : pos[1];
-			const std::string amc = hasExt(pos[0], ".asf") ? pos[1] : pos[0];
-			clip = mocap::loadAsfAmc(asf, amc, opt);
-			clipName = asf + " " + amc;
-		} else if (hasExt(pos[0], ".bvh")) {
-			clip = mocap::loadBvh(pos[0], opt);
-		} else {
-			throw std::runtime_error(pos[0] + ": expected a .bvh file, or a .asf and a .amc file, or `synthetic`");
-		}
-		const mocap::Retargeted rt = mocap::retarget(clip);
-		motion.model = rt.model;
-		motion.poses = mocap::resample(rt.poses, rt.fps, rig.frameRateHz);
-		if (motion.poses.empty())
-			throw std::runtime_error(clipName + ": no frames after resampling to the rig rate");
-		// Bone-length mismatch goes into the model, so the ground truth is the
-		// rendered subject's; girth stays a renderer-only change.
-		if (motion.shape.limbLength != 1.f) {
-			const double k = motion.shape.limbLength;
-			for (auto &o : motion.model.offset)
-				o *= k;
-			for (auto &t : motion.model.tip)
-				t *= k;
-			for (auto &j : motion.model.jointOffset)
-				j *= k;
-			for (auto &p : motion.poses)
-				p.rootPos.y() *= k;
-			motion.shape.limbLength = 1.f;
-		}
-		if (center) {
-			Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-			for (const auto &p : motion.poses)
-				mean += p.rootPos;
-			mean /= static_cast<double>(motion.poses.size());
-			for (auto &p : motion.poses) {
-				p.rootPos.x() -= mean.x();
-				p.rootPos.z() -= mean.z();
-			}
-		}
-		if (ground) {
-			// Some sources put the floor elsewhere (e.g. the MotionBuilder BVH of
-			// CMU 16_15 stands ~1 m up): put the lowest shoe point of the clip on Y = 0.
-			double minY = 1e18;
-			for (const auto &p : motion.poses) {
-				body::FkResult<double> fk;
-				body::forwardKinematics(motion.model, p, fk);
-				const sim::Skeleton sk = skeletonFromFk(motion.model, fk);
-				for (sim::Joint j : { sim::kLAnkle, sim::kRAnkle, sim::kLToe, sim::kRToe })
-					minY = std::min(minY, static_cast<double>(sk.p[j][1]));
-			}
-			const double shift = 42.0 * motion.shape.girth - minY;
-			for (auto &p : motion.poses)
-				p.rootPos.y() += shift;
-			if (std::abs(shift) > 50.0)
-				fprintf(stderr, "pirouette sim render: %s: moved the clip %+.0f mm in Y to put its feet on the floor "
-						"(--no-ground keeps it)\n", clipName.c_str(), shift);
-		}
-		motion.frames = motion.poses.size();
-		if (frames > 0)
-			motion.frames = std::min<uint64_t>(motion.frames, static_cast<uint64_t>(frames));
-		motion.poses.resize(motion.frames);
-	}
+	mo.frames = frames > 0 ? static_cast<uint64_t>(frames) : 0;
+	std::string note;
+	firmware::loadMotion(pos, mo, motion, &note);
+	if (!note.empty())
+		fprintf(stderr, "pirouette sim render: %s (--no-ground keeps it)\n", note.c_str());
+	const std::string &clipName = motion.clipName;
 
 	sim::SimWorld world;
 	Status s = world.init(rig, cfg, &motion);

@@ -193,12 +193,13 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		*error = std::string("frame loop: ") + s.message();
 		return false;
 	}
+	const uint64_t frames = opts.frames ? opts.frames : io.streamFrames;
 	// Per-frame samples for median/p99, preallocated (a ring once full).
 	constexpr size_t kSamples = 1u << 16;
 	const size_t nStages = size_t(Stage::Count) + 1;
 	std::vector<std::vector<int64_t>> samples(nStages);
 	for (auto &v : samples)
-		v.reserve(opts.frames ? std::min<size_t>(opts.frames, kSamples) : kSamples);
+		v.reserve(frames ? std::min<size_t>(frames, kSamples) : kSamples);
 	std::array<size_t, size_t(Stage::Count) + 1> cursor{};
 	auto record = [&](size_t i, int64_t ns) {
 		if (samples[i].size() < kSamples)
@@ -208,7 +209,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	};
 	const int64_t deadlineNs = int64_t(cfg.tracker.deadlineMs * 1e6);
 	const int64_t t0 = io.perfClock->nowNs();
-	while (!(opts.stop && opts.stop->load()) && (opts.frames == 0 || loop.counters().frames < opts.frames)) {
+	while (!(opts.stop && opts.stop->load()) && (frames == 0 || loop.counters().frames < frames)) {
 		std::array<uint64_t, size_t(Stage::Count) + 1> before{};
 		for (size_t i = 0; i < size_t(Stage::Count); ++i)
 			before[i] = loop.counters().stage[i].count;

@@ -29,7 +29,7 @@ class GpioLine;
 namespace pirouette::firmware {
 
 struct RunOptions {
-	std::string recordingDir; // sim board: the recording to replay
+	std::string recordingDir; // sim board: the recording to replay (else live from sim.clip)
 	std::string modelPath;    // overrides tracker.model of the config
 	uint64_t frames = 0;      // stop after this many processed frame sets (0 = until the end / a signal)
 	const std::atomic<bool> *stop = nullptr; // set from a signal handler
@@ -43,6 +43,7 @@ struct BoardIo {
 	std::array<std::string, kMaxCameras> cameraNames{}; // rig name -> device, for the report
 	hal::Clock *clock = nullptr;     // rig time base (virtual in the simulator)
 	hal::Clock *perfClock = nullptr; // CLOCK_MONOTONIC: stage timings
+	uint64_t streamFrames = 0;       // a finite live source's length (frame sets), 0 = until stopped
 	LoopConfig loop{};
 };
 
@@ -60,7 +61,7 @@ std::unique_ptr<BoardRoot> makeLinuxBoard();
 // The same board on other system-call seams (the tests' fake V4L2 device and
 // GPIO line); both must outlive the board.
 std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio);
-std::unique_ptr<BoardRoot> makeSimBoard(); // only when hal_replay is built (host)
+std::unique_ptr<BoardRoot> makeSimBoard(); // host builds only (nullptr in cross builds)
 
 struct StageSummary {
 	const char *name = "";

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// Builds without hal_replay (cross builds: no imgcodecs for PNG recordings)
-// have no sim board; `pirouette run` then says so.
+// Builds without hal_replay and the mocap readers (cross builds: no
+// imgcodecs for PNG recordings, no mocap) have no sim board; `pirouette
+// firmware` then says so.
 #include "roots/board.h"
 
 namespace pirouette::firmware {

@@ -69,6 +69,9 @@ TEST(FirmwareConfig, ShippedValues)
 	EXPECT_TRUE(s.osc.enabled);
 	EXPECT_EQ(s.osc.host, "127.0.0.1");
 	EXPECT_EQ(s.osc.port, 9000);
+	EXPECT_EQ(s.rig, "config/rigs/sim4.yaml");
+	EXPECT_EQ(s.sim.clip, "tests/data/mocap/16_15_mb_120.bvh");
+	EXPECT_EQ(s.sim.backgroundFrames, 30);
 	ASSERT_TRUE(loadFirmwareConfig(src("config/firmware/linux-example.yaml"), l, &err)) << err;
 	EXPECT_EQ(l.board, Board::Linux);
 	EXPECT_EQ(l.cameras.size(), 4u);
@@ -110,6 +113,17 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		{ "board: linux\n", "cameras", "one device per rig camera" },
 		{ "cameras:\n  - { name: \"c0\" }\n", "cameras[0].device", "expected a device path" },
 		{ "cameras: 3\n", "cameras", "expected a sequence" },
+		{ "trigger: { rate: 30 }\n", "trigger.rate", "unknown field (expected one of mode, rate_num" },
+		{ "tracker: { publickey: \"k\" }\n", "tracker.publickey", "unknown field" },
+		{ "camera: []\n", "camera", "unknown field (expected one of board, rig," },
+		{ "sim: { clp: \"x.bvh\" }\n", "sim.clp", "unknown field (expected one of clip, amc," },
+		{ "sim: { clip: \"x.c3d\" }\n", "sim.clip", "expected a .bvh file, an .asf file (with sim.amc)" },
+		{ "sim: { clip: \"x.asf\" }\n", "sim.amc", "expected the .amc motion file" },
+		{ "sim: { clip: \"x.bvh\", amc: \"x.amc\" }\n", "sim.amc", "only with an .asf clip" },
+		{ "sim: { frames: -1 }\n", "sim.frames", "expected an integer in [0" },
+		{ "sim: { shape: \"round\" }\n", "sim.shape", "expected one of default, slim" },
+		{ "sim: 3\n", "sim", "expected a map" },
+		{ "trigger: 3\n", "trigger", "expected a map" },
 	};
 	for (const Case &c : cases) {
 		const std::string err = loadText(c.yaml);

@@ -220,3 +220,81 @@ TEST(FirmwareRun, SimBoardErrors)
 	EXPECT_FALSE(root2->build(cfg, rig, opts, io, &err));
 	EXPECT_NE(err.find("/nonexistent/recording"), std::string::npos) << err;
 }
+
+// Live: no recording, the simulated rig renders sim.clip as the loop asks for
+// frames; the run ends with the clip.
+firmware::FirmwareConfig liveConfig()
+{
+	firmware::FirmwareConfig cfg;
+	cfg.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/01_01_30.bvh";
+	cfg.sim.frames = 4;
+	cfg.sim.backgroundFrames = int(kBackground);
+	cfg.can.enabled = true;
+	cfg.can.logPath = tmp("live") + ".candump";
+	cfg.tracker.particles = 20;
+	return cfg;
+}
+
+TEST(FirmwareRun, LiveSimBoardRendersTheClipUntilItsEnd)
+{
+	const std::string modelPath = tmp("model3") + ".pmdl";
+	image::Diagnostic why;
+	ASSERT_TRUE(model::writeModelImage(model::exampleModel(), modelPath, {}, &why)) << why.message();
+	for (bool asf : { false, true }) {
+		firmware::FirmwareConfig cfg = liveConfig();
+		if (asf) {
+			cfg.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/131.asf";
+			cfg.sim.amc = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/131_04_60.amc";
+			cfg.sim.frames = 2;
+		}
+		const common::Rig rig = sim::test::smallRig(3, 96, 72);
+		firmware::RunOptions opts;
+		opts.modelPath = modelPath;
+		auto root = firmware::makeSimBoard();
+		firmware::BoardIo io;
+		std::string err;
+		ASSERT_TRUE(root->build(cfg, rig, opts, io, &err)) << err;
+		EXPECT_EQ(io.cameraNames[0], "c0=sim");
+		firmware::RunReport rep;
+		rep.board = root->name();
+		ASSERT_TRUE(firmware::runFirmware(cfg, rig, opts, io, rep, &err)) << err;
+		if (!asf)
+			printf("%s", firmware::formatReport(rep).c_str());
+		EXPECT_EQ(rep.frames, kBackground + cfg.sim.frames);
+		EXPECT_EQ(rep.sinks.at(0).published, rep.frames);
+		EXPECT_EQ(rep.partialSets, 0u);
+		EXPECT_EQ(rep.edgeTimeouts, 0u);
+		::unlink(cfg.can.logPath.c_str());
+	}
+	::unlink(modelPath.c_str());
+}
+
+TEST(FirmwareRun, LiveSimBoardErrorsNameTheField)
+{
+	const common::Rig rig = sim::test::smallRig(2, 96, 72);
+	struct Case {
+		void (*edit)(firmware::FirmwareConfig &);
+		const char *expected;
+	};
+	const Case cases[] = {
+		{ [](firmware::FirmwareConfig &c) { c.sim.clip.clear(); }, "no source: set sim.clip" },
+		{ [](firmware::FirmwareConfig &c) { c.sim.clip = "/nonexistent/walk.bvh"; },
+		  "sim.clip: cannot read '/nonexistent/walk.bvh'" },
+		{ [](firmware::FirmwareConfig &c) {
+			  c.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/05.asf";
+			  c.sim.amc = "/nonexistent/05_02.amc";
+		  },
+		  "sim.amc: cannot read '/nonexistent/05_02.amc'" },
+		{ [](firmware::FirmwareConfig &c) { c.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/README.md"; },
+		  "sim.clip: " },
+		{ [](firmware::FirmwareConfig &c) { c.sim.faults = "/nonexistent/faults.yaml"; }, "sim.faults: " },
+	};
+	for (const Case &k : cases) {
+		firmware::FirmwareConfig cfg = liveConfig();
+		k.edit(cfg);
+		firmware::BoardIo io;
+		std::string err;
+		EXPECT_FALSE(firmware::makeSimBoard()->build(cfg, rig, {}, io, &err));
+		EXPECT_NE(err.find(k.expected), std::string::npos) << err;
+	}
+}
