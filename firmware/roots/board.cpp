@@ -87,8 +87,10 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 			return false;
 		lo.publicKey = key;
 	}
+	// Loaded (and checked) once, straight into the bundle that tracks it.
 	std::string modelPath = !opts.modelPath.empty() ? opts.modelPath : cfg.tracker.model;
-	model::LoadedModel checked;
+	TrackerBundle bundle;
+	model::LoadedModel &checked = bundle.loaded;
 	if (opts.modelPath.empty() && !cfg.tracker.slotA.empty()) {
 		image::SlotReport sr;
 		if (Status s = model::loadModelFromSlots(cfg.tracker.slotA.c_str(), cfg.tracker.slotB.c_str(), lo, checked,
@@ -114,11 +116,10 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	rep.signatureChecked = checked.view().info().signatureChecked;
 	rep.model = modelPath;
 
-	TrackerBundle bundle;
 	TrackerOptions to;
 	to.particles = cfg.tracker.particles;
 	to.seed = cfg.tracker.seed;
-	if (Status s = bundle.build(modelPath, float(rig.frameRateHz), to, error); !s)
+	if (Status s = bundle.buildLoaded(float(rig.frameRateHz), to, error); !s)
 		return false;
 	rep.tracker = bundle.tracker->name();
 	rep.particles = bundle.tracker->particleCount();

@@ -3,9 +3,10 @@
 // camera, matched by name in the firmware config), a GPIO trigger (libgpiod),
 // CLOCK_MONOTONIC. Pixel format: RGB24 or BGR24 when the device offers one
 // (lent zero-copy), else YUYV converted to RGB24 (YuyvToRgbCamera); a device
-// with none of these is refused with the formats it offers. Outputs are built by runFirmware() from the config. Box-side
-// code: links only hal_v4l2 / hal_gpiod (libgpiod) and the loop. A device that
-// cannot be opened is an error naming it -- the run never starts half a rig.
+// with none of these is refused with the formats it offers. Outputs are built
+// by runFirmware() from the config. Box-side code: links only hal_v4l2 /
+// hal_gpiod (libgpiod) and the loop. A device that cannot be opened is an
+// error naming it -- the run never starts half a rig.
 #include <array>
 #include <cerrno>
 #include <cstdio>

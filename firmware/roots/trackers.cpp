@@ -44,6 +44,12 @@ Status TrackerBundle::build(const std::string &modelPath, float trackingFps, con
 			*error = modelPath + ": " + s.message();
 		return s;
 	}
+	return buildLoaded(trackingFps, opts, error);
+}
+
+Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts, std::string *error)
+{
+	const std::string &modelPath = loaded.path();
 	const model::ModelView &v = loaded.view();
 	if (Status s = core::latentModelFromView(v, trackingFps, latent); !s) {
 		if (error)

@@ -45,6 +45,9 @@ struct TrackerBundle {
 
 	// Loads the image (path), builds the tracker. error: a readable reason.
 	Status build(const std::string &modelPath, float trackingFps, const TrackerOptions &opts, std::string *error);
+	// Builds the tracker on `loaded`, already loaded (and checked) by the
+	// caller: the image the signature was verified on is the one tracked.
+	Status buildLoaded(float trackingFps, const TrackerOptions &opts, std::string *error);
 	std::span<const evidence::BlobShape> blobShapes() const { return { shapes.data(), size_t(blobCount) }; }
 };
 
