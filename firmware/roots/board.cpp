@@ -107,7 +107,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	} else {
 		image::Diagnostic why;
 		if (Status s = model::loadModel(modelPath.c_str(), lo, checked, &why); !s) {
-			*error = modelPath + ": " + why.message();
+			*error = why.message(); // names the file
 			if (lo.publicKey && s.code() == -EPERM)
 				*error += " (checked against tracker.public_key " + cfg.tracker.publicKey + ")";
 			return false;

@@ -13,11 +13,11 @@
 #include <string>
 #include <vector>
 
-#include "pirouette/gpiod/gpio_line.h"
 #include "pirouette/image/image.h"
 #include "pirouette/model/model.h"
 #include "pirouette/v4l2/camera.h"
 
+#include "../hal/gpiod/quiet_line.h"
 #include "../hal/sim/sim_test_util.h"
 #include "../hal/v4l2/fake_v4l2_device.h"
 #include "config.h"
@@ -32,17 +32,7 @@ std::string tmp(const char *name)
 	return testing::TempDir() + "/fwboard_" + name + "_" + std::to_string(::getpid());
 }
 
-// An output line that takes every request (the trigger is not run here).
-class FakeLine final : public gpiod::GpioLine
-{
-public:
-	int requestOutput(const char *, unsigned, bool, int) override { return 0; }
-	int requestEdges(const char *, unsigned, bool) override { return 0; }
-	int setValue(int) override { return 0; }
-	int waitEdge(int64_t) override { return 0; }
-	int readEdge(Edge &) override { return -EAGAIN; }
-	void release() override {}
-};
+using FakeLine = gpiod::test::QuietLine;
 
 struct LinuxRig {
 	firmware::FirmwareConfig cfg;

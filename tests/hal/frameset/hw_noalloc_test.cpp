@@ -17,6 +17,7 @@
 #include "pirouette/udp/osc_sink.h"
 #include "pirouette/v4l2/camera.h"
 
+#include "../gpiod/quiet_line.h"
 #include "fake_v4l2_device.h"
 #include "manual_clock.h"
 
@@ -53,16 +54,7 @@ void operator delete[](void *p, size_t) noexcept { std::free(p); }
 namespace pirouette {
 namespace {
 
-class QuietLine : public gpiod::GpioLine
-{
-public:
-	int requestOutput(const char *, unsigned, bool, int) override { return 0; }
-	int requestEdges(const char *, unsigned, bool) override { return 0; }
-	int setValue(int) override { return 0; }
-	int waitEdge(int64_t) override { return 0; }
-	int readEdge(Edge &) override { return -EAGAIN; }
-	void release() override {}
-};
+using gpiod::test::QuietLine;
 
 class CountingCanIo : public socketcan::CanIo
 {
