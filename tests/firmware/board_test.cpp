@@ -212,12 +212,15 @@ protected:
 		for (const std::string &p : { signed_, unsigned_, otherSigned_, keyFile_ })
 			::unlink(p.c_str());
 	}
-	static bool write(const std::string &path, const uint8_t *sk)
+	static testing::AssertionResult write(const std::string &path, const uint8_t *sk)
 	{
 		model::WriteOptions o;
 		o.secretKey = sk;
 		o.createdUnixSeconds = 1;
-		return model::writeModelImage(model::exampleModel(), path, o).isOk();
+		image::Diagnostic why;
+		if (model::writeModelImage(model::exampleModel(), path, o, &why))
+			return testing::AssertionSuccess();
+		return testing::AssertionFailure() << path << ": " << why.message();
 	}
 	// Two frame sets of the simulated rig (background), no outputs.
 	bool run(const std::string &model, const std::string &key, firmware::RunReport &rep,
