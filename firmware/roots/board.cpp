@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "loop_pipeline.h"
+#include "pirouette/image/image.h"
 #include "pirouette/image/slots.h"
 #include "pirouette/model/model.h"
 #include "pirouette/socketcan/can_io.h"
@@ -39,25 +40,22 @@ public:
 	}
 };
 
-bool readHexKey(const std::string &path, uint8_t out[32], std::string *error)
+// tracker.public_key: the 64 hex digits themselves, or a file holding them
+// (`pirouette model keygen` writes <prefix>.pub), like `pirouette model --pubkey`.
+bool readPublicKey(const std::string &value, uint8_t out[image::kPublicKeySize], std::string *error)
 {
-	std::ifstream in(path);
-	std::string hex;
-	if (!in || !(in >> hex)) {
-		*error = path + ": cannot read the public key (expected a hex file from `pirouette model keygen`)";
+	if (image::parseHexKey(value.c_str(), out, image::kPublicKeySize))
+		return true;
+	std::ifstream in(value);
+	std::string text;
+	if (!in || !std::getline(in, text)) {
+		*error = "tracker.public_key: '" + value +
+			 "' is neither 64 hex digits nor a readable key file (`pirouette model keygen` writes one)";
 		return false;
 	}
-	if (hex.size() != 64) {
-		*error = path + ": public key: expected 64 hex digits, got " + std::to_string(hex.size());
+	if (!image::parseHexKey(text.c_str(), out, image::kPublicKeySize)) {
+		*error = "tracker.public_key: " + value + ": expected one line of 64 hex digits (an Ed25519 public key)";
 		return false;
-	}
-	for (int i = 0; i < 32; ++i) {
-		unsigned v = 0;
-		if (sscanf(hex.c_str() + 2 * i, "%2x", &v) != 1) {
-			*error = path + ": public key: expected hex digits";
-			return false;
-		}
-		out[i] = uint8_t(v);
 	}
 	return true;
 }
@@ -82,15 +80,17 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	rep.deadlineMs = cfg.tracker.deadlineMs;
 
 	// ---- model image ----
-	uint8_t key[32];
+	uint8_t key[image::kPublicKeySize];
 	model::LoadOptions lo;
 	if (!cfg.tracker.publicKey.empty()) {
-		if (!readHexKey(cfg.tracker.publicKey, key, error))
+		if (!readPublicKey(cfg.tracker.publicKey, key, error))
 			return false;
 		lo.publicKey = key;
 	}
+	// Loaded (and checked) once, straight into the bundle that tracks it.
 	std::string modelPath = !opts.modelPath.empty() ? opts.modelPath : cfg.tracker.model;
-	model::LoadedModel checked;
+	TrackerBundle bundle;
+	model::LoadedModel &checked = bundle.loaded;
 	if (opts.modelPath.empty() && !cfg.tracker.slotA.empty()) {
 		image::SlotReport sr;
 		if (Status s = model::loadModelFromSlots(cfg.tracker.slotA.c_str(), cfg.tracker.slotB.c_str(), lo, checked,
@@ -107,18 +107,19 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	} else {
 		image::Diagnostic why;
 		if (Status s = model::loadModel(modelPath.c_str(), lo, checked, &why); !s) {
-			*error = modelPath + ": " + why.message();
+			*error = why.message(); // names the file
+			if (lo.publicKey && s.code() == -EPERM)
+				*error += " (checked against tracker.public_key " + cfg.tracker.publicKey + ")";
 			return false;
 		}
 	}
 	rep.signatureChecked = checked.view().info().signatureChecked;
 	rep.model = modelPath;
 
-	TrackerBundle bundle;
 	TrackerOptions to;
 	to.particles = cfg.tracker.particles;
 	to.seed = cfg.tracker.seed;
-	if (Status s = bundle.build(modelPath, float(rig.frameRateHz), to, error); !s)
+	if (Status s = bundle.buildLoaded(float(rig.frameRateHz), to, error); !s)
 		return false;
 	rep.tracker = bundle.tracker->name();
 	rep.particles = bundle.tracker->particleCount();
@@ -193,12 +194,13 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		*error = std::string("frame loop: ") + s.message();
 		return false;
 	}
+	const uint64_t frames = opts.frames ? opts.frames : io.streamFrames;
 	// Per-frame samples for median/p99, preallocated (a ring once full).
 	constexpr size_t kSamples = 1u << 16;
 	const size_t nStages = size_t(Stage::Count) + 1;
 	std::vector<std::vector<int64_t>> samples(nStages);
 	for (auto &v : samples)
-		v.reserve(opts.frames ? std::min<size_t>(opts.frames, kSamples) : kSamples);
+		v.reserve(frames ? std::min<size_t>(frames, kSamples) : kSamples);
 	std::array<size_t, size_t(Stage::Count) + 1> cursor{};
 	auto record = [&](size_t i, int64_t ns) {
 		if (samples[i].size() < kSamples)
@@ -208,7 +210,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	};
 	const int64_t deadlineNs = int64_t(cfg.tracker.deadlineMs * 1e6);
 	const int64_t t0 = io.perfClock->nowNs();
-	while (!(opts.stop && opts.stop->load()) && (opts.frames == 0 || loop.counters().frames < opts.frames)) {
+	while (!(opts.stop && opts.stop->load()) && (frames == 0 || loop.counters().frames < frames)) {
 		std::array<uint64_t, size_t(Stage::Count) + 1> before{};
 		for (size_t i = 0; i < size_t(Stage::Count); ++i)
 			before[i] = loop.counters().stage[i].count;
