@@ -69,24 +69,9 @@ Carved carve(int frame, int dead, const VoxelConfig &cfg, float flipShare = 0.f,
 
 } // namespace
 
-TEST(Voxels, OccupancyIoUFromTrueMasks)
-{
-	VoxelConfig cfg;
-	for (int frame : { 0, 9, 15 }) {
-		const Carved c = carve(frame, -1, cfg);
-		std::printf("voxel IoU (5 cams, true masks) frame %d: %.4f\n", frame, c.iou);
-		EXPECT_GT(c.iou, 0.6);
-	}
-}
-
-TEST(Voxels, DeadCameraIsTolerated)
-{
-	VoxelConfig cfg;
-	const Carved c = carve(9, 2, cfg);
-	std::printf("voxel IoU (camera 2 dead): %.4f\n", c.iou);
-	EXPECT_GT(c.iou, 0.5);
-}
-
+// Occupancy IoU from true masks, with and without a dead camera, is measured
+// on simulated recordings (sim_recording_test.cpp: `from true masks`). Here:
+// silhouette damage the recordings do not have.
 TEST(Voxels, MaskNoiseIsTolerated)
 {
 	const Carved c = carve(9, -1, VoxelConfig{}, 0.01f);

@@ -15,7 +15,8 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 	if (config.learnFrames < 1)
 		return Status::error(-EINVAL, "silhouette: learnFrames must be >= 1");
 	if (!(config.noiseFloor > 0.f) || !(config.shadowLow > 0.f) || !(config.shadowLow < 1.f) ||
-	    !(config.highlightHigh > 1.f))
+	    !(config.highlightHigh > 1.f) || !(config.deepShadowLow > 0.f) ||
+	    !(config.deepShadowLow <= config.shadowLow) || !(config.deepChromaSigma > 0.f))
 		return Status::error(-EINVAL, "silhouette: bad noise floor or shadow band");
 	config_ = config;
 	width_ = width;
@@ -91,6 +92,8 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 
 	const float chroma2 = config_.chromaSigma * config_.chromaSigma;
 	const float bright2 = config_.brightSigma * config_.brightSigma;
+	const float deepChroma2 = config_.deepChromaSigma * config_.deepChromaSigma;
+	const float deepLo = config_.deepShadowLow;
 	const float lo = config_.shadowLow;
 	const float hi = config_.highlightHigh;
 	const float rate = config_.adaptRate;
@@ -137,8 +140,9 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 			const float q = r * r * wr[x] + g * g * wg[x] + b * b * wb[x];
 			const float cd2 = q - a * num; // = Σ w (I - αE)²
 			const float bd2 = (a - 1.f) * (a - 1.f) * den;
-			const int outsideBand = int(a < lo) | int(a > hi);
-			const int fg = int(cd2 > chroma2) | (outsideBand & int(bd2 > bright2));
+			const int outsideBand = int(a < deepLo) | int(a > hi);
+			const int deep = int(a < lo) & int(cd2 > deepChroma2);
+			const int fg = int(cd2 > chroma2) | deep | (outsideBand & int(bd2 > bright2));
 			m[x] = uint8_t(fg);
 			rowCount += fg;
 		}

@@ -40,6 +40,9 @@ struct SilhouetteConfig {
 	float brightSigma = 5.0f;    // brightness change (in σ) needed outside the shadow band
 	float shadowLow = 0.45f;     // α ≥ shadowLow with small chroma distortion: shadow, not foreground
 	float highlightHigh = 1.3f;  // α ≤ highlightHigh: highlight / drift, not foreground
+	float deepShadowLow = 0.1f;  // α in [deepShadowLow, shadowLow): a deep (contact) shadow if
+	float deepChromaSigma = 2.0f; // its chromatic distortion is below this (stricter: dark cloth
+				      // in front of the floor has a small but non-zero one)
 	float adaptRate = 0.05f;     // blend of the mean towards background pixels, per visit of a
 				     // row (each row is visited every 4th frame)
 	float maxForeground = 0.6f;  // more foreground than this share of the image: camera failed
