@@ -1,19 +1,23 @@
 // SPDX-License-Identifier: Apache-2.0
-// Speed of the image-evidence stage on the synthetic 5-camera 320x240 rig
-// (tests/tracker/evidence/synthetic_scene.h): silhouettes, voxels, blob fit and
-// the whole stage, plus the per-frame time distribution (p50/p99/max) over a
-// 32-frame sequence. `evidence_bench --frames=N` skips Google Benchmark and just
-// runs N whole-stage frames (for valgrind --tool=callgrind).
+// Speed of the image-evidence stage on a simulated recording of real motion:
+// hal/sim (the renderer of `pirouette sim render`) on the 5-camera 320x240
+// sim5 rig, CMU 05_02 (dance, 48 frames at 30 Hz), noise 2, soft shadows,
+// rendered into memory once (tests/tracker/evidence/sim_rig.h). Benchmarks:
+// silhouettes, voxels, blob fit and the whole stage, plus the per-frame time
+// distribution (p50/p99/max) over the recording. `evidence_bench --frames=N`
+// skips Google Benchmark and runs N whole-stage frames (for
+// valgrind --tool=callgrind); it prints the CPU-time distribution too.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <memory>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
-#include "../tracker/evidence/synthetic_scene.h"
+#include "../tracker/evidence/sim_rig.h"
 #include "pirouette/evidence/evidence.h"
 
 using namespace pirouette;
@@ -22,66 +26,64 @@ using namespace pirouette::evidence::testing;
 
 namespace {
 
-constexpr int kFrames = 32;
+constexpr int kCandidates = 3;
 
 struct Fixture {
-	common::Rig rig = makeRig(5);
+	SimOptions options;
+	std::unique_ptr<SimRig> sim;
 	AppearanceModel model;
-	std::vector<Frame> frames;
-	std::vector<std::vector<ImageView>> views;
-	std::vector<std::array<BlobMixture, 3>> cands;
-	Frame empty;
-	std::vector<Frame> learn; // empty scenes, independent noise
+	std::vector<SimFrame> learn;  // empty scene
+	std::vector<SimFrame> frames; // subject
+	std::vector<std::array<BlobMixture, kCandidates>> cands;
+	int cameras = 0;
 
 	Fixture()
 	{
-		Renderer renderer(rig);
-		if (!model.init(makeShapes(renderer.parts(), 0.02f), kBones).isOk())
+		options.firstFrame = 3;
+		sim = std::make_unique<SimRig>(options);
+		cameras = sim->rig().cameraCount();
+		const int n = sim->motionFrames() - options.firstFrame;
+		VoxelCarver probe;
+		if (!probe.init(sim->rig(), VoxelConfig{}).isOk())
 			std::abort();
-		BoneFrame bones[kBones];
-		poseBones(motion(0), bones);
-		RenderOptions o;
-		o.subject = false;
-		o.noiseSigma = 3.f;
-		renderer.render(bones, o, empty);
-		learn.resize(8);
-		for (int i = 0; i < 8; i++) {
-			o.seed = uint64_t(1000 + i);
-			renderer.render(bones, o, learn[size_t(i)]);
-		}
-		frames.resize(kFrames);
-		for (int f = 0; f < kFrames; f++) {
-			poseBones(motion(f), bones);
-			RenderOptions so;
-			so.noiseSigma = 3.f;
-			so.seed = uint64_t(f + 1);
-			renderer.render(bones, so, frames[size_t(f)]);
-			views.push_back(frames[size_t(f)].views());
-			// Candidates: last pose, and two "VLMM predictions".
-			std::array<BlobMixture, 3> c;
-			for (int k = 0; k < 3; k++) {
-				PoseParams p = motion(f - 1);
-				p.phase = std::fmod(p.phase + 0.03f * float(k) + 1.f, 1.f);
-				poseBones(p, bones);
+		VoxelSet grid;
+		probe.initOutput(grid);
+		const common::Rig &rig = sim->rig();
+		const float f = VoxelConfig{}.finestMm;
+		const int nx = int(std::lround((rig.volume.maxMm[0] - rig.volume.minMm[0]) / f));
+		const int ny = int(std::lround((rig.volume.maxMm[1] - rig.volume.minMm[1]) / f));
+		const int nz = int(std::lround((rig.volume.maxMm[2] - rig.volume.minMm[2]) / f));
+		if (!model.init(subjectShapes(sim->motion(), grid.originMm, f, nx, ny, nz, 0, 0.05f), kSimBones).isOk())
+			std::abort();
+		learn.resize(size_t(options.backgroundFrames));
+		for (SimFrame &l : learn)
+			sim->next(l);
+		frames.resize(size_t(n));
+		for (SimFrame &s : frames) {
+			sim->next(s);
+			// Candidates: the last tracked pose and two "VLMM predictions".
+			std::array<BlobMixture, kCandidates> c;
+			for (int k = 0; k < kCandidates; k++) {
+				BoneFrame bones[kSimBones];
+				sim->motion().bones(s.motionFrame - 1 - k, bones);
 				model.generate(bones, c[size_t(k)]);
 			}
 			cands.push_back(c);
 		}
 	}
 
-	std::unique_ptr<EvidenceStage> makeStage(int candidates) const
+	std::span<const ImageView> views(const SimFrame &f) const { return { f.views.data(), size_t(cameras) }; }
+
+	std::unique_ptr<EvidenceStage> makeStage() const
 	{
-		(void)candidates;
 		auto stage = std::make_unique<EvidenceStage>();
 		EvidenceConfig cfg;
 		cfg.silhouette.learnFrames = int(learn.size());
-		if (!stage->init(rig, model.blobCount(), cfg).isOk())
+		if (!stage->init(sim->rig(), model.blobCount(), cfg).isOk())
 			std::abort();
 		EvidenceOutput out;
-		for (const Frame &l : learn) {
-			const std::vector<ImageView> e = l.views();
-			stage->step(e, {}, out);
-		}
+		for (const SimFrame &l : learn)
+			stage->step(views(l), {}, out);
 		return stage;
 	}
 };
@@ -92,45 +94,53 @@ Fixture &fixture()
 	return f;
 }
 
+double cpuMs()
+{
+	timespec t;
+	clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+	return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
+
 void BM_Silhouettes5(benchmark::State &state)
 {
 	Fixture &fx = fixture();
-	std::vector<BackgroundModel> bg(5);
+	std::vector<BackgroundModel> bg(size_t(fx.cameras));
 	std::vector<uint8_t> mask(320 * 240);
 	SilhouetteConfig cfg;
 	cfg.learnFrames = int(fx.learn.size());
-	for (int c = 0; c < 5; c++) {
+	for (int c = 0; c < fx.cameras; c++) {
 		bg[size_t(c)].init(320, 240, cfg);
-		for (const Frame &l : fx.learn)
-			bg[size_t(c)].step(l.views()[size_t(c)], mask.data());
+		for (const SimFrame &l : fx.learn)
+			bg[size_t(c)].step(l.views[size_t(c)], mask.data());
 	}
-	int f = 0;
+	size_t f = 0;
 	for (auto _ : state) {
-		for (int c = 0; c < 5; c++)
-			benchmark::DoNotOptimize(bg[size_t(c)].step(fx.views[size_t(f)][size_t(c)], mask.data()));
-		f = (f + 1) % kFrames;
+		for (int c = 0; c < fx.cameras; c++)
+			benchmark::DoNotOptimize(bg[size_t(c)].step(fx.frames[f].views[size_t(c)], mask.data()));
+		f = (f + 1) % fx.frames.size();
 	}
 }
 BENCHMARK(BM_Silhouettes5)->Unit(benchmark::kMillisecond);
 
+// Voxels from the renderer's true masks (the silhouettes' own cost is above).
 void BM_Voxels5(benchmark::State &state)
 {
 	Fixture &fx = fixture();
 	VoxelCarver carver;
-	if (!carver.init(fx.rig, VoxelConfig{}).isOk())
+	if (!carver.init(fx.sim->rig(), VoxelConfig{}).isOk())
 		std::abort();
 	VoxelSet set;
 	carver.initOutput(set);
-	int f = 0;
+	size_t f = 0;
 	double voxels = 0, points = 0;
 	for (auto _ : state) {
-		const uint8_t *masks[5];
-		for (int c = 0; c < 5; c++)
-			masks[c] = fx.frames[size_t(f)].mask[size_t(c)].data();
-		carver.step(masks, fx.views[size_t(f)], set);
+		const uint8_t *masks[kMaxCameras] = {};
+		for (int c = 0; c < fx.cameras; c++)
+			masks[c] = fx.frames[f].trueMask[size_t(c)].data();
+		carver.step({ masks, size_t(fx.cameras) }, fx.views(fx.frames[f]), set);
 		voxels += set.count;
 		points += set.fit.count;
-		f = (f + 1) % kFrames;
+		f = (f + 1) % fx.frames.size();
 	}
 	state.counters["voxels"] = voxels / double(state.iterations());
 	state.counters["fit_points"] = points / double(state.iterations());
@@ -142,51 +152,51 @@ void BM_Fit(benchmark::State &state)
 	Fixture &fx = fixture();
 	const int candidates = int(state.range(0));
 	VoxelCarver carver;
-	carver.init(fx.rig, VoxelConfig{});
-	std::vector<VoxelSet> sets(kFrames);
-	for (int f = 0; f < kFrames; f++) {
-		carver.initOutput(sets[size_t(f)]);
-		const uint8_t *masks[5];
-		for (int c = 0; c < 5; c++)
-			masks[c] = fx.frames[size_t(f)].mask[size_t(c)].data();
-		carver.step(masks, fx.views[size_t(f)], sets[size_t(f)]);
+	carver.init(fx.sim->rig(), VoxelConfig{});
+	std::vector<VoxelSet> sets(fx.frames.size());
+	for (size_t f = 0; f < fx.frames.size(); f++) {
+		carver.initOutput(sets[f]);
+		const uint8_t *masks[kMaxCameras] = {};
+		for (int c = 0; c < fx.cameras; c++)
+			masks[c] = fx.frames[f].trueMask[size_t(c)].data();
+		carver.step({ masks, size_t(fx.cameras) }, fx.views(fx.frames[f]), sets[f]);
 	}
 	BlobFitter fitter;
 	fitter.init(sets[0].fit.capacity, FitConfig{});
 	FitResult r;
-	int f = 0;
+	size_t f = 0;
 	for (auto _ : state) {
-		fitter.fit(sets[size_t(f)].fit, { fx.cands[size_t(f)].data(), size_t(candidates) }, r);
+		fitter.fit(sets[f].fit, { fx.cands[f].data(), size_t(candidates) }, r);
 		benchmark::DoNotOptimize(r.quality);
-		f = (f + 1) % kFrames;
+		f = (f + 1) % fx.frames.size();
 	}
 }
 BENCHMARK(BM_Fit)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 
-// The whole stage per frame set: 5 silhouettes + voxels + fit (3 candidates).
+// The whole stage per frame set: 5 silhouettes + voxels + fit.
 void BM_WholeStage(benchmark::State &state)
 {
 	Fixture &fx = fixture();
 	const int candidates = int(state.range(0));
-	std::unique_ptr<EvidenceStage> stage = fx.makeStage(candidates);
+	std::unique_ptr<EvidenceStage> stage = fx.makeStage();
 	EvidenceOutput out;
 	std::vector<double> ms;
 	ms.reserve(1 << 16);
-	int f = 0, tracking = 0;
+	size_t f = 0;
+	int tracking = 0;
 	for (auto _ : state) {
-		const auto t0 = std::chrono::steady_clock::now();
-		stage->step(fx.views[size_t(f)], { fx.cands[size_t(f)].data(), size_t(candidates) }, out);
-		const auto t1 = std::chrono::steady_clock::now();
+		const double t0 = cpuMs();
+		stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), size_t(candidates) }, out);
 		if (ms.size() < ms.capacity())
-			ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+			ms.push_back(cpuMs() - t0);
 		tracking += out.state == EvidenceState::Tracking;
-		f = (f + 1) % kFrames;
+		f = (f + 1) % fx.frames.size();
 	}
 	std::sort(ms.begin(), ms.end());
 	if (!ms.empty()) {
-		state.counters["p50_ms"] = ms[ms.size() / 2];
-		state.counters["p99_ms"] = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
-		state.counters["max_ms"] = ms.back();
+		state.counters["cpu_p50_ms"] = ms[ms.size() / 2];
+		state.counters["cpu_p99_ms"] = ms[std::min(ms.size() - 1, ms.size() * 99 / 100)];
+		state.counters["cpu_max_ms"] = ms.back();
 	}
 	state.counters["tracking"] = double(tracking) / double(state.iterations());
 }
@@ -195,26 +205,30 @@ BENCHMARK(BM_WholeStage)->Arg(1)->Arg(3)->Unit(benchmark::kMillisecond);
 int runFrames(int n)
 {
 	Fixture &fx = fixture();
-	std::unique_ptr<EvidenceStage> stage = fx.makeStage(3);
+	std::unique_ptr<EvidenceStage> stage = fx.makeStage();
 	EvidenceOutput out;
-	std::vector<double> ms;
+	std::vector<double> wall, cpu;
 	int tracking = 0;
 	for (int i = 0; i < n; i++) {
-		const int f = i % kFrames;
+		const size_t f = size_t(i) % fx.frames.size();
 		const auto t0 = std::chrono::steady_clock::now();
-		stage->step(fx.views[size_t(f)], { fx.cands[size_t(f)].data(), 3 }, out);
-		const auto t1 = std::chrono::steady_clock::now();
-		ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+		const double c0 = cpuMs();
+		stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), kCandidates }, out);
+		cpu.push_back(cpuMs() - c0);
+		wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
 		tracking += out.state == EvidenceState::Tracking;
 		if (i < 3)
-			std::printf("frame %d: %.3f ms, %d voxels, %d fit points, fg %.3f %.3f %.3f %.3f %.3f, cells %u\n", i,
-				    ms.back(), out.voxels, out.fitPoints, double(out.foreground[0]), double(out.foreground[1]),
-				    double(out.foreground[2]), double(out.foreground[3]), double(out.foreground[4]),
-				    stage->carver().stats().cellsTested);
+			std::printf("frame %d: %.3f ms CPU, %d voxels, %d fit points, %u cells, %u camera tests, quality %.3f\n", i,
+				    cpu.back(), out.voxels, out.fitPoints, stage->carver().stats().cellsTested,
+				    stage->carver().stats().cameraTests, double(out.fit.quality));
 	}
-	std::sort(ms.begin(), ms.end());
-	std::printf("%d frames (3 candidates): p50 %.3f ms, p99 %.3f ms, max %.3f ms, tracking %d\n", n,
-		    ms[ms.size() / 2], ms[std::min(ms.size() - 1, ms.size() * 99 / 100)], ms.back(), tracking);
+	auto pct = [](std::vector<double> &v, int p) {
+		std::sort(v.begin(), v.end());
+		return v[std::min(v.size() - 1, v.size() * size_t(p) / 100)];
+	};
+	const double c50 = pct(cpu, 50), c99 = pct(cpu, 99), w50 = pct(wall, 50), w99 = pct(wall, 99);
+	std::printf("%d frames (%d candidates), %zu distinct: CPU p50 %.3f ms, p99 %.3f ms, max %.3f ms; wall p50 %.3f ms, p99 %.3f ms; tracking %d\n",
+		    n, kCandidates, fx.frames.size(), c50, c99, cpu.back(), w50, w99, tracking);
 	return 0;
 }
 
