@@ -8,6 +8,92 @@
 
 namespace pirouette::evidence {
 
+namespace {
+
+struct Thresholds {
+	float chroma2, bright2, deepChroma2, deepLo, lo, hi;
+};
+
+struct RowModel {
+	const float *__restrict kr, *__restrict kg, *__restrict kb; // α coefficients
+	const float *__restrict wr, *__restrict wg, *__restrict wb; // 1/σ²
+	const float *__restrict en;                                 // Σ w E²
+};
+
+// The per-pixel test of one row (a function of its own, so GCC vectorises it:
+// inside step() it did not). Writes the mask and α, returns the foreground count.
+int classifyRow(const float *__restrict pr, const float *__restrict pg, const float *__restrict pb,
+		const RowModel &rm, int W, const Thresholds &t, uint8_t *__restrict m, float *__restrict pa)
+{
+	const float *__restrict kr = rm.kr, *__restrict kg = rm.kg, *__restrict kb = rm.kb;
+	const float *__restrict wr = rm.wr, *__restrict wg = rm.wg, *__restrict wb = rm.wb;
+	const float *__restrict en = rm.en;
+	const float chroma2 = t.chroma2, bright2 = t.bright2, deepChroma2 = t.deepChroma2;
+	const float deepLo = t.deepLo, lo = t.lo, hi = t.hi;
+	int count = 0;
+	for (int x = 0; x < W; x++) {
+		const float r = pr[x], g = pg[x], b = pb[x];
+		// Brightness distortion α: the scale of the background colour
+		// closest to the pixel in σ-weighted RGB (Horprasert et al.);
+		// chromatic distortion: the σ-weighted distance left over,
+		// Σ w (I - αE)² = Σ w I² - α² Σ w E².
+		const float a = r * kr[x] + g * kg[x] + b * kb[x];
+		const float q = r * r * wr[x] + g * g * wg[x] + b * b * wb[x];
+		const float cd2 = q - a * a * en[x];
+		const float bd2 = (a - 1.f) * (a - 1.f) * en[x];
+		const int outsideBand = int(a < deepLo) | int(a > hi);
+		const int deep = int(a < lo) & int(cd2 > deepChroma2);
+		const int fg = int(cd2 > chroma2) | deep | (outsideBand & int(bd2 > bright2));
+		m[x] = uint8_t(fg);
+		pa[x] = a;
+		count += fg;
+	}
+	return count;
+}
+
+void deinterleave(const uint8_t *__restrict row, int n, float *__restrict pr, float *__restrict pg,
+		  float *__restrict pb)
+{
+	for (int x = 0; x < n; x++) {
+		pr[x] = row[3 * x];
+		pg[x] = row[3 * x + 1];
+		pb[x] = row[3 * x + 2];
+	}
+}
+
+// α coefficients w E / Σ w E² and Σ w E² of n pixels.
+void refreshCoefficients(const float *__restrict er, const float *__restrict eg, const float *__restrict eb,
+			 const float *__restrict wr, const float *__restrict wg, const float *__restrict wb, int n,
+			 float *__restrict kr, float *__restrict kg, float *__restrict kb, float *__restrict en)
+{
+	for (int x = 0; x < n; x++) {
+		const float ar = er[x] * wr[x], ag = eg[x] * wg[x], ab = eb[x] * wb[x];
+		const float den = er[x] * ar + eg[x] * ag + eb[x] * ab + 1e-3f;
+		const float inv = 1.f / den;
+		kr[x] = ar * inv;
+		kg[x] = ag * inv;
+		kb[x] = ab * inv;
+		en[x] = den;
+	}
+}
+
+// Follow slow drift with pixels that look like plain background (α close to
+// 1: not shadows).
+void adaptRow(const float *__restrict pr, const float *__restrict pg, const float *__restrict pb,
+	      const float *__restrict pa, const uint8_t *__restrict m, int n, float rate, float *__restrict er,
+	      float *__restrict eg, float *__restrict eb)
+{
+	for (int x = 0; x < n; x++) {
+		const float a = pa[x];
+		const float k = float(int(m[x] == 0) & int(a > 0.85f) & int(a < 1.15f)) * rate;
+		er[x] += k * (pr[x] - er[x]);
+		eg[x] += k * (pg[x] - eg[x]);
+		eb[x] += k * (pb[x] - eb[x]);
+	}
+}
+
+} // namespace
+
 Status BackgroundModel::init(int width, int height, const SilhouetteConfig &config)
 {
 	if (width <= 0 || height <= 0 || width * height > kMaxImagePixels)
@@ -27,9 +113,12 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 	rowR_.assign(size_t(width), 0.f);
 	rowG_.assign(size_t(width), 0.f);
 	rowB_.assign(size_t(width), 0.f);
+	rowA_.assign(size_t(width), 0.f);
+	energy_.assign(n, 0.f);
 	for (int k = 0; k < 3; k++) {
 		mean_[k].assign(n, 0.f);
 		invVar_[k].assign(n, 0.f);
+		alphaK_[k].assign(n, 0.f);
 		sum_[k].assign(n, 0.f);
 		sumSq_[k].assign(n, 0.f);
 	}
@@ -63,9 +152,17 @@ void BackgroundModel::finishLearning()
 			invVar_[k][i] = 1.f / var;
 		}
 	}
+	refreshRow(0, int(n));
 	state_ = SilhouetteState::Ready;
 	PLOG(Tracker, Info, "silhouette: background learnt from %d frames (%dx%d)", learned_, width_,
 	     height_);
+}
+
+void BackgroundModel::refreshRow(size_t o, int n)
+{
+	refreshCoefficients(mean_[0].data() + o, mean_[1].data() + o, mean_[2].data() + o, invVar_[0].data() + o,
+			    invVar_[1].data() + o, invVar_[2].data() + o, n, alphaK_[0].data() + o,
+			    alphaK_[1].data() + o, alphaK_[2].data() + o, energy_.data() + o);
 }
 
 int BackgroundModel::step(const ImageView &image, uint8_t *mask)
@@ -90,12 +187,9 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 		return 0;
 	}
 
-	const float chroma2 = config_.chromaSigma * config_.chromaSigma;
-	const float bright2 = config_.brightSigma * config_.brightSigma;
-	const float deepChroma2 = config_.deepChromaSigma * config_.deepChromaSigma;
-	const float deepLo = config_.deepShadowLow;
-	const float lo = config_.shadowLow;
-	const float hi = config_.highlightHigh;
+	const Thresholds t{ config_.chromaSigma * config_.chromaSigma, config_.brightSigma * config_.brightSigma,
+			    config_.deepChromaSigma * config_.deepChromaSigma, config_.deepShadowLow,
+			    config_.shadowLow, config_.highlightHigh };
 	const float rate = config_.adaptRate;
 	const int W = width_, H = height_;
 	const size_t stride = size_t(image.stride);
@@ -114,52 +208,23 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 		const float *__restrict wr = invVar_[0].data() + o;
 		const float *__restrict wg = invVar_[1].data() + o;
 		const float *__restrict wb = invVar_[2].data() + o;
+		const float *__restrict kr = alphaK_[0].data() + o;
+		const float *__restrict kg = alphaK_[1].data() + o;
+		const float *__restrict kb = alphaK_[2].data() + o;
+		const float *__restrict en = energy_.data() + o;
 		uint8_t *__restrict m = mask + o;
-		const bool adaptRow = (y % kAdaptRows) == phase;
-		const float s = adaptRow ? rate : 0.f;
+		const bool adapt = (y % kAdaptRows) == phase;
 		// Deinterleave to float rows first: the arithmetic below then
 		// vectorises (SSE2 / NEON) over plain float arrays.
 		float *__restrict pr = rowR_.data();
 		float *__restrict pg = rowG_.data();
 		float *__restrict pb = rowB_.data();
-		for (int x = 0; x < W; x++) {
-			pr[x] = row[3 * x];
-			pg[x] = row[3 * x + 1];
-			pb[x] = row[3 * x + 2];
-		}
-		int rowCount = 0;
-		for (int x = 0; x < W; x++) {
-			const float r = pr[x], g = pg[x], b = pb[x];
-			// Brightness distortion α: the scale of the background colour
-			// closest to the pixel in σ-weighted RGB (Horprasert et al.);
-			// chromatic distortion: the σ-weighted distance left over.
-			const float ar = er[x] * wr[x], ag = eg[x] * wg[x], ab = eb[x] * wb[x];
-			const float num = r * ar + g * ag + b * ab;
-			const float den = er[x] * ar + eg[x] * ag + eb[x] * ab + 1e-3f;
-			const float a = num / den;
-			const float q = r * r * wr[x] + g * g * wg[x] + b * b * wb[x];
-			const float cd2 = q - a * num; // = Σ w (I - αE)²
-			const float bd2 = (a - 1.f) * (a - 1.f) * den;
-			const int outsideBand = int(a < deepLo) | int(a > hi);
-			const int deep = int(a < lo) & int(cd2 > deepChroma2);
-			const int fg = int(cd2 > chroma2) | deep | (outsideBand & int(bd2 > bright2));
-			m[x] = uint8_t(fg);
-			rowCount += fg;
-		}
-		if (adaptRow) {
-			// Follow slow drift with pixels that look like plain background
-			// (α close to 1: not shadows).
-			for (int x = 0; x < W; x++) {
-				const float r = pr[x], g = pg[x], b = pb[x];
-				const float num = r * er[x] * wr[x] + g * eg[x] * wg[x] + b * eb[x] * wb[x];
-				const float den = er[x] * er[x] * wr[x] + eg[x] * eg[x] * wg[x] +
-						  eb[x] * eb[x] * wb[x] + 1e-3f;
-				const float a = num / den;
-				const float k = float(int(m[x] == 0) & int(a > 0.85f) & int(a < 1.15f)) * s;
-				er[x] += k * (r - er[x]);
-				eg[x] += k * (g - eg[x]);
-				eb[x] += k * (b - eb[x]);
-			}
+		float *__restrict pa = rowA_.data();
+		deinterleave(row, W, pr, pg, pb);
+		const int rowCount = classifyRow(pr, pg, pb, { kr, kg, kb, wr, wg, wb, en }, W, t, m, pa);
+		if (adapt) {
+			adaptRow(pr, pg, pb, pa, m, W, rate, er, eg, eb);
+			refreshRow(o, W);
 		}
 		count += rowCount;
 	}

@@ -68,6 +68,7 @@ public:
 
 private:
 	void finishLearning();
+	void refreshRow(size_t o, int n);
 
 	SilhouetteConfig config_;
 	int width_ = 0;
@@ -75,13 +76,19 @@ private:
 	int learned_ = 0;
 	uint64_t frames_ = 0;
 	SilhouetteState state_ = SilhouetteState::Learning;
-	// Planar per-pixel model: mean colour and 1/σ² per channel.
+	// Planar per-pixel model: mean colour and 1/σ² per channel, and derived
+	// from them (refreshed where the mean adapts): α = Σ I·alphaK_k, with
+	// alphaK_k = w_k E_k / Σ w E², and energy_ = Σ w E², so the per-pixel test
+	// needs no division.
 	std::vector<float> mean_[3];
 	std::vector<float> invVar_[3];
+	std::vector<float> alphaK_[3];
+	std::vector<float> energy_;
 	// Learning accumulators (sum, sum of squares).
 	std::vector<float> sum_[3];
 	std::vector<float> sumSq_[3];
 	std::vector<float> rowR_, rowG_, rowB_; // one deinterleaved row
+	std::vector<float> rowA_;              // its brightness distortions
 };
 
 } // namespace pirouette::evidence
