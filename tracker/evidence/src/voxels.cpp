@@ -18,6 +18,12 @@ constexpr V4 kCornerY = { 0.f, 0.f, 1.f, 1.f };
 
 inline V4 vmin(V4 a, V4 b) { return a < b ? a : b; }
 inline V4 vmax(V4 a, V4 b) { return a > b ? a : b; }
+inline V4 load(const float *p)
+{
+	V4 v;
+	__builtin_memcpy(&v, p, sizeof v);
+	return v;
+}
 inline float hmin(V4 a) { return std::min(std::min(a[0], a[1]), std::min(a[2], a[3])); }
 inline float hmax(V4 a) { return std::max(std::max(a[0], a[1]), std::max(a[2], a[3])); }
 
@@ -123,6 +129,16 @@ Status VoxelCarver::init(const common::Rig &rig, const VoxelConfig &config)
 			cam.dy[r] = config.finestMm * P[r][1];
 			cam.dz[r] = config.finestMm * P[r][2];
 		}
+		for (int l = 0; l < config.levels; l++) {
+			const float e = float(1 << l);
+			for (int q = 0; q < 4; q++) {
+				const float cx = e * kCornerX[q], cy = e * kCornerY[q];
+				for (int r = 0; r < 3; r++) {
+					cam.corner[l][r][q] = cx * cam.dx[r] + cy * cam.dy[r];
+					cam.corner[l][3 + r][q] = cam.corner[l][r][q] + e * cam.dz[r];
+				}
+			}
+		}
 	}
 	PLOG(Tracker, Info, "voxels: %d cameras, roots %dx%dx%d of %.0f mm, finest %.0f mm", n,
 	     roots_[0], roots_[1], roots_[2], double(rootMm_), double(config.finestMm));
@@ -186,38 +202,36 @@ void VoxelCarver::visit(int i, int j, int k, int size, VoxelSet &out)
 {
 	stats_.cellsTested++;
 	const bool finest = size == 1;
-	const float s = float(size);
+	const int level = __builtin_ctz(unsigned(size));
+	const float fi = float(i), fj = float(j), fk = float(k);
 	int seen = 0, empty = 0, partial = 0;
 	// Start with the camera that carved the last cell: neighbouring cells
 	// are mostly carved by the same view, so the early exit comes sooner.
 	const int first = lastCarver_;
-	for (int t = 0; t < usableCount_; t++) {
+	int t = 0;
+	for (; t < usableCount_; t++) {
 		int n = first + t;
 		if (n >= usableCount_)
 			n -= usableCount_;
 		const Cam &c = cams_[usable_[n]];
-		stats_.cameraTests++;
-		// Homogeneous corners h = h0 + {0,1}ex + {0,1}ey + {0,1}ez, four at a
-		// time with GCC vector extensions (SSE on x86, NEON on ARM): corners
-		// 0-3 have z offset 0, corners 4-7 have z offset s.
-		const float h0x = c.base[0] + float(i) * c.dx[0] + float(j) * c.dy[0] + float(k) * c.dz[0];
-		const float h0y = c.base[1] + float(i) * c.dx[1] + float(j) * c.dy[1] + float(k) * c.dz[1];
-		const float h0z = c.base[2] + float(i) * c.dx[2] + float(j) * c.dy[2] + float(k) * c.dz[2];
-		const V4 fx = kCornerX * s, fy = kCornerY * s;
-		const V4 ax = h0x + fx * c.dx[0] + fy * c.dy[0];
-		const V4 ay = h0y + fx * c.dx[1] + fy * c.dy[1];
-		const V4 az = h0z + fx * c.dx[2] + fy * c.dy[2];
-		const V4 bx = ax + s * c.dz[0], by = ay + s * c.dz[1], bz = az + s * c.dz[2];
-		const V4 ia = 1.f / az, ib = 1.f / bz;
-		const V4 ua = ax * ia, ub = bx * ib, va = ay * ia, vb = by * ib;
-		const V4 zlo = vmin(az, bz);
-		const V4 ulo = vmin(ua, ub), uhi = vmax(ua, ub), vlo = vmin(va, vb), vhi = vmax(va, vb);
-		const bool behind = hmin(zlo) < kNearMm;
-		const float umin = hmin(ulo), umax = hmax(uhi), vmin_ = hmin(vlo), vmax_ = hmax(vhi);
-		if (behind)
+		// Homogeneous corners h = h0 + offset, four at a time with GCC
+		// vector extensions (SSE on x86, NEON on ARM): the near face
+		// (z offset 0) and the far face (z offset = cell edge); the
+		// offsets per level are precomputed at init.
+		const float h0z = c.base[2] + fi * c.dx[2] + fj * c.dy[2] + fk * c.dz[2];
+		const V4 az = h0z + load(c.corner[level][2]), bz = h0z + load(c.corner[level][5]);
+		if (hmin(vmin(az, bz)) < kNearMm)
 			continue; // no vote: the cell straddles the camera plane
-		int x0 = roundDown(umin + 0.5f), x1 = roundDown(umax + 0.5f);
-		int y0 = roundDown(vmin_ + 0.5f), y1 = roundDown(vmax_ + 0.5f);
+		const float h0x = c.base[0] + fi * c.dx[0] + fj * c.dy[0] + fk * c.dz[0];
+		const float h0y = c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1];
+		const V4 ia = 1.f / az, ib = 1.f / bz;
+		const V4 ua = (h0x + load(c.corner[level][0])) * ia, ub = (h0x + load(c.corner[level][3])) * ib;
+		const V4 va = (h0y + load(c.corner[level][1])) * ia, vb = (h0y + load(c.corner[level][4])) * ib;
+		// Pixel rounding: +0.5, and floor as a truncation of a positive
+		// value (+1024). Below -1024 px it is off by one, but such a value
+		// is clamped to 0 or means "outside" either way.
+		int x0 = int(hmin(vmin(ua, ub)) + 1024.5f) - 1024, x1 = int(hmax(vmax(ua, ub)) + 1024.5f) - 1024;
+		int y0 = int(hmin(vmin(va, vb)) + 1024.5f) - 1024, y1 = int(hmax(vmax(va, vb)) + 1024.5f) - 1024;
 		if (x1 < 0 || y1 < 0 || x0 >= c.width || y0 >= c.height)
 			continue; // outside this camera's view: no vote
 		x0 = std::max(x0, 0);
@@ -241,9 +255,11 @@ void VoxelCarver::visit(int i, int j, int k, int size, VoxelSet &out)
 		}
 		if (isEmpty && ++empty > config_.maxEmptyVotes) {
 			lastCarver_ = n;
+			stats_.cameraTests += uint32_t(t + 1);
 			return; // carved
 		}
 	}
+	stats_.cameraTests += uint32_t(t);
 	if (seen < config_.minViews)
 		return;
 	if (finest) {

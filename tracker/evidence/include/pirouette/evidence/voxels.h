@@ -138,6 +138,10 @@ private:
 		// Homogeneous projection of finest-grid index (i, j, k):
 		// h = base + i*dx + j*dy + k*dz (pixels*depth, depth mm).
 		float base[3] = {}, dx[3] = {}, dy[3] = {}, dz[3] = {};
+		// Per level (cell edge 2^level finest cells): the homogeneous
+		// offsets of the 4 corners of the cell's near face (x, y, z) and of
+		// its far face (x, y, z) from corner (i, j, k).
+		alignas(16) float corner[kMaxLevels][6][4] = {};
 	};
 
 	void buildIntegral(Cam &cam, const uint8_t *mask);
