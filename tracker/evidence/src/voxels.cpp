@@ -111,6 +111,8 @@ Status VoxelCarver::init(const common::Rig &rig, const VoxelConfig &config)
 		cam.zw = (p.width + (1 << config.zShift) - 1) >> config.zShift;
 		cam.zh = (p.height + (1 << config.zShift) - 1) >> config.zShift;
 		cam.zbuf.assign(size_t(cam.zw) * size_t(cam.zh), 0.f);
+		cam.voxelPixel.assign(size_t(config.maxVoxels), -1);
+		cam.voxelDepth.assign(size_t(config.maxVoxels), 0.f);
 
 		// P = K [R | T], rows: fx*r0 + s*r1 + cx*r2; fy*r1 + cy*r2; r2.
 		float P[3][4];
@@ -283,7 +285,8 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 		Cam &c = cams_[usable_[n]];
 		std::fill(c.zbuf.begin(), c.zbuf.end(), std::numeric_limits<float>::max());
 	}
-	// Pass 1: nearest surface voxel per coarse pixel and camera.
+	// Pass 1: nearest surface voxel per coarse pixel and camera; the pixel
+	// and depth of every voxel are kept for pass 2.
 	for (int vi = 0; vi < out.count; vi++) {
 		const Voxel &v = out.voxels[size_t(vi)];
 		if (!(v.flags & kVoxelSurface))
@@ -291,6 +294,8 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 		const float fi = float(v.ix) + 0.5f, fj = float(v.iy) + 0.5f, fk = float(v.iz) + 0.5f;
 		for (int n = 0; n < usableCount_; n++) {
 			Cam &c = cams_[usable_[n]];
+			int32_t &pix = c.voxelPixel[size_t(vi)];
+			pix = -1;
 			const float hz = c.base[2] + fi * c.dx[2] + fj * c.dy[2] + fk * c.dz[2];
 			if (hz < kNearMm)
 				continue;
@@ -299,6 +304,8 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 			const int w = roundDown((c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1]) * inv + 0.5f);
 			if (u < 0 || w < 0 || u >= c.width || w >= c.height)
 				continue;
+			pix = w * c.width + u;
+			c.voxelDepth[size_t(vi)] = hz;
 			float &z = c.zbuf[size_t(w >> zs) * size_t(c.zw) + size_t(u >> zs)];
 			z = std::min(z, hz);
 		}
@@ -309,24 +316,18 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 		Voxel &v = out.voxels[size_t(vi)];
 		if (!(v.flags & kVoxelSurface))
 			continue;
-		const float fi = float(v.ix) + 0.5f, fj = float(v.iy) + 0.5f, fk = float(v.iz) + 0.5f;
 		int sum[3] = { 0, 0, 0 }, views = 0;
 		for (int n = 0; n < usableCount_; n++) {
 			const int ci = usable_[n];
 			if (size_t(ci) >= images.size() || images[size_t(ci)].data == nullptr)
 				continue;
 			const Cam &c = cams_[ci];
-			const float hz = c.base[2] + fi * c.dx[2] + fj * c.dy[2] + fk * c.dz[2];
-			if (hz < kNearMm)
+			int src = c.voxelPixel[size_t(vi)];
+			if (src < 0)
 				continue;
-			const float inv = 1.f / hz;
-			const int u = roundDown((c.base[0] + fi * c.dx[0] + fj * c.dy[0] + fk * c.dz[0]) * inv + 0.5f);
-			const int w = roundDown((c.base[1] + fi * c.dx[1] + fj * c.dy[1] + fk * c.dz[1]) * inv + 0.5f);
-			if (u < 0 || w < 0 || u >= c.width || w >= c.height)
+			const int u = src % c.width, w = src / c.width;
+			if (c.voxelDepth[size_t(vi)] > c.zbuf[size_t(w >> zs) * size_t(c.zw) + size_t(u >> zs)] + tol)
 				continue;
-			if (hz > c.zbuf[size_t(w >> zs) * size_t(c.zw) + size_t(u >> zs)] + tol)
-				continue;
-			int src = w * c.width + u;
 			if (!c.identityMap) {
 				src = c.map[size_t(src)];
 				if (src < 0)

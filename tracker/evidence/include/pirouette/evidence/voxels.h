@@ -134,6 +134,10 @@ private:
 		std::vector<int32_t> map;      // undistorted pixel -> source pixel, -1 outside
 		std::vector<int32_t> integral; // (w+1)*(h+1)
 		std::vector<float> zbuf;
+		// Per output voxel: undistorted pixel index of its centre (-1: not
+		// seen) and its depth, from the z-buffer pass for the colour pass.
+		std::vector<int32_t> voxelPixel;
+		std::vector<float> voxelDepth;
 		int zw = 0, zh = 0;
 		// Homogeneous projection of finest-grid index (i, j, k):
 		// h = base + i*dx + j*dy + k*dz (pixels*depth, depth mm).
