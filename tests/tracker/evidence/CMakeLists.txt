@@ -7,8 +7,8 @@ if(TARGET tracker_evidence)
   pirouette_add_test(NAME evidence_stage_test SOURCES evidence_stage_test.cpp LIBS tracker_evidence LABELS slow)
   pirouette_add_test(NAME evidence_noalloc_test SOURCES noalloc_test.cpp LIBS tracker_evidence LABELS slow)
 endif()
-# Simulated recordings (hal/sim + a CMU clip, tracker_mocap: host-only).
-if(TARGET tracker_evidence AND TARGET hal_sim AND TARGET tracker_mocap)
+# Simulated recordings (hal/sim + a CMU clip; tracker_mocap makes it host-only).
+if(TARGET tracker_evidence AND TARGET hal_sim)
   pirouette_add_test(NAME evidence_sim_test SOURCES sim_recording_test.cpp
     LIBS tracker_evidence hal_sim tracker_mocap LABELS slow)
 endif()
