@@ -145,7 +145,7 @@ private:
 		// Per level (cell edge 2^level finest cells): the homogeneous
 		// offsets of the 4 corners of the cell's near face (x, y, z) and of
 		// its far face (x, y, z) from corner (i, j, k).
-		alignas(16) float corner[kMaxLevels][6][4] = {};
+		float corner[kMaxLevels][6][4] = {};
 	};
 
 	void buildIntegral(Cam &cam, const uint8_t *mask);
