@@ -134,10 +134,18 @@ private:
 		std::vector<int32_t> map;      // undistorted pixel -> source pixel, -1 outside
 		std::vector<int32_t> integral; // (w+1)*(h+1)
 		std::vector<float> zbuf;
+		// Per output voxel: undistorted pixel index of its centre (-1: not
+		// seen) and its depth, from the z-buffer pass for the colour pass.
+		std::vector<int32_t> voxelPixel;
+		std::vector<float> voxelDepth;
 		int zw = 0, zh = 0;
 		// Homogeneous projection of finest-grid index (i, j, k):
 		// h = base + i*dx + j*dy + k*dz (pixels*depth, depth mm).
 		float base[3] = {}, dx[3] = {}, dy[3] = {}, dz[3] = {};
+		// Per level (cell edge 2^level finest cells): the homogeneous
+		// offsets of the 4 corners of the cell's near face (x, y, z) and of
+		// its far face (x, y, z) from corner (i, j, k).
+		float corner[kMaxLevels][6][4] = {};
 	};
 
 	void buildIntegral(Cam &cam, const uint8_t *mask);
