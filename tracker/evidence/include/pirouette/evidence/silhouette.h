@@ -38,12 +38,11 @@ struct SilhouetteConfig {
 	float noiseFloor = 2.5f;     // minimum per-channel σ (8-bit levels): sensor noise
 	float chromaSigma = 4.0f;    // chromatic distortion (in σ) above which a pixel is foreground
 	float brightSigma = 5.0f;    // brightness change (in σ) needed outside the shadow band
-	// α ≥ shadowLow with small chroma distortion: shadow, not foreground.
-	// Low, because contact shadows under the feet get dark (α ≈ 0.1-0.4 in
-	// the simulator, where overlapping parts add up): at 0.45 they carved a
-	// slab under the feet that pulled the shin and foot blobs ~200 mm down
-	// (docs/results.md). The chroma test still separates dark clothes.
-	float shadowLow = 0.1f;
+	float shadowLow = 0.45f;     // α ≥ shadowLow with small chroma distortion: shadow, not foreground
+	// Contact shadows under the feet get darker (α ≈ 0.1-0.4 in the
+	// simulator, where overlapping parts add up); kept as foreground they
+	// carved a slab under the feet that pulled the shin and foot blobs
+	// ~200 mm down (docs/results.md, `pirouette bench evidence`).
 	float highlightHigh = 1.3f;  // α ≤ highlightHigh: highlight / drift, not foreground
 	float deepShadowLow = 0.1f;  // α in [deepShadowLow, shadowLow): a deep (contact) shadow if
 	float deepChromaSigma = 2.0f; // its chromatic distortion is below this (stricter: dark cloth
