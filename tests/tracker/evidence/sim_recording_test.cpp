@@ -25,10 +25,10 @@ struct Measured {
 	int tracking = 0, frames = 0;
 };
 
-constexpr int kFrames = 6;
+constexpr int kFrames = 4;
 
-// `frames` subject slots, 7 clip frames (233 ms) apart, after the background
-// is learnt. Candidate: the true pose one rig frame (33 ms) earlier, as the
+// `frames` subject slots, 7 clip frames (233 ms) apart, after 10 background
+// frames (learnt). Candidate: the true pose one rig frame (33 ms) earlier, as the
 // last tracked pose. The subject's blob shapes are the moments of the true
 // body parts; their colours are learnt from the first tracked frame on
 // (rate 1, then 0.05), as the tracker does.
@@ -36,6 +36,7 @@ Measured run(SimOptions o, int frames = kFrames)
 {
 	o.firstFrame = 1;
 	o.stride = 7;
+	o.backgroundFrames = 10; // bounded under ASan: hal_sim renders unoptimised there
 	SimRig sim(o);
 	const common::Rig &rig = sim.rig();
 	EvidenceConfig cfg;
