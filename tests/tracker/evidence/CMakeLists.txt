@@ -12,9 +12,10 @@ if(TARGET tracker_evidence AND TARGET hal_sim)
   pirouette_add_test(NAME evidence_sim_test SOURCES sim_recording_test.cpp
     LIBS tracker_evidence hal_sim tracker_mocap LABELS slow)
 endif()
-# Label slow: under ASan on the shared 2-core machine each takes 30-45 s.
-# The synthetic renderer is Eigen-heavy per pixel: unoptimised (Debug/ASan) it
-# takes minutes. -O2 keeps the sanitizers and brings it to seconds.
+# Label slow: under ASan on the shared 2-core machine they take 8-91 s
+# (docs/evidence.md, Sanitizers). The synthetic renderer is Eigen-heavy per
+# pixel: unoptimised (Debug/ASan) it takes minutes. -O2 keeps the sanitizers
+# and brings it to seconds.
 foreach(t evidence_sim_test evidence_voxels_test evidence_fit_test evidence_stage_test evidence_noalloc_test)
   if(TARGET ${t})
     target_compile_options(${t} PRIVATE -O2)
