@@ -114,13 +114,25 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 	const VectorXd v = model.predictVariance(model.X);
 	const MatrixXd far = MatrixXd::Constant(1, 2, 50.0);
 	EXPECT_GT(model.predictVariance(far)[0], 3 * v.mean()) << "mean " << v.mean() << " min " << v.minCoeff() << " k " << model.kernel.alpha << " " << model.kernel.gamma << " " << model.kernel.bias << " " << model.kernel.beta << " it " << model.iterations << " " << model.stopReason;
-	// Least-squares latent fit is at least as good as the back-mapping.
+	// The least-squares latent point fits at least as well as the back-mapping.
 	const VectorXd y0 = Y.row(7).transpose();
+	const VectorXd ys = (y0 - model.outMean).cwiseQuotient(model.outScale);
 	const VectorXd xb = model.backMap(Y.row(7)).row(0).transpose();
 	const VectorXd xf = model.fitLatent(y0, xb);
-	VectorXd mb, mf;
-	double var;
-	model.predict(xb, mb, var);
-	model.predict(xf, mf, var);
-	EXPECT_LE((mf - y0).norm(), (mb - y0).norm() + 1e-12);
+	EXPECT_LE(model.latentResidual(ys, xf, nullptr), model.latentResidual(ys, xb, nullptr) + 1e-12);
+
+	// Its gradient against central differences, at the data and away from it.
+	for (const VectorXd &x : {xb, VectorXd(xb + VectorXd::Constant(2, 0.7))}) {
+		VectorXd g;
+		model.latentResidual(ys, x, &g);
+		for (int i = 0; i < 2; ++i) {
+			const double h = 1e-4;
+			VectorXd xp = x, xm = x;
+			xp[i] += h;
+			xm[i] -= h;
+			const double fd = (model.latentResidual(ys, xp, nullptr) - model.latentResidual(ys, xm, nullptr)) / (2 * h);
+			EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "coordinate " << i;
+		}
+	}
 }
+

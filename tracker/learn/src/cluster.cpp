@@ -2,10 +2,12 @@
 #include "pirouette/learn/cluster.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 namespace pirouette::learn {
 
@@ -14,14 +16,106 @@ using Eigen::VectorXd;
 
 namespace {
 
-double logGauss(const VectorXd &diff, const MatrixXd &cov)
+// 2q with q <= 8 (config limit): per-pair work in stack buffers, no heap.
+constexpr int kMaxDim = 16;
+
+// Lower Cholesky factor of a symmetric positive-definite d x d matrix
+// (column-major, lower triangle read), in place. False unless positive definite.
+bool choleskyInPlace(double *a, int d)
 {
-	const Eigen::LLT<MatrixXd> L(cov);
-	if (L.info() != Eigen::Success)
-		return -std::numeric_limits<double>::infinity();
-	const VectorXd z = L.matrixL().solve(diff);
-	const double logdet = 2.0 * L.matrixLLT().diagonal().array().log().sum();
-	return -0.5 * (z.squaredNorm() + logdet + static_cast<double>(diff.size()) * std::log(2.0 * M_PI));
+	for (int j = 0; j < d; ++j) {
+		double s = a[j + d * j];
+		for (int k = 0; k < j; ++k)
+			s -= a[j + d * k] * a[j + d * k];
+		if (!(s > 0))
+			return false;
+		const double l = std::sqrt(s);
+		a[j + d * j] = l;
+		const double inv = 1.0 / l;
+		for (int i = j + 1; i < d; ++i) {
+			double t = a[i + d * j];
+			for (int k = 0; k < j; ++k)
+				t -= a[i + d * k] * a[j + d * k];
+			a[i + d * j] = t * inv;
+		}
+	}
+	return true;
+}
+
+// log N(e; 0, S) with S given by its lower Cholesky factor L (column-major).
+double logGaussChol(const double *L, const double *e, int d)
+{
+	double z[kMaxDim];
+	double quad = 0, prodDiag = 1;
+	for (int i = 0; i < d; ++i) {
+		double t = e[i];
+		for (int k = 0; k < i; ++k)
+			t -= L[i + d * k] * z[k];
+		z[i] = t / L[i + d * i];
+		quad += z[i] * z[i];
+		prodDiag *= L[i + d * i];
+	}
+	return -0.5 * (quad + 2.0 * std::log(prodDiag) + d * std::log(2.0 * M_PI));
+}
+
+// Inverse of S from its lower Cholesky factor L: S^-1 = L^-T L^-1 (column-major d x d into out).
+void choleskyInverse(const double *L, int d, double *out)
+{
+	double li[kMaxDim * kMaxDim] = {}; // L^-1, lower
+	for (int j = 0; j < d; ++j) {
+		li[j + d * j] = 1.0 / L[j + d * j];
+		for (int i = j + 1; i < d; ++i) {
+			double t = 0;
+			for (int k = j; k < i; ++k)
+				t -= L[i + d * k] * li[k + d * j];
+			li[i + d * j] = t / L[i + d * i];
+		}
+	}
+	for (int j = 0; j < d; ++j)
+		for (int i = j; i < d; ++i) {
+			double t = 0;
+			for (int k = i; k < d; ++k)
+				t += li[k + d * i] * li[k + d * j];
+			out[i + d * j] = out[j + d * i] = t;
+		}
+}
+
+// Runs body(begin, end) over [0, n) split into contiguous chunks, one per
+// thread; every index is handled by exactly one thread, so results do not
+// depend on the thread count.
+template<typename Body>
+void parallelRanges(Eigen::Index n, int threads, const Body &body)
+{
+	const int t = static_cast<int>(std::clamp<Eigen::Index>(threads, 1, std::max<Eigen::Index>(1, n)));
+	if (t == 1) {
+		body(Eigen::Index{0}, n);
+		return;
+	}
+	std::vector<std::thread> pool;
+	for (int i = 1; i < t; ++i)
+		pool.emplace_back([&, i] { body(n * i / t, n * (i + 1) / t); });
+	body(Eigen::Index{0}, n / t);
+	for (std::thread &th : pool)
+		th.join();
+}
+
+// Runs body(i) for i in [0, n), handing indices out one at a time (the
+// per-component M-step costs differ a lot between components).
+template<typename Body>
+void parallelItems(int n, int threads, const Body &body)
+{
+	const int t = std::clamp(threads, 1, std::max(1, n));
+	std::atomic<int> next{0};
+	auto worker = [&] {
+		for (int i = next++; i < n; i = next++)
+			body(i);
+	};
+	std::vector<std::thread> pool;
+	for (int i = 1; i < t; ++i)
+		pool.emplace_back(worker);
+	worker();
+	for (std::thread &th : pool)
+		th.join();
 }
 
 // Index of the (a, b), a <= b entry of a symmetric d x d matrix in vech order.
@@ -46,26 +140,115 @@ double dataScale(const MatrixXd &X)
 	return std::max(1e-12, c.squaredNorm() / std::max<double>(1, X.rows() - 1) / X.cols());
 }
 
+// One component's M-step with uncertain points: eq. (3) for the mean and
+// eq. (4) solved exactly for Sigma, alternated `covIterations` times.
+void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const VectorXd &p,
+		    const std::vector<Eigen::Index> &idx, const ClusterOptions &o, double reg, VectorXd &mu, MatrixXd &S)
+{
+	const int d = static_cast<int>(X.cols());
+	const int nv = d * (d + 1) / 2;
+	const Eigen::Index np = static_cast<Eigen::Index>(idx.size());
+	// Column j: vec((Sigma + C_n)^-1) of point idx[j]; the eq. (4) operator is
+	// then one rank-np update (below) instead of np Kronecker products.
+	MatrixXd Ainv(d * d, np);
+	MatrixXd scaled(d * d, np);
+	for (int it = 0; it < o.covIterations; ++it) {
+		for (Eigen::Index j = 0; j < np; ++j) {
+			double a[kMaxDim * kMaxDim];
+			Eigen::Map<MatrixXd>(a, d, d) = S + C[static_cast<size_t>(idx[j])];
+			if (!choleskyInPlace(a, d))
+				throw std::runtime_error("cluster: Sigma + C_n not positive definite");
+			choleskyInverse(a, d, Ainv.col(j).data());
+		}
+		// eq. (3)
+		MatrixXd lhs = MatrixXd::Zero(d, d);
+		VectorXd rhs = VectorXd::Zero(d);
+		for (Eigen::Index j = 0; j < np; ++j) {
+			const Eigen::Map<const MatrixXd> Ai(Ainv.col(j).data(), d, d);
+			lhs += p[j] * Ai;
+			rhs.noalias() += p[j] * (Ai * X.row(idx[j]).transpose());
+		}
+		mu = lhs.ldlt().solve(rhs);
+		// eq. (4) as a linear system in the d(d+1)/2 free entries of Sigma:
+		// sum_n P A^-1 Sigma A^-1 = sum_n P A^-1 ((x - mu)(x - mu)^T - C_n) A^-1.
+		// (A^-1 E_cd A^-1)_ab = A_ac A_db + A_ad A_cb for the symmetric basis
+		// E_cd, and G = sum_n P vec(A) vec(A)^T holds every sum_n P A_ij A_kl.
+		MatrixXd R = MatrixXd::Zero(d, d);
+		for (Eigen::Index j = 0; j < np; ++j) {
+			const Eigen::Map<const MatrixXd> Ai(Ainv.col(j).data(), d, d);
+			const VectorXd e = X.row(idx[j]).transpose() - mu;
+			const VectorXd ae = Ai * e;
+			R.noalias() += p[j] * (ae * ae.transpose() - Ai * C[static_cast<size_t>(idx[j])] * Ai);
+			scaled.col(j) = std::sqrt(p[j]) * Ainv.col(j);
+		}
+		MatrixXd G = MatrixXd::Zero(d * d, d * d);
+		G.selfadjointView<Eigen::Lower>().rankUpdate(scaled);
+		G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
+		MatrixXd Mlin(nv, nv);
+		for (int c = 0; c < d; ++c)
+			for (int dd = c; dd < d; ++dd) {
+				const int col = vechIndex(c, dd, d);
+				for (int a = 0; a < d; ++a)
+					for (int b = a; b < d; ++b) {
+						double v = G(a + d * c, dd + d * b);
+						if (c != dd)
+							v += G(a + d * dd, c + d * b);
+						Mlin(vechIndex(a, b, d), col) = v;
+					}
+			}
+		VectorXd r(nv);
+		for (int a = 0; a < d; ++a)
+			for (int b = a; b < d; ++b)
+				r[vechIndex(a, b, d)] = R(a, b);
+		const VectorXd s = Mlin.partialPivLu().solve(r);
+		for (int a = 0; a < d; ++a)
+			for (int b = a; b < d; ++b)
+				S(a, b) = S(b, a) = s[vechIndex(a, b, d)];
+		// Sigma_m + C_n must stay a covariance; eq. (4) can give an
+		// indefinite solution when the C_n dominate the spread.
+		S = clampEigen(S, reg);
+	}
+}
+
 } // namespace
 
-MatrixXd componentLogDensities(const MatrixXd &X, const std::vector<MatrixXd> &C, const Mixture &mix)
+MatrixXd componentLogDensities(const MatrixXd &X, const std::vector<MatrixXd> &C, const Mixture &mix, int threads)
 {
 	const Eigen::Index n = X.rows();
+	const int d = static_cast<int>(X.cols());
 	const int k = mix.size();
+	if (d > kMaxDim)
+		throw std::invalid_argument("cluster: dimension above " + std::to_string(kMaxDim));
 	MatrixXd lp(n, k);
-	for (int m = 0; m < k; ++m) {
-		if (C.empty()) {
+	if (C.empty()) {
+		for (int m = 0; m < k; ++m) {
 			const Eigen::LLT<MatrixXd> L(mix.covs[m]);
 			const double logdet = 2.0 * L.matrixLLT().diagonal().array().log().sum();
 			const MatrixXd diff = (X.rowwise() - mix.means.row(m)).transpose();
 			const MatrixXd z = L.matrixL().solve(diff);
 			lp.col(m) = -0.5 * (z.colwise().squaredNorm().array() + logdet +
 					    static_cast<double>(X.cols()) * std::log(2.0 * M_PI));
-		} else {
-			for (Eigen::Index i = 0; i < n; ++i)
-				lp(i, m) = logGauss((X.row(i) - mix.means.row(m)).transpose(), mix.covs[m] + C[i]);
 		}
+		return lp;
 	}
+	// N x K small Cholesky factorisations of Sigma_m + C_n: the E-step's whole
+	// cost, done in stack buffers and split over threads by point.
+	parallelRanges(n, threads, [&](Eigen::Index begin, Eigen::Index end) {
+		double a[kMaxDim * kMaxDim], e[kMaxDim];
+		for (Eigen::Index i = begin; i < end; ++i) {
+			const MatrixXd &Ci = C[static_cast<size_t>(i)];
+			for (int m = 0; m < k; ++m) {
+				const MatrixXd &S = mix.covs[m];
+				for (int c = 0; c < d; ++c) {
+					e[c] = X(i, c) - mix.means(m, c);
+					for (int r = c; r < d; ++r)
+						a[r + d * c] = S(r, c) + Ci(r, c);
+				}
+				lp(i, m) = choleskyInPlace(a, d) ? logGaussChol(a, e, d)
+								 : -std::numeric_limits<double>::infinity();
+			}
+		}
+	});
 	return lp;
 }
 
@@ -75,7 +258,7 @@ double emIteration(const MatrixXd &X, const std::vector<MatrixXd> &C, Mixture &m
 	const int d = static_cast<int>(X.cols());
 	const int k = mix.size();
 	// E-step
-	MatrixXd P = componentLogDensities(X, C, mix);
+	MatrixXd P = componentLogDensities(X, C, mix, o.threads);
 	P.array().rowwise() += mix.weights.transpose().array().log();
 	const VectorXd mx = P.rowwise().maxCoeff();
 	P.colwise() -= mx;
@@ -93,18 +276,17 @@ double emIteration(const MatrixXd &X, const std::vector<MatrixXd> &C, Mixture &m
 	w /= w.sum();
 
 	const double reg = o.regularization * dataScale(X);
-	const int nv = d * (d + 1) / 2;
 	Mixture out;
 	std::vector<int> keep;
 	for (int m = 0; m < k; ++m)
 		if (w[m] > 0)
 			keep.push_back(m);
-	out.weights.resize(keep.size());
-	out.means.resize(keep.size(), d);
+	const int kk = static_cast<int>(keep.size());
+	out.weights.resize(kk);
+	out.means.resize(kk, d);
 	out.covs.resize(keep.size());
-	for (size_t kk = 0; kk < keep.size(); ++kk) {
-		const int m = keep[kk];
-		out.weights[kk] = w[m];
+	parallelItems(kk, C.empty() ? 1 : o.threads, [&](int j) {
+		const int m = keep[static_cast<size_t>(j)];
 		std::vector<Eigen::Index> idx;
 		for (Eigen::Index i = 0; i < n; ++i)
 			if (P(i, m) > o.minResponsibility)
@@ -126,63 +308,19 @@ double emIteration(const MatrixXd &X, const std::vector<MatrixXd> &C, Mixture &m
 				S += P(i, m) * e * e.transpose();
 			}
 			S /= sw;
-		} else {
-			for (int it = 0; it < o.covIterations; ++it) {
-				std::vector<MatrixXd> Ainv(idx.size());
-				for (size_t j = 0; j < idx.size(); ++j)
-					Ainv[j] = (S + C[idx[j]]).inverse();
-				// eq. (3)
-				MatrixXd lhs = MatrixXd::Zero(d, d);
-				VectorXd rhs = VectorXd::Zero(d);
-				for (size_t j = 0; j < idx.size(); ++j) {
-					const double p = P(idx[j], m);
-					lhs += p * Ainv[j];
-					rhs += p * Ainv[j] * X.row(idx[j]).transpose();
-				}
-				mu = lhs.ldlt().solve(rhs);
-				// eq. (4) as a linear system in the d(d+1)/2 free entries of Sigma:
-				// sum_n P A^-1 Sigma A^-1 = sum_n P A^-1 ((x - mu)(x - mu)^T - C_n) A^-1.
-				MatrixXd Mlin = MatrixXd::Zero(nv, nv);
-				MatrixXd R = MatrixXd::Zero(d, d);
-				for (size_t j = 0; j < idx.size(); ++j) {
-					const double p = P(idx[j], m);
-					const MatrixXd &Ai = Ainv[j];
-					const VectorXd e = X.row(idx[j]).transpose() - mu;
-					R += p * Ai * (e * e.transpose() - C[idx[j]]) * Ai;
-					// (A^-1 E_cd A^-1)_ab for the basis E_cd (c <= d) of symmetric matrices.
-					for (int c = 0; c < d; ++c)
-						for (int dd = c; dd < d; ++dd) {
-							const int col = vechIndex(c, dd, d);
-							for (int a = 0; a < d; ++a)
-								for (int b = a; b < d; ++b) {
-									double v = Ai(a, c) * Ai(dd, b);
-									if (c != dd)
-										v += Ai(a, dd) * Ai(c, b);
-									Mlin(vechIndex(a, b, d), col) += p * v;
-								}
-						}
-				}
-				VectorXd r(nv);
-				for (int a = 0; a < d; ++a)
-					for (int b = a; b < d; ++b)
-						r[vechIndex(a, b, d)] = R(a, b);
-				const VectorXd s = Mlin.partialPivLu().solve(r);
-				for (int a = 0; a < d; ++a)
-					for (int b = a; b < d; ++b)
-						S(a, b) = S(b, a) = s[vechIndex(a, b, d)];
-				// Sigma_m + C_n must stay a covariance; eq. (4) can give an
-				// indefinite solution when the C_n dominate the spread.
-				S = clampEigen(S, reg);
-			}
-		}
-		if (C.empty()) {
 			// Floor as in the C_n path: keeps tiny components from collapsing
 			// onto a handful of points (their likelihood would grow without bound).
 			S.diagonal().array() += reg;
+		} else {
+			VectorXd p(static_cast<Eigen::Index>(idx.size()));
+			for (size_t i = 0; i < idx.size(); ++i)
+				p[static_cast<Eigen::Index>(i)] = P(idx[i], m);
+			uncertainMStep(X, C, p, idx, o, reg, mu, S);
 		}
-		out.means.row(kk) = mu.transpose();
-		out.covs[kk] = S;
-	}
+		out.weights[j] = w[m];
+		out.means.row(j) = mu.transpose();
+		out.covs[static_cast<size_t>(j)] = S;
+	});
 	mix = std::move(out);
 	return loglik;
 }
@@ -248,7 +386,7 @@ ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, cons
 		// The loglik above belongs to the parameters before the last M-step;
 		// evaluate the final ones for the record.
 		{
-			MatrixXd P = componentLogDensities(X, C, mix);
+			MatrixXd P = componentLogDensities(X, C, mix, o.threads);
 			P.array().rowwise() += mix.weights.transpose().array().log();
 			const VectorXd mx = P.rowwise().maxCoeff();
 			loglik = (mx.array() + (P.colwise() - mx).array().exp().rowwise().sum().log()).sum();
@@ -284,9 +422,9 @@ ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, cons
 	return best;
 }
 
-std::vector<int> assignLabels(const MatrixXd &X, const std::vector<MatrixXd> &C, const Mixture &mix)
+std::vector<int> assignLabels(const MatrixXd &X, const std::vector<MatrixXd> &C, const Mixture &mix, int threads)
 {
-	MatrixXd P = componentLogDensities(X, C, mix);
+	MatrixXd P = componentLogDensities(X, C, mix, threads);
 	P.array().rowwise() += mix.weights.transpose().array().log();
 	std::vector<int> labels(X.rows());
 	for (Eigen::Index i = 0; i < X.rows(); ++i) {

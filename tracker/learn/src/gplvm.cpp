@@ -196,26 +196,51 @@ MatrixXd GplvmModel::backMap(const MatrixXd &Yraw) const
 	return rbf(ys, Y, bcGamma) * bcWeights;
 }
 
-VectorXd GplvmModel::fitLatent(const VectorXd &yRaw, const VectorXd &x0, int maxIterations) const
+double GplvmModel::latentResidual(const VectorXd &ys, const VectorXd &x, VectorXd *grad) const
+{
+	const MatrixXd xs = x.transpose();
+	const VectorXd kr = (rbf(xs, U, kernel.gamma) * kernel.alpha).transpose();
+	const VectorXd k = kr.array() + kernel.bias;
+	const VectorXd r = meanWeights.transpose() * k - ys;
+	if (grad) {
+		// d k_j / dx = -gamma kr_j (x - u_j)
+		const VectorXd w = (meanWeights * r).cwiseProduct(kr);
+		*grad = -kernel.gamma * (w.sum() * x - U.transpose() * w);
+	}
+	return 0.5 * r.squaredNorm();
+}
+
+VectorXd GplvmModel::fitLatent(const VectorXd &yRaw, const VectorXd &x0, int maxIterations, int nearestStarts) const
 {
 	const VectorXd ys = (yRaw - outMean).cwiseQuotient(outScale);
-	auto f = [&](const VectorXd &x, VectorXd &g) {
-		const MatrixXd xs = x.transpose();
-		const VectorXd kr = (rbf(xs, U, kernel.gamma) * kernel.alpha).transpose();
-		const VectorXd k = kr.array() + kernel.bias;
-		const VectorXd r = meanWeights.transpose() * k - ys;
-		const VectorXd dk = meanWeights * r; // M
-		// d k_j / dx = -gamma kr_j (x - u_j)
-		const VectorXd w = dk.cwiseProduct(kr);
-		g = -kernel.gamma * (w.sum() * x - U.transpose() * w);
-		return 0.5 * r.squaredNorm();
-	};
-	VectorXd x = x0;
+	auto f = [&](const VectorXd &x, VectorXd &g) { return latentResidual(ys, x, &g); };
+	// Starts: x0 (usually the back-mapping) and the latent points of the
+	// training outputs nearest to y; the best local optimum wins.
+	std::vector<VectorXd> starts{x0};
+	if (nearestStarts > 0 && X.rows() == Y.rows()) {
+		const VectorXd dist = (Y.rowwise() - ys.transpose()).rowwise().squaredNorm();
+		std::vector<Eigen::Index> order(static_cast<size_t>(dist.size()));
+		std::iota(order.begin(), order.end(), Eigen::Index{0});
+		const size_t n = std::min(order.size(), static_cast<size_t>(nearestStarts));
+		std::partial_sort(order.begin(), order.begin() + static_cast<long>(n), order.end(),
+				  [&](Eigen::Index a, Eigen::Index b) { return dist[a] < dist[b]; });
+		for (size_t i = 0; i < n; ++i)
+			starts.push_back(X.row(order[i]).transpose());
+	}
 	LbfgsOptions o;
 	o.maxIterations = maxIterations;
 	o.gradTolerance = 1e-9;
-	minimizeLbfgs(f, x, o);
-	return x;
+	VectorXd best = x0;
+	double bestF = std::numeric_limits<double>::infinity();
+	for (VectorXd x : starts) {
+		minimizeLbfgs(f, x, o);
+		const double fx = latentResidual(ys, x, nullptr);
+		if (fx < bestF) {
+			bestF = fx;
+			best = x;
+		}
+	}
+	return best;
 }
 
 namespace {

@@ -28,6 +28,7 @@ struct ClusterOptions {
 	double minResponsibility = 1e-5; // points below it are skipped in the M-step sums
 	bool annihilate = true; // Figueiredo & Jain 2002 weight update + MML model selection
 	uint64_t seed = 1;
+	int threads = 1; // E-step (by point) and M-step (by component) threads; results do not depend on it
 };
 
 struct ClusterResult {
@@ -39,8 +40,9 @@ struct ClusterResult {
 };
 
 // Log-density of every point under every component: N x K (without weights).
+// Dimension at most 16 (2q, q <= 8).
 Eigen::MatrixXd componentLogDensities(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C,
-				      const Mixture &mix);
+				      const Mixture &mix, int threads = 1);
 
 // One EM iteration from `mix` (in place); returns the log-likelihood before the
 // update. With annihilate the weights follow Figueiredo & Jain (eq. (17) of
@@ -59,6 +61,7 @@ ClusterResult fitMixture(const Eigen::MatrixXd &X, const std::vector<Eigen::Matr
 			 const ClusterOptions &options);
 
 // Most probable component of each point (under N(mu, Sigma + C_n) if given).
-std::vector<int> assignLabels(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const Mixture &mix);
+std::vector<int> assignLabels(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const Mixture &mix,
+			      int threads = 1);
 
 } // namespace pirouette::learn

@@ -104,9 +104,16 @@ struct GplvmModel {
 	Eigen::VectorXd predictVariance(const Eigen::MatrixXd &Xs) const;
 	// Back-mapping g(y) of raw feature vectors (rows).
 	Eigen::MatrixXd backMap(const Eigen::MatrixXd &Yraw) const;
-	// Latent point whose predicted mean best fits y (least squares), from x0.
-	Eigen::VectorXd fitLatent(const Eigen::VectorXd &yRaw, const Eigen::VectorXd &x0,
-				  int maxIterations = 100) const;
+	// 1/2 |mean(x) - ys|^2 for a scaled output ys (the reconstruction error
+	// the held-out RMSE measures); gradient in x when grad != nullptr. (The
+	// predictive density with the variance term was tried as the criterion:
+	// on CMU 01_01 it gave 2.56 deg held-out RMSE against 1.57 deg.)
+	double latentResidual(const Eigen::VectorXd &ys, const Eigen::VectorXd &x, Eigen::VectorXd *grad) const;
+	// Least-squares latent point (latentResidual), L-BFGS from x0 (usually the
+	// back-mapping) and from the latent points of the nearestStarts training
+	// outputs closest to y; the best local optimum wins.
+	Eigen::VectorXd fitLatent(const Eigen::VectorXd &yRaw, const Eigen::VectorXd &x0, int maxIterations = 200,
+				  int nearestStarts = 3) const;
 };
 
 using GplvmProgress = std::function<void(int iteration, double objective)>;
