@@ -26,12 +26,19 @@ gplvm:
   threads: 1
 uncertainty:
   samples: 50
+  threads: 2
+# Figueiredo-Jain from 100 components: with d = 10 a component needs
+# N_par / 2 = 32.5 points of support, so the point cap bounds the count it can
+# keep (docs/learning.md, "Clustering"). 6000 of the ~21900 super-sampled points,
+# evenly spaced in time; E-step and M-step on both cores.
 cluster:
-  max_components: 80
-  min_components: 40
-  max_points: 2500
+  max_components: 100
+  min_components: 35
+  max_points: 6000
   iterations: 60
+  descent_iterations: 8
   cov_iterations: 1
+  threads: 2
 vlmm:
   max_memory: 10
   min_context_prob: 0.001

@@ -25,15 +25,16 @@ gplvm:
   threads: 1
 uncertainty:
   samples: 100
+  threads: 2
 # Figueiredo-Jain from 24 down to 8 components (the paper found 15); EM over
-# an evenly subsampled 2000 of the ~3000 super-sampled points keeps this
-# stage to seconds.
+# 2000 of the ~3000 super-sampled points, evenly spaced in time, on both cores.
 cluster:
   max_components: 24
   min_components: 8
   max_points: 2000
   iterations: 100
   cov_iterations: 2
+  threads: 2
 vlmm:
   max_memory: 5
   min_context_prob: 0.001

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/cluster.h"
 
+#include "parallel.h"
+
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
-#include <thread>
 
 namespace pirouette::learn {
 
@@ -80,44 +80,6 @@ void choleskyInverse(const double *L, int d, double *out)
 		}
 }
 
-// Runs body(begin, end) over [0, n) split into contiguous chunks, one per
-// thread; every index is handled by exactly one thread, so results do not
-// depend on the thread count.
-template<typename Body>
-void parallelRanges(Eigen::Index n, int threads, const Body &body)
-{
-	const int t = static_cast<int>(std::clamp<Eigen::Index>(threads, 1, std::max<Eigen::Index>(1, n)));
-	if (t == 1) {
-		body(Eigen::Index{0}, n);
-		return;
-	}
-	std::vector<std::thread> pool;
-	for (int i = 1; i < t; ++i)
-		pool.emplace_back([&, i] { body(n * i / t, n * (i + 1) / t); });
-	body(Eigen::Index{0}, n / t);
-	for (std::thread &th : pool)
-		th.join();
-}
-
-// Runs body(i) for i in [0, n), handing indices out one at a time (the
-// per-component M-step costs differ a lot between components).
-template<typename Body>
-void parallelItems(int n, int threads, const Body &body)
-{
-	const int t = std::clamp(threads, 1, std::max(1, n));
-	std::atomic<int> next{0};
-	auto worker = [&] {
-		for (int i = next++; i < n; i = next++)
-			body(i);
-	};
-	std::vector<std::thread> pool;
-	for (int i = 1; i < t; ++i)
-		pool.emplace_back(worker);
-	worker();
-	for (std::thread &th : pool)
-		th.join();
-}
-
 // Index of the (a, b), a <= b entry of a symmetric d x d matrix in vech order.
 inline int vechIndex(int a, int b, int d)
 {
@@ -148,10 +110,11 @@ void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const Vec
 	const int d = static_cast<int>(X.cols());
 	const int nv = d * (d + 1) / 2;
 	const Eigen::Index np = static_cast<Eigen::Index>(idx.size());
-	// Column j: vec((Sigma + C_n)^-1) of point idx[j]; the eq. (4) operator is
-	// then one rank-np update (below) instead of np Kronecker products.
+	// Column j: (Sigma + C_n)^-1 of point idx[j] (d x d, column-major).
 	MatrixXd Ainv(d * d, np);
-	MatrixXd scaled(d * d, np);
+	// Column j: sqrt(P) vech((Sigma + C_n)^-1): the eq. (4) operator is then one
+	// rank-np update (below) instead of np Kronecker-like products.
+	MatrixXd scaled(nv, np);
 	for (int it = 0; it < o.covIterations; ++it) {
 		for (Eigen::Index j = 0; j < np; ++j) {
 			double a[kMaxDim * kMaxDim];
@@ -172,27 +135,32 @@ void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const Vec
 		// eq. (4) as a linear system in the d(d+1)/2 free entries of Sigma:
 		// sum_n P A^-1 Sigma A^-1 = sum_n P A^-1 ((x - mu)(x - mu)^T - C_n) A^-1.
 		// (A^-1 E_cd A^-1)_ab = A_ac A_db + A_ad A_cb for the symmetric basis
-		// E_cd, and G = sum_n P vec(A) vec(A)^T holds every sum_n P A_ij A_kl.
+		// E_cd, and G = sum_n P vech(A) vech(A)^T holds every sum_n P A_ij A_kl.
 		MatrixXd R = MatrixXd::Zero(d, d);
 		for (Eigen::Index j = 0; j < np; ++j) {
 			const Eigen::Map<const MatrixXd> Ai(Ainv.col(j).data(), d, d);
 			const VectorXd e = X.row(idx[j]).transpose() - mu;
 			const VectorXd ae = Ai * e;
 			R.noalias() += p[j] * (ae * ae.transpose() - Ai * C[static_cast<size_t>(idx[j])] * Ai);
-			scaled.col(j) = std::sqrt(p[j]) * Ainv.col(j);
+			const double sp = std::sqrt(p[j]);
+			for (int b = 0; b < d; ++b)
+				for (int a = b; a < d; ++a)
+					scaled(vechIndex(b, a, d), j) = sp * Ai(a, b);
 		}
-		MatrixXd G = MatrixXd::Zero(d * d, d * d);
+		MatrixXd G = MatrixXd::Zero(nv, nv);
 		G.selfadjointView<Eigen::Lower>().rankUpdate(scaled);
 		G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
+		// sum_n P A_ij A_kl for any index pairs (A symmetric).
+		auto g = [&](int i, int j, int kk, int l) { return G(vechIndex(i, j, d), vechIndex(kk, l, d)); };
 		MatrixXd Mlin(nv, nv);
 		for (int c = 0; c < d; ++c)
 			for (int dd = c; dd < d; ++dd) {
 				const int col = vechIndex(c, dd, d);
 				for (int a = 0; a < d; ++a)
 					for (int b = a; b < d; ++b) {
-						double v = G(a + d * c, dd + d * b);
+						double v = g(a, c, dd, b);
 						if (c != dd)
-							v += G(a + d * dd, c + d * b);
+							v += g(a, dd, c, b);
 						Mlin(vechIndex(a, b, d), col) = v;
 					}
 			}
@@ -232,7 +200,9 @@ MatrixXd componentLogDensities(const MatrixXd &X, const std::vector<MatrixXd> &C
 		return lp;
 	}
 	// N x K small Cholesky factorisations of Sigma_m + C_n: the E-step's whole
-	// cost, done in stack buffers and split over threads by point.
+	// cost, in stack buffers, split over threads by point. (Skipping pairs by
+	// an upper bound on the density was tried: on the dance config the C_n are
+	// wide enough that 96 % of the pairs had to be evaluated anyway.)
 	parallelRanges(n, threads, [&](Eigen::Index begin, Eigen::Index end) {
 		double a[kMaxDim * kMaxDim], e[kMaxDim];
 		for (Eigen::Index i = begin; i < end; ++i) {
@@ -347,7 +317,8 @@ Mixture initialMixture(const MatrixXd &X, int k, uint64_t seed)
 	return mix;
 }
 
-ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, const ClusterOptions &o)
+ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, const ClusterOptions &o,
+			 const ClusterProgress &progress)
 {
 	if (!C.empty() && static_cast<Eigen::Index>(C.size()) != X.rows())
 		throw std::invalid_argument("fitMixture: one covariance per point expected");
@@ -375,8 +346,10 @@ ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, cons
 		double loglik = 0, cost = 0;
 		const int iterations = first ? o.maxIterations : std::min(o.maxIterations, o.descentIterations);
 		first = false;
+		int runIterations = 0;
 		for (int it = 0; it < iterations; ++it) {
 			loglik = emIteration(X, C, mix, o);
+			++runIterations;
 			++total;
 			cost = o.annihilate ? mml(mix, loglik) : -loglik;
 			if (std::abs(prev - cost) <= o.tolerance * std::abs(cost))
@@ -393,6 +366,8 @@ ClusterResult fitMixture(const MatrixXd &X, const std::vector<MatrixXd> &C, cons
 			cost = o.annihilate ? mml(mix, loglik) : -loglik;
 		}
 		best.lengthByComponents.emplace_back(mix.size(), cost);
+		if (progress)
+			progress(mix.size(), runIterations, cost);
 		if (cost < best.messageLength) {
 			best.messageLength = cost;
 			best.logLikelihood = loglik;

@@ -139,18 +139,22 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.gplvm.threads = r.integer(g["threads"], "gplvm.threads", 1, 0, 64);
 
 	const cv::FileNode u = root["uncertainty"];
-	r.allowOnly(u, "uncertainty", {"samples"});
-	c.uncertaintySamples = r.integer(u["samples"], "uncertainty.samples", 100, 2, 100000);
+	r.allowOnly(u, "uncertainty", {"samples", "threads"});
+	c.uncertainty.samples = r.integer(u["samples"], "uncertainty.samples", 100, 2, 100000);
+	c.uncertainty.threads = r.integer(u["threads"], "uncertainty.threads", 1, 1, 64);
 
 	const cv::FileNode cl = root["cluster"];
-	r.allowOnly(cl, "cluster", {"max_components", "min_components", "max_points", "iterations", "cov_iterations",
-				    "regularization"});
+	r.allowOnly(cl, "cluster", {"max_components", "min_components", "max_points", "iterations", "descent_iterations",
+				    "cov_iterations", "regularization", "threads"});
 	c.cluster.maxComponents = r.integer(cl["max_components"], "cluster.max_components", 30, 1, 128);
 	c.cluster.minComponents = r.integer(cl["min_components"], "cluster.min_components", 1, 1, 128);
 	if (c.cluster.minComponents > c.cluster.maxComponents)
 		r.fail("cluster.min_components", "expected <= cluster.max_components");
 	c.clusterMaxPoints = r.integer(cl["max_points"], "cluster.max_points", 6000, 10, 10'000'000);
 	c.cluster.maxIterations = r.integer(cl["iterations"], "cluster.iterations", 300, 1, 100000);
+	c.cluster.descentIterations =
+		r.integer(cl["descent_iterations"], "cluster.descent_iterations", c.cluster.descentIterations, 1, 100000);
+	c.cluster.threads = r.integer(cl["threads"], "cluster.threads", 1, 1, 64);
 	c.cluster.covIterations = r.integer(cl["cov_iterations"], "cluster.cov_iterations", 3, 1, 100);
 	c.cluster.regularization = r.real(cl["regularization"], "cluster.regularization", 1e-3, 0, 1);
 

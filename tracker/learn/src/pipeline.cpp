@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/pipeline.h"
 
+#include "parallel.h"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -185,7 +187,35 @@ std::string jsonNumber(double v)
 	return o.str();
 }
 
+std::string hex(const std::array<uint8_t, 32> &h)
+{
+	static const char *digits = "0123456789abcdef";
+	std::string s;
+	for (const uint8_t b : h) {
+		s += digits[b >> 4];
+		s += digits[b & 15];
+	}
+	return s;
+}
+
 } // namespace
+
+std::array<uint8_t, 32> sourceHash(const TrainConfig &c)
+{
+	model::SourceHasher h;
+	std::string why;
+	auto add = [&](const std::string &path) {
+		if (!h.updateFile(path, &why))
+			throw std::runtime_error(path + ": cannot hash (" + why + ")");
+	};
+	add(c.path);
+	for (const ClipSpec &s : c.clips) {
+		add(s.motion);
+		if (!s.skeleton.empty())
+			add(s.skeleton);
+	}
+	return h.finish();
+}
 
 TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::ostream &log)
 {
@@ -261,11 +291,12 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	const int q = gp.q;
 	std::vector<MatrixXd> augPoints;
 	std::vector<std::vector<MatrixXd>> augCov;
-	UncertaintyOptions uo;
-	uo.samples = c.uncertaintySamples;
 	for (const ClipData &d : clips) {
-		const std::vector<MatrixXd> c30 = augmentedCovariances(gp, gp.backMap(d.y30), uo);
-		const MatrixXd X300 = gp.backMap(d.y300);
+		const std::vector<MatrixXd> c30 = augmentedCovariances(gp, gp.backMap(d.y30), c.uncertainty);
+		MatrixXd X300(d.y300.rows(), q);
+		parallelRanges(d.y300.rows(), c.uncertainty.threads, [&](Eigen::Index begin, Eigen::Index end) {
+			X300.middleRows(begin, end - begin) = gp.backMap(d.y300.middleRows(begin, end - begin));
+		});
 		augPoints.push_back(augment(X300, ratio));
 		std::vector<MatrixXd> cs;
 		for (Eigen::Index k = 0; k < X300.rows(); ++k) {
@@ -290,16 +321,24 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 			allCov.insert(allCov.end(), augCov[i].begin(), augCov[i].end());
 		}
 	}
-	const Eigen::Index stride = std::max<Eigen::Index>(1, (allAug.rows() + c.clusterMaxPoints - 1) / c.clusterMaxPoints);
+	// EM over at most clusterMaxPoints points evenly spaced in time (see
+	// docs/learning.md for the cap); every point is labelled afterwards.
+	const Eigen::Index nSub = std::min<Eigen::Index>(allAug.rows(), c.clusterMaxPoints);
 	std::vector<Eigen::Index> sub;
-	for (Eigen::Index i = 0; i < allAug.rows(); i += stride)
-		sub.push_back(i);
+	for (Eigen::Index i = 0; i < nSub; ++i)
+		sub.push_back(i * allAug.rows() / nSub);
 	std::vector<MatrixXd> subCov;
 	for (auto i : sub)
 		subCov.push_back(allCov[static_cast<size_t>(i)]);
 	log << "[train] cluster     " << sub.size() << " of " << allAug.rows() << " augmented points, start with "
 	    << c.cluster.maxComponents << " components\n" << std::flush;
-	const ClusterResult cr = fitMixture(allAug(sub, Eigen::all), subCov, c.cluster);
+	const auto tC = Clock::now();
+	const ClusterResult cr = fitMixture(allAug(sub, Eigen::all), subCov, c.cluster, [&](int k, int it, double cost) {
+		log << "[train] cluster     " << k << " components, " << it << " EM iterations, message length "
+		    << std::setprecision(8) << cost << " (" << std::setprecision(3)
+		    << std::chrono::duration<double>(Clock::now() - tC).count() << " s)\n"
+		    << std::defaultfloat << std::flush;
+	});
 	rep.prototypes = cr.mixture.size();
 	rep.messageLengths = cr.lengthByComponents;
 	log << "[train] cluster     " << rep.prototypes << " prototypes (message length " << cr.messageLength << ", "
@@ -307,7 +346,7 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	stageDone("cluster");
 
 	// 5. VLMM over prototype labels at fps from several phase offsets (§5.2, §7).
-	const std::vector<int> labels = assignLabels(allAug, {}, cr.mixture);
+	const std::vector<int> labels = assignLabels(allAug, {}, cr.mixture, c.cluster.threads);
 	std::vector<Sequence> all, train, test;
 	{
 		size_t off = 0;
@@ -356,7 +395,10 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	md.body = clips.front().model;
 	image::Diagnostic why;
 	const fs::path bin = out / "model.bin";
-	if (!model::writeModelImage(md, bin.string(), {}, &why).isOk())
+	model::WriteOptions wo;
+	wo.sourceHash = sourceHash(c);
+	rep.sourceHash = wo.sourceHash;
+	if (!model::writeModelImage(md, bin.string(), wo, &why).isOk())
 		throw std::runtime_error(bin.string() + ": model image refused: " + why.message());
 	rep.modelFile = bin.string();
 
@@ -371,6 +413,7 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	j << "{\n  \"config\": \"" << c.path << "\",\n  \"name\": \"" << c.name << "\",\n";
 	j << "  \"train_frames\": " << rep.trainFrames << ",\n  \"heldout_frames\": " << rep.heldoutFrames
 	  << ",\n  \"super_frames\": " << rep.superFrames << ",\n";
+	j << "  \"source_hash\": \"" << hex(rep.sourceHash) << "\",\n";
 	j << "  \"latent_dim\": " << q << ",\n  \"pseudo_inputs\": " << gp.U.rows() << ",\n";
 	j << "  \"gplvm_iterations\": " << rep.gplvmIterations << ",\n  \"gplvm_stop\": \"" << rep.gplvmStop << "\",\n";
 	j << "  \"objective_final\": " << jsonNumber(rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.back()) << ",\n";
@@ -412,6 +455,7 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	m << "| VLMM states (longest context) | " << rep.vlmmStates << " (" << rep.vlmmMaxContext << ") |\n";
 	m << "| held-out log-loss VLMM / first order (bits/symbol) | " << rep.vlmmLogLossBits << " / " << rep.fommLogLossBits
 	  << " |\n";
+	m << "| source hash (SHA-256 of config + clips) | `" << hex(rep.sourceHash) << "` |\n";
 	m << "| total time (s) | " << rep.trainSeconds << " |\n\n## Time per stage\n\n| stage | s |\n|---|---|\n";
 	for (const StageTime &s : rep.stages)
 		m << "| " << s.stage << " | " << s.seconds << " |\n";

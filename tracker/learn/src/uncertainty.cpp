@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/uncertainty.h"
 
+#include "parallel.h"
+
 #include <random>
 
 namespace pirouette::learn {
@@ -36,32 +38,49 @@ MatrixXd covariance(const MatrixXd &s)
 
 } // namespace
 
+namespace {
+
+// Mapped samples of every row of X; the draws of row n come from a generator
+// seeded with (seed, n), so the result does not depend on the thread count.
+std::vector<MatrixXd> allMappedSamples(const GplvmModel &model, const MatrixXd &X, const UncertaintyOptions &o)
+{
+	std::vector<MatrixXd> out(static_cast<size_t>(X.rows()));
+	parallelRanges(X.rows(), o.threads, [&](Eigen::Index begin, Eigen::Index end) {
+		for (Eigen::Index n = begin; n < end; ++n) {
+			std::seed_seq seq{o.seed, static_cast<uint64_t>(n)};
+			std::mt19937_64 rng(seq);
+			out[static_cast<size_t>(n)] = mappedSamples(model, X.row(n).transpose(), o, rng);
+		}
+	});
+	return out;
+}
+
+} // namespace
+
 std::vector<MatrixXd> latentCovariances(const GplvmModel &model, const MatrixXd &X, const UncertaintyOptions &o)
 {
-	std::mt19937_64 rng(o.seed);
+	const std::vector<MatrixXd> samples = allMappedSamples(model, X, o);
 	std::vector<MatrixXd> out;
 	out.reserve(X.rows());
-	for (Eigen::Index n = 0; n < X.rows(); ++n)
-		out.push_back(covariance(mappedSamples(model, X.row(n).transpose(), o, rng)));
+	for (const MatrixXd &s : samples)
+		out.push_back(covariance(s));
 	return out;
 }
 
 std::vector<MatrixXd> augmentedCovariances(const GplvmModel &model, const MatrixXd &X, const UncertaintyOptions &o)
 {
-	std::mt19937_64 rng(o.seed);
+	const std::vector<MatrixXd> samples = allMappedSamples(model, X, o);
 	std::vector<MatrixXd> out;
 	out.reserve(X.rows());
 	const Eigen::Index q = X.cols();
-	MatrixXd prev = mappedSamples(model, X.row(0).transpose(), o, rng);
-	for (Eigen::Index n = 0; n < X.rows(); ++n) {
-		const MatrixXd cur = n == 0 ? prev : mappedSamples(model, X.row(n).transpose(), o, rng);
+	for (size_t n = 0; n < samples.size(); ++n) {
+		// The samples of x_t also serve as the predecessor of the next pair:
+		// within each pair the two draws are still independent.
+		const MatrixXd &cur = samples[n];
 		MatrixXd aug(cur.rows(), 2 * q);
 		aug.leftCols(q) = cur;
-		aug.rightCols(q) = n == 0 ? MatrixXd::Zero(cur.rows(), q) : MatrixXd(cur - prev);
+		aug.rightCols(q) = n == 0 ? MatrixXd::Zero(cur.rows(), q) : MatrixXd(cur - samples[n - 1]);
 		out.push_back(covariance(aug));
-		// Reused as the predecessor of the next pair: within each pair the two
-		// draws are still independent.
-		prev = cur;
 	}
 	return out;
 }

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -57,8 +58,10 @@ Mixture initialMixture(const Eigen::MatrixXd &X, int k, uint64_t seed);
 // Full fit: from options.maxComponents down to minComponents, annihilating
 // unsupported components; returns the mixture with minimum message length.
 // Without annihilate: plain EM with k = maxComponents until convergence.
+// progress(k, EM iterations of that run, message length) after each run.
+using ClusterProgress = std::function<void(int components, int iterations, double cost)>;
 ClusterResult fitMixture(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C,
-			 const ClusterOptions &options);
+			 const ClusterOptions &options, const ClusterProgress &progress = {});
 
 // Most probable component of each point (under N(mu, Sigma + C_n) if given).
 std::vector<int> assignLabels(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const Mixture &mix,

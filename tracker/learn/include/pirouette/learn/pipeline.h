@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <ostream>
 #include <stdexcept>
 #include <string>
@@ -8,6 +10,7 @@
 
 #include "pirouette/learn/cluster.h"
 #include "pirouette/learn/gplvm.h"
+#include "pirouette/learn/uncertainty.h"
 #include "pirouette/learn/vlmm.h"
 
 namespace pirouette::learn {
@@ -34,7 +37,7 @@ struct TrainConfig {
 	double superFps = 300; // super-sampling for clustering (§7)
 	int heldoutEvery = 10; // every n-th 30 fps frame is held out for the RMSE
 	GplvmOptions gplvm;
-	int uncertaintySamples = 100;
+	UncertaintyOptions uncertainty;
 	ClusterOptions cluster;
 	int clusterMaxPoints = 6000; // evenly subsampled super-sampled points used by EM
 	VlmmOptions vlmm;
@@ -66,7 +69,12 @@ struct TrainReport {
 	double trainSeconds = 0;
 	std::vector<StageTime> stages;
 	std::string modelFile; // model.bin (image) written
+	std::array<uint8_t, 32> sourceHash = {}; // written into the image header
 };
+
+// SHA-256 of the training inputs: the config file's bytes, then every clip's
+// motion and skeleton file in config order (model image header sourceHash).
+std::array<uint8_t, 32> sourceHash(const TrainConfig &config);
 
 // Runs the whole §4–5 pipeline and writes DIR/model.bin, DIR/report.json,
 // DIR/report.md and the PNGs (each through a temporary file + rename).

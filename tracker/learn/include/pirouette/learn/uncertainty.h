@@ -14,6 +14,7 @@ struct UncertaintyOptions {
 	int samples = 100;
 	bool includeNoise = true; // sample y from the predictive of y (GP variance + 1/beta)
 	uint64_t seed = 1;
+	int threads = 1; // points split over threads; results do not depend on it
 };
 
 // §5.1: for each latent point x_n (rows of X) draw `samples` feature vectors
