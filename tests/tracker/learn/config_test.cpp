@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -70,4 +71,45 @@ TEST(TrainConfig, BadConfigsNameTheField)
 	}
 	const std::string e = errorOf(missing);
 	EXPECT_NE(e.find("clips[0].motion: no such file"), std::string::npos) << e;
+}
+
+TEST(TrainConfig, MoreBadConfigs)
+{
+	// latent_dim is bounded by 8 in the reader; anything >= the 41 features
+	// is refused by name either way.
+	EXPECT_NE(errorOf(writeConfig("q0", "gplvm:\n  latent_dim: 0\n")).find("gplvm.latent_dim"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("thr", "cluster:\n  threads: 0\n")).find("cluster.threads"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("uthr", "uncertainty:\n  threads: 0\n")).find("uncertainty.threads"),
+		  std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("desc", "cluster:\n  descent_iterations: 0\n")).find("cluster.descent_iterations"),
+		  std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("minmax", "cluster:\n  max_components: 4\n  min_components: 5\n"))
+			  .find("cluster.min_components"),
+		  std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("top", "speed: 2\n")).find("speed: unknown key"), std::string::npos);
+	const std::string noSkel = fs::temp_directory_path() / "pirouette_learn_noskel.yaml";
+	std::ofstream(noSkel) << "%YAML:1.0\n---\nclips:\n  - motion: "
+			      << (fs::path(PIROUETTE_TEST_DATA_DIR) / "learn/clips/13_30_jj.amc").string() << "\n";
+	EXPECT_NE(errorOf(noSkel).find("clips[0].skeleton: missing"), std::string::npos) << errorOf(noSkel);
+	const std::string noClips = fs::temp_directory_path() / "pirouette_learn_noclips.yaml";
+	std::ofstream(noClips) << "%YAML:1.0\n---\nclips: []\n";
+	EXPECT_NE(errorOf(noClips).find("clips: expected a non-empty list"), std::string::npos) << errorOf(noClips);
+}
+
+TEST(TrainConfig, MorePseudoInputsThanFramesRefusedBeforeTraining)
+{
+	// Needs the clip lengths, so it is checked right after the clips are read,
+	// before the GPLVM starts; nothing is written.
+	const TrainConfig c = loadTrainConfig(writeConfig("mn", "gplvm:\n  pseudo_inputs: 1024\n"));
+	const fs::path out = fs::temp_directory_path() / "pirouette_learn_mn_out";
+	fs::remove_all(out);
+	std::ostringstream log;
+	try {
+		runTraining(c, out.string(), log);
+		ADD_FAILURE() << "accepted";
+	} catch (const ConfigError &e) {
+		EXPECT_NE(std::string(e.what()).find("gplvm.pseudo_inputs: 1024 exceeds the"), std::string::npos) << e.what();
+	}
+	EXPECT_EQ(log.str().find("gplvm       iteration"), std::string::npos);
+	EXPECT_FALSE(fs::exists(out));
 }
