@@ -96,8 +96,8 @@ int runTrain(int argc, char **argv)
 		const pirouette::learn::TrainConfig c = pirouette::learn::loadTrainConfig(config);
 		const auto rep = pirouette::learn::runTraining(c, out, std::cout);
 		std::printf("wrote %s/model.bin, report.json, report.md: %d prototypes, %d VLMM states, "
-			    "held-out RMSE %.4f rad, %.1f s\n",
-			    out.c_str(), rep.prototypes, rep.vlmmStates, rep.heldoutRmseRad, rep.trainSeconds);
+			    "held-out RMSE %.4f rad, %.1f s (cpu %.1f s)\n",
+			    out.c_str(), rep.prototypes, rep.vlmmStates, rep.heldoutRmseRad, rep.trainSeconds, rep.trainCpuSeconds);
 		return 0;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette train: %s\n", e.what());

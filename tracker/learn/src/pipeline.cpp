@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -222,14 +223,22 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	TrainReport rep;
 	const auto tStart = Clock::now();
 	auto tStage = tStart;
+	// Process CPU time (all threads) beside wall time: the machine is shared,
+	// so wall time alone says little about the stage.
+	const std::clock_t cpuStart = std::clock();
+	std::clock_t cpuStage = cpuStart;
 	auto stageDone = [&](const std::string &name) {
 		const auto now = Clock::now();
+		const std::clock_t cpuNow = std::clock();
 		const double s = std::chrono::duration<double>(now - tStage).count();
-		rep.stages.push_back({name, s});
+		const double cpu = static_cast<double>(cpuNow - cpuStage) / CLOCKS_PER_SEC;
+		rep.stages.push_back({name, s, cpu});
 		log << "[train] " << std::left << std::setw(12) << name << " done in " << std::fixed << std::setprecision(2) << s
-		    << " s (total " << std::chrono::duration<double>(now - tStart).count() << " s)\n"
+		    << " s, cpu " << cpu << " s (total " << std::chrono::duration<double>(now - tStart).count() << " s, cpu "
+		    << static_cast<double>(cpuNow - cpuStart) / CLOCKS_PER_SEC << " s)\n"
 		    << std::defaultfloat << std::flush;
 		tStage = now;
+		cpuStage = cpuNow;
 	};
 
 	// 1. Clips -> 19-DOF poses -> features at fps and superFps (§3, §7).
@@ -408,6 +417,7 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	}
 	stageDone("write");
 	rep.trainSeconds = std::chrono::duration<double>(Clock::now() - tStart).count();
+	rep.trainCpuSeconds = static_cast<double>(std::clock() - cpuStart) / CLOCKS_PER_SEC;
 
 	std::ostringstream j;
 	j << "{\n  \"config\": \"" << c.path << "\",\n  \"name\": \"" << c.name << "\",\n";
@@ -425,9 +435,13 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	j << "  \"vlmm_states\": " << rep.vlmmStates << ",\n  \"vlmm_max_context\": " << rep.vlmmMaxContext << ",\n";
 	j << "  \"vlmm_logloss_bits\": " << jsonNumber(rep.vlmmLogLossBits) << ",\n";
 	j << "  \"fomm_logloss_bits\": " << jsonNumber(rep.fommLogLossBits) << ",\n";
-	j << "  \"train_seconds\": " << jsonNumber(rep.trainSeconds) << ",\n  \"stages\": {";
+	j << "  \"train_seconds\": " << jsonNumber(rep.trainSeconds) << ",\n  \"train_cpu_seconds\": "
+	  << jsonNumber(rep.trainCpuSeconds) << ",\n  \"stages\": {";
 	for (size_t i = 0; i < rep.stages.size(); ++i)
 		j << (i ? ", " : "") << "\"" << rep.stages[i].stage << "\": " << jsonNumber(rep.stages[i].seconds);
+	j << "},\n  \"stages_cpu\": {";
+	for (size_t i = 0; i < rep.stages.size(); ++i)
+		j << (i ? ", " : "") << "\"" << rep.stages[i].stage << "\": " << jsonNumber(rep.stages[i].cpuSeconds);
 	j << "},\n  \"message_length_by_components\": [";
 	for (size_t i = 0; i < rep.messageLengths.size(); ++i)
 		j << (i ? ", " : "") << "[" << rep.messageLengths[i].first << ", " << jsonNumber(rep.messageLengths[i].second) << "]";
@@ -456,9 +470,10 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	m << "| held-out log-loss VLMM / first order (bits/symbol) | " << rep.vlmmLogLossBits << " / " << rep.fommLogLossBits
 	  << " |\n";
 	m << "| source hash (SHA-256 of config + clips) | `" << hex(rep.sourceHash) << "` |\n";
-	m << "| total time (s) | " << rep.trainSeconds << " |\n\n## Time per stage\n\n| stage | s |\n|---|---|\n";
+	m << "| total time, wall / cpu (s) | " << rep.trainSeconds << " / " << rep.trainCpuSeconds
+	  << " |\n\n## Time per stage\n\n| stage | wall s | cpu s (all threads) |\n|---|---|---|\n";
 	for (const StageTime &s : rep.stages)
-		m << "| " << s.stage << " | " << s.seconds << " |\n";
+		m << "| " << s.stage << " | " << s.seconds << " | " << s.cpuSeconds << " |\n";
 	m << "\n## Objective trace (every 50th iteration)\n\n| iteration | objective |\n|---|---|\n";
 	for (size_t i = 0; i < rep.objectiveTrace.size(); i += 50)
 		m << "| " << i + 1 << " | " << rep.objectiveTrace[i] << " |\n";

@@ -51,7 +51,8 @@ TrainConfig loadTrainConfig(const std::string &path);
 
 struct StageTime {
 	std::string stage;
-	double seconds;
+	double seconds; // wall
+	double cpuSeconds; // process CPU time, all threads
 };
 
 struct TrainReport {
@@ -67,6 +68,7 @@ struct TrainReport {
 	int vlmmMaxContext = 0;
 	double vlmmLogLossBits = 0, fommLogLossBits = 0;
 	double trainSeconds = 0;
+	double trainCpuSeconds = 0;
 	std::vector<StageTime> stages;
 	std::string modelFile; // model.bin (image) written
 	std::array<uint8_t, 32> sourceHash = {}; // written into the image header
