@@ -136,12 +136,17 @@ void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const Vec
 		// sum_n P A^-1 Sigma A^-1 = sum_n P A^-1 ((x - mu)(x - mu)^T - C_n) A^-1.
 		// (A^-1 E_cd A^-1)_ab = A_ac A_db + A_ad A_cb for the symmetric basis
 		// E_cd, and G = sum_n P vech(A) vech(A)^T holds every sum_n P A_ij A_kl.
-		MatrixXd R = MatrixXd::Zero(d, d);
+		// Right side without a d^3 product per point: A C_n A = A (A^-1 - Sigma) A
+		// = A - A Sigma A, so sum_n P A (e e^T - C_n) A
+		// = sum_n P (A e)(A e)^T - sum_n P A + Op(Sigma), where sum_n P A is
+		// eq. (3)'s lhs and Op(Sigma) = Mlin vech(Sigma) (same A, same Sigma).
+		MatrixXd R = -lhs;
+		using SmallVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxDim, 1>;
 		for (Eigen::Index j = 0; j < np; ++j) {
 			const Eigen::Map<const MatrixXd> Ai(Ainv.col(j).data(), d, d);
-			const VectorXd e = X.row(idx[j]).transpose() - mu;
-			const VectorXd ae = Ai * e;
-			R.noalias() += p[j] * (ae * ae.transpose() - Ai * C[static_cast<size_t>(idx[j])] * Ai);
+			const SmallVec e = X.row(idx[j]).transpose() - mu;
+			const SmallVec ae = Ai * e;
+			R.noalias() += p[j] * (ae * ae.transpose());
 			const double sp = std::sqrt(p[j]);
 			for (int b = 0; b < d; ++b)
 				for (int a = b; a < d; ++a)
@@ -164,10 +169,13 @@ void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const Vec
 						Mlin(vechIndex(a, b, d), col) = v;
 					}
 			}
-		VectorXd r(nv);
+		VectorXd r(nv), vechS(nv);
 		for (int a = 0; a < d; ++a)
-			for (int b = a; b < d; ++b)
+			for (int b = a; b < d; ++b) {
 				r[vechIndex(a, b, d)] = R(a, b);
+				vechS[vechIndex(a, b, d)] = S(a, b);
+			}
+		r.noalias() += Mlin * vechS;
 		const VectorXd s = Mlin.partialPivLu().solve(r);
 		for (int a = 0; a < d; ++a)
 			for (int b = a; b < d; ++b)
