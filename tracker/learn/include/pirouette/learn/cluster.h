@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -28,6 +29,7 @@ struct ClusterOptions {
 	double minResponsibility = 1e-5; // points below it are skipped in the M-step sums
 	bool annihilate = true; // Figueiredo & Jain 2002 weight update + MML model selection
 	uint64_t seed = 1;
+	int threads = 1; // E-step (by point) and M-step (by component) threads; results do not depend on it
 };
 
 struct ClusterResult {
@@ -39,8 +41,9 @@ struct ClusterResult {
 };
 
 // Log-density of every point under every component: N x K (without weights).
+// Dimension at most 16 (2q, q <= 8).
 Eigen::MatrixXd componentLogDensities(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C,
-				      const Mixture &mix);
+				      const Mixture &mix, int threads = 1);
 
 // One EM iteration from `mix` (in place); returns the log-likelihood before the
 // update. With annihilate the weights follow Figueiredo & Jain (eq. (17) of
@@ -55,10 +58,13 @@ Mixture initialMixture(const Eigen::MatrixXd &X, int k, uint64_t seed);
 // Full fit: from options.maxComponents down to minComponents, annihilating
 // unsupported components; returns the mixture with minimum message length.
 // Without annihilate: plain EM with k = maxComponents until convergence.
+// progress(k, EM iterations of that run, message length) after each run.
+using ClusterProgress = std::function<void(int components, int iterations, double cost)>;
 ClusterResult fitMixture(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C,
-			 const ClusterOptions &options);
+			 const ClusterOptions &options, const ClusterProgress &progress = {});
 
 // Most probable component of each point (under N(mu, Sigma + C_n) if given).
-std::vector<int> assignLabels(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const Mixture &mix);
+std::vector<int> assignLabels(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const Mixture &mix,
+			      int threads = 1);
 
 } // namespace pirouette::learn
