@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "config.h"
 
+#include <strings.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <strings.h>
-#include <unistd.h>
 
 #include <opencv2/core.hpp>
 
@@ -49,7 +50,8 @@ struct Reader {
 		return true;
 	}
 	template<typename T>
-	void integer(const cv::FileNode &parent, const char *key, const std::string &prefix, T &out, double lo, double hi)
+	void integer(const cv::FileNode &parent, const char *key, const std::string &prefix, T &out, double lo,
+		     double hi)
 	{
 		double v = 0;
 		if (!number(parent, key, prefix, v))
@@ -133,10 +135,7 @@ Status bad(std::string *error, const std::string &msg)
 
 } // namespace
 
-const char *boardName(Board b)
-{
-	return b == Board::Linux ? "linux" : "sim";
-}
+const char *boardName(Board b) { return b == Board::Linux ? "linux" : "sim"; }
 
 Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, std::string *error)
 {
@@ -170,11 +169,13 @@ Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, s
 	if (c.osc.enabled) {
 		uint32_t a = 0;
 		if (!ipv4(c.osc.host, a))
-			return bad(error, src + ": outputs.osc.host: expected a dotted IPv4 address, got '" + c.osc.host + "'");
+			return bad(error, src + ": outputs.osc.host: expected a dotted IPv4 address, got '" +
+						  c.osc.host + "'");
 		const bool mc = (a >> 28) == 0xE;
 		if (mc != c.osc.multicast)
-			return bad(error, src + ": outputs.osc.multicast: " + (mc ? "host is a multicast address, expected 1"
-										  : "host is not in 224.0.0.0/4, expected 0"));
+			return bad(error, src + ": outputs.osc.multicast: " +
+						  (mc ? "host is a multicast address, expected 1"
+						      : "host is not in 224.0.0.0/4, expected 0"));
 		if (c.osc.port == 0)
 			return bad(error, src + ": outputs.osc.port: expected 1..65535");
 		if (!c.osc.multicastInterface.empty() && !ipv4(c.osc.multicastInterface, a))
@@ -199,10 +200,12 @@ Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, s
 	if (endsWith(m.clip, ".asf") && m.amc.empty())
 		return bad(error, src + ": sim.amc: expected the .amc motion file of the .asf clip " + m.clip);
 	if (!m.clip.empty() && m.clip != "synthetic" && !endsWith(m.clip, ".bvh") && !endsWith(m.clip, ".asf"))
-		return bad(error, src + ": sim.clip: expected a .bvh file, an .asf file (with sim.amc) or synthetic, got '" +
-					  m.clip + "'");
+		return bad(error,
+			   src + ": sim.clip: expected a .bvh file, an .asf file (with sim.amc) or synthetic, got '" +
+				   m.clip + "'");
 	if (m.shape != "default" && m.shape != "slim" && m.shape != "heavy" && m.shape != "tall" && m.shape != "short")
-		return bad(error, src + ": sim.shape: expected one of default, slim, heavy, tall, short, got '" + m.shape + "'");
+		return bad(error, src + ": sim.shape: expected one of default, slim, heavy, tall, short, got '" +
+					  m.shape + "'");
 	return Status::ok();
 }
 
@@ -244,7 +247,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 				r.fail(cp.substr(0, cp.size() - 1), "expected a map {name, device}");
 				break;
 			}
-			r.known(n, cp, { "name", "device", "trigger_control", "trigger_on", "trigger_off", "exposure_us" });
+			r.known(n, cp,
+				{ "name", "device", "trigger_control", "trigger_on", "trigger_off", "exposure_us" });
 			CameraDevice d;
 			r.str(n, "name", cp, d.name);
 			r.str(n, "device", cp, d.device);
@@ -264,7 +268,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 			r.known(can, kp, { "enabled", "mode", "interface", "log_path", "bitrate" });
 			c.can.enabled = true;
 			r.flag(can, "enabled", kp, c.can.enabled);
-			c.can.mode = CanOutput::Mode(r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
+			c.can.mode =
+				CanOutput::Mode(r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
 			r.str(can, "interface", kp, c.can.interface);
 			r.str(can, "log_path", kp, c.can.logPath);
 			r.integer(can, "bitrate", kp, c.can.bitrate, 10000, 8000000);
@@ -273,8 +278,9 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		const cv::FileNode osc = o["osc"];
 		const std::string op = "outputs.osc.";
 		if (!osc.empty() && osc.isMap()) {
-			r.known(osc, op, { "enabled", "host", "port", "multicast", "multicast_ttl", "multicast_interface",
-					   "schema" });
+			r.known(osc, op,
+				{ "enabled", "host", "port", "multicast", "multicast_ttl", "multicast_interface",
+				  "schema" });
 			c.osc.enabled = true;
 			r.flag(osc, "enabled", op, c.osc.enabled);
 			r.str(osc, "host", op, c.osc.host);
@@ -328,35 +334,48 @@ Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std:
 		fs << "board" << boardName(c.board);
 		if (!c.rig.empty())
 			fs << "rig" << c.rig;
-		fs << "trigger" << "{";
+		fs << "trigger"
+		   << "{";
 		fs << "mode" << (c.trigger.mode == TriggerSettings::Mode::Output ? "output" : "external");
 		fs << "rate_num" << int(c.trigger.rateNum) << "rate_den" << int(c.trigger.rateDen);
 		fs << "pulse_width_us" << int(c.trigger.pulseWidthUs);
 		fs << "gpio_chip" << c.trigger.gpioChip << "gpio_line" << int(c.trigger.gpioLine);
 		fs << "active_high" << int(c.trigger.activeHigh);
 		fs << "}";
-		fs << "cameras" << "[";
+		fs << "cameras"
+		   << "[";
 		for (const CameraDevice &d : c.cameras) {
-			fs << "{" << "name" << d.name << "device" << d.device << "trigger_control" << d.triggerControl;
+			fs << "{"
+			   << "name" << d.name << "device" << d.device << "trigger_control" << d.triggerControl;
 			fs << "trigger_on" << d.triggerOn << "trigger_off" << d.triggerOff;
 			fs << "exposure_us" << int(d.exposureUs) << "}";
 		}
 		fs << "]";
-		fs << "outputs" << "{";
-		fs << "can" << "{" << "enabled" << int(c.can.enabled);
+		fs << "outputs"
+		   << "{";
+		fs << "can"
+		   << "{"
+		   << "enabled" << int(c.can.enabled);
 		fs << "mode" << (c.can.mode == CanOutput::Mode::SocketCan ? "socketcan" : "candump");
-		fs << "interface" << c.can.interface << "log_path" << c.can.logPath << "bitrate" << int(c.can.bitrate) << "}";
-		fs << "osc" << "{" << "enabled" << int(c.osc.enabled) << "host" << c.osc.host << "port" << int(c.osc.port);
+		fs << "interface" << c.can.interface << "log_path" << c.can.logPath << "bitrate" << int(c.can.bitrate)
+		   << "}";
+		fs << "osc"
+		   << "{"
+		   << "enabled" << int(c.osc.enabled) << "host" << c.osc.host << "port" << int(c.osc.port);
 		fs << "multicast" << int(c.osc.multicast) << "multicast_ttl" << int(c.osc.multicastTtl);
 		fs << "multicast_interface" << c.osc.multicastInterface;
 		fs << "schema" << (c.osc.schema == OscOutput::Schema::Vmc ? "vmc" : "pirouette") << "}";
 		fs << "}";
-		fs << "tracker" << "{" << "model" << c.tracker.model << "slot_a" << c.tracker.slotA << "slot_b"
-		   << c.tracker.slotB << "public_key" << c.tracker.publicKey << "particles" << c.tracker.particles
-		   << "seed" << double(c.tracker.seed) << "deadline_ms" << c.tracker.deadlineMs << "}";
-		fs << "sim" << "{" << "clip" << c.sim.clip << "amc" << c.sim.amc << "frames" << double(c.sim.frames)
-		   << "background_frames" << c.sim.backgroundFrames << "faults" << c.sim.faults << "shape" << c.sim.shape
-		   << "}";
+		fs << "tracker"
+		   << "{"
+		   << "model" << c.tracker.model << "slot_a" << c.tracker.slotA << "slot_b" << c.tracker.slotB
+		   << "public_key" << c.tracker.publicKey << "particles" << c.tracker.particles << "seed"
+		   << double(c.tracker.seed) << "deadline_ms" << c.tracker.deadlineMs << "}";
+		fs << "sim"
+		   << "{"
+		   << "clip" << c.sim.clip << "amc" << c.sim.amc << "frames" << double(c.sim.frames)
+		   << "background_frames" << c.sim.backgroundFrames << "faults" << c.sim.faults << "shape"
+		   << c.sim.shape << "}";
 		fs.release();
 	} catch (const cv::Exception &e) {
 		::unlink(tmp.c_str());

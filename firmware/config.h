@@ -59,22 +59,22 @@ struct OscOutput {
 };
 
 struct TrackerSettings {
-	std::string model;              // one image, or
-	std::string slotA, slotB;       // A/B slots (newest valid wins)
-	std::string publicKey;          // hex key file (pirouette model keygen); "" = unsigned accepted
-	int particles = 0;              // 0 = the model's default
+	std::string model;        // one image, or
+	std::string slotA, slotB; // A/B slots (newest valid wins)
+	std::string publicKey;    // hex key file (pirouette model keygen); "" = unsigned accepted
+	int particles = 0;        // 0 = the model's default
 	uint64_t seed = 1;
-	double deadlineMs = 33.3;       // per-frame processing deadline, counted when missed
+	double deadlineMs = 33.3; // per-frame processing deadline, counted when missed
 };
 
 // Sim board, live mode (no --recording): the subject rendered on the fly from
 // a mocap clip through hal_sim. Host builds only (the mocap readers).
 struct SimSettings {
-	std::string clip;            // a .bvh, an .asf (with amc), or "synthetic" (a walker)
-	std::string amc;             // the motion of an .asf clip
-	uint64_t frames = 0;         // motion frames (0 = the whole clip; synthetic: 10 s)
-	int backgroundFrames = 30;   // empty-scene frames first (the evidence stage learns from them)
-	std::string faults;          // sim config: noise, drift, faults (docs/simulator.md); "" = defaults
+	std::string clip;              // a .bvh, an .asf (with amc), or "synthetic" (a walker)
+	std::string amc;               // the motion of an .asf clip
+	uint64_t frames = 0;           // motion frames (0 = the whole clip; synthetic: 10 s)
+	int backgroundFrames = 30;     // empty-scene frames first (the evidence stage learns from them)
+	std::string faults;            // sim config: noise, drift, faults (docs/simulator.md); "" = defaults
 	std::string shape = "default"; // subject shape preset: default slim heavy tall short
 };
 

@@ -43,11 +43,11 @@ struct StageBudget {
 // docs/results.md on one Cortex-A72-class core). A stage over its budget is
 // counted, never silently absorbed.
 inline constexpr std::array<StageBudget, size_t(Stage::Count)> kStageBudgets{ {
-	{ Stage::Acquire, "acquire", 20'000'000 }, // waiting for the set: bounded by the set timeout
-	{ Stage::Predict, "predict", 1'500'000 },  // propagation + candidate appearances
+	{ Stage::Acquire, "acquire", 20'000'000 },   // waiting for the set: bounded by the set timeout
+	{ Stage::Predict, "predict", 1'500'000 },    // propagation + candidate appearances
 	{ Stage::Evidence, "evidence", 10'000'000 }, // silhouettes + voxels + blob fit (p99 goal)
-	{ Stage::Update, "update", 2'000'000 },    // likelihood + resampling (500 particles)
-	{ Stage::Publish, "publish", 500'000 },    // sinks never block
+	{ Stage::Update, "update", 2'000'000 },      // likelihood + resampling (500 particles)
+	{ Stage::Publish, "publish", 500'000 },      // sinks never block
 } };
 inline constexpr int64_t kFrameBudgetNs = 33'333'333; // processing (all but acquire) per frame
 

@@ -98,7 +98,8 @@ bool TrackingPipeline::search(core::RootHint &hint)
 		probe.yawSigmaRad = 0.f;
 		probe.posSigmaMm = 0.f;
 		tracker_->reinitialise(probe);
-		const int np = tracker_->predictedPoses(predicted_.data(), std::min(perHeading, int(predicted_.size())));
+		const int np =
+			tracker_->predictedPoses(predicted_.data(), std::min(perHeading, int(predicted_.size())));
 		for (int i = 0; i < np && nc < evidence::kMaxCandidates; ++i) {
 			generateFor(predicted_[size_t(i)], candidates_[size_t(nc)]);
 			yawOf[nc++] = yaw;

@@ -11,7 +11,6 @@
 #include <array>
 #include <cstdint>
 
-#include "loop.h"
 #include "pirouette/body/body_model.h"
 #include "pirouette/common/rig.h"
 #include "pirouette/core/blob_scorer.h"
@@ -19,16 +18,18 @@
 #include "pirouette/evidence/appearance.h"
 #include "pirouette/evidence/evidence.h"
 
+#include "loop.h"
+
 namespace pirouette::firmware {
 
 struct PipelineConfig {
 	evidence::EvidenceConfig evidence{};
 	core::BlobScorerConfig scorer{};
-	float colourLearnRate = 0.05f;  // AppearanceModel::updateColours while tracking
-	int colourWarmupFrames = 30;    // tracked frames before the colour term is used
-	float reinitPosSigmaMm = 150.f; // root spread on re-initialisation
+	float colourLearnRate = 0.05f;      // AppearanceModel::updateColours while tracking
+	int colourWarmupFrames = 30;        // tracked frames before the colour term is used
+	float reinitPosSigmaMm = 150.f;     // root spread on re-initialisation
 	float reinitYawSigmaRad = 3.14159f; // unknown heading: nearly uniform
-	float rootHeightMm = 950.f;     // pelvis height used when no voxels give one
+	float rootHeightMm = 950.f;         // pelvis height used when no voxels give one
 	// Re-initialisation search (§6.1 "re-initialise"): on a lost frame the
 	// fit is retried from the prior's likely poses at this many headings
 	// about the vertical; the best fit's heading seeds the particles.
@@ -88,7 +89,7 @@ private:
 	core::PoseTracker *tracker_ = nullptr;
 	hal::Clock *perf_ = nullptr;
 	int cameras_ = 0;
-	bool started_ = false;  // background learnt, tracker seeded
+	bool started_ = false; // background learnt, tracker seeded
 	bool tracking_ = false;
 	bool haveEstimate_ = false;
 	uint64_t lostSince_ = 0;

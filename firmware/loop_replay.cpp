@@ -175,7 +175,8 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		if (s.code() == -ENODATA)
 			break;
 		if (opt.verbose && loop.counters().frames % 50 == 0 && s)
-			fprintf(stderr, "  frame %llu, %s, tracked %llu, lost %llu\n", (unsigned long long)loop.counters().frames,
+			fprintf(stderr, "  frame %llu, %s, tracked %llu, lost %llu\n",
+				(unsigned long long)loop.counters().frames,
 				pipeline.tracking() ? "tracking" : "not tracking",
 				(unsigned long long)pipeline.counters().trackedFrames,
 				(unsigned long long)pipeline.counters().lostFrames);
@@ -224,7 +225,8 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				for (int j = 0; j < 15; ++j) {
 					double d2 = 0;
 					for (int c = 0; c < 3; ++c) {
-						const double d = double(t.joints[size_t(j)][size_t(c)]) - t.gt.joints[size_t(j)][size_t(c)];
+						const double d = double(t.joints[size_t(j)][size_t(c)]) -
+								 t.gt.joints[size_t(j)][size_t(c)];
 						d2 += d * d;
 					}
 					sum += std::sqrt(d2);
@@ -275,7 +277,9 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 {
 	char buf[2048];
 	const auto &st = r.loop.stage;
-	auto ms = [](const firmware::PerfCounter &c) { return c.meanNs() * 1e-6; };
+	auto ms = [](const firmware::PerfCounter &c) {
+		return c.meanNs() * 1e-6;
+	};
 	char reacq[512] = "[";
 	for (size_t i = 0; i < r.reacquisitionFrames.size() && i < 32; ++i) {
 		char one[16];
@@ -283,19 +287,20 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		strncat(reacq, one, sizeof(reacq) - strlen(reacq) - 2);
 	}
 	strncat(reacq, "]", sizeof(reacq) - strlen(reacq) - 1);
-	snprintf(buf, sizeof(buf),
-		 "{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
-		 "\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
-		 "\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
-		 "\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
-		 "\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
-		 opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
-		 (unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
-		 r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
-		 (unsigned long long)r.pipeline.reinitialisations, reacq, r.wallSeconds,
-		 r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0, ms(st[size_t(firmware::Stage::Predict)]),
-		 ms(st[size_t(firmware::Stage::Evidence)]), ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame),
-		 (unsigned long long)r.loop.deadlineMisses);
+	snprintf(
+		buf, sizeof(buf),
+		"{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
+		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
+		"\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
+		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
+		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
+		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
+		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
+		r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
+		(unsigned long long)r.pipeline.reinitialisations, reacq, r.wallSeconds,
+		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
+		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
 	return buf;
 }
 
@@ -304,14 +309,16 @@ std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r)
 	(void)opt;
 	char buf[512];
 	const auto &st = r.loop.stage;
-	snprintf(buf, sizeof(buf),
-		 "%s, %d particles: %zu frames, %.1f fps (predict %.2f ms, evidence %.2f ms, update %.2f ms per frame); "
-		 "3-D error over 15 joints: mean %.1f mm, median %.1f mm, %.1f%% of frames > 150 mm; lost %llu frames",
-		 r.trackerName.c_str(), r.particles, r.frames.size(),
-		 r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
-		 st[size_t(firmware::Stage::Predict)].meanNs() * 1e-6, st[size_t(firmware::Stage::Evidence)].meanNs() * 1e-6,
-		 st[size_t(firmware::Stage::Update)].meanNs() * 1e-6, r.meanErrorMm, r.medianErrorMm, 100.0 * r.shareOver150,
-		 (unsigned long long)r.lostFrames);
+	snprintf(
+		buf, sizeof(buf),
+		"%s, %d particles: %zu frames, %.1f fps (predict %.2f ms, evidence %.2f ms, update %.2f ms per frame); "
+		"3-D error over 15 joints: mean %.1f mm, median %.1f mm, %.1f%% of frames > 150 mm; lost %llu frames",
+		r.trackerName.c_str(), r.particles, r.frames.size(),
+		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		st[size_t(firmware::Stage::Predict)].meanNs() * 1e-6,
+		st[size_t(firmware::Stage::Evidence)].meanNs() * 1e-6,
+		st[size_t(firmware::Stage::Update)].meanNs() * 1e-6, r.meanErrorMm, r.medianErrorMm,
+		100.0 * r.shareOver150, (unsigned long long)r.lostFrames);
 	return buf;
 }
 

@@ -10,10 +10,11 @@
 #include <string>
 #include <vector>
 
-#include "loop.h"
-#include "loop_pipeline.h"
 #include "pirouette/body/body_model.h"
 #include "pirouette/replay/replay.h"
+
+#include "loop.h"
+#include "loop_pipeline.h"
 #include "roots/trackers.h"
 
 namespace pirouette::cli {

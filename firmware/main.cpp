@@ -3,8 +3,9 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "cli/command.h"
 #include "pirouette/common/log.h"
+
+#include "cli/command.h"
 
 namespace pirouette::cli {
 namespace {
@@ -48,8 +49,10 @@ int main(int argc, char **argv)
 {
 	// PIROUETTE_LOG=debug or PIROUETTE_LOG=Tracker=debug,Camera=warn (see common/log.h).
 	if (const char *spec = getenv("PIROUETTE_LOG"); spec && *spec && !pirouette::log::parseLevels(spec)) {
-		fprintf(stderr, "pirouette: PIROUETTE_LOG='%s': expected a level (debug|info|warn|error|off) or "
-				"Category=level pairs separated by commas\n", spec);
+		fprintf(stderr,
+			"pirouette: PIROUETTE_LOG='%s': expected a level (debug|info|warn|error|off) or "
+			"Category=level pairs separated by commas\n",
+			spec);
 		return 2;
 	}
 	if (argc < 2) {

@@ -17,8 +17,7 @@ namespace {
 bool hasExt(const std::string &p, const char *ext)
 {
 	std::string e = std::filesystem::path(p).extension().string();
-	std::transform(e.begin(), e.end(), e.begin(),
-		       [](unsigned char c) { return char(std::tolower(c)); });
+	std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
 	return e == ext;
 }
 
@@ -67,22 +66,19 @@ size_t SimMotion::index(uint64_t slot) const
 	return static_cast<size_t>(std::min<uint64_t>(i, frames ? frames - 1 : 0));
 }
 
-sim::Skeleton SimMotion::skeleton(uint64_t slot,
-				  std::array<Eigen::Vector3d, body::kNumEvalJoints> *joints) const
+sim::Skeleton SimMotion::skeleton(uint64_t slot, std::array<Eigen::Vector3d, body::kNumEvalJoints> *joints) const
 {
 	if (synthetic) {
-		const sim::Skeleton s =
-			sim::syntheticWalker(static_cast<double>(index(slot)) / rate);
+		const sim::Skeleton s = sim::syntheticWalker(static_cast<double>(index(slot)) / rate);
 		if (joints) {
 			static const sim::Joint kMap[body::kNumEvalJoints] = {
-				sim::kPelvis,	 sim::kNeck,   sim::kHeadTop, sim::kLShoulder,
-				sim::kRShoulder, sim::kLElbow, sim::kRElbow,  sim::kLWrist,
-				sim::kRWrist,	 sim::kLHip,   sim::kRHip,    sim::kLKnee,
-				sim::kRKnee,	 sim::kLAnkle, sim::kRAnkle,
+				sim::kPelvis, sim::kNeck,   sim::kHeadTop, sim::kLShoulder, sim::kRShoulder,
+				sim::kLElbow, sim::kRElbow, sim::kLWrist,  sim::kRWrist,    sim::kLHip,
+				sim::kRHip,   sim::kLKnee,  sim::kRKnee,   sim::kLAnkle,    sim::kRAnkle,
 			};
 			for (int j = 0; j < body::kNumEvalJoints; ++j)
-				(*joints)[static_cast<size_t>(j)] = Eigen::Vector3d(
-					s.p[kMap[j]][0], s.p[kMap[j]][1], s.p[kMap[j]][2]);
+				(*joints)[static_cast<size_t>(j)] =
+					Eigen::Vector3d(s.p[kMap[j]][0], s.p[kMap[j]][1], s.p[kMap[j]][2]);
 		}
 		return s;
 	}
@@ -102,20 +98,17 @@ void SimMotion::sceneAt(uint64_t slot, int64_t, bool bg, sim::Scene &scene)
 	sim::buildBody(s, shape, scene);
 }
 
-void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts, SimMotion &out,
-		std::string *note)
+void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts, SimMotion &out, std::string *note)
 {
 	out.rate = opts.rateHz;
 	out.background = opts.background;
 	out.shape = opts.shape;
 	if (clip.empty() || clip[0].empty())
-		throw std::runtime_error(
-			"no clip: expected a .bvh file, or a .asf and a .amc file, or `synthetic`");
+		throw std::runtime_error("no clip: expected a .bvh file, or a .asf and a .amc file, or `synthetic`");
 	out.clipName = clip[0];
 	if (clip[0] == "synthetic") {
 		out.synthetic = true;
-		out.frames =
-			opts.frames > 0 ? opts.frames : static_cast<uint64_t>(10 * opts.rateHz);
+		out.frames = opts.frames > 0 ? opts.frames : static_cast<uint64_t>(10 * opts.rateHz);
 	} else {
 		mocap::LoadOptions opt;
 		opt.bvhUnitMm = opts.bvhUnitMm;
@@ -128,16 +121,14 @@ void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts,
 		} else if (hasExt(clip[0], ".bvh")) {
 			mc = mocap::loadBvh(clip[0], opt);
 		} else {
-			throw std::runtime_error(
-				clip[0] +
-				": expected a .bvh file, or a .asf and a .amc file, or `synthetic`");
+			throw std::runtime_error(clip[0] +
+						 ": expected a .bvh file, or a .asf and a .amc file, or `synthetic`");
 		}
 		const mocap::Retargeted rt = mocap::retarget(mc);
 		out.model = rt.model;
 		out.poses = mocap::resample(rt.poses, rt.fps, opts.rateHz);
 		if (out.poses.empty())
-			throw std::runtime_error(out.clipName +
-						 ": no frames after resampling to the rig rate");
+			throw std::runtime_error(out.clipName + ": no frames after resampling to the rig rate");
 		// Bone-length mismatch goes into the model, so the ground truth is the
 		// rendered subject's; girth stays a renderer-only change.
 		if (out.shape.limbLength != 1.f) {
@@ -171,8 +162,7 @@ void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts,
 				body::FkResult<double> fk;
 				body::forwardKinematics(out.model, p, fk);
 				const sim::Skeleton sk = skeletonFromFk(out.model, fk);
-				for (sim::Joint j :
-				     { sim::kLAnkle, sim::kRAnkle, sim::kLToe, sim::kRToe })
+				for (sim::Joint j : { sim::kLAnkle, sim::kRAnkle, sim::kLToe, sim::kRToe })
 					minY = std::min(minY, static_cast<double>(sk.p[j][1]));
 			}
 			const double shift = 42.0 * out.shape.girth - minY;
@@ -181,8 +171,7 @@ void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts,
 			if (std::abs(shift) > 50.0 && note) {
 				char b[64];
 				snprintf(b, sizeof(b), "%+.0f mm", shift);
-				*note = out.clipName + ": moved the clip " + b +
-					" in Y to put its feet on the floor";
+				*note = out.clipName + ": moved the clip " + b + " in Y to put its feet on the floor";
 			}
 		}
 		out.frames = out.poses.size();

@@ -22,12 +22,12 @@ namespace pirouette::firmware {
 sim::Skeleton skeletonFromFk(const body::BodyModel &m, const body::FkResult<double> &fk);
 
 struct MotionOptions {
-	double rateHz = 30.0; // the rig's frame rate (the clip is resampled to it)
+	double rateHz = 30.0;    // the rig's frame rate (the clip is resampled to it)
 	uint64_t background = 0; // empty-scene slots before the subject appears
-	uint64_t frames = 0; // motion frames to keep (0 = the whole clip; synthetic: 10 s)
-	double bvhUnitMm = 0; // mm per BVH unit (0 = guessed)
-	bool center = true; // centre the clip's mean XZ at 0
-	bool ground = true; // lowest shoe point of the clip on Y = 0
+	uint64_t frames = 0;     // motion frames to keep (0 = the whole clip; synthetic: 10 s)
+	double bvhUnitMm = 0;    // mm per BVH unit (0 = guessed)
+	bool center = true;      // centre the clip's mean XZ at 0
+	bool ground = true;      // lowest shoe point of the clip on Y = 0
 	sim::BodyShape shape;
 };
 
@@ -45,8 +45,7 @@ struct SimMotion : sim::SceneSource {
 	std::string clipName;
 
 	size_t index(uint64_t slot) const;
-	sim::Skeleton skeleton(uint64_t slot,
-			       std::array<Eigen::Vector3d, body::kNumEvalJoints> *joints) const;
+	sim::Skeleton skeleton(uint64_t slot, std::array<Eigen::Vector3d, body::kNumEvalJoints> *joints) const;
 	void sceneAt(uint64_t slot, int64_t slotNs, bool background, sim::Scene &scene) override;
 };
 

@@ -1,20 +1,22 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/common/log.h"
 
+#include <unistd.h>
+
 #include <array>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <mutex>
-#include <unistd.h>
 
 namespace pirouette::log {
 namespace {
 
 constexpr size_t kRecordBytes = 240;
 constexpr size_t kRingRecords = 256;
-constexpr const char *kCategoryNames[] = { "Camera", "Trigger", "Can", "Udp", "Tracker",
-					   "Loop", "Train", "Image", "Sim" };
+constexpr const char *kCategoryNames[] = {
+	"Camera", "Trigger", "Can", "Udp", "Tracker", "Loop", "Train", "Image", "Sim"
+};
 constexpr const char *kLevelNames[] = { "debug", "info", "warn", "error", "off" };
 static_assert(sizeof(kCategoryNames) / sizeof(kCategoryNames[0]) == size_t(Category::Count));
 
@@ -34,10 +36,10 @@ uint64_t monotonicNs()
 struct State {
 	std::array<std::atomic<uint8_t>, size_t(Category::Count)> levels{};
 	std::array<Record, kRingRecords> ring{};
-	size_t head = 0; // next write
-	size_t tail = 0; // next drain
+	size_t head = 0;  // next write
+	size_t tail = 0;  // next drain
 	std::mutex mutex; // writers are rare and short; never held across I/O on the hot path
-	std::atomic<uint64_t> suppressed{0};
+	std::atomic<uint64_t> suppressed{ 0 };
 	uint32_t perSecond = 0;
 	std::array<uint64_t, size_t(Category::Count)> windowStart{};
 	std::array<uint32_t, size_t(Category::Count)> windowCount{};
@@ -63,7 +65,8 @@ void flushLocked(State &s)
 		int n = snprintf(line, sizeof(line), "[%s] %s: %s\n", kCategoryNames[size_t(r.cat)],
 				 kLevelNames[size_t(r.level)], r.text);
 		if (n > 0) {
-			ssize_t w = ::write(STDERR_FILENO, line, size_t(n) < sizeof(line) ? size_t(n) : sizeof(line) - 1);
+			ssize_t w =
+				::write(STDERR_FILENO, line, size_t(n) < sizeof(line) ? size_t(n) : sizeof(line) - 1);
 			(void)w;
 		}
 		s.tail++;

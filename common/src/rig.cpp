@@ -18,8 +18,7 @@ bool CameraCalibration::project(const Eigen::Vector3d &world, Eigen::Vector2d &p
 	if (c.z() <= 0.0)
 		return false;
 	const double xn = c.x() / c.z(), yn = c.y() / c.z();
-	const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3],
-		     k3 = distortion[4];
+	const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
 	const double r2 = xn * xn + yn * yn;
 	const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
 	const double xd = xn * radial + 2.0 * p1 * xn * yn + p2 * (r2 + 2.0 * xn * xn);
@@ -35,8 +34,7 @@ Eigen::Vector2d CameraCalibration::undistort(const Eigen::Vector2d &pixel, int i
 	const double cx = cameraMatrix(0, 2), cy = cameraMatrix(1, 2);
 	const double yd = (pixel.y() - cy) / fy;
 	const double xd = (pixel.x() - cx - s * yd) / fx;
-	const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3],
-		     k3 = distortion[4];
+	const double k1 = distortion[0], k2 = distortion[1], p1 = distortion[2], p2 = distortion[3], k3 = distortion[4];
 	double x = xd, y = yd;
 	// Same fixed-point scheme as cv::undistortPoints.
 	for (int i = 0; i < iterations; ++i) {
@@ -158,12 +156,13 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 {
 	if (rig.cameras.empty() || rig.cameraCount() > Rig::kMaxCameras)
 		return fail(error,
-			    source + ": cameras: expected 1.." + std::to_string(Rig::kMaxCameras) +
-				    " cameras, got " + std::to_string(rig.cameras.size()),
+			    source + ": cameras: expected 1.." + std::to_string(Rig::kMaxCameras) + " cameras, got " +
+				    std::to_string(rig.cameras.size()),
 			    "rig: camera count");
 	if (!(rig.frameRateHz > 0.0 && rig.frameRateHz < 10000.0))
-		return fail(error, source + ": frame_rate: expected a rate in (0, 10000) Hz, got " +
-					   std::to_string(rig.frameRateHz),
+		return fail(error,
+			    source + ": frame_rate: expected a rate in (0, 10000) Hz, got " +
+				    std::to_string(rig.frameRateHz),
 			    "rig: frame_rate");
 	for (int a = 0; a < 3; ++a)
 		if (!(rig.volume.minMm[a] < rig.volume.maxMm[a]))
@@ -178,8 +177,9 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 		if (!names.insert(c.name).second)
 			return fail(error, f + "name: duplicate camera name '" + c.name + "'", "rig: camera name");
 		if (c.imageWidth <= 0 || c.imageHeight <= 0 || c.imageWidth > 16384 || c.imageHeight > 16384)
-			return fail(error, f + "image_width/image_height: expected 1..16384, got " +
-						   std::to_string(c.imageWidth) + "x" + std::to_string(c.imageHeight),
+			return fail(error,
+				    f + "image_width/image_height: expected 1..16384, got " +
+					    std::to_string(c.imageWidth) + "x" + std::to_string(c.imageHeight),
 				    "rig: image size");
 		const Eigen::Matrix3d &K = c.cameraMatrix;
 		if (!K.allFinite() || !(K(0, 0) > 0) || !(K(1, 1) > 0) || K(1, 0) != 0 || K(2, 0) != 0 ||
@@ -187,8 +187,9 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 			return fail(error, f + "camera_matrix: expected [fx s cx; 0 fy cy; 0 0 1] with fx, fy > 0",
 				    "rig: camera_matrix");
 		if (K(0, 2) < 0 || K(0, 2) > c.imageWidth || K(1, 2) < 0 || K(1, 2) > c.imageHeight)
-			return fail(error, f + "camera_matrix: principal point " + fmt("(%g, %g)", K(0, 2), K(1, 2)) +
-						   " outside the image",
+			return fail(error,
+				    f + "camera_matrix: principal point " + fmt("(%g, %g)", K(0, 2), K(1, 2)) +
+					    " outside the image",
 				    "rig: camera_matrix");
 		if (!c.distortion.allFinite())
 			return fail(error, f + "distortion_coefficients: expected finite numbers",
@@ -196,8 +197,9 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 		const double orth = (c.R * c.R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
 		const double det = c.R.determinant();
 		if (!c.R.allFinite() || orth > 1e-4 || std::abs(det - 1.0) > 1e-4)
-			return fail(error, f + "R: expected a 3x3 rotation matrix (orthonormal, det +1), got det " +
-						   fmt("%.6g, max |R R^T - I| %.3g", det, orth),
+			return fail(error,
+				    f + "R: expected a 3x3 rotation matrix (orthonormal, det +1), got det " +
+					    fmt("%.6g, max |R R^T - I| %.3g", det, orth),
 				    "rig: R");
 		if (!c.T.allFinite())
 			return fail(error, f + "T: expected finite numbers (mm)", "rig: T");
@@ -246,7 +248,8 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 			c.name = static_cast<std::string>(n["name"]);
 			double w = 0, h = 0;
 			if (!readNumber(n["image_width"], w) || !readNumber(n["image_height"], h))
-				return fail(error, f + "image_width/image_height: expected integers", "rig: image size");
+				return fail(error, f + "image_width/image_height: expected integers",
+					    "rig: image size");
 			c.imageWidth = static_cast<int>(w);
 			c.imageHeight = static_cast<int>(h);
 			if (!readMatrix(n["camera_matrix"], 3, 3, v, why))
@@ -294,7 +297,8 @@ Status saveRig(const std::string &path, const Rig &rig, std::string *error)
 		fs << "frame_rate" << rig.frameRateHz;
 		fs << "volume_min" << toMat(rig.volume.minMm.data(), 3, 1);
 		fs << "volume_max" << toMat(rig.volume.maxMm.data(), 3, 1);
-		fs << "cameras" << "[";
+		fs << "cameras"
+		   << "[";
 		for (const CameraCalibration &c : rig.cameras) {
 			const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> K = c.cameraMatrix, R = c.R;
 			fs << "{";
@@ -320,9 +324,8 @@ Status saveRig(const std::string &path, const Rig &rig, std::string *error)
 	return Status::ok();
 }
 
-CameraCalibration lookAtCamera(const std::string &name, const Eigen::Vector3d &eyeMm,
-			       const Eigen::Vector3d &targetMm, int width, int height,
-			       double horizontalFovDeg)
+CameraCalibration lookAtCamera(const std::string &name, const Eigen::Vector3d &eyeMm, const Eigen::Vector3d &targetMm,
+			       int width, int height, double horizontalFovDeg)
 {
 	CameraCalibration c;
 	c.name = name;

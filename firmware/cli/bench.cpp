@@ -14,10 +14,11 @@
 #include <string>
 #include <vector>
 
+#include "pirouette/core/blob_scorer.h"
+
 #include "cli/bench_evidence.h"
 #include "cli/command.h"
 #include "loop_replay.h"
-#include "pirouette/core/blob_scorer.h"
 
 using namespace pirouette;
 
@@ -65,7 +66,8 @@ int benchSpeed(int argc, char **argv)
 				return 2;
 			}
 		} else {
-			fprintf(stderr, "usage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n");
+			fprintf(stderr,
+				"usage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n");
 			return 2;
 		}
 	}
@@ -145,8 +147,7 @@ int benchAccuracy(int argc, char **argv)
 				fprintf(stderr, "pirouette bench accuracy: %s\n", perr.c_str());
 				return 2;
 			}
-		}
-		else if (a == "--init-from-groundtruth")
+		} else if (a == "--init-from-groundtruth")
 			base.initFromGroundTruth = true;
 		else if (a == "--force-loss" && i + 1 < argc)
 			base.forceLossFrames.push_back(strtoull(argv[++i], nullptr, 10));
@@ -164,8 +165,9 @@ int benchAccuracy(int argc, char **argv)
 		} else if (a[0] != '-' && base.recordingDir.empty())
 			base.recordingDir = a;
 		else {
-			fprintf(stderr, "usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
-					"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n");
+			fprintf(stderr,
+				"usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
+				"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n");
 			return 2;
 		}
 	}
@@ -201,7 +203,8 @@ int benchAccuracy(int argc, char **argv)
 				lost.push_back(double(res.lostFrames));
 				for (int f : res.reacquisitionFrames)
 					reacq.push_back(f);
-				fprintf(stderr, "  %s %d particles run %d: %s\n", t.c_str(), n, r + 1, summaryLine(o, res).c_str());
+				fprintf(stderr, "  %s %d particles run %d: %s\n", t.c_str(), n, r + 1,
+					summaryLine(o, res).c_str());
 			}
 			auto mean = [](const std::vector<double> &v) {
 				double s = 0;
@@ -227,8 +230,9 @@ int benchAccuracy(int argc, char **argv)
 			char re[32] = "-";
 			if (!reacq.empty())
 				snprintf(re, sizeof(re), "%.1f", mean(reacq));
-			printf("| %s | %d | %d | %.1f ± %.1f | %.1f | %.1f%% | %.0f | %s | %.1f |\n", t.c_str(), n, runs,
-			       mean(means), sd(means), mean(medians), 100.0 * mean(shares), mean(lost), re, mean(fps));
+			printf("| %s | %d | %d | %.1f ± %.1f | %.1f | %.1f%% | %.0f | %s | %.1f |\n", t.c_str(), n,
+			       runs, mean(means), sd(means), mean(medians), 100.0 * mean(shares), mean(lost), re,
+			       mean(fps));
 			fflush(stdout);
 		}
 	}
@@ -256,6 +260,10 @@ int runBench(int argc, char **argv)
 
 } // namespace
 
-static const Registrar kReg{ { "bench", "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines), evidence (fit from the truth)", runBench } };
+static const Registrar kReg{
+	{ "bench",
+	  "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines), evidence (fit from the truth)",
+	  runBench }
+};
 
 } // namespace pirouette::cli

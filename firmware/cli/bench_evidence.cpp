@@ -9,6 +9,8 @@
 // offset it shows how well the quality separates a wrong heading.
 // Only the fit's configuration of the model image / defaults is used.
 
+#include "cli/bench_evidence.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,7 +22,6 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "cli/bench_evidence.h"
 #include "pirouette/core/model_adapter.h"
 #include "pirouette/evidence/evidence.h"
 #include "pirouette/mocap/mocap.h"
@@ -127,8 +128,8 @@ int benchEvidence(int argc, char **argv)
 			}
 			evidence::EvidenceOutput out;
 			if (Status s = stage.step(views, { &start, size_t(subject ? 1 : 0) }, out); !s) {
-				fprintf(stderr, "pirouette bench evidence: frame %llu: %s\n", (unsigned long long)row.frame,
-					s.message());
+				fprintf(stderr, "pirouette bench evidence: frame %llu: %s\n",
+					(unsigned long long)row.frame, s.message());
 				return 1;
 			}
 			if (!subject || out.state == evidence::EvidenceState::Learning ||
@@ -142,14 +143,15 @@ int benchEvidence(int argc, char **argv)
 			centreErr += e / nb;
 		}
 		if (quality.empty()) {
-			fprintf(stderr, "pirouette bench evidence: %s: no subject frames with ground truth\n", recording.c_str());
+			fprintf(stderr, "pirouette bench evidence: %s: no subject frames with ground truth\n",
+				recording.c_str());
 			return 1;
 		}
 		std::vector<float> q = quality;
 		std::sort(q.begin(), q.end());
-		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(yaw) * 180.0 / M_PI, q.size(),
-		       double(q.front()), double(q[q.size() / 10]), double(q[q.size() / 2]), double(q.back()), lost,
-		       centreErr / double(q.size()));
+		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(yaw) * 180.0 / M_PI,
+		       q.size(), double(q.front()), double(q[q.size() / 10]), double(q[q.size() / 2]), double(q.back()),
+		       lost, centreErr / double(q.size()));
 		fflush(stdout);
 	}
 	return 0;

@@ -23,10 +23,7 @@ namespace {
 
 std::atomic<bool> gStop{ false };
 
-void onSignal(int)
-{
-	gStop.store(true);
-}
+void onSignal(int) { gStop.store(true); }
 
 void usage(FILE *out)
 {
@@ -100,7 +97,8 @@ int runFirmwareCommand(int argc, char **argv)
 	if (rigPath.empty())
 		rigPath = cfg.rig;
 	if (rigPath.empty()) {
-		fprintf(stderr, "pirouette firmware: no rig: pass --rig RIG.yaml or set `rig:` in %s\n", cfgPath.c_str());
+		fprintf(stderr, "pirouette firmware: no rig: pass --rig RIG.yaml or set `rig:` in %s\n",
+			cfgPath.c_str());
 		return 2;
 	}
 	common::Rig rig;

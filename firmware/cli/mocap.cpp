@@ -2,6 +2,8 @@
 // `pirouette mocap info|convert|features|table`: motion-capture clips through
 // the 19-DOF body model (tracker_mocap, docs/mocap.md). Host tool.
 
+#include "pirouette/mocap/mocap.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -12,7 +14,6 @@
 #include <vector>
 
 #include "cli/command.h"
-#include "pirouette/mocap/mocap.h"
 
 namespace {
 
@@ -67,7 +68,8 @@ bool parseArgs(int argc, char **argv, int first, Args &a)
 			char *end = nullptr;
 			const double x = std::strtod(v, &end);
 			if (!end || *end || !(x > 0) || !std::isfinite(x)) {
-				std::fprintf(stderr, "pirouette mocap: %s expects a positive number, got '%s'\n", s.c_str(), v);
+				std::fprintf(stderr, "pirouette mocap: %s expects a positive number, got '%s'\n",
+					     s.c_str(), v);
 				return false;
 			}
 			(s == "--fps" ? a.fps : a.unitMm) = x;
@@ -101,7 +103,8 @@ mocap::Clip loadFromArgs(std::vector<std::string> &pos, const Args &a)
 	if (pos.empty())
 		throw std::runtime_error("missing CLIP (a .bvh file, or a .asf and a .amc file)");
 	if (hasExt(pos[0], ".amc") || hasExt(pos[0], ".asf"))
-		throw std::runtime_error(pos[0] + ": an AMC clip needs its ASF skeleton and vice versa (give both files)");
+		throw std::runtime_error(pos[0] +
+					 ": an AMC clip needs its ASF skeleton and vice versa (give both files)");
 	const std::string p = pos[0];
 	pos.erase(pos.begin());
 	return mocap::loadBvh(p, opt);
@@ -152,8 +155,9 @@ struct AngleStats {
 		std::printf("\n| DOF | θ min deg | θ max deg | limits deg | frames outside |\n|---|---|---|---|---|\n");
 		for (int d = 0; d < body::kNumDof; ++d) {
 			const auto &k = body::kDofs[size_t(d)];
-			std::printf("| %s | %.1f | %.1f | %.0f … %.0f | %.2f %% |\n", k.name, lo[size_t(d)] * 180 / M_PI,
-				    hi[size_t(d)] * 180 / M_PI, k.minRad / body::kDeg, k.maxRad / body::kDeg,
+			std::printf("| %s | %.1f | %.1f | %.0f … %.0f | %.2f %% |\n", k.name,
+				    lo[size_t(d)] * 180 / M_PI, hi[size_t(d)] * 180 / M_PI, k.minRad / body::kDeg,
+				    k.maxRad / body::kDeg,
 				    frames ? 100.0 * double(outside[size_t(d)]) / double(frames) : 0.0);
 		}
 		std::printf("(%ld retargeted frames)\n", frames);
@@ -198,14 +202,17 @@ std::string toJson(const Info &i)
 {
 	char buf[512];
 	std::string s = "{\"clip\": \"" + jsonEscape(i.clip) + "\", \"format\": \"" + i.format + "\"";
-	std::snprintf(buf, sizeof(buf), ", \"frames\": %d, \"fps\": %.6g, \"duration_s\": %.6g, \"joints\": %d, \"unit_mm\": %.6g",
+	std::snprintf(buf, sizeof(buf),
+		      ", \"frames\": %d, \"fps\": %.6g, \"duration_s\": %.6g, \"joints\": %d, \"unit_mm\": %.6g",
 		      i.frames, i.fps, i.fps > 0 ? i.frames / i.fps : 0.0, i.joints, i.unitMm);
 	s += buf;
 	if (i.retargeted) {
-		std::snprintf(buf, sizeof(buf), ", \"residual_mm_mean\": %.3f, \"residual_mm_max\": %.3f", i.mean, i.max);
+		std::snprintf(buf, sizeof(buf), ", \"residual_mm_mean\": %.3f, \"residual_mm_max\": %.3f", i.mean,
+			      i.max);
 		s += buf;
 	} else {
-		s += ", \"residual_mm_mean\": null, \"residual_mm_max\": null, \"retarget_error\": \"" + jsonEscape(i.error) + "\"";
+		s += ", \"residual_mm_mean\": null, \"residual_mm_max\": null, \"retarget_error\": \"" +
+		     jsonEscape(i.error) + "\"";
 	}
 	return s + "}";
 }
@@ -213,8 +220,8 @@ std::string toJson(const Info &i)
 void printText(const Info &i)
 {
 	std::printf("clip        %s (%s)\n", i.clip.c_str(), i.format.c_str());
-	std::printf("frames      %d\nfps         %.6g\nduration_s  %.3f\njoints      %d\nunit_mm     %.6g\n", i.frames, i.fps,
-		    i.fps > 0 ? i.frames / i.fps : 0.0, i.joints, i.unitMm);
+	std::printf("frames      %d\nfps         %.6g\nduration_s  %.3f\njoints      %d\nunit_mm     %.6g\n", i.frames,
+		    i.fps, i.fps > 0 ? i.frames / i.fps : 0.0, i.joints, i.unitMm);
 	if (i.retargeted)
 		std::printf("residual_mm mean %.2f max %.2f (15 evaluation joints, 19-DOF model)\n", i.mean, i.max);
 	else
@@ -243,8 +250,8 @@ int cmdConvert(Args &a)
 	const double fps = a.fps > 0 ? a.fps : r.fps;
 	const auto poses = a.fps > 0 ? mocap::resample(r.poses, r.fps, fps) : r.poses;
 	mocap::writeBvh(a.pos[0], r.model, poses, fps);
-	std::fprintf(stderr, "wrote %s: %zu frames at %.6g fps (residual mean %.2f mm, max %.2f mm)\n", a.pos[0].c_str(),
-		     poses.size(), fps, r.residualMeanMm, r.residualMaxMm);
+	std::fprintf(stderr, "wrote %s: %zu frames at %.6g fps (residual mean %.2f mm, max %.2f mm)\n",
+		     a.pos[0].c_str(), poses.size(), fps, r.residualMeanMm, r.residualMaxMm);
 	return 0;
 }
 
@@ -276,8 +283,8 @@ int cmdFeatures(Args &a)
 		s += '\n';
 	}
 	mocap::writeFileAtomically(a.out, s);
-	std::fprintf(stderr, "wrote %s: %zu frames x %d features at %.6g fps\n", a.out.c_str(), y.size(), body::kNumFeatures,
-		     fps);
+	std::fprintf(stderr, "wrote %s: %zu frames x %d features at %.6g fps\n", a.out.c_str(), y.size(),
+		     body::kNumFeatures, fps);
 	return 0;
 }
 
@@ -299,8 +306,9 @@ int cmdTable(Args &a)
 	int failures = 0;
 	AngleStats angles;
 	if (!a.json)
-		std::printf("| clip | format | frames | fps | duration_s | joints | residual mean mm | residual max mm |\n"
-			    "|---|---|---|---|---|---|---|---|\n");
+		std::printf(
+			"| clip | format | frames | fps | duration_s | joints | residual mean mm | residual max mm |\n"
+			"|---|---|---|---|---|---|---|---|\n");
 	for (const std::string &f : files) {
 		const std::string rel = fs::relative(f, a.pos[0]).string();
 		Info i;
@@ -329,11 +337,11 @@ int cmdTable(Args &a)
 		if (a.json) {
 			std::printf("%s\n", toJson(i).c_str());
 		} else if (i.retargeted) {
-			std::printf("| %s | %s | %d | %.6g | %.3f | %d | %.2f | %.2f |\n", rel.c_str(), i.format.c_str(), i.frames,
-				    i.fps, i.frames / i.fps, i.joints, i.mean, i.max);
+			std::printf("| %s | %s | %d | %.6g | %.3f | %d | %.2f | %.2f |\n", rel.c_str(),
+				    i.format.c_str(), i.frames, i.fps, i.frames / i.fps, i.joints, i.mean, i.max);
 		} else {
-			std::printf("| %s | %s | %d | %.6g | %.3f | %d | n/a | %s |\n", rel.c_str(), i.format.c_str(), i.frames, i.fps,
-				    i.fps > 0 ? i.frames / i.fps : 0.0, i.joints, i.error.c_str());
+			std::printf("| %s | %s | %d | %.6g | %.3f | %d | n/a | %s |\n", rel.c_str(), i.format.c_str(),
+				    i.frames, i.fps, i.fps > 0 ? i.frames / i.fps : 0.0, i.joints, i.error.c_str());
 		}
 	}
 	if (a.angles && !a.json)

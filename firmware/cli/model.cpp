@@ -2,25 +2,28 @@
 // `pirouette model inspect|verify|sign|keygen|install|slots`: the model image
 // on the command line (docs/model-image.md).
 
+#include "pirouette/model/model.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cinttypes>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fcntl.h>
 #include <string>
-#include <sys/stat.h>
-#include <unistd.h>
 #include <vector>
 
 #include <sodium.h>
 
-#include "cli/command.h"
 #include "pirouette/image/image.h"
 #include "pirouette/image/mapping.h"
 #include "pirouette/image/slots.h"
-#include "pirouette/model/model.h"
 #include "pirouette/model/schema.h"
+
+#include "cli/command.h"
 
 using namespace pirouette;
 
@@ -190,21 +193,33 @@ int inspect(const Args &a)
 	image::Diagnostic schemaWhy;
 	const bool schemaOk = model::parseModel(m.bytes(), lo, v, &schemaWhy).isOk();
 	const image::ImageHeader &h = img.header();
-	static const char *dimNames[model::kDimUsed] = {"q", "M", "D", "K", "Q", "dofs",
-						       "segments", "eval_joints", "blobs", "particles",
-						       "vlmm_max_memory", "defaults"};
+	static const char *dimNames[model::kDimUsed] = { "q",
+							 "M",
+							 "D",
+							 "K",
+							 "Q",
+							 "dofs",
+							 "segments",
+							 "eval_joints",
+							 "blobs",
+							 "particles",
+							 "vlmm_max_memory",
+							 "defaults" };
 	const std::string sha = hex(img.digest(), 32), src = hex(h.sourceHash, 32);
 	if (a.json) {
-		printf("{\n  \"path\": \"%s\",\n  \"valid\": %s,\n", jsonEscape(a.image).c_str(), schemaOk ? "true" : "false");
+		printf("{\n  \"path\": \"%s\",\n  \"valid\": %s,\n", jsonEscape(a.image).c_str(),
+		       schemaOk ? "true" : "false");
 		if (!schemaOk)
 			printf("  \"error\": \"%s\",\n", jsonEscape(schemaWhy.message()).c_str());
 		printf("  \"format_version\": %u,\n  \"schema\": \"%s\",\n  \"schema_version\": %u,\n", h.formatVersion,
 		       idText(h.schemaId).c_str(), h.schemaVersion);
-		printf("  \"producer_version\": \"%u.%u.%u\",\n  \"created_unix\": %" PRIu64 ",\n", h.producerVersion >> 16,
-		       (h.producerVersion >> 8) & 0xff, h.producerVersion & 0xff, h.createdUnixSeconds);
-		printf("  \"image_size\": %" PRIu64 ",\n  \"payload_size\": %" PRIu64 ",\n", h.imageSize, h.payloadSize);
-		printf("  \"sha256\": \"%s\",\n  \"source_hash\": \"%s\",\n  \"signed\": %s,\n", sha.c_str(), src.c_str(),
-		       img.isSigned() ? "true" : "false");
+		printf("  \"producer_version\": \"%u.%u.%u\",\n  \"created_unix\": %" PRIu64 ",\n",
+		       h.producerVersion >> 16, (h.producerVersion >> 8) & 0xff, h.producerVersion & 0xff,
+		       h.createdUnixSeconds);
+		printf("  \"image_size\": %" PRIu64 ",\n  \"payload_size\": %" PRIu64 ",\n", h.imageSize,
+		       h.payloadSize);
+		printf("  \"sha256\": \"%s\",\n  \"source_hash\": \"%s\",\n  \"signed\": %s,\n", sha.c_str(),
+		       src.c_str(), img.isSigned() ? "true" : "false");
 		printf("  \"dims\": {");
 		for (uint32_t i = 0; i < model::kDimUsed; ++i)
 			printf("%s\"%s\": %u", i ? ", " : "", dimNames[i], h.dims[i]);
@@ -272,7 +287,9 @@ int verify(const Args &a)
 	}
 	const model::ImageInfo &info = lm.view().info();
 	printf("%s: ok (%s, sha256 %s)\n", a.image,
-	       info.signatureChecked ? "signature verified" : info.isSigned ? "signed, no key given" : "unsigned",
+	       info.signatureChecked ? "signature verified"
+	       : info.isSigned       ? "signed, no key given"
+				     : "unsigned",
 	       hex(info.imageSha256.data(), 32).c_str());
 	return 0;
 }
@@ -382,16 +399,21 @@ int slots(const Args &a, bool install)
 			fprintf(stderr, "pirouette model install: %s\n", why.message());
 			return 1;
 		}
-		printf("installed %s into slot %s (%s)\n", a.image, slot == 0 ? "A" : "B", slot == 0 ? a.slotA : a.slotB);
+		printf("installed %s into slot %s (%s)\n", a.image, slot == 0 ? "A" : "B",
+		       slot == 0 ? a.slotA : a.slotB);
 	}
 	model::LoadedModel lm;
 	image::SlotReport rep;
 	const bool ok = model::loadModelFromSlots(a.slotA, a.slotB, lo, lm, &rep).isOk();
 	if (a.json)
 		printf("{\"active\": %s, \"reason\": \"%s\", \"a\": {\"valid\": %s, \"created_unix\": %" PRIu64
-		       ", \"error\": \"%s\"}, \"b\": {\"valid\": %s, \"created_unix\": %" PRIu64 ", \"error\": \"%s\"}}\n",
-		       rep.active < 0 ? "null" : rep.active == 0 ? "\"A\"" : "\"B\"", jsonEscape(rep.reason).c_str(),
-		       rep.slot[0].valid ? "true" : "false", rep.slot[0].createdUnixSeconds,
+		       ", \"error\": \"%s\"}, \"b\": {\"valid\": %s, \"created_unix\": %" PRIu64
+		       ", \"error\": \"%s\"}}\n",
+		       rep.active < 0    ? "null"
+		       : rep.active == 0 ? "\"A\""
+					 : "\"B\"",
+		       jsonEscape(rep.reason).c_str(), rep.slot[0].valid ? "true" : "false",
+		       rep.slot[0].createdUnixSeconds,
 		       rep.slot[0].valid ? "" : jsonEscape(rep.slot[0].why.message()).c_str(),
 		       rep.slot[1].valid ? "true" : "false", rep.slot[1].createdUnixSeconds,
 		       rep.slot[1].valid ? "" : jsonEscape(rep.slot[1].why.message()).c_str());
@@ -455,6 +477,6 @@ int run(int argc, char **argv)
 	return 2;
 }
 
-const cli::Registrar kReg{{"model", "model image: inspect|verify|sign|keygen|install|slots", run}};
+const cli::Registrar kReg{ { "model", "model image: inspect|verify|sign|keygen|install|slots", run } };
 
 } // namespace

@@ -17,7 +17,6 @@
 #include <string>
 #include <vector>
 
-#include "cli/command.h"
 #include "pirouette/body/body.h"
 #include "pirouette/common/rig.h"
 #include "pirouette/mocap/mocap.h"
@@ -26,6 +25,8 @@
 #include "pirouette/sim/config.h"
 #include "pirouette/sim/figure.h"
 #include "pirouette/sim/world.h"
+
+#include "cli/command.h"
 #include "sim_motion.h"
 
 namespace {
@@ -82,7 +83,8 @@ struct Hook : replay::CaptureHook {
 		std::array<Eigen::Vector3d, body::kNumEvalJoints> j;
 		motion->skeleton(slot, &j);
 		for (int k = 0; k < body::kNumEvalJoints; ++k)
-			w.addGroundTruth(frame, body::kEvalJointNames[static_cast<size_t>(k)], j[static_cast<size_t>(k)].data());
+			w.addGroundTruth(frame, body::kEvalJointNames[static_cast<size_t>(k)],
+					 j[static_cast<size_t>(k)].data());
 		return true;
 	}
 };
@@ -163,7 +165,8 @@ int render(int argc, char **argv)
 	mo.center = center;
 	mo.ground = ground;
 	if (!sim::BodyShape::preset(shapeName.c_str(), mo.shape))
-		throw std::runtime_error("--shape: expected default, slim, heavy, tall or short, got '" + shapeName + "'");
+		throw std::runtime_error("--shape: expected default, slim, heavy, tall or short, got '" + shapeName +
+					 "'");
 	if (girth > 0)
 		mo.shape.girth = static_cast<float>(girth);
 	if (torso > 0)
@@ -214,11 +217,13 @@ int render(int argc, char **argv)
 	hook.masks = masks;
 	replay::CaptureStats stats;
 	const auto t0 = std::chrono::steady_clock::now();
-	s = replay::capture(world.trigger(), cams.data(), world.cameraCount(), world.clock(), co, writer, &hook, stats, &err);
+	s = replay::capture(world.trigger(), cams.data(), world.cameraCount(), world.clock(), co, writer, &hook, stats,
+			    &err);
 	if (!s)
 		throw std::runtime_error(err);
 	if (bvh) {
-		std::vector<body::Pose<double>> used(motion.poses.begin(), motion.poses.begin() + static_cast<long>(motion.frames));
+		std::vector<body::Pose<double>> used(motion.poses.begin(),
+						     motion.poses.begin() + static_cast<long>(motion.frames));
 		mocap::writeBvh(writer.tmpDir() + "/groundtruth.bvh", motion.model, used, rig.frameRateHz);
 	}
 	replay::RecordingMeta meta;
@@ -259,7 +264,8 @@ int play(int argc, char **argv)
 		return 2;
 	}
 	if (timing != "fast" && timing != "recorded" && timing != "realtime")
-		throw std::runtime_error("--timing: expected fast, recorded (virtual clock) or realtime, got '" + timing + "'");
+		throw std::runtime_error("--timing: expected fast, recorded (virtual clock) or realtime, got '" +
+					 timing + "'");
 	hal::PixelFormat fmt;
 	if (format == "rgb")
 		fmt = hal::PixelFormat::Rgb24;
@@ -275,8 +281,10 @@ int play(int argc, char **argv)
 		throw std::runtime_error(err);
 	sim::SimClock virtualClock;
 	replay::MonotonicClock wall;
-	hal::Clock &clock = timing == "realtime" ? static_cast<hal::Clock &>(wall) : static_cast<hal::Clock &>(virtualClock);
-	replay::ReplaySession session(rec, clock, timing == "fast" ? replay::Timing::AsFastAsPossible : replay::Timing::Recorded);
+	hal::Clock &clock =
+		timing == "realtime" ? static_cast<hal::Clock &>(wall) : static_cast<hal::Clock &>(virtualClock);
+	replay::ReplaySession session(rec, clock,
+				      timing == "fast" ? replay::Timing::AsFastAsPossible : replay::Timing::Recorded);
 	const int n = session.cameraCount();
 	if (!session.trigger().start())
 		throw std::runtime_error("replay trigger: start failed");
@@ -289,8 +297,8 @@ int play(int argc, char **argv)
 		if (!c || !(c = session.camera(i).start()))
 			throw std::runtime_error(std::string(session.camera(i).name()) + ": " + c.message());
 	}
-	std::vector<uint64_t> got(static_cast<size_t>(n)), dropped(static_cast<size_t>(n)), late(static_cast<size_t>(n)),
-		ioErrors(static_cast<size_t>(n));
+	std::vector<uint64_t> got(static_cast<size_t>(n)), dropped(static_cast<size_t>(n)),
+		late(static_cast<size_t>(n)), ioErrors(static_cast<size_t>(n));
 	std::vector<double> offsetSum(static_cast<size_t>(n));
 	std::vector<hal::FrameBuffer> held(static_cast<size_t>(n));
 	std::vector<bool> haveHeld(static_cast<size_t>(n));
@@ -339,9 +347,10 @@ int play(int argc, char **argv)
 			session.camera(i).release(f);
 		}
 		if (verbose)
-			printf("frame %llu seq %llu t %.3f ms: %d/%d cameras%s\n", static_cast<unsigned long long>(row.frame),
-			       static_cast<unsigned long long>(e.seq), static_cast<double>(e.timestampNs - c0) * 1e-6, present,
-			       n, row.background ? " (background)" : "");
+			printf("frame %llu seq %llu t %.3f ms: %d/%d cameras%s\n",
+			       static_cast<unsigned long long>(row.frame), static_cast<unsigned long long>(e.seq),
+			       static_cast<double>(e.timestampNs - c0) * 1e-6, present, n,
+			       row.background ? " (background)" : "");
 	}
 	const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 	printf("%s: %llu frame sets (%llu background) in %.3f s wall, %.3f s clock (%s)\n", dir.c_str(),
@@ -353,7 +362,8 @@ int play(int argc, char **argv)
 		printf("  %s: %llu frames, %llu missing, %llu late, %llu unreadable, mean exposure offset %.3f ms\n",
 		       session.camera(i).name(), static_cast<unsigned long long>(got[k]),
 		       static_cast<unsigned long long>(dropped[k]), static_cast<unsigned long long>(late[k]),
-		       static_cast<unsigned long long>(ioErrors[k]), got[k] ? offsetSum[k] / static_cast<double>(got[k]) * 1e-6 : 0.0);
+		       static_cast<unsigned long long>(ioErrors[k]),
+		       got[k] ? offsetSum[k] / static_cast<double>(got[k]) * 1e-6 : 0.0);
 		ok = ok && ioErrors[k] == 0;
 	}
 	std::vector<replay::GroundTruthFrame> gt;
@@ -388,4 +398,5 @@ int run(int argc, char **argv)
 
 } // namespace
 
-static const pirouette::cli::Registrar kReg{ { "sim", "simulated rig: render recordings, play them through the HAL", run } };
+static const pirouette::cli::Registrar kReg{ { "sim", "simulated rig: render recordings, play them through the HAL",
+					       run } };

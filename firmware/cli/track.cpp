@@ -9,6 +9,8 @@
 //   DIR/summary.json  counts, errors, timings
 //   DIR/overlay/      PNGs of the tracked skeleton over each camera
 // Everything is written into DIR.tmp-<pid> and renamed at the end.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -17,17 +19,17 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 #include <unordered_map>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "cli/command.h"
-#include "loop_replay.h"
 #include "pirouette/mocap/mocap.h"
 #include "pirouette/replay/replay.h"
+
+#include "cli/command.h"
+#include "loop_replay.h"
 
 namespace fs = std::filesystem;
 using namespace pirouette;
@@ -37,27 +39,26 @@ namespace pirouette::cli {
 namespace {
 
 constexpr int kBones[][2] = {
-	{ body::JPelvis, body::JThorax }, { body::JThorax, body::JHead },
-	{ body::JThorax, body::JLShoulder }, { body::JLShoulder, body::JLElbow }, { body::JLElbow, body::JLWrist },
-	{ body::JThorax, body::JRShoulder }, { body::JRShoulder, body::JRElbow }, { body::JRElbow, body::JRWrist },
-	{ body::JPelvis, body::JLHip }, { body::JLHip, body::JLKnee }, { body::JLKnee, body::JLAnkle },
-	{ body::JPelvis, body::JRHip }, { body::JRHip, body::JRKnee }, { body::JRKnee, body::JRAnkle },
+	{ body::JPelvis, body::JThorax },    { body::JThorax, body::JHead },   { body::JThorax, body::JLShoulder },
+	{ body::JLShoulder, body::JLElbow }, { body::JLElbow, body::JLWrist }, { body::JThorax, body::JRShoulder },
+	{ body::JRShoulder, body::JRElbow }, { body::JRElbow, body::JRWrist }, { body::JPelvis, body::JLHip },
+	{ body::JLHip, body::JLKnee },       { body::JLKnee, body::JLAnkle },  { body::JPelvis, body::JRHip },
+	{ body::JRHip, body::JRKnee },       { body::JRKnee, body::JRAnkle },
 };
 
 void usage(FILE *out)
 {
-	fprintf(out,
-		"usage: pirouette track RECORDING --model M --out DIR [options]\n"
-		"  --tracker ours|fomm|pose-vlmm|apf   which tracker (default ours; baselines of paper sec. 7)\n"
-		"  --particles N     particle count (default: the model's, else 500)\n"
-		"  --seed S          random seed (default 1)\n"
-		"  --frames N        track only the first N frames after the background ones\n"
-		"  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
-		"  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
-		"  --param NAME=V    override a tracker parameter of the model image (particles, lambda,\n"
-		"                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate)\n"
-		"  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
-		"  --quiet           only the summary line\n");
+	fprintf(out, "usage: pirouette track RECORDING --model M --out DIR [options]\n"
+		     "  --tracker ours|fomm|pose-vlmm|apf   which tracker (default ours; baselines of paper sec. 7)\n"
+		     "  --particles N     particle count (default: the model's, else 500)\n"
+		     "  --seed S          random seed (default 1)\n"
+		     "  --frames N        track only the first N frames after the background ones\n"
+		     "  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
+		     "  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
+		     "  --param NAME=V    override a tracker parameter of the model image (particles, lambda,\n"
+		     "                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate)\n"
+		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
+		     "  --quiet           only the summary line\n");
 }
 
 void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t frame,
@@ -113,11 +114,16 @@ void plotErrors(const TrackRunResult &r, const std::string &path)
 	if (f1 <= f0)
 		return;
 	maxE = std::ceil(maxE / 50.0) * 50.0;
-	auto px = [&](uint64_t f) { return L + int(double(f - f0) / double(f1 - f0) * (W - L - R)); };
-	auto py = [&](double e) { return H - B - int(std::min(e, maxE) / maxE * (H - T - B)); };
+	auto px = [&](uint64_t f) {
+		return L + int(double(f - f0) / double(f1 - f0) * (W - L - R));
+	};
+	auto py = [&](double e) {
+		return H - B - int(std::min(e, maxE) / maxE * (H - T - B));
+	};
 	for (double e = 0; e <= maxE; e += 50.0) {
 		cv::line(img, { L, py(e) }, { W - R, py(e) }, cv::Scalar(230, 230, 230), 1);
-		cv::putText(img, std::to_string(int(e)), { 8, py(e) + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+		cv::putText(img, std::to_string(int(e)), { 8, py(e) + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+			    cv::Scalar(0, 0, 0), 1);
 	}
 	for (int x = L; x < W - R; x += 12)
 		cv::line(img, { x, py(150.0) }, { x + 6, py(150.0) }, cv::Scalar(0, 140, 255), 1);
@@ -137,12 +143,15 @@ void plotErrors(const TrackRunResult &r, const std::string &path)
 	}
 	cv::rectangle(img, { L, T }, { W - R, H - B }, cv::Scalar(0, 0, 0), 1);
 	char title[200];
-	snprintf(title, sizeof(title), "%s, %d particles: mean 3-D error over 15 joints (mm) per frame; mean %.1f, median %.1f",
+	snprintf(title, sizeof(title),
+		 "%s, %d particles: mean 3-D error over 15 joints (mm) per frame; mean %.1f, median %.1f",
 		 r.trackerName.c_str(), r.particles, r.meanErrorMm, r.medianErrorMm);
 	cv::putText(img, title, { L, 20 }, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-	cv::putText(img, "frame " + std::to_string(f0), { L, H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+	cv::putText(img, "frame " + std::to_string(f0), { L, H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+		    cv::Scalar(0, 0, 0), 1);
 	const std::string last = "frame " + std::to_string(f1);
-	cv::putText(img, last, { W - R - 8 * int(last.size()), H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1);
+	cv::putText(img, last, { W - R - 8 * int(last.size()), H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+		    cv::Scalar(0, 0, 0), 1);
 	cv::imwrite(path, img);
 }
 
@@ -171,7 +180,8 @@ int runTrack(int argc, char **argv)
 		else if (a == "--tracker") {
 			const char *k = next("--tracker");
 			if (!firmware::parseTrackerKind(k, opt.tracker.kind)) {
-				fprintf(stderr, "pirouette track: unknown tracker '%s' (ours, fomm, pose-vlmm, apf)\n", k);
+				fprintf(stderr, "pirouette track: unknown tracker '%s' (ours, fomm, pose-vlmm, apf)\n",
+					k);
 				return 2;
 			}
 		} else if (a == "--particles")
@@ -188,8 +198,7 @@ int runTrack(int argc, char **argv)
 				fprintf(stderr, "pirouette track: %s\n", perr.c_str());
 				return 2;
 			}
-		}
-		else if (a == "--init-from-groundtruth")
+		} else if (a == "--init-from-groundtruth")
 			opt.initFromGroundTruth = true;
 		else if (a == "--force-loss")
 			opt.forceLossFrames.push_back(strtoull(next("--force-loss"), nullptr, 10));
@@ -238,8 +247,8 @@ int runTrack(int argc, char **argv)
 				continue;
 			for (int j = 0; j < body::kNumEvalJoints; ++j) {
 				snprintf(line, sizeof(line), "%llu,%s,%.1f,%.1f,%.1f\n", (unsigned long long)t.frame,
-					 body::kEvalJointNames[size_t(j)], t.joints[size_t(j)][0], t.joints[size_t(j)][1],
-					 t.joints[size_t(j)][2]);
+					 body::kEvalJointNames[size_t(j)], t.joints[size_t(j)][0],
+					 t.joints[size_t(j)][1], t.joints[size_t(j)][2]);
 				f << line;
 			}
 		}
@@ -248,8 +257,9 @@ int runTrack(int argc, char **argv)
 		for (const TrackedFrame &t : res.frames) {
 			if (!t.hasGroundTruth)
 				continue;
-			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f\n", (unsigned long long)t.frame, t.tracked ? 1 : 0,
-				 t.confidence, t.tracked ? t.meanErrorMm : -1.0, t.tracked ? t.maxErrorMm : -1.0);
+			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f\n", (unsigned long long)t.frame,
+				 t.tracked ? 1 : 0, t.confidence, t.tracked ? t.meanErrorMm : -1.0,
+				 t.tracked ? t.maxErrorMm : -1.0);
 			e << line;
 		}
 		std::ofstream s(tmp / "summary.json");
@@ -286,14 +296,15 @@ int runTrack(int argc, char **argv)
 			int n = 0;
 			for (const TrackedFrame &t : res.frames)
 				if (t.tracked && (n++ % overlayEvery) == 0)
-					drawOverlay(rec.rig(), rec, t.frame, t.joints, t.hasGroundTruth ? &t.gt : nullptr,
-						    (tmp / "overlay").string());
+					drawOverlay(rec.rig(), rec, t.frame, t.joints,
+						    t.hasGroundTruth ? &t.gt : nullptr, (tmp / "overlay").string());
 		}
 	}
 	fs::remove_all(out, ec);
 	fs::rename(tmp, out, ec);
 	if (ec) {
-		fprintf(stderr, "pirouette track: cannot rename %s to %s: %s\n", tmp.c_str(), out.c_str(), ec.message().c_str());
+		fprintf(stderr, "pirouette track: cannot rename %s to %s: %s\n", tmp.c_str(), out.c_str(),
+			ec.message().c_str());
 		return 1;
 	}
 	printf("%s\n", summaryLine(opt, res).c_str());
@@ -302,6 +313,7 @@ int runTrack(int argc, char **argv)
 
 } // namespace
 
-static const Registrar kReg{ { "track", "track a recording offline (poses.csv, poses.bvh, errors, overlays)", runTrack } };
+static const Registrar kReg{ { "track", "track a recording offline (poses.csv, poses.bvh, errors, overlays)",
+			       runTrack } };
 
 } // namespace pirouette::cli

@@ -10,6 +10,8 @@
 // truth's root and heading. Writes DIR/poses.csv (groundtruth.csv layout),
 // DIR/errors.csv and DIR/summary.json (DIR.tmp-<pid>, renamed at the end).
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,14 +21,14 @@
 #include <map>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
-#include "cli/command.h"
-#include "loop_replay.h"
 #include "pirouette/core/blob_scorer.h"
 #include "pirouette/core/keypoint_scorer.h"
 #include "pirouette/core/rng.h"
+
+#include "cli/command.h"
+#include "loop_replay.h"
 
 namespace fs = std::filesystem;
 
@@ -39,17 +41,16 @@ using Visible = std::array<bool, body::kNumEvalJoints>;
 
 void usage(FILE *f)
 {
-	fprintf(f,
-		"usage: pirouette track2d RECORDING --model M --out DIR [options]\n"
-		"  --camera C        camera whose 2-D joints drive the filter (default 0)\n"
-		"  --keypoints FILE  2-D joints, CSV `frame,joint,u,v` (pixels, groundtruth.csv joint names);\n"
-		"                    default: the ground truth projected into camera C plus noise\n"
-		"  --noise PX        pixel noise sigma of the projected ground truth (default 2)\n"
-		"  --joints a,b,...  use only these joints (default: all 15; the paper used 5)\n"
-		"  --sigma PX        likelihood pixel scale (default 5)\n"
-		"  --gt-root         pin the root position to the ground truth (the paper's helped test)\n"
-		"  --tracker K       ours | fomm | pose-vlmm | apf (default ours)\n"
-		"  --particles N, --seed S, --frames N, --param NAME=V (as pirouette track)\n");
+	fprintf(f, "usage: pirouette track2d RECORDING --model M --out DIR [options]\n"
+		   "  --camera C        camera whose 2-D joints drive the filter (default 0)\n"
+		   "  --keypoints FILE  2-D joints, CSV `frame,joint,u,v` (pixels, groundtruth.csv joint names);\n"
+		   "                    default: the ground truth projected into camera C plus noise\n"
+		   "  --noise PX        pixel noise sigma of the projected ground truth (default 2)\n"
+		   "  --joints a,b,...  use only these joints (default: all 15; the paper used 5)\n"
+		   "  --sigma PX        likelihood pixel scale (default 5)\n"
+		   "  --gt-root         pin the root position to the ground truth (the paper's helped test)\n"
+		   "  --tracker K       ours | fomm | pose-vlmm | apf (default ours)\n"
+		   "  --particles N, --seed S, --frames N, --param NAME=V (as pirouette track)\n");
 }
 
 // Reads `frame,joint,u,v`; names a bad line and what was expected.
@@ -78,8 +79,9 @@ bool readKeypoints(const std::string &path, std::map<uint64_t, std::pair<Keypoin
 		const unsigned long long frame = strtoull(fr.c_str(), &e1, 10);
 		const float pu = strtof(u.c_str(), &e2), pv = strtof(v.c_str(), &e3);
 		if (j < 0 || *e1 || *e2 || *e3 || !std::isfinite(pu) || !std::isfinite(pv)) {
-			err = path + ":" + std::to_string(n) + ": expected a frame number, one of the 15 joint names "
-							      "(groundtruth.csv) and two finite pixel coordinates";
+			err = path + ":" + std::to_string(n) +
+			      ": expected a frame number, one of the 15 joint names "
+			      "(groundtruth.csv) and two finite pixel coordinates";
 			return false;
 		}
 		auto &slot = out[frame];
@@ -134,13 +136,14 @@ int runTrack2d(int argc, char **argv)
 				fprintf(stderr, "pirouette track2d: %s\n", perr.c_str());
 				return 2;
 			}
-		}
-		else if (a == "--frames")
+		} else if (a == "--frames")
 			maxFrames = atoi(next("--frames"));
 		else if (a == "--tracker") {
 			const char *k = next("--tracker");
 			if (!firmware::parseTrackerKind(k, topt.kind)) {
-				fprintf(stderr, "pirouette track2d: --tracker: expected ours, fomm, pose-vlmm or apf, got '%s'\n", k);
+				fprintf(stderr,
+					"pirouette track2d: --tracker: expected ours, fomm, pose-vlmm or apf, got '%s'\n",
+					k);
 				return 2;
 			}
 		} else if (!a.empty() && a[0] == '-') {
@@ -188,7 +191,8 @@ int runTrack2d(int argc, char **argv)
 		std::getline(ss, name, ',');
 		const int j = body::evalJointIndex(name.c_str());
 		if (j < 0) {
-			fprintf(stderr, "pirouette track2d: --joints: '%s' is not one of the 15 joint names\n", name.c_str());
+			fprintf(stderr, "pirouette track2d: --joints: '%s' is not one of the 15 joint names\n",
+				name.c_str());
 			return 2;
 		}
 		use[size_t(j)] = true;
@@ -313,8 +317,8 @@ int runTrack2d(int argc, char **argv)
 		snprintf(line, sizeof(line),
 			 "{\"tracker\":\"%s\",\"particles\":%d,\"camera\":%d,\"gt_root\":%s,\"frames\":%zu,"
 			 "\"mean_error_mm\":%.2f,\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f}\n",
-			 tracker.name(), tracker.particleCount(), camera, gtRoot ? "true" : "false", frames.size(), mean,
-			 median, frames.empty() ? 0.0 : double(over) / double(frames.size()));
+			 tracker.name(), tracker.particleCount(), camera, gtRoot ? "true" : "false", frames.size(),
+			 mean, median, frames.empty() ? 0.0 : double(over) / double(frames.size()));
 		s << line;
 		if (!p || !e || !s) {
 			fprintf(stderr, "pirouette track2d: cannot write into %s\n", tmp.c_str());
@@ -330,8 +334,8 @@ int runTrack2d(int argc, char **argv)
 	}
 	printf("%s, %d particles, camera %d%s: %zu frames; 3-D error over 15 joints: mean %.1f mm, median %.1f mm, "
 	       "%.1f%% of frames > 150 mm\n",
-	       tracker.name(), tracker.particleCount(), camera, gtRoot ? ", ground-truth root" : "", frames.size(), mean,
-	       median, frames.empty() ? 0.0 : 100.0 * over / double(frames.size()));
+	       tracker.name(), tracker.particleCount(), camera, gtRoot ? ", ground-truth root" : "", frames.size(),
+	       mean, median, frames.empty() ? 0.0 : 100.0 * over / double(frames.size()));
 	return 0;
 }
 

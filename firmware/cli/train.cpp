@@ -10,9 +10,10 @@
 #include <iostream>
 #include <string>
 
-#include "cli/command.h"
 #include "pirouette/learn/heldout.h"
 #include "pirouette/learn/pipeline.h"
+
+#include "cli/command.h"
 
 namespace {
 
@@ -34,7 +35,9 @@ int runBench(int argc, char **argv)
 	o.threads = 1;
 	for (int i = 1; i < argc; ++i) {
 		const std::string a = argv[i];
-		auto next = [&]() -> const char * { return i + 1 < argc ? argv[++i] : nullptr; };
+		auto next = [&]() -> const char * {
+			return i + 1 < argc ? argv[++i] : nullptr;
+		};
 		const char *v = nullptr;
 		if (a == "--bench" && (v = next()))
 			csv = v;
@@ -50,25 +53,26 @@ int runBench(int argc, char **argv)
 			o.threads = std::atoi(v);
 		else if (a == "--scaling" && (v = next()))
 			o.scaling = std::strcmp(v, "per_dim") == 0 ? pirouette::learn::OutputScaling::PerDimension
-								  : pirouette::learn::OutputScaling::Global;
+								   : pirouette::learn::OutputScaling::Global;
 		else
 			return usage();
 	}
 	try {
 		const Eigen::MatrixXd Y = pirouette::learn::readCsvMatrix(csv);
-		std::printf("matrix %s: %ld x %ld, q=%d M=%d iterations=%d\n", csv.c_str(), long(Y.rows()), long(Y.cols()),
-			    o.latentDim, o.numInducing, o.maxIterations);
+		std::printf("matrix %s: %ld x %ld, q=%d M=%d iterations=%d\n", csv.c_str(), long(Y.rows()),
+			    long(Y.cols()), o.latentDim, o.numInducing, o.maxIterations);
 		const std::clock_t c0 = std::clock();
 		const auto r = pirouette::learn::heldoutBenchmark(Y, o, 10, [](int it, double f) {
 			if (it % 100 == 0)
 				std::printf("  iteration %d objective %.3f\n", it, f);
 		});
 		const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
-		std::printf("train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit; %d iterations (%s), objective %.3f\n"
-			    "held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
-			    "(units of the matrix)\n",
-			    r.trainSeconds, cpu, r.iterations, r.stopReason.c_str(), r.finalObjective, r.rmseBackMap,
-			    r.rmseFitted, r.rmseTrain);
+		std::printf(
+			"train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit; %d iterations (%s), objective %.3f\n"
+			"held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
+			"(units of the matrix)\n",
+			r.trainSeconds, cpu, r.iterations, r.stopReason.c_str(), r.finalObjective, r.rmseBackMap,
+			r.rmseFitted, r.rmseTrain);
 		return 0;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette train: %s\n", e.what());
@@ -97,7 +101,8 @@ int runTrain(int argc, char **argv)
 		const auto rep = pirouette::learn::runTraining(c, out, std::cout);
 		std::printf("wrote %s/model.bin, report.json, report.md: %d prototypes, %d VLMM states, "
 			    "held-out RMSE %.4f rad, %.1f s (cpu %.1f s)\n",
-			    out.c_str(), rep.prototypes, rep.vlmmStates, rep.heldoutRmseRad, rep.trainSeconds, rep.trainCpuSeconds);
+			    out.c_str(), rep.prototypes, rep.vlmmStates, rep.heldoutRmseRad, rep.trainSeconds,
+			    rep.trainCpuSeconds);
 		return 0;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette train: %s\n", e.what());
@@ -105,7 +110,7 @@ int runTrain(int argc, char **argv)
 	}
 }
 
-const pirouette::cli::Registrar kReg{{"train", "learn a motion model (GPLVM, prototypes, VLMM) from mocap clips",
-				      runTrain}};
+const pirouette::cli::Registrar kReg{ { "train", "learn a motion model (GPLVM, prototypes, VLMM) from mocap clips",
+					runTrain } };
 
 } // namespace

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <fstream>
 
-#include "loop_pipeline.h"
 #include "pirouette/image/image.h"
 #include "pirouette/image/slots.h"
 #include "pirouette/model/model.h"
@@ -15,6 +14,8 @@
 #include "pirouette/socketcan/sinks.h"
 #include "pirouette/udp/osc_sink.h"
 #include "pirouette/udp/udp_io.h"
+
+#include "loop_pipeline.h"
 #include "roots/trackers.h"
 
 namespace pirouette::firmware {
@@ -54,7 +55,8 @@ bool readPublicKey(const std::string &value, uint8_t out[image::kPublicKeySize],
 		return false;
 	}
 	if (!image::parseHexKey(text.c_str(), out, image::kPublicKeySize)) {
-		*error = "tracker.public_key: " + value + ": expected one line of 64 hex digits (an Ed25519 public key)";
+		*error =
+			"tracker.public_key: " + value + ": expected one line of 64 hex digits (an Ed25519 public key)";
 		return false;
 	}
 	return true;
@@ -74,8 +76,8 @@ void summarise(std::vector<int64_t> &v, StageSummary &s)
 
 } // namespace
 
-bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
-		 RunReport &rep, std::string *error)
+bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io, RunReport &rep,
+		 std::string *error)
 {
 	rep.deadlineMs = cfg.tracker.deadlineMs;
 
@@ -93,8 +95,8 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	model::LoadedModel &checked = bundle.loaded;
 	if (opts.modelPath.empty() && !cfg.tracker.slotA.empty()) {
 		image::SlotReport sr;
-		if (Status s = model::loadModelFromSlots(cfg.tracker.slotA.c_str(), cfg.tracker.slotB.c_str(), lo, checked,
-							 &sr);
+		if (Status s = model::loadModelFromSlots(cfg.tracker.slotA.c_str(), cfg.tracker.slotB.c_str(), lo,
+							 checked, &sr);
 		    !s) {
 			*error = "model slots " + cfg.tracker.slotA + " / " + cfg.tracker.slotB + ": " + sr.reason;
 			return false;
@@ -172,7 +174,8 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		snprintf(oo.host, sizeof(oo.host), "%s", cfg.osc.host.c_str());
 		oo.port = cfg.osc.port;
 		oo.multicastTtl = cfg.osc.multicastTtl;
-		snprintf(oo.multicastInterface, sizeof(oo.multicastInterface), "%s", cfg.osc.multicastInterface.c_str());
+		snprintf(oo.multicastInterface, sizeof(oo.multicastInterface), "%s",
+			 cfg.osc.multicastInterface.c_str());
 		osc = std::make_unique<udp::OscSink>(udpIo, clock, oo);
 		if (Status s = osc->open(); !s) {
 			*error = "OSC " + cfg.osc.host + ":" + std::to_string(cfg.osc.port) + ": " + s.message();
@@ -291,7 +294,8 @@ std::string formatReport(const RunReport &r)
 		 (unsigned long long)r.partialSets, (unsigned long long)r.droppedFrames,
 		 (unsigned long long)r.edgeTimeouts, (unsigned long long)r.processErrors);
 	o += b;
-	snprintf(b, sizeof(b), "deadline misses %llu (> %.1f ms), lost frames %llu, re-initialisations %llu, re-acquired %llu\n",
+	snprintf(b, sizeof(b),
+		 "deadline misses %llu (> %.1f ms), lost frames %llu, re-initialisations %llu, re-acquired %llu\n",
 		 (unsigned long long)r.deadlineMisses, r.deadlineMs, (unsigned long long)r.lostFrames,
 		 (unsigned long long)r.reinitialisations, (unsigned long long)r.reacquisitions);
 	o += b;
@@ -302,8 +306,8 @@ std::string formatReport(const RunReport &r)
 	}
 	o += "stage      count   median ms   p99 ms   max ms\n";
 	for (const StageSummary &s : r.stages) {
-		snprintf(b, sizeof(b), "%-9s %6llu %11.3f %8.3f %8.3f\n", s.name, (unsigned long long)s.count, s.medianMs,
-			 s.p99Ms, s.maxMs);
+		snprintf(b, sizeof(b), "%-9s %6llu %11.3f %8.3f %8.3f\n", s.name, (unsigned long long)s.count,
+			 s.medianMs, s.p99Ms, s.maxMs);
 		o += b;
 	}
 	snprintf(b, sizeof(b), "wall %.2f s\n", r.wallSeconds);

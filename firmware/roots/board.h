@@ -15,9 +15,10 @@
 #include <string>
 #include <vector>
 
+#include "pirouette/common/rig.h"
+
 #include "config.h"
 #include "loop.h"
-#include "pirouette/common/rig.h"
 
 namespace pirouette::v4l2 {
 class V4l2Io;
@@ -41,9 +42,9 @@ struct BoardIo {
 	std::array<hal::Camera *, kMaxCameras> cameras{};
 	int cameraCount = 0;
 	std::array<std::string, kMaxCameras> cameraNames{}; // rig name -> device, for the report
-	hal::Clock *clock = nullptr;     // rig time base (virtual in the simulator)
-	hal::Clock *perfClock = nullptr; // CLOCK_MONOTONIC: stage timings
-	uint64_t streamFrames = 0;       // a finite live source's length (frame sets), 0 = until stopped
+	hal::Clock *clock = nullptr;                        // rig time base (virtual in the simulator)
+	hal::Clock *perfClock = nullptr;                    // CLOCK_MONOTONIC: stage timings
+	uint64_t streamFrames = 0; // a finite live source's length (frame sets), 0 = until stopped
 	LoopConfig loop{};
 };
 
@@ -70,9 +71,9 @@ struct StageSummary {
 };
 
 struct SinkSummary {
-	std::string name;   // "candump /tmp/x.log", "osc 127.0.0.1:9000", ...
+	std::string name; // "candump /tmp/x.log", "osc 127.0.0.1:9000", ...
 	uint64_t published = 0;
-	uint64_t errors = 0; // publish() failures
+	uint64_t errors = 0;  // publish() failures
 	uint64_t dropped = 0; // dropped inside the sink (full queue / socket buffer)
 };
 
@@ -80,11 +81,11 @@ struct RunReport {
 	std::string board, model, modelSlot, tracker;
 	bool signatureChecked = false;
 	int particles = 0;
-	uint64_t frames = 0;       // frame sets processed
-	uint64_t poses = 0;        // poses handed to the sinks
+	uint64_t frames = 0; // frame sets processed
+	uint64_t poses = 0;  // poses handed to the sinks
 	uint64_t trackedPoses = 0;
 	uint64_t edgeTimeouts = 0, partialSets = 0, processErrors = 0;
-	uint64_t droppedFrames = 0; // camera frames missing from sets (frame-set assembler)
+	uint64_t droppedFrames = 0;  // camera frames missing from sets (frame-set assembler)
 	uint64_t deadlineMisses = 0; // over tracker.deadline_ms
 	double deadlineMs = 0;
 	uint64_t lostFrames = 0, reinitialisations = 0, reacquisitions = 0;

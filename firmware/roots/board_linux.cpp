@@ -18,6 +18,7 @@
 #include "pirouette/gpiod/trigger.h"
 #include "pirouette/v4l2/camera.h"
 #include "pirouette/v4l2/io.h"
+
 #include "roots/board.h"
 #include "roots/rgb_camera.h"
 
@@ -52,7 +53,7 @@ void copyTo(char (&dst)[N], const std::string &s)
 // evidence stage takes as it comes, then YUYV (nearly every UVC camera), converted.
 struct FormatChoice {
 	hal::PixelFormat format = hal::PixelFormat::Rgb24; // asked from the device
-	bool convert = false;                            // YUYV -> RGB24 in front of the loop
+	bool convert = false;                              // YUYV -> RGB24 in front of the loop
 };
 
 bool chooseFormat(const uint32_t *offered, int n, FormatChoice &out)
@@ -96,12 +97,13 @@ public:
 		trigger_ = std::make_unique<gpiod::GpioTrigger>(*line_, clock_, go);
 		hal::TriggerConfig tc;
 		tc.mode = cfg.trigger.mode == TriggerSettings::Mode::Output ? hal::TriggerConfig::Mode::Output
-									     : hal::TriggerConfig::Mode::External;
+									    : hal::TriggerConfig::Mode::External;
 		tc.rateNum = cfg.trigger.rateNum;
 		tc.rateDen = cfg.trigger.rateDen;
 		tc.pulseWidthUs = cfg.trigger.pulseWidthUs;
 		tc.activeHigh = cfg.trigger.activeHigh;
-		const std::string gpio = "GPIO trigger " + cfg.trigger.gpioChip + " line " + std::to_string(cfg.trigger.gpioLine);
+		const std::string gpio =
+			"GPIO trigger " + cfg.trigger.gpioChip + " line " + std::to_string(cfg.trigger.gpioLine);
 		if (Status s = trigger_->configure(tc); !s) {
 			*error = gpio + ": " + s.message();
 			return s;
@@ -134,7 +136,8 @@ public:
 			uint32_t offered[kMaxFormats];
 			const int nOffered = cams_[size_t(c)]->offeredFormats(offered, kMaxFormats);
 			if (nOffered < 0) {
-				*error = what + ": cannot list its pixel formats (VIDIOC_ENUM_FMT): " + strerror(-nOffered);
+				*error = what +
+					 ": cannot list its pixel formats (VIDIOC_ENUM_FMT): " + strerror(-nOffered);
 				return Status::error(nOffered, "VIDIOC_ENUM_FMT failed");
 			}
 			FormatChoice fc;
@@ -142,8 +145,9 @@ public:
 				std::string list;
 				for (int i = 0; i < nOffered; ++i)
 					list += std::string(i ? ", " : "") + v4l2::fourccName(offered[i]).text;
-				*error = what + ": offers " + (nOffered ? list : std::string("no pixel formats")) +
-					 "; the evidence stage needs RGB3 (RGB24), BGR3 (BGR24) or YUYV (converted to RGB24)";
+				*error =
+					what + ": offers " + (nOffered ? list : std::string("no pixel formats")) +
+					"; the evidence stage needs RGB3 (RGB24), BGR3 (BGR24) or YUYV (converted to RGB24)";
 				return Status::error(-EINVAL, "no usable pixel format");
 			}
 			hal::Camera *cam = cams_[size_t(c)].get();
@@ -157,12 +161,14 @@ public:
 			cc.format = fc.convert ? hal::PixelFormat::Rgb24 : fc.format;
 			cc.fpsNum = cfg.trigger.rateNum;
 			cc.fpsDen = cfg.trigger.rateDen;
-			cc.trigger = dev->triggerControl.empty() ? hal::TriggerMode::FreeRun : hal::TriggerMode::External;
-			const char *fmtName = fc.format == hal::PixelFormat::Yuyv ? "YUYV" :
-					      fc.format == hal::PixelFormat::Bgr24 ? "BGR24" : "RGB24";
+			cc.trigger =
+				dev->triggerControl.empty() ? hal::TriggerMode::FreeRun : hal::TriggerMode::External;
+			const char *fmtName = fc.format == hal::PixelFormat::Yuyv    ? "YUYV"
+					      : fc.format == hal::PixelFormat::Bgr24 ? "BGR24"
+										     : "RGB24";
 			if (Status s = cam->configure(cc); !s) {
-				*error = what + ": configure " + std::to_string(cc.width) + "x" + std::to_string(cc.height) +
-					 " " + fmtName + ": " + s.message();
+				*error = what + ": configure " + std::to_string(cc.width) + "x" +
+					 std::to_string(cc.height) + " " + fmtName + ": " + s.message();
 				return s;
 			}
 			if (Status s = cam->start(); !s) {
@@ -197,10 +203,7 @@ private:
 
 } // namespace
 
-std::unique_ptr<BoardRoot> makeLinuxBoard()
-{
-	return std::make_unique<LinuxBoard>();
-}
+std::unique_ptr<BoardRoot> makeLinuxBoard() { return std::make_unique<LinuxBoard>(); }
 
 std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio)
 {

@@ -27,8 +27,8 @@ class SimBoard final : public BoardRoot
 {
 public:
 	const char *name() const override { return "sim"; }
-	Status build(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts,
-		     BoardIo &io, std::string *error) override
+	Status build(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
+		     std::string *error) override
 	{
 		if (rig.cameraCount() > kMaxCameras) {
 			*error = "sim board: the rig has more cameras than the frame loop supports";
@@ -38,35 +38,33 @@ public:
 			return buildReplay(cfg, rig, opts, io, error);
 		if (!cfg.sim.clip.empty())
 			return buildLive(cfg, rig, io, error);
-		*error =
-			"sim board: no source: set sim.clip in the firmware config (a .bvh, an .asf with sim.amc, or "
-			"synthetic) to render the rig live, or pass --recording DIR (made by `pirouette sim render`)";
+		*error = "sim board: no source: set sim.clip in the firmware config (a .bvh, an .asf with sim.amc, or "
+			 "synthetic) to render the rig live, or pass --recording DIR (made by `pirouette sim render`)";
 		return Status::error(-EINVAL, "no source");
 	}
 
 private:
-	Status buildReplay(const FirmwareConfig &cfg, const common::Rig &rig,
-			   const RunOptions &opts, BoardIo &io, std::string *error)
+	Status buildReplay(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
+			   std::string *error)
 	{
 		if (Status s = rec_.open(opts.recordingDir, error); !s)
 			return s;
 		const common::Rig &rr = rec_.rig();
 		if (rr.cameraCount() != rig.cameraCount()) {
-			*error = opts.recordingDir + "/rig.yaml has " +
-				 std::to_string(rr.cameraCount()) + " cameras, the --rig has " +
-				 std::to_string(rig.cameraCount()) + " (expected the same rig)";
+			*error = opts.recordingDir + "/rig.yaml has " + std::to_string(rr.cameraCount()) +
+				 " cameras, the --rig has " + std::to_string(rig.cameraCount()) +
+				 " (expected the same rig)";
 			return Status::error(-EINVAL, "rig mismatch");
 		}
 		for (int c = 0; c < rig.cameraCount(); ++c)
 			if (rr.cameras[size_t(c)].name != rig.cameras[size_t(c)].name) {
-				*error = opts.recordingDir + "/rig.yaml: camera " +
-					 std::to_string(c) + " is '" + rr.cameras[size_t(c)].name +
-					 "', the --rig says '" + rig.cameras[size_t(c)].name + "'";
+				*error = opts.recordingDir + "/rig.yaml: camera " + std::to_string(c) + " is '" +
+					 rr.cameras[size_t(c)].name + "', the --rig says '" +
+					 rig.cameras[size_t(c)].name + "'";
 				return Status::error(-EINVAL, "rig mismatch");
 			}
 		// Start the virtual clock at 1 s, like the sim world (0 is "no time").
-		session_ = std::make_unique<replay::ReplaySession>(rec_, clock_,
-								   replay::Timing::Recorded);
+		session_ = std::make_unique<replay::ReplaySession>(rec_, clock_, replay::Timing::Recorded);
 		hal::TriggerConfig tc;
 		tc.rateNum = cfg.trigger.rateNum;
 		tc.rateDen = cfg.trigger.rateDen;
@@ -89,13 +87,11 @@ private:
 		return Status::ok();
 	}
 
-	Status buildLive(const FirmwareConfig &cfg, const common::Rig &rig, BoardIo &io,
-			 std::string *error)
+	Status buildLive(const FirmwareConfig &cfg, const common::Rig &rig, BoardIo &io, std::string *error)
 	{
 		const SimSettings &m = cfg.sim;
 		sim::SimConfig sc;
-		if (!m.faults.empty() &&
-		    !sim::loadSimConfig(m.faults, rig.cameraCount(), sc, error)) {
+		if (!m.faults.empty() && !sim::loadSimConfig(m.faults, rig.cameraCount(), sc, error)) {
 			*error = "sim.faults: " + *error;
 			return Status::error(-EINVAL, "bad sim config");
 		}
@@ -103,8 +99,7 @@ private:
 		sc.backgroundFrames = m.backgroundFrames;
 		std::vector<std::string> clip{ m.clip };
 		if (m.clip != "synthetic" && ::access(m.clip.c_str(), R_OK) != 0) {
-			*error = "sim.clip: cannot read '" + m.clip +
-				 "' (paths are relative to the working directory)";
+			*error = "sim.clip: cannot read '" + m.clip + "' (paths are relative to the working directory)";
 			return Status::error(-ENOENT, "no clip");
 		}
 		if (!m.amc.empty()) {
@@ -164,8 +159,8 @@ private:
 		return Status::ok();
 	}
 
-	static Status startCamera(hal::Camera &cam, const common::Rig &rig, int c,
-				  const FirmwareConfig &cfg, std::string *error)
+	static Status startCamera(hal::Camera &cam, const common::Rig &rig, int c, const FirmwareConfig &cfg,
+				  std::string *error)
 	{
 		hal::CameraConfig cc;
 		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
@@ -177,8 +172,8 @@ private:
 		if (s)
 			s = cam.start();
 		if (!s)
-			*error = std::string(cam.name()) + " camera " +
-				 rig.cameras[size_t(c)].name + ": " + s.message();
+			*error =
+				std::string(cam.name()) + " camera " + rig.cameras[size_t(c)].name + ": " + s.message();
 		return s;
 	}
 

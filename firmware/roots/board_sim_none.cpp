@@ -6,9 +6,6 @@
 
 namespace pirouette::firmware {
 
-std::unique_ptr<BoardRoot> makeSimBoard()
-{
-	return nullptr;
-}
+std::unique_ptr<BoardRoot> makeSimBoard() { return nullptr; }
 
 } // namespace pirouette::firmware

@@ -43,17 +43,13 @@ Status YuyvToRgbCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	size_t i = 0;
 	while (i < slots_.size() && slots_[i].lent)
 		++i;
-	const bool sizeOk = f.format == hal::PixelFormat::Yuyv && f.width == width_ &&
-			    f.height == height_ && f.stride >= width_ * 2 &&
-			    f.bytes >= size_t(f.stride) * (height_ - 1) + width_ * 2;
+	const bool sizeOk = f.format == hal::PixelFormat::Yuyv && f.width == width_ && f.height == height_ &&
+			    f.stride >= width_ * 2 && f.bytes >= size_t(f.stride) * (height_ - 1) + width_ * 2;
 	if (i == slots_.size() || !sizeOk) {
 		(void)inner_.release(f);
 		return i == slots_.size()
-			       ? Status::error(-ENOBUFS,
-					       "yuyv->rgb camera: every RGB buffer is lent")
-			       : Status::error(
-					 -EIO,
-					 "yuyv->rgb camera: frame is not the configured YUYV size");
+			       ? Status::error(-ENOBUFS, "yuyv->rgb camera: every RGB buffer is lent")
+			       : Status::error(-EIO, "yuyv->rgb camera: frame is not the configured YUYV size");
 	}
 	Slot &slot = slots_[i];
 	v4l2::yuyvToRgb(f.data, width_, height_, f.stride, slot.rgb.data());
@@ -73,8 +69,7 @@ Status YuyvToRgbCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 Status YuyvToRgbCamera::release(const hal::FrameBuffer &frame)
 {
 	if (frame.bufferIndex >= slots_.size() || !slots_[frame.bufferIndex].lent)
-		return Status::error(-EINVAL,
-				     "yuyv->rgb camera: release of a buffer that is not lent");
+		return Status::error(-EINVAL, "yuyv->rgb camera: release of a buffer that is not lent");
 	slots_[frame.bufferIndex].lent = false;
 	return Status::ok();
 }

@@ -39,8 +39,8 @@ const char *trackerKindName(TrackerKind k)
 
 bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *error)
 {
-	static const char *const kNames[] = { "particles", "lambda", "root_pos_sigma_mm", "root_rot_sigma_rad",
-					      "weight_power", "switch_keep_gate" };
+	static const char *const kNames[] = { "particles",          "lambda",       "root_pos_sigma_mm",
+					      "root_rot_sigma_rad", "weight_power", "switch_keep_gate" };
 	const std::string t = text;
 	const size_t eq = t.find('=');
 	const std::string name = t.substr(0, eq);
@@ -48,8 +48,9 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 	for (const char *n : kNames)
 		known = known || name == n;
 	if (eq == std::string::npos || !known) {
-		*error = "--param " + t + ": expected name=value with name one of particles, lambda, root_pos_sigma_mm, "
-					  "root_rot_sigma_rad, weight_power, switch_keep_gate";
+		*error = "--param " + t +
+			 ": expected name=value with name one of particles, lambda, root_pos_sigma_mm, "
+			 "root_rot_sigma_rad, weight_power, switch_keep_gate";
 		return false;
 	}
 	char *end = nullptr;
@@ -160,7 +161,8 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 			core::Pose p0;
 			p0.jointAngleCount = latent.layout.thetaCount;
 			if (gp.init(latent.gp, outputs, latent.layout.thetaCount))
-				gp.evaluate(latent.prototypes.means + size_t(best) * latent.prototypes.dim, p0.jointAngles);
+				gp.evaluate(latent.prototypes.means + size_t(best) * latent.prototypes.dim,
+					    p0.jointAngles);
 			apf.setInitialPose(p0);
 			apf.reinitialise(core::RootHint{});
 		}

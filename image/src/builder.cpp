@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cstring>
+
 #include <sodium.h>
 
 #include "pirouette/image/image.h"
@@ -43,8 +44,7 @@ void ImageBuilder::setDim(uint32_t index, uint32_t value)
 		dims_[index] = value;
 }
 
-bool ImageBuilder::addSection(uint32_t id, ElemType type, uint32_t rows, uint32_t cols, const void *data,
-			      size_t size)
+bool ImageBuilder::addSection(uint32_t id, ElemType type, uint32_t rows, uint32_t cols, const void *data, size_t size)
 {
 	if (sections_.size() >= kMaxSections)
 		return false;
@@ -100,8 +100,7 @@ ImageBuffer ImageBuilder::finish(const uint8_t *secretKey) const
 	return img;
 }
 
-Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, ImageBuffer &out,
-		   Diagnostic *why)
+Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, ImageBuffer &out, Diagnostic *why)
 {
 	ImageView view;
 	Status s = verifyImage(bytes, VerifyOptions{}, view, why);

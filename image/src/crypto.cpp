@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cctype>
+
 #include <sodium.h>
 
 #include "pirouette/image/image.h"

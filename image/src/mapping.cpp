@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <cerrno>
-#include <cinttypes>
-#include <cstdint>
-#include <cstring>
+#include "pirouette/image/mapping.h"
+
 #include <fcntl.h>
 #include <linux/fs.h>
 #include <sys/ioctl.h>
@@ -10,15 +8,18 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cinttypes>
+#include <cstdint>
+#include <cstring>
+
 #include "pirouette/image/format.h"
-#include "pirouette/image/mapping.h"
 
 namespace pirouette::image {
 
 Mapping::~Mapping() { close(); }
 
-Mapping::Mapping(Mapping &&other) noexcept
-	: addr_(other.addr_), size_(other.size_), blockDevice_(other.blockDevice_)
+Mapping::Mapping(Mapping &&other) noexcept : addr_(other.addr_), size_(other.size_), blockDevice_(other.blockDevice_)
 {
 	other.addr_ = nullptr;
 	other.size_ = 0;

@@ -1,15 +1,17 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/image/slots.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cerrno>
 #include <cinttypes>
 #include <climits>
 #include <cstdio>
 #include <cstring>
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "pirouette/image/format.h"
-#include "pirouette/image/slots.h"
 
 namespace pirouette::image {
 namespace {
@@ -122,7 +124,7 @@ Status selectSlot(const char *slotA, const char *slotB, const SlotValidator &val
 {
 	report = SlotReport();
 	chosen.close();
-	const char *paths[2] = {slotA, slotB};
+	const char *paths[2] = { slotA, slotB };
 	Mapping maps[2];
 	for (int i = 0; i < 2; ++i) {
 		SlotState &st = report.slot[i];
@@ -134,8 +136,8 @@ Status selectSlot(const char *slotA, const char *slotB, const SlotValidator &val
 		if (!s)
 			continue;
 		st.present = true;
-		s = validator.validate(maps[i].bytes(), maps[i].isBlockDevice(), validator.ctx,
-				       &st.createdUnixSeconds, &st.why);
+		s = validator.validate(maps[i].bytes(), maps[i].isBlockDevice(), validator.ctx, &st.createdUnixSeconds,
+				       &st.why);
 		st.valid = s.isOk();
 		if (!st.valid)
 			maps[i].close();
@@ -193,7 +195,8 @@ Status installImage(std::span<const uint8_t> image, const char *slotA, const cha
 			const uint64_t activeCreated = report.slot[report.active].createdUnixSeconds;
 			if (created <= activeCreated)
 				return fail(why, Status::error(-EEXIST, "image not newer than the active one"),
-					    "new image (created %" PRIu64 ") is not newer than slot %s (created %" PRIu64
+					    "new image (created %" PRIu64
+					    ") is not newer than slot %s (created %" PRIu64
 					    "), so it would never be used; nothing written",
 					    created, slotName(report.active), activeCreated);
 		}
@@ -250,7 +253,8 @@ Status installImage(std::span<const uint8_t> image, const char *slotA, const cha
 				       &c2, &own);
 		if (s && (check.bytes().size() < image.size() ||
 			  memcmp(check.bytes().data(), image.data(), image.size()) != 0))
-			s = own.fail(Status::error(-EIO, "read-back mismatch"), "read-back differs from the image written");
+			s = own.fail(Status::error(-EIO, "read-back mismatch"),
+				     "read-back differs from the image written");
 	}
 	if (!s)
 		return fail(why, s, "slot %s (%s): read-back failed: %s", slotName(target), path, own.message());

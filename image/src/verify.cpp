@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cinttypes>
 #include <cstring>
+
 #include <sodium.h>
 
 #include "pirouette/image/image.h"
@@ -45,9 +46,10 @@ Status verifyImage(std::span<const uint8_t> bytes, const VerifyOptions &opts, Im
 
 	// Before anything is read: the header and table are read in place below.
 	if (const size_t off = reinterpret_cast<uintptr_t>(base) % kImageAlign)
-		return fail(why, Status::error(-EINVAL, "misaligned buffer"),
-			    "image buffer not %zu-byte aligned (address %% %zu = %zu): use image::ImageBuffer or a mapping",
-			    kImageAlign, kImageAlign, off);
+		return fail(
+			why, Status::error(-EINVAL, "misaligned buffer"),
+			"image buffer not %zu-byte aligned (address %% %zu = %zu): use image::ImageBuffer or a mapping",
+			kImageAlign, kImageAlign, off);
 	if (avail < kHeaderSize)
 		return fail(why, Status::error(-EBADMSG, "image too short"),
 			    "image too short: %" PRIu64 " bytes, a header needs %u", avail, kHeaderSize);
@@ -98,8 +100,8 @@ Status verifyImage(std::span<const uint8_t> bytes, const VerifyOptions &opts, Im
 	const bool isSigned = h.flags & kFlagSigned;
 	const uint64_t trailer = kDigestSize + (isSigned ? kSignatureSize : 0);
 	if (h.imageSize > kMaxImageSize)
-		return fail(why, Status::error(-EFBIG, "image too large"), "image size %" PRIu64 " above the %" PRIu64 " limit",
-			    h.imageSize, kMaxImageSize);
+		return fail(why, Status::error(-EFBIG, "image too large"),
+			    "image size %" PRIu64 " above the %" PRIu64 " limit", h.imageSize, kMaxImageSize);
 	if (h.payloadSize > h.imageSize || h.imageSize - h.payloadSize != trailer)
 		return fail(why, Status::error(-EBADMSG, "inconsistent image size"),
 			    "image size %" PRIu64 " != payload %" PRIu64 " + %" PRIu64 " trailer bytes", h.imageSize,
@@ -156,12 +158,13 @@ Status verifyImage(std::span<const uint8_t> bytes, const VerifyOptions &opts, Im
 				    kSectionAlign);
 		if (e.offset < cursor)
 			return fail(why, Status::error(-EBADMSG, "overlapping sections"),
-				    "section %u '%s': offset %" PRIu64 " overlaps the previous data (ends at %" PRIu64 ")",
+				    "section %u '%s': offset %" PRIu64 " overlaps the previous data (ends at %" PRIu64
+				    ")",
 				    i, name, e.offset, cursor);
 		if (e.size > h.payloadSize || e.offset > h.payloadSize - e.size)
 			return fail(why, Status::error(-EBADMSG, "section out of bounds"),
-				    "section %u '%s': [%" PRIu64 ", +%" PRIu64 ") past the payload (%" PRIu64 " bytes)", i,
-				    name, e.offset, e.size, h.payloadSize);
+				    "section %u '%s': [%" PRIu64 ", +%" PRIu64 ") past the payload (%" PRIu64 " bytes)",
+				    i, name, e.offset, e.size, h.payloadSize);
 		for (uint32_t j = 0; j < i; ++j)
 			if (table[j].id == e.id)
 				return fail(why, Status::error(-EBADMSG, "duplicate section"),
@@ -180,7 +183,8 @@ Status verifyImage(std::span<const uint8_t> bytes, const VerifyOptions &opts, Im
 		return fail(why, Status::error(-EBADMSG, "payload size does not match the sections"),
 			    "payload size %" PRIu64 " but the last section ends at %" PRIu64, h.payloadSize, cursor);
 	if (!allZero(base + cursor, h.payloadSize - cursor))
-		return fail(why, Status::error(-EBADMSG, "non-zero padding"), "non-zero padding after the last section");
+		return fail(why, Status::error(-EBADMSG, "non-zero padding"),
+			    "non-zero padding after the last section");
 
 	if (sodium_init() < 0)
 		return fail(why, Status::error(-EIO, "libsodium init failed"), "libsodium could not initialise");

@@ -20,7 +20,8 @@ std::vector<Pose<T>> randomPoses(int n)
 	for (auto &p : v) {
 		for (auto &t : p.theta)
 			t = T(u(rng));
-		p.root = Quat<double>(Eigen::AngleAxisd(u(rng), Vec3<double>(u(rng), 1, u(rng)).normalized())).cast<T>();
+		p.root =
+			Quat<double>(Eigen::AngleAxisd(u(rng), Vec3<double>(u(rng), 1, u(rng)).normalized())).cast<T>();
 		p.rootPos = Vec3<T>(T(u(rng) * 1000), T(900), T(u(rng) * 1000));
 	}
 	return v;

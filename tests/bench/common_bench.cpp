@@ -25,8 +25,9 @@ void statusPropagation(benchmark::State &state)
 {
 	int i = 0;
 	for (auto _ : state) {
-		pirouette::Result<int> r = (++i & 1) ? pirouette::Result<int>(i)
-						     : pirouette::Result<int>(pirouette::Status::error(-EAGAIN, "again"));
+		pirouette::Result<int> r = (++i & 1)
+						   ? pirouette::Result<int>(i)
+						   : pirouette::Result<int>(pirouette::Status::error(-EAGAIN, "again"));
 		benchmark::DoNotOptimize(r);
 	}
 }

@@ -4,14 +4,15 @@
 // paper's jumping-jack sizes (M = 100 pseudo-inputs, K = 15 prototypes, 41
 // features, 15 blobs on the 19-DOF body). The model is synthetic (a trained
 // one has the same sizes and the same cost). docs/results.md quotes it.
-#include <benchmark/benchmark.h>
-
 #include <array>
 
-#include "../tracker/core/synthetic_model.h"
+#include <benchmark/benchmark.h>
+
 #include "pirouette/core/blob_scorer.h"
 #include "pirouette/core/model_adapter.h"
 #include "pirouette/core/particle_filter.h"
+
+#include "../tracker/core/synthetic_model.h"
 
 using namespace pirouette;
 using namespace pirouette::core;
@@ -63,9 +64,10 @@ void BM_Frame(benchmark::State &state)
 		benchmark::DoNotOptimize(pf.estimate().confidence);
 	}
 	state.counters["us_per_frame"] = benchmark::Counter(double(state.iterations()) * 1e-6,
-							     benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-	state.counters["ns_per_particle"] = benchmark::Counter(double(state.iterations()) * particles * 1e-9,
-							       benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+							    benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+	state.counters["ns_per_particle"] =
+		benchmark::Counter(double(state.iterations()) * particles * 1e-9,
+				   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 
 void BM_PredictOnly(benchmark::State &state)

@@ -17,8 +17,9 @@
 
 #include <benchmark/benchmark.h>
 
-#include "../tracker/evidence/sim_rig.h"
 #include "pirouette/evidence/evidence.h"
+
+#include "../tracker/evidence/sim_rig.h"
 
 using namespace pirouette;
 using namespace pirouette::evidence;
@@ -215,20 +216,23 @@ int runFrames(int n)
 		const double c0 = cpuMs();
 		stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), kCandidates }, out);
 		cpu.push_back(cpuMs() - c0);
-		wall.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+		wall.push_back(
+			std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
 		tracking += out.state == EvidenceState::Tracking;
 		if (i < 3)
-			std::printf("frame %d: %.3f ms CPU, %d voxels, %d fit points, %u cells, %u camera tests, quality %.3f\n", i,
-				    cpu.back(), out.voxels, out.fitPoints, stage->carver().stats().cellsTested,
-				    stage->carver().stats().cameraTests, double(out.fit.quality));
+			std::printf(
+				"frame %d: %.3f ms CPU, %d voxels, %d fit points, %u cells, %u camera tests, quality %.3f\n",
+				i, cpu.back(), out.voxels, out.fitPoints, stage->carver().stats().cellsTested,
+				stage->carver().stats().cameraTests, double(out.fit.quality));
 	}
 	auto pct = [](std::vector<double> &v, int p) {
 		std::sort(v.begin(), v.end());
 		return v[std::min(v.size() - 1, v.size() * size_t(p) / 100)];
 	};
 	const double c50 = pct(cpu, 50), c99 = pct(cpu, 99), w50 = pct(wall, 50), w99 = pct(wall, 99);
-	std::printf("%d frames (%d candidates), %zu distinct: CPU p50 %.3f ms, p99 %.3f ms, max %.3f ms; wall p50 %.3f ms, p99 %.3f ms; tracking %d\n",
-		    n, kCandidates, fx.frames.size(), c50, c99, cpu.back(), w50, w99, tracking);
+	std::printf(
+		"%d frames (%d candidates), %zu distinct: CPU p50 %.3f ms, p99 %.3f ms, max %.3f ms; wall p50 %.3f ms, p99 %.3f ms; tracking %d\n",
+		n, kCandidates, fx.frames.size(), c50, c99, cpu.back(), w50, w99, tracking);
 	return 0;
 }
 

@@ -2,9 +2,9 @@
 // Objective + analytic gradient of the sparse back-constrained GPLVM (DTC,
 // eq. (1)-(2)) on the CMU 01_01 matrix (688 x 56 at 30 fps): one call is what
 // L-BFGS pays per evaluation. Args: M pseudo-inputs, q.
-#include <benchmark/benchmark.h>
-
 #include <random>
+
+#include <benchmark/benchmark.h>
 
 #include "pirouette/learn/cluster.h"
 #include "pirouette/learn/gplvm.h"
@@ -79,6 +79,10 @@ void BM_ClusterEmIteration(benchmark::State &state)
 
 } // namespace
 
-BENCHMARK(BM_ClusterEmIteration)->Args({6000, 40, 1})->Args({6000, 40, 2})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DtcObjectiveGradient)->Args({100, 3})->Args({200, 3})->Args({200, 5})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClusterEmIteration)
+	->Args({ 6000, 40, 1 })
+	->Args({ 6000, 40, 2 })
+	->Unit(benchmark::kMillisecond)
+	->UseRealTime();
+BENCHMARK(BM_DtcObjectiveGradient)->Args({ 100, 3 })->Args({ 200, 3 })->Args({ 200, 5 })->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

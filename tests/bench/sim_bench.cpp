@@ -3,9 +3,9 @@
 // deliver through the HAL) and the float projector. The real-time factor of
 // docs/simulator.md is `realtime_factor` of BM_SimFrameSet (frame sets per second
 // of CPU time / the rig's 30 Hz). Single-threaded: one core.
-#include <benchmark/benchmark.h>
-
 #include <string>
+
+#include <benchmark/benchmark.h>
 
 #include "pirouette/common/rig.h"
 #include "pirouette/sim/figure.h"
@@ -75,9 +75,10 @@ void frameSets(benchmark::State &state, bool subject, bool shadows, double noise
 		}
 	}
 	benchmark::DoNotOptimize(sum);
-	state.counters["sets_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-	state.counters["realtime_factor"] =
-		benchmark::Counter(static_cast<double>(state.iterations()) / rig.frameRateHz, benchmark::Counter::kIsRate);
+	state.counters["sets_per_s"] =
+		benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+	state.counters["realtime_factor"] = benchmark::Counter(
+		static_cast<double>(state.iterations()) / rig.frameRateHz, benchmark::Counter::kIsRate);
 }
 
 void BM_SimFrameSet(benchmark::State &state) { frameSets(state, true, true, 2.0); }

@@ -4,7 +4,8 @@
 // and a fake GPIO line (pixel-format negotiation, YUYV -> RGB24, refusals
 // that name the device), and runFirmware() on the simulated rig (hal_sim)
 // with the model-image signature checked against tracker.public_key.
-#include <gtest/gtest.h>
+#include "roots/board.h"
+
 #include <linux/videodev2.h>
 #include <unistd.h>
 
@@ -12,6 +13,8 @@
 #include <ctime>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/image/image.h"
 #include "pirouette/model/model.h"
@@ -21,16 +24,12 @@
 #include "../hal/sim/sim_test_util.h"
 #include "../hal/v4l2/fake_v4l2_device.h"
 #include "config.h"
-#include "roots/board.h"
 
 using namespace pirouette;
 
 namespace {
 
-std::string tmp(const char *name)
-{
-	return testing::TempDir() + "/fwboard_" + name + "_" + std::to_string(::getpid());
-}
+std::string tmp(const char *name) { return testing::TempDir() + "/fwboard_" + name + "_" + std::to_string(::getpid()); }
 
 using FakeLine = gpiod::test::QuietLine;
 
@@ -71,13 +70,11 @@ TEST(LinuxBoard, YuyvCameraIsConvertedToRgb24)
 		const uint8_t yuyv[4] = { v, v, v, v };
 		uint8_t want[6];
 		v4l2::yuyvToRgb(yuyv, 2, 1, 4, want);
-		EXPECT_EQ(std::vector<uint8_t>(f.data, f.data + 3),
-			  std::vector<uint8_t>(want, want + 3))
+		EXPECT_EQ(std::vector<uint8_t>(f.data, f.data + 3), std::vector<uint8_t>(want, want + 3))
 			<< "frame " << k;
 		EXPECT_EQ(std::vector<uint8_t>(f.data + f.bytes - 3, f.data + f.bytes),
 			  std::vector<uint8_t>(want + 3, want + 6));
-		EXPECT_EQ(dev.queued() + dev.done(), size_t(dev.bufferCount()))
-			<< "YUYV buffer went back at once";
+		EXPECT_EQ(dev.queued() + dev.done(), size_t(dev.bufferCount())) << "YUYV buffer went back at once";
 		ASSERT_TRUE(io.cameras[0]->release(f));
 		EXPECT_FALSE(io.cameras[0]->release(f)) << "a second release is refused";
 	}
@@ -98,8 +95,7 @@ TEST(LinuxBoard, TakesRgbOrBgrAsItComesWhenOffered)
 		EXPECT_EQ(io.cameraNames[0], "c0=/dev/video0");
 		hal::FrameBuffer f;
 		ASSERT_TRUE(io.cameras[0]->dequeue(f, 0));
-		EXPECT_EQ(f.format, native == V4L2_PIX_FMT_RGB24 ? hal::PixelFormat::Rgb24
-								 : hal::PixelFormat::Bgr24);
+		EXPECT_EQ(f.format, native == V4L2_PIX_FMT_RGB24 ? hal::PixelFormat::Rgb24 : hal::PixelFormat::Bgr24);
 		EXPECT_EQ(f.stride, 320u * 3);
 		ASSERT_TRUE(io.cameras[0]->release(f));
 	}
@@ -115,8 +111,7 @@ TEST(LinuxBoard, CameraWithoutUsableFormatIsNamedWithWhatItOffers)
 	firmware::BoardIo io;
 	auto root = firmware::makeLinuxBoard(dev, line);
 	EXPECT_FALSE(root->build(r.cfg, r.rig, {}, io, &err));
-	EXPECT_NE(err.find("camera c0 (/dev/video0): offers GREY, MJPG;"), std::string::npos)
-		<< err;
+	EXPECT_NE(err.find("camera c0 (/dev/video0): offers GREY, MJPG;"), std::string::npos) << err;
 	EXPECT_NE(err.find("YUYV"), std::string::npos) << err;
 	root.reset();
 	EXPECT_EQ(dev.openFds, 0) << "the board closes what it opened";
@@ -131,8 +126,7 @@ TEST(LinuxBoard, WrongSizeAndEnumFailureAreNamed)
 	std::string err;
 	firmware::BoardIo io;
 	EXPECT_FALSE(firmware::makeLinuxBoard(dev, line)->build(r.cfg, r.rig, {}, io, &err));
-	EXPECT_NE(err.find("camera c0 (/dev/video0): configure 320x240 YUYV"), std::string::npos)
-		<< err;
+	EXPECT_NE(err.find("camera c0 (/dev/video0): configure 320x240 YUYV"), std::string::npos) << err;
 
 	v4l2::test::FakeV4l2Device dev2;
 	dev2.failNext(VIDIOC_ENUM_FMT, EIO);
@@ -223,8 +217,7 @@ protected:
 		return testing::AssertionFailure() << path << ": " << why.message();
 	}
 	// Two frame sets of the simulated rig (background), no outputs.
-	bool run(const std::string &model, const std::string &key, firmware::RunReport &rep,
-		 std::string &err)
+	bool run(const std::string &model, const std::string &key, firmware::RunReport &rep, std::string &err)
 	{
 		sim::SimWorld world;
 		sim::test::WalkerSource src;
@@ -249,10 +242,8 @@ protected:
 		return firmware::runFirmware(cfg, rig, opts, io, rep, &err);
 	}
 
-	uint8_t pk_[image::kPublicKeySize]{}, sk_[image::kSecretKeySize]{},
-		otherSk_[image::kSecretKeySize]{};
-	std::string signed_ = tmp("signed.pmdl"), unsigned_ = tmp("unsigned.pmdl"),
-		    otherSigned_ = tmp("other.pmdl");
+	uint8_t pk_[image::kPublicKeySize]{}, sk_[image::kSecretKeySize]{}, otherSk_[image::kSecretKeySize]{};
+	std::string signed_ = tmp("signed.pmdl"), unsigned_ = tmp("unsigned.pmdl"), otherSigned_ = tmp("other.pmdl");
 	std::string keyFile_ = tmp("model.pub");
 };
 
@@ -299,8 +290,7 @@ TEST_F(SignedModel, BadKeyValueIsNamed)
 	firmware::RunReport rep;
 	std::string err;
 	EXPECT_FALSE(run(signed_, "/nonexistent/model.pub", rep, err));
-	EXPECT_NE(err.find("tracker.public_key: '/nonexistent/model.pub'"), std::string::npos)
-		<< err;
+	EXPECT_NE(err.find("tracker.public_key: '/nonexistent/model.pub'"), std::string::npos) << err;
 	const std::string shortKey = tmp("short.pub");
 	FILE *f = fopen(shortKey.c_str(), "w");
 	ASSERT_NE(f, nullptr);

@@ -1,14 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 // Firmware config: the shipped configs load, save and load back equal; bad
 // values are refused with the file, the field and what was expected.
+#include "config.h"
+
 #include <unistd.h>
 
 #include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
-
-#include "config.h"
 
 using namespace pirouette;
 using namespace pirouette::firmware;
@@ -20,10 +20,7 @@ std::string tmpPath(const char *name)
 	return testing::TempDir() + "/fwcfg_" + name + "_" + std::to_string(::getpid()) + ".yaml";
 }
 
-std::string src(const char *rel)
-{
-	return std::string(PIROUETTE_SOURCE_DIR) + "/" + rel;
-}
+std::string src(const char *rel) { return std::string(PIROUETTE_SOURCE_DIR) + "/" + rel; }
 
 // Loads `yaml` from a temp file; returns the error ("" when it loaded).
 std::string loadText(const std::string &yaml, FirmwareConfig *out = nullptr)

@@ -3,12 +3,14 @@
 // and cameras through a processor to the sinks; stage timings, deadline
 // misses and sink failures are counted; the threaded runner drives the same
 // loop.
+#include "loop.h"
+
 #include <atomic>
 #include <chrono>
-#include <gtest/gtest.h>
 #include <thread>
 
-#include "loop.h"
+#include <gtest/gtest.h>
+
 #include "pirouette/common/rig.h"
 #include "pirouette/sim/world.h"
 
@@ -72,7 +74,8 @@ struct SimRig {
 	SimRig()
 	{
 		std::string err;
-		EXPECT_TRUE(common::loadRig(std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/sim4.yaml", rig, &err)) << err;
+		EXPECT_TRUE(common::loadRig(std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/sim4.yaml", rig, &err))
+			<< err;
 		sim::SimConfig sc;
 		sc.backgroundFrames = 5;
 		EXPECT_TRUE(world.init(rig, sc, nullptr));
@@ -104,8 +107,7 @@ TEST(FrameLoop, FramesFlowFromSimRigToSinks)
 	hal::PoseSink *sinks[2] = { &a, &b };
 	FrameLoop loop;
 	ASSERT_TRUE(loop.init(r.world.trigger(), r.cams.data(), r.n, r.world.clock(), perf, proc, sinks, 2));
-	for (int i = 0; i < 20; ++i)
-	{
+	for (int i = 0; i < 20; ++i) {
 		const Status s = loop.runOnce();
 		ASSERT_TRUE(s) << s.message() << " " << s.code();
 	}
@@ -135,8 +137,7 @@ TEST(FrameLoop, DeadlineMissesAndSinkErrorsAreCounted)
 	hal::PoseSink *sinks[1] = { &a };
 	FrameLoop loop;
 	ASSERT_TRUE(loop.init(r.world.trigger(), r.cams.data(), r.n, r.world.clock(), perf, proc, sinks, 1));
-	for (int i = 0; i < 5; ++i)
-	{
+	for (int i = 0; i < 5; ++i) {
 		const Status s = loop.runOnce();
 		ASSERT_TRUE(s) << s.message() << " " << s.code();
 	}

@@ -3,17 +3,19 @@
 // then blob fits seeded by the tracker's predictions) -> particle filter ->
 // sink, with a model image written and loaded through the real schema
 // (a synthetic latent model: this checks the plumbing, not the accuracy).
-#include <gtest/gtest.h>
 #include <vector>
 
-#include "../tracker/core/synthetic_model.h"
-#include "loop.h"
-#include "loop_pipeline.h"
+#include <gtest/gtest.h>
+
 #include "pirouette/common/rig.h"
 #include "pirouette/core/model_adapter.h"
 #include "pirouette/model/model.h"
 #include "pirouette/sim/figure.h"
 #include "pirouette/sim/world.h"
+
+#include "../tracker/core/synthetic_model.h"
+#include "loop.h"
+#include "loop_pipeline.h"
 
 using namespace pirouette;
 using namespace pirouette::firmware;
@@ -61,10 +63,12 @@ model::ModelData modelFrom(const core::coretest::SyntheticModel &sm)
 	d.protoWeights = Eigen::VectorXf::Constant(K, 1.f / float(K));
 	d.protoMeans = Eigen::Map<const model::RowMatrixXf>(sm.means.data(), K, dim);
 	for (int k = 0; k < K; ++k) {
-		Eigen::MatrixXf L = Eigen::Map<const model::RowMatrixXf>(sm.chol.data() + size_t(k) * dim * dim, dim, dim);
+		Eigen::MatrixXf L =
+			Eigen::Map<const model::RowMatrixXf>(sm.chol.data() + size_t(k) * dim * dim, dim, dim);
 		d.protoCovs.push_back(L * L.transpose());
 	}
-	d.tau = Eigen::Map<const Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(sm.tau.data(), K, K);
+	d.tau = Eigen::Map<const Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(sm.tau.data(),
+													  K, K);
 	d.gamma = Eigen::Map<const model::RowMatrixXf>(sm.gamma.data(), K, K);
 	d.initial = Eigen::Map<const Eigen::VectorXf>(sm.initial.data(), K);
 	d.vlmmMaxMemory = 1;

@@ -16,11 +16,12 @@
 
 #include <gtest/gtest.h>
 
-#include "../hal/sim/sim_test_util.h"
-#include "config.h"
 #include "pirouette/model/model.h"
 #include "pirouette/replay/writer.h"
 #include "pirouette/socketcan/encoder.h"
+
+#include "../hal/sim/sim_test_util.h"
+#include "config.h"
 #include "roots/board.h"
 
 using namespace pirouette;
@@ -28,10 +29,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string tmp(const char *name)
-{
-	return testing::TempDir() + "/fwrun_" + name + "_" + std::to_string(::getpid());
-}
+std::string tmp(const char *name) { return testing::TempDir() + "/fwrun_" + name + "_" + std::to_string(::getpid()); }
 
 constexpr uint64_t kBackground = 22; // the evidence stage learns its background from 20
 constexpr uint64_t kSlots = 30;
@@ -116,7 +114,8 @@ TEST(FirmwareRun, SimBoardEmitsEveryPoseToCandumpAndOsc)
 	ASSERT_NE(rx.port, 0);
 	firmware::FirmwareConfig cfg;
 	std::string err;
-	ASSERT_TRUE(firmware::loadFirmwareConfig(std::string(PIROUETTE_SOURCE_DIR) + "/config/firmware/sim.yaml", cfg, &err))
+	ASSERT_TRUE(firmware::loadFirmwareConfig(std::string(PIROUETTE_SOURCE_DIR) + "/config/firmware/sim.yaml", cfg,
+						 &err))
 		<< err;
 	const std::string log = tmp("poses") + ".candump";
 	cfg.can.logPath = log;
@@ -281,11 +280,13 @@ TEST(FirmwareRun, LiveSimBoardErrorsNameTheField)
 		{ [](firmware::FirmwareConfig &c) { c.sim.clip = "/nonexistent/walk.bvh"; },
 		  "sim.clip: cannot read '/nonexistent/walk.bvh'" },
 		{ [](firmware::FirmwareConfig &c) {
-			  c.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/05.asf";
-			  c.sim.amc = "/nonexistent/05_02.amc";
-		  },
+			 c.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/05.asf";
+			 c.sim.amc = "/nonexistent/05_02.amc";
+		 },
 		  "sim.amc: cannot read '/nonexistent/05_02.amc'" },
-		{ [](firmware::FirmwareConfig &c) { c.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/README.md"; },
+		{ [](firmware::FirmwareConfig &c) {
+			 c.sim.clip = std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/README.md";
+		 },
 		  "sim.clip: " },
 		{ [](firmware::FirmwareConfig &c) { c.sim.faults = "/nonexistent/faults.yaml"; }, "sim.faults: " },
 	};

@@ -1,14 +1,16 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <string>
-#include <unistd.h>
 
 #include <gtest/gtest.h>
 
 #include "pirouette/image/image.h"
 #include "pirouette/image/mapping.h"
+
 #include "reseal.h"
 
 using namespace pirouette;
@@ -25,10 +27,10 @@ ImageBuffer tinyImage(const uint8_t *sk = nullptr)
 	b.setDim(0, 7);
 	b.setCreated(1234);
 	b.setProducerVersion(0x010203);
-	const float f[6] = {1, 2, 3, 4, 5, 6};
+	const float f[6] = { 1, 2, 3, 4, 5, 6 };
 	EXPECT_TRUE(b.addSection(fourcc("FLTS"), ElemType::F32, 2, 3, f, sizeof(f)));
 	EXPECT_TRUE(b.addSection(fourcc("NONE"), ElemType::U8, 0, 16, nullptr, 0));
-	const int32_t i[2] = {-1, 5};
+	const int32_t i[2] = { -1, 5 };
 	EXPECT_TRUE(b.addSection(fourcc("INTS"), ElemType::I32, 1, 2, i, sizeof(i)));
 	return b.finish(sk);
 }
@@ -93,7 +95,7 @@ TEST(Container, TruncationAtEveryLength)
 {
 	const auto good = tinyImage();
 	for (size_t n = 0; n < good.size(); ++n)
-		EXPECT_NE(check({good.begin(), good.begin() + long(n)}), "") << n;
+		EXPECT_NE(check({ good.begin(), good.begin() + long(n) }), "") << n;
 }
 
 // The header and section table are read in place: a buffer that does not
@@ -105,7 +107,7 @@ TEST(Container, MisalignedBufferIsRefused)
 	ImageBuffer shifted(good.size() + kImageAlign);
 	for (size_t off = 1; off < kImageAlign; ++off) {
 		std::copy(good.begin(), good.end(), shifted.begin() + long(off));
-		EXPECT_NE(check({shifted.data() + off, good.size()}).find("not 16-byte aligned"), std::string::npos)
+		EXPECT_NE(check({ shifted.data() + off, good.size() }).find("not 16-byte aligned"), std::string::npos)
 			<< off;
 	}
 	EXPECT_EQ(reinterpret_cast<uintptr_t>(good.data()) % kImageAlign, 0u);

@@ -20,8 +20,9 @@
 
 #include <sodium.h>
 
-#include "../tracker/model/model_fixture.h"
 #include "pirouette/model/model.h"
+
+#include "../tracker/model/model_fixture.h"
 #include "reseal.h"
 
 using namespace pirouette;
@@ -57,7 +58,7 @@ extern "C" int LLVMFuzzerInitialize(int *, char ***)
 {
 	if (sodium_init() < 0)
 		abort();
-	uint8_t seed[crypto_sign_SEEDBYTES] = {42};
+	uint8_t seed[crypto_sign_SEEDBYTES] = { 42 };
 	crypto_sign_seed_keypair(gPk, gSk, seed);
 	model::WriteOptions o = model::fixture::fixedOptions();
 	if (!model::encodeModelImage(model::fixture::smallModel(), o, gPlain))
@@ -116,7 +117,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	model::ModelView v;
 	image::Diagnostic why;
 	volatile float sink = 0;
-	if (model::parseModel({buf, img.size()}, opts, v, &why))
+	if (model::parseModel({ buf, img.size() }, opts, v, &why))
 		sink = touch(v);
 	else if (!why.message()[0])
 		abort(); // every refusal must say why

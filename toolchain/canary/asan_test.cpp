@@ -10,7 +10,7 @@ int *volatile gEscaped = nullptr;
 
 TEST(Canary, HeapUseAfterFree)
 {
-	gEscaped = new int[4]{1, 2, 3, 4};
+	gEscaped = new int[4]{ 1, 2, 3, 4 };
 	delete[] gEscaped;
 	int *p = gEscaped;
 	EXPECT_EQ(p[1], 2);

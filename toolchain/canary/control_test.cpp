@@ -2,7 +2,4 @@
 // Must pass: shows the canary harness itself works.
 #include <gtest/gtest.h>
 
-TEST(Canary, Control)
-{
-	EXPECT_EQ(2 + 2, 4);
-}
+TEST(Canary, Control) { EXPECT_EQ(2 + 2, 4); }

@@ -7,8 +7,8 @@
 
 namespace pirouette::frameset {
 
-Status FrameSetAssembler::init(hal::Trigger &trigger, hal::Camera *const *cameras, uint32_t n,
-			       hal::Clock &clock, const FrameSetOptions &options)
+Status FrameSetAssembler::init(hal::Trigger &trigger, hal::Camera *const *cameras, uint32_t n, hal::Clock &clock,
+			       const FrameSetOptions &options)
 {
 	if (n == 0 || n > kMaxCameras) {
 		PLOG(Camera, Error, "frameset: %u cameras, supported 1..%u", n, kMaxCameras);

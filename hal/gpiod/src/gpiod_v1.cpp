@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Everything that depends on the libgpiod 1.x API lives in this file.
-#include <gpiod.h>
-
 #include <cerrno>
 #include <ctime>
+
+#include <gpiod.h>
 
 #include "pirouette/gpiod/gpio_line.h"
 
@@ -75,8 +75,7 @@ int GpiodV1Line::waitEdge(int64_t timeoutNs)
 {
 	if (!line_)
 		return -EBADF;
-	struct timespec ts = { static_cast<time_t>(timeoutNs / 1000000000),
-			       static_cast<long>(timeoutNs % 1000000000) };
+	struct timespec ts = { static_cast<time_t>(timeoutNs / 1000000000), static_cast<long>(timeoutNs % 1000000000) };
 	int r = gpiod_line_event_wait(lineOf(line_), &ts);
 	if (r < 0)
 		return errno == EINTR ? 0 : -errno;

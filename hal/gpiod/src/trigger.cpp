@@ -38,8 +38,8 @@ Status GpioTrigger::request()
 	else
 		r = line_.requestEdges(options_.chip, options_.line, !config_.activeHigh);
 	if (r < 0) {
-		PLOG(Trigger, Error, "gpio: cannot request %s line %u: %s", options_.chip,
-		     options_.line, std::strerror(-r));
+		PLOG(Trigger, Error, "gpio: cannot request %s line %u: %s", options_.chip, options_.line,
+		     std::strerror(-r));
 		return Status::error(r, "gpio: cannot request the trigger line");
 	}
 	return Status::ok();
@@ -52,14 +52,11 @@ Status GpioTrigger::configure(const hal::TriggerConfig &config)
 	// num * den bounded so the exact schedule arithmetic cannot overflow.
 	if (config.rateNum == 0 || config.rateDen == 0 ||
 	    static_cast<uint64_t>(config.rateNum) * config.rateDen > 1'000'000'000ull)
-		return Status::error(-EINVAL,
-				     "gpio: rate must be a positive fraction, num * den <= 1e9");
+		return Status::error(-EINVAL, "gpio: rate must be a positive fraction, num * den <= 1e9");
 	int64_t period = static_cast<int64_t>(1000000000ull * config.rateDen / config.rateNum);
 	if (config.mode == Mode::Output &&
-	    (config.pulseWidthUs == 0 ||
-	     static_cast<int64_t>(config.pulseWidthUs) * 1000 >= period))
-		return Status::error(-EINVAL,
-				     "gpio: pulse width must be > 0 and shorter than the period");
+	    (config.pulseWidthUs == 0 || static_cast<int64_t>(config.pulseWidthUs) * 1000 >= period))
+		return Status::error(-EINVAL, "gpio: pulse width must be > 0 and shorter than the period");
 	if (state_ == State::Configured)
 		line_.release();
 	state_ = State::Closed;
@@ -117,8 +114,7 @@ Status GpioTrigger::waitOutput(hal::TriggerEdge &out, int64_t timeoutNs)
 		// The loop overran: skip to the next slot still ahead rather than
 		// firing a burst of late pulses.
 		const uint64_t unit = 1000000000ull * config_.rateDen;
-		uint64_t k = static_cast<uint64_t>(now - options_.maxLateNs - t0_) *
-			     config_.rateNum / unit;
+		uint64_t k = static_cast<uint64_t>(now - options_.maxLateNs - t0_) * config_.rateNum / unit;
 		if (k < slot_)
 			k = slot_;
 		while (slotNs(k) + options_.maxLateNs < now)
@@ -185,12 +181,10 @@ Status GpioTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 {
 	if (state_ == State::Recovering) {
 		if (clock_.nowNs() < nextReopenNs_)
-			return Status::error(-ENODEV,
-					     "gpio: trigger line lost, waiting to re-request");
+			return Status::error(-ENODEV, "gpio: trigger line lost, waiting to re-request");
 		nextReopenNs_ = clock_.nowNs() + options_.reopenIntervalNs;
 		if (!request())
-			return Status::error(-ENODEV,
-					     "gpio: trigger line lost, waiting to re-request");
+			return Status::error(-ENODEV, "gpio: trigger line lost, waiting to re-request");
 		PLOG(Trigger, Info, "gpio: trigger line is back");
 		state_ = State::Streaming;
 		// Restart the schedule; seq keeps counting so sets stay ordered.
@@ -202,8 +196,7 @@ Status GpioTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 		return Status::error(-EBUSY, "gpio: waitEdge() needs state Streaming");
 	if (timeoutNs < 0)
 		timeoutNs = 0;
-	return config_.mode == Mode::Output ? waitOutput(out, timeoutNs)
-					    : waitExternal(out, timeoutNs);
+	return config_.mode == Mode::Output ? waitOutput(out, timeoutNs) : waitExternal(out, timeoutNs);
 }
 
 } // namespace pirouette::gpiod

@@ -1,12 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/libcam/camera.h"
 
-#include <libcamera/camera.h>
-#include <libcamera/control_ids.h>
-#include <libcamera/formats.h>
-#include <libcamera/framebuffer_allocator.h>
-#include <libcamera/request.h>
-#include <libcamera/stream.h>
 #include <sys/mman.h>
 #include <unistd.h>
 
@@ -19,6 +13,13 @@
 #include <cstring>
 #include <mutex>
 #include <vector>
+
+#include <libcamera/camera.h>
+#include <libcamera/control_ids.h>
+#include <libcamera/formats.h>
+#include <libcamera/framebuffer_allocator.h>
+#include <libcamera/request.h>
+#include <libcamera/stream.h>
 
 #include "pirouette/common/log.h"
 
@@ -53,12 +54,10 @@ lc::PixelFormat toLibcamera(PixelFormat f)
 } // namespace
 
 struct LibcameraCamera::Impl {
-	Impl(Manager &m, hal::Clock &c, const LibcameraOptions &o)
-		: manager(m), clock(c), options(o)
+	Impl(Manager &m, hal::Clock &c, const LibcameraOptions &o) : manager(m), clock(c), options(o)
 	{
 		options.cameraId[kMaxCameraId - 1] = '\0';
-		std::snprintf(name, sizeof(name), "libcamera:%s",
-			      options.cameraId[0] ? options.cameraId : "<first>");
+		std::snprintf(name, sizeof(name), "libcamera:%s", options.cameraId[0] ? options.cameraId : "<first>");
 	}
 
 	struct Mapping {
@@ -169,8 +168,7 @@ struct LibcameraCamera::Impl {
 		if (options.cameraId[0]) {
 			camera = cm.get(options.cameraId);
 			if (!camera) {
-				PLOG(Camera, Error,
-				     "libcamera: no camera with id \"%s\" (%zu present)",
+				PLOG(Camera, Error, "libcamera: no camera with id \"%s\" (%zu present)",
 				     options.cameraId, cm.cameras().size());
 				return Status::error(-ENODEV, "libcamera: no camera with that id");
 			}
@@ -184,8 +182,7 @@ struct LibcameraCamera::Impl {
 		}
 		if (camera->acquire() < 0) {
 			camera.reset();
-			return Status::error(-EBUSY,
-					     "libcamera: camera is in use by another process");
+			return Status::error(-EBUSY, "libcamera: camera is in use by another process");
 		}
 		camera->requestCompleted.connect(this, &Impl::requestCompleted);
 		camera->disconnected.connect(this, &Impl::cameraDisconnected);
@@ -229,8 +226,7 @@ struct LibcameraCamera::Impl {
 	{
 		for (uint32_t i = 0; i < nBuffers; ++i)
 			if (lent[i])
-				return Status::error(
-					-ENODEV, "libcamera: camera gone, waiting for lent frames");
+				return Status::error(-ENODEV, "libcamera: camera gone, waiting for lent frames");
 		int64_t now = clock.nowNs();
 		if (now < nextRetryNs)
 			return Status::error(-ENODEV, "libcamera: camera gone");
@@ -268,10 +264,8 @@ struct LibcameraCamera::Impl {
 		lc::CameraConfiguration::Status v = cameraConfig->validate();
 		if (v == lc::CameraConfiguration::Invalid)
 			return Status::error(-EINVAL, "libcamera: configuration invalid");
-		if (sc.pixelFormat != want || sc.size.width != config.width ||
-		    sc.size.height != config.height) {
-			PLOG(Camera, Error,
-			     "libcamera: %s offers %s, not the requested format/size", name,
+		if (sc.pixelFormat != want || sc.size.width != config.width || sc.size.height != config.height) {
+			PLOG(Camera, Error, "libcamera: %s offers %s, not the requested format/size", name,
 			     sc.toString().c_str());
 			return Status::error(-EINVAL, "libcamera: format or size not offered");
 		}
@@ -283,27 +277,21 @@ struct LibcameraCamera::Impl {
 		allocator = std::make_unique<lc::FrameBufferAllocator>(camera);
 		int n = allocator->allocate(stream);
 		if (n < 2 || static_cast<uint32_t>(n) > kMaxBuffers)
-			return Status::error(
-				-ENOMEM, "libcamera: buffer allocation gave too few or too many");
+			return Status::error(-ENOMEM, "libcamera: buffer allocation gave too few or too many");
 		const auto &buffers = allocator->buffers(stream);
 		long page = ::sysconf(_SC_PAGESIZE);
 		for (uint32_t i = 0; i < static_cast<uint32_t>(n); ++i) {
 			lc::FrameBuffer *fb = buffers[i].get();
 			if (fb->planes().size() != 1)
-				return Status::error(
-					-ENOTSUP,
-					"libcamera: only single-plane formats are supported");
+				return Status::error(-ENOTSUP, "libcamera: only single-plane formats are supported");
 			const lc::FrameBuffer::Plane &p = fb->planes()[0];
 			size_t aligned = p.offset & ~static_cast<size_t>(page - 1);
 			size_t mapLen = p.length + (p.offset - aligned);
-			void *base = ::mmap(nullptr, mapLen, PROT_READ, MAP_SHARED, p.fd.get(),
-					    static_cast<off_t>(aligned));
+			void *base =
+				::mmap(nullptr, mapLen, PROT_READ, MAP_SHARED, p.fd.get(), static_cast<off_t>(aligned));
 			if (base == MAP_FAILED)
-				return Status::error(-errno,
-						     "libcamera: mmap of a frame buffer failed");
-			maps[i] = { base, mapLen,
-				    static_cast<const uint8_t *>(base) + (p.offset - aligned),
-				    p.length };
+				return Status::error(-errno, "libcamera: mmap of a frame buffer failed");
+			maps[i] = { base, mapLen, static_cast<const uint8_t *>(base) + (p.offset - aligned), p.length };
 			std::unique_ptr<lc::Request> req = camera->createRequest(i);
 			if (!req || req->addBuffer(stream, fb) < 0)
 				return Status::error(-ENOMEM, "libcamera: cannot create a request");
@@ -314,8 +302,7 @@ struct LibcameraCamera::Impl {
 	}
 };
 
-LibcameraCamera::LibcameraCamera(Manager &manager, hal::Clock &clock,
-				 const LibcameraOptions &options)
+LibcameraCamera::LibcameraCamera(Manager &manager, hal::Clock &clock, const LibcameraOptions &options)
 	: impl_(std::make_unique<Impl>(manager, clock, options))
 {
 }
@@ -342,8 +329,7 @@ Status LibcameraCamera::configure(const hal::CameraConfig &config)
 {
 	Impl &d = *impl_;
 	if (d.state == CameraState::Streaming || d.state == CameraState::Recovering)
-		return Status::error(-EBUSY,
-				     "libcamera: configure() while streaming; stop() first");
+		return Status::error(-EBUSY, "libcamera: configure() while streaming; stop() first");
 	if (config.bufferCount < 2 || config.bufferCount > kMaxBuffers)
 		return Status::error(-EINVAL, "libcamera: bufferCount outside 2..kMaxBuffers");
 	if (config.width == 0 || config.height == 0 || config.fpsNum == 0 || config.fpsDen == 0)
@@ -361,9 +347,7 @@ Status LibcameraCamera::configure(const hal::CameraConfig &config)
 	if (config.trigger == hal::TriggerMode::External)
 		// libcamera 0.0.3 has no trigger control: the sensor's trigger mode
 		// is set outside libcamera (see docs/hardware.md).
-		PLOG(Camera, Warn,
-		     "libcamera: %s: external trigger must be enabled on the sensor driver",
-		     d.name);
+		PLOG(Camera, Warn, "libcamera: %s: external trigger must be enabled on the sensor driver", d.name);
 	d.state = CameraState::Configured;
 	return Status::ok();
 }

@@ -78,12 +78,15 @@ Status Recording::open(const std::string &dir, std::string *error)
 		expect.push_back(c + "_flags");
 	}
 	if (header != expect)
-		return fail(error, path + ":1: expected header '" + [&] {
-			std::string h;
-			for (size_t i = 0; i < expect.size(); ++i)
-				h += (i ? "," : "") + expect[i];
-			return h;
-		}() + "' (" + std::to_string(n) + " cameras in rig.yaml)");
+		return fail(
+			error, path + ":1: expected header '" +
+				       [&] {
+					       std::string h;
+					       for (size_t i = 0; i < expect.size(); ++i)
+						       h += (i ? "," : "") + expect[i];
+					       return h;
+				       }() +
+				       "' (" + std::to_string(n) + " cameras in rig.yaml)");
 	int lineNo = 1;
 	while (std::getline(in, line)) {
 		++lineNo;
@@ -97,9 +100,11 @@ Status Recording::open(const std::string &dir, std::string *error)
 		RecordingRow r;
 		int64_t v;
 		if (!parseInt(f[0], v) || v != static_cast<int64_t>(rows_.size()))
-			return fail(error, where + "frame: expected " + std::to_string(rows_.size()) + " (contiguous from 0)");
+			return fail(error,
+				    where + "frame: expected " + std::to_string(rows_.size()) + " (contiguous from 0)");
 		r.frame = static_cast<uint64_t>(v);
-		if (!parseInt(f[1], v) || v < 0 || (!rows_.empty() && static_cast<uint64_t>(v) <= rows_.back().triggerSeq))
+		if (!parseInt(f[1], v) || v < 0 ||
+		    (!rows_.empty() && static_cast<uint64_t>(v) <= rows_.back().triggerSeq))
 			return fail(error, where + "trigger_seq: expected an increasing non-negative integer");
 		r.triggerSeq = static_cast<uint64_t>(v);
 		if (!parseInt(f[2], r.triggerNs))

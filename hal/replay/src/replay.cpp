@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/replay/replay.h"
+
 #include <cerrno>
 #include <ctime>
 
@@ -6,7 +8,6 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pirouette/common/log.h"
-#include "pirouette/replay/replay.h"
 
 namespace pirouette::replay {
 
@@ -162,8 +163,9 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 		return Status::error(-ENOBUFS, "replay camera: all buffers lent out");
 	const std::string path = session_->rec_.imagePath(index_, r.frame);
 	const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
-	if (img.empty() || img.cols != static_cast<int>(config_.width) || img.rows != static_cast<int>(config_.height) ||
-	    img.depth() != CV_8U || (img.channels() != 1 && img.channels() != 3)) {
+	if (img.empty() || img.cols != static_cast<int>(config_.width) ||
+	    img.rows != static_cast<int>(config_.height) || img.depth() != CV_8U ||
+	    (img.channels() != 1 && img.channels() != 3)) {
 		PLOG(Camera, Error, "replay: %s: missing, unreadable or not %ux%u 8-bit", path.c_str(), config_.width,
 		     config_.height);
 		++cursor_;

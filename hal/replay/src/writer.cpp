@@ -282,7 +282,8 @@ Status capture(hal::Trigger &trigger, hal::Camera *const *cameras, int n, hal::C
 			if (hook)
 				hook->masksFor(ptr, n, masks);
 			uint64_t frame = 0;
-			const Status w = writer.addFrame(r.edge.seq, r.edge.timestampNs, background, ptr, masks, frame, error);
+			const Status w =
+				writer.addFrame(r.edge.seq, r.edge.timestampNs, background, ptr, masks, frame, error);
 			release(r);
 			head = (head + 1) % kOpen;
 			--count;
@@ -301,7 +302,8 @@ Status capture(hal::Trigger &trigger, hal::Camera *const *cameras, int n, hal::C
 		}
 		if (!progressed && count > 0) {
 			const int64_t now = clock.nowNs();
-			clock.sleepUntilNs(std::min(now + options.pollNs, rows[head].edge.timestampNs + options.frameWaitNs));
+			clock.sleepUntilNs(
+				std::min(now + options.pollNs, rows[head].edge.timestampNs + options.frameWaitNs));
 		}
 	}
 	return Status::ok();

@@ -88,11 +88,11 @@ Status probability(const Ctx &c, const std::string &field, double p)
 	return Status::ok();
 }
 
-#define TRY(x)                            \
-	do {                              \
-		Status s_ = (x);          \
-		if (!s_)                  \
-			return s_;        \
+#define TRY(x)                                                                                                         \
+	do {                                                                                                           \
+		Status s_ = (x);                                                                                       \
+		if (!s_)                                                                                               \
+			return s_;                                                                                     \
 	} while (0)
 
 Status readCamera(const Ctx &c, const cv::FileNode &n, const std::string &w, CameraSimConfig &cam)
@@ -142,9 +142,22 @@ Status readCamera(const Ctx &c, const cv::FileNode &n, const std::string &w, Cam
 }
 
 const std::set<std::string> kCameraKeys = {
-	"index", "offset_us", "jitter_us", "exposure_ms", "readout_ms", "noise_sigma", "drop_probability",
-	"drop_frames", "late_probability", "late_frames", "late_ms", "die_at", "revive_at", "exposure_jumps",
-	"noise_burst", "noise_burst_factor",
+	"index",
+	"offset_us",
+	"jitter_us",
+	"exposure_ms",
+	"readout_ms",
+	"noise_sigma",
+	"drop_probability",
+	"drop_frames",
+	"late_probability",
+	"late_frames",
+	"late_ms",
+	"die_at",
+	"revive_at",
+	"exposure_jumps",
+	"noise_burst",
+	"noise_burst_factor",
 };
 
 } // namespace
@@ -213,8 +226,8 @@ Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, s
 				const int idx = static_cast<int>(n["index"]);
 				if (idx < 0 || idx >= cameraCount)
 					return c.fail(w + "index", "expected 0.." + std::to_string(cameraCount - 1) +
-									   " (the rig has " + std::to_string(cameraCount) +
-									   " cameras)");
+									   " (the rig has " +
+									   std::to_string(cameraCount) + " cameras)");
 				TRY(readCamera(c, n, w, cfg.cameras[static_cast<size_t>(idx)]));
 			}
 		}

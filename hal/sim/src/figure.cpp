@@ -23,13 +23,13 @@ inline V3 normalized(V3 a, V3 fallback)
 }
 
 const Joint kParents[kJointCount] = {
-	kPelvis,    kPelvis,    kThorax, kNeck,   kThorax, kLShoulder, kLElbow, kLWrist, kThorax, kRShoulder,
-	kRElbow,    kRWrist,    kPelvis, kLHip,   kLKnee,  kLAnkle,    kPelvis, kRHip,   kRKnee, kRAnkle,
+	kPelvis, kPelvis, kThorax, kNeck, kThorax, kLShoulder, kLElbow, kLWrist, kThorax, kRShoulder,
+	kRElbow, kRWrist, kPelvis, kLHip, kLKnee,  kLAnkle,    kPelvis, kRHip,   kRKnee,  kRAnkle,
 };
 
 const char *const kNames[kJointCount] = {
-	"pelvis", "thorax", "neck", "head_top", "l_shoulder", "l_elbow", "l_wrist", "l_hand", "r_shoulder", "r_elbow",
-	"r_wrist", "r_hand", "l_hip", "l_knee", "l_ankle", "l_toe", "r_hip", "r_knee", "r_ankle", "r_toe",
+	"pelvis",  "thorax", "neck",  "head_top", "l_shoulder", "l_elbow", "l_wrist", "l_hand", "r_shoulder", "r_elbow",
+	"r_wrist", "r_hand", "l_hip", "l_knee",   "l_ankle",    "l_toe",   "r_hip",   "r_knee", "r_ankle",    "r_toe",
 };
 
 // Frame from an "up" direction and a rough "side" (towards the body's left).
@@ -148,7 +148,9 @@ int buildBody(Skeleton &sk, const BodyShape &shape, Scene &scene)
 		return 0;
 	const int before = scene.count;
 	const float g = shape.girth, tw = shape.torsoWidth;
-	auto J = [&](Joint j) { return load(sk.p[j]); };
+	auto J = [&](Joint j) {
+		return load(sk.p[j]);
+	};
 	auto cap = [&](V3 a, V3 b, float r, const uint8_t *rgb, BodyPart part) {
 		const float pa[3] = { a.x, a.y, a.z }, pb[3] = { b.x, b.y, b.z };
 		scene.add(Primitive::capsule(pa, pb, r * g, rgb, part));

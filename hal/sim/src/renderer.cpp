@@ -49,11 +49,14 @@ void roomColour(uint64_t seed, int surface, float u, float y, float z, float *rg
 	if (surface == 0) {
 		// Wooden floor: planks 180 mm wide along x, staggered joints, grain.
 		const float plank = std::floor(z / 180.f);
-		const float offset = static_cast<float>(hashUniform(seed, 11, static_cast<uint64_t>(static_cast<int64_t>(plank)))) * 1200.f;
+		const float offset =
+			static_cast<float>(hashUniform(seed, 11, static_cast<uint64_t>(static_cast<int64_t>(plank)))) *
+			1200.f;
 		const float along = u + offset;
 		const float seg = std::floor(along / 1200.f);
-		const float tone = static_cast<float>(hashUniform(seed, 12, static_cast<uint64_t>(static_cast<int64_t>(plank)),
-								  static_cast<uint64_t>(static_cast<int64_t>(seg))));
+		const float tone =
+			static_cast<float>(hashUniform(seed, 12, static_cast<uint64_t>(static_cast<int64_t>(plank)),
+						       static_cast<uint64_t>(static_cast<int64_t>(seg))));
 		const float grain = valueNoise(seed + 1, along, z * 6.f, 60.f);
 		const float fine = valueNoise(seed + 2, u, z, 25.f);
 		const bool joint = std::fmod(std::fabs(z), 180.f) < 8.f || std::fmod(std::fabs(along), 1200.f) < 8.f;
@@ -69,13 +72,17 @@ void roomColour(uint64_t seed, int surface, float u, float y, float z, float *rg
 		return;
 	}
 	static const float kWall[4][3] = {
-		{ 170.f, 185.f, 205.f }, { 205.f, 195.f, 170.f }, { 165.f, 190.f, 170.f }, { 210.f, 205.f, 200.f },
+		{ 170.f, 185.f, 205.f },
+		{ 205.f, 195.f, 170.f },
+		{ 165.f, 190.f, 170.f },
+		{ 210.f, 205.f, 200.f },
 	};
 	const float *w = kWall[surface - 1];
 	float k = 0.9f + 0.12f * valueNoise(seed + 4 + surface, u, y, 400.f) + 0.06f * valueNoise(seed + 9, u, y, 40.f);
 	// Panels 900 mm wide with slightly different brightness.
 	const float panel = std::floor(u / 900.f);
-	k *= 0.92f + 0.12f * static_cast<float>(hashUniform(seed, 13 + surface, static_cast<uint64_t>(static_cast<int64_t>(panel))));
+	k *= 0.92f + 0.12f * static_cast<float>(hashUniform(seed, 13 + surface,
+							    static_cast<uint64_t>(static_cast<int64_t>(panel))));
 	float c[3] = { w[0] * k, w[1] * k, w[2] * k };
 	if (y < 120.f) { // skirting board
 		c[0] = 70.f;
@@ -167,19 +174,28 @@ bool CameraRenderer::init(const common::CameraCalibration &cam, const RenderPara
 				float along = 0.f;
 				switch (surface) {
 				case 0:
-				case 5: along = static_cast<float>(P.x()); break;
+				case 5:
+					along = static_cast<float>(P.x());
+					break;
 				case 1:
-				case 3: along = static_cast<float>(P.z() + 10000.0); break;
-				default: along = static_cast<float>(P.x() + 10000.0); break;
+				case 3:
+					along = static_cast<float>(P.z() + 10000.0);
+					break;
+				default:
+					along = static_cast<float>(P.x() + 10000.0);
+					break;
 				}
 				roomColour(params.backgroundSeed, surface, along, static_cast<float>(P.y()),
 					   static_cast<float>(P.z()), rgb);
 				bgDepth_[idx] = static_cast<float>(best * dc.z());
-				if (surface == 0 && std::fabs(P.x()) < kShadowExtentMm && std::fabs(P.z()) < kShadowExtentMm) {
+				if (surface == 0 && std::fabs(P.x()) < kShadowExtentMm &&
+				    std::fabs(P.z()) < kShadowExtentMm) {
 					floorPix_.push_back(static_cast<int32_t>(idx));
 					// Stored in shadow-map cell units (saves a divide per pixel per frame).
-					floorXZ_.push_back(static_cast<float>((P.x() + kShadowExtentMm) / kShadowCellMm - 0.5));
-					floorXZ_.push_back(static_cast<float>((P.z() + kShadowExtentMm) / kShadowCellMm - 0.5));
+					floorXZ_.push_back(
+						static_cast<float>((P.x() + kShadowExtentMm) / kShadowCellMm - 0.5));
+					floorXZ_.push_back(
+						static_cast<float>((P.z() + kShadowExtentMm) / kShadowCellMm - 0.5));
 				}
 			}
 			for (int k = 0; k < 3; ++k)
@@ -237,13 +253,16 @@ void ShadowMap::build(const Scene &scene, float strength)
 			const int steps = 1 + static_cast<int>(len / (1.5f * q.radii[0] + 1.f));
 			for (int s = 0; s <= steps; ++s) {
 				const float t = static_cast<float>(s) / steps;
-				splat(q.a[0] + t * d[0], q.a[1] + t * d[1], q.a[2] + t * d[2], q.radii[0] / std::sqrt(1.f + steps * 0.3f));
+				splat(q.a[0] + t * d[0], q.a[1] + t * d[1], q.a[2] + t * d[2],
+				      q.radii[0] / std::sqrt(1.f + steps * 0.3f));
 			}
 		} else {
 			// Horizontal extent of the ellipsoid: the largest radius whose axis is not vertical.
 			float r = 0.f;
 			for (int k = 0; k < 3; ++k)
-				r = std::max(r, q.radii[k] * std::sqrt(std::max(0.f, 1.f - q.axes[3 * k + 1] * q.axes[3 * k + 1])));
+				r = std::max(r,
+					     q.radii[k] * std::sqrt(std::max(0.f, 1.f - q.axes[3 * k + 1] *
+												  q.axes[3 * k + 1])));
 			splat(q.a[0], q.a[1], q.a[2], r);
 		}
 	}
@@ -441,8 +460,8 @@ void CameraRenderer::drawPrimitive(const Primitive &p, uint8_t *rgb, uint8_t *ma
 	}
 }
 
-void CameraRenderer::render(const Scene &scene, uint8_t *rgb, uint8_t *mask, float gain,
-			    float noiseSigma, uint64_t noiseSeed, const ShadowMap *shadow)
+void CameraRenderer::render(const Scene &scene, uint8_t *rgb, uint8_t *mask, float gain, float noiseSigma,
+			    uint64_t noiseSeed, const ShadowMap *shadow)
 {
 	const size_t n = static_cast<size_t>(width_) * height_;
 	memcpy(rgb, background_.data(), n * 3);
@@ -463,7 +482,8 @@ void CameraRenderer::render(const Scene &scene, uint8_t *rgb, uint8_t *mask, flo
 	// Integer pass (vectorises): noise table pre-scaled to this sigma, gain in Q8.
 	if (noiseSigma != scaledSigma_) {
 		for (int i = 0; i < kNoiseTable; ++i)
-			noiseScaled_[static_cast<size_t>(i)] = static_cast<int16_t>(std::lround(std::clamp(noise_[static_cast<size_t>(i)] * noiseSigma, -255.f, 255.f)));
+			noiseScaled_[static_cast<size_t>(i)] = static_cast<int16_t>(
+				std::lround(std::clamp(noise_[static_cast<size_t>(i)] * noiseSigma, -255.f, 255.f)));
 		scaledSigma_ = noiseSigma;
 	}
 	const int gq = static_cast<int>(std::lround(std::clamp(gain, 0.f, 64.f) * 256.f));
@@ -471,7 +491,8 @@ void CameraRenderer::render(const Scene &scene, uint8_t *rgb, uint8_t *mask, flo
 	const int16_t *nz = noiseScaled_.data();
 	for (int v = 0; v < height_; ++v) {
 		uint8_t *row = rgb + v * rowBytes;
-		const uint32_t start = static_cast<uint32_t>(hashKey(noiseSeed, 5, static_cast<uint64_t>(v))) & (kNoiseTable - 1);
+		const uint32_t start =
+			static_cast<uint32_t>(hashKey(noiseSeed, 5, static_cast<uint64_t>(v))) & (kNoiseTable - 1);
 		// Contiguous run from `start`, wrapping once at the table end.
 		size_t i = 0;
 		while (i < rowBytes) {

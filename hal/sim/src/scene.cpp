@@ -5,8 +5,8 @@
 
 namespace pirouette::sim {
 
-Primitive Primitive::capsule(const float *p, const float *q, float radius, const uint8_t *rgb,
-			     uint8_t part, bool subject)
+Primitive Primitive::capsule(const float *p, const float *q, float radius, const uint8_t *rgb, uint8_t part,
+			     bool subject)
 {
 	Primitive c;
 	c.kind = Kind::Capsule;
@@ -19,8 +19,8 @@ Primitive Primitive::capsule(const float *p, const float *q, float radius, const
 	return c;
 }
 
-Primitive Primitive::ellipsoid(const float *centre, const float *axisRows, const float *radii,
-			       const uint8_t *rgb, uint8_t part, bool subject)
+Primitive Primitive::ellipsoid(const float *centre, const float *axisRows, const float *radii, const uint8_t *rgb,
+			       uint8_t part, bool subject)
 {
 	Primitive e;
 	e.kind = Kind::Ellipsoid;
@@ -34,8 +34,7 @@ Primitive Primitive::ellipsoid(const float *centre, const float *axisRows, const
 	return e;
 }
 
-Primitive Primitive::sphere(const float *centre, float radius, const uint8_t *rgb, uint8_t part,
-			    bool subject)
+Primitive Primitive::sphere(const float *centre, float radius, const uint8_t *rgb, uint8_t part, bool subject)
 {
 	static const float kAxes[9] = { 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f };
 	const float r[3] = { radius, radius, radius };

@@ -109,7 +109,8 @@ Status SimCamera::configure(const hal::CameraConfig &config)
 {
 	if (state_ != hal::CameraState::Opened && state_ != hal::CameraState::Configured)
 		return Status::error(-EBUSY, "sim camera: configure needs Opened or Configured");
-	if (static_cast<int>(config.width) != renderer_.width() || static_cast<int>(config.height) != renderer_.height())
+	if (static_cast<int>(config.width) != renderer_.width() ||
+	    static_cast<int>(config.height) != renderer_.height())
 		return Status::error(-EINVAL, "sim camera: size must equal the rig calibration's image size");
 	if (config.format != hal::PixelFormat::Rgb24 && config.format != hal::PixelFormat::Bgr24 &&
 	    config.format != hal::PixelFormat::Grey)
@@ -228,7 +229,8 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 	++counters_.exposed;
 	const uint64_t seq = sequence_++;
 	const uint64_t cam = static_cast<uint64_t>(index_);
-	if (listed(cc.dropFrames, k) || (cc.dropProbability > 0 && hashUniform(cfg.seed, kStreamDrop, cam, k) < cc.dropProbability)) {
+	if (listed(cc.dropFrames, k) ||
+	    (cc.dropProbability > 0 && hashUniform(cfg.seed, kStreamDrop, cam, k) < cc.dropProbability)) {
 		++counters_.dropped;
 		gapPending_ = true;
 		return;
@@ -272,13 +274,15 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 	} else if (config_.format == hal::PixelFormat::Grey) {
 		uint8_t *g = slot.pixels.data();
 		for (size_t i = 0; i < px; ++i)
-			g[i] = static_cast<uint8_t>((77 * rgb[3 * i] + 150 * rgb[3 * i + 1] + 29 * rgb[3 * i + 2]) >> 8);
+			g[i] = static_cast<uint8_t>((77 * rgb[3 * i] + 150 * rgb[3 * i + 1] + 29 * rgb[3 * i + 2]) >>
+						    8);
 	}
 	const double jitter = cc.jitterUs > 0 ? hashGaussian(cfg.seed, kStreamJitter, cam, k) * cc.jitterUs * 1e3 : 0.0;
 	const int64_t startNs = slotNs + static_cast<int64_t>(std::llround(cc.offsetUs * 1e3 + jitter));
 	const int64_t exposureNs = static_cast<int64_t>(std::llround(cc.exposureMs * 1e6));
 	int64_t ready = startNs + exposureNs + static_cast<int64_t>(std::llround(cc.readoutMs * 1e6));
-	if (listed(cc.lateFrames, k) || (cc.lateProbability > 0 && hashUniform(cfg.seed, kStreamLate, cam, k) < cc.lateProbability)) {
+	if (listed(cc.lateFrames, k) ||
+	    (cc.lateProbability > 0 && hashUniform(cfg.seed, kStreamLate, cam, k) < cc.lateProbability)) {
 		ready += static_cast<int64_t>(std::llround(cc.lateMs * 1e6));
 		++counters_.late;
 	}
@@ -316,8 +320,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 SimWorld::SimWorld() { clock_.world_ = this; }
 SimWorld::~SimWorld() = default;
 
-Status SimWorld::init(const common::Rig &rig, const SimConfig &config, SceneSource *source,
-		      const RenderParams &render)
+Status SimWorld::init(const common::Rig &rig, const SimConfig &config, SceneSource *source, const RenderParams &render)
 {
 	std::string err;
 	Status s = common::validateRig(rig, "sim world rig", &err);
@@ -379,7 +382,9 @@ void SimWorld::processSlot(uint64_t k)
 				--trigger_.count_;
 				++trigger_.overflows_;
 			}
-			trigger_.ring_[static_cast<size_t>((trigger_.head_ + trigger_.count_) % SimTrigger::kRing)] = { k, t };
+			trigger_.ring_[static_cast<size_t>((trigger_.head_ + trigger_.count_) % SimTrigger::kRing)] = {
+				k, t
+			};
 			++trigger_.count_;
 		}
 	}
@@ -388,13 +393,15 @@ void SimWorld::processSlot(uint64_t k)
 	bool occluder = false;
 	for (auto &camPtr : cameras_) {
 		SimCamera &cam = *camPtr;
-		const bool streaming = cam.state_ == hal::CameraState::Streaming || cam.state_ == hal::CameraState::Recovering;
+		const bool streaming =
+			cam.state_ == hal::CameraState::Streaming || cam.state_ == hal::CameraState::Recovering;
 		if (!streaming)
 			continue;
 		const CameraSimConfig &cc = config_.cameras[static_cast<size_t>(cam.index_)];
 		if (cc.dead.contains(k)) {
 			if (!cam.dead_) {
-				PLOG(Sim, Info, "sim: %s dies at slot %llu", cam.name(), static_cast<unsigned long long>(k));
+				PLOG(Sim, Info, "sim: %s dies at slot %llu", cam.name(),
+				     static_cast<unsigned long long>(k));
 				cam.dead_ = true;
 				cam.state_ = hal::CameraState::Recovering;
 				cam.flushQueue();
@@ -424,7 +431,8 @@ void SimWorld::processSlot(uint64_t k)
 					a[i] = oc.a[i] + oc.velocityMmS[i] * dt;
 					b[i] = oc.b[i] + oc.velocityMmS[i] * dt;
 				}
-				scene_.add(Primitive::capsule(a, b, oc.radiusMm, oc.rgb, Primitive::kOccluderPart, false));
+				scene_.add(
+					Primitive::capsule(a, b, oc.radiusMm, oc.rgb, Primitive::kOccluderPart, false));
 				occluder = true;
 			}
 			if (shadows_ && scene_.count > 0)

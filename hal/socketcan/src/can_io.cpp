@@ -30,8 +30,7 @@ int SystemCanIo::open(const char *ifname)
 	}
 	// We only send: receive no data frames, only error frames.
 	::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, nullptr, 0);
-	can_err_mask_t errMask =
-		CAN_ERR_BUSOFF | CAN_ERR_CRTL | CAN_ERR_RESTARTED | CAN_ERR_TX_TIMEOUT;
+	can_err_mask_t errMask = CAN_ERR_BUSOFF | CAN_ERR_CRTL | CAN_ERR_RESTARTED | CAN_ERR_TX_TIMEOUT;
 	::setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &errMask, sizeof(errMask));
 	struct sockaddr_can addr;
 	std::memset(&addr, 0, sizeof(addr));

@@ -45,13 +45,11 @@ void CandumpSink::close()
 	fd_ = -1;
 }
 
-int CandumpSink::formatLine(char *buf, size_t size, int64_t timeNs, const char *ifname,
-			    const CanFrame &f)
+int CandumpSink::formatLine(char *buf, size_t size, int64_t timeNs, const char *ifname, const CanFrame &f)
 {
 	static const char kHex[] = "0123456789ABCDEF";
 	int64_t us = timeNs / 1000;
-	int n = std::snprintf(buf, size, "(%lld.%06lld) %s %03X#",
-			      static_cast<long long>(us / 1000000),
+	int n = std::snprintf(buf, size, "(%lld.%06lld) %s %03X#", static_cast<long long>(us / 1000000),
 			      static_cast<long long>(us % 1000000), ifname, f.id & 0x7ff);
 	if (n < 0 || static_cast<size_t>(n) + 2u * f.len + 1 > size)
 		return -1;

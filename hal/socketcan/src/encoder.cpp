@@ -31,9 +31,9 @@ uint64_t rawUnsigned(double phys, double factor, unsigned len)
 	return static_cast<uint64_t>(r);
 }
 
-constexpr double kMm = 0.5; // mm per bit, positions
+constexpr double kMm = 0.5;            // mm per bit, positions
 constexpr double kQuat = 1.0 / 8192.0; // quaternion components
-constexpr double kRad = 0.0001; // rad per bit, joint angles
+constexpr double kRad = 0.0001;        // rad per bit, joint angles
 constexpr double kConfidence = 0.004;
 
 } // namespace
@@ -74,21 +74,18 @@ void encodePose(const hal::PoseMessage &pose, uint64_t sinkDrops, CanFrame *out)
 	// Microseconds of the monotonic clock, modulo 2^32 (receivers unwrap).
 	putBits(t.data, 8, 32, static_cast<uint64_t>(pose.exposureMidNs / 1000) & 0xffffffffu);
 	putBits(t.data, 40, 24,
-		rawUnsigned(static_cast<double>(pose.publishNs - pose.exposureMidNs) / 1000.0, 1.0,
-			    24));
+		rawUnsigned(static_cast<double>(pose.publishNs - pose.exposureMidNs) / 1000.0, 1.0, 24));
 
 	CanFrame &p = frame(kIdRootPos);
 	putBits(p.data, 0, 8, seq8);
 	for (int k = 0; k < 3; ++k)
-		putBits(p.data, 8 + 16 * static_cast<unsigned>(k), 16,
-			rawSigned(pose.rootPositionMm[k], kMm, 16));
+		putBits(p.data, 8 + 16 * static_cast<unsigned>(k), 16, rawSigned(pose.rootPositionMm[k], kMm, 16));
 	putBits(p.data, 56, 8, sinkDrops & 0xff);
 
 	CanFrame &q = frame(kIdRootQuat);
 	putBits(q.data, 0, 8, seq8);
 	for (int k = 0; k < 4; ++k)
-		putBits(q.data, 8 + 14 * static_cast<unsigned>(k), 14,
-			rawSigned(pose.rootQuat[k], kQuat, 14));
+		putBits(q.data, 8 + 14 * static_cast<unsigned>(k), 14, rawSigned(pose.rootQuat[k], kQuat, 14));
 
 	for (int a = 0; a < kAngleFrames; ++a) {
 		CanFrame &f = frame(kIdAngles + static_cast<uint32_t>(a));
@@ -105,8 +102,7 @@ void encodePose(const hal::PoseMessage &pose, uint64_t sinkDrops, CanFrame *out)
 		CanFrame &f = frame(kIdJoints + static_cast<uint32_t>(j));
 		putBits(f.data, 0, 8, seq8);
 		for (int k = 0; k < 3; ++k)
-			putBits(f.data, 8 + 16 * static_cast<unsigned>(k), 16,
-				rawSigned(pose.jointsMm[j][k], kMm, 16));
+			putBits(f.data, 8 + 16 * static_cast<unsigned>(k), 16, rawSigned(pose.jointsMm[j][k], kMm, 16));
 	}
 }
 

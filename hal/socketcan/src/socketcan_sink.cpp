@@ -24,8 +24,7 @@ Status SocketCanSink::open()
 		return Status::error(-EBUSY, "socketcan: open() needs state Closed");
 	int fd = io_.open(options_.interface);
 	if (fd < 0) {
-		PLOG(Can, Error, "socketcan: cannot open %s: %s", options_.interface,
-		     std::strerror(-fd));
+		PLOG(Can, Error, "socketcan: cannot open %s: %s", options_.interface, std::strerror(-fd));
 		return Status::error(fd, "socketcan: cannot open the CAN interface");
 	}
 	fd_ = fd;
@@ -133,13 +132,11 @@ Status SocketCanSink::service()
 		return Status::error(-EBUSY, "socketcan: not open");
 	if (state_ == CanSinkState::Recovering) {
 		if (clock_.nowNs() < nextReopenNs_)
-			return Status::error(-ENETDOWN,
-					     "socketcan: interface down, waiting to reopen");
+			return Status::error(-ENETDOWN, "socketcan: interface down, waiting to reopen");
 		int fd = io_.open(options_.interface);
 		if (fd < 0) {
 			nextReopenNs_ = clock_.nowNs() + options_.reopenIntervalNs;
-			return Status::error(-ENETDOWN,
-					     "socketcan: interface down, waiting to reopen");
+			return Status::error(-ENETDOWN, "socketcan: interface down, waiting to reopen");
 		}
 		fd_ = fd;
 		state_ = CanSinkState::Open;

@@ -26,8 +26,8 @@ void OscWriter::str(const char *v)
 
 void OscWriter::be32(uint32_t v)
 {
-	uint8_t b[4] = { static_cast<uint8_t>(v >> 24), static_cast<uint8_t>(v >> 16),
-			 static_cast<uint8_t>(v >> 8), static_cast<uint8_t>(v) };
+	uint8_t b[4] = { static_cast<uint8_t>(v >> 24), static_cast<uint8_t>(v >> 16), static_cast<uint8_t>(v >> 8),
+			 static_cast<uint8_t>(v) };
 	raw(b, 4);
 }
 

@@ -11,7 +11,7 @@ namespace pirouette::udp {
 
 const char *const kOscJointNames[hal::PoseMessage::kEvalJoints] = {
 	"pelvis",  "thorax", "head",  "l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist",
-	"r_wrist", "l_hip",  "r_hip", "l_knee",	    "r_knee",	  "l_ankle", "r_ankle",
+	"r_wrist", "l_hip",  "r_hip", "l_knee",     "r_knee",     "l_ankle", "r_ankle",
 };
 
 OscSink::OscSink(UdpIo &io, hal::Clock &clock, const OscSinkOptions &options)
@@ -38,13 +38,11 @@ Status OscSink::open()
 	if (options_.root[0] != '/')
 		return Status::error(-EINVAL, "osc: address root must start with '/'");
 	UdpIo::SocketOptions so;
-	uint8_t first =
-		static_cast<uint8_t>(addr & 0xff); // network order: first octet in the low byte
+	uint8_t first = static_cast<uint8_t>(addr & 0xff); // network order: first octet in the low byte
 	so.multicast = first >= 224 && first <= 239;
 	so.ttl = options_.multicastTtl;
 	so.loop = options_.multicastLoop;
-	if (options_.multicastInterface[0] &&
-	    !parseIpv4(options_.multicastInterface, so.interfaceBe))
+	if (options_.multicastInterface[0] && !parseIpv4(options_.multicastInterface, so.interfaceBe))
 		return Status::error(-EINVAL, "osc: multicast interface is not an IPv4 address");
 	int fd = io_.open(so);
 	if (fd < 0)

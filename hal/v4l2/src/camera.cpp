@@ -63,8 +63,7 @@ void normaliseControlName(const char *in, size_t inSize, char *out, size_t outSi
 	bool pendingSep = false;
 	for (size_t i = 0; i < inSize && in[i] && n + 2 < outSize; ++i) {
 		unsigned char c = static_cast<unsigned char>(in[i]);
-		bool alnum =
-			(c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z');
+		bool alnum = (c >= '0' && c <= '9') || (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z');
 		if (!alnum) {
 			pendingSep = n > 0;
 			continue;
@@ -89,8 +88,7 @@ struct v4l2_buffer mmapBuffer(uint32_t index)
 
 int64_t timevalNs(const struct timeval &tv)
 {
-	return static_cast<int64_t>(tv.tv_sec) * 1000000000 +
-	       static_cast<int64_t>(tv.tv_usec) * 1000;
+	return static_cast<int64_t>(tv.tv_sec) * 1000000000 + static_cast<int64_t>(tv.tv_usec) * 1000;
 }
 
 } // namespace
@@ -137,8 +135,7 @@ Status V4l2Camera::openDevice()
 		io_.close(fd);
 		return Status::error(r, "v4l2: VIDIOC_QUERYCAP failed (not a V4L2 device?)");
 	}
-	uint32_t caps =
-		(cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
+	uint32_t caps = (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
 	if (!(caps & V4L2_CAP_VIDEO_CAPTURE)) {
 		io_.close(fd);
 		return Status::error(-ENOTTY, "v4l2: device has no single-planar video capture");
@@ -149,8 +146,8 @@ Status V4l2Camera::openDevice()
 	}
 	fd_ = fd;
 	caps_ = caps;
-	PLOG(Camera, Info, "v4l2: opened %s (%s, driver %s)", path_,
-	     reinterpret_cast<const char *>(cap.card), reinterpret_cast<const char *>(cap.driver));
+	PLOG(Camera, Info, "v4l2: opened %s (%s, driver %s)", path_, reinterpret_cast<const char *>(cap.card),
+	     reinterpret_cast<const char *>(cap.driver));
 	return Status::ok();
 }
 
@@ -273,8 +270,8 @@ Status V4l2Camera::setupFormat()
 		return Status::error(-EINVAL, "v4l2: pixel format not offered by the device");
 	}
 	if (fmt.fmt.pix.width != config_.width || fmt.fmt.pix.height != config_.height) {
-		PLOG(Camera, Error, "v4l2: %s offers %ux%u, not %ux%u", path_, fmt.fmt.pix.width,
-		     fmt.fmt.pix.height, config_.width, config_.height);
+		PLOG(Camera, Error, "v4l2: %s offers %ux%u, not %ux%u", path_, fmt.fmt.pix.width, fmt.fmt.pix.height,
+		     config_.width, config_.height);
 		return Status::error(-EINVAL, "v4l2: frame size not offered by the device");
 	}
 	pixFmt_ = fmt.fmt.pix.pixelformat;
@@ -302,8 +299,8 @@ Status V4l2Camera::setupInterval()
 		intervalDen_ = parm.parm.capture.timeperframe.denominator;
 		if (static_cast<uint64_t>(intervalNum_) * config_.fpsNum !=
 		    static_cast<uint64_t>(intervalDen_) * config_.fpsDen)
-			PLOG(Camera, Warn, "v4l2: %s runs at %u/%u s per frame, not %u/%u", path_,
-			     intervalNum_, intervalDen_, config_.fpsDen, config_.fpsNum);
+			PLOG(Camera, Warn, "v4l2: %s runs at %u/%u s per frame, not %u/%u", path_, intervalNum_,
+			     intervalDen_, config_.fpsDen, config_.fpsNum);
 	}
 
 	if (options_.exposureUs) {
@@ -330,8 +327,7 @@ int V4l2Camera::findControl(const char *wanted, uint32_t &id)
 		int r = io_.ioctl(fd_, VIDIOC_QUERYCTRL, &q);
 		if (r < 0)
 			return r == -EINVAL ? -ENOENT : r;
-		normaliseControlName(reinterpret_cast<const char *>(q.name), sizeof(q.name), have,
-				     sizeof(have));
+		normaliseControlName(reinterpret_cast<const char *>(q.name), sizeof(q.name), have, sizeof(have));
 		if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) && std::strcmp(have, want) == 0) {
 			id = q.id;
 			return 0;
@@ -346,23 +342,19 @@ Status V4l2Camera::setupTrigger()
 	bool external = config_.trigger == hal::TriggerMode::External;
 	if (options_.triggerControl[0] == '\0') {
 		if (external) {
-			PLOG(Camera, Error,
-			     "v4l2: %s: external trigger asked but no trigger control configured",
+			PLOG(Camera, Error, "v4l2: %s: external trigger asked but no trigger control configured",
 			     path_);
-			return Status::error(
-				-ENOTSUP, "v4l2: external trigger needs a configured control name");
+			return Status::error(-ENOTSUP, "v4l2: external trigger needs a configured control name");
 		}
 		return Status::ok();
 	}
 	uint32_t id = 0;
 	int r = findControl(options_.triggerControl, id);
 	if (r < 0) {
-		PLOG(Camera, Error, "v4l2: %s has no control named \"%s\"", path_,
-		     options_.triggerControl);
+		PLOG(Camera, Error, "v4l2: %s has no control named \"%s\"", path_, options_.triggerControl);
 		return Status::error(r, "v4l2: trigger control not found on the device");
 	}
-	struct v4l2_control ctrl = { id, external ? options_.triggerOnValue
-						  : options_.triggerOffValue };
+	struct v4l2_control ctrl = { id, external ? options_.triggerOnValue : options_.triggerOffValue };
 	r = io_.ioctl(fd_, VIDIOC_S_CTRL, &ctrl);
 	if (r < 0)
 		return Status::error(r, "v4l2: setting the trigger control failed");
@@ -602,8 +594,7 @@ Status V4l2Camera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	lastSeq64_ = out.sequence;
 
 	int64_t now = clock_.nowNs();
-	bool monotonic =
-		(b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
+	bool monotonic = (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
 	int64_t ts = monotonic ? timevalNs(b.timestamp) : now;
 	// Mid-exposure estimate: start-of-exposure stamps are half an exposure
 	// early; end-of-frame stamps (and our own dequeue time) are late by the
@@ -611,8 +602,7 @@ Status V4l2Camera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	if (monotonic && (b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_SOE)
 		out.exposureMidNs = ts + exposureNs_ / 2;
 	else
-		out.exposureMidNs =
-			ts - static_cast<int64_t>(options_.readoutUs) * 1000 - exposureNs_ / 2;
+		out.exposureMidNs = ts - static_cast<int64_t>(options_.readoutUs) * 1000 - exposureNs_ / 2;
 	out.dequeueNs = now;
 	if (b.flags & V4L2_BUF_FLAG_ERROR) {
 		out.flags |= hal::kFrameCorrupt;

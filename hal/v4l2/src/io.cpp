@@ -35,16 +35,12 @@ void *SystemV4l2Io::mmap(size_t length, int fd, off_t offset)
 	return p == MAP_FAILED ? nullptr : p;
 }
 
-int SystemV4l2Io::munmap(void *addr, size_t length)
-{
-	return ::munmap(addr, length) < 0 ? -errno : 0;
-}
+int SystemV4l2Io::munmap(void *addr, size_t length) { return ::munmap(addr, length) < 0 ? -errno : 0; }
 
 int SystemV4l2Io::poll(int fd, short events, int64_t timeoutNs)
 {
 	struct pollfd p = { fd, events, 0 };
-	struct timespec ts = { static_cast<time_t>(timeoutNs / 1000000000),
-			       static_cast<long>(timeoutNs % 1000000000) };
+	struct timespec ts = { static_cast<time_t>(timeoutNs / 1000000000), static_cast<long>(timeoutNs % 1000000000) };
 	int r = ::ppoll(&p, 1, &ts, nullptr);
 	if (r < 0)
 		return errno == EINTR ? 0 : -errno;

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <gtest/gtest.h>
-
 #include <cerrno>
 #include <deque>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/frameset/assembler.h"
 
@@ -41,9 +41,9 @@ class ScriptedCamera : public hal::Camera
 {
 public:
 	struct Arrival {
-		int64_t atNs; // when the frame becomes available
+		int64_t atNs;       // when the frame becomes available
 		int64_t exposureNs; // its mid-exposure stamp
-		int err = 0; // or an error returned at that time
+		int err = 0;        // or an error returned at that time
 	};
 	ScriptedCamera(ManualClock &c, uint32_t idx) : clock(c), index(idx) {}
 	const char *name() const override { return "scripted"; }
@@ -100,10 +100,7 @@ protected:
 	}
 	// Edge k at kT0 + k*33ms; each camera's frame of edge k exposes 3 ms after
 	// the edge and arrives after `delay`.
-	void edge(uint64_t seq)
-	{
-		trigger.edges.push_back({ seq, kT0 + static_cast<int64_t>(seq) * 33 * kMs });
-	}
+	void edge(uint64_t seq) { trigger.edges.push_back({ seq, kT0 + static_cast<int64_t>(seq) * 33 * kMs }); }
 	void frame(ScriptedCamera &c, uint64_t seq, int64_t delay)
 	{
 		int64_t e = kT0 + static_cast<int64_t>(seq) * 33 * kMs;
@@ -173,8 +170,7 @@ TEST_F(FrameSetTest, MissingCameraGivesPartialSetWithinTheTimeout)
 	EXPECT_TRUE(set.has(0));
 	EXPECT_FALSE(set.has(1));
 	EXPECT_TRUE(set.has(2));
-	EXPECT_LE(set.completeNs, set.triggerNs + opts.setTimeoutNs)
-		<< "never past the set deadline";
+	EXPECT_LE(set.completeNs, set.triggerNs + opts.setTimeoutNs) << "never past the set deadline";
 	EXPECT_EQ(fs.stats().missing[1], 1u);
 	EXPECT_EQ(fs.stats().partialSets, 1u);
 	ASSERT_TRUE(fs.release(set));

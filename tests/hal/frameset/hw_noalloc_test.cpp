@@ -5,10 +5,11 @@
 // (fake line), the frame-set assembler and the CAN, candump and OSC sinks
 // (fake sockets).
 #include <fcntl.h>
-#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdio>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/frameset/assembler.h"
@@ -126,16 +127,14 @@ TEST(HardwarePath, NoAllocationOnceStreaming)
 	}
 	tripwire::disarm();
 	::close(devnull);
-	EXPECT_EQ(tripwire::allocations(), 0u) << "allocation on the streaming path, last "
-					       << tripwire::lastAllocationBytes() << " bytes";
+	EXPECT_EQ(tripwire::allocations(), 0u)
+		<< "allocation on the streaming path, last " << tripwire::lastAllocationBytes() << " bytes";
 	EXPECT_EQ(complete, static_cast<uint64_t>(kWarmUp + kSets));
 	EXPECT_EQ(canIo.frames, static_cast<uint64_t>(kWarmUp + kSets) * socketcan::kFramesPerPose);
 	EXPECT_EQ(udpIo.datagrams, 2u * (kWarmUp + kSets));
-	std::printf(
-		"%d frame sets, %llu CAN frames, %llu datagrams, %llu allocations while armed\n",
-		kSets, static_cast<unsigned long long>(canIo.frames),
-		static_cast<unsigned long long>(udpIo.datagrams),
-		static_cast<unsigned long long>(tripwire::allocations()));
+	std::printf("%d frame sets, %llu CAN frames, %llu datagrams, %llu allocations while armed\n", kSets,
+		    static_cast<unsigned long long>(canIo.frames), static_cast<unsigned long long>(udpIo.datagrams),
+		    static_cast<unsigned long long>(tripwire::allocations()));
 }
 
 } // namespace

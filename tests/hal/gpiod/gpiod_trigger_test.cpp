@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <gtest/gtest.h>
-
 #include <cerrno>
 #include <cstring>
 #include <deque>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/gpiod/trigger.h"
 
@@ -174,8 +174,7 @@ TEST(GpioTrigger, PulseTrainAtRateWithWidthAndNoDrift)
 	for (int k = 0; k < n; ++k) {
 		EXPECT_EQ(line.changes[2 * k].v, 1);
 		EXPECT_EQ(line.changes[2 * k + 1].v, 0);
-		EXPECT_EQ(line.changes[2 * k + 1].t - line.changes[2 * k].t, 500'000)
-			<< "pulse width";
+		EXPECT_EQ(line.changes[2 * k + 1].t - line.changes[2 * k].t, 500'000) << "pulse width";
 	}
 	EXPECT_EQ(trig.stats().pulses, static_cast<uint64_t>(n));
 	EXPECT_EQ(trig.stats().skippedSlots, 0u);
@@ -231,7 +230,7 @@ TEST(GpioTrigger, ExternalEdgesUseKernelTimestampsAndShowGaps)
 	ASSERT_TRUE(trig.start());
 	int64_t base = clock.nowNs() + 3 * kMs;
 	const int64_t p = 1'000'000'000LL / 60;
-	for (int k : { 0, 1, 2, 5, 6 }) // edges 3 and 4 lost
+	for (int k : { 0, 1, 2, 5, 6 })                                // edges 3 and 4 lost
 		line.edges.push_back(base + k * p + (k % 2) * 20'000); // some jitter
 	std::vector<hal::TriggerEdge> got;
 	hal::TriggerEdge e;

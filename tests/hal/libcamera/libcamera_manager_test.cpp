@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <gtest/gtest.h>
-
 #include <cerrno>
 #include <cstring>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/libcam/camera.h"
 

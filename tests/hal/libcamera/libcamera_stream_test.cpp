@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Streams from the first libcamera camera; skipped (exit 77) without one.
-#include <gtest/gtest.h>
-
 #include <cstdio>
 #include <ctime>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/hal/clock.h"
 #include "pirouette/libcam/camera.h"
@@ -54,13 +54,11 @@ int main(int argc, char **argv)
 	pirouette::libcam::Manager manager;
 	pirouette::Status s = manager.start();
 	if (!s) {
-		std::printf("SKIP: libcamera camera manager does not start here: %s\n",
-			    s.message());
+		std::printf("SKIP: libcamera camera manager does not start here: %s\n", s.message());
 		return 77;
 	}
 	if (manager.cameraCount() == 0) {
-		std::printf(
-			"SKIP: no libcamera camera on this host (needs a real sensor or UVC camera)\n");
+		std::printf("SKIP: no libcamera camera on this host (needs a real sensor or UVC camera)\n");
 		return 77;
 	}
 	gManager = &manager;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <gtest/gtest.h>
-
 #include "pirouette/hal/mocks.h"
+
+#include <gtest/gtest.h>
 
 using namespace pirouette;
 using testing::_;

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Recording round trip: sim -> capture() -> files -> Recording -> replay
 // Trigger/Cameras, with faults visible on both sides.
+#include "pirouette/replay/replay.h"
+
 #include <unistd.h>
 
 #include <filesystem>
@@ -9,9 +11,9 @@
 
 #include <gtest/gtest.h>
 
-#include "../sim/sim_test_util.h"
-#include "pirouette/replay/replay.h"
 #include "pirouette/replay/writer.h"
+
+#include "../sim/sim_test_util.h"
 
 using namespace pirouette;
 using namespace pirouette::sim::test;
@@ -128,7 +130,8 @@ TEST(Replay, RoundTripThroughFilesAndHal)
 			// Lossless: the replayed pixels are the simulated ones.
 			EXPECT_TRUE(std::equal(orig.begin(), orig.end(), f.data)) << "row " << row << " camera " << i;
 			// Same timing relative to the edge as recorded.
-			EXPECT_EQ(f.exposureMidNs - e.timestampNs, keep.mids[row][static_cast<size_t>(i)] - rec.rows()[row].triggerNs);
+			EXPECT_EQ(f.exposureMidNs - e.timestampNs,
+				  keep.mids[row][static_cast<size_t>(i)] - rec.rows()[row].triggerNs);
 			if (i == 1 && row == 4) {
 				EXPECT_NE(f.flags & hal::kFrameGapBefore, 0u); // after the drop
 			}
@@ -142,8 +145,9 @@ TEST(Replay, RoundTripThroughFilesAndHal)
 	EXPECT_EQ(clock.nowNs(), 0); // as fast as possible: the clock was never slept on
 
 	std::vector<replay::GroundTruthFrame> gt;
-	std::array<const char *, 15> names{ "pelvis", "thorax", "head", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow",
-					     "l_wrist", "r_wrist", "l_hip", "r_hip", "l_knee", "r_knee", "l_ankle", "r_ankle" };
+	std::array<const char *, 15> names{ "pelvis",  "thorax",  "head",    "l_shoulder", "r_shoulder",
+					    "l_elbow", "r_elbow", "l_wrist", "r_wrist",    "l_hip",
+					    "r_hip",   "l_knee",  "r_knee",  "l_ankle",    "r_ankle" };
 	ASSERT_TRUE(rec.loadGroundTruth(names, gt, &err).isOk()) << err;
 	ASSERT_EQ(gt.size(), 5u);
 	EXPECT_EQ(gt[0].frame, 2u);

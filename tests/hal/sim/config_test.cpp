@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/sim/config.h"
+
 #include <fstream>
 
 #include <gtest/gtest.h>
-
-#include "pirouette/sim/config.h"
 
 using namespace pirouette;
 using namespace pirouette::sim;

@@ -125,7 +125,8 @@ TEST(SimFaults, NoFaultsEveryCameraEveryPulse)
 	ASSERT_EQ(s.edges.size(), 10u);
 	for (uint64_t k = 0; k < 10; ++k) {
 		EXPECT_EQ(s.edges[k].seq, k);
-		EXPECT_EQ(s.edges[k].timestampNs, SimWorld::kFirstSlotNs + static_cast<int64_t>(std::llround(k * 1e9 / 30.0)));
+		EXPECT_EQ(s.edges[k].timestampNs,
+			  SimWorld::kFirstSlotNs + static_cast<int64_t>(std::llround(k * 1e9 / 30.0)));
 	}
 }
 
@@ -353,7 +354,8 @@ TEST(SimFaults, NoiseLevelAndBurst)
 	auto diffSd = [&](int a, int b) {
 		double s2 = 0;
 		for (size_t i = 0; i < fr[0].size(); ++i) {
-			const double d = static_cast<double>(fr[static_cast<size_t>(a)][i]) - fr[static_cast<size_t>(b)][i];
+			const double d =
+				static_cast<double>(fr[static_cast<size_t>(a)][i]) - fr[static_cast<size_t>(b)][i];
 			s2 += d * d;
 		}
 		return std::sqrt(s2 / static_cast<double>(fr[0].size()) / 2.0);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/frameset/assembler.h"
+
 #include "sim_test_util.h"
 
 using namespace pirouette;

@@ -25,7 +25,7 @@ namespace {
 // (camera, primitive); the per-pixel test is plain arithmetic (fast under ASan).
 struct AnalyticPrimitive {
 	bool ellipsoid = false;
-	double C[9] = {};          // conic, row-major
+	double C[9] = {};                   // conic, row-major
 	double a[3] = {}, b[3] = {}, r = 0; // capsule, camera frame
 
 	AnalyticPrimitive(const common::CameraCalibration &cam, const Primitive &p)
@@ -34,7 +34,9 @@ struct AnalyticPrimitive {
 			ellipsoid = true;
 			Eigen::Matrix3d A; // rows: axes in camera frame
 			for (int k = 0; k < 3; ++k)
-				A.row(k) = (cam.R * Eigen::Vector3d(p.axes[3 * k], p.axes[3 * k + 1], p.axes[3 * k + 2])).transpose();
+				A.row(k) =
+					(cam.R * Eigen::Vector3d(p.axes[3 * k], p.axes[3 * k + 1], p.axes[3 * k + 2]))
+						.transpose();
 			const Eigen::Vector3d c = cam.R * Eigen::Vector3d(p.a[0], p.a[1], p.a[2]) + cam.T;
 			const Eigen::Vector3d rr(p.radii[0], p.radii[1], p.radii[2]);
 			// Q33 = A^T diag(1/r^2) A, q = -Q33 c, q44 = c^T Q33 c - 1.
@@ -74,7 +76,8 @@ struct AnalyticPrimitive {
 		// Squared distance between ray point t u (t >= 0) and segment point a + s e (s in [0, 1]):
 		// a convex quadratic on a box; its minimum is the interior stationary point or on an edge.
 		auto dist2 = [&](double s, double t) {
-			const double w[3] = { a[0] + s * e[0] - t * u[0], a[1] + s * e[1] - t * u[1], a[2] + s * e[2] - t * u[2] };
+			const double w[3] = { a[0] + s * e[0] - t * u[0], a[1] + s * e[1] - t * u[1],
+					      a[2] + s * e[2] - t * u[2] };
 			return dot(w, w);
 		};
 		const double ee = dot(e, e), eu = dot(e, u), ae = dot(a, e), au = dot(a, u);
@@ -86,8 +89,8 @@ struct AnalyticPrimitive {
 			if (s >= 0 && s <= 1 && t >= 0)
 				best = dist2(s, t);
 		}
-		best = std::min(best, dist2(0.0, std::max(0.0, au)));                 // s = 0
-		best = std::min(best, dist2(1.0, std::max(0.0, au + eu)));            // s = 1
+		best = std::min(best, dist2(0.0, std::max(0.0, au)));      // s = 0
+		best = std::min(best, dist2(1.0, std::max(0.0, au + eu))); // s = 1
 		if (ee > 0)
 			best = std::min(best, dist2(std::clamp(-ae / ee, 0.0, 1.0), 0.0)); // t = 0
 		return best <= r * r;
@@ -242,7 +245,8 @@ TEST(SimRender, NearerPrimitiveOccludesFartherOne)
 	const common::CameraCalibration &cam = rig.cameras[0];
 	Eigen::Vector2d px;
 	ASSERT_TRUE(cam.project({ nearC[0], nearC[1], nearC[2] }, px));
-	const size_t idx = (static_cast<size_t>(std::lround(px.y())) * 160 + static_cast<size_t>(std::lround(px.x()))) * 3;
+	const size_t idx =
+		(static_cast<size_t>(std::lround(px.y())) * 160 + static_cast<size_t>(std::lround(px.x()))) * 3;
 	EXPECT_GT(s.rgb[0][idx], 100); // red channel: the near sphere is visible
 	EXPECT_LT(s.rgb[0][idx + 2], 30);
 	// Swap the order in the list: still the near one wins (depth test, not painter's).

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // common/rig.h: FileStorage load/save, validation messages, and projection
 // against cv::projectPoints for every camera of the shipped rigs.
+#include "pirouette/common/rig.h"
+
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -9,23 +11,15 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
-#include "pirouette/common/rig.h"
-
 using namespace pirouette;
 
 namespace {
 
 const std::string kRigs = std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/";
 
-std::string tmpPath(const char *name)
-{
-	return testing::TempDir() + "/hal_sim_rig_" + name;
-}
+std::string tmpPath(const char *name) { return testing::TempDir() + "/hal_sim_rig_" + name; }
 
-void writeText(const std::string &path, const std::string &text)
-{
-	std::ofstream(path) << text;
-}
+void writeText(const std::string &path, const std::string &text) { std::ofstream(path) << text; }
 
 std::string readText(const std::string &path)
 {
@@ -193,7 +187,8 @@ TEST(Rig, ValidationNamesFileAndField)
 		{ "image_width: 320", "image_width: 0", "cameras[0].image_width" },
 		{ "name: cam1", "name: cam0", "cameras[1].name" },
 		{ "distortion_coefficients: !!opencv-matrix\n         rows: 1\n         cols: 5",
-		  "distortion_coefficients: !!opencv-matrix\n         rows: 1\n         cols: 4", "cameras[0].distortion_coefficients" },
+		  "distortion_coefficients: !!opencv-matrix\n         rows: 1\n         cols: 4",
+		  "cameras[0].distortion_coefficients" },
 	};
 	for (const Case &c : cases) {
 		std::string t = text;

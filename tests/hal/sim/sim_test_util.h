@@ -23,8 +23,8 @@ inline common::Rig smallRig(int n = 3, int w = 96, int h = 72)
 		const double a = 2.0 * M_PI * i / n;
 		char name[16];
 		snprintf(name, sizeof(name), "c%d", i);
-		auto c = common::lookAtCamera(name, { 3800 * std::cos(a), 2000, 3800 * std::sin(a) },
-					      { 0, 950, 0 }, w, h, 62);
+		auto c = common::lookAtCamera(name, { 3800 * std::cos(a), 2000, 3800 * std::sin(a) }, { 0, 950, 0 }, w,
+					      h, 62);
 		c.distortion << -0.1 - 0.02 * i, 0.02, 0.0005, -0.0005, 0.0;
 		rig.cameras.push_back(c);
 	}

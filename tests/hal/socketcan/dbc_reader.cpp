@@ -25,8 +25,7 @@ Dbc Dbc::load(const std::string &path)
 		std::smatch m;
 		if (line.rfind("BO_ ", 0) == 0) {
 			if (!std::regex_match(line, m, bo))
-				throw std::runtime_error(path + ":" + std::to_string(lineNo) +
-							 ": bad BO_ line");
+				throw std::runtime_error(path + ":" + std::to_string(lineNo) + ": bad BO_ line");
 			DbcMessage msg;
 			msg.id = static_cast<uint32_t>(std::stoul(m[1]));
 			msg.name = m[2];
@@ -34,8 +33,7 @@ Dbc Dbc::load(const std::string &path)
 			cur = &(dbc.messages_[msg.id] = msg);
 		} else if (line.find("SG_ ") != std::string::npos && line.rfind("CM_", 0) != 0) {
 			if (!cur || !std::regex_match(line, m, sg))
-				throw std::runtime_error(path + ":" + std::to_string(lineNo) +
-							 ": bad SG_ line");
+				throw std::runtime_error(path + ":" + std::to_string(lineNo) + ": bad SG_ line");
 			DbcSignal s;
 			s.name = m[1];
 			s.start = static_cast<unsigned>(std::stoul(m[2]));
@@ -74,8 +72,7 @@ std::map<std::string, double> Dbc::decode(uint32_t id, const uint8_t *data, unsi
 				unsigned pos = s.start + i;
 				if (pos / 8 >= len)
 					throw std::runtime_error(s.name + ": beyond the frame");
-				raw |= static_cast<uint64_t>((data[pos / 8] >> (pos % 8)) & 1u)
-				       << i;
+				raw |= static_cast<uint64_t>((data[pos / 8] >> (pos % 8)) & 1u) << i;
 			}
 		} else {
 			// Motorola: start is the MSB; walk bits towards the LSB.
@@ -90,8 +87,7 @@ std::map<std::string, double> Dbc::decode(uint32_t id, const uint8_t *data, unsi
 		}
 		double v;
 		if (s.isSigned && s.length < 64 && (raw >> (s.length - 1)) & 1u)
-			v = static_cast<double>(static_cast<int64_t>(raw) -
-						(int64_t{ 1 } << s.length));
+			v = static_cast<double>(static_cast<int64_t>(raw) - (int64_t{ 1 } << s.length));
 		else
 			v = static_cast<double>(raw);
 		out[s.name] = v * s.factor + s.offset;

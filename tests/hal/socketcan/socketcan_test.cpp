@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <fcntl.h>
-#include <gtest/gtest.h>
 #include <linux/can/error.h>
 #include <unistd.h>
 
@@ -13,6 +12,8 @@
 #include <regex>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/socketcan/sinks.h"
 
@@ -28,8 +29,8 @@ const std::string kDbcPath = std::string(PIROUETTE_SOURCE_DIR) + "/config/can/pi
 
 // The test's own names (from the DBC and the eval-joint order), not the encoder's.
 const char *const kJointSignal[15] = { "Pelvis", "Thorax", "Head",   "LShoulder", "RShoulder",
-				       "LElbow", "RElbow", "LWrist", "RWrist",	  "LHip",
-				       "RHip",	 "LKnee",  "RKnee",  "LAnkle",	  "RAnkle" };
+				       "LElbow", "RElbow", "LWrist", "RWrist",    "LHip",
+				       "RHip",   "LKnee",  "RKnee",  "LAnkle",    "RAnkle" };
 
 hal::PoseMessage samplePose()
 {
@@ -51,8 +52,7 @@ hal::PoseMessage samplePose()
 		p.jointAnglesRad[i] = -3.0f + 0.31f * static_cast<float>(i);
 	for (int j = 0; j < hal::PoseMessage::kEvalJoints; ++j)
 		for (int k = 0; k < 3; ++k)
-			p.jointsMm[j][k] = -1500.f + 97.3f * static_cast<float>(j) +
-					   311.1f * static_cast<float>(k);
+			p.jointsMm[j][k] = -1500.f + 97.3f * static_cast<float>(j) + 311.1f * static_cast<float>(k);
 	p.camerasUsed = 3;
 	p.camerasTotal = 4;
 	return p;
@@ -67,8 +67,7 @@ void expectDecodesTo(const Dbc &dbc, const CanFrame *frames, int n, const hal::P
 		ASSERT_EQ(frames[i].len, dbc.byId(frames[i].id)->dlc);
 		auto d = dbc.decode(frames[i].id, frames[i].data, frames[i].len);
 		if (frames[i].id != 0x300) {
-			EXPECT_EQ(d.at("Seq8"), static_cast<double>(p.frameSeq & 0xff))
-				<< dbc.byId(frames[i].id)->name;
+			EXPECT_EQ(d.at("Seq8"), static_cast<double>(p.frameSeq & 0xff)) << dbc.byId(frames[i].id)->name;
 		}
 		for (auto &kv : d)
 			v[dbc.byId(frames[i].id)->name + "." + kv.first] = kv.second;
@@ -83,24 +82,21 @@ void expectDecodesTo(const Dbc &dbc, const CanFrame *frames, int n, const hal::P
 	EXPECT_NEAR(v.at("PIR_POSE_TIME.LatencyUs"), (p.publishNs - p.exposureMidNs) / 1000.0, 0.5);
 	const char *axes[3] = { "X", "Y", "Z" };
 	for (int k = 0; k < 3; ++k)
-		EXPECT_NEAR(v.at(std::string("PIR_ROOT_POS.Root") + axes[k]), p.rootPositionMm[k],
-			    0.25);
+		EXPECT_NEAR(v.at(std::string("PIR_ROOT_POS.Root") + axes[k]), p.rootPositionMm[k], 0.25);
 	const char *q[4] = { "W", "X", "Y", "Z" };
 	for (int k = 0; k < 4; ++k)
-		EXPECT_NEAR(v.at(std::string("PIR_ROOT_QUAT.Quat") + q[k]), p.rootQuat[k],
-			    1.0 / 16384 + 1e-7);
+		EXPECT_NEAR(v.at(std::string("PIR_ROOT_QUAT.Quat") + q[k]), p.rootQuat[k], 1.0 / 16384 + 1e-7);
 	for (int a = 0; a < hal::PoseMessage::kJointAngles; ++a) {
 		const std::string key = "PIR_ANGLES_" + std::to_string(a / 3) + ".Angle" + std::to_string(a);
 		ASSERT_TRUE(v.count(key)) << key;
 		EXPECT_NEAR(v.at(key), p.jointAnglesRad[a], 0.00005 + 1e-6) << key;
 	}
-	const char *msgJoint[15] = { "PELVIS",	"THORAX",  "HEAD",    "L_SHOULDER", "R_SHOULDER",
+	const char *msgJoint[15] = { "PELVIS",  "THORAX",  "HEAD",    "L_SHOULDER", "R_SHOULDER",
 				     "L_ELBOW", "R_ELBOW", "L_WRIST", "R_WRIST",    "L_HIP",
-				     "R_HIP",	"L_KNEE",  "R_KNEE",  "L_ANKLE",    "R_ANKLE" };
+				     "R_HIP",   "L_KNEE",  "R_KNEE",  "L_ANKLE",    "R_ANKLE" };
 	for (int j = 0; j < 15; ++j)
 		for (int k = 0; k < 3; ++k) {
-			std::string key = std::string("PIR_JOINT_") + msgJoint[j] + "." +
-					  kJointSignal[j] + axes[k];
+			std::string key = std::string("PIR_JOINT_") + msgJoint[j] + "." + kJointSignal[j] + axes[k];
 			ASSERT_TRUE(v.count(key)) << key;
 			EXPECT_NEAR(v.at(key), p.jointsMm[j][k], 0.25) << key;
 		}
@@ -117,8 +113,7 @@ TEST(CanDbc, FileIsWellFormed)
 		for (auto &s : m.signals) {
 			ASSERT_TRUE(s.intel) << s.name;
 			ASSERT_LE(s.start + s.length, 64u) << m.name << "." << s.name;
-			uint64_t mask = (s.length == 64 ? ~0ull : ((1ull << s.length) - 1))
-					<< s.start;
+			uint64_t mask = (s.length == 64 ? ~0ull : ((1ull << s.length) - 1)) << s.start;
 			EXPECT_EQ(used & mask, 0u) << m.name << "." << s.name << " overlaps";
 			used |= mask;
 		}
@@ -375,8 +370,7 @@ TEST(CandumpSink, LogDecodesWithTheDbc)
 		f.id = static_cast<uint32_t>(std::stoul(m[3], nullptr, 16));
 		f.len = 8;
 		for (int i = 0; i < 8; ++i)
-			f.data[i] = static_cast<uint8_t>(
-				std::stoul(m[4].str().substr(2 * i, 2), nullptr, 16));
+			f.data[i] = static_cast<uint8_t>(std::stoul(m[4].str().substr(2 * i, 2), nullptr, 16));
 		frames.push_back(f);
 	}
 	::unlink(path);

@@ -1,8 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <arpa/inet.h>
-#include <gtest/gtest.h>
-#include <lo/lo.h>
-#include <lo/lo_lowlevel.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -14,6 +11,10 @@
 #include <map>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
+#include <lo/lo.h>
+#include <lo/lo_lowlevel.h>
 
 #include "pirouette/udp/osc_sink.h"
 
@@ -85,8 +86,7 @@ public:
 		socklen_t len = sizeof(sa);
 		ok_ = ok_ && ::getsockname(fd_, reinterpret_cast<sockaddr *>(&sa), &len) == 0;
 		port_ = ntohs(sa.sin_port);
-		std::snprintf(unixPath_, sizeof(unixPath_), "/tmp/pirouette-lo-%d",
-			      static_cast<int>(getpid()));
+		std::snprintf(unixPath_, sizeof(unixPath_), "/tmp/pirouette-lo-%d", static_cast<int>(getpid()));
 		server_ = lo_server_new_with_proto(unixPath_, LO_UNIX, nullptr);
 		if (server_)
 			lo_server_add_method(server_, nullptr, nullptr, collect, &messages);

@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/udp/osc_sink.h"
+
 #include <arpa/inet.h>
-#include <gtest/gtest.h>
 
 #include <cerrno>
 #include <cstring>
 #include <deque>
 #include <vector>
 
-#include "pirouette/udp/osc_sink.h"
+#include <gtest/gtest.h>
 
 #include "manual_clock.h"
 
@@ -35,8 +36,7 @@ public:
 			errnos.pop_front();
 			return -err;
 		}
-		last.assign(static_cast<const uint8_t *>(data),
-			    static_cast<const uint8_t *>(data) + size);
+		last.assign(static_cast<const uint8_t *>(data), static_cast<const uint8_t *>(data) + size);
 		return static_cast<int>(size);
 	}
 	SocketOptions opened;
@@ -56,9 +56,7 @@ TEST(OscWriter, EncodesPaddingAndBigEndian)
 	w.f(1.0f);
 	w.endMessage();
 	ASSERT_TRUE(w.ok());
-	const uint8_t expect[] = {
-		'/', 'a', 'b', 0, ',', 'i', 'f', 0, 1, 2, 3, 4, 0x3f, 0x80, 0, 0
-	};
+	const uint8_t expect[] = { '/', 'a', 'b', 0, ',', 'i', 'f', 0, 1, 2, 3, 4, 0x3f, 0x80, 0, 0 };
 	ASSERT_EQ(w.size(), sizeof(expect));
 	EXPECT_EQ(std::memcmp(buf, expect, sizeof(expect)), 0);
 

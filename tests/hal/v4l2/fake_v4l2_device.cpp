@@ -177,8 +177,7 @@ int FakeV4l2Device::doIoctl(unsigned long request, void *arg)
 		p->parm.capture.capability = V4L2_CAP_TIMEPERFRAME;
 		auto &tpf = p->parm.capture.timeperframe;
 		// Offers 15, 30 and 60 fps; anything else rounds to 30.
-		if (!(tpf.numerator == 1 &&
-		      (tpf.denominator == 15 || tpf.denominator == 30 || tpf.denominator == 60)))
+		if (!(tpf.numerator == 1 && (tpf.denominator == 15 || tpf.denominator == 30 || tpf.denominator == 60)))
 			tpf = { 1, 30 };
 		intervalNum = tpf.numerator;
 		intervalDen = tpf.denominator;
@@ -202,8 +201,7 @@ int FakeV4l2Device::doIoctl(unsigned long request, void *arg)
 		std::memset(q, 0, sizeof(*q));
 		q->id = id;
 		q->type = V4L2_CTRL_TYPE_INTEGER;
-		std::strncpy(reinterpret_cast<char *>(q->name), it->second.name.c_str(),
-			     sizeof(q->name) - 1);
+		std::strncpy(reinterpret_cast<char *>(q->name), it->second.name.c_str(), sizeof(q->name) - 1);
 		q->minimum = it->second.min;
 		q->maximum = it->second.max;
 		q->step = 1;
@@ -272,10 +270,8 @@ int FakeV4l2Device::doIoctl(unsigned long request, void *arg)
 		b->sequence = buf.sequence;
 		b->timestamp.tv_sec = buf.timestampNs / 1000000000;
 		b->timestamp.tv_usec = (buf.timestampNs % 1000000000) / 1000;
-		b->flags = (monotonic ? V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC
-				      : V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN) |
-			   (timestampSoe ? V4L2_BUF_FLAG_TSTAMP_SRC_SOE
-					 : V4L2_BUF_FLAG_TSTAMP_SRC_EOF) |
+		b->flags = (monotonic ? V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC : V4L2_BUF_FLAG_TIMESTAMP_UNKNOWN) |
+			   (timestampSoe ? V4L2_BUF_FLAG_TSTAMP_SRC_SOE : V4L2_BUF_FLAG_TSTAMP_SRC_EOF) |
 			   (buf.error ? V4L2_BUF_FLAG_ERROR : 0);
 		return 0;
 	}

@@ -44,11 +44,8 @@ public:
 
 	// -- fault injection
 	bool unplugged = false; // every call -> ENODEV (open -> ENOENT)
-	void failNext(unsigned long request, int err, int count = 1)
-	{
-		failures_[request] = { err, count };
-	}
-	uint32_t skipSequence = 0; // next produced frame jumps the sequence by this
+	void failNext(unsigned long request, int err, int count = 1) { failures_[request] = { err, count }; }
+	uint32_t skipSequence = 0;    // next produced frame jumps the sequence by this
 	bool nextBufferError = false; // next produced buffer gets V4L2_BUF_FLAG_ERROR
 
 	// -- what the backend did

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <gtest/gtest.h>
 #include <linux/videodev2.h>
 
 #include <cerrno>
 #include <cstring>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/v4l2/camera.h"
 
@@ -140,8 +141,7 @@ TEST_F(V4l2CameraTest, NegotiatesEachFormatAndSize)
 			EXPECT_EQ(f.width, s[0]);
 			if (formats[fi] == PixelFormat::Mjpeg) {
 				EXPECT_EQ(f.stride, 0u);
-				EXPECT_LT(f.bytes, static_cast<size_t>(cam.sizeImage()))
-					<< "bytesused, not length";
+				EXPECT_LT(f.bytes, static_cast<size_t>(cam.sizeImage())) << "bytesused, not length";
 			}
 			ASSERT_TRUE(cam.release(f));
 		}

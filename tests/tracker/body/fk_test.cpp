@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <atomic>
-#include <fstream>
-#include <string>
 #include <cstdlib>
+#include <fstream>
 #include <new>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -110,7 +110,8 @@ TEST(Fk, JointSignConventions)
 	EXPECT_NEAR((fk.joints[JLKnee] - fk.joints[JLAnkle]).norm(), m.offset[LFoot].norm(), 1e-9);
 	EXPECT_NEAR((fk.joints[JRElbow] - fk.joints[JRWrist]).norm(), m.offset[RHand].norm(), 1e-9);
 	for (int s = 0; s < kNumSegments; ++s)
-		EXPECT_LT((fk.bones[s].rotation.transpose() * fk.bones[s].rotation - Mat3<double>::Identity()).norm(), 1e-12);
+		EXPECT_LT((fk.bones[s].rotation.transpose() * fk.bones[s].rotation - Mat3<double>::Identity()).norm(),
+			  1e-12);
 }
 
 TEST(Fk, FloatMatchesDoubleAndDoesNotAllocate)
@@ -183,7 +184,9 @@ TEST(Tables, MatchConfigJointsYaml)
 			continue;
 		ASSERT_LT(d, kNumDof);
 		const DofInfo &k = kDofs[d];
-		auto has = [&](const std::string &s) { return line.find(s) != std::string::npos; };
+		auto has = [&](const std::string &s) {
+			return line.find(s) != std::string::npos;
+		};
 		EXPECT_TRUE(has("index: " + std::to_string(d) + ",")) << line;
 		EXPECT_TRUE(has(std::string("name: ") + k.name + ",")) << line;
 		EXPECT_TRUE(has(std::string("segment: ") + kSegments[k.segment].name + ",")) << line;

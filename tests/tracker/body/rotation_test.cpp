@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/body/rotation.h"
+
 #include <random>
 
 #include <gtest/gtest.h>
-
-#include "pirouette/body/rotation.h"
 
 using namespace pirouette::body;
 
@@ -104,7 +104,9 @@ TEST(Axis, PostRotateMatchesMatrixProduct)
 		Mat3<double> m = r;
 		postRotateAxis(m, axis, std::cos(a), std::sin(a));
 		EXPECT_LT((m - r * axisRotation(axis, a)).norm(), 1e-14);
-		EXPECT_LT((axisRotation(axis, a) - Eigen::AngleAxisd(a, Vec3<double>::Unit(axis)).toRotationMatrix()).norm(), 1e-15);
+		EXPECT_LT((axisRotation(axis, a) - Eigen::AngleAxisd(a, Vec3<double>::Unit(axis)).toRotationMatrix())
+				  .norm(),
+			  1e-15);
 	}
 }
 

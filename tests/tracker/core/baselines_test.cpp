@@ -3,9 +3,11 @@
 
 #include <cmath>
 #include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "pirouette/core/gp_mean.h"
+
 #include "synthetic_model.h"
 
 using namespace pirouette::core;

@@ -3,11 +3,13 @@
 
 #include <array>
 #include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "pirouette/core/gp_mean.h"
 #include "pirouette/core/model_adapter.h"
 #include "pirouette/core/particle_filter.h"
+
 #include "synthetic_model.h"
 
 using namespace pirouette;

@@ -2,10 +2,10 @@
 #include "pirouette/core/dynamics.h"
 
 #include <cmath>
-#include <gtest/gtest.h>
 #include <vector>
 
 #include <Eigen/Dense>
+#include <gtest/gtest.h>
 
 #include "synthetic_model.h"
 

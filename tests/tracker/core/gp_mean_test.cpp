@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+
 #include <gtest/gtest.h>
 
 #include "synthetic_model.h"

@@ -2,6 +2,7 @@
 #include "pirouette/core/keypoint_scorer.h"
 
 #include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "pirouette/core/blob_scorer.h"

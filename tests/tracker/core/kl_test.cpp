@@ -2,10 +2,10 @@
 #include "pirouette/core/kl.h"
 
 #include <cmath>
-#include <gtest/gtest.h>
 #include <random>
 
 #include <Eigen/Dense>
+#include <gtest/gtest.h>
 
 using namespace pirouette::core;
 
@@ -22,7 +22,8 @@ Gaussian<D> randomGaussian(std::mt19937 &gen, double meanScale, double covScale)
 		for (int c = 0; c < D; ++c)
 			A(r, c) = n(gen);
 	}
-	Eigen::Matrix<double, D, D> S = covScale * (A * A.transpose() / D + 0.3 * Eigen::Matrix<double, D, D>::Identity());
+	Eigen::Matrix<double, D, D> S =
+		covScale * (A * A.transpose() / D + 0.3 * Eigen::Matrix<double, D, D>::Identity());
 	g.cov = S.template cast<float>();
 	return g;
 }

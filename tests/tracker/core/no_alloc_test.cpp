@@ -2,11 +2,13 @@
 // Proves the particle filter's frame never allocates: the tripwire (counting
 // operator new / malloc + Eigen's run-time no-malloc guard) is armed after
 // init() and 10,000 frames run.
-#include <gtest/gtest.h>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/core/particle_filter.h"
+
 #include "synthetic_model.h"
 
 using namespace pirouette::core;

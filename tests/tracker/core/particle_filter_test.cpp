@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <cstring>
-#include <gtest/gtest.h>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "pirouette/core/dynamics.h"
 #include "pirouette/core/gp_mean.h"
+
 #include "synthetic_model.h"
 
 using namespace pirouette::core;

@@ -2,8 +2,9 @@
 #include "pirouette/core/resample.h"
 
 #include <cmath>
-#include <gtest/gtest.h>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 using namespace pirouette::core;
 

@@ -2,6 +2,7 @@
 #include "pirouette/core/rng.h"
 
 #include <cmath>
+
 #include <gtest/gtest.h>
 
 using pirouette::core::Rng;

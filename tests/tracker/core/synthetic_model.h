@@ -84,7 +84,8 @@ struct SyntheticModel {
 			for (int i = 0; i < S; ++i)
 				for (int r = 0; r < dim; ++r)
 					for (int c = 0; c < dim; ++c)
-						C[r][c] += (smp[size_t(i) * dim + r] - mu[r]) * (smp[size_t(i) * dim + c] - mu[c]) / S;
+						C[r][c] += (smp[size_t(i) * dim + r] - mu[r]) *
+							   (smp[size_t(i) * dim + c] - mu[c]) / S;
 			for (int c = 0; c < dim; ++c)
 				C[c][c] += 1e-8 + (c < q ? 1e-4 : 1e-4 * omega * omega);
 			float *m = &means[size_t(k) * dim];

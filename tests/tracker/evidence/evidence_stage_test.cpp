@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "pirouette/evidence/evidence.h"
-
 #include <gtest/gtest.h>
+
+#include "pirouette/evidence/evidence.h"
 
 #include "synthetic_scene.h"
 

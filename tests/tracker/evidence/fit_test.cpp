@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/evidence/evidence.h"
+
 #include "synthetic_scene.h"
 
 using namespace pirouette;
@@ -15,8 +16,8 @@ namespace {
 struct Scene {
 	common::Rig rig = makeRig(5);
 	Renderer renderer{ rig };
-	AppearanceModel model;     // colours not learnt yet (start-up)
-	AppearanceModel coloured;  // colours learnt
+	AppearanceModel model;    // colours not learnt yet (start-up)
+	AppearanceModel coloured; // colours learnt
 	Scene()
 	{
 		EXPECT_TRUE(model.init(makeShapes(renderer.parts()), kBones).isOk());
@@ -99,8 +100,9 @@ TEST(Fit, CentresFromTruePoseInit)
 	FitResult r;
 	ASSERT_TRUE(fitter.fit(set.fit, { &truth, 1 }, r).isOk());
 	const Errors e = centreErrors(r.mixture, truth);
-	std::printf("fit from true pose: centre error mean %.1f mm max %.1f mm, quality %.3f (explained %.3f shape %.3f), %d supported\n",
-		    e.mean, e.max, r.quality, r.explained, r.shape, r.supportedBlobs);
+	std::printf(
+		"fit from true pose: centre error mean %.1f mm max %.1f mm, quality %.3f (explained %.3f shape %.3f), %d supported\n",
+		e.mean, e.max, r.quality, r.explained, r.shape, r.supportedBlobs);
 	EXPECT_LT(e.mean, 30.0);
 	EXPECT_LT(e.max, 70.0);
 	EXPECT_FALSE(r.lost);
@@ -110,8 +112,7 @@ TEST(Fit, CentresFromTruePoseInit)
 // maxLimit bounds all but `outliers` blobs: with large initial errors a thin
 // limb next to a same-coloured torso can be absorbed by it (hence the several
 // candidate initialisations of §6.1).
-void perturbedRun(bool colour, float dPhase, float dRoot, float dYaw, double meanLimit, double maxLimit,
-		  int outliers)
+void perturbedRun(bool colour, float dPhase, float dRoot, float dYaw, double meanLimit, double maxLimit, int outliers)
 {
 	for (int frame : { 3, 12, 20 }) {
 		VoxelSet set;
@@ -124,15 +125,17 @@ void perturbedRun(bool colour, float dPhase, float dRoot, float dYaw, double mea
 		ASSERT_TRUE(fitter.fit(set.fit, { &init, 1 }, r).isOk());
 		const Errors e0 = centreErrors(init, truth);
 		const Errors e = centreErrors(r.mixture, truth);
-		std::printf("frame %d %s init %.0f mm mean off: fit error mean %.1f mm max %.1f mm, q %.3f (%.3f %.3f)\n",
-			    frame, colour ? "coloured" : "uncoloured", e0.mean, e.mean, e.max, r.quality,
-			    r.explained, r.shape);
+		std::printf(
+			"frame %d %s init %.0f mm mean off: fit error mean %.1f mm max %.1f mm, q %.3f (%.3f %.3f)\n",
+			frame, colour ? "coloured" : "uncoloured", e0.mean, e.mean, e.max, r.quality, r.explained,
+			r.shape);
 		if (getenv("FIT_DEBUG"))
 			for (int i = 0; i < truth.count; i++)
 				std::printf("  blob %d err %.1f w %.3f colour %.2f %.2f %.2f var %.4f\n", i,
-					    (r.mixture.mean[size_t(i)] - truth.mean[size_t(i)]).norm(), r.mixture.weight[size_t(i)],
-					    r.mixture.colour[size_t(i)].x(), r.mixture.colour[size_t(i)].y(),
-					    r.mixture.colour[size_t(i)].z(), r.mixture.colourVar[size_t(i)]);
+					    (r.mixture.mean[size_t(i)] - truth.mean[size_t(i)]).norm(),
+					    r.mixture.weight[size_t(i)], r.mixture.colour[size_t(i)].x(),
+					    r.mixture.colour[size_t(i)].y(), r.mixture.colour[size_t(i)].z(),
+					    r.mixture.colourVar[size_t(i)]);
 		int over = 0;
 		for (int i = 0; i < truth.count; i++)
 			over += (r.mixture.mean[size_t(i)] - truth.mean[size_t(i)]).norm() > maxLimit;
@@ -142,15 +145,9 @@ void perturbedRun(bool colour, float dPhase, float dRoot, float dYaw, double mea
 	}
 }
 
-TEST(Fit, CentresFromPerturbedInitStartUp)
-{
-	perturbedRun(false, 0.03f, 40.f, 0.08f, 15.0, 40.0, 0);
-}
+TEST(Fit, CentresFromPerturbedInitStartUp) { perturbedRun(false, 0.03f, 40.f, 0.08f, 15.0, 40.0, 0); }
 
-TEST(Fit, CentresFromPerturbedInitLearntColours)
-{
-	perturbedRun(true, 0.06f, 60.f, 0.15f, 25.0, 60.0, 1);
-}
+TEST(Fit, CentresFromPerturbedInitLearntColours) { perturbedRun(true, 0.06f, 60.f, 0.15f, 25.0, 60.0, 1); }
 
 TEST(Fit, DeadCamera)
 {

@@ -10,6 +10,7 @@
 
 #include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/evidence/evidence.h"
+
 #include "synthetic_scene.h"
 
 using namespace pirouette;
@@ -96,8 +97,8 @@ TEST(EvidenceNoAlloc, LongRun)
 		noData += out.state == EvidenceState::NoData;
 	}
 	tripwire::disarm();
-	std::printf("%d frames: %d tracking, %d lost, %d no data; %llu allocations\n", frames, tracking, lost,
-		    noData, static_cast<unsigned long long>(tripwire::allocations()));
+	std::printf("%d frames: %d tracking, %d lost, %d no data; %llu allocations\n", frames, tracking, lost, noData,
+		    static_cast<unsigned long long>(tripwire::allocations()));
 	EXPECT_EQ(tripwire::allocations(), 0u) << "last allocation: " << tripwire::lastAllocationBytes() << " bytes";
 	EXPECT_GT(tracking, frames / 2);
 	EXPECT_GT(lost, 0);

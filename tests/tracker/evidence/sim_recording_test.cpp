@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/evidence/evidence.h"
+
 #include "sim_rig.h"
 
 using namespace pirouette;
@@ -102,7 +103,7 @@ Measured run(SimOptions o, int frames = kFrames)
 				continue;
 			const double v = iou(f.trueMask[size_t(c)].data(), stage.mask(c), f.trueMask[size_t(c)].size());
 			frameMask += v;
-					m.maskIoUMin = std::min(m.maskIoUMin, v);
+			m.maskIoUMin = std::min(m.maskIoUMin, v);
 			cams++;
 		}
 		maskSum += frameMask / cams;
@@ -127,20 +128,22 @@ Measured run(SimOptions o, int frames = kFrames)
 			const size_t b = size_t(shapes[size_t(i)].bone);
 			const double d = (out.fit.mixture.mean[size_t(i)] - tv.centroid[b]).norm();
 			mean += d / out.fit.mixture.count;
-					m.centreMax = std::max(m.centreMax, d);
+			m.centreMax = std::max(m.centreMax, d);
 		}
 		centreSum += mean;
-		std::printf("  frame %2d: mask IoU %.3f, voxel IoU %.3f, centres mean %.1f mm, %d voxels, %d fit points, quality %.3f, %s\n",
-			    f.motionFrame, frameMask / cams, v, mean, out.voxels, out.fitPoints, double(out.fit.quality),
-			    out.state == EvidenceState::Tracking ? "tracking" : "lost");
+		std::printf(
+			"  frame %2d: mask IoU %.3f, voxel IoU %.3f, centres mean %.1f mm, %d voxels, %d fit points, quality %.3f, %s\n",
+			f.motionFrame, frameMask / cams, v, mean, out.voxels, out.fitPoints, double(out.fit.quality),
+			out.state == EvidenceState::Tracking ? "tracking" : "lost");
 	}
 	m.maskIoU = maskSum / m.frames;
 	m.voxelIoU = voxelSum / m.frames;
 	m.hullIoU = hullSum / m.frames;
 	m.centreMean = centreSum / m.frames;
-	std::printf("noise %.1f shadows %d drift %.2f dead %d failed %d: mask IoU %.3f (min %.3f), voxel IoU %.3f (min %.3f; from true masks %.3f), blob centres mean %.1f mm, max %.1f mm, tracking %d/%d\n",
-		    o.noiseSigma, int(o.shadows), o.drift, o.deadCamera, o.failCamera, m.maskIoU, m.maskIoUMin,
-		    m.voxelIoU, m.voxelIoUMin, m.hullIoU, m.centreMean, m.centreMax, m.tracking, m.frames);
+	std::printf(
+		"noise %.1f shadows %d drift %.2f dead %d failed %d: mask IoU %.3f (min %.3f), voxel IoU %.3f (min %.3f; from true masks %.3f), blob centres mean %.1f mm, max %.1f mm, tracking %d/%d\n",
+		o.noiseSigma, int(o.shadows), o.drift, o.deadCamera, o.failCamera, m.maskIoU, m.maskIoUMin, m.voxelIoU,
+		m.voxelIoUMin, m.hullIoU, m.centreMean, m.centreMax, m.tracking, m.frames);
 	return m;
 }
 

@@ -36,11 +36,11 @@ inline constexpr int kSimBones = body::kNumSegments;
 
 // Body part of the renderer -> the body-model segment (= blob) it moves with.
 inline constexpr body::Segment kPartSegment[sim::kPartCount] = {
-	body::Head,      // head (and hair)
-	body::Head,      // neck
-	body::Torso,     // torso
-	body::Pelvis,    // hips
-	body::Torso,     // shoulders
+	body::Head,   // head (and hair)
+	body::Head,   // neck
+	body::Torso,  // torso
+	body::Pelvis, // hips
+	body::Torso,  // shoulders
 	body::LUpperArm, body::RUpperArm, body::LForearm, body::RForearm, body::LHand, body::RHand,
 	body::LThigh,    body::RThigh,    body::LShin,    body::RShin,    body::LFoot, body::RFoot,
 };
@@ -54,8 +54,12 @@ inline sim::Skeleton skeletonFromFk(const body::BodyModel &m, const body::FkResu
 		for (int k = 0; k < 3; ++k)
 			s.p[j][k] = float(v[k]);
 	};
-	auto O = [&](Segment g) { return Eigen::Vector3d(fk.bones[g].origin); };
-	auto tip = [&](Segment g) { return Eigen::Vector3d(fk.bones[g].rotation * m.tip[g] + fk.bones[g].origin); };
+	auto O = [&](Segment g) {
+		return Eigen::Vector3d(fk.bones[g].origin);
+	};
+	auto tip = [&](Segment g) {
+		return Eigen::Vector3d(fk.bones[g].rotation * m.tip[g] + fk.bones[g].origin);
+	};
 	put(sim::kPelvis, O(Pelvis));
 	put(sim::kThorax, 0.5 * (O(LUpperArm) + O(RUpperArm)));
 	put(sim::kNeck, O(Head));
@@ -138,7 +142,8 @@ inline bool insidePrimitive(const sim::Primitive &p, const Eigen::Vector3f &q)
 	}
 	float s = 0.f;
 	for (int r = 0; r < 3; r++) {
-		const float d = (q - a).dot(Eigen::Vector3f(p.axes[3 * r], p.axes[3 * r + 1], p.axes[3 * r + 2])) / p.radii[r];
+		const float d =
+			(q - a).dot(Eigen::Vector3f(p.axes[3 * r], p.axes[3 * r + 1], p.axes[3 * r + 2])) / p.radii[r];
 		s += d * d;
 	}
 	return s <= 1.f;
@@ -195,7 +200,8 @@ inline void trueVolume(const sim::Scene &scene, const float origin[3], float fin
 					const Eigen::Vector3f q(origin[0] + finest * (float(i) + 0.5f),
 								origin[1] + finest * (float(j) + 0.5f),
 								origin[2] + finest * (float(k) + 0.5f));
-					uint8_t &o = out.occupied[(size_t(k) * size_t(ny) + size_t(j)) * size_t(nx) + size_t(i)];
+					uint8_t &o = out.occupied[(size_t(k) * size_t(ny) + size_t(j)) * size_t(nx) +
+								  size_t(i)];
 					if (o || !insidePrimitive(p, q))
 						continue; // first primitive wins where parts overlap
 					o = 1;
@@ -225,8 +231,8 @@ inline void trueVolume(const sim::Scene &scene, const float origin[3], float fin
 // Per-subject blob shapes, one per segment: the moments of the segment's true
 // volume at motion frame `frame`, in the bone's frame (what learning the
 // subject's blobs would give). colourVar large = colours not learnt yet.
-inline std::vector<BlobShape> subjectShapes(const SimMotion &motion, const float origin[3], float finest,
-					    int nx, int ny, int nz, int frame, float colourVar)
+inline std::vector<BlobShape> subjectShapes(const SimMotion &motion, const float origin[3], float finest, int nx,
+					    int ny, int nz, int frame, float colourVar)
 {
 	sim::Scene scene;
 	motion.scene(frame, scene);
@@ -268,12 +274,12 @@ struct SimOptions {
 	const char *rig = PIROUETTE_SOURCE_DIR "/config/rigs/sim5.yaml";
 	double noiseSigma = 2.0;
 	bool shadows = true;
-	double drift = 0.0;     // illumination drift amplitude (gain 1 ± drift)
-	int deadCamera = -1;    // camera dead from the first motion frame on
-	int failCamera = -1;    // camera with an exposure jump x3 from the first motion frame on
+	double drift = 0.0;  // illumination drift amplitude (gain 1 ± drift)
+	int deadCamera = -1; // camera dead from the first motion frame on
+	int failCamera = -1; // camera with an exposure jump x3 from the first motion frame on
 	int backgroundFrames = 20;
-	int firstFrame = 1;     // motion frame of the first subject slot
-	int stride = 1;         // motion frames per slot (more motion in fewer slots)
+	int firstFrame = 1; // motion frame of the first subject slot
+	int stride = 1;     // motion frames per slot (more motion in fewer slots)
 	uint64_t seed = 1;
 };
 
@@ -305,7 +311,8 @@ public:
 		if (o.deadCamera >= 0)
 			cfg.cameras[size_t(o.deadCamera)].dead.from = o.backgroundFrames;
 		if (o.failCamera >= 0)
-			cfg.cameras[size_t(o.failCamera)].exposureJumps.push_back({ uint64_t(o.backgroundFrames), 3.0 });
+			cfg.cameras[size_t(o.failCamera)].exposureJumps.push_back(
+				{ uint64_t(o.backgroundFrames), 3.0 });
 		if (!world_.init(rig_, cfg, this))
 			fail("sim world init");
 		world_.setRenderMasks(true);

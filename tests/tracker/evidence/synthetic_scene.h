@@ -35,19 +35,19 @@ inline constexpr int kBones = 11;
 
 inline std::vector<Part> makeParts()
 {
-	const Eigen::Vector3f skin(0.85f, 0.62f, 0.48f), shirt(0.15f, 0.3f, 0.75f),
-		trousers(0.55f, 0.2f, 0.15f), hair(0.3f, 0.2f, 0.1f);
+	const Eigen::Vector3f skin(0.85f, 0.62f, 0.48f), shirt(0.15f, 0.3f, 0.75f), trousers(0.55f, 0.2f, 0.15f),
+		hair(0.3f, 0.2f, 0.1f);
 	(void)hair;
 	return {
-		{ 0, { 0, 0, 0 }, { 150, 90, 100 }, trousers },        // pelvis
-		{ 1, { 0, 230, 0 }, { 160, 230, 100 }, shirt },        // torso
-		{ 2, { 0, 120, 0 }, { 85, 110, 95 }, skin },           // head
-		{ 3, { 0, 140, 0 }, { 45, 150, 45 }, shirt },          // upper arm L
-		{ 4, { 0, 140, 0 }, { 45, 150, 45 }, shirt },          // upper arm R
-		{ 5, { 0, 130, 0 }, { 38, 140, 38 }, skin },           // forearm L
-		{ 6, { 0, 130, 0 }, { 38, 140, 38 }, skin },           // forearm R
-		{ 7, { 0, 210, 0 }, { 70, 220, 70 }, trousers },       // thigh L
-		{ 8, { 0, 210, 0 }, { 70, 220, 70 }, trousers },       // thigh R
+		{ 0, { 0, 0, 0 }, { 150, 90, 100 }, trousers },               // pelvis
+		{ 1, { 0, 230, 0 }, { 160, 230, 100 }, shirt },               // torso
+		{ 2, { 0, 120, 0 }, { 85, 110, 95 }, skin },                  // head
+		{ 3, { 0, 140, 0 }, { 45, 150, 45 }, shirt },                 // upper arm L
+		{ 4, { 0, 140, 0 }, { 45, 150, 45 }, shirt },                 // upper arm R
+		{ 5, { 0, 130, 0 }, { 38, 140, 38 }, skin },                  // forearm L
+		{ 6, { 0, 130, 0 }, { 38, 140, 38 }, skin },                  // forearm R
+		{ 7, { 0, 210, 0 }, { 70, 220, 70 }, trousers },              // thigh L
+		{ 8, { 0, 210, 0 }, { 70, 220, 70 }, trousers },              // thigh R
 		{ 9, { 0, 200, 0 }, { 55, 210, 55 }, { 0.9f, 0.9f, 0.85f } }, // shin L (socks)
 		{ 10, { 0, 200, 0 }, { 55, 210, 55 }, { 0.9f, 0.9f, 0.85f } },
 	};
@@ -76,9 +76,9 @@ inline std::vector<BlobShape> makeShapes(const std::vector<Part> &parts, float c
 }
 
 struct PoseParams {
-	float phase = 0.f;       // jumping-jack phase, [0, 1)
+	float phase = 0.f; // jumping-jack phase, [0, 1)
 	Eigen::Vector3f root{ 0.f, 950.f, 0.f };
-	float yaw = 0.f;         // radians about Y
+	float yaw = 0.f; // radians about Y
 };
 
 inline Eigen::Matrix3f rotZ(float a) { return Eigen::AngleAxisf(a, Eigen::Vector3f::UnitZ()).toRotationMatrix(); }
@@ -91,7 +91,9 @@ inline void poseBones(const PoseParams &p, BoneFrame *bones)
 	const float arm = 0.3f + 2.2f * open;
 	const float leg = 0.06f + 0.25f * open;
 	const Eigen::Matrix3f Ry = rotY(p.yaw);
-	auto at = [&](const Eigen::Vector3f &local) -> Eigen::Vector3f { return p.root + Ry * local; };
+	auto at = [&](const Eigen::Vector3f &local) -> Eigen::Vector3f {
+		return p.root + Ry * local;
+	};
 	bones[0] = { Ry, p.root };
 	bones[1] = { Ry, at({ 0, 100, 0 }) };
 	bones[2] = { Ry, at({ 0, 600, 0 }) };
@@ -157,8 +159,8 @@ struct Rng {
 };
 
 struct RenderOptions {
-	float noiseSigma = 0.f;  // 8-bit levels
-	float gain = 1.f;        // global illumination
+	float noiseSigma = 0.f; // 8-bit levels
+	float gain = 1.f;       // global illumination
 	bool shadows = true;
 	bool subject = true;
 	uint64_t seed = 1;
@@ -216,12 +218,15 @@ public:
 				if (d.y() < -1e-3f) {
 					const float t = -cam.eye.y() / d.y();
 					const Eigen::Vector3f q = cam.eye + t * d;
-					const int cx = int(std::floor(q.x() / 400.f)), cz = int(std::floor(q.z() / 400.f));
+					const int cx = int(std::floor(q.x() / 400.f)),
+						  cz = int(std::floor(q.z() / 400.f));
 					const bool odd = ((cx + cz) & 1) != 0;
-					col = odd ? Eigen::Vector3f(0.55f, 0.52f, 0.45f) : Eigen::Vector3f(0.4f, 0.42f, 0.38f);
+					col = odd ? Eigen::Vector3f(0.55f, 0.52f, 0.45f)
+						  : Eigen::Vector3f(0.4f, 0.42f, 0.38f);
 					cam.floor.push_back(q);
 				} else {
-					const float s = 0.5f + 0.15f * std::sin(0.01f * std::atan2(d.x(), d.z()) * 1000.f);
+					const float s =
+						0.5f + 0.15f * std::sin(0.01f * std::atan2(d.x(), d.z()) * 1000.f);
 					col = Eigen::Vector3f(0.6f * s + 0.2f, 0.65f * s + 0.2f, 0.7f * s + 0.15f);
 					cam.floor.push_back(Eigen::Vector3f(NAN, NAN, NAN));
 				}
@@ -239,7 +244,7 @@ public:
 		// World ellipsoids: centre, R (columns = axes), semi.
 		struct E {
 			Eigen::Vector3f c;
-			Eigen::Matrix3f Rt; // world -> ellipsoid axes
+			Eigen::Matrix3f Rt;  // world -> ellipsoid axes
 			Eigen::Vector3f inv; // 1/semi
 			Eigen::Vector3f colour;
 			float radius;
@@ -274,13 +279,15 @@ public:
 					for (int y = v0; y <= v1; y++)
 						for (int x = u0; x <= u1; x++) {
 							const int i = y * cam.w + x;
-							const Eigen::Vector3f d3 = (e.Rt * cam.ray[size_t(i)]).cwiseProduct(e.inv);
+							const Eigen::Vector3f d3 =
+								(e.Rt * cam.ray[size_t(i)]).cwiseProduct(e.inv);
 							float t;
 							if (!hit(o3, d3, t) || t >= depth[size_t(i)])
 								continue;
 							depth[size_t(i)] = t;
 							const Eigen::Vector3f nrm = (o3 + t * d3).normalized();
-							const float shade = 0.8f + 0.2f * std::fabs(nrm.dot(d3.normalized()));
+							const float shade =
+								0.8f + 0.2f * std::fabs(nrm.dot(d3.normalized()));
 							col[size_t(i)] = e.colour * shade;
 							mask[size_t(i)] = 1;
 						}
@@ -294,8 +301,10 @@ public:
 						// body's vertical cover at q.
 						float shadow = 0.f;
 						for (const E &e : es) {
-							const Eigen::Vector3f o3 = (e.Rt * (q - e.c)).cwiseProduct(e.inv);
-							const Eigen::Vector3f d3 = (e.Rt * Eigen::Vector3f(0, 1, 0)).cwiseProduct(e.inv);
+							const Eigen::Vector3f o3 =
+								(e.Rt * (q - e.c)).cwiseProduct(e.inv);
+							const Eigen::Vector3f d3 =
+								(e.Rt * Eigen::Vector3f(0, 1, 0)).cwiseProduct(e.inv);
 							float t;
 							if (hit(o3, d3, t)) {
 								shadow = 1.f;
@@ -308,15 +317,16 @@ public:
 			}
 			for (int i = 0; i < n; i++)
 				for (int k = 0; k < 3; k++) {
-					const float val = 255.f * o.gain * col[size_t(i)][k] + o.noiseSigma * rng.gauss();
+					const float val =
+						255.f * o.gain * col[size_t(i)][k] + o.noiseSigma * rng.gauss();
 					rgb[size_t(i) * 3 + size_t(k)] = uint8_t(std::clamp(val + 0.5f, 0.f, 255.f));
 				}
 		}
 	}
 
 	// True occupancy of finest cell centres of a voxel grid (the body volume).
-	std::vector<uint8_t> trueOccupancy(const BoneFrame *bones, const float origin[3], float finest, int nx,
-					   int ny, int nz) const
+	std::vector<uint8_t> trueOccupancy(const BoneFrame *bones, const float origin[3], float finest, int nx, int ny,
+					   int nz) const
 	{
 		std::vector<uint8_t> occ(size_t(nx) * ny * nz, 0);
 		for (const Part &p : parts_) {
@@ -335,8 +345,9 @@ public:
 						const Eigen::Vector3f q(origin[0] + finest * (i + 0.5f),
 									origin[1] + finest * (j + 0.5f),
 									origin[2] + finest * (k + 0.5f));
-						const Eigen::Vector3f l = (b.rotation.transpose() * (q - b.origin) - p.centre)
-										  .cwiseQuotient(p.semi);
+						const Eigen::Vector3f l =
+							(b.rotation.transpose() * (q - b.origin) - p.centre)
+								.cwiseQuotient(p.semi);
 						if (l.squaredNorm() <= 1.f)
 							occ[(size_t(k) * ny + j) * nx + i] = 1;
 					}

@@ -62,8 +62,8 @@ Carved carve(int frame, int dead, const VoxelConfig &cfg, float flipShare = 0.f,
 	const std::vector<uint8_t> truth = s.renderer.trueOccupancy(bones, set.originMm, finest, nx, ny, nz);
 	const std::vector<uint8_t> got = rasterise(set, nx, ny, nz);
 	std::printf("frame %d dead %d: %d voxels (%u surface, %u full), %d fit points, %u cells, %u camera tests\n",
-		    frame, dead, set.count, carver.stats().surfaceVoxels, carver.stats().fullCells,
-		    set.fit.count, carver.stats().cellsTested, carver.stats().cameraTests);
+		    frame, dead, set.count, carver.stats().surfaceVoxels, carver.stats().fullCells, set.fit.count,
+		    carver.stats().cellsTested, carver.stats().cameraTests);
 	return { iou(truth, got), set.count, set.fit.count };
 }
 

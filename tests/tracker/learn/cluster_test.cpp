@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/learn/cluster.h"
+
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
-
-#include "pirouette/learn/cluster.h"
 
 using namespace pirouette::learn;
 using Eigen::MatrixXd;
@@ -17,7 +17,7 @@ MatrixXd blobs(int perBlob, unsigned seed, std::vector<int> *truth = nullptr)
 {
 	std::mt19937 rng(seed);
 	std::normal_distribution<double> n01(0, 1);
-	const double cx[3] = {0, 6, 0}, cy[3] = {0, 0, 6}, sx[3] = {1.0, 0.5, 0.8}, sy[3] = {0.5, 1.0, 0.8};
+	const double cx[3] = { 0, 6, 0 }, cy[3] = { 0, 0, 6 }, sx[3] = { 1.0, 0.5, 0.8 }, sy[3] = { 0.5, 1.0, 0.8 };
 	MatrixXd X(3 * perBlob, 2);
 	for (int b = 0; b < 3; ++b)
 		for (int i = 0; i < perBlob; ++i) {

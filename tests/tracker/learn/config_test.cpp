@@ -37,7 +37,7 @@ std::string errorOf(const std::string &path)
 
 TEST(TrainConfig, ShippedConfigsParse)
 {
-	for (const char *n : {"jumping-jacks.yaml", "dance.yaml"}) {
+	for (const char *n : { "jumping-jacks.yaml", "dance.yaml" }) {
 		const TrainConfig c = loadTrainConfig(std::string(PIROUETTE_SOURCE_DIR) + "/config/train/" + n);
 		EXPECT_FALSE(c.clips.empty()) << n;
 		for (const ClipSpec &s : c.clips)
@@ -59,15 +59,18 @@ TEST(TrainConfig, ValidConfigParses)
 TEST(TrainConfig, BadConfigsNameTheField)
 {
 	EXPECT_NE(errorOf("/nonexistent/x.yaml").find("no such file"), std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("dim", "gplvm:\n  latent_dim: 41\n")).find("gplvm.latent_dim"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("dim", "gplvm:\n  latent_dim: 41\n")).find("gplvm.latent_dim"),
+		  std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("typo", "gplvm:\n  latent_dims: 3\n")).find("gplvm.latent_dims: unknown key"),
 		  std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("m", "gplvm:\n  pseudo_inputs: 0\n")).find("gplvm.pseudo_inputs"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("m", "gplvm:\n  pseudo_inputs: 0\n")).find("gplvm.pseudo_inputs"),
+		  std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("scal", "gplvm:\n  scaling: maybe\n")).find("gplvm.scaling"), std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("L", "vlmm:\n  max_memory: 0\n")).find("vlmm.max_memory"), std::string::npos);
 	const std::string missing = writeConfig("clip", "") + ".missing.yaml";
 	{
-		std::ofstream(missing) << "%YAML:1.0\n---\nclips:\n  - motion: nowhere.amc\n    skeleton: nowhere.asf\n";
+		std::ofstream(missing)
+			<< "%YAML:1.0\n---\nclips:\n  - motion: nowhere.amc\n    skeleton: nowhere.asf\n";
 	}
 	const std::string e = errorOf(missing);
 	EXPECT_NE(e.find("clips[0].motion: no such file"), std::string::npos) << e;
@@ -81,8 +84,9 @@ TEST(TrainConfig, MoreBadConfigs)
 	EXPECT_NE(errorOf(writeConfig("thr", "cluster:\n  threads: 0\n")).find("cluster.threads"), std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("uthr", "uncertainty:\n  threads: 0\n")).find("uncertainty.threads"),
 		  std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("desc", "cluster:\n  descent_iterations: 0\n")).find("cluster.descent_iterations"),
-		  std::string::npos);
+	EXPECT_NE(
+		errorOf(writeConfig("desc", "cluster:\n  descent_iterations: 0\n")).find("cluster.descent_iterations"),
+		std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("minmax", "cluster:\n  max_components: 4\n  min_components: 5\n"))
 			  .find("cluster.min_components"),
 		  std::string::npos);
@@ -108,7 +112,8 @@ TEST(TrainConfig, MorePseudoInputsThanFramesRefusedBeforeTraining)
 		runTraining(c, out.string(), log);
 		ADD_FAILURE() << "accepted";
 	} catch (const ConfigError &e) {
-		EXPECT_NE(std::string(e.what()).find("gplvm.pseudo_inputs: 1024 exceeds the"), std::string::npos) << e.what();
+		EXPECT_NE(std::string(e.what()).find("gplvm.pseudo_inputs: 1024 exceeds the"), std::string::npos)
+			<< e.what();
 	}
 	EXPECT_EQ(log.str().find("gplvm       iteration"), std::string::npos);
 	EXPECT_FALSE(fs::exists(out));

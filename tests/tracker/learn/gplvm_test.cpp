@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/learn/gplvm.h"
+
 #include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
-
-#include "pirouette/learn/gplvm.h"
 
 using namespace pirouette::learn;
 using Eigen::MatrixXd;
@@ -57,15 +57,15 @@ TEST(Gplvm, DtcEqualsFullGpWhenPseudoInputsAreTheData)
 	const int n = 12, d = 4, q = 2;
 	const MatrixXd Y = randomMatrix(n, d, 3);
 	const MatrixXd X = randomMatrix(n, q, 4);
-	const KernelParams k{1.3, 0.7, 0.05, 20.0};
+	const KernelParams k{ 1.3, 0.7, 0.05, 20.0 };
 	const DtcObjective obj(Y, nullptr, q, n, 1e-10);
 	const double f = obj.evaluate(obj.pack(X, X, k), nullptr);
 	MatrixXd K = (rbf(X, X, k.gamma) * k.alpha).array() + k.bias;
 	K.diagonal().array() += 1.0 / k.beta;
 	const Eigen::LLT<MatrixXd> L(K);
 	const double logdet = 2 * L.matrixLLT().diagonal().array().log().sum();
-	const double ref = 0.5 * d * logdet + 0.5 * (Y.transpose() * L.solve(Y)).trace() + 0.5 * n * d * std::log(2 * M_PI) +
-			   0.5 * X.squaredNorm();
+	const double ref = 0.5 * d * logdet + 0.5 * (Y.transpose() * L.solve(Y)).trace() +
+			   0.5 * n * d * std::log(2 * M_PI) + 0.5 * X.squaredNorm();
 	EXPECT_NEAR(f, ref, 1e-6 * std::abs(ref));
 }
 
@@ -74,7 +74,7 @@ TEST(Gplvm, GradientFreeLatent)
 	const int n = 15, d = 5, q = 2, m = 6;
 	const MatrixXd Y = randomMatrix(n, d, 5);
 	const DtcObjective obj(Y, nullptr, q, m);
-	const VectorXd theta = obj.pack(randomMatrix(n, q, 6), randomMatrix(m, q, 7), {1.2, 0.8, 0.1, 15.0});
+	const VectorXd theta = obj.pack(randomMatrix(n, q, 6), randomMatrix(m, q, 7), { 1.2, 0.8, 0.1, 15.0 });
 	checkGradient(obj, theta);
 }
 
@@ -84,7 +84,7 @@ TEST(Gplvm, GradientBackConstrained)
 	const MatrixXd Y = randomMatrix(n, d, 8);
 	const MatrixXd Kbc = rbf(Y, Y, 0.1);
 	const DtcObjective obj(Y, &Kbc, q, m);
-	const VectorXd theta = obj.pack(randomMatrix(n, q, 9, 0.3), randomMatrix(m, q, 10), {0.9, 1.5, 0.02, 40.0});
+	const VectorXd theta = obj.pack(randomMatrix(n, q, 9, 0.3), randomMatrix(m, q, 10), { 0.9, 1.5, 0.02, 40.0 });
 	checkGradient(obj, theta);
 }
 
@@ -96,7 +96,9 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 	MatrixXd Y = randomMatrix(n, d, 11, 0.01);
 	for (int i = 0; i < n; ++i) {
 		const double t = 2.0 * M_PI * i / n;
-		Y.row(i) += (Eigen::Matrix<double, 1, 6>() << std::sin(t), std::cos(t), std::sin(2 * t), 0.5 * std::cos(2 * t), t / 3, 0.1 * std::sin(3 * t)).finished();
+		Y.row(i) += (Eigen::Matrix<double, 1, 6>() << std::sin(t), std::cos(t), std::sin(2 * t),
+			     0.5 * std::cos(2 * t), t / 3, 0.1 * std::sin(3 * t))
+				    .finished();
 	}
 	GplvmOptions o;
 	o.latentDim = 2;
@@ -113,7 +115,10 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 	// Variance is small at the data and grows far away.
 	const VectorXd v = model.predictVariance(model.X);
 	const MatrixXd far = MatrixXd::Constant(1, 2, 50.0);
-	EXPECT_GT(model.predictVariance(far)[0], 3 * v.mean()) << "mean " << v.mean() << " min " << v.minCoeff() << " k " << model.kernel.alpha << " " << model.kernel.gamma << " " << model.kernel.bias << " " << model.kernel.beta << " it " << model.iterations << " " << model.stopReason;
+	EXPECT_GT(model.predictVariance(far)[0], 3 * v.mean())
+		<< "mean " << v.mean() << " min " << v.minCoeff() << " k " << model.kernel.alpha << " "
+		<< model.kernel.gamma << " " << model.kernel.bias << " " << model.kernel.beta << " it "
+		<< model.iterations << " " << model.stopReason;
 	// The least-squares latent point fits at least as well as the back-mapping.
 	const VectorXd y0 = Y.row(7).transpose();
 	const VectorXd ys = (y0 - model.outMean).cwiseQuotient(model.outScale);
@@ -122,7 +127,7 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 	EXPECT_LE(model.latentResidual(ys, xf, nullptr), model.latentResidual(ys, xb, nullptr) + 1e-12);
 
 	// Its gradient against central differences, at the data and away from it.
-	for (const VectorXd &x : {xb, VectorXd(xb + VectorXd::Constant(2, 0.7))}) {
+	for (const VectorXd &x : { xb, VectorXd(xb + VectorXd::Constant(2, 0.7)) }) {
 		VectorXd g;
 		model.latentResidual(ys, x, &g);
 		for (int i = 0; i < 2; ++i) {
@@ -130,9 +135,10 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 			VectorXd xp = x, xm = x;
 			xp[i] += h;
 			xm[i] -= h;
-			const double fd = (model.latentResidual(ys, xp, nullptr) - model.latentResidual(ys, xm, nullptr)) / (2 * h);
+			const double fd =
+				(model.latentResidual(ys, xp, nullptr) - model.latentResidual(ys, xm, nullptr)) /
+				(2 * h);
 			EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "coordinate " << i;
 		}
 	}
 }
-

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/learn/lbfgs.h"
+
 #include <cmath>
 
 #include <gtest/gtest.h>
-
-#include "pirouette/learn/lbfgs.h"
 
 using namespace pirouette::learn;
 
@@ -46,7 +46,9 @@ TEST(Lbfgs, QuadraticAndNonFiniteRegion)
 
 TEST(Lbfgs, NonFiniteStartIsReported)
 {
-	auto f = [](const Eigen::VectorXd &, Eigen::VectorXd &) { return std::nan(""); };
+	auto f = [](const Eigen::VectorXd &, Eigen::VectorXd &) {
+		return std::nan("");
+	};
 	Eigen::VectorXd x = Eigen::Vector2d(0, 0);
 	const LbfgsResult r = minimizeLbfgs(f, x);
 	EXPECT_TRUE(std::isnan(r.f));

@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
+#include "pirouette/learn/pipeline.h"
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <gtest/gtest.h>
 
-#include "pirouette/learn/pipeline.h"
 #include "pirouette/model/model.h"
 
 using namespace pirouette;
@@ -34,7 +35,7 @@ TEST(TrainPipeline, TinyConfigTrainsToAModel)
 	EXPECT_GT(rep.vlmmStates, 0);
 	EXPECT_TRUE(std::isfinite(rep.heldoutRmseRad));
 	EXPECT_LE(rep.heldoutRmseFittedRad, rep.heldoutRmseRad * 1.5);
-	for (const char *f : {"model.bin", "report.json", "report.md"})
+	for (const char *f : { "model.bin", "report.json", "report.md" })
 		EXPECT_TRUE(fs::is_regular_file(out / f)) << f;
 	EXPECT_FALSE(fs::exists(out / "latent.png"));
 

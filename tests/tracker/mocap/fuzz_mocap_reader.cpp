@@ -8,6 +8,7 @@
 #include <string>
 
 #include "pirouette/mocap/mocap.h"
+
 #include "test_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -24,9 +25,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 	opt.maxFrames = 10000; // keep each run fast
 	try {
 		switch (data[0] % 3) {
-		case 0: pirouette::mocap::parseBvh(text, "fuzz.bvh", opt); break;
-		case 1: pirouette::mocap::parseAsfAmc(asf, "16.asf", text, "fuzz.amc", opt); break;
-		default: pirouette::mocap::parseAsfAmc(text, "fuzz.asf", amc1, "1.amc", opt); break;
+		case 0:
+			pirouette::mocap::parseBvh(text, "fuzz.bvh", opt);
+			break;
+		case 1:
+			pirouette::mocap::parseAsfAmc(asf, "16.asf", text, "fuzz.amc", opt);
+			break;
+		default:
+			pirouette::mocap::parseAsfAmc(text, "fuzz.asf", amc1, "1.amc", opt);
+			break;
 		}
 	} catch (const pirouette::mocap::ParseError &) {
 	}

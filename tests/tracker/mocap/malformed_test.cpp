@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/mocap/mocap.h"
+
 #include "test_util.h"
 
 using namespace pirouette::mocap;
@@ -85,15 +86,16 @@ TEST(Malformed, BvhChannelCount)
 	expectError(replaced(kBvh, "11 21 31\n", "11 21\n"), 20, "expected 9 values per frame");
 	expectError(replaced(kBvh, "CHANNELS 3", "CHANNELS 7"), 9, "exceeds the limit of 6");
 	expectError(replaced(kBvh, "CHANNELS 3 Zrotation", "CHANNELS 3 Wrotation"), 9, "expected a channel name");
-	expectError(replaced(kBvh, "Zrotation Yrotation Xrotation\n\t\tEnd", "Zrotation Zrotation Xrotation\n\t\tEnd"), 9,
-		    "listed twice");
+	expectError(replaced(kBvh, "Zrotation Yrotation Xrotation\n\t\tEnd", "Zrotation Zrotation Xrotation\n\t\tEnd"),
+		    9, "listed twice");
 	expectError(replaced(kBvh, "1 17 3 0 0 0 11 21 31\n", "1 17 3 0 0 0 11 21 31\n1 2 3 4 5 6 7 8 9\n"), 21,
 		    "more motion lines than the 2 frames");
 }
 
 TEST(Malformed, BvhNonNumeric)
 {
-	expectError(replaced(kBvh, "0 0 0 10 20 30", "0 0 0 10 2O 30"), 19, "expected a number for a channel value, got '2O'");
+	expectError(replaced(kBvh, "0 0 0 10 20 30", "0 0 0 10 2O 30"), 19,
+		    "expected a number for a channel value, got '2O'");
 	expectError(replaced(kBvh, "OFFSET 1.5", "OFFSET x1.5"), 8, "expected a number for OFFSET");
 	expectError(replaced(kBvh, "0 0 0 10 20 30", "0 0 0 10 nan 30"), 19, "for a channel value: 'nan'");
 	expectError(replaced(kBvh, "0 0 0 10 20 30", "0 0 0 10 1e300 30"), 19, "out of range");
@@ -173,7 +175,8 @@ TEST(Malformed, AsfAmc)
 			parseAsfAmc(asf, "t.asf", bad, "t.amc");
 			ADD_FAILURE();
 		} catch (const ParseError &e) {
-			EXPECT_NE(std::string(e.what()).find("frame 120 does not list bone"), std::string::npos) << e.what();
+			EXPECT_NE(std::string(e.what()).find("frame 120 does not list bone"), std::string::npos)
+				<< e.what();
 			EXPECT_LE(e.line(), lastLine);
 		}
 	}
@@ -187,7 +190,8 @@ TEST(Malformed, AsfAmc)
 			ADD_FAILURE();
 		} catch (const ParseError &e) {
 			EXPECT_EQ(e.file(), "t.asf");
-			EXPECT_NE(std::string(e.what()).find("unknown bone 'lfemurr' in :hierarchy"), std::string::npos) << e.what();
+			EXPECT_NE(std::string(e.what()).find("unknown bone 'lfemurr' in :hierarchy"), std::string::npos)
+				<< e.what();
 		}
 	}
 	EXPECT_THROW(parseAsfAmc(replaced(asf, "length 0.45", "length zero"), "t.asf", amc, "t.amc"), ParseError);
@@ -210,10 +214,18 @@ TEST(Malformed, RandomMutationsNeverCrash)
 		for (int k = 0; k < n && !s.empty(); ++k) {
 			const size_t at = rng() % s.size();
 			switch (rng() % 4) {
-			case 0: s[at] = alphabet[rng() % (sizeof(alphabet) - 1)]; break;
-			case 1: s.erase(at, 1 + rng() % 8); break;
-			case 2: s.insert(at, 1, alphabet[rng() % (sizeof(alphabet) - 1)]); break;
-			default: s = s.substr(0, at); break;
+			case 0:
+				s[at] = alphabet[rng() % (sizeof(alphabet) - 1)];
+				break;
+			case 1:
+				s.erase(at, 1 + rng() % 8);
+				break;
+			case 2:
+				s.insert(at, 1, alphabet[rng() % (sizeof(alphabet) - 1)]);
+				break;
+			default:
+				s = s.substr(0, at);
+				break;
 			}
 		}
 		return s;

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/mocap/mocap.h"
+
 #include "test_util.h"
 
 using namespace pirouette;

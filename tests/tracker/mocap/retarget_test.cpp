@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/mocap/mocap.h"
+
 #include "test_util.h"
 
 using namespace pirouette;
@@ -17,7 +18,8 @@ TEST(Retarget, CmuAmcResidual)
 	// single spine joint; the whole 05_02 clip gives ~14 mm.
 	EXPECT_LT(r.residualMeanMm, 20.0);
 	EXPECT_LT(r.residualMaxMm, 120.0);
-	for (int j : { body::JPelvis, body::JLHip, body::JRHip, body::JLKnee, body::JRKnee, body::JLAnkle, body::JRAnkle })
+	for (int j :
+	     { body::JPelvis, body::JLHip, body::JRHip, body::JLKnee, body::JRKnee, body::JLAnkle, body::JRAnkle })
 		EXPECT_LT(r.jointMaxMm[j], 0.01) << body::kEvalJointNames[j];
 	// Plausible subject: shin 35-50 cm, forearm+wrist 20-35 cm.
 	EXPECT_GT(r.model.offset[body::LFoot].norm(), 350);
@@ -48,7 +50,8 @@ TEST(Retarget, MissingJointIsAClearError)
 		retarget(parseBvh(legsOnly, "x.bvh"));
 		ADD_FAILURE();
 	} catch (const std::runtime_error &e) {
-		EXPECT_NE(std::string(e.what()).find("no joint for the evaluation joint 'thorax'"), std::string::npos) << e.what();
+		EXPECT_NE(std::string(e.what()).find("no joint for the evaluation joint 'thorax'"), std::string::npos)
+			<< e.what();
 	}
 }
 

@@ -5,10 +5,7 @@
 #include <sstream>
 #include <string>
 
-inline std::string dataPath(const std::string &name)
-{
-	return std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/" + name;
-}
+inline std::string dataPath(const std::string &name) { return std::string(PIROUETTE_TEST_DATA_DIR) + "/mocap/" + name; }
 
 inline std::string readText(const std::string &path)
 {

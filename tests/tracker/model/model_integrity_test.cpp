@@ -5,10 +5,11 @@
 
 #include <gtest/gtest.h>
 
-#include "../../image/reseal.h"
-#include "model_fixture.h"
 #include "pirouette/image/image.h"
 #include "pirouette/model/schema.h"
+
+#include "../../image/reseal.h"
+#include "model_fixture.h"
 
 using namespace pirouette;
 using namespace pirouette::model;
@@ -81,7 +82,7 @@ TEST(ModelIntegrity, MisalignedBufferIsRefused)
 	const auto good = smallImage();
 	image::ImageBuffer shifted(good.size() + 8);
 	std::copy(good.begin(), good.end(), shifted.begin() + 8);
-	EXPECT_NE(refusal({shifted.data() + 8, good.size()}).find("not 16-byte aligned"), std::string::npos);
+	EXPECT_NE(refusal({ shifted.data() + 8, good.size() }).find("not 16-byte aligned"), std::string::npos);
 }
 
 TEST(ModelIntegrity, EverySingleBitFlipIsRejected)
@@ -93,7 +94,7 @@ TEST(ModelIntegrity, EverySingleBitFlipIsRejected)
 	for (size_t bit = 0; bit < good.size() * 8; ++bit) {
 		p[bit / 8] ^= uint8_t(1u << (bit % 8));
 		ModelView v;
-		if (parseModel({p, good.size()}, {}, v))
+		if (parseModel({ p, good.size() }, {}, v))
 			++accepted;
 		p[bit / 8] ^= uint8_t(1u << (bit % 8));
 	}
@@ -118,7 +119,7 @@ TEST(ModelIntegrity, EverySingleBitFlipOfASignedImageIsRejectedWithTheKey)
 			continue; // sample the body: every fifth bit
 		p[bit / 8] ^= uint8_t(1u << (bit % 8));
 		ModelView v;
-		if (parseModel({p, good.size()}, o, v))
+		if (parseModel({ p, good.size() }, o, v))
 			++accepted;
 		p[bit / 8] ^= uint8_t(1u << (bit % 8));
 	}
@@ -155,8 +156,9 @@ TEST(ModelIntegrity, EachFieldHasItsOwnMessage)
 	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.magic[0] = 'X'; }).find("bad magic"), std::string::npos);
 	EXPECT_NE(edit([](ImageHeader &h, auto &) { memset(&h, 0, sizeof(h)); }, false).find("erased"),
 		  std::string::npos);
-	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.endianTag = __builtin_bswap32(h.endianTag); })
-			  .find("wrong endianness"),
+	EXPECT_NE(edit([](ImageHeader &h, auto &) {
+			  h.endianTag = __builtin_bswap32(h.endianTag);
+		  }).find("wrong endianness"),
 		  std::string::npos);
 	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.formatVersion = 2; }).find("unsupported format version 2"),
 		  std::string::npos);
@@ -176,8 +178,7 @@ TEST(ModelIntegrity, EachFieldHasItsOwnMessage)
 		  std::string::npos);
 	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.dims[20] = 1; }).find("dims[20]"), std::string::npos);
 	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.imageSize += 64; }).find("image size"), std::string::npos);
-	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.sectionCount = 200; }).find("section count"),
-		  std::string::npos);
+	EXPECT_NE(edit([](ImageHeader &h, auto &) { h.sectionCount = 200; }).find("section count"), std::string::npos);
 	EXPECT_NE(edit([](ImageHeader &, auto &img) { img[img.size() - 1] ^= 1; }, false).find("SHA-256"),
 		  std::string::npos);
 	EXPECT_NE(edit([](ImageHeader &, auto &img) { img[sectionOffset(img, kSecMeanWeights) + 8] ^= 1; }, false)
@@ -202,7 +203,12 @@ TEST(ModelIntegrity, SectionTableLiesAreCaught)
 	EXPECT_NE(editEntry(1, [](auto &e) { e.offset += 4; }).find("aligned"), std::string::npos);
 	EXPECT_NE(editEntry(1, [](auto &e) { e.offset = 64; }).find("overlaps"), std::string::npos);
 	EXPECT_NE(editEntry(1, [](auto &e) { e.size += 4; }).find("size"), std::string::npos);
-	EXPECT_NE(editEntry(1, [](auto &e) { e.rows = 0xffffffffu; e.cols = 0xffffffffu; }).find("size"),
+	EXPECT_NE(editEntry(1,
+			    [](auto &e) {
+				    e.rows = 0xffffffffu;
+				    e.cols = 0xffffffffu;
+			    })
+			  .find("size"),
 		  std::string::npos);
 	EXPECT_NE(editEntry(2, [](auto &e) { e.elemType = 7; }).find("unknown element type"), std::string::npos);
 	EXPECT_NE(editEntry(2, [](auto &e) { e.id = image::fourcc("GPXU"); }).find("duplicate"), std::string::npos);

@@ -1,12 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <cstdio>
 #include <unistd.h>
+
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
-#include "model_fixture.h"
 #include "pirouette/image/image.h"
 #include "pirouette/model/schema.h"
+
+#include "model_fixture.h"
 
 using namespace pirouette;
 using namespace pirouette::model;
@@ -138,24 +140,24 @@ TEST(ModelWriter, RefusesBadData)
 		void (*edit)(ModelData &);
 		const char *expect;
 	} cases[] = {
-		{"shape", [](ModelData &m) { m.meanWeights.resize(3, 41); }, "meanWeights"},
-		{"feature dim", [](ModelData &m) {
-			 m.meanWeights.conservativeResize(Eigen::NoChange, 40);
-			 m.outputMean.conservativeResize(40);
-			 m.outputScale.conservativeResize(40);
-		 }, "feature dim D = 40"},
-		{"not PD", [](ModelData &m) { m.protoCovs[1](0, 0) = -1; }, "protoCovs[1]"},
-		{"nan", [](ModelData &m) { m.meanWeights(0, 0) = NAN; }, "not finite"},
-		{"gamma", [](ModelData &m) { m.gamma(0, 0) = 0.75f; }, "sums to"},
-		{"tau", [](ModelData &m) { m.tau(2, 1) = 3; }, "tau(2,1)"},
-		{"gamma without tau", [](ModelData &m) {
-			 m.tau(0, 0) = -1;
-		 }, "no next state"},
-		{"blob bone", [](ModelData &m) { m.blobs[0].bone = 15; }, "bone 15"},
-		{"kernel", [](ModelData &m) { m.kernel.beta = 0; }, "kernel"},
-		{"scale", [](ModelData &m) { m.outputScale(3) = 0; }, "output scale 3"},
-		{"key", [](ModelData &m) { m.setDefault("Bad Key", 1); }, "not in [a-z0-9_.]"},
-		{"particles", [](ModelData &m) { m.setDefault("particles", 1.5f); }, "particles"},
+		{ "shape", [](ModelData &m) { m.meanWeights.resize(3, 41); }, "meanWeights" },
+		{ "feature dim",
+		  [](ModelData &m) {
+			  m.meanWeights.conservativeResize(Eigen::NoChange, 40);
+			  m.outputMean.conservativeResize(40);
+			  m.outputScale.conservativeResize(40);
+		  },
+		  "feature dim D = 40" },
+		{ "not PD", [](ModelData &m) { m.protoCovs[1](0, 0) = -1; }, "protoCovs[1]" },
+		{ "nan", [](ModelData &m) { m.meanWeights(0, 0) = NAN; }, "not finite" },
+		{ "gamma", [](ModelData &m) { m.gamma(0, 0) = 0.75f; }, "sums to" },
+		{ "tau", [](ModelData &m) { m.tau(2, 1) = 3; }, "tau(2,1)" },
+		{ "gamma without tau", [](ModelData &m) { m.tau(0, 0) = -1; }, "no next state" },
+		{ "blob bone", [](ModelData &m) { m.blobs[0].bone = 15; }, "bone 15" },
+		{ "kernel", [](ModelData &m) { m.kernel.beta = 0; }, "kernel" },
+		{ "scale", [](ModelData &m) { m.outputScale(3) = 0; }, "output scale 3" },
+		{ "key", [](ModelData &m) { m.setDefault("Bad Key", 1); }, "not in [a-z0-9_.]" },
+		{ "particles", [](ModelData &m) { m.setDefault("particles", 1.5f); }, "particles" },
 	};
 	for (const Case &c : cases) {
 		ModelData m = fixture::smallModel();

@@ -1,17 +1,19 @@
 // SPDX-License-Identifier: Apache-2.0
-#include <cerrno>
-#include <cstdio>
 #include <fcntl.h>
-#include <fstream>
-#include <string>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
 #include <gtest/gtest.h>
 
-#include "model_fixture.h"
 #include "pirouette/image/image.h"
 #include "pirouette/image/slots.h"
+
+#include "model_fixture.h"
 
 using namespace pirouette;
 using namespace pirouette::model;
@@ -47,7 +49,7 @@ protected:
 	}
 	void TearDown() override
 	{
-		for (const std::string &p : {a_, b_, a_ + ".tmp", b_ + ".tmp"})
+		for (const std::string &p : { a_, b_, a_ + ".tmp", b_ + ".tmp" })
 			unlink(p.c_str());
 		rmdir(dir_.c_str());
 	}
@@ -113,7 +115,7 @@ TEST_F(Slots, FallsBackWhenEitherSlotIsCorruptOrEmpty)
 
 TEST_F(Slots, NeitherUsable)
 {
-	writeFile(a_, {1, 2, 3});
+	writeFile(a_, { 1, 2, 3 });
 	image::SlotReport r;
 	EXPECT_EQ(load({}, &r), -1);
 	EXPECT_NE(std::string(r.reason).find("no usable slot"), std::string::npos);
@@ -194,7 +196,7 @@ TEST_F(Slots, InterruptedInstallAtEveryStepLeavesAUsableSlot)
 	LoadOptions opts;
 	opts.allowTrailingBytes = true; // block mode on a regular file leaves old bytes beyond the image
 	const image::SlotValidator validator = slotValidator(opts);
-	for (bool block : {false, true}) {
+	for (bool block : { false, true }) {
 		// A holds the running image; B an older one; the new one is larger
 		// (M = 8) so every write step is a different prefix.
 		const auto running = imageCreatedAt(200);

@@ -21,10 +21,7 @@ int indexOf(const char *name, const std::array<const char *, N> &names)
 
 } // namespace
 
-int evalJointIndex(const char *name)
-{
-	return indexOf(name, kEvalJointNames);
-}
+int evalJointIndex(const char *name) { return indexOf(name, kEvalJointNames); }
 
 int dofIndex(const char *name)
 {
@@ -135,8 +132,7 @@ static inline void segmentFrames(const BodyModelT<T> &model, const Pose<T> &pose
 }
 
 template<typename T>
-void boneFrames(const BodyModelT<T> &model, const Pose<T> &pose,
-		std::array<BoneFrame<T>, kNumSegments> &out)
+void boneFrames(const BodyModelT<T> &model, const Pose<T> &pose, std::array<BoneFrame<T>, kNumSegments> &out)
 {
 	segmentFrames(model, pose, out);
 }

@@ -62,9 +62,11 @@ void unwrapSequence(std::span<Pose<T>> poses)
 }
 
 template void computeFeatures<float>(const Pose<float> &, const Pose<float> &, float, std::span<float, kNumFeatures>);
-template void computeFeatures<double>(const Pose<double> &, const Pose<double> &, double, std::span<double, kNumFeatures>);
+template void computeFeatures<double>(const Pose<double> &, const Pose<double> &, double,
+				      std::span<double, kNumFeatures>);
 template void poseFromFeatures<float>(const Pose<float> &, std::span<const float, kNumFeatures>, float, Pose<float> &);
-template void poseFromFeatures<double>(const Pose<double> &, std::span<const double, kNumFeatures>, double, Pose<double> &);
+template void poseFromFeatures<double>(const Pose<double> &, std::span<const double, kNumFeatures>, double,
+				       Pose<double> &);
 template void unwrapSequence<float>(std::span<Pose<float>>);
 template void unwrapSequence<double>(std::span<Pose<double>>);
 

@@ -189,8 +189,9 @@ void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
 
 void PoseSpaceVlmmFilter::computePredictions()
 {
-	predictedCount_ = detail::predictionsByLabel(poses(), weights_.data(), label_.data(), K_, config_.predictedPoses,
-						     labelMass_.data(), maskW_.data(), predicted_);
+	predictedCount_ =
+		detail::predictionsByLabel(poses(), weights_.data(), label_.data(), K_, config_.predictedPoses,
+					   labelMass_.data(), maskW_.data(), predicted_);
 }
 
 Status PoseSpaceVlmmFilter::predict()
@@ -431,7 +432,8 @@ Status AnnealedParticleFilter::update(Scorer &scorer)
 			float lo = -12.f, hi = 12.f;
 			for (int it = 0; it < 30; ++it) {
 				const float mid = 0.5f * (lo + hi);
-				if (annealWeights(divergence_.data(), n_, std::exp(mid), dmin, weights_.data()) > target)
+				if (annealWeights(divergence_.data(), n_, std::exp(mid), dmin, weights_.data()) >
+				    target)
 					lo = mid;
 				else
 					hi = mid;

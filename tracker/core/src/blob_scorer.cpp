@@ -78,7 +78,8 @@ float BlobKlScorer::divergenceOf(const std::array<body::BoneFrame<float>, body::
 			// Isotropic colour Gaussians: D_KL(N(cf, vf I) || N(cg, vg I)), 3-D.
 			const float vf = s.colourVar, vg = g.colourVar[i];
 			const Eigen::Vector3f dc = g.colour[i] - Eigen::Vector3f(s.colour[0], s.colour[1], s.colour[2]);
-			const float klc = 0.5f * (3.f * std::log(vg / vf) - 3.f + 3.f * vf / vg + dc.squaredNorm() / vg);
+			const float klc =
+				0.5f * (3.f * std::log(vg / vf) - 3.f + 3.f * vf / vg + dc.squaredNorm() / vg);
 			kl += config_.colourWeight * klc;
 		}
 		blobKl[i] = kl > 0.f ? kl : 0.f;

@@ -69,8 +69,7 @@ void sampleFromPrototype(const PrototypeView &protos, int k, Rng &rng, float *ou
 	}
 }
 
-bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &rng, float *state,
-			   float *scratch)
+bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &rng, float *state, float *scratch)
 {
 	const int d = protos.dim;
 	const int q = d / 2;
@@ -100,8 +99,8 @@ bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &
 	return true;
 }
 
-void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, float *state,
-		   float *scratch, float velScale)
+void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, float *state, float *scratch,
+		   float velScale)
 {
 	const int d = protos.dim;
 	const int q = d / 2;
@@ -201,8 +200,8 @@ Status deriveFirstOrderChain(const PfsaView &vlmm, int32_t *tauOut, float *gamma
 		for (int k2 = 0; k2 < K; ++k2) {
 			tauOut[size_t(k) * K + k2] = k2;
 			// A prototype never left in the stationary chain stays put.
-			gammaOut[size_t(k) * K + k2] = row > 0.0 ? float(joint[size_t(k) * K + k2] / row)
-								 : (k2 == k ? 1.f : 0.f);
+			gammaOut[size_t(k) * K + k2] =
+				row > 0.0 ? float(joint[size_t(k) * K + k2] / row) : (k2 == k ? 1.f : 0.f);
 		}
 		initialOut[k] = float(first[k]);
 	}

@@ -6,27 +6,33 @@
 
 namespace pirouette::core {
 
-#define CHECK_MODEL(cond, msg)                                         \
-	do {                                                           \
-		if (!(cond)) {                                         \
-			PLOG(Tracker, Error, "model rejected: %s", msg); \
-			return Status::error(-EINVAL, msg);            \
-		}                                                      \
+#define CHECK_MODEL(cond, msg)                                                                                         \
+	do {                                                                                                           \
+		if (!(cond)) {                                                                                         \
+			PLOG(Tracker, Error, "model rejected: %s", msg);                                               \
+			return Status::error(-EINVAL, msg);                                                            \
+		}                                                                                                      \
 	} while (0)
 
 Status validate(const LatentModel &m)
 {
 	const GpPredictorView &gp = m.gp;
-	CHECK_MODEL(gp.latentDim >= 1 && gp.latentDim <= kMaxLatentDim, "latent dimension q out of range 1..kMaxLatentDim");
-	CHECK_MODEL(gp.pseudoCount >= 1 && gp.pseudoCount <= kMaxPseudoInputs, "pseudo-input count M out of range 1..kMaxPseudoInputs");
-	CHECK_MODEL(gp.featureDim >= 1 && gp.featureDim <= kMaxFeatureDim, "feature dimension D out of range 1..kMaxFeatureDim");
+	CHECK_MODEL(gp.latentDim >= 1 && gp.latentDim <= kMaxLatentDim,
+		    "latent dimension q out of range 1..kMaxLatentDim");
+	CHECK_MODEL(gp.pseudoCount >= 1 && gp.pseudoCount <= kMaxPseudoInputs,
+		    "pseudo-input count M out of range 1..kMaxPseudoInputs");
+	CHECK_MODEL(gp.featureDim >= 1 && gp.featureDim <= kMaxFeatureDim,
+		    "feature dimension D out of range 1..kMaxFeatureDim");
 	CHECK_MODEL(gp.pseudoInputs && gp.meanWeights, "GP pseudo-inputs or mean weights missing");
 	CHECK_MODEL(gp.gamma > 0.f && gp.alphaRbf > 0.f, "GP kernel hyperparameters must be positive");
 
 	const FeatureLayout &l = m.layout;
-	CHECK_MODEL(l.thetaCount >= 1 && l.thetaCount <= kMaxJointAngles, "joint angle count out of range 1..kMaxJointAngles");
-	CHECK_MODEL(l.thetaOffset >= 0 && l.thetaOffset + l.thetaCount <= gp.featureDim, "joint angles outside the feature vector");
-	CHECK_MODEL(l.expMapOffset >= 0 && l.expMapOffset + 3 <= gp.featureDim, "exp(q_dot) outside the feature vector");
+	CHECK_MODEL(l.thetaCount >= 1 && l.thetaCount <= kMaxJointAngles,
+		    "joint angle count out of range 1..kMaxJointAngles");
+	CHECK_MODEL(l.thetaOffset >= 0 && l.thetaOffset + l.thetaCount <= gp.featureDim,
+		    "joint angles outside the feature vector");
+	CHECK_MODEL(l.expMapOffset >= 0 && l.expMapOffset + 3 <= gp.featureDim,
+		    "exp(q_dot) outside the feature vector");
 
 	const PrototypeView &p = m.prototypes;
 	CHECK_MODEL(p.count >= 1 && p.count <= kMaxPrototypes, "prototype count K out of range 1..kMaxPrototypes");

@@ -324,8 +324,9 @@ Status LatentParticleFilter::predict()
 
 void LatentParticleFilter::computePredictions()
 {
-	predictedCount_ = detail::predictionsByLabel(poses(), weights_.data(), label_.data(), int(labelMass_.size()),
-						     config_.predictedPoses, labelMass_.data(), maskW_.data(), predicted_);
+	predictedCount_ =
+		detail::predictionsByLabel(poses(), weights_.data(), label_.data(), int(labelMass_.size()),
+					   config_.predictedPoses, labelMass_.data(), maskW_.data(), predicted_);
 }
 
 int LatentParticleFilter::predictedPoses(Pose *out, int max) const
@@ -370,8 +371,7 @@ Status LatentParticleFilter::update(Scorer &scorer)
 	frame_++;
 	counters_.frames++;
 
-	if (estimate_.effectiveSampleSize < config_.resampleEssRatio * float(n_) ||
-	    config_.resampleEssRatio >= 1.f) {
+	if (estimate_.effectiveSampleSize < config_.resampleEssRatio * float(n_) || config_.resampleEssRatio >= 1.f) {
 		systematicResample(weights_.data(), n_, rng_, indices_.data());
 		for (int i = 0; i < n_; ++i) {
 			const int s = indices_[i];

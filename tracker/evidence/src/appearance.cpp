@@ -12,9 +12,7 @@ namespace {
 Eigen::Matrix3f covFromShape(const BlobShape &s)
 {
 	Eigen::Matrix3f c;
-	c << s.cov[0], s.cov[1], s.cov[2],
-	     s.cov[1], s.cov[3], s.cov[4],
-	     s.cov[2], s.cov[4], s.cov[5];
+	c << s.cov[0], s.cov[1], s.cov[2], s.cov[1], s.cov[3], s.cov[4], s.cov[2], s.cov[4], s.cov[5];
 	return c;
 }
 
@@ -58,8 +56,7 @@ Status validateShapes(std::span<const BlobShape> shapes, int boneCount)
 	return Status::ok();
 }
 
-void generate(std::span<const BlobShape> shapes, std::span<const BoneFrame> bones,
-	      BlobMixture &out)
+void generate(std::span<const BlobShape> shapes, std::span<const BoneFrame> bones, BlobMixture &out)
 {
 	const int n = int(shapes.size());
 	out.count = n;

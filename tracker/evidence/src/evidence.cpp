@@ -102,7 +102,8 @@ Status EvidenceStage::fitCandidates(std::span<const BlobMixture> candidates, Evi
 	PLOG(Tracker, Debug,
 	     "evidence: %s quality %.3f (explained %.3f x shape %.3f), volume %.0f, %d voxels, %d fit points, %d/%d blobs supported, candidate %d of %zu",
 	     out.fit.lost ? "lost" : "tracking", out.fit.quality, out.fit.explained, out.fit.shape, out.fit.volume,
-	     out.voxels, out.fitPoints, out.fit.supportedBlobs, out.fit.mixture.count, out.fit.candidate, candidates.size());
+	     out.voxels, out.fitPoints, out.fit.supportedBlobs, out.fit.mixture.count, out.fit.candidate,
+	     candidates.size());
 	return Status::ok();
 }
 

@@ -120,9 +120,8 @@ void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobM
 			const double mx = a.x / a.w, my = a.y / a.w, mz = a.z / a.w;
 			const double v = a.v / a.w;
 			Eigen::Matrix3d S;
-			S << a.xx / a.w - mx * mx + v, a.xy / a.w - mx * my, a.xz / a.w - mx * mz,
-			     0, a.yy / a.w - my * my + v, a.yz / a.w - my * mz,
-			     0, 0, a.zz / a.w - mz * mz + v;
+			S << a.xx / a.w - mx * mx + v, a.xy / a.w - mx * my, a.xz / a.w - mx * mz, 0,
+				a.yy / a.w - my * my + v, a.yz / a.w - my * mz, 0, 0, a.zz / a.w - mz * mz + v;
 			S(1, 0) = S(0, 1);
 			S(2, 0) = S(0, 2);
 			S(2, 1) = S(1, 2);
@@ -159,8 +158,7 @@ void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobM
 		m.weight[size_t(j)] = float(m.weight[size_t(j)] / wsum);
 }
 
-Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> candidates,
-		       FitResult &out)
+Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> candidates, FitResult &out)
 {
 	out.lost = true;
 	out.candidate = -1;

@@ -22,8 +22,8 @@ struct RowModel {
 
 // The per-pixel test of one row (a function of its own, so GCC vectorises it:
 // inside step() it did not). Writes the mask and α, returns the foreground count.
-int classifyRow(const float *__restrict pr, const float *__restrict pg, const float *__restrict pb,
-		const RowModel &rm, int W, const Thresholds &t, uint8_t *__restrict m, float *__restrict pa)
+int classifyRow(const float *__restrict pr, const float *__restrict pg, const float *__restrict pb, const RowModel &rm,
+		int W, const Thresholds &t, uint8_t *__restrict m, float *__restrict pa)
 {
 	const float *__restrict kr = rm.kr, *__restrict kg = rm.kg, *__restrict kb = rm.kb;
 	const float *__restrict wr = rm.wr, *__restrict wg = rm.wg, *__restrict wb = rm.wb;
@@ -154,8 +154,7 @@ void BackgroundModel::finishLearning()
 	}
 	refreshRow(0, int(n));
 	state_ = SilhouetteState::Ready;
-	PLOG(Tracker, Info, "silhouette: background learnt from %d frames (%dx%d)", learned_, width_,
-	     height_);
+	PLOG(Tracker, Info, "silhouette: background learnt from %d frames (%dx%d)", learned_, width_, height_);
 }
 
 void BackgroundModel::refreshRow(size_t o, int n)
@@ -187,9 +186,12 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 		return 0;
 	}
 
-	const Thresholds t{ config_.chromaSigma * config_.chromaSigma, config_.brightSigma * config_.brightSigma,
-			    config_.deepChromaSigma * config_.deepChromaSigma, config_.deepShadowLow,
-			    config_.shadowLow, config_.highlightHigh };
+	const Thresholds t{ config_.chromaSigma * config_.chromaSigma,
+			    config_.brightSigma * config_.brightSigma,
+			    config_.deepChromaSigma * config_.deepChromaSigma,
+			    config_.deepShadowLow,
+			    config_.shadowLow,
+			    config_.highlightHigh };
 	const float rate = config_.adaptRate;
 	const int W = width_, H = height_;
 	const size_t stride = size_t(image.stride);

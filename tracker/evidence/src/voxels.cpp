@@ -125,8 +125,8 @@ Status VoxelCarver::init(const common::Rig &rig, const VoxelConfig &config)
 		P[1][3] = p.fy * p.t[1] + p.cy * p.t[2];
 		P[2][3] = p.t[2];
 		for (int r = 0; r < 3; r++) {
-			cam.base[r] = P[r][0] * originMm_[0] + P[r][1] * originMm_[1] +
-				      P[r][2] * originMm_[2] + P[r][3];
+			cam.base[r] =
+				P[r][0] * originMm_[0] + P[r][1] * originMm_[1] + P[r][2] * originMm_[2] + P[r][3];
 			cam.dx[r] = config.finestMm * P[r][0];
 			cam.dy[r] = config.finestMm * P[r][1];
 			cam.dz[r] = config.finestMm * P[r][2];
@@ -142,8 +142,8 @@ Status VoxelCarver::init(const common::Rig &rig, const VoxelConfig &config)
 			}
 		}
 	}
-	PLOG(Tracker, Info, "voxels: %d cameras, roots %dx%dx%d of %.0f mm, finest %.0f mm", n,
-	     roots_[0], roots_[1], roots_[2], double(rootMm_), double(config.finestMm));
+	PLOG(Tracker, Info, "voxels: %d cameras, roots %dx%dx%d of %.0f mm, finest %.0f mm", n, roots_[0], roots_[1],
+	     roots_[2], double(rootMm_), double(config.finestMm));
 	return Status::ok();
 }
 
@@ -244,8 +244,7 @@ void VoxelCarver::visit(int i, int j, int k, int size, VoxelSet &out)
 		const int32_t *ii = c.integral.data();
 		const int32_t sum = ii[size_t(y1 + 1) * stride + size_t(x1 + 1)] -
 				    ii[size_t(y0) * stride + size_t(x1 + 1)] -
-				    ii[size_t(y1 + 1) * stride + size_t(x0)] +
-				    ii[size_t(y0) * stride + size_t(x0)];
+				    ii[size_t(y1 + 1) * stride + size_t(x0)] + ii[size_t(y0) * stride + size_t(x0)];
 		const int32_t area = (x1 - x0 + 1) * (y1 - y0 + 1);
 		seen++;
 		bool isEmpty;
@@ -334,8 +333,8 @@ void VoxelCarver::colour(std::span<const ImageView> images, VoxelSet &out)
 					continue;
 			}
 			const ImageView &im = images[size_t(ci)];
-			const uint8_t *px = im.data + size_t(src / c.width) * size_t(im.stride) +
-					    size_t(src % c.width) * 3;
+			const uint8_t *px =
+				im.data + size_t(src / c.width) * size_t(im.stride) + size_t(src % c.width) * 3;
 			sum[0] += px[0];
 			sum[1] += px[1];
 			sum[2] += px[2];
@@ -439,8 +438,7 @@ void VoxelCarver::buildFitPoints(VoxelSet &out)
 	close();
 }
 
-Status VoxelCarver::step(std::span<const uint8_t *const> masks, std::span<const ImageView> images,
-			 VoxelSet &out)
+Status VoxelCarver::step(std::span<const uint8_t *const> masks, std::span<const ImageView> images, VoxelSet &out)
 {
 	stats_ = VoxelStats{};
 	out.count = 0;

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/cluster.h"
 
-#include "parallel.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
+
+#include "parallel.h"
 
 namespace pirouette::learn {
 
@@ -105,7 +105,8 @@ double dataScale(const MatrixXd &X)
 // One component's M-step with uncertain points: eq. (3) for the mean and
 // eq. (4) solved exactly for Sigma, alternated `covIterations` times.
 void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const VectorXd &p,
-		    const std::vector<Eigen::Index> &idx, const ClusterOptions &o, double reg, VectorXd &mu, MatrixXd &S)
+		    const std::vector<Eigen::Index> &idx, const ClusterOptions &o, double reg, VectorXd &mu,
+		    MatrixXd &S)
 {
 	const int d = static_cast<int>(X.cols());
 	const int nv = d * (d + 1) / 2;
@@ -156,7 +157,9 @@ void uncertainMStep(const MatrixXd &X, const std::vector<MatrixXd> &C, const Vec
 		G.selfadjointView<Eigen::Lower>().rankUpdate(scaled);
 		G.triangularView<Eigen::StrictlyUpper>() = G.transpose();
 		// sum_n P A_ij A_kl for any index pairs (A symmetric).
-		auto g = [&](int i, int j, int kk, int l) { return G(vechIndex(i, j, d), vechIndex(kk, l, d)); };
+		auto g = [&](int i, int j, int kk, int l) {
+			return G(vechIndex(i, j, d), vechIndex(kk, l, d));
+		};
 		MatrixXd Mlin(nv, nv);
 		for (int c = 0; c < d; ++c)
 			for (int dd = c; dd < d; ++dd) {

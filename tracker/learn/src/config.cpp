@@ -37,8 +37,8 @@ struct Reader {
 			fail(field, "expected a number");
 		const double v = static_cast<double>(n);
 		if (!(v >= lo && v <= hi))
-			fail(field, "expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
-					    std::to_string(v));
+			fail(field, "expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+					    "], got " + std::to_string(v));
 		return v;
 	}
 	int integer(const cv::FileNode &n, const std::string &field, int def, int lo, int hi) const
@@ -49,8 +49,8 @@ struct Reader {
 			fail(field, "expected an integer");
 		const int v = static_cast<int>(n);
 		if (v < lo || v > hi)
-			fail(field, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " +
-					    std::to_string(v));
+			fail(field, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+					    "], got " + std::to_string(v));
 		return v;
 	}
 	std::string string(const cv::FileNode &n, const std::string &field, const std::string &def, bool required) const
@@ -80,10 +80,11 @@ TrainConfig loadTrainConfig(const std::string &path)
 	}
 	if (!store.isOpened())
 		throw ConfigError(path + ": cannot parse as YAML");
-	const Reader r{path};
+	const Reader r{ path };
 	const cv::FileNode root = store.root();
-	r.allowOnly(root, "", {"name", "clips", "fps", "super_fps", "heldout_every", "gplvm", "uncertainty", "cluster", "vlmm",
-			       "png"});
+	r.allowOnly(root, "",
+		    { "name", "clips", "fps", "super_fps", "heldout_every", "gplvm", "uncertainty", "cluster", "vlmm",
+		      "png" });
 	TrainConfig c;
 	c.path = path;
 	c.name = r.string(root["name"], "name", fs::path(path).stem().string(), false);
@@ -97,7 +98,7 @@ TrainConfig loadTrainConfig(const std::string &path)
 		const cv::FileNode n = clips[static_cast<int>(i)];
 		if (!n.isMap())
 			r.fail(f, "expected a mapping with motion, skeleton, start, end");
-		r.allowOnly(n, f, {"motion", "skeleton", "start", "end"});
+		r.allowOnly(n, f, { "motion", "skeleton", "start", "end" });
 		ClipSpec s;
 		s.motion = (base / r.string(n["motion"], f + ".motion", "", true)).lexically_normal().string();
 		if (!fs::is_regular_file(s.motion))
@@ -122,7 +123,8 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.heldoutEvery = r.integer(root["heldout_every"], "heldout_every", 10, 2, 1000);
 
 	const cv::FileNode g = root["gplvm"];
-	r.allowOnly(g, "gplvm", {"latent_dim", "pseudo_inputs", "iterations", "scaling", "bc_gamma_scale", "threads"});
+	r.allowOnly(g, "gplvm",
+		    { "latent_dim", "pseudo_inputs", "iterations", "scaling", "bc_gamma_scale", "threads" });
 	c.gplvm.latentDim = r.integer(g["latent_dim"], "gplvm.latent_dim", 3, 1, 8);
 	if (c.gplvm.latentDim >= body::kNumFeatures)
 		r.fail("gplvm.latent_dim", "expected < the feature dimension " + std::to_string(body::kNumFeatures));
@@ -139,27 +141,29 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.gplvm.threads = r.integer(g["threads"], "gplvm.threads", 1, 0, 64);
 
 	const cv::FileNode u = root["uncertainty"];
-	r.allowOnly(u, "uncertainty", {"samples", "threads"});
+	r.allowOnly(u, "uncertainty", { "samples", "threads" });
 	c.uncertainty.samples = r.integer(u["samples"], "uncertainty.samples", 100, 2, 100000);
 	c.uncertainty.threads = r.integer(u["threads"], "uncertainty.threads", 1, 1, 64);
 
 	const cv::FileNode cl = root["cluster"];
-	r.allowOnly(cl, "cluster", {"max_components", "min_components", "max_points", "iterations", "descent_iterations",
-				    "cov_iterations", "regularization", "threads"});
+	r.allowOnly(cl, "cluster",
+		    { "max_components", "min_components", "max_points", "iterations", "descent_iterations",
+		      "cov_iterations", "regularization", "threads" });
 	c.cluster.maxComponents = r.integer(cl["max_components"], "cluster.max_components", 30, 1, 128);
 	c.cluster.minComponents = r.integer(cl["min_components"], "cluster.min_components", 1, 1, 128);
 	if (c.cluster.minComponents > c.cluster.maxComponents)
 		r.fail("cluster.min_components", "expected <= cluster.max_components");
 	c.clusterMaxPoints = r.integer(cl["max_points"], "cluster.max_points", 6000, 10, 10'000'000);
 	c.cluster.maxIterations = r.integer(cl["iterations"], "cluster.iterations", 300, 1, 100000);
-	c.cluster.descentIterations =
-		r.integer(cl["descent_iterations"], "cluster.descent_iterations", c.cluster.descentIterations, 1, 100000);
+	c.cluster.descentIterations = r.integer(cl["descent_iterations"], "cluster.descent_iterations",
+						c.cluster.descentIterations, 1, 100000);
 	c.cluster.threads = r.integer(cl["threads"], "cluster.threads", 1, 1, 64);
 	c.cluster.covIterations = r.integer(cl["cov_iterations"], "cluster.cov_iterations", 3, 1, 100);
 	c.cluster.regularization = r.real(cl["regularization"], "cluster.regularization", 1e-3, 0, 1);
 
 	const cv::FileNode v = root["vlmm"];
-	r.allowOnly(v, "vlmm", {"max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "heldout_fraction"});
+	r.allowOnly(v, "vlmm",
+		    { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "heldout_fraction" });
 	c.vlmm.maxMemory = r.integer(v["max_memory"], "vlmm.max_memory", 5, 1, 64);
 	c.vlmm.minContextProb = r.real(v["min_context_prob"], "vlmm.min_context_prob", 1e-3, 0, 1);
 	c.vlmm.minGain = r.real(v["min_gain"], "vlmm.min_gain", 1e-3, 0, 1e6);

@@ -31,8 +31,7 @@ MatrixXd rbf(const MatrixXd &a, const MatrixXd &b, double gamma)
 	return (squaredDistances(a, b) * (-0.5 * gamma)).array().exp().matrix();
 }
 
-DtcObjective::DtcObjective(const MatrixXd &Y, const MatrixXd *Kbc, int latentDim, int numInducing,
-			   double jitter)
+DtcObjective::DtcObjective(const MatrixXd &Y, const MatrixXd *Kbc, int latentDim, int numInducing, double jitter)
 	: Y_(Y), Kbc_(Kbc), n_(Y.rows()), d_(Y.cols()), q_(latentDim), m_(numInducing), jitter_(jitter)
 {
 }
@@ -51,7 +50,7 @@ void DtcObjective::unpack(const VectorXd &t, MatrixXd &free, MatrixXd &U, Kernel
 	free = Eigen::Map<const MatrixXd>(t.data(), n_, q_);
 	U = Eigen::Map<const MatrixXd>(t.data() + n_ * q_, m_, q_);
 	const auto h = t.tail(4);
-	k = {std::exp(h[0]), std::exp(h[1]), std::exp(h[2]), std::exp(h[3])};
+	k = { std::exp(h[0]), std::exp(h[1]), std::exp(h[2]), std::exp(h[3]) };
 }
 
 MatrixXd DtcObjective::latent(const VectorXd &t) const
@@ -94,8 +93,8 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	if (LB.info() != Eigen::Success)
 		return kInf;
 	const MatrixXd R = LB.matrixL().solve(Linv); // LB^-1 L^-1
-	const MatrixXd H = R.transpose() * R; // L^-T B^-1 L^-1 = A^-1 / beta
-	const MatrixXd Psi = Kmn * Y_; // M x D
+	const MatrixXd H = R.transpose() * R;        // L^-T B^-1 L^-1 = A^-1 / beta
+	const MatrixXd Psi = Kmn * Y_;               // M x D
 	const MatrixXd Z = H * Psi;
 	// W = Sigma^-1 Y formed explicitly: the closed forms of tr(Y^T W) and
 	// |W|^2 in M x D algebra cancel catastrophically when beta is large.
@@ -213,14 +212,16 @@ double GplvmModel::latentResidual(const VectorXd &ys, const VectorXd &x, VectorX
 VectorXd GplvmModel::fitLatent(const VectorXd &yRaw, const VectorXd &x0, int maxIterations, int nearestStarts) const
 {
 	const VectorXd ys = (yRaw - outMean).cwiseQuotient(outScale);
-	auto f = [&](const VectorXd &x, VectorXd &g) { return latentResidual(ys, x, &g); };
+	auto f = [&](const VectorXd &x, VectorXd &g) {
+		return latentResidual(ys, x, &g);
+	};
 	// Starts: x0 (usually the back-mapping) and the latent points of the
 	// training outputs nearest to y; the best local optimum wins.
-	std::vector<VectorXd> starts{x0};
+	std::vector<VectorXd> starts{ x0 };
 	if (nearestStarts > 0 && X.rows() == Y.rows()) {
 		const VectorXd dist = (Y.rowwise() - ys.transpose()).rowwise().squaredNorm();
 		std::vector<Eigen::Index> order(static_cast<size_t>(dist.size()));
-		std::iota(order.begin(), order.end(), Eigen::Index{0});
+		std::iota(order.begin(), order.end(), Eigen::Index{ 0 });
 		const size_t n = std::min(order.size(), static_cast<size_t>(nearestStarts));
 		std::partial_sort(order.begin(), order.begin() + static_cast<long>(n), order.end(),
 				  [&](Eigen::Index a, Eigen::Index b) { return dist[a] < dist[b]; });
@@ -323,7 +324,9 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 	lo.maxIterations = opt.maxIterations;
 	lo.gradTolerance = opt.gradTolerance;
 	lo.relTolerance = opt.relTolerance;
-	auto fn = [&](const VectorXd &t, VectorXd &g) { return obj.evaluate(t, &g); };
+	auto fn = [&](const VectorXd &t, VectorXd &g) {
+		return obj.evaluate(t, &g);
+	};
 	auto cb = [&](int it, double f, const VectorXd &) {
 		model.objectiveTrace.push_back(f);
 		if (progress)

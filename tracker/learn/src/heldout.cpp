@@ -29,8 +29,8 @@ Eigen::MatrixXd readCsvMatrix(const std::string &path)
 			char *end = nullptr;
 			const double v = std::strtod(cell.c_str(), &end);
 			if (end == cell.c_str())
-				throw std::runtime_error(path + ":" + std::to_string(lineNo) + ": expected a number, got '" +
-							 cell + "'");
+				throw std::runtime_error(path + ":" + std::to_string(lineNo) +
+							 ": expected a number, got '" + cell + "'");
 			r.push_back(v);
 		}
 		if (!rows.empty() && r.size() != rows.front().size())

@@ -91,7 +91,7 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 		}
 
 		// Strong Wolfe line search (alg. 3.5 / 3.6).
-		const Trial t0{0, f, d0};
+		const Trial t0{ 0, f, d0 };
 		Trial prev = t0;
 		double a = m == 0 ? std::min(1.0, 1.0 / p.lpNorm<Eigen::Infinity>()) : 1.0;
 		bool found = false;
@@ -99,7 +99,7 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 		Eigen::VectorXd bestG = g;
 		auto eval = [&](double step) {
 			xt = x + step * p;
-			Trial t{step, fn(xt, gt), 0};
+			Trial t{ step, fn(xt, gt), 0 };
 			++res.evaluations;
 			if (!std::isfinite(t.f) || !gt.allFinite())
 				t.f = std::numeric_limits<double>::infinity();
@@ -110,8 +110,12 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 			}
 			return t;
 		};
-		auto wolfeOk = [&](const Trial &t) { return std::abs(t.d) <= -opt.c2 * d0; };
-		auto armijoFails = [&](const Trial &t) { return t.f > f + opt.c1 * t.a * d0; };
+		auto wolfeOk = [&](const Trial &t) {
+			return std::abs(t.d) <= -opt.c2 * d0;
+		};
+		auto armijoFails = [&](const Trial &t) {
+			return t.f > f + opt.c1 * t.a * d0;
+		};
 		auto zoom = [&](Trial lo, Trial hi) {
 			for (int k = 0; k < opt.maxLineSearch && res.evaluations < maxEval; ++k) {
 				const Trial t = eval(cubicStep(lo, hi));

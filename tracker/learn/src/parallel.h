@@ -18,13 +18,13 @@ void parallelRanges(Eigen::Index n, int threads, const Body &body)
 {
 	const int t = static_cast<int>(std::clamp<Eigen::Index>(threads, 1, std::max<Eigen::Index>(1, n)));
 	if (t == 1) {
-		body(Eigen::Index{0}, n);
+		body(Eigen::Index{ 0 }, n);
 		return;
 	}
 	std::vector<std::thread> pool;
 	for (int i = 1; i < t; ++i)
 		pool.emplace_back([&, i] { body(n * i / t, n * (i + 1) / t); });
-	body(Eigen::Index{0}, n / t);
+	body(Eigen::Index{ 0 }, n / t);
 	for (std::thread &th : pool)
 		th.join();
 }
@@ -35,7 +35,7 @@ template<typename Body>
 void parallelItems(int n, int threads, const Body &body)
 {
 	const int t = std::clamp(threads, 1, std::max(1, n));
-	std::atomic<int> next{0};
+	std::atomic<int> next{ 0 };
 	auto worker = [&] {
 		for (int i = next++; i < n; i = next++)
 			body(i);

@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/pipeline.h"
 
-#include "parallel.h"
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +18,8 @@
 #include "pirouette/mocap/mocap.h"
 #include "pirouette/model/model.h"
 
+#include "parallel.h"
+
 namespace pirouette::learn {
 
 namespace fs = std::filesystem;
@@ -31,7 +31,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 struct ClipData {
-	MatrixXd y30; // features at fps (row 0 of sequenceFeatures dropped: zero velocity)
+	MatrixXd y30;  // features at fps (row 0 of sequenceFeatures dropped: zero velocity)
 	MatrixXd y300; // features at superFps
 	body::BodyModel model;
 };
@@ -52,8 +52,9 @@ ClipData loadClipData(const ClipSpec &spec, const TrainConfig &c)
 	const int end = spec.endFrame < 0 ? static_cast<int>(rt.poses.size())
 					  : std::min<int>(spec.endFrame, static_cast<int>(rt.poses.size()));
 	if (spec.startFrame >= end)
-		throw ConfigError(c.path + ": clip " + spec.motion + ": start frame " + std::to_string(spec.startFrame) +
-				  " is past the clip's " + std::to_string(rt.poses.size()) + " frames");
+		throw ConfigError(c.path + ": clip " + spec.motion + ": start frame " +
+				  std::to_string(spec.startFrame) + " is past the clip's " +
+				  std::to_string(rt.poses.size()) + " frames");
 	const std::vector<body::Pose<double>> poses(rt.poses.begin() + spec.startFrame, rt.poses.begin() + end);
 	ClipData d;
 	d.model = rt.model;
@@ -105,7 +106,8 @@ struct View {
 	int size;
 	cv::Point px(double x, double y) const
 	{
-		return {static_cast<int>((x - x0) / (x1 - x0) * (size - 1)), static_cast<int>((y1 - y) / (y1 - y0) * (size - 1))};
+		return { static_cast<int>((x - x0) / (x1 - x0) * (size - 1)),
+			 static_cast<int>((y1 - y) / (y1 - y0) * (size - 1)) };
 	}
 };
 
@@ -113,7 +115,7 @@ View viewOf(const MatrixXd &P, int size)
 {
 	const double a = P.col(0).minCoeff(), b = P.col(0).maxCoeff(), c = P.col(1).minCoeff(), d = P.col(1).maxCoeff();
 	const double m = 0.1 * std::max(b - a, d - c) + 1e-9;
-	return {a - m, b + m, c - m, d + m, size};
+	return { a - m, b + m, c - m, d + m, size };
 }
 
 // Fig. 1 style: predictive variance as shading (dark = uncertain) on the
@@ -138,14 +140,14 @@ cv::Mat latentImage(const GplvmModel &m)
 	for (int i = 0; i < G; ++i)
 		for (int j = 0; j < G; ++j) {
 			const auto g = static_cast<uchar>(255.0 * (1.0 - std::min(1.0, var[i * G + j] / vmax)));
-			small.at<cv::Vec3b>(i, j) = {g, g, g};
+			small.at<cv::Vec3b>(i, j) = { g, g, g };
 		}
 	cv::Mat img;
-	cv::resize(small, img, {S, S}, 0, 0, cv::INTER_LINEAR);
+	cv::resize(small, img, { S, S }, 0, 0, cv::INTER_LINEAR);
 	for (Eigen::Index n = 0; n < m.X.rows(); ++n)
-		cv::drawMarker(img, v.px(m.X(n, 0), m.X(n, 1)), {0, 160, 0}, cv::MARKER_TILTED_CROSS, 6, 1);
+		cv::drawMarker(img, v.px(m.X(n, 0), m.X(n, 1)), { 0, 160, 0 }, cv::MARKER_TILTED_CROSS, 6, 1);
 	for (Eigen::Index n = 0; n < m.U.rows(); ++n)
-		cv::drawMarker(img, v.px(m.U(n, 0), m.U(n, 1)), {0, 0, 255}, cv::MARKER_CROSS, 10, 2);
+		cv::drawMarker(img, v.px(m.U(n, 0), m.U(n, 1)), { 0, 0, 255 }, cv::MARKER_CROSS, 10, 2);
 	return img;
 }
 
@@ -173,8 +175,8 @@ cv::Mat prototypeImage(const MatrixXd &points, const std::vector<int> &labels, c
 			    cv::Size(std::max(1, static_cast<int>(ev[1] * std::hypot(ax.x() * sx, ax.y() * sy))),
 				     std::max(1, static_cast<int>(ev[0] * std::hypot(ax.y() * sx, ax.x() * sy)))),
 			    angle, 0, 360, colour(k), 2);
-		cv::putText(img, std::to_string(k), v.px(mix.means(k, 0), mix.means(k, 1)), cv::FONT_HERSHEY_SIMPLEX, 0.4,
-			    {0, 0, 0}, 1);
+		cv::putText(img, std::to_string(k), v.px(mix.means(k, 0), mix.means(k, 1)), cv::FONT_HERSHEY_SIMPLEX,
+			    0.4, { 0, 0, 0 }, 1);
 	}
 	return img;
 }
@@ -232,9 +234,10 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 		const std::clock_t cpuNow = std::clock();
 		const double s = std::chrono::duration<double>(now - tStage).count();
 		const double cpu = static_cast<double>(cpuNow - cpuStage) / CLOCKS_PER_SEC;
-		rep.stages.push_back({name, s, cpu});
-		log << "[train] " << std::left << std::setw(12) << name << " done in " << std::fixed << std::setprecision(2) << s
-		    << " s, cpu " << cpu << " s (total " << std::chrono::duration<double>(now - tStart).count() << " s, cpu "
+		rep.stages.push_back({ name, s, cpu });
+		log << "[train] " << std::left << std::setw(12) << name << " done in " << std::fixed
+		    << std::setprecision(2) << s << " s, cpu " << cpu << " s (total "
+		    << std::chrono::duration<double>(now - tStart).count() << " s, cpu "
 		    << static_cast<double>(cpuNow - cpuStart) / CLOCKS_PER_SEC << " s)\n"
 		    << std::defaultfloat << std::flush;
 		tStage = now;
@@ -273,8 +276,9 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	const auto tG = Clock::now();
 	GplvmModel gp = trainGplvm(Ytr, c.gplvm, [&](int it, double f) {
 		if (it % 50 == 0 || it == 1)
-			log << "[train] gplvm       iteration " << it << " objective " << std::setprecision(8) << f << " ("
-			    << std::setprecision(3) << std::chrono::duration<double>(Clock::now() - tG).count() << " s)\n"
+			log << "[train] gplvm       iteration " << it << " objective " << std::setprecision(8) << f
+			    << " (" << std::setprecision(3) << std::chrono::duration<double>(Clock::now() - tG).count()
+			    << " s)\n"
 			    << std::defaultfloat << std::flush;
 	});
 	rep.gplvmIterations = gp.iterations;
@@ -340,14 +344,16 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	for (auto i : sub)
 		subCov.push_back(allCov[static_cast<size_t>(i)]);
 	log << "[train] cluster     " << sub.size() << " of " << allAug.rows() << " augmented points, start with "
-	    << c.cluster.maxComponents << " components\n" << std::flush;
+	    << c.cluster.maxComponents << " components\n"
+	    << std::flush;
 	const auto tC = Clock::now();
-	const ClusterResult cr = fitMixture(allAug(sub, Eigen::all), subCov, c.cluster, [&](int k, int it, double cost) {
-		log << "[train] cluster     " << k << " components, " << it << " EM iterations, message length "
-		    << std::setprecision(8) << cost << " (" << std::setprecision(3)
-		    << std::chrono::duration<double>(Clock::now() - tC).count() << " s)\n"
-		    << std::defaultfloat << std::flush;
-	});
+	const ClusterResult cr =
+		fitMixture(allAug(sub, Eigen::all), subCov, c.cluster, [&](int k, int it, double cost) {
+			log << "[train] cluster     " << k << " components, " << it << " EM iterations, message length "
+			    << std::setprecision(8) << cost << " (" << std::setprecision(3)
+			    << std::chrono::duration<double>(Clock::now() - tC).count() << " s)\n"
+			    << std::defaultfloat << std::flush;
+		});
 	rep.prototypes = cr.mixture.size();
 	rep.messageLengths = cr.lengthByComponents;
 	log << "[train] cluster     " << rep.prototypes << " prototypes (message length " << cr.messageLength << ", "
@@ -364,7 +370,8 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 				Sequence s;
 				for (Eigen::Index t = p; t < a.rows(); t += ratio)
 					s.push_back(labels[off + static_cast<size_t>(t)]);
-				const size_t cut = static_cast<size_t>(std::lround(s.size() * (1.0 - c.vlmmHeldoutFraction)));
+				const size_t cut =
+					static_cast<size_t>(std::lround(s.size() * (1.0 - c.vlmmHeldoutFraction)));
 				train.emplace_back(s.begin(), s.begin() + static_cast<long>(cut));
 				test.emplace_back(s.begin() + static_cast<long>(cut), s.end());
 				all.push_back(std::move(s));
@@ -379,15 +386,16 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	rep.vlmmStates = pfsa.numStates();
 	rep.vlmmMaxContext = pfsa.maxContextLength();
 	log << "[train] vlmm        " << rep.vlmmStates << " states, longest context " << rep.vlmmMaxContext
-	    << ", held-out log-loss " << rep.vlmmLogLossBits << " bits/symbol (first order " << rep.fommLogLossBits << ")\n";
+	    << ", held-out log-loss " << rep.vlmmLogLossBits << " bits/symbol (first order " << rep.fommLogLossBits
+	    << ")\n";
 	stageDone("vlmm");
 
 	// 6. Outputs.
 	fs::create_directories(outDir);
 	const fs::path out(outDir);
 	model::ModelData md;
-	md.kernel = {static_cast<float>(gp.kernel.alpha), static_cast<float>(gp.kernel.gamma),
-		     static_cast<float>(gp.kernel.bias), static_cast<float>(gp.kernel.beta)};
+	md.kernel = { static_cast<float>(gp.kernel.alpha), static_cast<float>(gp.kernel.gamma),
+		      static_cast<float>(gp.kernel.bias), static_cast<float>(gp.kernel.beta) };
 	md.pseudoInputs = gp.U.cast<float>();
 	md.meanWeights = gp.meanWeights.cast<float>();
 	md.varianceMatrix = gp.varWeights.cast<float>();
@@ -426,17 +434,19 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	j << "  \"source_hash\": \"" << hex(rep.sourceHash) << "\",\n";
 	j << "  \"latent_dim\": " << q << ",\n  \"pseudo_inputs\": " << gp.U.rows() << ",\n";
 	j << "  \"gplvm_iterations\": " << rep.gplvmIterations << ",\n  \"gplvm_stop\": \"" << rep.gplvmStop << "\",\n";
-	j << "  \"objective_final\": " << jsonNumber(rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.back()) << ",\n";
-	j << "  \"kernel\": {\"alpha\": " << jsonNumber(gp.kernel.alpha) << ", \"gamma\": " << jsonNumber(gp.kernel.gamma)
-	  << ", \"bias\": " << jsonNumber(gp.kernel.bias) << ", \"beta\": " << jsonNumber(gp.kernel.beta) << "},\n";
+	j << "  \"objective_final\": " << jsonNumber(rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.back())
+	  << ",\n";
+	j << "  \"kernel\": {\"alpha\": " << jsonNumber(gp.kernel.alpha)
+	  << ", \"gamma\": " << jsonNumber(gp.kernel.gamma) << ", \"bias\": " << jsonNumber(gp.kernel.bias)
+	  << ", \"beta\": " << jsonNumber(gp.kernel.beta) << "},\n";
 	j << "  \"heldout_rmse_rad\": " << jsonNumber(rep.heldoutRmseRad) << ",\n";
 	j << "  \"heldout_rmse_fitted_rad\": " << jsonNumber(rep.heldoutRmseFittedRad) << ",\n";
 	j << "  \"prototypes\": " << rep.prototypes << ",\n";
 	j << "  \"vlmm_states\": " << rep.vlmmStates << ",\n  \"vlmm_max_context\": " << rep.vlmmMaxContext << ",\n";
 	j << "  \"vlmm_logloss_bits\": " << jsonNumber(rep.vlmmLogLossBits) << ",\n";
 	j << "  \"fomm_logloss_bits\": " << jsonNumber(rep.fommLogLossBits) << ",\n";
-	j << "  \"train_seconds\": " << jsonNumber(rep.trainSeconds) << ",\n  \"train_cpu_seconds\": "
-	  << jsonNumber(rep.trainCpuSeconds) << ",\n  \"stages\": {";
+	j << "  \"train_seconds\": " << jsonNumber(rep.trainSeconds)
+	  << ",\n  \"train_cpu_seconds\": " << jsonNumber(rep.trainCpuSeconds) << ",\n  \"stages\": {";
 	for (size_t i = 0; i < rep.stages.size(); ++i)
 		j << (i ? ", " : "") << "\"" << rep.stages[i].stage << "\": " << jsonNumber(rep.stages[i].seconds);
 	j << "},\n  \"stages_cpu\": {";
@@ -444,7 +454,8 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 		j << (i ? ", " : "") << "\"" << rep.stages[i].stage << "\": " << jsonNumber(rep.stages[i].cpuSeconds);
 	j << "},\n  \"message_length_by_components\": [";
 	for (size_t i = 0; i < rep.messageLengths.size(); ++i)
-		j << (i ? ", " : "") << "[" << rep.messageLengths[i].first << ", " << jsonNumber(rep.messageLengths[i].second) << "]";
+		j << (i ? ", " : "") << "[" << rep.messageLengths[i].first << ", "
+		  << jsonNumber(rep.messageLengths[i].second) << "]";
 	j << "],\n  \"objective_trace\": [";
 	for (size_t i = 0; i < rep.objectiveTrace.size(); ++i)
 		j << (i ? ", " : "") << jsonNumber(rep.objectiveTrace[i]);
@@ -461,14 +472,14 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	m << "| GPLVM iterations (stop) | " << rep.gplvmIterations << " (" << rep.gplvmStop << ") |\n";
 	m << "| objective first / last | " << (rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.front()) << " / "
 	  << (rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.back()) << " |\n";
-	m << "| held-out RMSE, back-mapping (rad / deg) | " << rep.heldoutRmseRad << " / " << rep.heldoutRmseRad * 180 / M_PI
-	  << " |\n";
+	m << "| held-out RMSE, back-mapping (rad / deg) | " << rep.heldoutRmseRad << " / "
+	  << rep.heldoutRmseRad * 180 / M_PI << " |\n";
 	m << "| held-out RMSE, least-squares latent (rad / deg) | " << rep.heldoutRmseFittedRad << " / "
 	  << rep.heldoutRmseFittedRad * 180 / M_PI << " |\n";
 	m << "| prototypes | " << rep.prototypes << " |\n";
 	m << "| VLMM states (longest context) | " << rep.vlmmStates << " (" << rep.vlmmMaxContext << ") |\n";
-	m << "| held-out log-loss VLMM / first order (bits/symbol) | " << rep.vlmmLogLossBits << " / " << rep.fommLogLossBits
-	  << " |\n";
+	m << "| held-out log-loss VLMM / first order (bits/symbol) | " << rep.vlmmLogLossBits << " / "
+	  << rep.fommLogLossBits << " |\n";
 	m << "| source hash (SHA-256 of config + clips) | `" << hex(rep.sourceHash) << "` |\n";
 	m << "| total time, wall / cpu (s) | " << rep.trainSeconds << " / " << rep.trainCpuSeconds
 	  << " |\n\n## Time per stage\n\n| stage | wall s | cpu s (all threads) |\n|---|---|---|\n";

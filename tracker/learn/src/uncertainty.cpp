@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/uncertainty.h"
 
-#include "parallel.h"
-
 #include <random>
+
+#include "parallel.h"
 
 namespace pirouette::learn {
 
@@ -16,7 +16,8 @@ namespace {
 MatrixXd mappedSamples(const GplvmModel &model, const VectorXd &x, const UncertaintyOptions &o, std::mt19937_64 &rng)
 {
 	const MatrixXd xs = x.transpose();
-	const VectorXd k = ((rbf(xs, model.U, model.kernel.gamma) * model.kernel.alpha).array() + model.kernel.bias).transpose();
+	const VectorXd k =
+		((rbf(xs, model.U, model.kernel.gamma) * model.kernel.alpha).array() + model.kernel.bias).transpose();
 	const VectorXd mean = model.meanWeights.transpose() * k;
 	double var = std::max(0.0, model.kernel.alpha + model.kernel.bias - k.dot(model.varWeights * k));
 	if (o.includeNoise)
@@ -47,7 +48,7 @@ std::vector<MatrixXd> allMappedSamples(const GplvmModel &model, const MatrixXd &
 	std::vector<MatrixXd> out(static_cast<size_t>(X.rows()));
 	parallelRanges(X.rows(), o.threads, [&](Eigen::Index begin, Eigen::Index end) {
 		for (Eigen::Index n = begin; n < end; ++n) {
-			std::seed_seq seq{o.seed, static_cast<uint64_t>(n)};
+			std::seed_seq seq{ o.seed, static_cast<uint64_t>(n) };
 			std::mt19937_64 rng(seq);
 			out[static_cast<size_t>(n)] = mappedSamples(model, X.row(n).transpose(), o, rng);
 		}

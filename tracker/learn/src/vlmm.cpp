@@ -103,7 +103,8 @@ Pfsa buildPfsa(const std::set<Sequence> &tree, const Counts &counts, int K, doub
 	Sequence tmp;
 	for (int q = 0; q < Q; ++q) {
 		const auto it = counts.find(predictor.at(m.contexts[q]));
-		const std::vector<double> p = smoothed(it != counts.end() ? it->second : std::vector<double>(K, 0.0), gammaMin);
+		const std::vector<double> p =
+			smoothed(it != counts.end() ? it->second : std::vector<double>(K, 0.0), gammaMin);
 		for (int k = 0; k < K; ++k) {
 			m.output(q, k) = p[k];
 			Sequence next = m.contexts[q];
@@ -162,7 +163,7 @@ Pfsa learnVlmm(const std::vector<Sequence> &train, int K, const VlmmOptions &o)
 	// Growth: every context up to L that is frequent enough and whose
 	// next-symbol distribution differs enough (weighted KL) from the one of
 	// its suffix is added, together with its suffixes (suffix closure).
-	std::set<Sequence> tree{{}};
+	std::set<Sequence> tree{ {} };
 	for (const auto &[ctx, c] : counts) {
 		if (ctx.empty())
 			continue;
@@ -187,7 +188,7 @@ Pfsa learnVlmm(const std::vector<Sequence> &train, int K, const VlmmOptions &o)
 Pfsa learnFirstOrder(const std::vector<Sequence> &train, int K, double smoothing)
 {
 	const Counts counts = countContexts(train, K, 1);
-	std::set<Sequence> tree{{}};
+	std::set<Sequence> tree{ {} };
 	for (const auto &[ctx, c] : counts)
 		if (ctx.size() == 1)
 			tree.insert(ctx);

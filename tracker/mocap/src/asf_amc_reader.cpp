@@ -27,8 +27,8 @@ struct Bone {
 	Eigen::Vector3d direction{ 0, 0, 0 };
 	double length = 0;
 	Eigen::Quaterniond axis = Eigen::Quaterniond::Identity(); // C_b
-	std::vector<int> dofs; // 0..2 = rx ry rz
-	int parent = -2;       // bone index, -1 = root, -2 = not in :hierarchy
+	std::vector<int> dofs;                                    // 0..2 = rx ry rz
+	int parent = -2;                                          // bone index, -1 = root, -2 = not in :hierarchy
 	std::vector<int> children;
 	int joint = -1;
 };
@@ -65,7 +65,7 @@ Eigen::Quaterniond composeOrder(const std::string &order, const double a[3], dou
 
 struct Asf {
 	double unitMm = 25.4 / 0.45;
-	double angleToDeg = 1.0; // ASF `angle`
+	double angleToDeg = 1.0;    // ASF `angle`
 	std::vector<int> rootOrder; // 0..2 = TX TY TZ, 3..5 = RX RY RZ
 	Eigen::Quaterniond rootAxis = Eigen::Quaterniond::Identity();
 	std::vector<Bone> bones;
@@ -89,7 +89,8 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 		if (tok[0][0] == ':') {
 			const std::string_view s = tok[0];
 			if (bone)
-				fail(file, l.number, "expected 'end' of bone '" + bone->name + "' before " + std::string(s));
+				fail(file, l.number,
+				     "expected 'end' of bone '" + bone->name + "' before " + std::string(s));
 			if (s == ":version")
 				sec = Sec::Version;
 			else if (s == ":name")
@@ -107,23 +108,30 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 			else
 				sec = Sec::Other;
 			tok.erase(tok.begin());
-			if (tok.empty() || sec == Sec::Version || sec == Sec::Name || sec == Sec::Doc || sec == Sec::Other)
+			if (tok.empty() || sec == Sec::Version || sec == Sec::Name || sec == Sec::Doc ||
+			    sec == Sec::Other)
 				continue;
 		}
 		const std::string_view key = tok[0];
 		auto need = [&](size_t n, const char *what) {
 			if (tok.size() < n + 1)
-				fail(file, l.number, "expected " + std::to_string(n) + " value(s) after '" + std::string(key) + "' (" + what + ")");
+				fail(file, l.number,
+				     "expected " + std::to_string(n) + " value(s) after '" + std::string(key) + "' (" +
+					     what + ")");
 		};
-		auto num = [&](size_t i, const char *what) { return detail::parseNumber(tok[i], file, l.number, what); };
+		auto num = [&](size_t i, const char *what) {
+			return detail::parseNumber(tok[i], file, l.number, what);
+		};
 		switch (sec) {
 		case Sec::Units:
 			// "mass 1.0 length 0.45 angle deg", one pair per line or all on one.
 			for (size_t i = 0; i + 1 < tok.size() || i < tok.size(); i += 2) {
 				if (i + 1 >= tok.size())
-					fail(file, l.number, "expected a value after '" + std::string(tok[i]) + "' in :units");
+					fail(file, l.number,
+					     "expected a value after '" + std::string(tok[i]) + "' in :units");
 				if (tok[i] == "length") {
-					const double len = detail::parseNumber(tok[i + 1], file, l.number, ":units length");
+					const double len =
+						detail::parseNumber(tok[i + 1], file, l.number, ":units length");
 					if (!(len > 1e-6 && len < 1e6))
 						fail(file, l.number, "expected a positive :units length");
 					asf.unitMm = 25.4 / len; // Acclaim: 1 unit = 1/length inch
@@ -146,7 +154,9 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 						if (iequals(tok[i], names[c]))
 							k = c;
 					if (k < 0 || std::count(asf.rootOrder.begin(), asf.rootOrder.end(), k))
-						fail(file, l.number, "expected root order entries TX TY TZ RX RY RZ (each once), got '" + std::string(tok[i].substr(0, 20)) + "'");
+						fail(file, l.number,
+						     "expected root order entries TX TY TZ RX RY RZ (each once), got '" +
+							     std::string(tok[i].substr(0, 20)) + "'");
 					asf.rootOrder.push_back(k);
 				}
 			} else if (key == "axis") {
@@ -162,7 +172,9 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 					rootOrient[c] = num(size_t(c + 1), "root orientation");
 				rootOrientLine = l.number;
 			} else {
-				fail(file, l.number, "expected order, axis, position or orientation in :root, got '" + std::string(key.substr(0, 40)) + "'");
+				fail(file, l.number,
+				     "expected order, axis, position or orientation in :root, got '" +
+					     std::string(key.substr(0, 40)) + "'");
 			}
 			break;
 		case Sec::Bones:
@@ -175,7 +187,8 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 				bone = &asf.bones.back();
 				bone->line = l.number;
 			} else if (!bone) {
-				fail(file, l.number, "expected 'begin' of a bone, got '" + std::string(key.substr(0, 40)) + "'");
+				fail(file, l.number,
+				     "expected 'begin' of a bone, got '" + std::string(key.substr(0, 40)) + "'");
 			} else if (key == "end") {
 				if (bone->name.empty())
 					fail(file, l.number, "bone without a name");
@@ -209,7 +222,9 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 					if (tok[i].size() == 2 && (tok[i][0] == 'r' || tok[i][0] == 'R'))
 						k = axisIndex(tok[i][1]);
 					if (k < 0)
-						fail(file, l.number, "unsupported dof '" + std::string(tok[i].substr(0, 20)) + "' (only rx ry rz)");
+						fail(file, l.number,
+						     "unsupported dof '" + std::string(tok[i].substr(0, 20)) +
+							     "' (only rx ry rz)");
 					if (std::count(bone->dofs.begin(), bone->dofs.end(), k))
 						fail(file, l.number, "dof '" + std::string(tok[i]) + "' listed twice");
 					bone->dofs.push_back(k);
@@ -232,13 +247,17 @@ Asf parseAsf(const std::string &text, const std::string &file, const LoadOptions
 				if (key != "root") {
 					auto it = asf.byName.find(std::string(key));
 					if (it == asf.byName.end())
-						fail(file, l.number, "unknown bone '" + std::string(key.substr(0, 40)) + "' in :hierarchy");
+						fail(file, l.number,
+						     "unknown bone '" + std::string(key.substr(0, 40)) +
+							     "' in :hierarchy");
 					parent = it->second;
 				}
 				for (size_t i = 1; i < tok.size(); ++i) {
 					auto it = asf.byName.find(std::string(tok[i]));
 					if (it == asf.byName.end())
-						fail(file, l.number, "unknown bone '" + std::string(tok[i].substr(0, 40)) + "' in :hierarchy");
+						fail(file, l.number,
+						     "unknown bone '" + std::string(tok[i].substr(0, 40)) +
+							     "' in :hierarchy");
 					Bone &c = asf.bones[size_t(it->second)];
 					if (c.parent != -2)
 						fail(file, l.number, "bone '" + c.name + "' has two parents");
@@ -301,7 +320,8 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 		if (bone.parent >= 0) {
 			const Bone &pb = asf.bones[size_t(bone.parent)];
 			const double n = pb.direction.norm();
-			j.offset = n > 1e-12 ? Eigen::Vector3d(pb.direction / n * pb.length * asf.unitMm) : Eigen::Vector3d::Zero();
+			j.offset = n > 1e-12 ? Eigen::Vector3d(pb.direction / n * pb.length * asf.unitMm)
+					     : Eigen::Vector3d::Zero();
 		}
 		skel.joints.push_back(j);
 		bone.joint = int(skel.joints.size()) - 1;
@@ -311,7 +331,8 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 			e.parent = bone.joint;
 			e.endSite = true;
 			const double n = bone.direction.norm();
-			e.offset = n > 1e-12 ? Eigen::Vector3d(bone.direction / n * bone.length * asf.unitMm) : Eigen::Vector3d::Zero();
+			e.offset = n > 1e-12 ? Eigen::Vector3d(bone.direction / n * bone.length * asf.unitMm)
+					     : Eigen::Vector3d::Zero();
 			skel.joints.push_back(e);
 		}
 		for (auto it = bone.children.rbegin(); it != bone.children.rend(); ++it)
@@ -336,7 +357,8 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 		else if (iequals(t, ":DEGREES"))
 			toDeg = 1.0;
 	}
-	const int dofBones = int(std::count_if(asf.bones.begin(), asf.bones.end(), [](const Bone &b) { return !b.dofs.empty(); }));
+	const int dofBones =
+		int(std::count_if(asf.bones.begin(), asf.bones.end(), [](const Bone &b) { return !b.dofs.empty(); }));
 	std::vector<int> seenFrame(asf.bones.size(), -1);
 	bool rootSeen = false;
 	int listed = 0;
@@ -351,7 +373,8 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 					missing = b.name;
 					break;
 				}
-			fail(amcName, line, "frame " + std::to_string(expectFrame - 1) + " does not list bone '" + missing + "'");
+			fail(amcName, line,
+			     "frame " + std::to_string(expectFrame - 1) + " does not list bone '" + missing + "'");
 		}
 	};
 	for (; li < lines.size(); ++li) {
@@ -363,7 +386,9 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 			closeFrame(l.number);
 			const long n = detail::parseCount(t, amcName, l.number, "frame number", 1'000'000'000);
 			if (expectFrame >= 0 && n != expectFrame)
-				fail(amcName, l.number, "expected frame number " + std::to_string(expectFrame) + ", got " + std::string(t));
+				fail(amcName, l.number,
+				     "expected frame number " + std::to_string(expectFrame) + ", got " +
+					     std::string(t));
 			if (clip.frames >= opt.maxFrames)
 				fail(amcName, l.number, "more than " + std::to_string(opt.maxFrames) + " frames");
 			expectFrame = n + 1;
@@ -375,7 +400,8 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 			continue;
 		}
 		if (clip.frames == 0)
-			fail(amcName, l.number, "expected a frame number before bone values, got '" + std::string(t.substr(0, 40)) + "'");
+			fail(amcName, l.number,
+			     "expected a frame number before bone values, got '" + std::string(t.substr(0, 40)) + "'");
 		const size_t f = size_t(clip.frames - 1);
 		const std::string name(t);
 		if (name == "root") {
@@ -383,12 +409,16 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 				fail(amcName, l.number, "bone 'root' listed twice in one frame");
 			rootSeen = true;
 			if (l.tokens.size() != asf.rootOrder.size() + 1)
-				fail(amcName, l.number, "expected " + std::to_string(asf.rootOrder.size()) + " values for 'root' (ASF root order), got " + std::to_string(l.tokens.size() - 1));
+				fail(amcName, l.number,
+				     "expected " + std::to_string(asf.rootOrder.size()) +
+					     " values for 'root' (ASF root order), got " +
+					     std::to_string(l.tokens.size() - 1));
 			Eigen::Vector3d tr = Eigen::Vector3d::Zero();
 			double rot[3] = { 0, 0, 0 };
 			std::string order;
 			for (size_t i = 0; i < asf.rootOrder.size(); ++i) {
-				const double v = detail::parseNumber(l.tokens[i + 1], amcName, l.number, "a root value");
+				const double v =
+					detail::parseNumber(l.tokens[i + 1], amcName, l.number, "a root value");
 				const int k = asf.rootOrder[i];
 				if (k < 3) {
 					tr[k] = v;
@@ -412,7 +442,9 @@ Clip parseAsfAmc(const std::string &asfText, const std::string &asfName, const s
 			fail(amcName, l.number, "bone '" + name + "' listed twice in one frame");
 		seenFrame[size_t(it->second)] = clip.frames - 1;
 		if (l.tokens.size() != b.dofs.size() + 1)
-			fail(amcName, l.number, "expected " + std::to_string(b.dofs.size()) + " values for bone '" + name + "' (its ASF dof), got " + std::to_string(l.tokens.size() - 1));
+			fail(amcName, l.number,
+			     "expected " + std::to_string(b.dofs.size()) + " values for bone '" + name +
+				     "' (its ASF dof), got " + std::to_string(l.tokens.size() - 1));
 		if (!b.dofs.empty())
 			++listed;
 		Eigen::Quaterniond m = Eigen::Quaterniond::Identity();

@@ -68,7 +68,8 @@ struct BvhParser {
 		const int n = lineNo();
 		std::string_view t = next(std::string(word).c_str());
 		if (!iequals(t, word))
-			fail(file, n, "expected '" + std::string(word) + "', got '" + std::string(t.substr(0, 40)) + "'");
+			fail(file, n,
+			     "expected '" + std::string(word) + "', got '" + std::string(t.substr(0, 40)) + "'");
 	}
 	double number(const char *what)
 	{
@@ -118,8 +119,9 @@ struct BvhParser {
 					if (iequals(t, names[i]))
 						k = i;
 				if (k < 0)
-					fail(file, ln, "expected a channel name (Xposition..Zrotation), got '" +
-								std::string(t.substr(0, 40)) + "'");
+					fail(file, ln,
+					     "expected a channel name (Xposition..Zrotation), got '" +
+						     std::string(t.substr(0, 40)) + "'");
 				for (Channel e : ch)
 					if (int(e) == k)
 						fail(file, ln, "channel '" + std::string(t) + "' listed twice");
@@ -141,7 +143,8 @@ struct BvhParser {
 				const std::string name = clip.skeleton.joints[size_t(self)].name + "_end";
 				jointBody(addJoint(name, self, true), depth + 1);
 			} else {
-				fail(file, ln, "expected JOINT, End Site or '}', got '" + std::string(t.substr(0, 40)) + "'");
+				fail(file, ln,
+				     "expected JOINT, End Site or '}', got '" + std::string(t.substr(0, 40)) + "'");
 			}
 		}
 	}
@@ -247,7 +250,8 @@ Clip parseBvh(const std::string &text, const std::string &name, const LoadOption
 		const Line &l = lines[first + size_t(f)];
 		if (l.tokens.size() != size_t(p.channelCount))
 			fail(name, l.number,
-			     "expected " + std::to_string(p.channelCount) + " values per frame (the CHANNELS of the hierarchy), got " +
+			     "expected " + std::to_string(p.channelCount) +
+				     " values per frame (the CHANNELS of the hierarchy), got " +
 				     std::to_string(l.tokens.size()));
 		size_t k = 0;
 		for (size_t j = 0; j < nj; ++j) {
@@ -269,9 +273,6 @@ Clip parseBvh(const std::string &text, const std::string &name, const LoadOption
 	return clip;
 }
 
-Clip loadBvh(const std::string &path, const LoadOptions &opt)
-{
-	return parseBvh(detail::readFile(path), path, opt);
-}
+Clip loadBvh(const std::string &path, const LoadOptions &opt) { return parseBvh(detail::readFile(path), path, opt); }
 
 } // namespace pirouette::mocap

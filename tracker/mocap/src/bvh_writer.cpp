@@ -7,11 +7,12 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
+
+#include "pirouette/mocap/mocap.h"
 
 #include "euler.h"
-#include "pirouette/mocap/mocap.h"
 
 namespace pirouette::mocap {
 
@@ -75,7 +76,8 @@ std::string bvhText(const BodyModel &model, const std::vector<Pose<double>> &pos
 			} else {
 				for (int k = 0; k < kSegments[seg].dofCount; ++k) {
 					const int d = kSegments[seg].firstDof + k;
-					r = r * axisRotation<double>(kDofs[d].axis, kDofs[d].sign * pose.theta[size_t(d)]);
+					r = r *
+					    axisRotation<double>(kDofs[d].axis, kDofs[d].sign * pose.theta[size_t(d)]);
 				}
 			}
 			// Z X Y order: i = Z, j = X, k = Y.

@@ -40,8 +40,7 @@ Clip loadClip(const std::string &path, const std::string &asfPath, const LoadOpt
 	return loadBvh(path, opt);
 }
 
-void sourceGlobals(const Clip &clip, int frame, std::vector<Eigen::Vector3d> &pos,
-		   std::vector<Eigen::Quaterniond> &rot)
+void sourceGlobals(const Clip &clip, int frame, std::vector<Eigen::Vector3d> &pos, std::vector<Eigen::Quaterniond> &rot)
 {
 	const auto &js = clip.skeleton.joints;
 	pos.resize(js.size());

@@ -41,8 +41,7 @@ std::vector<Pose<double>> resample(const std::vector<Pose<double>> &poses, doubl
 	return out;
 }
 
-std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::vector<Pose<double>> &poses,
-								      double fps)
+std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::vector<Pose<double>> &poses, double fps)
 {
 	std::vector<std::array<double, body::kNumFeatures>> y(poses.size());
 	for (size_t i = 0; i < poses.size(); ++i)

@@ -19,8 +19,9 @@
 
 #include <Eigen/Dense>
 
-#include "euler.h"
 #include "pirouette/mocap/mocap.h"
+
+#include "euler.h"
 
 namespace pirouette::mocap {
 
@@ -80,10 +81,7 @@ Vector3d estimateHinge(const std::vector<Quaterniond> &rel, const Vector3d &fall
 	return sum < 0 ? Vector3d(-a) : a;
 }
 
-Vector3d dofAxis(int d)
-{
-	return double(kDofs[d].sign) * Vector3d::Unit(kDofs[d].axis);
-}
+Vector3d dofAxis(int d) { return double(kDofs[d].sign) * Vector3d::Unit(kDofs[d].axis); }
 
 } // namespace
 
@@ -106,19 +104,25 @@ Retargeted retarget(const Clip &clip)
 	const size_t nj = skel.joints.size();
 	std::vector<Vector3d> p0(nj);
 	for (size_t i = 0; i < nj; ++i)
-		p0[i] = skel.joints[i].parent < 0 ? Vector3d::Zero() : Vector3d(p0[size_t(skel.joints[i].parent)] + skel.joints[i].offset);
-	auto P = [&](int ej) { return p0[size_t(map[ej])]; };
+		p0[i] = skel.joints[i].parent < 0 ? Vector3d::Zero()
+						  : Vector3d(p0[size_t(skel.joints[i].parent)] + skel.joints[i].offset);
+	auto P = [&](int ej) {
+		return p0[size_t(map[ej])];
+	};
 
 	// Source nodes whose rotation drives each model segment.
 	enum { NPel, NTor, NLUp, NLFo, NRUp, NRFo, NLTh, NLSh, NRTh, NRSh, NCount };
-	const int node[NCount] = { 0, nodeTorso, map[JLShoulder], map[JLElbow], map[JRShoulder], map[JRElbow],
-				   map[JLHip], map[JLKnee], map[JRHip], map[JRKnee] };
+	const int node[NCount] = {
+		0,          nodeTorso,   map[JLShoulder], map[JLElbow], map[JRShoulder], map[JRElbow],
+		map[JLHip], map[JLKnee], map[JRHip],      map[JRKnee]
+	};
 
 	Retargeted out;
 	out.fps = clip.fps;
 	out.sourceJoints.resize(static_cast<size_t>(F));
 	std::vector<std::array<Quaterniond, NCount>> g(static_cast<size_t>(F));
-	std::vector<Quaterniond> relLK(static_cast<size_t>(F)), relRK(static_cast<size_t>(F)), relLE(static_cast<size_t>(F)), relRE(static_cast<size_t>(F));
+	std::vector<Quaterniond> relLK(static_cast<size_t>(F)), relRK(static_cast<size_t>(F)),
+		relLE(static_cast<size_t>(F)), relRE(static_cast<size_t>(F));
 	{
 		std::vector<Vector3d> pos;
 		std::vector<Quaterniond> rot;
@@ -148,7 +152,8 @@ Retargeted retarget(const Clip &clip)
 			a = fallbackFrame * hm - (fallbackFrame * hm).dot(d) * d;
 		return alignment(boneModel, hm, d, a.normalized());
 	};
-	const int kLE = dofIndex("l_elbow"), kRE = dofIndex("r_elbow"), kLK = dofIndex("l_knee"), kRK = dofIndex("r_knee");
+	const int kLE = dofIndex("l_elbow"), kRE = dofIndex("r_elbow"), kLK = dofIndex("l_knee"),
+		  kRK = dofIndex("r_knee");
 	const Matrix3d aLUp = limbAlign(JLShoulder, JLElbow, kLE, Vector3d(1, 0, 0), relLE, aTor);
 	const Matrix3d aRUp = limbAlign(JRShoulder, JRElbow, kRE, Vector3d(-1, 0, 0), relRE, aTor);
 	const Matrix3d aLTh = limbAlign(JLHip, JLKnee, kLK, Vector3d(0, -1, 0), relLK, aPel);
@@ -168,7 +173,9 @@ Retargeted retarget(const Clip &clip)
 
 	// θ per frame from the segment rotations.
 	out.poses.resize(static_cast<size_t>(F));
-	auto dof3 = [](Segment s) { return kSegments[s].firstDof; };
+	auto dof3 = [](Segment s) {
+		return kSegments[s].firstDof;
+	};
 	auto decomposeAll = [&]() {
 		Pose<double> prev;
 		for (int f = 0; f < F; ++f) {
@@ -178,9 +185,11 @@ Retargeted retarget(const Clip &clip)
 			pose.rootPos = clip.rootPos[size_t(f)];
 			auto set3 = [&](Segment s, const Matrix3d &local) {
 				const int d0 = dof3(s);
-				const Vector3d pr(prev.theta[size_t(d0)] * kDofs[d0].sign, prev.theta[size_t(d0 + 1)] * kDofs[d0 + 1].sign,
+				const Vector3d pr(prev.theta[size_t(d0)] * kDofs[d0].sign,
+						  prev.theta[size_t(d0 + 1)] * kDofs[d0 + 1].sign,
 						  prev.theta[size_t(d0 + 2)] * kDofs[d0 + 2].sign);
-				const Vector3d e = detail::eulerDecompose(local, kDofs[d0].axis, kDofs[d0 + 1].axis, kDofs[d0 + 2].axis, pr);
+				const Vector3d e = detail::eulerDecompose(local, kDofs[d0].axis, kDofs[d0 + 1].axis,
+									  kDofs[d0 + 2].axis, pr);
 				for (int c = 0; c < 3; ++c)
 					pose.theta[size_t(d0 + c)] = e[c] * kDofs[d0 + c].sign;
 			};
@@ -217,8 +226,8 @@ Retargeted retarget(const Clip &clip)
 
 	// Offsets: linear least squares over (a subsample of) the frames.
 	// Unknown blocks: segment offsets, then thorax and head joint offsets.
-	static constexpr Segment kFit[] = { Torso, LUpperArm, LForearm, LHand, RUpperArm, RForearm, RHand,
-					    LThigh, LShin, LFoot, RThigh, RShin, RFoot };
+	static constexpr Segment kFit[] = { Torso,  LUpperArm, LForearm, LHand,  RUpperArm, RForearm, RHand,
+					    LThigh, LShin,     LFoot,    RThigh, RShin,     RFoot };
 	constexpr int nSeg = int(sizeof(kFit) / sizeof(kFit[0]));
 	constexpr int bThorax = nSeg, bHead = nSeg + 1, nBlocks = nSeg + 2, nU = 3 * nBlocks;
 	int blockOf[kNumSegments];
@@ -229,7 +238,9 @@ Retargeted retarget(const Clip &clip)
 
 	// Prior from the rest pose (model frames: at source rest R_s = A_s).
 	Eigen::VectorXd u0(nU);
-	auto setPrior = [&](int b, const Matrix3d &frame, const Vector3d &v) { u0.segment<3>(3 * b) = frame.transpose() * v; };
+	auto setPrior = [&](int b, const Matrix3d &frame, const Vector3d &v) {
+		u0.segment<3>(3 * b) = frame.transpose() * v;
+	};
 	setPrior(blockOf[Torso], aPel, p0[size_t(nodeTorso)] - P(JPelvis));
 	setPrior(blockOf[LUpperArm], aTor, P(JLShoulder) - p0[size_t(nodeTorso)]);
 	setPrior(blockOf[RUpperArm], aTor, P(JRShoulder) - p0[size_t(nodeTorso)]);
@@ -284,8 +295,8 @@ Retargeted retarget(const Clip &clip)
 	for (int it = 0; it < 3; ++it) {
 		const Vector3d pivot = u.segment<3>(3 * blockOf[Torso]);
 		const Vector3d tThorax = u.segment<3>(3 * bThorax);
-		const Vector3d local[4] = { tThorax, u.segment<3>(3 * blockOf[LUpperArm]), u.segment<3>(3 * blockOf[RUpperArm]),
-					    tThorax + u.segment<3>(3 * bHead) };
+		const Vector3d local[4] = { tThorax, u.segment<3>(3 * blockOf[LUpperArm]),
+					    u.segment<3>(3 * blockOf[RUpperArm]), tThorax + u.segment<3>(3 * bHead) };
 		const int joint[4] = { JThorax, JLShoulder, JRShoulder, JHead };
 		for (int f = 0; f < F; ++f) {
 			Rots &r = rots[size_t(f)];
@@ -338,7 +349,9 @@ Retargeted retarget(const Clip &clip)
 		}
 		return Vector3d(best - p0[size_t(root)]);
 	};
-	auto tipOr = [](const Vector3d &t, const Vector3d &fallback) { return t.norm() > 20.0 ? t : fallback; };
+	auto tipOr = [](const Vector3d &t, const Vector3d &fallback) {
+		return t.norm() > 20.0 ? t : fallback;
+	};
 	m.tip[LHand] = tipOr(aLUp.transpose() * farthest(map[JLWrist]), 0.35 * m.offset[LHand]);
 	m.tip[RHand] = tipOr(aRUp.transpose() * farthest(map[JRWrist]), 0.35 * m.offset[RHand]);
 	m.tip[LFoot] = tipOr(aLTh.transpose() * farthest(map[JLAnkle]), Vector3d(0, -60, 150));

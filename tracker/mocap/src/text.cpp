@@ -27,10 +27,7 @@ ParseError::ParseError(const std::string &file, int line, const std::string &wha
 
 namespace detail {
 
-static bool isSpace(char c)
-{
-	return c == ' ' || c == '\t' || c == '\v' || c == '\f';
-}
+static bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\v' || c == '\f'; }
 
 std::vector<Line> splitLines(const std::string &text)
 {
@@ -66,10 +63,7 @@ std::vector<Line> splitLines(const std::string &text)
 	return lines;
 }
 
-void fail(const std::string &file, int line, const std::string &what)
-{
-	throw ParseError(file, line, what);
-}
+void fail(const std::string &file, int line, const std::string &what) { throw ParseError(file, line, what); }
 
 static std::string quoted(std::string_view tok)
 {
@@ -99,8 +93,10 @@ long parseCount(std::string_view tok, const std::string &file, int line, const c
 {
 	long v = 0;
 	auto [ptr, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-	if (ec == std::errc::result_out_of_range || (ec == std::errc() && ptr == tok.data() + tok.size() && v > maxValue))
-		fail(file, line, std::string(what) + " " + quoted(tok) + " exceeds the limit of " + std::to_string(maxValue));
+	if (ec == std::errc::result_out_of_range ||
+	    (ec == std::errc() && ptr == tok.data() + tok.size() && v > maxValue))
+		fail(file, line,
+		     std::string(what) + " " + quoted(tok) + " exceeds the limit of " + std::to_string(maxValue));
 	if (ec != std::errc() || ptr != tok.data() + tok.size() || v < 0)
 		fail(file, line, std::string("expected a non-negative integer for ") + what + ", got " + quoted(tok));
 	return v;

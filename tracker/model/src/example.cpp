@@ -8,7 +8,7 @@ ModelData exampleModel(int M)
 {
 	const int q = 2, D = body::kNumFeatures, K = 2, Q = 3, A = 2 * q;
 	ModelData m;
-	m.kernel = {1.5f, 0.75f, 0.125f, 200.0f};
+	m.kernel = { 1.5f, 0.75f, 0.125f, 200.0f };
 	m.pseudoInputs.resize(M, q);
 	m.meanWeights.resize(M, D);
 	m.varianceMatrix.resize(M, M);

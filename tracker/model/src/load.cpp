@@ -37,8 +37,8 @@ void idText(uint32_t id, char out[5])
 }
 
 // Finds a required section and checks its type and shape against the header dims.
-Status section(const image::ImageView &img, uint32_t id, ElemType type, uint32_t rows, uint32_t cols,
-	       const char *shape, const void **data, Diagnostic *why)
+Status section(const image::ImageView &img, uint32_t id, ElemType type, uint32_t rows, uint32_t cols, const char *shape,
+	       const void **data, Diagnostic *why)
 {
 	char name[5];
 	idText(id, name);
@@ -46,8 +46,8 @@ Status section(const image::ImageView &img, uint32_t id, ElemType type, uint32_t
 	if (!e)
 		return bad(why, "missing section", "missing section '%s' (%s)", name, shape);
 	if (e->elemType != uint32_t(type))
-		return bad(why, "wrong section type", "section '%s': element type %u, expected %u", name,
-			   e->elemType, uint32_t(type));
+		return bad(why, "wrong section type", "section '%s': element type %u, expected %u", name, e->elemType,
+			   uint32_t(type));
 	if (e->rows != rows || e->cols != cols)
 		return bad(why, "section shape does not match the header",
 			   "section '%s': shape %u x %u, expected %s = %u x %u", name, e->rows, e->cols, shape, rows,
@@ -117,14 +117,14 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 		const char *name;
 		uint32_t value, min, max;
 	} checks[] = {
-		{"latent dim q", d.latentDim, 1, lim.maxLatentDim},
-		{"pseudo-points M", d.pseudoPoints, 1, lim.maxPseudoPoints},
-		{"feature dim D", d.featureDim, 1, lim.maxFeatureDim},
-		{"prototypes K", d.prototypes, 1, lim.maxPrototypes},
-		{"VLMM states Q", d.vlmmStates, 1, lim.maxVlmmStates},
-		{"blobs", d.blobs, 0, lim.maxBlobs},
-		{"particles", d.particles, 0, lim.maxParticles},
-		{"defaults", d.defaults, 0, lim.maxDefaults},
+		{ "latent dim q", d.latentDim, 1, lim.maxLatentDim },
+		{ "pseudo-points M", d.pseudoPoints, 1, lim.maxPseudoPoints },
+		{ "feature dim D", d.featureDim, 1, lim.maxFeatureDim },
+		{ "prototypes K", d.prototypes, 1, lim.maxPrototypes },
+		{ "VLMM states Q", d.vlmmStates, 1, lim.maxVlmmStates },
+		{ "blobs", d.blobs, 0, lim.maxBlobs },
+		{ "particles", d.particles, 0, lim.maxParticles },
+		{ "defaults", d.defaults, 0, lim.maxDefaults },
 	};
 	for (const auto &c : checks) {
 		if (c.value < c.min)
@@ -139,10 +139,10 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 		const char *name;
 		uint32_t value, want;
 	} fixed[] = {
-		{"feature dim D", d.featureDim, uint32_t(body::kNumFeatures)},
-		{"body DOFs", d.dofs, uint32_t(body::kNumDof)},
-		{"body segments", d.segments, uint32_t(body::kNumSegments)},
-		{"evaluation joints", d.evalJoints, uint32_t(body::kNumEvalJoints)},
+		{ "feature dim D", d.featureDim, uint32_t(body::kNumFeatures) },
+		{ "body DOFs", d.dofs, uint32_t(body::kNumDof) },
+		{ "body segments", d.segments, uint32_t(body::kNumSegments) },
+		{ "evaluation joints", d.evalJoints, uint32_t(body::kNumEvalJoints) },
 	};
 	for (const auto &c : fixed)
 		if (c.value != c.want)
@@ -181,8 +181,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 	const uint32_t q = d.latentDim, M = d.pseudoPoints, D = d.featureDim, K = d.prototypes, Q = d.vlmmStates;
 	const uint32_t A = 2 * q, A2 = A * A;
 
-	const void *kern = nullptr, *xu, *w, *vm, *ym, *ys, *pw, *pm, *pc, *pl, *tau, *gam, *ini, *bl,
-		   *df, *dof, *seg, *geo;
+	const void *kern = nullptr, *xu, *w, *vm, *ym, *ys, *pw, *pm, *pc, *pl, *tau, *gam, *ini, *bl, *df, *dof, *seg,
+		   *geo;
 	struct Req {
 		uint32_t id;
 		ElemType type;
@@ -190,24 +190,24 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 		const char *shape;
 		const void **data;
 	} reqs[] = {
-		{kSecKernel, ElemType::F32, 1, 4, "1 x 4", &kern},
-		{kSecPseudoInputs, ElemType::F32, M, q, "M x q", &xu},
-		{kSecMeanWeights, ElemType::F32, M, D, "M x D", &w},
-		{kSecVarMatrix, ElemType::F32, M, M, "M x M", &vm},
-		{kSecOutMean, ElemType::F32, 1, D, "1 x D", &ym},
-		{kSecOutScale, ElemType::F32, 1, D, "1 x D", &ys},
-		{kSecProtoWeights, ElemType::F32, 1, K, "1 x K", &pw},
-		{kSecProtoMeans, ElemType::F32, K, A, "K x 2q", &pm},
-		{kSecProtoCovs, ElemType::F32, K, A2, "K x (2q)^2", &pc},
-		{kSecProtoChols, ElemType::F32, K, A2, "K x (2q)^2", &pl},
-		{kSecTau, ElemType::I32, Q, K, "Q x K", &tau},
-		{kSecGamma, ElemType::F32, Q, K, "Q x K", &gam},
-		{kSecInitial, ElemType::F32, 1, Q, "1 x Q", &ini},
-		{kSecDofs, ElemType::U8, d.dofs, sizeof(DofRecord), "dofs x 64", &dof},
-		{kSecSegments, ElemType::U8, d.segments, sizeof(SegmentRecord), "segments x 32", &seg},
-		{kSecBodyGeometry, ElemType::F32, 1, uint32_t(body::BodyModelF::kFlatSize), "1 x 150", &geo},
-		{kSecBlobs, ElemType::U8, d.blobs, sizeof(BlobRecord), "blobs x 64", &bl},
-		{kSecDefaults, ElemType::U8, d.defaults, sizeof(DefaultRecord), "defaults x 32", &df},
+		{ kSecKernel, ElemType::F32, 1, 4, "1 x 4", &kern },
+		{ kSecPseudoInputs, ElemType::F32, M, q, "M x q", &xu },
+		{ kSecMeanWeights, ElemType::F32, M, D, "M x D", &w },
+		{ kSecVarMatrix, ElemType::F32, M, M, "M x M", &vm },
+		{ kSecOutMean, ElemType::F32, 1, D, "1 x D", &ym },
+		{ kSecOutScale, ElemType::F32, 1, D, "1 x D", &ys },
+		{ kSecProtoWeights, ElemType::F32, 1, K, "1 x K", &pw },
+		{ kSecProtoMeans, ElemType::F32, K, A, "K x 2q", &pm },
+		{ kSecProtoCovs, ElemType::F32, K, A2, "K x (2q)^2", &pc },
+		{ kSecProtoChols, ElemType::F32, K, A2, "K x (2q)^2", &pl },
+		{ kSecTau, ElemType::I32, Q, K, "Q x K", &tau },
+		{ kSecGamma, ElemType::F32, Q, K, "Q x K", &gam },
+		{ kSecInitial, ElemType::F32, 1, Q, "1 x Q", &ini },
+		{ kSecDofs, ElemType::U8, d.dofs, sizeof(DofRecord), "dofs x 64", &dof },
+		{ kSecSegments, ElemType::U8, d.segments, sizeof(SegmentRecord), "segments x 32", &seg },
+		{ kSecBodyGeometry, ElemType::F32, 1, uint32_t(body::BodyModelF::kFlatSize), "1 x 150", &geo },
+		{ kSecBlobs, ElemType::U8, d.blobs, sizeof(BlobRecord), "blobs x 64", &bl },
+		{ kSecDefaults, ElemType::U8, d.defaults, sizeof(DefaultRecord), "defaults x 32", &df },
 	};
 	for (const Req &r : reqs)
 		if (!(s = section(img, r.id, r.type, r.rows, r.cols, r.shape, r.data, why)))
@@ -223,7 +223,7 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 	}
 
 	const float *kp = static_cast<const float *>(kern);
-	v.kernel_ = {kp[0], kp[1], kp[2], kp[3]};
+	v.kernel_ = { kp[0], kp[1], kp[2], kp[3] };
 	if (!(v.kernel_.alphaRbf > 0 && v.kernel_.gamma > 0 && v.kernel_.alphaBias >= 0 && v.kernel_.beta > 0))
 		return bad(why, "bad kernel parameters",
 			   "kernel parameters alphaRbf %g gamma %g beta %g must be > 0, alphaBias %g >= 0",
@@ -254,12 +254,14 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 		const float tol = kCholeskyTolerance * std::fmax(1e-6f, maxAbs(C, A2));
 		for (uint32_t i = 0; i < A; ++i) {
 			if (!(L[i * A + i] > 0))
-				return bad(why, "bad Cholesky factor", "prototype %u: Cholesky diagonal %u = %g, must be > 0",
-					   k, i, double(L[i * A + i]));
+				return bad(why, "bad Cholesky factor",
+					   "prototype %u: Cholesky diagonal %u = %g, must be > 0", k, i,
+					   double(L[i * A + i]));
 			for (uint32_t j = 0; j < A; ++j) {
 				if (j > i && L[i * A + j] != 0)
 					return bad(why, "bad Cholesky factor",
-						   "prototype %u: Cholesky factor not lower triangular at (%u,%u)", k, i, j);
+						   "prototype %u: Cholesky factor not lower triangular at (%u,%u)", k,
+						   i, j);
 				if (j > i)
 					continue;
 				double acc = 0;
@@ -267,8 +269,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 					acc += double(L[i * A + t]) * L[j * A + t];
 				if (std::fabs(acc - C[i * A + j]) > tol)
 					return bad(why, "Cholesky factor does not match covariance",
-						   "prototype %u: (L L^T)(%u,%u) = %g but covariance is %g", k, i, j, acc,
-						   double(C[i * A + j]));
+						   "prototype %u: (L L^T)(%u,%u) = %g but covariance is %g", k, i, j,
+						   acc, double(C[i * A + j]));
 			}
 		}
 	}
@@ -280,8 +282,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 		for (uint32_t k = 0; k < K; ++k) {
 			const int32_t t = v.tau_[size_t(st) * K + k];
 			if (t < -1 || t >= int32_t(Q))
-				return bad(why, "PFSA transition out of range", "tau(%u,%u) = %d not in -1..%u", st, k, t,
-					   Q - 1);
+				return bad(why, "PFSA transition out of range", "tau(%u,%u) = %d not in -1..%u", st, k,
+					   t, Q - 1);
 			if (t == -1 && v.gamma_[size_t(st) * K + k] != 0)
 				return bad(why, "PFSA output without transition",
 					   "gamma(%u,%u) = %g but tau(%u,%u) = -1 (no next state)", st, k,
@@ -337,8 +339,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 			return bad(why, "bad default key", "default %u: key empty or not NUL-terminated", i);
 		for (const char *c = r.key; *c; ++c)
 			if (!((*c >= 'a' && *c <= 'z') || (*c >= '0' && *c <= '9') || *c == '_' || *c == '.'))
-				return bad(why, "bad default key", "default %u '%s': character '%c' not in [a-z0-9_.]", i,
-					   r.key, *c);
+				return bad(why, "bad default key", "default %u '%s': character '%c' not in [a-z0-9_.]",
+					   i, r.key, *c);
 		if (!std::isfinite(r.value))
 			return bad(why, "bad default value", "default '%s': value not finite", r.key);
 		for (uint32_t j = 0; j < i; ++j)
@@ -429,7 +431,7 @@ Status validateSlot(std::span<const uint8_t> bytes, bool blockDevice, void *ctx,
 
 image::SlotValidator slotValidator(const LoadOptions &opts)
 {
-	return {validateSlot, const_cast<LoadOptions *>(&opts)};
+	return { validateSlot, const_cast<LoadOptions *>(&opts) };
 }
 
 namespace {
@@ -442,8 +444,7 @@ struct SlotContext {
 	int count = 0;
 };
 
-Status validateAndKeep(std::span<const uint8_t> bytes, bool blockDevice, void *ctx, uint64_t *created,
-		       Diagnostic *why)
+Status validateAndKeep(std::span<const uint8_t> bytes, bool blockDevice, void *ctx, uint64_t *created, Diagnostic *why)
 {
 	auto *c = static_cast<SlotContext *>(ctx);
 	LoadOptions o = c->opts;
@@ -470,7 +471,7 @@ Status loadModelFromSlots(const char *slotA, const char *slotB, const LoadOption
 	image::Mapping m;
 	SlotContext ctx;
 	ctx.opts = opts;
-	Status s = image::selectSlot(slotA, slotB, {validateAndKeep, &ctx}, rep, m);
+	Status s = image::selectSlot(slotA, slotB, { validateAndKeep, &ctx }, rep, m);
 	if (!s) {
 		PLOG(Image, Error, "model: %s", rep.reason);
 		return s;

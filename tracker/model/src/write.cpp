@@ -2,9 +2,9 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
-#include <sodium.h>
 
 #include <Eigen/Cholesky>
+#include <sodium.h>
 
 #include "pirouette/image/image.h"
 #include "pirouette/model/model.h"
@@ -132,7 +132,8 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, image::Ima
 				return r.value;
 		return 0.0f;
 	}();
-	if (!(particles >= 0 && particles <= float(kCompiledLimits.maxParticles) && particles == float(uint32_t(particles))))
+	if (!(particles >= 0 && particles <= float(kCompiledLimits.maxParticles) &&
+	      particles == float(uint32_t(particles))))
 		return fail(why, Status::error(-EINVAL, "bad particle count"),
 			    "default 'particles' = %g must be an integer in 0..%u", double(particles),
 			    kCompiledLimits.maxParticles);
@@ -154,7 +155,7 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, image::Ima
 	b.setDim(kDimVlmmMemory, m.vlmmMaxMemory);
 	b.setDim(kDimDefaults, uint32_t(m.defaults.size()));
 
-	const float kern[4] = {m.kernel.alphaRbf, m.kernel.gamma, m.kernel.alphaBias, m.kernel.beta};
+	const float kern[4] = { m.kernel.alphaRbf, m.kernel.gamma, m.kernel.alphaBias, m.kernel.beta };
 	auto addF = [&](uint32_t id, uint32_t rows, uint32_t cols, const std::vector<float> &v) {
 		return b.addSection(id, ElemType::F32, rows, cols, v.data(), v.size() * sizeof(float));
 	};
@@ -173,7 +174,8 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, image::Ima
 		  addF(kSecProtoCovs, uint32_t(K), uint32_t(A * A), covs) &&
 		  addF(kSecProtoChols, uint32_t(K), uint32_t(A * A), chols) &&
 		  b.addSection(kSecTau, ElemType::I32, uint32_t(Q), uint32_t(K), tau.data(), tau.size() * 4) &&
-		  addF(kSecGamma, uint32_t(Q), uint32_t(K), rowMajor(m.gamma)) && addF(kSecInitial, 1, uint32_t(Q), ini) &&
+		  addF(kSecGamma, uint32_t(Q), uint32_t(K), rowMajor(m.gamma)) &&
+		  addF(kSecInitial, 1, uint32_t(Q), ini) &&
 		  b.addSection(kSecDofs, ElemType::U8, uint32_t(dofs.size()), sizeof(DofRecord), dofs.data(),
 			       dofs.size() * sizeof(DofRecord)) &&
 		  b.addSection(kSecSegments, ElemType::U8, uint32_t(segs.size()), sizeof(SegmentRecord), segs.data(),
@@ -184,7 +186,8 @@ Status encodeModelImage(const ModelData &m, const WriteOptions &opts, image::Ima
 		  b.addSection(kSecDefaults, ElemType::U8, uint32_t(m.defaults.size()), sizeof(DefaultRecord),
 			       m.defaults.data(), m.defaults.size() * sizeof(DefaultRecord));
 	if (!ok)
-		return fail(why, Status::error(-EINVAL, "cannot build image"), "internal: section rejected by the builder");
+		return fail(why, Status::error(-EINVAL, "cannot build image"),
+			    "internal: section rejected by the builder");
 	image::ImageBuffer img = b.finish(opts.secretKey);
 
 	// One validation path: the writer refuses exactly what the loader would.

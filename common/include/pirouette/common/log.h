@@ -33,10 +33,9 @@ void setTimeSource(uint64_t (*nowNs)());
 
 } // namespace pirouette::log
 
-#define PLOG(cat, lvl, ...)                                                              \
-	do {                                                                             \
-		if (::pirouette::log::enabled(::pirouette::log::Category::cat,           \
-					      ::pirouette::log::Level::lvl))             \
-			::pirouette::log::write(::pirouette::log::Category::cat,         \
-						::pirouette::log::Level::lvl, __VA_ARGS__); \
+#define PLOG(cat, lvl, ...)                                                                                            \
+	do {                                                                                                           \
+		if (::pirouette::log::enabled(::pirouette::log::Category::cat, ::pirouette::log::Level::lvl))          \
+			::pirouette::log::write(::pirouette::log::Category::cat, ::pirouette::log::Level::lvl,         \
+						__VA_ARGS__);                                                          \
 	} while (0)

@@ -40,8 +40,8 @@ namespace pirouette::common {
 // Float projector for hot loops (voxel carving, rendering, blob projection):
 // world mm -> distorted pixel. Built from a CameraCalibration.
 struct Projector {
-	float r[9] = {};  // row-major R (world -> camera)
-	float t[3] = {};  // mm
+	float r[9] = {}; // row-major R (world -> camera)
+	float t[3] = {}; // mm
 	float fx = 0.f, fy = 0.f, cx = 0.f, cy = 0.f, skew = 0.f;
 	float k1 = 0.f, k2 = 0.f, p1 = 0.f, p2 = 0.f, k3 = 0.f;
 	int width = 0, height = 0;
@@ -90,8 +90,8 @@ struct Projector {
 	{
 		if (!project(x, y, z, u, v))
 			return false;
-		return u >= -0.5f - marginPx && v >= -0.5f - marginPx &&
-		       u < width - 0.5f + marginPx && v < height - 0.5f + marginPx;
+		return u >= -0.5f - marginPx && v >= -0.5f - marginPx && u < width - 0.5f + marginPx &&
+		       v < height - 0.5f + marginPx;
 	}
 };
 
@@ -99,10 +99,10 @@ struct CameraCalibration {
 	std::string name;
 	int imageWidth = 0;
 	int imageHeight = 0;
-	Eigen::Matrix3d cameraMatrix = Eigen::Matrix3d::Identity(); // K: fx s cx; 0 fy cy; 0 0 1
+	Eigen::Matrix3d cameraMatrix = Eigen::Matrix3d::Identity();                   // K: fx s cx; 0 fy cy; 0 0 1
 	Eigen::Matrix<double, 5, 1> distortion = Eigen::Matrix<double, 5, 1>::Zero(); // k1 k2 p1 p2 k3
-	Eigen::Matrix3d R = Eigen::Matrix3d::Identity(); // world -> camera rotation
-	Eigen::Vector3d T = Eigen::Vector3d::Zero();      // world -> camera translation, mm
+	Eigen::Matrix3d R = Eigen::Matrix3d::Identity();                              // world -> camera rotation
+	Eigen::Vector3d T = Eigen::Vector3d::Zero();                                  // world -> camera translation, mm
 
 	// Camera centre in world mm: C = -R^T T.
 	Eigen::Vector3d centreWorld() const { return -R.transpose() * T; }
@@ -163,8 +163,7 @@ Status saveRig(const std::string &path, const Rig &rig, std::string *error = nul
 // Builds a camera looking from `eyeMm` at `targetMm` (world, Y up), with the
 // given image size and horizontal field of view; no distortion. For synthetic
 // rigs and tests.
-CameraCalibration lookAtCamera(const std::string &name, const Eigen::Vector3d &eyeMm,
-			       const Eigen::Vector3d &targetMm, int width, int height,
-			       double horizontalFovDeg);
+CameraCalibration lookAtCamera(const std::string &name, const Eigen::Vector3d &eyeMm, const Eigen::Vector3d &targetMm,
+			       int width, int height, double horizontalFovDeg);
 
 } // namespace pirouette::common

@@ -29,9 +29,9 @@ enum class CameraState : uint8_t { Closed, Opened, Configured, Streaming, Recove
 
 enum FrameFlags : uint32_t {
 	kFrameOk = 0,
-	kFrameLate = 1u << 0,    // arrived after its set's deadline
+	kFrameLate = 1u << 0,      // arrived after its set's deadline
 	kFrameGapBefore = 1u << 1, // sequence gap: one or more frames were dropped before it
-	kFrameCorrupt = 1u << 2, // driver flagged an error in the buffer
+	kFrameCorrupt = 1u << 2,   // driver flagged an error in the buffer
 };
 
 // A filled driver buffer, lent to the caller until release(). Zero-copy: `data`

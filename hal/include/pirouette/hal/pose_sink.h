@@ -13,12 +13,12 @@ struct PoseMessage {
 	static constexpr int kJointAngles = 19;
 	static constexpr int kEvalJoints = 15; // pelvis, thorax, head, l/r shoulder, elbow, wrist, hip, knee, ankle
 
-	uint64_t frameSeq = 0;       // trigger sequence number of the frame set
-	int64_t exposureMidNs = 0;   // mid-exposure time of the frame set, Clock time base
-	int64_t publishNs = 0;       // when the pose was handed to the sink
-	uint32_t status = 0;         // bit field, see PoseStatus
-	float confidence = 0.f;      // 0..1
-	float rootPositionMm[3] = {}; // world frame, mm
+	uint64_t frameSeq = 0;                      // trigger sequence number of the frame set
+	int64_t exposureMidNs = 0;                  // mid-exposure time of the frame set, Clock time base
+	int64_t publishNs = 0;                      // when the pose was handed to the sink
+	uint32_t status = 0;                        // bit field, see PoseStatus
+	float confidence = 0.f;                     // 0..1
+	float rootPositionMm[3] = {};               // world frame, mm
 	float rootQuat[4] = { 1.f, 0.f, 0.f, 0.f }; // w, x, y, z; body to world
 	float jointAnglesRad[kJointAngles] = {};
 	float jointsMm[kEvalJoints][3] = {}; // world frame, mm

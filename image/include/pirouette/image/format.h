@@ -21,7 +21,7 @@ namespace pirouette::image {
 
 static_assert(std::endian::native == std::endian::little, "the image is read in place: little-endian only");
 
-constexpr uint8_t kMagic[8] = {'P', 'I', 'R', 'O', 'U', 'I', 'M', 'G'};
+constexpr uint8_t kMagic[8] = { 'P', 'I', 'R', 'O', 'U', 'I', 'M', 'G' };
 constexpr uint16_t kFormatVersion = 1;
 constexpr uint32_t kEndianTag = 0x01020304u; // reads 0x04030201 on a byte-swapped image
 constexpr uint32_t kHeaderSize = 256;
@@ -66,36 +66,36 @@ inline constexpr uint32_t elemSize(ElemType t)
 }
 
 struct ImageHeader {
-	uint8_t magic[8];          // 0   "PIROUIMG"
-	uint16_t formatVersion;    // 8   kFormatVersion
-	uint16_t headerSize;       // 10  kHeaderSize
-	uint32_t endianTag;        // 12  kEndianTag
-	uint32_t flags;            // 16  kFlag*
-	uint32_t sectionCount;     // 20  1..kMaxSections
-	uint64_t imageSize;        // 24  total bytes incl. digest and signature
-	uint64_t payloadSize;      // 32  bytes covered by the digest
+	uint8_t magic[8];            // 0   "PIROUIMG"
+	uint16_t formatVersion;      // 8   kFormatVersion
+	uint16_t headerSize;         // 10  kHeaderSize
+	uint32_t endianTag;          // 12  kEndianTag
+	uint32_t flags;              // 16  kFlag*
+	uint32_t sectionCount;       // 20  1..kMaxSections
+	uint64_t imageSize;          // 24  total bytes incl. digest and signature
+	uint64_t payloadSize;        // 32  bytes covered by the digest
 	uint64_t createdUnixSeconds; // 40
-	uint32_t producerVersion;  // 48  (major << 16) | (minor << 8) | patch
-	uint32_t schemaId;         // 52  fourcc of the content schema ("PMDL" = model)
-	uint32_t schemaVersion;    // 56
-	uint32_t tableCrc32c;      // 60  CRC32C of the section table
-	uint8_t sourceHash[32];    // 64  SHA-256 of the training data + config
-	uint32_t dims[kDimCount];  // 96  dimensions and capacities, meaning set by the schema
-	uint8_t reserved[28];      // 224 zero
-	uint32_t headerCrc32c;     // 252 CRC32C of bytes [0, 252)
+	uint32_t producerVersion;    // 48  (major << 16) | (minor << 8) | patch
+	uint32_t schemaId;           // 52  fourcc of the content schema ("PMDL" = model)
+	uint32_t schemaVersion;      // 56
+	uint32_t tableCrc32c;        // 60  CRC32C of the section table
+	uint8_t sourceHash[32];      // 64  SHA-256 of the training data + config
+	uint32_t dims[kDimCount];    // 96  dimensions and capacities, meaning set by the schema
+	uint8_t reserved[28];        // 224 zero
+	uint32_t headerCrc32c;       // 252 CRC32C of bytes [0, 252)
 };
 static_assert(sizeof(ImageHeader) == kHeaderSize);
 static_assert(offsetof(ImageHeader, dims) == 96);
 static_assert(offsetof(ImageHeader, headerCrc32c) == 252);
 
 struct SectionEntry {
-	uint32_t id;       // 0  fourcc, unique within the image
-	uint32_t elemType; // 4  ElemType
-	uint64_t offset;   // 8  from the start of the image, kSectionAlign-aligned
-	uint64_t size;     // 16 bytes == rows * cols * elemSize
-	uint32_t rows;     // 24
-	uint32_t cols;     // 28
-	uint32_t crc32c;   // 32 CRC32C of the section bytes
+	uint32_t id;          // 0  fourcc, unique within the image
+	uint32_t elemType;    // 4  ElemType
+	uint64_t offset;      // 8  from the start of the image, kSectionAlign-aligned
+	uint64_t size;        // 16 bytes == rows * cols * elemSize
+	uint32_t rows;        // 24
+	uint32_t cols;        // 28
+	uint32_t crc32c;      // 32 CRC32C of the section bytes
 	uint32_t reserved[3]; // 36 zero
 };
 static_assert(sizeof(SectionEntry) == kSectionEntrySize);

@@ -36,7 +36,7 @@ class ImageView
 {
 public:
 	const ImageHeader &header() const { return *header_; }
-	std::span<const SectionEntry> sections() const { return {table_, header_->sectionCount}; }
+	std::span<const SectionEntry> sections() const { return { table_, header_->sectionCount }; }
 	const SectionEntry *find(uint32_t id) const;
 	std::span<const uint8_t> bytes(const SectionEntry &e) const { return base_.subspan(e.offset, e.size); }
 	std::span<const uint8_t> image() const { return base_; }

@@ -25,7 +25,7 @@ public:
 	Status open(const char *path, Diagnostic *why = nullptr);
 	void close();
 
-	std::span<const uint8_t> bytes() const { return {static_cast<const uint8_t *>(addr_), size_}; }
+	std::span<const uint8_t> bytes() const { return { static_cast<const uint8_t *>(addr_), size_ }; }
 	bool isBlockDevice() const { return blockDevice_; }
 	bool isOpen() const { return addr_ != nullptr; }
 

@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 
+#include <sys/types.h>
+
 #include <cstddef>
 #include <cstdint>
 #include <span>
-#include <sys/types.h>
 
 #include "pirouette/common/status.h"
 #include "pirouette/image/diagnostic.h"
@@ -37,8 +38,8 @@ Status writeFileAtomic(const char *path, std::span<const uint8_t> bytes, FileIo 
 
 // Full validation of one slot's bytes (image + schema). Sets *createdUnixSeconds.
 struct SlotValidator {
-	Status (*validate)(std::span<const uint8_t> bytes, bool blockDevice, void *ctx,
-			   uint64_t *createdUnixSeconds, Diagnostic *why) = nullptr;
+	Status (*validate)(std::span<const uint8_t> bytes, bool blockDevice, void *ctx, uint64_t *createdUnixSeconds,
+			   Diagnostic *why) = nullptr;
 	void *ctx = nullptr;
 };
 

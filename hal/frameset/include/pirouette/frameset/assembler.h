@@ -17,7 +17,7 @@ inline constexpr uint32_t kMaxCameras = 8;
 // set; the frames are lent by the cameras until FrameSetAssembler::release().
 struct FrameSet {
 	uint64_t triggerSeq = 0;
-	int64_t triggerNs = 0; // edge time, Clock time base
+	int64_t triggerNs = 0;  // edge time, Clock time base
 	int64_t completeNs = 0; // when assembly finished
 	uint32_t cameraCount = 0;
 	uint32_t presentMask = 0;
@@ -25,10 +25,7 @@ struct FrameSet {
 	std::array<hal::FrameBuffer, kMaxCameras> frames{};
 
 	bool has(uint32_t camera) const { return (presentMask >> camera) & 1u; }
-	uint32_t presentCount() const
-	{
-		return static_cast<uint32_t>(__builtin_popcount(presentMask));
-	}
+	uint32_t presentCount() const { return static_cast<uint32_t>(__builtin_popcount(presentMask)); }
 };
 
 struct FrameSetOptions {
@@ -49,11 +46,11 @@ struct FrameSetStats {
 	uint64_t sets = 0;
 	uint64_t partialSets = 0;
 	uint64_t edgeTimeouts = 0;
-	uint64_t triggerGaps = 0; // edges missed by the trigger (seq jumps)
-	uint64_t staleFrames = 0; // arrived after their set was closed
-	uint64_t heldFrames = 0; // early frames kept for the next set
+	uint64_t triggerGaps = 0;                    // edges missed by the trigger (seq jumps)
+	uint64_t staleFrames = 0;                    // arrived after their set was closed
+	uint64_t heldFrames = 0;                     // early frames kept for the next set
 	std::array<uint64_t, kMaxCameras> missing{}; // per camera
-	std::array<uint64_t, kMaxCameras> errors{}; // per camera: dequeue errors other than timeout
+	std::array<uint64_t, kMaxCameras> errors{};  // per camera: dequeue errors other than timeout
 };
 
 // Gathers one frame per camera for each trigger edge. Single-threaded and
@@ -62,8 +59,8 @@ class FrameSetAssembler
 {
 public:
 	// cameras: n pointers (not owned), n <= kMaxCameras.
-	Status init(hal::Trigger &trigger, hal::Camera *const *cameras, uint32_t n,
-		    hal::Clock &clock, const FrameSetOptions &options);
+	Status init(hal::Trigger &trigger, hal::Camera *const *cameras, uint32_t n, hal::Clock &clock,
+		    const FrameSetOptions &options);
 	// Waits for the next edge and its frames. -EAGAIN when no edge came in
 	// edgeTimeoutNs; otherwise ok, with out.partial telling whether all
 	// cameras delivered. The previous set must have been released.

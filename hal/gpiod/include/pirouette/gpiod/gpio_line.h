@@ -14,11 +14,10 @@ class GpioLine
 public:
 	struct Edge {
 		int64_t timestampNs = 0; // kernel timestamp (CLOCK_MONOTONIC on Linux >= 5.7)
-		bool rising = true; // logical: inactive -> active
+		bool rising = true;      // logical: inactive -> active
 	};
 	virtual ~GpioLine() = default;
-	virtual int requestOutput(const char *chip, unsigned offset, bool activeLow,
-				  int initial) = 0;
+	virtual int requestOutput(const char *chip, unsigned offset, bool activeLow, int initial) = 0;
 	// Requests edge events for inactive -> active transitions.
 	virtual int requestEdges(const char *chip, unsigned offset, bool activeLow) = 0;
 	virtual int setValue(int value) = 0;

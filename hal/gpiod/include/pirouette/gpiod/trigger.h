@@ -12,7 +12,7 @@ namespace pirouette::gpiod {
 
 struct GpioTriggerOptions {
 	char chip[32] = "gpiochip0"; // name, /dev path, label or number
-	unsigned line = 0; // line offset on the chip
+	unsigned line = 0;           // line offset on the chip
 	// Output mode: a slot is skipped (not fired late) when the frame loop
 	// comes back more than this after it; the sequence still counts fired
 	// pulses only, and the skip is counted.
@@ -21,10 +21,10 @@ struct GpioTriggerOptions {
 };
 
 struct GpioTriggerStats {
-	uint64_t pulses = 0; // output mode: pulses driven
+	uint64_t pulses = 0;       // output mode: pulses driven
 	uint64_t skippedSlots = 0; // output mode: slots missed because the loop was late
-	uint64_t edges = 0; // external mode: edges seen
-	uint64_t missedEdges = 0; // external mode: inferred from time gaps
+	uint64_t edges = 0;        // external mode: edges seen
+	uint64_t missedEdges = 0;  // external mode: inferred from time gaps
 	uint64_t timeouts = 0;
 	uint64_t lineErrors = 0;
 };

@@ -53,7 +53,7 @@ struct LibcameraOptions {
 struct LibcameraStats {
 	uint64_t frames = 0;
 	uint64_t droppedFrames = 0; // sequence gaps
-	uint64_t cancelled = 0; // requests completed as cancelled
+	uint64_t cancelled = 0;     // requests completed as cancelled
 	uint64_t timeouts = 0;
 	uint64_t queueOverflows = 0;
 	uint64_t recoveries = 0;

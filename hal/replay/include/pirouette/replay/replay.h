@@ -64,7 +64,7 @@ private:
 };
 
 enum class Timing : uint8_t {
-	Recorded,       // sleep on the Clock until each recorded time
+	Recorded, // sleep on the Clock until each recorded time
 	AsFastAsPossible,
 };
 

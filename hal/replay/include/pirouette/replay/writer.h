@@ -33,9 +33,8 @@ public:
 	// One frames.csv row. frames[i] == nullptr: camera i dropped this frame.
 	// masks (optional, per camera, width*height 0/255) go to mask<i>/.
 	// Returns the row's frame index in `frameOut`.
-	Status addFrame(uint64_t triggerSeq, int64_t triggerNs, bool background,
-			const hal::FrameBuffer *const *frames, const uint8_t *const *masks, uint64_t &frameOut,
-			std::string *error = nullptr);
+	Status addFrame(uint64_t triggerSeq, int64_t triggerNs, bool background, const hal::FrameBuffer *const *frames,
+			const uint8_t *const *masks, uint64_t &frameOut, std::string *error = nullptr);
 	void addGroundTruth(uint64_t frame, const char *joint, const double xyzMm[3]);
 	// Where extra files (groundtruth.bvh) go before finish().
 	const std::string &tmpDir() const { return tmp_; }

@@ -29,25 +29,25 @@ struct ExposureJump {
 };
 
 struct CameraSimConfig {
-	double offsetUs = 0.0;          // exposure start after the trigger edge
-	double jitterUs = 0.0;          // std-dev of extra per-frame timing jitter
+	double offsetUs = 0.0; // exposure start after the trigger edge
+	double jitterUs = 0.0; // std-dev of extra per-frame timing jitter
 	double exposureMs = 8.0;
-	double readoutMs = 6.0;         // after exposure end, until the buffer is dequeueable
-	double noiseSigma = -1.0;       // grey levels; < 0: the global value
-	double dropProbability = 0.0;   // independent per frame
+	double readoutMs = 6.0;       // after exposure end, until the buffer is dequeueable
+	double noiseSigma = -1.0;     // grey levels; < 0: the global value
+	double dropProbability = 0.0; // independent per frame
 	std::vector<uint64_t> dropFrames;
 	double lateProbability = 0.0;
 	std::vector<uint64_t> lateFrames;
-	double lateMs = 50.0;           // extra delivery delay of a late frame
-	FrameWindow dead;               // camera gone (dequeue: -ENODEV) in [from, to)
+	double lateMs = 50.0;                    // extra delivery delay of a late frame
+	FrameWindow dead;                        // camera gone (dequeue: -ENODEV) in [from, to)
 	std::vector<ExposureJump> exposureJumps; // sorted by frame
-	FrameWindow noiseBurst;         // noise x noiseBurstFactor in this window
+	FrameWindow noiseBurst;                  // noise x noiseBurstFactor in this window
 	double noiseBurstFactor = 4.0;
 };
 
 struct OccluderConfig {
-	FrameWindow active;              // slots in which it is in the scene
-	float a[3] = { -900.f, 0.f, 900.f };   // capsule ends, world mm at `active.from`
+	FrameWindow active;                  // slots in which it is in the scene
+	float a[3] = { -900.f, 0.f, 900.f }; // capsule ends, world mm at `active.from`
 	float b[3] = { -900.f, 1900.f, 900.f };
 	float radiusMm = 180.f;
 	float velocityMmS[3] = { 0.f, 0.f, 0.f }; // moves at this speed
@@ -56,12 +56,12 @@ struct OccluderConfig {
 
 struct SimConfig {
 	uint64_t seed = 1;
-	double noiseSigma = 2.0;          // sensor noise, grey levels (std-dev)
-	double illuminationDrift = 0.0;   // amplitude of the slow gain drift (0.05 = +-5 %)
+	double noiseSigma = 2.0;        // sensor noise, grey levels (std-dev)
+	double illuminationDrift = 0.0; // amplitude of the slow gain drift (0.05 = +-5 %)
 	double driftPeriodS = 20.0;
 	bool shadows = true;
 	double shadowStrength = 0.45;
-	int backgroundFrames = 30;        // empty-scene slots before the subject appears
+	int backgroundFrames = 30; // empty-scene slots before the subject appears
 	// Trigger faults.
 	std::vector<uint64_t> missedPulses;
 	double missProbability = 0.0;

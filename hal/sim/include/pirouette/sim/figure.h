@@ -17,13 +17,13 @@ namespace pirouette::sim {
 
 enum Joint : uint8_t {
 	kPelvis,
-	kThorax,   // upper chest, between the shoulders
-	kNeck,     // base of the head
+	kThorax, // upper chest, between the shoulders
+	kNeck,   // base of the head
 	kHeadTop,
 	kLShoulder,
 	kLElbow,
 	kLWrist,
-	kLHand,    // fingertips direction end
+	kLHand, // fingertips direction end
 	kRShoulder,
 	kRElbow,
 	kRWrist,
@@ -70,9 +70,9 @@ enum BodyPart : uint8_t {
 };
 
 struct BodyShape {
-	float girth = 1.f;       // scales all radii
-	float limbLength = 1.f;  // scales every bone about its parent joint (pelvis stays put)
-	float torsoWidth = 1.f;  // scales torso/hip width radii only
+	float girth = 1.f;      // scales all radii
+	float limbLength = 1.f; // scales every bone about its parent joint (pelvis stays put)
+	float torsoWidth = 1.f; // scales torso/hip width radii only
 	uint8_t skin[3] = { 224, 172, 140 };
 	uint8_t shirt[3] = { 40, 90, 170 };
 	uint8_t trousers[3] = { 45, 45, 55 };

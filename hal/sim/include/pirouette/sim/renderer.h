@@ -17,7 +17,7 @@
 namespace pirouette::sim {
 
 struct RenderParams {
-	uint64_t backgroundSeed = 1;  // texture of the room (same for all frames)
+	uint64_t backgroundSeed = 1;   // texture of the room (same for all frames)
 	float roomHalfSizeMm = 4500.f; // walls at |X|, |Z| = this
 	float roomHeightMm = 3200.f;
 	bool shadows = true;
@@ -53,8 +53,8 @@ public:
 	// (deterministic per frame and camera).
 	// `shadow` (optional) is the scene's shadow map built by the caller; when
 	// null and shadows are on, the renderer builds its own.
-	void render(const Scene &scene, uint8_t *rgb, uint8_t *mask, float gain, float noiseSigma,
-		    uint64_t noiseSeed, const ShadowMap *shadow = nullptr);
+	void render(const Scene &scene, uint8_t *rgb, uint8_t *mask, float gain, float noiseSigma, uint64_t noiseSeed,
+		    const ShadowMap *shadow = nullptr);
 
 	// The static background (no subject, gain 1, no noise), RGB.
 	const uint8_t *background() const { return background_.data(); }
@@ -67,18 +67,18 @@ private:
 	int width_ = 0, height_ = 0;
 	RenderParams params_;
 	common::Projector proj_;
-	std::vector<float> rays_;       // unit ray per pixel, camera frame (x, y, z)
+	std::vector<float> rays_; // unit ray per pixel, camera frame (x, y, z)
 	std::vector<uint8_t> background_;
-	std::vector<float> bgDepth_;    // camera-frame z of the background surface
+	std::vector<float> bgDepth_; // camera-frame z of the background surface
 	std::vector<float> zbuf_;
 	std::vector<int32_t> floorPix_; // pixels whose background is the floor
 	std::vector<float> floorXZ_;    // their floor point (x, z) in shadow-map cells
 	ShadowMap ownShadow_;
-	std::vector<float> noise_;      // N(0,1) table
+	std::vector<float> noise_;         // N(0,1) table
 	std::vector<int16_t> noiseScaled_; // noise_ * scaledSigma_, rounded
 	float scaledSigma_ = 0.f;
-	float lightCam_[3] = {};        // direction towards the light, camera frame
-	float rw_[9] = {};              // camera -> world rotation (R^T), row-major
+	float lightCam_[3] = {}; // direction towards the light, camera frame
+	float rw_[9] = {};       // camera -> world rotation (R^T), row-major
 };
 
 } // namespace pirouette::sim

@@ -22,17 +22,17 @@ struct Primitive {
 	float axes[9] = { 1.f, 0.f, 0.f, 0.f, 1.f, 0.f, 0.f, 0.f, 1.f };
 	float radii[3] = { 50.f, 50.f, 50.f };
 	uint8_t rgb[3] = { 200, 200, 200 };
-	uint8_t part = 0;     // caller's label (body part id); kOccluderPart for occluders
-	bool subject = true;  // belongs to the subject (counts toward the silhouette mask)
+	uint8_t part = 0;    // caller's label (body part id); kOccluderPart for occluders
+	bool subject = true; // belongs to the subject (counts toward the silhouette mask)
 	bool castsShadow = true;
 
 	static constexpr uint8_t kOccluderPart = 255;
 
-	static Primitive capsule(const float *p, const float *q, float radius, const uint8_t *rgb,
-				 uint8_t part = 0, bool subject = true);
+	static Primitive capsule(const float *p, const float *q, float radius, const uint8_t *rgb, uint8_t part = 0,
+				 bool subject = true);
 	// Axes given as three orthonormal row vectors.
-	static Primitive ellipsoid(const float *centre, const float *axisRows, const float *radii,
-				   const uint8_t *rgb, uint8_t part = 0, bool subject = true);
+	static Primitive ellipsoid(const float *centre, const float *axisRows, const float *radii, const uint8_t *rgb,
+				   uint8_t part = 0, bool subject = true);
 	static Primitive sphere(const float *centre, float radius, const uint8_t *rgb, uint8_t part = 0,
 				bool subject = true);
 };

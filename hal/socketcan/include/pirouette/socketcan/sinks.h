@@ -23,11 +23,11 @@ struct CanSinkStats {
 	uint64_t poses = 0;
 	uint64_t framesSent = 0;
 	uint64_t framesDropped = 0; // queue overflow (oldest dropped)
-	uint64_t noBuffers = 0; // ENOBUFS / EAGAIN from the kernel (queue kept)
-	uint64_t busOff = 0; // bus-off error frames
+	uint64_t noBuffers = 0;     // ENOBUFS / EAGAIN from the kernel (queue kept)
+	uint64_t busOff = 0;        // bus-off error frames
 	uint64_t controllerErrors = 0;
 	uint64_t restarts = 0; // controller restarted after bus-off
-	uint64_t netDown = 0; // ENETDOWN / ENODEV: interface gone, reopening
+	uint64_t netDown = 0;  // ENETDOWN / ENODEV: interface gone, reopening
 	uint64_t writeErrors = 0;
 };
 
@@ -86,8 +86,7 @@ public:
 	uint64_t droppedPoses() const { return dropped_; }
 
 	// Formats one line, without newline; returns its length. buf >= 64 bytes.
-	static int formatLine(char *buf, size_t size, int64_t timeNs, const char *ifname,
-			      const CanFrame &f);
+	static int formatLine(char *buf, size_t size, int64_t timeNs, const char *ifname, const CanFrame &f);
 
 private:
 	hal::Clock &clock_;

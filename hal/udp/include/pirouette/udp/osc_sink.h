@@ -22,21 +22,21 @@ extern const char *const kOscJointNames[hal::PoseMessage::kEvalJoints];
 struct OscSinkOptions {
 	enum class Schema : uint8_t {
 		Pirouette, // the native /pirouette/... schema (docs/hardware.md)
-		Vmc, // VMC protocol (Virtual Motion Capture): /VMC/Ext/...
+		Vmc,       // VMC protocol (Virtual Motion Capture): /VMC/Ext/...
 	};
 	Schema schema = Schema::Pirouette;
 	char host[40] = "127.0.0.1"; // unicast or multicast (224.0.0.0/4) IPv4
-	uint16_t port = 9000; // VMC receivers listen on 39539 by default
+	uint16_t port = 9000;        // VMC receivers listen on 39539 by default
 	uint8_t multicastTtl = 1;
 	bool multicastLoop = true;
 	char multicastInterface[40] = ""; // local address, empty = default route
-	char root[32] = "/pirouette"; // address prefix of the native schema
+	char root[32] = "/pirouette";     // address prefix of the native schema
 };
 
 struct OscSinkStats {
 	uint64_t sent = 0;
 	uint64_t dropped = 0; // socket buffer full (EAGAIN / ENOBUFS)
-	uint64_t errors = 0; // other send errors (no route, ...)
+	uint64_t errors = 0;  // other send errors (no route, ...)
 	size_t lastBytes = 0;
 };
 

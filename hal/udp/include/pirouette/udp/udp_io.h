@@ -13,12 +13,12 @@ class UdpIo
 public:
 	struct Endpoint {
 		uint32_t addrBe = 0; // IPv4, network byte order
-		uint16_t port = 0; // host byte order
+		uint16_t port = 0;   // host byte order
 	};
 	struct SocketOptions {
 		bool multicast = false;
-		uint8_t ttl = 1; // multicast hops (1 = this subnet)
-		bool loop = true; // receive our multicast on this host too
+		uint8_t ttl = 1;          // multicast hops (1 = this subnet)
+		bool loop = true;         // receive our multicast on this host too
 		uint32_t interfaceBe = 0; // multicast out-interface address, 0 = default route
 	};
 	virtual ~UdpIo() = default;

@@ -152,7 +152,8 @@ private:
 // a composition root need not include the kernel header).
 constexpr uint32_t fourcc(char a, char b, char c, char d)
 {
-	return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 | uint32_t(uint8_t(d)) << 24;
+	return uint32_t(uint8_t(a)) | uint32_t(uint8_t(b)) << 8 | uint32_t(uint8_t(c)) << 16 |
+	       uint32_t(uint8_t(d)) << 24;
 }
 inline constexpr uint32_t kFourccRgb24 = fourcc('R', 'G', 'B', '3');
 inline constexpr uint32_t kFourccBgr24 = fourcc('B', 'G', 'R', '3');

@@ -41,9 +41,9 @@ enum Segment : uint8_t {
 	RUpperArm,
 	RForearm,
 	RHand,
-	LThigh,     // hip (3 DOF) on the pelvis
-	LShin,      // knee (1 DOF)
-	LFoot,      // rigid, origin at the ankle
+	LThigh, // hip (3 DOF) on the pelvis
+	LShin,  // knee (1 DOF)
+	LFoot,  // rigid, origin at the ankle
 	RThigh,
 	RShin,
 	RFoot,
@@ -72,7 +72,7 @@ enum EvalJoint : uint8_t {
 
 struct SegmentInfo {
 	const char *name;
-	int8_t parent; // -1 for the pelvis
+	int8_t parent;   // -1 for the pelvis
 	int8_t firstDof; // index into kDofs, -1 if rigid
 	int8_t dofCount; // 0, 1 or 3
 };
@@ -141,17 +141,41 @@ inline constexpr std::array<SegmentInfo, kNumSegments> kSegments{ {
 
 // Names of the evaluation joints: the groundtruth.csv `joint` column.
 inline constexpr std::array<const char *, kNumEvalJoints> kEvalJointNames{ {
-	"pelvis", "thorax", "head",
-	"l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist", "r_wrist",
-	"l_hip", "r_hip", "l_knee", "r_knee", "l_ankle", "r_ankle",
+	"pelvis",
+	"thorax",
+	"head",
+	"l_shoulder",
+	"r_shoulder",
+	"l_elbow",
+	"r_elbow",
+	"l_wrist",
+	"r_wrist",
+	"l_hip",
+	"r_hip",
+	"l_knee",
+	"r_knee",
+	"l_ankle",
+	"r_ankle",
 } };
 
 // Segment each evaluation joint is attached to (its offset lives in
 // BodyModelT::jointOffset, in that segment's frame).
 inline constexpr std::array<uint8_t, kNumEvalJoints> kEvalJointSegment{ {
-	Pelvis, Torso, Head,
-	LUpperArm, RUpperArm, LForearm, RForearm, LHand, RHand,
-	LThigh, RThigh, LShin, RShin, LFoot, RFoot,
+	Pelvis,
+	Torso,
+	Head,
+	LUpperArm,
+	RUpperArm,
+	LForearm,
+	RForearm,
+	LHand,
+	RHand,
+	LThigh,
+	RThigh,
+	LShin,
+	RShin,
+	LFoot,
+	RFoot,
 } };
 
 // Returns the index for a name ("l_knee"), or -1.
@@ -205,9 +229,9 @@ BodyModel defaultBodyModel();
 // Paper §3: c_i = [θ_i, q_i, p_i].
 template<typename T>
 struct Pose {
-	std::array<T, kNumDof> theta{};       // rad, kDofs order
-	Quat<T> root = Quat<T>::Identity();   // pelvis orientation, world <- pelvis
-	Vec3<T> rootPos = Vec3<T>::Zero();    // pelvis origin in world, mm
+	std::array<T, kNumDof> theta{};     // rad, kDofs order
+	Quat<T> root = Quat<T>::Identity(); // pelvis orientation, world <- pelvis
+	Vec3<T> rootPos = Vec3<T>::Zero();  // pelvis origin in world, mm
 
 	template<typename U>
 	Pose<U> cast() const
@@ -231,8 +255,8 @@ struct BoneFrame {
 
 template<typename T>
 struct FkResult {
-	std::array<BoneFrame<T>, kNumSegments> bones;  // kSegments order
-	std::array<Vec3<T>, kNumEvalJoints> joints;    // world mm, EvalJoint order
+	std::array<BoneFrame<T>, kNumSegments> bones; // kSegments order
+	std::array<Vec3<T>, kNumEvalJoints> joints;   // world mm, EvalJoint order
 };
 
 // Forward kinematics. Fixed-size, allocation-free, no exceptions; the float
@@ -243,8 +267,7 @@ void forwardKinematics(const BodyModelT<T> &model, const Pose<T> &pose, FkResult
 
 // Only the bone frames (skips the 15 joint positions).
 template<typename T>
-void boneFrames(const BodyModelT<T> &model, const Pose<T> &pose,
-		std::array<BoneFrame<T>, kNumSegments> &out);
+void boneFrames(const BodyModelT<T> &model, const Pose<T> &pose, std::array<BoneFrame<T>, kNumSegments> &out);
 
 // Clamps θ to the kDofs limits. DOFs whose range is the full circle (the
 // shoulders) are left alone: retargeted sequences are unwrapped and may wind

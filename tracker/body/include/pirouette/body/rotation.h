@@ -18,11 +18,15 @@
 
 namespace pirouette::body {
 
-template<typename T> using Vec3 = Eigen::Matrix<T, 3, 1>;
-template<typename T> using Mat3 = Eigen::Matrix<T, 3, 3>;
-template<typename T> using Quat = Eigen::Quaternion<T>;
+template<typename T>
+using Vec3 = Eigen::Matrix<T, 3, 1>;
+template<typename T>
+using Mat3 = Eigen::Matrix<T, 3, 3>;
+template<typename T>
+using Quat = Eigen::Quaternion<T>;
 
-template<typename T> inline constexpr T kPi = T(3.14159265358979323846);
+template<typename T>
+inline constexpr T kPi = T(3.14159265358979323846);
 
 // exp: rotation vector -> unit quaternion. Uses the Taylor series of
 // sin(θ/2)/θ below a small threshold so that v -> 0 is exact and smooth

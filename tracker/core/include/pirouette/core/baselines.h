@@ -78,7 +78,7 @@ private:
 	Rng rng_;
 	int n_ = 0, J_ = 0, dim_ = 0, K_ = 0;
 	std::vector<float> protoMean_, protoChol_; // K x 2J, K x 2J x 2J
-	std::vector<float> state_, state2_;         // N x 2J: [theta, theta_dot]
+	std::vector<float> state_, state2_;        // N x 2J: [theta, theta_dot]
 	std::vector<float> quat_, quat2_, pos_, pos2_, joints_;
 	std::vector<int32_t> vlmm_, vlmm2_, label_, label2_, indices_;
 	std::vector<float> weights_, divergence_, scratch_;
@@ -91,9 +91,9 @@ private:
 };
 
 struct AnnealingConfig {
-	int particles = 500;       // per layer (the paper's Fig. 3: 5 layers x 500)
+	int particles = 500; // per layer (the paper's Fig. 3: 5 layers x 500)
 	int layers = 5;
-	float survivalRate = 0.5f; // alpha_m of Deutscher et al.: target ESS / N per layer
+	float survivalRate = 0.5f;   // alpha_m of Deutscher et al.: target ESS / N per layer
 	float thetaSigmaRad = 0.15f; // diffusion of the first layer, per joint angle
 	float rootPosSigmaMm = 40.f;
 	float rootRotSigmaRad = 0.05f;

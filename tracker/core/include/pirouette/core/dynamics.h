@@ -34,16 +34,15 @@ void sampleFromPrototype(const PrototypeView &protos, int k, Rng &rng, float *ou
 // from k conditioned on x, x_dot = mu_v + Lvx z_x + Lvv z_v (z_v ~ N(0, I)),
 // and true is returned. Otherwise nothing changes and false is returned.
 // scratch: 2 * dim floats.
-bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &rng, float *state,
-			   float *scratch);
+bool switchKeepingPosition(const PrototypeView &protos, int k, float gate, Rng &rng, float *state, float *scratch);
 
 // Local dynamics (§5.4) with [dx, dx_dot] ~ N(0, Sigma_k) scaled by lambda:
 //   x_dot_t = x_dot_{t-1} + lambda dx_dot
 //   x_t     = x_{t-1} + x_dot_t + lambda dx
 // (x_dot_t times velScale when velocities are not per frame).
 // state: [x (q), x_dot (q)], updated in place. scratch: 2 * dim floats.
-void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, float *state,
-		   float *scratch, float velScale = 1.f);
+void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, float *state, float *scratch,
+		   float velScale = 1.f);
 
 // First-order Markov chain over the prototypes, as a PFSA with one state per
 // prototype (state k = "the last prototype was k", tau(k, k') = k'), derived
@@ -53,7 +52,6 @@ void localDynamics(const PrototypeView &protos, int k, float lambda, Rng &rng, f
 // when the model image carries no FOMM of its own: the same pair statistics
 // as the VLMM, without its longer memory. tauOut, gammaOut: K x K,
 // initialOut: K (caller-owned). Init-time only (allocates).
-Status deriveFirstOrderChain(const PfsaView &vlmm, int32_t *tauOut, float *gammaOut,
-			     float *initialOut);
+Status deriveFirstOrderChain(const PfsaView &vlmm, int32_t *tauOut, float *gammaOut, float *initialOut);
 
 } // namespace pirouette::core

@@ -74,8 +74,8 @@ bool prepareGaussian(const typename Gaussian<D>::Vec &mean, const typename Gauss
 // D_KL(f || g) for f given by mean, covariance and log|Sf|, g prepared.
 // Clamped at 0 (rounding can make it slightly negative for f == g).
 template<int D>
-float klDivergence(const typename Gaussian<D>::Vec &meanF, const typename Gaussian<D>::Mat &covF,
-		   float logDetF, const PreparedGaussian<D> &g)
+float klDivergence(const typename Gaussian<D>::Vec &meanF, const typename Gaussian<D>::Mat &covF, float logDetF,
+		   const PreparedGaussian<D> &g)
 {
 	const typename Gaussian<D>::Vec diff = g.mean - meanF;
 	// tr(Sg^-1 Sf) = sum_ij (Sg^-1)_ij (Sf)_ji; both symmetric.
@@ -104,8 +104,7 @@ float klDivergence(const Gaussian<D> &f, const Gaussian<D> &g)
 // floored at betaFloor (an evidence blob with no support should cost a lot,
 // not infinity). The sum is clamped at 0: the ln-term can make the
 // approximation slightly negative, and the weight mapping needs D >= 0.
-inline float mixtureKl(int n, const float *alpha, const float *beta, const float *blobKl,
-		       float betaFloor = 1e-6f)
+inline float mixtureKl(int n, const float *alpha, const float *beta, const float *blobKl, float betaFloor = 1e-6f)
 {
 	float sum = 0.f;
 	for (int i = 0; i < n; ++i) {

@@ -15,9 +15,9 @@ namespace pirouette::core {
 //   m(x) = sum_j k(x, u_j) W_j,  k(x, u) = alphaRbf exp(-gamma/2 |x - u|^2) + alphaBias
 //   y    = m(x) * outputScale + outputMean   (undoing the training-time centring/scaling)
 struct GpPredictorView {
-	int latentDim = 0;                 // q
-	int pseudoCount = 0;               // M
-	int featureDim = 0;                // D
+	int latentDim = 0;                   // q
+	int pseudoCount = 0;                 // M
+	int featureDim = 0;                  // D
 	const float *pseudoInputs = nullptr; // M x q
 	const float *meanWeights = nullptr;  // M x D
 	float alphaRbf = 1.f;

@@ -14,8 +14,9 @@ namespace pirouette::core {
 
 struct FilterConfig {
 	int particles = 500;
-	float lambda = 0.2f;          // §5.4 noise scale on the prototype covariance
-	float rootPosSigmaMm = 30.f;  // per-frame random walk of the root position (15 lagged the jumps: docs/results.md)
+	float lambda = 0.2f; // §5.4 noise scale on the prototype covariance
+	float rootPosSigmaMm =
+		30.f; // per-frame random walk of the root position (15 lagged the jumps: docs/results.md)
 	float rootRotSigmaRad = 0.02f; // per-frame random rotation of the root (each axis)
 	// See divergenceToWeights(); 1 = the paper's literal rule. 3 measured
 	// better on sim recordings (jumping jacks, sim4: mean error 111 -> 91

@@ -64,7 +64,7 @@ struct RootHint {
 struct TrackerCounters {
 	uint64_t frames = 0;
 	uint64_t prototypeSwitches = 0;
-	uint64_t pfsaRestarts = 0;  // contexts never seen in training
+	uint64_t pfsaRestarts = 0; // contexts never seen in training
 	uint64_t resamples = 0;
 	uint64_t reinitialisations = 0;
 	uint64_t degenerateWeights = 0; // all weights zero/NaN -> uniform

@@ -36,13 +36,13 @@ struct BoneFrame {
 // One blob as stored in the model image: plain little-endian floats, 64 bytes,
 // no pointers, so the image engineer can store an array of these verbatim.
 struct BlobShape {
-	int32_t bone = 0;          // index into the bone-frame array
-	float mean[3] = {};        // mm, in the bone's frame
-	float cov[6] = {};         // mm², bone frame, upper triangle xx xy xz yy yz zz
-	float colour[3] = {};      // default RGB in [0, 1] (learnt at start-up)
-	float colourVar = 0.01f;   // isotropic colour variance, [0, 1]² units
-	float weight = 0.f;        // mixture weight α_i (all blobs sum to 1)
-	uint32_t reserved = 0;     // keep 64 bytes; must be 0
+	int32_t bone = 0;        // index into the bone-frame array
+	float mean[3] = {};      // mm, in the bone's frame
+	float cov[6] = {};       // mm², bone frame, upper triangle xx xy xz yy yz zz
+	float colour[3] = {};    // default RGB in [0, 1] (learnt at start-up)
+	float colourVar = 0.01f; // isotropic colour variance, [0, 1]² units
+	float weight = 0.f;      // mixture weight α_i (all blobs sum to 1)
+	uint32_t reserved = 0;   // keep 64 bytes; must be 0
 };
 static_assert(sizeof(BlobShape) == 64, "BlobShape is a model-image record");
 
@@ -71,8 +71,7 @@ Status validateShapes(std::span<const BlobShape> shapes, int boneCount);
 // §6.1: the appearance of one pose. Writes shapes.size() blobs into `out`:
 // mean = R μ_b + o, cov = R Σ_b Rᵀ, colour/weight copied. Allocation-free.
 // The caller validated the shapes once (validateShapes / AppearanceModel::init).
-void generate(std::span<const BlobShape> shapes, std::span<const BoneFrame> bones,
-	      BlobMixture &out);
+void generate(std::span<const BlobShape> shapes, std::span<const BoneFrame> bones, BlobMixture &out);
 
 // The shapes of one subject plus their learnt colours. init() copies the
 // shapes (at most kMaxBlobs), so a model image view may be released after it.

@@ -29,10 +29,10 @@ namespace pirouette::evidence {
 inline constexpr int kMaxCandidates = 16;
 
 struct FitConfig {
-	int screenIterations = 2;  // EM iterations given to every candidate
-	int iterations = 4;        // further iterations for the best candidate
-	float firstInflation = 4.f; // covariance scale of each candidate's first E-step
-	float colourWeight = 1.f;  // scale of the colour term of the cost
+	int screenIterations = 2;      // EM iterations given to every candidate
+	int iterations = 4;            // further iterations for the best candidate
+	float firstInflation = 4.f;    // covariance scale of each candidate's first E-step
+	float colourWeight = 1.f;      // scale of the colour term of the cost
 	float colourVarFloor = 0.004f; // lower bound of a blob's colour variance
 	float priorStrength = 40.f;    // MAP pull of Σ towards the candidate's (finest-cell volumes)
 	float covFloorMm = 10.f;       // σ floor added to every fitted Σ
@@ -43,7 +43,7 @@ struct FitConfig {
 	// sim4 recording score 0.88-0.95, from a pose turned by 45-90° 0.53-0.88
 	// (docs/results.md, "fit from the truth").
 	float lostQuality = 0.75f;
-	float minVolume = 500.f;       // less occupied volume (finest cells): no subject, lost
+	float minVolume = 500.f; // less occupied volume (finest cells): no subject, lost
 };
 
 struct FitResult {
@@ -102,7 +102,7 @@ struct EvidenceOutput {
 	uint32_t failedCameras = 0;  // bit c: silhouette implausible (too much foreground)
 	int voxels = 0;
 	int fitPoints = 0;
-	int learnedFrames = 0; // background frames learnt so far (min over cameras)
+	int learnedFrames = 0;              // background frames learnt so far (min over cameras)
 	float foreground[kMaxCameras] = {}; // share of each camera's pixels in the mask
 };
 
@@ -116,8 +116,7 @@ public:
 	// blob mixtures to start the fit from (at least one while tracking;
 	// during learning none are needed). With no candidates after learning,
 	// the silhouettes and voxels are computed and the state is Lost.
-	Status step(std::span<const ImageView> images, std::span<const BlobMixture> candidates,
-		    EvidenceOutput &out);
+	Status step(std::span<const ImageView> images, std::span<const BlobMixture> candidates, EvidenceOutput &out);
 
 	// Fits again to the voxels of the last step() (which must have produced
 	// some: state Tracking or Lost) from other candidates, e.g. the

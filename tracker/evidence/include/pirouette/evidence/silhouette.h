@@ -34,22 +34,22 @@ struct ImageView {
 };
 
 struct SilhouetteConfig {
-	int learnFrames = 20;        // empty-scene frames averaged per camera
-	float noiseFloor = 2.5f;     // minimum per-channel σ (8-bit levels): sensor noise
-	float chromaSigma = 4.0f;    // chromatic distortion (in σ) above which a pixel is foreground
-	float brightSigma = 5.0f;    // brightness change (in σ) needed outside the shadow band
-	float shadowLow = 0.45f;     // α ≥ shadowLow with small chroma distortion: shadow, not foreground
+	int learnFrames = 20;     // empty-scene frames averaged per camera
+	float noiseFloor = 2.5f;  // minimum per-channel σ (8-bit levels): sensor noise
+	float chromaSigma = 4.0f; // chromatic distortion (in σ) above which a pixel is foreground
+	float brightSigma = 5.0f; // brightness change (in σ) needed outside the shadow band
+	float shadowLow = 0.45f;  // α ≥ shadowLow with small chroma distortion: shadow, not foreground
 	// Contact shadows under the feet get darker (α ≈ 0.1-0.4 in the
 	// simulator, where overlapping parts add up); kept as foreground they
 	// carved a slab under the feet that pulled the shin and foot blobs
 	// ~200 mm down (docs/results.md, `pirouette bench evidence`).
-	float highlightHigh = 1.3f;  // α ≤ highlightHigh: highlight / drift, not foreground
-	float deepShadowLow = 0.1f;  // α in [deepShadowLow, shadowLow): a deep (contact) shadow if
+	float highlightHigh = 1.3f;   // α ≤ highlightHigh: highlight / drift, not foreground
+	float deepShadowLow = 0.1f;   // α in [deepShadowLow, shadowLow): a deep (contact) shadow if
 	float deepChromaSigma = 2.0f; // its chromatic distortion is below this (stricter: dark cloth
 				      // in front of the floor has a small but non-zero one)
-	float adaptRate = 0.05f;     // blend of the mean towards background pixels, per visit of a
-				     // row (each row is visited every 4th frame)
-	float maxForeground = 0.6f;  // more foreground than this share of the image: camera failed
+	float adaptRate = 0.05f;      // blend of the mean towards background pixels, per visit of a
+				 // row (each row is visited every 4th frame)
+	float maxForeground = 0.6f; // more foreground than this share of the image: camera failed
 };
 
 enum class SilhouetteState : uint8_t { Learning, Ready };
@@ -92,7 +92,7 @@ private:
 	std::vector<float> sum_[3];
 	std::vector<float> sumSq_[3];
 	std::vector<float> rowR_, rowG_, rowB_; // one deinterleaved row
-	std::vector<float> rowA_;              // its brightness distortions
+	std::vector<float> rowA_;               // its brightness distortions
 };
 
 } // namespace pirouette::evidence

@@ -64,10 +64,10 @@ struct Voxel {
 struct FitPoints {
 	int count = 0;
 	int capacity = 0;
-	std::vector<float> x, y, z;  // mm, world
-	std::vector<float> weight;   // finest-cell volume units
-	std::vector<float> var;      // mm², internal spread per axis
-	std::vector<float> r, g, b;  // RGB in [0, 1]
+	std::vector<float> x, y, z;   // mm, world
+	std::vector<float> weight;    // finest-cell volume units
+	std::vector<float> var;       // mm², internal spread per axis
+	std::vector<float> r, g, b;   // RGB in [0, 1]
 	std::vector<float> hasColour; // 1 or 0
 
 	void init(int cap);
@@ -76,12 +76,12 @@ struct FitPoints {
 // Output of one reconstruction. Capacities fixed by init().
 struct VoxelSet {
 	int count = 0;
-	int overflow = 0;           // occupied cells that did not fit
+	int overflow = 0; // occupied cells that did not fit
 	int camerasUsed = 0;
 	uint64_t occupiedFinest = 0; // volume in finest cells
 	std::vector<Voxel> voxels;
 	FitPoints fit;
-	float originMm[3] = {};     // world position of finest index (0, 0, 0)
+	float originMm[3] = {}; // world position of finest index (0, 0, 0)
 	float finestMm = 0.f;
 
 	void init(int maxVoxels, int maxFitPoints);
@@ -115,8 +115,7 @@ public:
 	// masks[c]: camera c's foreground mask (1 = foreground) at its image
 	// resolution, or nullptr when the camera is missing or failed.
 	// images[c]: the same camera's RGB frame (for voxel colours; may be empty).
-	Status step(std::span<const uint8_t *const> masks, std::span<const ImageView> images,
-		    VoxelSet &out);
+	Status step(std::span<const uint8_t *const> masks, std::span<const ImageView> images, VoxelSet &out);
 
 	const VoxelStats &stats() const { return stats_; }
 	int cameraCount() const { return cameraCount_; }
@@ -160,7 +159,7 @@ private:
 	int usable_[kMaxCameras] = {};
 	int usableCount_ = 0;
 	int lastCarver_ = 0; // index into usable_ of the camera that carved last
-	int rootSize_ = 1; // in finest cells
+	int rootSize_ = 1;   // in finest cells
 	int roots_[3] = {};
 	float rootMm_ = 0.f;
 	float originMm_[3] = {};

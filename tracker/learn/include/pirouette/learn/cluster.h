@@ -10,8 +10,8 @@
 namespace pirouette::learn {
 
 struct Mixture {
-	Eigen::VectorXd weights; // K
-	Eigen::MatrixXd means; // K x d
+	Eigen::VectorXd weights;           // K
+	Eigen::MatrixXd means;             // K x d
 	std::vector<Eigen::MatrixXd> covs; // K of d x d
 	int size() const { return static_cast<int>(weights.size()); }
 };
@@ -21,13 +21,13 @@ struct Mixture {
 struct ClusterOptions {
 	int maxComponents = 30; // Figueiredo-Jain start
 	int minComponents = 1;
-	int maxIterations = 300; // EM iterations of the first run (k = maxComponents)
-	int descentIterations = 40; // EM iterations after each annihilation (warm start)
-	double tolerance = 1e-5; // relative change of the cost that ends one EM run
-	int covIterations = 3; // alternations of eq. (3) and eq. (4) per M-step
-	double regularization = 1e-3; // eigenvalue floor of each Sigma_m, relative to the mean data variance
+	int maxIterations = 300;         // EM iterations of the first run (k = maxComponents)
+	int descentIterations = 40;      // EM iterations after each annihilation (warm start)
+	double tolerance = 1e-5;         // relative change of the cost that ends one EM run
+	int covIterations = 3;           // alternations of eq. (3) and eq. (4) per M-step
+	double regularization = 1e-3;    // eigenvalue floor of each Sigma_m, relative to the mean data variance
 	double minResponsibility = 1e-5; // points below it are skipped in the M-step sums
-	bool annihilate = true; // Figueiredo & Jain 2002 weight update + MML model selection
+	bool annihilate = true;          // Figueiredo & Jain 2002 weight update + MML model selection
 	uint64_t seed = 1;
 	int threads = 1; // E-step (by point) and M-step (by component) threads; results do not depend on it
 };
@@ -36,7 +36,7 @@ struct ClusterResult {
 	Mixture mixture;
 	double messageLength = 0; // MML cost of the chosen mixture (annihilate) or -loglik
 	double logLikelihood = 0;
-	int iterations = 0; // total EM iterations
+	int iterations = 0;                                     // total EM iterations
 	std::vector<std::pair<int, double>> lengthByComponents; // (k, MML cost) at each k visited
 };
 
@@ -60,8 +60,8 @@ Mixture initialMixture(const Eigen::MatrixXd &X, int k, uint64_t seed);
 // Without annihilate: plain EM with k = maxComponents until convergence.
 // progress(k, EM iterations of that run, message length) after each run.
 using ClusterProgress = std::function<void(int components, int iterations, double cost)>;
-ClusterResult fitMixture(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C,
-			 const ClusterOptions &options, const ClusterProgress &progress = {});
+ClusterResult fitMixture(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const ClusterOptions &options,
+			 const ClusterProgress &progress = {});
 
 // Most probable component of each point (under N(mu, Sigma + C_n) if given).
 std::vector<int> assignLabels(const Eigen::MatrixXd &X, const std::vector<Eigen::MatrixXd> &C, const Mixture &mix,

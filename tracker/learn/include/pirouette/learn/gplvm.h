@@ -30,10 +30,11 @@ Eigen::MatrixXd rbf(const Eigen::MatrixXd &a, const Eigen::MatrixXd &b, double g
 //
 // Parameter vector layout: [A or X (N*q, column-major) | U (M*q, column-major)
 // | log alpha, log gamma, log bias, log beta].
-class DtcObjective {
+class DtcObjective
+{
 public:
-	DtcObjective(const Eigen::MatrixXd &Y, const Eigen::MatrixXd *Kbc, int latentDim,
-		     int numInducing, double jitter = 1e-6);
+	DtcObjective(const Eigen::MatrixXd &Y, const Eigen::MatrixXd *Kbc, int latentDim, int numInducing,
+		     double jitter = 1e-6);
 
 	int size() const { return static_cast<int>(n_ * q_ + m_ * q_ + 4); }
 	int latentDim() const { return q_; }
@@ -43,10 +44,8 @@ public:
 	// Cholesky factorisation fails (the optimiser then shortens its step).
 	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
 
-	Eigen::VectorXd pack(const Eigen::MatrixXd &free, const Eigen::MatrixXd &U,
-			     const KernelParams &k) const;
-	void unpack(const Eigen::VectorXd &theta, Eigen::MatrixXd &free, Eigen::MatrixXd &U,
-		    KernelParams &k) const;
+	Eigen::VectorXd pack(const Eigen::MatrixXd &free, const Eigen::MatrixXd &U, const KernelParams &k) const;
+	void unpack(const Eigen::VectorXd &theta, Eigen::MatrixXd &free, Eigen::MatrixXd &U, KernelParams &k) const;
 	// Latent points X for a parameter vector (Kbc A or the free X).
 	Eigen::MatrixXd latent(const Eigen::VectorXd &theta) const;
 
@@ -80,16 +79,16 @@ struct GplvmOptions {
 // A trained model: everything prediction and back-mapping need.
 struct GplvmModel {
 	int q = 0;
-	Eigen::VectorXd outMean; // D, raw units
-	Eigen::VectorXd outScale; // D, y_scaled = (y - outMean) / outScale
-	Eigen::MatrixXd Y; // N x D scaled training outputs (for g)
-	double bcGamma = 0; // 0 when not back-constrained
+	Eigen::VectorXd outMean;   // D, raw units
+	Eigen::VectorXd outScale;  // D, y_scaled = (y - outMean) / outScale
+	Eigen::MatrixXd Y;         // N x D scaled training outputs (for g)
+	double bcGamma = 0;        // 0 when not back-constrained
 	Eigen::MatrixXd bcWeights; // N x q, x = sum_j A_j k_bc(y, y_j)
-	Eigen::MatrixXd X; // N x q training latent points
-	Eigen::MatrixXd U; // M x q pseudo-inputs
+	Eigen::MatrixXd X;         // N x q training latent points
+	Eigen::MatrixXd U;         // M x q pseudo-inputs
 	KernelParams kernel;
 	Eigen::MatrixXd meanWeights; // M x D: mean(x) = k(x, U) meanWeights (scaled)
-	Eigen::MatrixXd varWeights; // M x M: var(x) = k(x,x) - k(x,U) varWeights k(U,x)
+	Eigen::MatrixXd varWeights;  // M x M: var(x) = k(x,x) - k(x,U) varWeights k(U,x)
 	std::vector<double> objectiveTrace;
 	int iterations = 0;
 	std::string stopReason;
@@ -119,7 +118,6 @@ struct GplvmModel {
 using GplvmProgress = std::function<void(int iteration, double objective)>;
 
 // PCA initialisation, then L-BFGS over (A, U, log-hyperparameters).
-GplvmModel trainGplvm(const Eigen::MatrixXd &Yraw, const GplvmOptions &options,
-		      const GplvmProgress &progress = {});
+GplvmModel trainGplvm(const Eigen::MatrixXd &Yraw, const GplvmOptions &options, const GplvmProgress &progress = {});
 
 } // namespace pirouette::learn

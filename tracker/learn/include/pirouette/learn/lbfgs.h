@@ -15,11 +15,11 @@ namespace pirouette::learn {
 struct LbfgsOptions {
 	int memory = 10;
 	int maxIterations = 1000;
-	int maxEvaluations = 0; // 0: 4 * maxIterations
+	int maxEvaluations = 0;      // 0: 4 * maxIterations
 	double gradTolerance = 1e-6; // stop when |g|_inf <= gradTolerance * max(1, |x|_inf)
 	double relTolerance = 1e-10; // stop when |f_k - f_{k+1}| <= relTolerance * max(1, |f|)
-	double c1 = 1e-4; // sufficient decrease
-	double c2 = 0.9; // curvature
+	double c1 = 1e-4;            // sufficient decrease
+	double c2 = 0.9;             // curvature
 	int maxLineSearch = 30;
 };
 

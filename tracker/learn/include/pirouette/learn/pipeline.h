@@ -16,15 +16,16 @@
 namespace pirouette::learn {
 
 // A training config error: what() names the file and the field.
-class ConfigError : public std::runtime_error {
+class ConfigError : public std::runtime_error
+{
 public:
 	using std::runtime_error::runtime_error;
 };
 
 struct ClipSpec {
-	std::string motion; // .amc or .bvh, absolute after loading
+	std::string motion;   // .amc or .bvh, absolute after loading
 	std::string skeleton; // .asf for AMC clips
-	int startFrame = 0; // source frames [start, end), end < 0: to the end
+	int startFrame = 0;   // source frames [start, end), end < 0: to the end
 	int endFrame = -1;
 };
 
@@ -33,7 +34,7 @@ struct TrainConfig {
 	std::string path;
 	std::string name;
 	std::vector<ClipSpec> clips;
-	double fps = 30; // training / tracking frame rate (§7)
+	double fps = 30;       // training / tracking frame rate (§7)
 	double superFps = 300; // super-sampling for clustering (§7)
 	int heldoutEvery = 10; // every n-th 30 fps frame is held out for the RMSE
 	GplvmOptions gplvm;
@@ -41,7 +42,7 @@ struct TrainConfig {
 	ClusterOptions cluster;
 	int clusterMaxPoints = 6000; // evenly subsampled super-sampled points used by EM
 	VlmmOptions vlmm;
-	int phaseOffsets = 10; // label sequences at fps from this many offsets of the super-sampled data
+	int phaseOffsets = 10;            // label sequences at fps from this many offsets of the super-sampled data
 	double vlmmHeldoutFraction = 0.2; // tail of every sequence kept for the log-loss
 	bool writePngs = true;
 };
@@ -51,7 +52,7 @@ TrainConfig loadTrainConfig(const std::string &path);
 
 struct StageTime {
 	std::string stage;
-	double seconds; // wall
+	double seconds;    // wall
 	double cpuSeconds; // process CPU time, all threads
 };
 
@@ -60,7 +61,7 @@ struct TrainReport {
 	int gplvmIterations = 0;
 	std::string gplvmStop;
 	std::vector<double> objectiveTrace;
-	double heldoutRmseRad = 0; // joint angles, latent by back-mapping
+	double heldoutRmseRad = 0;       // joint angles, latent by back-mapping
 	double heldoutRmseFittedRad = 0; // latent by least squares
 	int prototypes = 0;
 	std::vector<std::pair<int, double>> messageLengths;
@@ -70,7 +71,7 @@ struct TrainReport {
 	double trainSeconds = 0;
 	double trainCpuSeconds = 0;
 	std::vector<StageTime> stages;
-	std::string modelFile; // model.bin (image) written
+	std::string modelFile;                   // model.bin (image) written
 	std::array<uint8_t, 32> sourceHash = {}; // written into the image header
 };
 

@@ -13,19 +13,19 @@ using Sequence = std::vector<int>;
 // (Ron, Singer & Tishby 1994; growth criterion of Galata et al. 2001) and
 // converted to a PFSA M = (Q, K, tau, gamma, s).
 struct VlmmOptions {
-	int maxMemory = 5; // L
+	int maxMemory = 5;            // L
 	double minContextProb = 1e-3; // P_min: contexts rarer than this are not considered
-	double minGain = 1e-3; // epsilon: P(s') KL(P(.|s') || P(.|suffix)) in nats to add s'
-	double smoothing = 1e-3; // gamma_min total mass spread over the K symbols
+	double minGain = 1e-3;        // epsilon: P(s') KL(P(.|s') || P(.|suffix)) in nats to add s'
+	double smoothing = 1e-3;      // gamma_min total mass spread over the K symbols
 };
 
 // Contexts are stored oldest symbol first, most recent last.
 struct Pfsa {
-	int numSymbols = 0; // |K|
+	int numSymbols = 0;             // |K|
 	std::vector<Sequence> contexts; // Q: the context each state stands for (state 0: empty)
-	Eigen::MatrixXi transition; // tau: Q x K, next state after emitting k
-	Eigen::MatrixXd output; // gamma: Q x K, P(next symbol k | state q), rows sum to 1
-	Eigen::VectorXd initial; // s: Q, distribution over states (training occupancy)
+	Eigen::MatrixXi transition;     // tau: Q x K, next state after emitting k
+	Eigen::MatrixXd output;         // gamma: Q x K, P(next symbol k | state q), rows sum to 1
+	Eigen::VectorXd initial;        // s: Q, distribution over states (training occupancy)
 	int numStates() const { return static_cast<int>(contexts.size()); }
 	int maxContextLength() const;
 

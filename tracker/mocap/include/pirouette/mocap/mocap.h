@@ -43,29 +43,29 @@ enum class Channel : uint8_t { Xposition, Yposition, Zposition, Xrotation, Yrota
 // turns everything below it. An ASF bone becomes the joint at its start
 // point; bone ends without children become end sites.
 struct SkeletonJoint {
-	std::string name;            // BVH joint / ASF bone name; "<parent>_end" for end sites
-	int parent = -1;             // index, parents before children; -1 = root
+	std::string name;                  // BVH joint / ASF bone name; "<parent>_end" for end sites
+	int parent = -1;                   // index, parents before children; -1 = root
 	Eigen::Vector3d offset{ 0, 0, 0 }; // mm, in the parent's rest frame
 	bool endSite = false;
 	std::vector<Channel> channels; // BVH channel layout (ASF: empty)
 };
 
 struct Skeleton {
-	std::vector<SkeletonJoint> joints; // [0] is the root
+	std::vector<SkeletonJoint> joints;       // [0] is the root
 	int find(const std::string &name) const; // -1 if absent
-	int childEndSite(int joint) const;     // the end site below `joint`, or -1
+	int childEndSite(int joint) const;       // the end site below `joint`, or -1
 };
 
 // A motion: per frame the root position and every joint's local rotation
 // (rest-relative: identity = rest pose; rest frames are world-aligned).
 struct Clip {
-	std::string path;       // the motion file (BVH or AMC)
+	std::string path;         // the motion file (BVH or AMC)
 	std::string skeletonPath; // ASF for AMC clips, else = path
-	std::string format;     // "bvh" or "amc"
+	std::string format;       // "bvh" or "amc"
 	Skeleton skeleton;
 	double fps = 120.0;
 	int frames = 0;
-	double unitMm = 1.0;    // mm per source length unit (applied already)
+	double unitMm = 1.0;                      // mm per source length unit (applied already)
 	std::vector<Eigen::Vector3d> rootPos;     // [frames], mm
 	std::vector<Eigen::Quaterniond> rotation; // [frames * joints], local
 
@@ -131,14 +131,13 @@ Retargeted retarget(const Clip &clip);
 // Resampling of a pose sequence (θ linear, root position linear, root
 // orientation slerp). Output frame k is at time k / fpsOut; the last output
 // frame is at or before the last input frame.
-std::vector<body::Pose<double>> resample(const std::vector<body::Pose<double>> &poses, double fpsIn,
-					 double fpsOut);
+std::vector<body::Pose<double>> resample(const std::vector<body::Pose<double>> &poses, double fpsIn, double fpsOut);
 
 // Writes a 19-DOF motion as BVH (HIERARCHY of the 15 segments, Zrotation
 // Xrotation Yrotation channels, mm). loadBvh() round-trips it; Blender and
 // other standard readers import it. Writes <path>.tmp then renames.
-void writeBvh(const std::string &path, const body::BodyModel &model,
-	      const std::vector<body::Pose<double>> &poses, double fps);
+void writeBvh(const std::string &path, const body::BodyModel &model, const std::vector<body::Pose<double>> &poses,
+	      double fps);
 std::string bvhText(const body::BodyModel &model, const std::vector<body::Pose<double>> &poses, double fps);
 
 // Writes `text` to <path>.tmp and renames it to path, so a failure never
@@ -148,6 +147,6 @@ void writeFileAtomically(const std::string &path, const std::string &text);
 // Features y (paper §3, per-second rates, see body/features.h) of a pose
 // sequence: row i from poses i-1, i; row 0 uses pose 0 twice (zero velocity).
 std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::vector<body::Pose<double>> &poses,
-								      double fps);
+								     double fps);
 
 } // namespace pirouette::mocap

@@ -53,18 +53,18 @@ inline constexpr ModelLimits kCompiledLimits{};
 // Dimensions, as stored in the image header (and cross-checked against every
 // section's shape at load).
 struct ModelDims {
-	uint32_t latentDim = 0;    // q
-	uint32_t pseudoPoints = 0; // M
-	uint32_t featureDim = 0;   // D (41 for the 19-DOF body: theta 19, theta-dot 19, exp(q-dot) 3)
-	uint32_t prototypes = 0;   // K, also the PFSA alphabet size
-	uint32_t vlmmStates = 0;   // Q
-	uint32_t dofs = 0;         // body joint angles (body::kNumDof = 19)
-	uint32_t segments = 0;     // body segments / bone frames (body::kNumSegments = 15)
-	uint32_t evalJoints = 0;   // evaluation joints (body::kNumEvalJoints = 15)
-	uint32_t blobs = 0;        // appearance-model blobs
-	uint32_t particles = 0;    // particle count the model was tuned for (a capacity)
+	uint32_t latentDim = 0;     // q
+	uint32_t pseudoPoints = 0;  // M
+	uint32_t featureDim = 0;    // D (41 for the 19-DOF body: theta 19, theta-dot 19, exp(q-dot) 3)
+	uint32_t prototypes = 0;    // K, also the PFSA alphabet size
+	uint32_t vlmmStates = 0;    // Q
+	uint32_t dofs = 0;          // body joint angles (body::kNumDof = 19)
+	uint32_t segments = 0;      // body segments / bone frames (body::kNumSegments = 15)
+	uint32_t evalJoints = 0;    // evaluation joints (body::kNumEvalJoints = 15)
+	uint32_t blobs = 0;         // appearance-model blobs
+	uint32_t particles = 0;     // particle count the model was tuned for (a capacity)
 	uint32_t vlmmMaxMemory = 0; // maximum VLMM memory L (informational; eq. 5)
-	uint32_t defaults = 0;     // tracker-default key/value records
+	uint32_t defaults = 0;      // tracker-default key/value records
 
 	uint32_t augmentedDim() const { return 2 * latentDim; } // [x, x-dot], sec. 5.1
 };
@@ -87,12 +87,12 @@ struct DofRecord {
 	int32_t sign = 1;     // +1 / -1
 	float minRad = 0;     // limits (rad)
 	float maxRad = 0;
-	char name[44] = {};   // NUL-terminated
+	char name[44] = {}; // NUL-terminated
 };
 static_assert(sizeof(DofRecord) == 64);
 
 struct SegmentRecord {
-	int32_t parent = -1;  // -1 for the pelvis
+	int32_t parent = -1;   // -1 for the pelvis
 	int32_t firstDof = -1; // -1 if rigid
 	int32_t dofCount = 0;
 	char name[20] = {};
@@ -130,15 +130,15 @@ struct ModelData {
 	// Motion prototypes (sec. 5.1): a mixture of K Gaussians in the augmented
 	// latent space [x, x-dot] (2q). The writer computes and stores the lower
 	// Cholesky factors; a covariance that is not positive definite is refused.
-	Eigen::VectorXf protoWeights;             // K, sum 1
-	Eigen::MatrixXf protoMeans;               // K x 2q
-	std::vector<Eigen::MatrixXf> protoCovs;   // K matrices, 2q x 2q
+	Eigen::VectorXf protoWeights;           // K, sum 1
+	Eigen::MatrixXf protoMeans;             // K x 2q
+	std::vector<Eigen::MatrixXf> protoCovs; // K matrices, 2q x 2q
 
 	// VLMM as a PFSA (sec. 5.2): M = (Q, K, tau, gamma, s).
 	Eigen::Matrix<int32_t, Eigen::Dynamic, Eigen::Dynamic> tau; // Q x K, next state, -1 = no transition
-	Eigen::MatrixXf gamma;                    // Q x K, output probability, rows sum to 1
-	Eigen::VectorXf initial;                  // Q, s: initial-state distribution, sums to 1
-	uint32_t vlmmMaxMemory = 0;               // L, informational
+	Eigen::MatrixXf gamma;                                      // Q x K, output probability, rows sum to 1
+	Eigen::VectorXf initial;                                    // Q, s: initial-state distribution, sums to 1
+	uint32_t vlmmMaxMemory = 0;                                 // L, informational
 
 	// Subject geometry (the joint table itself comes from this build's
 	// tracker/body) and the appearance model's blob shapes.
@@ -162,12 +162,12 @@ struct WriteOptions {
 // Serialises into memory (tests, fuzz seeds). Validates ModelData first:
 // shapes, finite numbers, index ranges, probabilities, positive-definite
 // covariances; why says which field is wrong.
-Status encodeModelImage(const ModelData &data, const WriteOptions &opts,
-			image::ImageBuffer &out, image::Diagnostic *why = nullptr);
+Status encodeModelImage(const ModelData &data, const WriteOptions &opts, image::ImageBuffer &out,
+			image::Diagnostic *why = nullptr);
 // Writes path via path.tmp + fsync + rename (+ fsync of the directory):
 // a crash leaves either the old file or the complete new one.
-Status writeModelImage(const ModelData &data, const std::string &path,
-		       const WriteOptions &opts = {}, image::Diagnostic *why = nullptr);
+Status writeModelImage(const ModelData &data, const std::string &path, const WriteOptions &opts = {},
+		       image::Diagnostic *why = nullptr);
 
 // A small, valid, untrained model (q = 2, M pseudo-points, K = 2, Q = 3,
 // 3 blobs): for tests, fuzz seeds and `pirouette model example`, never for
@@ -206,7 +206,7 @@ struct ImageInfo {
 	uint64_t createdUnixSeconds = 0;
 	std::array<uint8_t, 32> sourceHash = {};
 	std::array<uint8_t, 32> imageSha256 = {};
-	bool isSigned = false;   // carries an Ed25519 signature
+	bool isSigned = false;         // carries an Ed25519 signature
 	bool signatureChecked = false; // ...and it was verified against the configured key
 	uint64_t sizeBytes = 0;
 };
@@ -229,30 +229,56 @@ public:
 	const ImageInfo &info() const { return info_; }
 	const KernelParams &kernel() const { return kernel_; }
 
-	ConstMatrixMap pseudoInputs() const { return {pseudoInputs_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.latentDim)}; }      // M x q
-	ConstMatrixMap meanWeights() const { return {meanWeights_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.featureDim)}; }       // M x D
-	ConstMatrixMap varianceMatrix() const { return {varianceMatrix_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.pseudoPoints)}; } // M x M
-	ConstVectorMap outputMean() const { return {outputMean_, Eigen::Index(dims_.featureDim)}; }
-	ConstVectorMap outputScale() const { return {outputScale_, Eigen::Index(dims_.featureDim)}; }
+	ConstMatrixMap pseudoInputs() const
+	{
+		return { pseudoInputs_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.latentDim) };
+	} // M x q
+	ConstMatrixMap meanWeights() const
+	{
+		return { meanWeights_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.featureDim) };
+	} // M x D
+	ConstMatrixMap varianceMatrix() const
+	{
+		return { varianceMatrix_, Eigen::Index(dims_.pseudoPoints), Eigen::Index(dims_.pseudoPoints) };
+	} // M x M
+	ConstVectorMap outputMean() const { return { outputMean_, Eigen::Index(dims_.featureDim) }; }
+	ConstVectorMap outputScale() const { return { outputScale_, Eigen::Index(dims_.featureDim) }; }
 
-	ConstVectorMap protoWeights() const { return {protoWeights_, Eigen::Index(dims_.prototypes)}; }
-	ConstMatrixMap protoMeans() const { return {protoMeans_, Eigen::Index(dims_.prototypes), Eigen::Index(dims_.augmentedDim())}; } // K x 2q
-	ConstMatrixMap protoCov(uint32_t k) const { return {protoCovs_ + size_t(k) * aug2(), Eigen::Index(dims_.augmentedDim()), Eigen::Index(dims_.augmentedDim())}; }
-	ConstMatrixMap protoChol(uint32_t k) const { return {protoChols_ + size_t(k) * aug2(), Eigen::Index(dims_.augmentedDim()), Eigen::Index(dims_.augmentedDim())}; } // lower, L L^T = cov
+	ConstVectorMap protoWeights() const { return { protoWeights_, Eigen::Index(dims_.prototypes) }; }
+	ConstMatrixMap protoMeans() const
+	{
+		return { protoMeans_, Eigen::Index(dims_.prototypes), Eigen::Index(dims_.augmentedDim()) };
+	} // K x 2q
+	ConstMatrixMap protoCov(uint32_t k) const
+	{
+		return { protoCovs_ + size_t(k) * aug2(), Eigen::Index(dims_.augmentedDim()),
+			 Eigen::Index(dims_.augmentedDim()) };
+	}
+	ConstMatrixMap protoChol(uint32_t k) const
+	{
+		return { protoChols_ + size_t(k) * aug2(), Eigen::Index(dims_.augmentedDim()),
+			 Eigen::Index(dims_.augmentedDim()) };
+	} // lower, L L^T = cov
 
-	ConstIntMatrixMap tau() const { return {tau_, Eigen::Index(dims_.vlmmStates), Eigen::Index(dims_.prototypes)}; } // Q x K, -1 = none
-	ConstMatrixMap gamma() const { return {gamma_, Eigen::Index(dims_.vlmmStates), Eigen::Index(dims_.prototypes)}; } // Q x K
-	ConstVectorMap initial() const { return {initial_, Eigen::Index(dims_.vlmmStates)}; }               // s, Q
+	ConstIntMatrixMap tau() const
+	{
+		return { tau_, Eigen::Index(dims_.vlmmStates), Eigen::Index(dims_.prototypes) };
+	} // Q x K, -1 = none
+	ConstMatrixMap gamma() const
+	{
+		return { gamma_, Eigen::Index(dims_.vlmmStates), Eigen::Index(dims_.prototypes) };
+	}                                                                                       // Q x K
+	ConstVectorMap initial() const { return { initial_, Eigen::Index(dims_.vlmmStates) }; } // s, Q
 
-	std::span<const DofRecord> dofs() const { return {dofs_, dims_.dofs}; }
-	std::span<const SegmentRecord> segments() const { return {segments_, dims_.segments}; }
+	std::span<const DofRecord> dofs() const { return { dofs_, dims_.dofs }; }
+	std::span<const SegmentRecord> segments() const { return { segments_, dims_.segments }; }
 	std::span<const float, body::BodyModelF::kFlatSize> bodyFlat() const
 	{
 		return std::span<const float, body::BodyModelF::kFlatSize>(bodyFlat_, body::BodyModelF::kFlatSize);
 	}
 	body::BodyModelF body() const; // copy of the subject geometry (init time)
-	std::span<const BlobRecord> blobs() const { return {blobs_, dims_.blobs}; }
-	std::span<const DefaultRecord> defaults() const { return {defaults_, dims_.defaults}; }
+	std::span<const BlobRecord> blobs() const { return { blobs_, dims_.blobs }; }
+	std::span<const DefaultRecord> defaults() const { return { defaults_, dims_.defaults }; }
 	// The default named key, or fallback when the image does not set it.
 	float param(const char *key, float fallback) const;
 	bool hasParam(const char *key) const;
@@ -260,8 +286,7 @@ public:
 	bool isValid() const { return pseudoInputs_ != nullptr; }
 
 private:
-	friend Status parseModel(std::span<const uint8_t>, const LoadOptions &, ModelView &,
-				 image::Diagnostic *);
+	friend Status parseModel(std::span<const uint8_t>, const LoadOptions &, ModelView &, image::Diagnostic *);
 	size_t aug2() const { return size_t(dims_.augmentedDim()) * dims_.augmentedDim(); }
 
 	ModelDims dims_;
@@ -294,7 +319,6 @@ private:
 Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, ModelView &out,
 		  image::Diagnostic *why = nullptr);
 
-
 // A model image mapped read-only from a file or a flash partition (block
 // device). Owns the mapping; move-only.
 class LoadedModel
@@ -314,14 +338,13 @@ private:
 	std::string path_;
 };
 
-Status loadModel(const char *path, const LoadOptions &opts, LoadedModel &out,
-		 image::Diagnostic *why = nullptr);
+Status loadModel(const char *path, const LoadOptions &opts, LoadedModel &out, image::Diagnostic *why = nullptr);
 
 // A/B slots: loads the newest valid (and, with a public key, correctly
 // signed) image of the two; falls back to the other when one is corrupt,
 // empty or half-written. report says which slot is used and why.
-Status loadModelFromSlots(const char *slotA, const char *slotB, const LoadOptions &opts,
-			  LoadedModel &out, image::SlotReport *report = nullptr);
+Status loadModelFromSlots(const char *slotA, const char *slotB, const LoadOptions &opts, LoadedModel &out,
+			  image::SlotReport *report = nullptr);
 
 // The full model validation as an A/B slot validator, for image::installImage
 // (`pirouette model install`). opts must outlive the validator.

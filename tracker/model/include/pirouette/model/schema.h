@@ -15,11 +15,11 @@ constexpr uint32_t kSchemaVersion = 1;
 
 // Index into ImageHeader::dims.
 enum Dim : uint32_t {
-	kDimLatent = 0,    // q
-	kDimPseudo = 1,    // M
-	kDimFeature = 2,   // D
+	kDimLatent = 0,     // q
+	kDimPseudo = 1,     // M
+	kDimFeature = 2,    // D
 	kDimPrototypes = 3, // K
-	kDimStates = 4,    // Q
+	kDimStates = 4,     // Q
 	kDimDofs = 5,
 	kDimSegments = 6,
 	kDimEvalJoints = 7,
@@ -31,7 +31,7 @@ enum Dim : uint32_t {
 };
 
 // Sections, in the order the writer lays them out.
-constexpr uint32_t kSecKernel = image::fourcc("GKRN");      // F32 1 x 4: alphaRbf, gamma, alphaBias, beta
+constexpr uint32_t kSecKernel = image::fourcc("GKRN");       // F32 1 x 4: alphaRbf, gamma, alphaBias, beta
 constexpr uint32_t kSecPseudoInputs = image::fourcc("GPXU"); // F32 M x q
 constexpr uint32_t kSecMeanWeights = image::fourcc("GPMW");  // F32 M x D
 constexpr uint32_t kSecVarMatrix = image::fourcc("GPVM");    // F32 M x M
