@@ -57,6 +57,16 @@ summary=()
 failed=0
 note() { summary+=("$*"); }
 
+echo "== format (toolchain/format.sh --check)"
+s=$SECONDS
+if fmt=$("$root/toolchain/format.sh" --check 2>&1); then
+	note "format      ok: every C++ source as toolchain/format.sh writes it ($((SECONDS - s)) s)"
+else
+	echo "$fmt" | head -n 20
+	note "format      FAILED: run toolchain/format.sh (files listed above)"
+	failed=1
+fi
+
 if [ "$canary_check" = 1 ]; then
 	echo "== failures must fail (toolchain/check-failures-fail.sh)"
 	s=$SECONDS

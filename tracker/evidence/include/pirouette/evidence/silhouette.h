@@ -48,8 +48,8 @@ struct SilhouetteConfig {
 	float deepChromaSigma = 2.0f; // its chromatic distortion is below this (stricter: dark cloth
 				      // in front of the floor has a small but non-zero one)
 	float adaptRate = 0.05f;      // blend of the mean towards background pixels, per visit of a
-				 // row (each row is visited every 4th frame)
-	float maxForeground = 0.6f; // more foreground than this share of the image: camera failed
+				      // row (each row is visited every 4th frame)
+	float maxForeground = 0.6f;   // more foreground than this share of the image: camera failed
 };
 
 enum class SilhouetteState : uint8_t { Learning, Ready };
