@@ -227,9 +227,20 @@ int benchAccuracy(int argc, char **argv)
 					}
 				return k > 1 ? std::sqrt(s / (k - 1)) : 0.0;
 			};
-			char re[32] = "-";
-			if (!reacq.empty())
-				snprintf(re, sizeof(re), "%.1f", mean(reacq));
+			// Mean over the forced losses that were re-acquired (error < 150
+			// mm again); the ones never re-acquired are counted apart.
+			char re[48] = "-";
+			std::vector<double> got;
+			for (double f : reacq)
+				if (f >= 0)
+					got.push_back(f);
+			const size_t never = reacq.size() - got.size();
+			if (!got.empty() && never)
+				snprintf(re, sizeof(re), "%.1f (%zu of %zu never)", mean(got), never, reacq.size());
+			else if (!got.empty())
+				snprintf(re, sizeof(re), "%.1f", mean(got));
+			else if (never)
+				snprintf(re, sizeof(re), "never (%zu)", never);
 			printf("| %s | %d | %d | %.1f ± %.1f | %.1f | %.1f%% | %.0f | %s | %.1f |\n", t.c_str(), n,
 			       runs, mean(means), sd(means), mean(medians), 100.0 * mean(shares), mean(lost), re,
 			       mean(fps));
