@@ -16,8 +16,8 @@
 pirouette_add_bench(NAME common_bench SOURCES common_bench.cpp LIBS common)
 
 # Component benchmarks (one block each, below this line):
-if(TARGET tracker_evidence AND TARGET hal_sim)
-  pirouette_add_bench(NAME evidence_bench SOURCES evidence_bench.cpp LIBS tracker_evidence hal_sim tracker_mocap)
+if(TARGET tracker_evidence AND TARGET firmware_sim_motion)
+  pirouette_add_bench(NAME evidence_bench SOURCES evidence_bench.cpp LIBS tracker_evidence firmware_sim_motion)
 endif()
 if(TARGET tracker_core)
   pirouette_add_bench(NAME core_bench SOURCES core_bench.cpp LIBS tracker_core)

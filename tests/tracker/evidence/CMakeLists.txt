@@ -9,9 +9,9 @@ if(TARGET tracker_evidence)
     LABELS slow)
 endif()
 # Simulated recordings (hal/sim + a CMU clip; tracker_mocap makes it host-only).
-if(TARGET tracker_evidence AND TARGET hal_sim)
+if(TARGET tracker_evidence AND TARGET firmware_sim_motion)
   pirouette_add_test(NAME evidence_sim_test SOURCES sim_recording_test.cpp
-    LIBS tracker_evidence hal_sim tracker_mocap LABELS slow)
+    LIBS tracker_evidence firmware_sim_motion LABELS slow)
 endif()
 # Label slow: under ASan on the shared 2-core machine they take 8-91 s
 # (docs/evidence.md, Sanitizers). The synthetic renderer is Eigen-heavy per

@@ -30,6 +30,8 @@
 #include "pirouette/sim/figure.h"
 #include "pirouette/sim/world.h"
 
+#include "sim_motion.h"
+
 namespace pirouette::evidence::testing {
 
 inline constexpr int kSimBones = body::kNumSegments;
@@ -45,43 +47,9 @@ inline constexpr body::Segment kPartSegment[sim::kPartCount] = {
 	body::LThigh,    body::RThigh,    body::LShin,    body::RShin,    body::LFoot, body::RFoot,
 };
 
-// The body-model bone frames -> the renderer's joints (as firmware/cli/sim.cpp).
-inline sim::Skeleton skeletonFromFk(const body::BodyModel &m, const body::FkResult<double> &fk)
-{
-	using namespace body;
-	sim::Skeleton s;
-	auto put = [&](sim::Joint j, const Eigen::Vector3d &v) {
-		for (int k = 0; k < 3; ++k)
-			s.p[j][k] = float(v[k]);
-	};
-	auto O = [&](Segment g) {
-		return Eigen::Vector3d(fk.bones[g].origin);
-	};
-	auto tip = [&](Segment g) {
-		return Eigen::Vector3d(fk.bones[g].rotation * m.tip[g] + fk.bones[g].origin);
-	};
-	put(sim::kPelvis, O(Pelvis));
-	put(sim::kThorax, 0.5 * (O(LUpperArm) + O(RUpperArm)));
-	put(sim::kNeck, O(Head));
-	put(sim::kHeadTop, tip(Head));
-	put(sim::kLShoulder, O(LUpperArm));
-	put(sim::kLElbow, O(LForearm));
-	put(sim::kLWrist, O(LHand));
-	put(sim::kLHand, tip(LHand));
-	put(sim::kRShoulder, O(RUpperArm));
-	put(sim::kRElbow, O(RForearm));
-	put(sim::kRWrist, O(RHand));
-	put(sim::kRHand, tip(RHand));
-	put(sim::kLHip, O(LThigh));
-	put(sim::kLKnee, O(LShin));
-	put(sim::kLAnkle, O(LFoot));
-	put(sim::kLToe, tip(LFoot));
-	put(sim::kRHip, O(RThigh));
-	put(sim::kRKnee, O(RShin));
-	put(sim::kRAnkle, O(RFoot));
-	put(sim::kRToe, tip(RFoot));
-	return s;
-}
+// The body-model bone frames -> the renderer's joints: the one `pirouette sim
+// render` uses (firmware/sim_motion.h).
+using firmware::skeletonFromFk;
 
 // The clip on the body model at the rig rate, centred in XZ, feet on the floor.
 struct SimMotion {
