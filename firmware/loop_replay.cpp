@@ -36,19 +36,19 @@ public:
 	const std::unordered_map<uint64_t, uint64_t> *seqToFrame = nullptr;
 	std::vector<uint64_t> frames;
 	core::RootHint hint;
-	// Ground-truth start: recording frame -> root hint, used once.
-	std::unordered_map<uint64_t, core::RootHint> gtStart;
-	bool seeded = false;
+	// Ground-truth start: seed the pipeline at this recording frame, once.
+	bool seedPending = false;
+	uint64_t seedFrame = 0;
+	core::RootHint seedHint;
 	Status process(const firmware::FrameInput &in, hal::PoseMessage &out, firmware::StageTimes &t) override
 	{
 		auto it = seqToFrame->find(in.triggerSeq);
 		if (it != seqToFrame->end()) {
 			if (std::find(frames.begin(), frames.end(), it->second) != frames.end())
 				tracker->reinitialise(hint);
-			auto g = gtStart.find(it->second);
-			if (!seeded && g != gtStart.end()) {
-				inner->seed(g->second);
-				seeded = true;
+			if (seedPending && it->second == seedFrame) {
+				inner->seed(seedHint);
+				seedPending = false;
 			}
 		}
 		return inner->process(in, out, t);
@@ -147,7 +147,9 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	if (opt.initFromGroundTruth)
 		for (const replay::GroundTruthFrame &g : gt)
 			if (g.present[body::JPelvis] && g.present[body::JLHip] && g.present[body::JRHip]) {
-				forced.gtStart[g.frame] = hintFromGroundTruth(bundle.body, g);
+				forced.seedPending = true;
+				forced.seedFrame = g.frame;
+				forced.seedHint = hintFromGroundTruth(bundle.body, g);
 				break;
 			}
 	forced.tracker = bundle.tracker;

@@ -55,7 +55,7 @@ void usage(FILE *out)
 		     "  --frames N        track only the first N frames after the background ones\n"
 		     "  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		     "  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
-		     "  --param NAME=V    override a tracker parameter of the model image (particles, lambda,\n"
+		     "  --param NAME=V    override a tracker parameter of the model image (lambda,\n"
 		     "                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate)\n"
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		     "  --quiet           only the summary line\n");

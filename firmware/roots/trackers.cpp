@@ -39,8 +39,8 @@ const char *trackerKindName(TrackerKind k)
 
 bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *error)
 {
-	static const char *const kNames[] = { "particles",          "lambda",       "root_pos_sigma_mm",
-					      "root_rot_sigma_rad", "weight_power", "switch_keep_gate" };
+	static const char *const kNames[] = { "lambda", "root_pos_sigma_mm", "root_rot_sigma_rad", "weight_power",
+					      "switch_keep_gate" };
 	const std::string t = text;
 	const size_t eq = t.find('=');
 	const std::string name = t.substr(0, eq);
@@ -49,7 +49,7 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 		known = known || name == n;
 	if (eq == std::string::npos || !known) {
 		*error = "--param " + t +
-			 ": expected name=value with name one of particles, lambda, root_pos_sigma_mm, "
+			 ": expected name=value with name one of lambda, root_pos_sigma_mm, "
 			 "root_rot_sigma_rad, weight_power, switch_keep_gate";
 		return false;
 	}
@@ -92,9 +92,7 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 	core::FilterConfig fc;
 	core::filterConfigFromView(v, fc);
 	for (const auto &[name, value] : opts.params) {
-		if (name == "particles")
-			fc.particles = int(value);
-		else if (name == "lambda")
+		if (name == "lambda")
 			fc.lambda = value;
 		else if (name == "root_pos_sigma_mm")
 			fc.rootPosSigmaMm = value;

@@ -30,8 +30,9 @@ struct TrackerOptions {
 	uint64_t seed = 1;
 	int apfLayers = 5;
 	// Overrides of the model image's tracker parameters, by their image
-	// names (particles, lambda, root_pos_sigma_mm, root_rot_sigma_rad,
-	// weight_power, switch_keep_gate): `--param name=value` on the CLI.
+	// names (lambda, root_pos_sigma_mm, root_rot_sigma_rad,
+	// weight_power, switch_keep_gate): `--param name=value` on the CLI
+	// (the particle count has its own option, `particles`).
 	std::vector<std::pair<std::string, float>> params;
 };
 

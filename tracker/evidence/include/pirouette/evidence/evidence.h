@@ -39,9 +39,9 @@ struct FitConfig {
 	float minSupport = 4.f;        // blobs with less volume keep the candidate's Σ and μ
 	float gateSigma = 3.f;         // a point is explained within this Mahalanobis distance
 	float maxInflation = 1.6f;     // fitted/shape variance scale accepted without penalty
-	// Best fit of lower quality: lost. Fits started from the true pose on a
-	// sim4 recording score 0.88-0.95, from a pose turned by 45-90° 0.53-0.88
-	// (docs/results.md, "fit from the truth").
+	// Best fit of lower quality: lost. Fits started from the true pose score
+	// 0.87-0.95 (sim4) and 0.97-1.0 (sim5), from a pose turned by 45-90°
+	// 0.52-0.82 median (`pirouette bench evidence`, docs/results.md).
 	float lostQuality = 0.75f;
 	float minVolume = 500.f; // less occupied volume (finest cells): no subject, lost
 };
