@@ -191,7 +191,6 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	for (size_t i = 0; i < gt.size(); ++i)
 		gtIndex[gt[i].frame] = i;
 
-	std::vector<double> errors;
 	for (const hal::PoseMessage &p : sink.poses) {
 		auto it = seqToFrame.find(p.frameSeq);
 		if (it == seqToFrame.end())
@@ -211,37 +210,57 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 			t.pose.theta[size_t(j)] = p.jointAnglesRad[j];
 		t.pose.root = Eigen::Quaternionf(p.rootQuat[0], p.rootQuat[1], p.rootQuat[2], p.rootQuat[3]);
 		t.pose.rootPos = Eigen::Vector3f(p.rootPositionMm[0], p.rootPositionMm[1], p.rootPositionMm[2]);
-		auto g = gtIndex.find(t.frame);
-		if (g != gtIndex.end()) {
-			bool all = true;
-			for (int j = 0; j < 15; ++j) {
-				all = all && gt[g->second].present[size_t(j)];
-				t.gt.joints[size_t(j)] = gt[g->second].jointsMm[size_t(j)];
-			}
-			t.hasGroundTruth = all;
-		}
-		if (t.hasGroundTruth) {
-			out.gtFrames++;
-			if (t.tracked) {
-				double sum = 0, mx = 0;
-				for (int j = 0; j < 15; ++j) {
-					double d2 = 0;
-					for (int c = 0; c < 3; ++c) {
-						const double d = double(t.joints[size_t(j)][size_t(c)]) -
-								 t.gt.joints[size_t(j)][size_t(c)];
-						d2 += d * d;
-					}
-					sum += std::sqrt(d2);
-					mx = std::max(mx, std::sqrt(d2));
-				}
-				t.meanErrorMm = sum / 15.0;
-				t.maxErrorMm = mx;
-				errors.push_back(t.meanErrorMm);
-				out.trackedGtFrames++;
-			}
-		}
-		out.lostFrames += t.tracked ? 0 : 1;
+		if (auto g = gtIndex.find(t.frame); g != gtIndex.end())
+			setGroundTruth(t, gt[g->second]);
+		scoreFrame(t);
 		out.frames.push_back(t);
+	}
+	summariseAccuracy(out, opt.forceLossFrames);
+	return true;
+}
+
+void setGroundTruth(TrackedFrame &t, const replay::GroundTruthFrame &g)
+{
+	bool all = true;
+	for (int j = 0; j < body::kNumEvalJoints; ++j) {
+		all = all && g.present[size_t(j)];
+		t.gt.joints[size_t(j)] = g.jointsMm[size_t(j)];
+	}
+	t.hasGroundTruth = all;
+}
+
+void scoreFrame(TrackedFrame &t)
+{
+	t.meanErrorMm = t.maxErrorMm = 0.0;
+	if (!t.tracked || !t.hasGroundTruth)
+		return;
+	double sum = 0, mx = 0;
+	for (int j = 0; j < body::kNumEvalJoints; ++j) {
+		double d2 = 0;
+		for (int c = 0; c < 3; ++c) {
+			const double d = double(t.joints[size_t(j)][size_t(c)]) - t.gt.joints[size_t(j)][size_t(c)];
+			d2 += d * d;
+		}
+		sum += std::sqrt(d2);
+		mx = std::max(mx, std::sqrt(d2));
+	}
+	t.meanErrorMm = sum / body::kNumEvalJoints;
+	t.maxErrorMm = mx;
+}
+
+void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLossFrames)
+{
+	r.gtFrames = r.trackedGtFrames = r.lostFrames = 0;
+	std::vector<double> errors;
+	for (const TrackedFrame &t : r.frames) {
+		r.lostFrames += t.tracked ? 0 : 1;
+		if (!t.hasGroundTruth)
+			continue;
+		r.gtFrames++;
+		if (t.tracked) {
+			errors.push_back(t.meanErrorMm);
+			r.trackedGtFrames++;
+		}
 	}
 	int over = 0;
 	if (!errors.empty()) {
@@ -250,19 +269,19 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 			s += e;
 			over += e > 150.0;
 		}
-		out.meanErrorMm = s / double(errors.size());
-		std::vector<double> sorted = errors;
-		std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-		out.medianErrorMm = sorted[sorted.size() / 2];
+		r.meanErrorMm = s / double(errors.size());
+		std::nth_element(errors.begin(), errors.begin() + ptrdiff_t(errors.size() / 2), errors.end());
+		r.medianErrorMm = errors[errors.size() / 2];
 	} else {
-		out.meanErrorMm = out.medianErrorMm = -1.0; // nothing tracked: no error (-1 in summary.json)
+		r.meanErrorMm = r.medianErrorMm = -1.0; // nothing tracked: no error (-1 in summary.json)
 	}
 	// Frames the tracker did not track count as above 150 mm.
-	const int untracked = out.gtFrames - out.trackedGtFrames;
-	out.shareOver150 = out.gtFrames ? double(over + untracked) / double(out.gtFrames) : 0.0;
-	for (uint64_t f : opt.forceLossFrames) {
+	const int untracked = r.gtFrames - r.trackedGtFrames;
+	r.shareOver150 = r.gtFrames ? double(over + untracked) / double(r.gtFrames) : 0.0;
+	r.reacquisitionFrames.clear();
+	for (uint64_t f : forceLossFrames) {
 		int n = -1;
-		for (const TrackedFrame &t : out.frames) {
+		for (const TrackedFrame &t : r.frames) {
 			if (t.frame < f)
 				continue;
 			if (t.tracked && t.hasGroundTruth && t.meanErrorMm < 150.0) {
@@ -270,9 +289,8 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				break;
 			}
 		}
-		out.reacquisitionFrames.push_back(n);
+		r.reacquisitionFrames.push_back(n);
 	}
-	return true;
 }
 
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)

@@ -32,7 +32,7 @@ struct TrackRunOptions {
 };
 
 struct GroundTruthRow {
-	std::array<std::array<double, 3>, 15> joints{};
+	std::array<std::array<double, 3>, body::kNumEvalJoints> joints{};
 };
 
 struct TrackedFrame {
@@ -41,7 +41,7 @@ struct TrackedFrame {
 	bool hasGroundTruth = false;
 	float confidence = 0.f;
 	double meanErrorMm = 0.0, maxErrorMm = 0.0;
-	std::array<std::array<float, 3>, 15> joints{};
+	std::array<std::array<float, 3>, body::kNumEvalJoints> joints{};
 	body::Pose<float> pose;
 	GroundTruthRow gt;
 };
@@ -68,6 +68,14 @@ struct TrackRunResult {
 core::RootHint hintFromGroundTruth(const body::BodyModelF &body, const replay::GroundTruthFrame &g);
 
 bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::string *error);
+
+// The evaluation shared by every offline tracking command (track, track2d,
+// bench): ground truth of one frame (hasGroundTruth only if all 15 joints are
+// present), its mean / max 3-D error (tracked frames with ground truth), and
+// the run's accuracy fields (gtFrames .. reacquisitionFrames) from r.frames.
+void setGroundTruth(TrackedFrame &t, const replay::GroundTruthFrame &g);
+void scoreFrame(TrackedFrame &t);
+void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLossFrames);
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r);
 std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r);
 

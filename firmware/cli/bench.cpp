@@ -16,6 +16,7 @@
 
 #include "pirouette/core/blob_scorer.h"
 
+#include "cli/args.h"
 #include "cli/bench_evidence.h"
 #include "cli/command.h"
 #include "loop_replay.h"
@@ -33,43 +34,32 @@ double threadCpuSeconds()
 	return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-std::vector<int> parseList(const char *s)
-{
-	std::vector<int> out;
-	while (*s) {
-		out.push_back(atoi(s));
-		const char *c = strchr(s, ',');
-		if (!c)
-			break;
-		s = c + 1;
-	}
-	return out;
-}
-
 int benchSpeed(int argc, char **argv)
 {
 	std::string modelPath;
 	std::vector<int> counts = { 100, 200, 500, 1000, 2000 };
 	int frames = 300;
 	firmware::TrackerOptions topt;
-	for (int i = 1; i < argc; ++i) {
-		const std::string a = argv[i];
-		if (a == "--model" && i + 1 < argc)
-			modelPath = argv[++i];
-		else if (a == "--particles" && i + 1 < argc)
-			counts = parseList(argv[++i]);
-		else if (a == "--frames" && i + 1 < argc)
-			frames = atoi(argv[++i]);
-		else if (a == "--tracker" && i + 1 < argc) {
-			if (!firmware::parseTrackerKind(argv[++i], topt.kind)) {
-				fprintf(stderr, "pirouette bench speed: unknown tracker %s\n", argv[i]);
-				return 2;
-			}
-		} else {
-			fprintf(stderr,
-				"usage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n");
-			return 2;
-		}
+	ArgReader args("pirouette bench speed", argc, argv);
+	while (args.next()) {
+		if (args.is("--model"))
+			args.value(modelPath);
+		else if (args.is("--particles"))
+			args.intList(counts, 1, 1 << 20);
+		else if (args.is("--frames"))
+			args.intValue(frames, 1, 1'000'000);
+		else if (args.is("--tracker")) {
+			std::string k;
+			if (args.value(k) && !firmware::parseTrackerKind(k.c_str(), topt.kind))
+				args.fail("--tracker: expected ours, fomm, pose-vlmm or apf, got '" + k + "'");
+		} else
+			args.unknown();
+	}
+	if (args.failed()) {
+		fprintf(stderr,
+			"%s\nusage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n",
+			args.error().c_str());
+		return 2;
 	}
 	if (modelPath.empty()) {
 		fprintf(stderr, "pirouette bench speed: --model is required\n");
@@ -131,45 +121,41 @@ int benchAccuracy(int argc, char **argv)
 	int runs = 5;
 	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf" };
 	std::vector<int> counts = { 200 };
-	for (int i = 1; i < argc; ++i) {
-		const std::string a = argv[i];
-		if (a == "--model" && i + 1 < argc)
-			base.modelPath = argv[++i];
-		else if (a == "--runs" && i + 1 < argc)
-			runs = atoi(argv[++i]);
-		else if (a == "--particles" && i + 1 < argc)
-			counts = parseList(argv[++i]);
-		else if (a == "--frames" && i + 1 < argc)
-			base.maxFrames = atoi(argv[++i]);
-		else if (a == "--param" && i + 1 < argc) {
-			std::string perr;
-			if (!firmware::parseTrackerParam(argv[++i], base.tracker, &perr)) {
-				fprintf(stderr, "pirouette bench accuracy: %s\n", perr.c_str());
-				return 2;
-			}
-		} else if (a == "--init-from-groundtruth")
+	ArgReader args("pirouette bench accuracy", argc, argv);
+	while (args.next()) {
+		if (args.is("--model"))
+			args.value(base.modelPath);
+		else if (args.is("--runs"))
+			args.intValue(runs, 1, 100'000);
+		else if (args.is("--particles"))
+			args.intList(counts, 1, 1 << 20);
+		else if (args.is("--frames"))
+			args.intValue(base.maxFrames, 1, 100'000'000);
+		else if (args.is("--param")) {
+			std::string v, err;
+			if (args.value(v) && !firmware::parseTrackerParam(v.c_str(), base.tracker, &err))
+				args.fail(err);
+		} else if (args.is("--init-from-groundtruth"))
 			base.initFromGroundTruth = true;
-		else if (a == "--force-loss" && i + 1 < argc)
-			base.forceLossFrames.push_back(strtoull(argv[++i], nullptr, 10));
-		else if (a == "--trackers" && i + 1 < argc) {
-			trackers.clear();
-			std::string s = argv[++i];
-			size_t p = 0;
-			while (p <= s.size()) {
-				const size_t c = s.find(',', p);
-				trackers.push_back(s.substr(p, c == std::string::npos ? std::string::npos : c - p));
-				if (c == std::string::npos)
-					break;
-				p = c + 1;
-			}
-		} else if (a[0] != '-' && base.recordingDir.empty())
-			base.recordingDir = a;
-		else {
-			fprintf(stderr,
-				"usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
-				"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n");
-			return 2;
-		}
+		else if (args.is("--force-loss")) {
+			uint64_t f = 0;
+			if (args.u64Value(f))
+				base.forceLossFrames.push_back(f);
+		} else if (args.is("--trackers")) {
+			if (args.stringList(trackers))
+				for (const std::string &t : trackers)
+					if (firmware::TrackerKind k; !firmware::parseTrackerKind(t.c_str(), k))
+						args.fail("--trackers: expected ours, fomm, pose-vlmm or apf, got '" +
+							  t + "'");
+		} else if (!args.positional(base.recordingDir))
+			args.unknown();
+	}
+	if (args.failed()) {
+		fprintf(stderr,
+			"%s\nusage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
+			"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n",
+			args.error().c_str());
+		return 2;
 	}
 	if (base.recordingDir.empty() || base.modelPath.empty()) {
 		fprintf(stderr, "pirouette bench accuracy: RECORDING and --model are required\n");

@@ -27,29 +27,31 @@
 #include "pirouette/mocap/mocap.h"
 #include "pirouette/replay/replay.h"
 
+#include "cli/args.h"
+
 namespace pirouette::cli {
 
 int benchEvidence(int argc, char **argv)
 {
 	std::string recording;
 	std::vector<float> yaws;
-	for (int i = 1; i < argc; ++i) {
-		const std::string a = argv[i];
-		if (a == "--yaw" && i + 1 < argc) {
-			for (std::string s = argv[++i]; !s.empty();) {
-				const size_t c = s.find(',');
-				yaws.push_back(float(atof(s.substr(0, c).c_str()) * M_PI / 180.0));
-				s = c == std::string::npos ? "" : s.substr(c + 1);
-			}
-		} else if (a == "--help" || a == "-h") {
+	ArgReader args("pirouette bench evidence", argc, argv);
+	while (args.next()) {
+		std::vector<int> deg;
+		if (args.is("--yaw")) {
+			if (args.intList(deg, -360, 360))
+				for (int d : deg)
+					yaws.push_back(float(d * M_PI / 180.0));
+		} else if (args.is("--help") || args.is("-h")) {
 			printf("usage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n");
 			return 0;
-		} else if (a[0] != '-' && recording.empty())
-			recording = a;
-		else {
-			fprintf(stderr, "usage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n");
-			return 2;
-		}
+		} else if (!args.positional(recording))
+			args.unknown();
+	}
+	if (args.failed()) {
+		fprintf(stderr, "%s\nusage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n",
+			args.error().c_str());
+		return 2;
 	}
 	if (recording.empty()) {
 		fprintf(stderr, "pirouette bench evidence: RECORDING is required\n");

@@ -2,157 +2,30 @@
 // `pirouette track RECORDING --model M --out DIR`: offline tracking of a
 // recording (docs/recording-format.md) through the real frame loop (replay
 // trigger + cameras -> frame-set assembly -> evidence -> tracker), writing
-//   DIR/poses.csv     frame,joint,x,y,z (mm) -- the layout of groundtruth.csv
-//   DIR/poses.bvh     the tracked 19-DOF motion (mocap's BVH writer)
-//   DIR/errors.csv    per frame: mean 3-D error over the 15 joints vs ground truth
-//   DIR/errors.png    the same over time (with ground truth only)
-//   DIR/summary.json  counts, errors, timings
-//   DIR/overlay/      PNGs of the tracked skeleton over each camera
-// Everything is written into DIR.tmp-<pid> and renamed at the end.
-#include <unistd.h>
-
-#include <algorithm>
-#include <cmath>
+// poses.csv, poses.bvh, errors.csv, errors.png, summary.json and overlay/
+// into DIR (cli/track_output.h).
 #include <cstdio>
-#include <cstdlib>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <string>
-#include <unordered_map>
-#include <vector>
 
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-
-#include "pirouette/mocap/mocap.h"
 #include "pirouette/replay/replay.h"
 
+#include "cli/args.h"
 #include "cli/command.h"
+#include "cli/track_output.h"
 #include "loop_replay.h"
-
-namespace fs = std::filesystem;
-using namespace pirouette;
 
 namespace pirouette::cli {
 
 namespace {
 
-constexpr int kBones[][2] = {
-	{ body::JPelvis, body::JThorax },    { body::JThorax, body::JHead },   { body::JThorax, body::JLShoulder },
-	{ body::JLShoulder, body::JLElbow }, { body::JLElbow, body::JLWrist }, { body::JThorax, body::JRShoulder },
-	{ body::JRShoulder, body::JRElbow }, { body::JRElbow, body::JRWrist }, { body::JPelvis, body::JLHip },
-	{ body::JLHip, body::JLKnee },       { body::JLKnee, body::JLAnkle },  { body::JPelvis, body::JRHip },
-	{ body::JRHip, body::JRKnee },       { body::JRKnee, body::JRAnkle },
-};
-
 void usage(FILE *out)
 {
-	fprintf(out, "usage: pirouette track RECORDING --model M --out DIR [options]\n"
-		     "  --tracker ours|fomm|pose-vlmm|apf   which tracker (default ours; baselines of paper sec. 7)\n"
-		     "  --particles N     particle count (default: the model's, else 500)\n"
-		     "  --seed S          random seed (default 1)\n"
-		     "  --frames N        track only the first N frames after the background ones\n"
+	fprintf(out, "usage: pirouette track RECORDING --model M --out DIR [options]\n%s", kTrackerOptionsUsage);
+	fprintf(out, "  --frames N        track only the first N frames after the background ones\n"
 		     "  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		     "  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
-		     "  --param NAME=V    override a tracker parameter of the model image (lambda,\n"
-		     "                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate)\n"
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		     "  --quiet           only the summary line\n");
-}
-
-void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t frame,
-		 const std::array<std::array<float, 3>, 15> &joints, const GroundTruthRow *gt, const std::string &dir)
-{
-	for (int c = 0; c < rig.cameraCount(); ++c) {
-		cv::Mat img = cv::imread(rec.imagePath(c, frame), cv::IMREAD_COLOR);
-		if (img.empty())
-			continue;
-		auto proj = [&](const float *p, cv::Point &out) {
-			Eigen::Vector2d px;
-			if (!rig.cameras[size_t(c)].project(Eigen::Vector3d(p[0], p[1], p[2]), px))
-				return false;
-			out = cv::Point(int(std::lround(px.x())), int(std::lround(px.y())));
-			return true;
-		};
-		for (const auto &b : kBones) {
-			cv::Point a, bb;
-			if (gt) {
-				float ga[3], gb[3];
-				for (int k = 0; k < 3; ++k) {
-					ga[k] = float(gt->joints[size_t(b[0])][size_t(k)]);
-					gb[k] = float(gt->joints[size_t(b[1])][size_t(k)]);
-				}
-				if (proj(ga, a) && proj(gb, bb))
-					cv::line(img, a, bb, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
-			}
-			if (proj(joints[size_t(b[0])].data(), a) && proj(joints[size_t(b[1])].data(), bb))
-				cv::line(img, a, bb, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
-		}
-		char name[64];
-		snprintf(name, sizeof(name), "/cam%d_%06llu.png", c, (unsigned long long)frame);
-		cv::imwrite(dir + name, img);
-	}
-}
-
-// Error over time (the paper's Fig. 4 style): mean 3-D error per frame,
-// untracked frames as red ticks at the top, 150 mm as a dashed line.
-void plotErrors(const TrackRunResult &r, const std::string &path)
-{
-	const int W = 900, H = 360, L = 60, R = 20, T = 30, B = 40;
-	cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-	double maxE = 200.0;
-	uint64_t f0 = UINT64_MAX, f1 = 0;
-	for (const TrackedFrame &t : r.frames) {
-		if (!t.hasGroundTruth)
-			continue;
-		f0 = std::min(f0, t.frame);
-		f1 = std::max(f1, t.frame);
-		if (t.tracked)
-			maxE = std::max(maxE, std::min(t.meanErrorMm, 1000.0));
-	}
-	if (f1 <= f0)
-		return;
-	maxE = std::ceil(maxE / 50.0) * 50.0;
-	auto px = [&](uint64_t f) {
-		return L + int(double(f - f0) / double(f1 - f0) * (W - L - R));
-	};
-	auto py = [&](double e) {
-		return H - B - int(std::min(e, maxE) / maxE * (H - T - B));
-	};
-	for (double e = 0; e <= maxE; e += 50.0) {
-		cv::line(img, { L, py(e) }, { W - R, py(e) }, cv::Scalar(230, 230, 230), 1);
-		cv::putText(img, std::to_string(int(e)), { 8, py(e) + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-			    cv::Scalar(0, 0, 0), 1);
-	}
-	for (int x = L; x < W - R; x += 12)
-		cv::line(img, { x, py(150.0) }, { x + 6, py(150.0) }, cv::Scalar(0, 140, 255), 1);
-	cv::Point prev(-1, -1);
-	for (const TrackedFrame &t : r.frames) {
-		if (!t.hasGroundTruth)
-			continue;
-		if (!t.tracked) {
-			cv::line(img, { px(t.frame), T }, { px(t.frame), T + 8 }, cv::Scalar(0, 0, 255), 1);
-			prev = { -1, -1 };
-			continue;
-		}
-		const cv::Point p(px(t.frame), py(t.meanErrorMm));
-		if (prev.x >= 0)
-			cv::line(img, prev, p, cv::Scalar(160, 60, 0), 2, cv::LINE_AA);
-		prev = p;
-	}
-	cv::rectangle(img, { L, T }, { W - R, H - B }, cv::Scalar(0, 0, 0), 1);
-	char title[200];
-	snprintf(title, sizeof(title),
-		 "%s, %d particles: mean 3-D error over 15 joints (mm) per frame; mean %.1f, median %.1f",
-		 r.trackerName.c_str(), r.particles, r.meanErrorMm, r.medianErrorMm);
-	cv::putText(img, title, { L, 20 }, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-	cv::putText(img, "frame " + std::to_string(f0), { L, H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-		    cv::Scalar(0, 0, 0), 1);
-	const std::string last = "frame " + std::to_string(f1);
-	cv::putText(img, last, { W - R - 8 * int(last.size()), H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-		    cv::Scalar(0, 0, 0), 1);
-	cv::imwrite(path, img);
 }
 
 int runTrack(int argc, char **argv)
@@ -161,61 +34,34 @@ int runTrack(int argc, char **argv)
 	std::string recording, outDir;
 	int overlayEvery = 10;
 	bool quiet = false;
-	for (int i = 1; i < argc; ++i) {
-		const std::string a = argv[i];
-		auto next = [&](const char *what) -> const char * {
-			if (i + 1 >= argc) {
-				fprintf(stderr, "pirouette track: %s needs a value\n", what);
-				exit(2);
-			}
-			return argv[++i];
-		};
-		if (a == "--help" || a == "-h") {
+	ArgReader args("pirouette track", argc, argv);
+	while (args.next()) {
+		if (args.is("--help") || args.is("-h")) {
 			usage(stdout);
 			return 0;
-		} else if (a == "--model")
-			opt.modelPath = next("--model");
-		else if (a == "--out")
-			outDir = next("--out");
-		else if (a == "--tracker") {
-			const char *k = next("--tracker");
-			if (!firmware::parseTrackerKind(k, opt.tracker.kind)) {
-				fprintf(stderr, "pirouette track: unknown tracker '%s' (ours, fomm, pose-vlmm, apf)\n",
-					k);
-				return 2;
-			}
-		} else if (a == "--particles")
-			opt.tracker.particles = atoi(next("--particles"));
-		else if (a == "--seed")
-			opt.tracker.seed = strtoull(next("--seed"), nullptr, 10);
-		else if (a == "--frames")
-			opt.maxFrames = atoi(next("--frames"));
-		else if (a == "--overlay-every")
-			overlayEvery = atoi(next("--overlay-every"));
-		else if (a == "--param") {
-			std::string perr;
-			if (!firmware::parseTrackerParam(next("--param"), opt.tracker, &perr)) {
-				fprintf(stderr, "pirouette track: %s\n", perr.c_str());
-				return 2;
-			}
-		} else if (a == "--init-from-groundtruth")
+		} else if (args.is("--model"))
+			args.value(opt.modelPath);
+		else if (args.is("--out"))
+			args.value(outDir);
+		else if (args.is("--frames"))
+			args.intValue(opt.maxFrames, 1, 100'000'000);
+		else if (args.is("--overlay-every"))
+			args.intValue(overlayEvery, 0, 100'000'000);
+		else if (args.is("--init-from-groundtruth"))
 			opt.initFromGroundTruth = true;
-		else if (a == "--force-loss")
-			opt.forceLossFrames.push_back(strtoull(next("--force-loss"), nullptr, 10));
-		else if (a == "--quiet")
+		else if (args.is("--force-loss")) {
+			uint64_t f = 0;
+			if (args.u64Value(f))
+				opt.forceLossFrames.push_back(f);
+		} else if (args.is("--quiet"))
 			quiet = true;
-		else if (!a.empty() && a[0] == '-') {
-			fprintf(stderr, "pirouette track: unknown option %s\n", a.c_str());
-			usage(stderr);
-			return 2;
-		} else if (recording.empty())
-			recording = a;
-		else {
-			usage(stderr);
-			return 2;
-		}
+		else if (!trackerOption(args, opt.tracker) && !args.positional(recording))
+			args.unknown();
 	}
-	if (recording.empty() || opt.modelPath.empty() || outDir.empty()) {
+	if (!args.failed() && (recording.empty() || opt.modelPath.empty() || outDir.empty()))
+		args.fail("RECORDING, --model and --out are required");
+	if (args.failed()) {
+		fprintf(stderr, "%s\n", args.error().c_str());
 		usage(stderr);
 		return 2;
 	}
@@ -227,84 +73,15 @@ int runTrack(int argc, char **argv)
 		fprintf(stderr, "pirouette track: %s\n", error.c_str());
 		return 1;
 	}
-
-	// Output into a temporary sibling, renamed at the end.
-	const fs::path out(outDir);
-	const fs::path tmp = out.string() + ".tmp-" + std::to_string(getpid());
-	std::error_code ec;
-	fs::remove_all(tmp, ec);
-	fs::create_directories(tmp / "overlay", ec);
-	if (ec) {
-		fprintf(stderr, "pirouette track: cannot create %s: %s\n", tmp.c_str(), ec.message().c_str());
-		return 1;
+	replay::Recording rec;
+	TrackOutputOptions out;
+	out.summaryJson = summaryJson(opt, res);
+	if (overlayEvery > 0 && rec.open(recording)) {
+		out.overlayFrom = &rec;
+		out.overlayEvery = overlayEvery;
 	}
-	{
-		std::ofstream f(tmp / "poses.csv");
-		f << "frame,joint,x,y,z\n";
-		char line[160];
-		for (const TrackedFrame &t : res.frames) {
-			if (!t.tracked)
-				continue;
-			for (int j = 0; j < body::kNumEvalJoints; ++j) {
-				snprintf(line, sizeof(line), "%llu,%s,%.1f,%.1f,%.1f\n", (unsigned long long)t.frame,
-					 body::kEvalJointNames[size_t(j)], t.joints[size_t(j)][0],
-					 t.joints[size_t(j)][1], t.joints[size_t(j)][2]);
-				f << line;
-			}
-		}
-		std::ofstream e(tmp / "errors.csv");
-		e << "frame,tracked,confidence,mean_error_mm,max_error_mm\n";
-		for (const TrackedFrame &t : res.frames) {
-			if (!t.hasGroundTruth)
-				continue;
-			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f\n", (unsigned long long)t.frame,
-				 t.tracked ? 1 : 0, t.confidence, t.tracked ? t.meanErrorMm : -1.0,
-				 t.tracked ? t.maxErrorMm : -1.0);
-			e << line;
-		}
-		std::ofstream s(tmp / "summary.json");
-		s << summaryJson(opt, res) << "\n";
-	}
-	if (res.gtFrames > 0)
-		plotErrors(res, (tmp / "errors.png").string());
-	// BVH of the tracked motion (lost frames repeat the last estimate).
-	{
-		std::vector<body::Pose<double>> poses;
-		body::Pose<double> last;
-		last.rootPos = Eigen::Vector3d(0, 950, 0);
-		bool any = false;
-		for (const TrackedFrame &t : res.frames) {
-			if (t.tracked) {
-				last = t.pose.cast<double>();
-				any = true;
-			}
-			if (any)
-				poses.push_back(last);
-		}
-		if (!poses.empty()) {
-			try {
-				mocap::writeBvh((tmp / "poses.bvh").string(), res.body.cast<double>(), poses, res.fps);
-			} catch (const std::exception &ex) {
-				fprintf(stderr, "pirouette track: writing poses.bvh: %s\n", ex.what());
-				return 1;
-			}
-		}
-	}
-	if (overlayEvery > 0) {
-		replay::Recording rec;
-		if (rec.open(recording)) {
-			int n = 0;
-			for (const TrackedFrame &t : res.frames)
-				if (t.tracked && (n++ % overlayEvery) == 0)
-					drawOverlay(rec.rig(), rec, t.frame, t.joints,
-						    t.hasGroundTruth ? &t.gt : nullptr, (tmp / "overlay").string());
-		}
-	}
-	fs::remove_all(out, ec);
-	fs::rename(tmp, out, ec);
-	if (ec) {
-		fprintf(stderr, "pirouette track: cannot rename %s to %s: %s\n", tmp.c_str(), out.c_str(),
-			ec.message().c_str());
+	if (!writeTrackOutputs(outDir, res, out, &error)) {
+		fprintf(stderr, "pirouette track: %s\n", error.c_str());
 		return 1;
 	}
 	printf("%s\n", summaryLine(opt, res).c_str());

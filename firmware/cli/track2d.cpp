@@ -7,16 +7,12 @@
 // external 2-D detector's output) or are the ground truth projected into
 // camera C with Gaussian pixel noise. --gt-root pins the root position to the
 // ground truth's (the paper's helped test). The run starts at the ground
-// truth's root and heading. Writes DIR/poses.csv (groundtruth.csv layout),
-// DIR/errors.csv and DIR/summary.json (DIR.tmp-<pid>, renamed at the end).
+// truth's root and heading. Writes the outputs of `pirouette track`
+// (cli/track_output.h) except the overlays.
 
-#include <unistd.h>
-
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -27,10 +23,10 @@
 #include "pirouette/core/keypoint_scorer.h"
 #include "pirouette/core/rng.h"
 
+#include "cli/args.h"
 #include "cli/command.h"
+#include "cli/track_output.h"
 #include "loop_replay.h"
-
-namespace fs = std::filesystem;
 
 namespace pirouette::cli {
 
@@ -41,16 +37,17 @@ using Visible = std::array<bool, body::kNumEvalJoints>;
 
 void usage(FILE *f)
 {
-	fprintf(f, "usage: pirouette track2d RECORDING --model M --out DIR [options]\n"
-		   "  --camera C        camera whose 2-D joints drive the filter (default 0)\n"
-		   "  --keypoints FILE  2-D joints, CSV `frame,joint,u,v` (pixels, groundtruth.csv joint names);\n"
-		   "                    default: the ground truth projected into camera C plus noise\n"
-		   "  --noise PX        pixel noise sigma of the projected ground truth (default 2)\n"
-		   "  --joints a,b,...  use only these joints (default: all 15; the paper used 5)\n"
-		   "  --sigma PX        likelihood pixel scale (default 5)\n"
-		   "  --gt-root         pin the root position to the ground truth (the paper's helped test)\n"
-		   "  --tracker K       ours | fomm | pose-vlmm | apf (default ours)\n"
-		   "  --particles N, --seed S, --frames N, --param NAME=V (as pirouette track)\n");
+	fprintf(f,
+		"usage: pirouette track2d RECORDING --model M --out DIR [options]\n"
+		"  --camera C        camera whose 2-D joints drive the filter (default 0)\n"
+		"  --keypoints FILE  2-D joints, CSV `frame,joint,u,v` (pixels, groundtruth.csv joint names);\n"
+		"                    default: the ground truth projected into camera C plus noise\n"
+		"  --noise PX        pixel noise sigma of the projected ground truth (default 2)\n"
+		"  --joints a,b,...  use only these joints (default: all 15; the paper used 5)\n"
+		"  --sigma PX        likelihood pixel scale (default 5)\n"
+		"  --gt-root         pin the root position to the ground truth (the paper's helped test)\n"
+		"  --frames N        track only the first N frames with ground truth\n%s",
+		kTrackerOptionsUsage);
 }
 
 // Reads `frame,joint,u,v`; names a bad line and what was expected.
@@ -93,76 +90,43 @@ bool readKeypoints(const std::string &path, std::map<uint64_t, std::pair<Keypoin
 
 int runTrack2d(int argc, char **argv)
 {
-	std::string recording, modelPath, outDir, keypointFile, joints;
+	std::string recording, modelPath, outDir, keypointFile;
+	std::vector<std::string> joints;
 	firmware::TrackerOptions topt;
 	int camera = 0, maxFrames = 0;
 	float noise = 2.f, sigma = 5.f;
 	bool gtRoot = false;
-	for (int i = 1; i < argc; ++i) {
-		const std::string a = argv[i];
-		auto next = [&](const char *what) -> const char * {
-			if (i + 1 >= argc) {
-				fprintf(stderr, "pirouette track2d: %s needs a value\n", what);
-				exit(2);
-			}
-			return argv[++i];
-		};
-		if (a == "--help" || a == "-h") {
+	ArgReader args("pirouette track2d", argc, argv);
+	while (args.next()) {
+		if (args.is("--help") || args.is("-h")) {
 			usage(stdout);
 			return 0;
-		} else if (a == "--model")
-			modelPath = next("--model");
-		else if (a == "--out")
-			outDir = next("--out");
-		else if (a == "--camera")
-			camera = atoi(next("--camera"));
-		else if (a == "--keypoints")
-			keypointFile = next("--keypoints");
-		else if (a == "--noise")
-			noise = float(atof(next("--noise")));
-		else if (a == "--sigma")
-			sigma = float(atof(next("--sigma")));
-		else if (a == "--joints")
-			joints = next("--joints");
-		else if (a == "--gt-root")
+		} else if (args.is("--model"))
+			args.value(modelPath);
+		else if (args.is("--out"))
+			args.value(outDir);
+		else if (args.is("--camera"))
+			args.intValue(camera, 0, 1000);
+		else if (args.is("--keypoints"))
+			args.value(keypointFile);
+		else if (args.is("--noise"))
+			args.floatValue(noise, 0.f, 1e4f);
+		else if (args.is("--sigma"))
+			args.floatValue(sigma, 1e-3f, 1e4f);
+		else if (args.is("--joints"))
+			args.stringList(joints);
+		else if (args.is("--gt-root"))
 			gtRoot = true;
-		else if (a == "--particles")
-			topt.particles = atoi(next("--particles"));
-		else if (a == "--seed")
-			topt.seed = strtoull(next("--seed"), nullptr, 10);
-		else if (a == "--param") {
-			std::string perr;
-			if (!firmware::parseTrackerParam(next("--param"), topt, &perr)) {
-				fprintf(stderr, "pirouette track2d: %s\n", perr.c_str());
-				return 2;
-			}
-		} else if (a == "--frames")
-			maxFrames = atoi(next("--frames"));
-		else if (a == "--tracker") {
-			const char *k = next("--tracker");
-			if (!firmware::parseTrackerKind(k, topt.kind)) {
-				fprintf(stderr,
-					"pirouette track2d: --tracker: expected ours, fomm, pose-vlmm or apf, got '%s'\n",
-					k);
-				return 2;
-			}
-		} else if (!a.empty() && a[0] == '-') {
-			fprintf(stderr, "pirouette track2d: unknown option %s\n", a.c_str());
-			usage(stderr);
-			return 2;
-		} else if (recording.empty())
-			recording = a;
-		else {
-			usage(stderr);
-			return 2;
-		}
+		else if (args.is("--frames"))
+			args.intValue(maxFrames, 1, 100'000'000);
+		else if (!trackerOption(args, topt) && !args.positional(recording))
+			args.unknown();
 	}
-	if (recording.empty() || modelPath.empty() || outDir.empty()) {
+	if (!args.failed() && (recording.empty() || modelPath.empty() || outDir.empty()))
+		args.fail("RECORDING, --model and --out are required");
+	if (args.failed()) {
+		fprintf(stderr, "%s\n", args.error().c_str());
 		usage(stderr);
-		return 2;
-	}
-	if (!(sigma > 0.f) || !(noise >= 0.f)) {
-		fprintf(stderr, "pirouette track2d: --sigma must be > 0 and --noise >= 0\n");
 		return 2;
 	}
 
@@ -186,9 +150,7 @@ int runTrack2d(int argc, char **argv)
 	}
 	Visible use{};
 	use.fill(joints.empty());
-	for (std::stringstream ss(joints); !joints.empty() && ss.good();) {
-		std::string name;
-		std::getline(ss, name, ',');
+	for (const std::string &name : joints) {
 		const int j = body::evalJointIndex(name.c_str());
 		if (j < 0) {
 			fprintf(stderr, "pirouette track2d: --joints: '%s' is not one of the 15 joint names\n",
@@ -214,12 +176,14 @@ int runTrack2d(int argc, char **argv)
 	scorer.init(bundle.body, proj, sigma);
 	core::Rng rng(topt.seed * 7919u + 17u);
 
-	std::vector<std::array<std::array<float, 3>, body::kNumEvalJoints>> est;
-	std::vector<double> errs;
-	std::vector<uint64_t> frames;
+	TrackRunResult res;
+	res.body = bundle.body;
+	res.fps = rig.frameRateHz;
+	res.trackerName = tracker.name();
+	res.particles = tracker.particleCount();
 	bool started = false;
 	for (const replay::GroundTruthFrame &g : gt) {
-		if (maxFrames > 0 && int(frames.size()) >= maxFrames)
+		if (maxFrames > 0 && int(res.frames.size()) >= maxFrames)
 			break;
 		Keypoints px{};
 		Visible vis{};
@@ -260,82 +224,40 @@ int runTrack2d(int argc, char **argv)
 		if (gtRoot)
 			for (int c = 0; c < 3; ++c)
 				pose.rootPos[c] = root[c];
-		body::Pose<float> bp;
-		core::poseFromEstimate(pose, bp);
+		TrackedFrame t;
+		t.frame = g.frame;
+		t.tracked = true;
+		t.confidence = tracker.estimate().confidence;
+		core::poseFromEstimate(pose, t.pose);
 		body::FkResult<float> fk;
-		body::forwardKinematics(bundle.body, bp, fk);
-		std::array<std::array<float, 3>, body::kNumEvalJoints> e{};
-		double sum = 0;
-		for (int j = 0; j < body::kNumEvalJoints; ++j) {
-			double d2 = 0;
-			for (int c = 0; c < 3; ++c) {
-				e[size_t(j)][size_t(c)] = fk.joints[size_t(j)][c];
-				const double d = double(fk.joints[size_t(j)][c]) - g.jointsMm[size_t(j)][size_t(c)];
-				d2 += d * d;
-			}
-			sum += std::sqrt(d2);
-		}
-		est.push_back(e);
-		errs.push_back(sum / body::kNumEvalJoints);
-		frames.push_back(g.frame);
+		body::forwardKinematics(bundle.body, t.pose, fk);
+		for (int j = 0; j < body::kNumEvalJoints; ++j)
+			for (int c = 0; c < 3; ++c)
+				t.joints[size_t(j)][size_t(c)] = fk.joints[size_t(j)][c];
+		setGroundTruth(t, g);
+		scoreFrame(t);
+		res.frames.push_back(t);
 	}
+	summariseAccuracy(res, {});
 
-	double mean = 0;
-	int over = 0;
-	for (double e : errs) {
-		mean += e;
-		over += e > 150.0;
-	}
-	mean /= double(std::max<size_t>(1, errs.size()));
-	std::vector<double> sorted = errs;
-	std::sort(sorted.begin(), sorted.end());
-	const double median = sorted.empty() ? 0.0 : sorted[sorted.size() / 2];
-
-	const fs::path out(outDir), tmp = out.string() + ".tmp-" + std::to_string(getpid());
-	std::error_code ec;
-	fs::remove_all(tmp, ec);
-	fs::create_directories(tmp, ec);
-	if (ec) {
-		fprintf(stderr, "pirouette track2d: cannot create %s: %s\n", tmp.c_str(), ec.message().c_str());
-		return 1;
-	}
-	{
-		std::ofstream p(tmp / "poses.csv"), e(tmp / "errors.csv"), s(tmp / "summary.json");
-		p << "frame,joint,x,y,z\n";
-		e << "frame,mean_error_mm\n";
-		char line[200];
-		for (size_t i = 0; i < frames.size(); ++i) {
-			for (int j = 0; j < body::kNumEvalJoints; ++j) {
-				snprintf(line, sizeof(line), "%llu,%s,%.1f,%.1f,%.1f\n", (unsigned long long)frames[i],
-					 body::kEvalJointNames[size_t(j)], est[i][size_t(j)][0], est[i][size_t(j)][1],
-					 est[i][size_t(j)][2]);
-				p << line;
-			}
-			snprintf(line, sizeof(line), "%llu,%.1f\n", (unsigned long long)frames[i], errs[i]);
-			e << line;
-		}
-		snprintf(line, sizeof(line),
-			 "{\"tracker\":\"%s\",\"particles\":%d,\"camera\":%d,\"gt_root\":%s,\"frames\":%zu,"
-			 "\"mean_error_mm\":%.2f,\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f}\n",
-			 tracker.name(), tracker.particleCount(), camera, gtRoot ? "true" : "false", frames.size(),
-			 mean, median, frames.empty() ? 0.0 : double(over) / double(frames.size()));
-		s << line;
-		if (!p || !e || !s) {
-			fprintf(stderr, "pirouette track2d: cannot write into %s\n", tmp.c_str());
-			return 1;
-		}
-	}
-	fs::remove_all(out, ec);
-	fs::rename(tmp, out, ec);
-	if (ec) {
-		fprintf(stderr, "pirouette track2d: cannot rename %s to %s: %s\n", tmp.c_str(), out.c_str(),
-			ec.message().c_str());
+	char summary[512];
+	snprintf(summary, sizeof(summary),
+		 "{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
+		 "\"camera\":%d,\"gt_root\":%s,\"frames\":%zu,\"gt_frames\":%d,\"mean_error_mm\":%.2f,"
+		 "\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f}",
+		 recording.c_str(), modelPath.c_str(), res.trackerName.c_str(), res.particles,
+		 (unsigned long long)topt.seed, camera, gtRoot ? "true" : "false", res.frames.size(), res.gtFrames,
+		 res.meanErrorMm, res.medianErrorMm, res.shareOver150);
+	TrackOutputOptions out;
+	out.summaryJson = summary;
+	if (!writeTrackOutputs(outDir, res, out, &err)) {
+		fprintf(stderr, "pirouette track2d: %s\n", err.c_str());
 		return 1;
 	}
 	printf("%s, %d particles, camera %d%s: %zu frames; 3-D error over 15 joints: mean %.1f mm, median %.1f mm, "
 	       "%.1f%% of frames > 150 mm\n",
-	       tracker.name(), tracker.particleCount(), camera, gtRoot ? ", ground-truth root" : "", frames.size(),
-	       mean, median, frames.empty() ? 0.0 : 100.0 * over / double(frames.size()));
+	       res.trackerName.c_str(), res.particles, camera, gtRoot ? ", ground-truth root" : "", res.frames.size(),
+	       res.meanErrorMm, res.medianErrorMm, 100.0 * res.shareOver150);
 	return 0;
 }
 

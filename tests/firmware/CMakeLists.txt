@@ -18,3 +18,12 @@ endif()
 if(TARGET firmware_board_sim)
   pirouette_add_test(NAME firmware_run_test SOURCES run_test.cpp LIBS firmware_board_sim hal_replay OpenCV::host LABELS integration)
 endif()
+# `pirouette track / track2d / bench` from the command line (host: the
+# commands need the mocap readers and the simulator's renderer).
+if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET firmware_sim_motion
+   AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME firmware_cli_track_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_track_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
+  math(EXPR _cli_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
+  set_tests_properties(firmware_cli_track_test PROPERTIES LABELS integration TIMEOUT ${_cli_timeout})
+endif()

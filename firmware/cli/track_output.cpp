@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "cli/track_output.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "pirouette/mocap/mocap.h"
+
+namespace fs = std::filesystem;
+
+namespace pirouette::cli {
+
+namespace {
+
+constexpr int kBones[][2] = {
+	{ body::JPelvis, body::JThorax },    { body::JThorax, body::JHead },   { body::JThorax, body::JLShoulder },
+	{ body::JLShoulder, body::JLElbow }, { body::JLElbow, body::JLWrist }, { body::JThorax, body::JRShoulder },
+	{ body::JRShoulder, body::JRElbow }, { body::JRElbow, body::JRWrist }, { body::JPelvis, body::JLHip },
+	{ body::JLHip, body::JLKnee },       { body::JLKnee, body::JLAnkle },  { body::JPelvis, body::JRHip },
+	{ body::JRHip, body::JRKnee },       { body::JRKnee, body::JRAnkle },
+};
+
+void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t frame,
+		 const std::array<std::array<float, 3>, body::kNumEvalJoints> &joints, const GroundTruthRow *gt,
+		 const std::string &dir)
+{
+	for (int c = 0; c < rig.cameraCount(); ++c) {
+		cv::Mat img = cv::imread(rec.imagePath(c, frame), cv::IMREAD_COLOR);
+		if (img.empty())
+			continue;
+		auto proj = [&](const float *p, cv::Point &out) {
+			Eigen::Vector2d px;
+			if (!rig.cameras[size_t(c)].project(Eigen::Vector3d(p[0], p[1], p[2]), px))
+				return false;
+			out = cv::Point(int(std::lround(px.x())), int(std::lround(px.y())));
+			return true;
+		};
+		for (const auto &b : kBones) {
+			cv::Point a, bb;
+			if (gt) {
+				float ga[3], gb[3];
+				for (int k = 0; k < 3; ++k) {
+					ga[k] = float(gt->joints[size_t(b[0])][size_t(k)]);
+					gb[k] = float(gt->joints[size_t(b[1])][size_t(k)]);
+				}
+				if (proj(ga, a) && proj(gb, bb))
+					cv::line(img, a, bb, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+			}
+			if (proj(joints[size_t(b[0])].data(), a) && proj(joints[size_t(b[1])].data(), bb))
+				cv::line(img, a, bb, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+		}
+		char name[64];
+		snprintf(name, sizeof(name), "/cam%d_%06llu.png", c, (unsigned long long)frame);
+		cv::imwrite(dir + name, img);
+	}
+}
+
+// Error over time (the paper's Fig. 4 style): mean 3-D error per frame,
+// untracked frames as red ticks at the top, 150 mm as a dashed line.
+void plotErrors(const TrackRunResult &r, const std::string &path)
+{
+	const int W = 900, H = 360, L = 60, R = 20, T = 30, B = 40;
+	cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
+	double maxE = 200.0;
+	uint64_t f0 = UINT64_MAX, f1 = 0;
+	for (const TrackedFrame &t : r.frames) {
+		if (!t.hasGroundTruth)
+			continue;
+		f0 = std::min(f0, t.frame);
+		f1 = std::max(f1, t.frame);
+		if (t.tracked)
+			maxE = std::max(maxE, std::min(t.meanErrorMm, 1000.0));
+	}
+	if (f1 <= f0)
+		return;
+	maxE = std::ceil(maxE / 50.0) * 50.0;
+	auto px = [&](uint64_t f) {
+		return L + int(double(f - f0) / double(f1 - f0) * (W - L - R));
+	};
+	auto py = [&](double e) {
+		return H - B - int(std::min(e, maxE) / maxE * (H - T - B));
+	};
+	for (double e = 0; e <= maxE; e += 50.0) {
+		cv::line(img, { L, py(e) }, { W - R, py(e) }, cv::Scalar(230, 230, 230), 1);
+		cv::putText(img, std::to_string(int(e)), { 8, py(e) + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+			    cv::Scalar(0, 0, 0), 1);
+	}
+	for (int x = L; x < W - R; x += 12)
+		cv::line(img, { x, py(150.0) }, { x + 6, py(150.0) }, cv::Scalar(0, 140, 255), 1);
+	cv::Point prev(-1, -1);
+	for (const TrackedFrame &t : r.frames) {
+		if (!t.hasGroundTruth)
+			continue;
+		if (!t.tracked) {
+			cv::line(img, { px(t.frame), T }, { px(t.frame), T + 8 }, cv::Scalar(0, 0, 255), 1);
+			prev = { -1, -1 };
+			continue;
+		}
+		const cv::Point p(px(t.frame), py(t.meanErrorMm));
+		if (prev.x >= 0)
+			cv::line(img, prev, p, cv::Scalar(160, 60, 0), 2, cv::LINE_AA);
+		prev = p;
+	}
+	cv::rectangle(img, { L, T }, { W - R, H - B }, cv::Scalar(0, 0, 0), 1);
+	char title[200];
+	snprintf(title, sizeof(title),
+		 "%s, %d particles: mean 3-D error over 15 joints (mm) per frame; mean %.1f, median %.1f",
+		 r.trackerName.c_str(), r.particles, r.meanErrorMm, r.medianErrorMm);
+	cv::putText(img, title, { L, 20 }, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	cv::putText(img, "frame " + std::to_string(f0), { L, H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+		    cv::Scalar(0, 0, 0), 1);
+	const std::string last = "frame " + std::to_string(f1);
+	cv::putText(img, last, { W - R - 8 * int(last.size()), H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+		    cv::Scalar(0, 0, 0), 1);
+	cv::imwrite(path, img);
+}
+
+} // namespace
+
+bool writeTrackOutputs(const std::string &outDir, const TrackRunResult &res, const TrackOutputOptions &opt,
+		       std::string *error)
+{
+	const fs::path out(outDir);
+	const fs::path tmp = out.string() + ".tmp-" + std::to_string(getpid());
+	std::error_code ec;
+	fs::remove_all(tmp, ec);
+	fs::create_directories(opt.overlayEvery > 0 ? tmp / "overlay" : tmp, ec);
+	if (ec) {
+		*error = "cannot create " + tmp.string() + ": " + ec.message();
+		return false;
+	}
+	auto fail = [&](const std::string &why) {
+		*error = why;
+		fs::remove_all(tmp, ec);
+		return false;
+	};
+	{
+		std::ofstream f(tmp / "poses.csv"), e(tmp / "errors.csv"), s(tmp / "summary.json");
+		f << "frame,joint,x,y,z\n";
+		char line[160];
+		for (const TrackedFrame &t : res.frames) {
+			if (!t.tracked)
+				continue;
+			for (int j = 0; j < body::kNumEvalJoints; ++j) {
+				snprintf(line, sizeof(line), "%llu,%s,%.1f,%.1f,%.1f\n", (unsigned long long)t.frame,
+					 body::kEvalJointNames[size_t(j)], t.joints[size_t(j)][0],
+					 t.joints[size_t(j)][1], t.joints[size_t(j)][2]);
+				f << line;
+			}
+		}
+		e << "frame,tracked,confidence,mean_error_mm,max_error_mm\n";
+		for (const TrackedFrame &t : res.frames) {
+			if (!t.hasGroundTruth)
+				continue;
+			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f\n", (unsigned long long)t.frame,
+				 t.tracked ? 1 : 0, t.confidence, t.tracked ? t.meanErrorMm : -1.0,
+				 t.tracked ? t.maxErrorMm : -1.0);
+			e << line;
+		}
+		s << opt.summaryJson << "\n";
+		f.flush();
+		e.flush();
+		s.flush();
+		if (!f || !e || !s)
+			return fail("cannot write into " + tmp.string());
+	}
+	if (res.gtFrames > 0)
+		plotErrors(res, (tmp / "errors.png").string());
+	{
+		std::vector<body::Pose<double>> poses;
+		body::Pose<double> last;
+		bool any = false;
+		for (const TrackedFrame &t : res.frames) {
+			if (t.tracked) {
+				last = t.pose.cast<double>();
+				any = true;
+			}
+			if (any)
+				poses.push_back(last);
+		}
+		if (!poses.empty()) {
+			try {
+				mocap::writeBvh((tmp / "poses.bvh").string(), res.body.cast<double>(), poses, res.fps);
+			} catch (const std::exception &ex) {
+				return fail(std::string("writing poses.bvh: ") + ex.what());
+			}
+		}
+	}
+	if (opt.overlayFrom && opt.overlayEvery > 0) {
+		int n = 0;
+		for (const TrackedFrame &t : res.frames)
+			if (t.tracked && (n++ % opt.overlayEvery) == 0)
+				drawOverlay(opt.overlayFrom->rig(), *opt.overlayFrom, t.frame, t.joints,
+					    t.hasGroundTruth ? &t.gt : nullptr, (tmp / "overlay").string());
+	}
+	fs::remove_all(out, ec);
+	fs::rename(tmp, out, ec);
+	if (ec)
+		return fail("cannot rename " + tmp.string() + " to " + out.string() + ": " + ec.message());
+	return true;
+}
+
+} // namespace pirouette::cli
