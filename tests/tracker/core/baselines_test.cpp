@@ -9,41 +9,12 @@
 #include "pirouette/core/gp_mean.h"
 
 #include "synthetic_model.h"
+#include "track_rms.h"
 
 using namespace pirouette::core;
 using coretest::SyntheticModel;
 using coretest::TargetPoseScorer;
-
-namespace {
-
-double trackRms(PoseTracker &tracker, const SyntheticModel &sm, int frames, int skip)
-{
-	GpMean truthGp;
-	int outputs[19];
-	for (int j = 0; j < 19; ++j)
-		outputs[j] = j;
-	EXPECT_TRUE(truthGp.init(sm.model.gp, outputs, 19));
-	TargetPoseScorer scorer;
-	double sum = 0;
-	int count = 0;
-	for (int t = 0; t < frames; ++t) {
-		float x[8];
-		sm.truthLatent(t, 0.3f, x);
-		truthGp.evaluate(x, scorer.target.jointAngles);
-		EXPECT_TRUE(tracker.predict());
-		EXPECT_TRUE(tracker.update(scorer));
-		if (t >= skip) {
-			for (int j = 0; j < 19; ++j) {
-				const double e = tracker.estimate().pose.jointAngles[j] - scorer.target.jointAngles[j];
-				sum += e * e;
-				count++;
-			}
-		}
-	}
-	return std::sqrt(sum / count);
-}
-
-} // namespace
+using coretest::trackRms;
 
 TEST(Baselines, FirstOrderModelOfAFirstOrderChainTracksLikeOurs)
 {
