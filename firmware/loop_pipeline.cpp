@@ -124,6 +124,50 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	tracker_->reinitialise(hint);
 	counters_.reinitialisations++;
 	started_ = true;
+	headingCheckLeft_ = config_.headingCheckFrames;
+	headingChecked_ = 0;
+	headingGain_ = 0.0;
+}
+
+// One frame of the front/back check (see PipelineConfig): fit the current
+// voxels from the estimate turned by 180 degrees about the vertical through
+// its root and compare with the tracked fit. After headingCheckFrames frames,
+// restart at the turned heading if it fitted better on average. (A
+// sequential test that stops early was tried: the per-frame gains are
+// correlated over frames, and with 3-5 frames it turned correct headings.)
+void TrackingPipeline::checkHeading()
+{
+	core::Pose turned = tracker_->estimate().pose;
+	const Eigen::Quaternionf q(turned.rootQuat[0], turned.rootQuat[1], turned.rootQuat[2], turned.rootQuat[3]);
+	const Eigen::Quaternionf t = (Eigen::Quaternionf(0.f, 0.f, 1.f, 0.f) * q).normalized();
+	turned.rootQuat[0] = t.w();
+	turned.rootQuat[1] = t.x();
+	turned.rootQuat[2] = t.y();
+	turned.rootQuat[3] = t.z();
+	generateFor(turned, candidates_[0]);
+	turned_.state = ev_.state;
+	if (Status s = stage_.refit({ candidates_.data(), 1 }, turned_); !s)
+		return;
+	headingGain_ += double(turned_.fit.quality) - double(ev_.fit.quality);
+	headingChecked_++;
+	if (--headingCheckLeft_ > 0)
+		return;
+	const double gain = headingGain_ / headingChecked_;
+	const bool flip = gain > double(config_.headingFlipMargin);
+	PLOG(Tracker, Debug, "heading check: turned fit %+.4f over %d frames: %s", gain, headingChecked_,
+	     flip ? "turning" : "kept");
+	if (!flip)
+		return;
+	core::RootHint hint;
+	for (int c = 0; c < 4; ++c)
+		hint.rootQuat[c] = turned.rootQuat[c];
+	for (int c = 0; c < 3; ++c)
+		hint.rootPos[c] = turned.rootPos[c];
+	hint.posSigmaMm = 30.f;
+	hint.yawSigmaRad = config_.searchYawSigmaRad;
+	seed(hint);
+	headingCheckLeft_ = 0; // decided: the restart is not checked again
+	counters_.headingFlips++;
 }
 
 Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
@@ -176,9 +220,7 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		core::RootHint hint;
 		rootHint(hint);
 		const bool found = ev_.fit.volume >= config_.evidence.fit.minVolume && search(hint);
-		tracker_->reinitialise(hint);
-		counters_.reinitialisations++;
-		started_ = true;
+		seed(hint);
 		if (found)
 			break;
 		counters_.lostFrames++;
@@ -221,6 +263,10 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	for (int j = 0; j < hal::PoseMessage::kEvalJoints; ++j)
 		for (int c = 0; c < 3; ++c)
 			out.jointsMm[j][c] = fk_.joints[size_t(j)][c];
+	// After this frame's pose is out: a restart at the turned heading
+	// shows from the next frame on.
+	if (headingCheckLeft_ > 0)
+		checkHeading();
 	return Status::ok();
 }
 

@@ -35,6 +35,16 @@ struct PipelineConfig {
 	// about the vertical; the best fit's heading seeds the particles.
 	int searchHeadings = 8;
 	float searchYawSigmaRad = 0.3f; // particle spread about the found heading
+	// Front/back check: a body seen from behind fits the voxels almost as
+	// well as seen from the front (the hull of a jumping jack is nearly
+	// symmetric), so one frame cannot tell the heading. For this many
+	// tracked frames after every (re)initialisation the estimate turned by
+	// 180 degrees is fitted too; if its fit quality beats the tracked fit's
+	// by more than headingFlipMargin on average, the particles restart at
+	// the turned heading (and that restart is not checked again). 0
+	// disables the check.
+	int headingCheckFrames = 12;
+	float headingFlipMargin = 0.005f;
 };
 
 // Counters of the tracking state machine.
@@ -47,6 +57,7 @@ struct PipelineCounters {
 	uint64_t reacquisitions = 0;      // lost -> tracking transitions
 	uint64_t reacquisitionFrames = 0; // sum over reacquisitions of the frames spent lost
 	uint64_t lastReacquisitionFrames = 0;
+	uint64_t headingFlips = 0; // front/back check: restarts at the turned heading
 };
 
 class TrackingPipeline : public FrameProcessor
@@ -79,6 +90,7 @@ private:
 	void rootHint(core::RootHint &hint) const;
 	bool search(core::RootHint &hint);
 	void generateFor(const core::Pose &pose, evidence::BlobMixture &out) const;
+	void checkHeading();
 
 	PipelineConfig config_{};
 	body::BodyModelF body_{};
@@ -93,6 +105,10 @@ private:
 	bool tracking_ = false;
 	bool haveEstimate_ = false;
 	uint64_t lostSince_ = 0;
+	int headingCheckLeft_ = 0; // tracked frames of the front/back check still to run
+	int headingChecked_ = 0;
+	double headingGain_ = 0.0; // sum over the checked frames of turned - tracked quality
+	evidence::EvidenceOutput turned_{};
 	uint64_t frame_ = 0;
 	std::array<evidence::ImageView, kMaxCameras> images_{};
 	std::array<evidence::BlobMixture, evidence::kMaxCandidates> candidates_{};

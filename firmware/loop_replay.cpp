@@ -312,13 +312,14 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		"{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
 		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
 		"\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
+		"\"heading_flips\":%llu,"
 		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
 		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
 		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
 		r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
-		(unsigned long long)r.pipeline.reinitialisations, reacq, r.wallSeconds,
-		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips, reacq,
+		r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
 		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
 	return buf;

@@ -243,6 +243,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	rep.lostFrames = pipeline.counters().lostFrames;
 	rep.reinitialisations = pipeline.counters().reinitialisations;
 	rep.reacquisitions = pipeline.counters().reacquisitions;
+	rep.headingFlips = pipeline.counters().headingFlips;
 	for (int i = 0; i < nSinks; ++i) {
 		SinkSummary s;
 		s.name = sinkNames[size_t(i)];
@@ -295,9 +296,11 @@ std::string formatReport(const RunReport &r)
 		 (unsigned long long)r.edgeTimeouts, (unsigned long long)r.processErrors);
 	o += b;
 	snprintf(b, sizeof(b),
-		 "deadline misses %llu (> %.1f ms), lost frames %llu, re-initialisations %llu, re-acquired %llu\n",
+		 "deadline misses %llu (> %.1f ms), lost frames %llu, re-initialisations %llu, re-acquired %llu, "
+		 "turned front/back %llu\n",
 		 (unsigned long long)r.deadlineMisses, r.deadlineMs, (unsigned long long)r.lostFrames,
-		 (unsigned long long)r.reinitialisations, (unsigned long long)r.reacquisitions);
+		 (unsigned long long)r.reinitialisations, (unsigned long long)r.reacquisitions,
+		 (unsigned long long)r.headingFlips);
 	o += b;
 	for (const SinkSummary &s : r.sinks) {
 		snprintf(b, sizeof(b), "sink %-28s poses %llu, errors %llu, dropped %llu\n", s.name.c_str(),

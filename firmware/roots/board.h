@@ -88,7 +88,7 @@ struct RunReport {
 	uint64_t droppedFrames = 0;  // camera frames missing from sets (frame-set assembler)
 	uint64_t deadlineMisses = 0; // over tracker.deadline_ms
 	double deadlineMs = 0;
-	uint64_t lostFrames = 0, reinitialisations = 0, reacquisitions = 0;
+	uint64_t lostFrames = 0, reinitialisations = 0, reacquisitions = 0, headingFlips = 0;
 	std::vector<SinkSummary> sinks;
 	std::vector<StageSummary> stages; // acquire .. publish, then "frame" (processing)
 	std::vector<std::string> cameras; // "name=device"

@@ -6,6 +6,10 @@ endif()
 if(TARGET firmware_loop AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_pipeline_test SOURCES pipeline_test.cpp LIBS firmware_loop hal_sim LABELS integration)
 endif()
+if(TARGET firmware_loop AND TARGET firmware_sim_motion)
+  pirouette_add_test(NAME firmware_heading_check_test SOURCES heading_check_test.cpp
+    LIBS firmware_loop firmware_sim_motion LABELS integration)
+endif()
 # Firmware integration: config, board roots, `pirouette run` (firmware_board).
 if(TARGET firmware_board)
   pirouette_add_test(NAME firmware_config_test SOURCES config_test.cpp LIBS firmware_board)

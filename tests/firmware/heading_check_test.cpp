@@ -1,0 +1,187 @@
+// SPDX-License-Identifier: Apache-2.0
+// The pipeline's front/back check (PipelineConfig::headingCheckFrames) on the
+// simulated rig rendering a real jumping jack (CMU 14_14, the nearly
+// front/back-symmetric case of docs/results.md). The tracker is an oracle
+// that reports the true pose -- turned by 180 degrees about the vertical
+// while its last reinitialisation hint pointed the wrong way -- so the test
+// isolates the check from the filter: seeded the wrong way round the
+// pipeline must turn once, seeded right it must not.
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "pirouette/common/rig.h"
+#include "pirouette/core/model_adapter.h"
+#include "pirouette/sim/world.h"
+
+#include "loop.h"
+#include "loop_pipeline.h"
+#include "sim_motion.h"
+
+using namespace pirouette;
+using namespace pirouette::firmware;
+
+namespace {
+
+constexpr uint64_t kBackground = 22; // the evidence stage learns its background from 20
+
+Eigen::Quaternionf halfTurn() { return Eigen::Quaternionf(0.f, 0.f, 1.f, 0.f); }
+
+class OracleTracker : public core::PoseTracker
+{
+public:
+	const SimMotion *motion = nullptr;
+	uint64_t slot = 0;   // set by the test before each frame
+	bool turned = false; // the last hint was more than 90 degrees off the truth
+	int reinitialisations = 0;
+
+	const char *name() const override { return "oracle"; }
+	void reinitialise(const core::RootHint &hint) override
+	{
+		const Eigen::Quaternionf h(hint.rootQuat[0], hint.rootQuat[1], hint.rootQuat[2], hint.rootQuat[3]);
+		turned = h.angularDistance(truth().root) > float(M_PI / 2);
+		reinitialisations++;
+		report();
+	}
+	Status predict() override
+	{
+		report();
+		return Status::ok();
+	}
+	int predictedPoses(core::Pose *out, int max) const override
+	{
+		if (max < 1)
+			return 0;
+		out[0] = estimate_.pose;
+		return 1;
+	}
+	Status update(core::Scorer &) override { return Status::ok(); }
+	const core::PoseEstimate &estimate() const override { return estimate_; }
+	const core::TrackerCounters &counters() const override { return counters_; }
+	int particleCount() const override { return 1; }
+
+private:
+	body::Pose<float> truth() const { return motion->poses[motion->index(slot)].cast<float>(); }
+	void report()
+	{
+		const body::Pose<float> p = truth();
+		core::Pose &e = estimate_.pose;
+		e.jointAngleCount = body::kNumDof;
+		for (int j = 0; j < body::kNumDof; ++j)
+			e.jointAngles[j] = p.theta[size_t(j)];
+		const Eigen::Quaternionf q = turned ? (halfTurn() * p.root).normalized() : p.root;
+		e.rootQuat[0] = q.w();
+		e.rootQuat[1] = q.x();
+		e.rootQuat[2] = q.y();
+		e.rootQuat[3] = q.z();
+		for (int c = 0; c < 3; ++c)
+			e.rootPos[c] = p.rootPos[c];
+		estimate_.confidence = 1.f;
+	}
+	core::PoseEstimate estimate_{};
+	core::TrackerCounters counters_{};
+};
+
+struct Outcome {
+	uint64_t flips = 0, tracked = 0;
+	bool endedTurned = true;
+};
+
+Outcome runSeeded(bool seedTurned, int checkFrames = PipelineConfig{}.headingCheckFrames)
+{
+	Outcome r;
+	common::Rig rig;
+	std::string err;
+	EXPECT_TRUE(common::loadRig(std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/sim5.yaml", rig, &err)) << err;
+	SimMotion motion;
+	MotionOptions mo;
+	mo.rateHz = rig.frameRateHz;
+	mo.background = kBackground;
+	mo.frames = 40;
+	const std::string clips = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
+	loadMotion({ clips + "14.asf", clips + "14_14_jj.amc" }, mo, motion);
+	sim::SimWorld world;
+	sim::SimConfig sc;
+	sc.backgroundFrames = uint32_t(kBackground);
+	EXPECT_TRUE(world.init(rig, sc, &motion));
+	std::array<hal::Camera *, kMaxCameras> cams{};
+	for (int c = 0; c < world.cameraCount(); ++c) {
+		hal::CameraConfig cc;
+		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
+		cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
+		EXPECT_TRUE(world.camera(c).configure(cc));
+		EXPECT_TRUE(world.camera(c).start());
+		cams[size_t(c)] = &world.camera(c);
+	}
+	EXPECT_TRUE(world.trigger().configure(hal::TriggerConfig{}));
+	EXPECT_TRUE(world.trigger().start());
+	world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
+
+	const body::BodyModelF body = motion.model.cast<float>();
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};
+	const int nb = core::defaultBlobShapes(body, shapes);
+	OracleTracker oracle;
+	oracle.motion = &motion;
+	PipelineConfig pc;
+	pc.headingCheckFrames = checkFrames;
+	TrackingPipeline pipeline;
+	EXPECT_TRUE(pipeline.init(rig, body, { shapes.data(), size_t(nb) }, oracle, world.clock(), pc));
+	struct NullSink : hal::PoseSink {
+		const char *name() const override { return "null"; }
+		Status publish(const hal::PoseMessage &) override { return Status::ok(); }
+	} sink;
+	hal::PoseSink *sinks[1] = { &sink };
+	FrameLoop loop;
+	EXPECT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
+			      sinks, 1));
+	for (uint64_t i = 0; i < kBackground + 30; ++i) {
+		oracle.slot = i;
+		if (i == kBackground) {
+			// The known start, as `pirouette track --init-from-groundtruth`.
+			const body::Pose<float> p = motion.poses[motion.index(i)].cast<float>();
+			const Eigen::Quaternionf q = seedTurned ? (halfTurn() * p.root).normalized() : p.root;
+			core::RootHint h;
+			h.rootQuat[0] = q.w();
+			h.rootQuat[1] = q.x();
+			h.rootQuat[2] = q.y();
+			h.rootQuat[3] = q.z();
+			for (int c = 0; c < 3; ++c)
+				h.rootPos[c] = p.rootPos[c];
+			pipeline.seed(h);
+		}
+		const Status s = loop.runOnce();
+		EXPECT_TRUE(s) << s.message();
+	}
+	r.flips = pipeline.counters().headingFlips;
+	r.tracked = pipeline.counters().trackedFrames;
+	r.endedTurned = oracle.turned;
+	return r;
+}
+
+} // namespace
+
+TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
+{
+	const Outcome r = runSeeded(true);
+	EXPECT_GT(r.tracked, 20u);
+	EXPECT_EQ(r.flips, 1u);
+	EXPECT_FALSE(r.endedTurned);
+}
+
+TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
+{
+	const Outcome r = runSeeded(false);
+	EXPECT_GT(r.tracked, 20u);
+	EXPECT_EQ(r.flips, 0u);
+	EXPECT_FALSE(r.endedTurned);
+}
+
+// The check is what turns it: without it the wrong start stays wrong.
+TEST(HeadingCheck, WithoutTheCheckAWrongStartStaysWrong)
+{
+	const Outcome r = runSeeded(true, 0);
+	EXPECT_GT(r.tracked, 20u);
+	EXPECT_EQ(r.flips, 0u);
+	EXPECT_TRUE(r.endedTurned);
+}
