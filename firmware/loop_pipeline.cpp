@@ -27,7 +27,7 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 		return s;
 	tracker_ = &tracker;
 	perf_ = &perfClock;
-	started_ = tracking_ = haveEstimate_ = false;
+	started_ = tracking_ = haveEstimate_ = blind_ = false;
 	counters_ = {};
 	frame_ = 0;
 	return Status::ok();
@@ -124,6 +124,7 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	tracker_->reinitialise(hint);
 	counters_.reinitialisations++;
 	started_ = true;
+	blind_ = false;
 	headingCheckLeft_ = config_.headingCheckFrames;
 	headingChecked_ = 0;
 	headingGain_ = 0.0;
@@ -210,7 +211,13 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		counters_.noDataFrames++;
 		out.status |= hal::kPoseLost;
 		return Status::ok();
-	case evidence::EvidenceState::Lost: {
+	case evidence::EvidenceState::Lost:
+	case evidence::EvidenceState::Tracking: {
+		// A good fit from blindly scattered particles (the subject walked
+		// in after a lost frame without volume to search on) says nothing
+		// of the heading: acquire as on a lost frame.
+		if (ev_.state == evidence::EvidenceState::Tracking && !blind_)
+			break;
 		// §6.1: a poor best fit -> re-initialise from s around the volume,
 		// at the heading the search finds. If the search's fit is good the
 		// particles are weighted against it this very frame.
@@ -221,14 +228,13 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		rootHint(hint);
 		const bool found = ev_.fit.volume >= config_.evidence.fit.minVolume && search(hint);
 		seed(hint);
+		blind_ = !found;
 		if (found)
 			break;
 		counters_.lostFrames++;
 		out.status |= counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
 		return Status::ok();
 	}
-	case evidence::EvidenceState::Tracking:
-		break;
 	}
 
 	scorer_.setEvidence(ev_.fit.mixture);

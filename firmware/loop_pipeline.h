@@ -103,6 +103,7 @@ private:
 	int cameras_ = 0;
 	bool started_ = false; // background learnt, tracker seeded
 	bool tracking_ = false;
+	bool blind_ = false; // the particles were last scattered without a heading (no search)
 	bool haveEstimate_ = false;
 	uint64_t lostSince_ = 0;
 	int headingCheckLeft_ = 0; // tracked frames of the front/back check still to run

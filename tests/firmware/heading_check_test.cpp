@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
-// The pipeline's front/back check (PipelineConfig::headingCheckFrames) on the
-// simulated rig rendering a real jumping jack (CMU 14_14, the nearly
-// front/back-symmetric case of docs/results.md). The tracker is an oracle
-// that reports the true pose -- turned by 180 degrees about the vertical
-// while its last reinitialisation hint pointed the wrong way -- so the test
-// isolates the check from the filter: seeded the wrong way round the
-// pipeline must turn once, seeded right it must not.
+// How the pipeline finds the subject's heading, on the simulated rig
+// rendering a real jumping jack (CMU 14_14, the nearly front/back-symmetric
+// case of docs/results.md): the front/back check
+// (PipelineConfig::headingCheckFrames) and the heading search when the
+// subject walks into an empty scene. The tracker is an oracle that reports
+// the true pose -- turned by 180 degrees about the vertical while its last
+// reinitialisation hint pointed the wrong way -- so the tests isolate the
+// pipeline's decisions from the filter.
 #include <cmath>
 #include <string>
 
@@ -23,8 +24,6 @@ using namespace pirouette;
 using namespace pirouette::firmware;
 
 namespace {
-
-constexpr uint64_t kBackground = 22; // the evidence stage learns its background from 20
 
 Eigen::Quaternionf halfTurn() { return Eigen::Quaternionf(0.f, 0.f, 1.f, 0.f); }
 
@@ -86,10 +85,18 @@ private:
 struct Outcome {
 	uint64_t flips = 0, tracked = 0;
 	bool endedTurned = true;
+	// At the first frame with the subject in view: the pipeline reinitialised
+	// (searched) and tracked.
+	bool searchedOnEntry = false, trackedOnEntry = false;
 };
 
-Outcome runSeeded(bool seedTurned, int checkFrames = PipelineConfig{}.headingCheckFrames)
+enum class Start { Seeded, SeededTurned, EmptyScene };
+
+// emptyFrames: frames of empty scene after the 20 the background is learnt
+// from (the pipeline reports them lost and scatters the particles blind).
+Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, uint64_t emptyFrames = 2)
 {
+	const uint64_t background = 20 + emptyFrames;
 	Outcome r;
 	common::Rig rig;
 	std::string err;
@@ -97,13 +104,13 @@ Outcome runSeeded(bool seedTurned, int checkFrames = PipelineConfig{}.headingChe
 	SimMotion motion;
 	MotionOptions mo;
 	mo.rateHz = rig.frameRateHz;
-	mo.background = kBackground;
+	mo.background = background;
 	mo.frames = 40;
 	const std::string clips = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
 	loadMotion({ clips + "14.asf", clips + "14_14_jj.amc" }, mo, motion);
 	sim::SimWorld world;
 	sim::SimConfig sc;
-	sc.backgroundFrames = uint32_t(kBackground);
+	sc.backgroundFrames = uint32_t(background);
 	EXPECT_TRUE(world.init(rig, sc, &motion));
 	std::array<hal::Camera *, kMaxCameras> cams{};
 	for (int c = 0; c < world.cameraCount(); ++c) {
@@ -135,12 +142,13 @@ Outcome runSeeded(bool seedTurned, int checkFrames = PipelineConfig{}.headingChe
 	FrameLoop loop;
 	EXPECT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
 			      sinks, 1));
-	for (uint64_t i = 0; i < kBackground + 30; ++i) {
+	for (uint64_t i = 0; i < background + 30; ++i) {
 		oracle.slot = i;
-		if (i == kBackground) {
+		if (i == background && start != Start::EmptyScene) {
 			// The known start, as `pirouette track --init-from-groundtruth`.
 			const body::Pose<float> p = motion.poses[motion.index(i)].cast<float>();
-			const Eigen::Quaternionf q = seedTurned ? (halfTurn() * p.root).normalized() : p.root;
+			const Eigen::Quaternionf q =
+				start == Start::SeededTurned ? (halfTurn() * p.root).normalized() : p.root;
 			core::RootHint h;
 			h.rootQuat[0] = q.w();
 			h.rootQuat[1] = q.x();
@@ -150,8 +158,14 @@ Outcome runSeeded(bool seedTurned, int checkFrames = PipelineConfig{}.headingChe
 				h.rootPos[c] = p.rootPos[c];
 			pipeline.seed(h);
 		}
+		const uint64_t reinits = pipeline.counters().reinitialisations;
+		const uint64_t tracked = pipeline.counters().trackedFrames;
 		const Status s = loop.runOnce();
 		EXPECT_TRUE(s) << s.message();
+		if (i == background) {
+			r.searchedOnEntry = pipeline.counters().reinitialisations > reinits;
+			r.trackedOnEntry = pipeline.counters().trackedFrames > tracked;
+		}
 	}
 	r.flips = pipeline.counters().headingFlips;
 	r.tracked = pipeline.counters().trackedFrames;
@@ -163,7 +177,7 @@ Outcome runSeeded(bool seedTurned, int checkFrames = PipelineConfig{}.headingChe
 
 TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
 {
-	const Outcome r = runSeeded(true);
+	const Outcome r = run(Start::SeededTurned);
 	EXPECT_GT(r.tracked, 20u);
 	EXPECT_EQ(r.flips, 1u);
 	EXPECT_FALSE(r.endedTurned);
@@ -171,7 +185,7 @@ TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
 
 TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
 {
-	const Outcome r = runSeeded(false);
+	const Outcome r = run(Start::Seeded);
 	EXPECT_GT(r.tracked, 20u);
 	EXPECT_EQ(r.flips, 0u);
 	EXPECT_FALSE(r.endedTurned);
@@ -180,8 +194,20 @@ TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
 // The check is what turns it: without it the wrong start stays wrong.
 TEST(HeadingCheck, WithoutTheCheckAWrongStartStaysWrong)
 {
-	const Outcome r = runSeeded(true, 0);
+	const Outcome r = run(Start::SeededTurned, 0);
 	EXPECT_GT(r.tracked, 20u);
 	EXPECT_EQ(r.flips, 0u);
 	EXPECT_TRUE(r.endedTurned);
+}
+
+// The subject walks into an empty scene: the particles were scattered over
+// every heading on the empty frames, and the first good fit from them says
+// nothing of the heading, so the pipeline searches on that frame.
+TEST(HeadingCheck, SubjectWalkingInIsAcquiredBySearch)
+{
+	const Outcome r = run(Start::EmptyScene, PipelineConfig{}.headingCheckFrames, 8);
+	EXPECT_TRUE(r.searchedOnEntry);
+	EXPECT_TRUE(r.trackedOnEntry);
+	EXPECT_GT(r.tracked, 20u);
+	EXPECT_FALSE(r.endedTurned);
 }
