@@ -51,7 +51,8 @@ inline constexpr body::Segment kPartSegment[sim::kPartCount] = {
 // render` uses (firmware/sim_motion.h).
 using firmware::skeletonFromFk;
 
-// The clip on the body model at the rig rate, centred in XZ, feet on the floor.
+// The clip on the body model at the rig rate, centred in XZ, feet on the
+// floor: loaded by `pirouette sim render`'s own firmware::loadMotion.
 struct SimMotion {
 	body::BodyModel model;
 	std::vector<body::Pose<double>> poses;
@@ -59,24 +60,12 @@ struct SimMotion {
 	explicit SimMotion(double fps)
 	{
 		const std::string dir = PIROUETTE_TEST_DATA_DIR "/mocap/";
-		const mocap::Clip clip = mocap::loadAsfAmc(dir + "05.asf", dir + "05_02_200.amc");
-		const mocap::Retargeted rt = mocap::retarget(clip);
-		model = rt.model;
-		poses = mocap::resample(rt.poses, rt.fps, fps);
-		Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-		for (const auto &p : poses)
-			mean += p.rootPos;
-		mean /= double(poses.size());
-		double minY = 1e18;
-		for (auto &p : poses) {
-			p.rootPos.x() -= mean.x();
-			p.rootPos.z() -= mean.z();
-			const sim::Skeleton sk = skeleton(p);
-			for (sim::Joint j : { sim::kLAnkle, sim::kRAnkle, sim::kLToe, sim::kRToe })
-				minY = std::min(minY, double(sk.p[j][1]));
-		}
-		for (auto &p : poses)
-			p.rootPos.y() += 42.0 - minY; // shoe radius, as `pirouette sim render`
+		firmware::MotionOptions mo;
+		mo.rateHz = fps;
+		firmware::SimMotion m;
+		firmware::loadMotion({ dir + "05.asf", dir + "05_02_200.amc" }, mo, m);
+		model = m.model;
+		poses = m.poses;
 	}
 	sim::Skeleton skeleton(const body::Pose<double> &p) const
 	{
