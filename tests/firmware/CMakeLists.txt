@@ -8,7 +8,7 @@ if(TARGET firmware_loop AND TARGET hal_sim)
 endif()
 if(TARGET firmware_loop AND TARGET firmware_sim_motion)
   pirouette_add_test(NAME firmware_heading_check_test SOURCES heading_check_test.cpp
-    LIBS firmware_loop firmware_sim_motion LABELS integration)
+    LIBS firmware_loop firmware_sim_motion LABELS slow)
 endif()
 # Firmware integration: config, board roots, `pirouette run` (firmware_board).
 if(TARGET firmware_board)

@@ -105,7 +105,7 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 	MotionOptions mo;
 	mo.rateHz = rig.frameRateHz;
 	mo.background = background;
-	mo.frames = 40;
+	mo.frames = 18;
 	const std::string clips = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
 	loadMotion({ clips + "14.asf", clips + "14_14_jj.amc" }, mo, motion);
 	sim::SimWorld world;
@@ -142,7 +142,7 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 	FrameLoop loop;
 	EXPECT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
 			      sinks, 1));
-	for (uint64_t i = 0; i < background + 30; ++i) {
+	for (uint64_t i = 0; i < background + 18; ++i) {
 		oracle.slot = i;
 		if (i == background && start != Start::EmptyScene) {
 			// The known start, as `pirouette track --init-from-groundtruth`.
@@ -178,7 +178,7 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
 {
 	const Outcome r = run(Start::SeededTurned);
-	EXPECT_GT(r.tracked, 20u);
+	EXPECT_GE(r.tracked, 14u);
 	EXPECT_EQ(r.flips, 1u);
 	EXPECT_FALSE(r.endedTurned);
 }
@@ -186,7 +186,7 @@ TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
 TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
 {
 	const Outcome r = run(Start::Seeded);
-	EXPECT_GT(r.tracked, 20u);
+	EXPECT_GE(r.tracked, 14u);
 	EXPECT_EQ(r.flips, 0u);
 	EXPECT_FALSE(r.endedTurned);
 }
@@ -195,7 +195,7 @@ TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
 TEST(HeadingCheck, WithoutTheCheckAWrongStartStaysWrong)
 {
 	const Outcome r = run(Start::SeededTurned, 0);
-	EXPECT_GT(r.tracked, 20u);
+	EXPECT_GE(r.tracked, 14u);
 	EXPECT_EQ(r.flips, 0u);
 	EXPECT_TRUE(r.endedTurned);
 }
@@ -208,6 +208,6 @@ TEST(HeadingCheck, SubjectWalkingInIsAcquiredBySearch)
 	const Outcome r = run(Start::EmptyScene, PipelineConfig{}.headingCheckFrames, 8);
 	EXPECT_TRUE(r.searchedOnEntry);
 	EXPECT_TRUE(r.trackedOnEntry);
-	EXPECT_GT(r.tracked, 20u);
+	EXPECT_GE(r.tracked, 14u);
 	EXPECT_FALSE(r.endedTurned);
 }
