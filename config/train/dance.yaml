@@ -39,10 +39,13 @@ cluster:
   descent_iterations: 8
   cov_iterations: 1
   threads: 2
+# VLMM: min_gain and smoothing are chosen from these grids by k-fold over
+# contiguous time blocks (docs/learning.md "VLMM -> PFSA"); the held-out
+# log-loss in the report is the nested k-fold figure.
 vlmm:
   max_memory: 10
   min_context_prob: 0.001
-  min_gain: 0.001
-  smoothing: 0.001
+  min_gain: [0, 0.0001, 0.001, 0.01, 0.1]
+  smoothing: [0.01, 0.03, 0.1, 0.3]
   phase_offsets: 10
-  heldout_fraction: 0.2
+  folds: 5

@@ -47,6 +47,9 @@ TEST(TrainConfig, ShippedConfigsParse)
 	EXPECT_EQ(jj.gplvm.latentDim, 3);
 	EXPECT_EQ(jj.gplvm.numInducing, 100);
 	EXPECT_EQ(jj.vlmm.maxMemory, 5);
+	EXPECT_EQ(jj.vlmmSelection.folds, 5);
+	EXPECT_EQ(jj.vlmmSelection.minGains.size(), 5u);
+	EXPECT_EQ(jj.vlmmSelection.smoothings.size(), 4u);
 }
 
 TEST(TrainConfig, ValidConfigParses)
@@ -67,6 +70,12 @@ TEST(TrainConfig, BadConfigsNameTheField)
 		  std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("scal", "gplvm:\n  scaling: maybe\n")).find("gplvm.scaling"), std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("L", "vlmm:\n  max_memory: 0\n")).find("vlmm.max_memory"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("gain", "vlmm:\n  min_gain: 0.001\n")).find("vlmm.min_gain: expected a non-empty list"),
+		  std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("sm", "vlmm:\n  smoothing: [0.1, 0.01]\n")).find("vlmm.smoothing: expected the values in increasing order"),
+		  std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("sm0", "vlmm:\n  smoothing: [0, 0.1]\n")).find("vlmm.smoothing[0]"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("folds", "vlmm:\n  folds: 1\n")).find("vlmm.folds"), std::string::npos);
 	const std::string missing = writeConfig("clip", "") + ".missing.yaml";
 	{
 		std::ofstream(missing)

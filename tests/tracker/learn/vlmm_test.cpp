@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/vlmm.h"
 
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -47,28 +48,66 @@ std::vector<Sequence> sharedPrototype(int count, int reps, unsigned seed)
 	return out;
 }
 
+// Clips of one phase offset each, for the k-fold evaluation.
+std::vector<ClipLabels> asClips(const std::vector<Sequence> &seqs)
+{
+	std::vector<ClipLabels> clips;
+	for (const Sequence &s : seqs)
+		clips.push_back({ s });
+	return clips;
+}
+
+// Every gamma row is a distribution with no zero entry, tau(q, k) is the
+// longest suffix of context(q) k that is a state (so the state after any
+// history is its longest suffix among the states), s is a distribution.
+void expectValidPfsa(const Pfsa &m)
+{
+	const int Q = m.numStates(), K = m.numSymbols;
+	ASSERT_EQ(m.transition.rows(), Q);
+	ASSERT_EQ(m.transition.cols(), K);
+	ASSERT_EQ(m.output.rows(), Q);
+	ASSERT_EQ(m.output.cols(), K);
+	ASSERT_EQ(m.initial.size(), Q);
+	EXPECT_TRUE(m.contexts[0].empty());
+	for (int q = 0; q < Q; ++q) {
+		EXPECT_NEAR(m.output.row(q).sum(), 1.0, 1e-12) << q;
+		EXPECT_GT(m.output.row(q).minCoeff(), 0.0) << q;
+		for (int k = 0; k < K; ++k) {
+			const int next = m.transition(q, k);
+			ASSERT_GE(next, 0);
+			ASSERT_LT(next, Q);
+			Sequence want = m.contexts[q];
+			want.push_back(k);
+			while (std::find(m.contexts.begin(), m.contexts.end(), want) == m.contexts.end())
+				want.erase(want.begin());
+			EXPECT_EQ(m.contexts[next], want) << q << " " << k;
+		}
+	}
+	EXPECT_GE(m.initial.minCoeff(), 0.0);
+	EXPECT_NEAR(m.initial.sum(), 1.0, 1e-12);
+}
+
+const VlmmOptions kOptions{ .maxMemory = 5, .minContextProb = 1e-3, .minGain = 1e-3, .smoothing = 1e-3 };
+
 } // namespace
 
 TEST(Vlmm, FirstOrderDataGivesFirstOrderModel)
 {
 	const auto train = markovChain(20, 1000, 1);
-	const Pfsa m = learnVlmm(train, 4, { 5, 1e-3, 1e-3, 1e-3 });
+	const Pfsa m = learnVlmm(train, 4, kOptions);
 	EXPECT_EQ(m.maxContextLength(), 1);
 	const auto test = markovChain(5, 1000, 2);
-	const Pfsa f = learnFirstOrder(train, 4);
+	const Pfsa f = learnFirstOrder(train, 4, kOptions);
 	EXPECT_NEAR(m.logLoss(test), f.logLoss(test), 1e-9);
-	// PFSA invariants: rows are distributions, s sums to 1.
-	for (int q = 0; q < m.numStates(); ++q)
-		EXPECT_NEAR(m.output.row(q).sum(), 1.0, 1e-12);
-	EXPECT_NEAR(m.initial.sum(), 1.0, 1e-12);
+	expectValidPfsa(m);
 }
 
 TEST(Vlmm, CapturesLongerDependency)
 {
 	const auto train = sharedPrototype(20, 100, 3);
 	const auto test = sharedPrototype(5, 100, 4);
-	const Pfsa m = learnVlmm(train, 5, { 5, 1e-3, 1e-3, 1e-3 });
-	const Pfsa f = learnFirstOrder(train, 5);
+	const Pfsa m = learnVlmm(train, 5, kOptions);
+	const Pfsa f = learnFirstOrder(train, 5, kOptions);
 	// The state after "0 1 1" must predict 2, after "3 1 1" must predict 4:
 	// memory 3 is needed (two 1s in a row), and nothing longer.
 	EXPECT_EQ(m.maxContextLength(), 3);
@@ -86,6 +125,53 @@ TEST(Vlmm, CapturesLongerDependency)
 TEST(Vlmm, MemoryIsBoundedByL)
 {
 	const auto train = sharedPrototype(10, 100, 5);
-	const Pfsa m = learnVlmm(train, 5, { 2, 1e-3, 1e-3, 1e-3 });
+	VlmmOptions o = kOptions;
+	o.maxMemory = 2;
+	const Pfsa m = learnVlmm(train, 5, o);
 	EXPECT_LE(m.maxContextLength(), 2);
+}
+
+TEST(Vlmm, PfsaIsValidForEverySmoothing)
+{
+	const auto train = sharedPrototype(10, 100, 6);
+	for (double smoothing : { 1e-6, 1e-3, 0.1, 0.5 })
+		for (double weight : { 1.0, 0.1 }) {
+			VlmmOptions o = kOptions;
+			o.smoothing = smoothing;
+			o.countWeight = weight;
+			const Pfsa m = learnVlmm(train, 6, o); // symbol 5 never occurs
+			EXPECT_EQ(m.maxContextLength(), 3);
+			expectValidPfsa(m);
+			expectValidPfsa(learnFirstOrder(train, 6, o));
+		}
+}
+
+// A transition never seen after a long context backs off to its suffixes
+// (Witten-Bell), not only to the uniform floor: 2 after "3 1 1" never
+// occurs, but 2 is a common symbol after "1 1", so it gets more than the
+// floor smoothing / K, and more than 0, which never follows "1 1".
+TEST(Vlmm, UnseenTransitionBacksOffToShorterContexts)
+{
+	const auto train = sharedPrototype(20, 100, 7);
+	const Pfsa m = learnVlmm(train, 5, kOptions);
+	int q = 0;
+	for (int k : { 3, 1, 1 })
+		q = m.transition(q, k);
+	EXPECT_GT(m.output(q, 2), 2 * kOptions.smoothing / 5);
+	EXPECT_GT(m.output(q, 2), m.output(q, 0));
+}
+
+// The k-fold evaluation over time blocks with the nested choice of minGain
+// and smoothing: on first-order data the VLMM is not worse than first order;
+// with a longer dependency it is clearly better.
+TEST(Vlmm, HeldOutVlmmNotWorseThanFirstOrder)
+{
+	VlmmOptions base = kOptions;
+	const VlmmEvaluation first = evaluateVlmm(asClips(markovChain(6, 500, 8)), 4, base);
+	EXPECT_GT(first.heldoutSymbols, 2900);
+	EXPECT_LE(first.vlmmBits, first.fommBits + 0.005);
+	EXPECT_EQ(learnVlmm(markovChain(6, 500, 8), 4, first.vlmm).maxContextLength(), 1);
+
+	const VlmmEvaluation longer = evaluateVlmm(asClips(sharedPrototype(6, 80, 9)), 5, base);
+	EXPECT_LT(longer.vlmmBits, longer.fommBits - 0.1);
 }

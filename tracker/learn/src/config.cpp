@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <filesystem>
 #include <set>
 
@@ -51,6 +52,20 @@ struct Reader {
 		if (v < lo || v > hi)
 			fail(field, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
 					    "], got " + std::to_string(v));
+		return v;
+	}
+	std::vector<double> reals(const cv::FileNode &n, const std::string &field, const std::vector<double> &def,
+				  double lo, double hi) const
+	{
+		if (n.empty())
+			return def;
+		if (!n.isSeq() || n.size() == 0)
+			fail(field, "expected a non-empty list of numbers");
+		std::vector<double> v;
+		for (size_t i = 0; i < n.size(); ++i)
+			v.push_back(real(n[static_cast<int>(i)], field + "[" + std::to_string(i) + "]", 0, lo, hi));
+		if (!std::is_sorted(v.begin(), v.end()))
+			fail(field, "expected the values in increasing order");
 		return v;
 	}
 	std::string string(const cv::FileNode &n, const std::string &field, const std::string &def, bool required) const
@@ -163,13 +178,14 @@ TrainConfig loadTrainConfig(const std::string &path)
 
 	const cv::FileNode v = root["vlmm"];
 	r.allowOnly(v, "vlmm",
-		    { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "heldout_fraction" });
+		    { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "folds" });
 	c.vlmm.maxMemory = r.integer(v["max_memory"], "vlmm.max_memory", 5, 1, 64);
 	c.vlmm.minContextProb = r.real(v["min_context_prob"], "vlmm.min_context_prob", 1e-3, 0, 1);
-	c.vlmm.minGain = r.real(v["min_gain"], "vlmm.min_gain", 1e-3, 0, 1e6);
-	c.vlmm.smoothing = r.real(v["smoothing"], "vlmm.smoothing", 1e-3, 1e-12, 0.5);
+	VlmmSelection &sel = c.vlmmSelection;
+	sel.minGains = r.reals(v["min_gain"], "vlmm.min_gain", sel.minGains, 0, 1e6);
+	sel.smoothings = r.reals(v["smoothing"], "vlmm.smoothing", sel.smoothings, 1e-12, 0.9);
 	c.phaseOffsets = r.integer(v["phase_offsets"], "vlmm.phase_offsets", 10, 1, 1000);
-	c.vlmmHeldoutFraction = r.real(v["heldout_fraction"], "vlmm.heldout_fraction", 0.2, 0.01, 0.9);
+	sel.folds = r.integer(v["folds"], "vlmm.folds", sel.folds, 2, 20);
 	c.writePngs = r.integer(root["png"], "png", 1, 0, 1) == 1;
 	return c;
 }

@@ -362,32 +362,42 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 
 	// 5. VLMM over prototype labels at fps from several phase offsets (§5.2, §7).
 	const std::vector<int> labels = assignLabels(allAug, {}, cr.mixture, c.cluster.threads);
-	std::vector<Sequence> all, train, test;
+	const int offsets = std::min(c.phaseOffsets, ratio);
+	std::vector<ClipLabels> clipLabels;
+	std::vector<Sequence> all;
 	{
 		size_t off = 0;
 		for (const MatrixXd &a : augPoints) {
-			for (int p = 0; p < std::min(c.phaseOffsets, ratio); ++p) {
+			ClipLabels clip;
+			for (int p = 0; p < offsets; ++p) {
 				Sequence s;
 				for (Eigen::Index t = p; t < a.rows(); t += ratio)
 					s.push_back(labels[off + static_cast<size_t>(t)]);
-				const size_t cut =
-					static_cast<size_t>(std::lround(s.size() * (1.0 - c.vlmmHeldoutFraction)));
-				train.emplace_back(s.begin(), s.begin() + static_cast<long>(cut));
-				test.emplace_back(s.begin() + static_cast<long>(cut), s.end());
-				all.push_back(std::move(s));
+				all.push_back(s);
+				clip.push_back(std::move(s));
 			}
+			clipLabels.push_back(std::move(clip));
 			off += static_cast<size_t>(a.rows());
 		}
 	}
 	const int K = rep.prototypes;
-	rep.vlmmLogLossBits = learnVlmm(train, K, c.vlmm).logLoss(test);
-	rep.fommLogLossBits = learnFirstOrder(train, K, c.vlmm.smoothing).logLoss(test);
-	const Pfsa pfsa = learnVlmm(all, K, c.vlmm);
+	// The offsets are near copies of one motion: together they count as one
+	// observation, so the Witten-Bell back-off sees the real sample size.
+	VlmmOptions base = c.vlmm;
+	base.countWeight = 1.0 / offsets;
+	const VlmmEvaluation ev = evaluateVlmm(clipLabels, K, base, c.vlmmSelection);
+	rep.vlmmLogLossBits = ev.vlmmBits;
+	rep.fommLogLossBits = ev.fommBits;
+	rep.vlmmHeldoutSymbols = ev.heldoutSymbols;
+	rep.vlmmChosen = ev.vlmm;
+	rep.fommChosen = ev.fomm;
+	const Pfsa pfsa = learnVlmm(all, K, ev.vlmm);
 	rep.vlmmStates = pfsa.numStates();
 	rep.vlmmMaxContext = pfsa.maxContextLength();
 	log << "[train] vlmm        " << rep.vlmmStates << " states, longest context " << rep.vlmmMaxContext
-	    << ", held-out log-loss " << rep.vlmmLogLossBits << " bits/symbol (first order " << rep.fommLogLossBits
-	    << ")\n";
+	    << " (min_gain " << ev.vlmm.minGain << ", smoothing " << ev.vlmm.smoothing << "), held-out log-loss "
+	    << rep.vlmmLogLossBits << " bits/symbol (first order " << rep.fommLogLossBits << ", smoothing "
+	    << ev.fomm.smoothing << "; " << c.vlmmSelection.folds << "-fold over time)\n";
 	stageDone("vlmm");
 
 	// 6. Outputs.
@@ -445,6 +455,11 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	j << "  \"vlmm_states\": " << rep.vlmmStates << ",\n  \"vlmm_max_context\": " << rep.vlmmMaxContext << ",\n";
 	j << "  \"vlmm_logloss_bits\": " << jsonNumber(rep.vlmmLogLossBits) << ",\n";
 	j << "  \"fomm_logloss_bits\": " << jsonNumber(rep.fommLogLossBits) << ",\n";
+	j << "  \"vlmm_folds\": " << c.vlmmSelection.folds << ",\n  \"vlmm_heldout_symbols\": " << rep.vlmmHeldoutSymbols
+	  << ",\n";
+	j << "  \"vlmm_min_gain\": " << jsonNumber(rep.vlmmChosen.minGain)
+	  << ",\n  \"vlmm_smoothing\": " << jsonNumber(rep.vlmmChosen.smoothing)
+	  << ",\n  \"fomm_smoothing\": " << jsonNumber(rep.fommChosen.smoothing) << ",\n";
 	j << "  \"train_seconds\": " << jsonNumber(rep.trainSeconds)
 	  << ",\n  \"train_cpu_seconds\": " << jsonNumber(rep.trainCpuSeconds) << ",\n  \"stages\": {";
 	for (size_t i = 0; i < rep.stages.size(); ++i)
@@ -478,8 +493,10 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	  << rep.heldoutRmseFittedRad * 180 / M_PI << " |\n";
 	m << "| prototypes | " << rep.prototypes << " |\n";
 	m << "| VLMM states (longest context) | " << rep.vlmmStates << " (" << rep.vlmmMaxContext << ") |\n";
-	m << "| held-out log-loss VLMM / first order (bits/symbol) | " << rep.vlmmLogLossBits << " / "
-	  << rep.fommLogLossBits << " |\n";
+	m << "| held-out log-loss VLMM / first order (bits/symbol, " << c.vlmmSelection.folds
+	  << "-fold over time blocks) | " << rep.vlmmLogLossBits << " / " << rep.fommLogLossBits << " |\n";
+	m << "| VLMM min_gain / smoothing, first-order smoothing (chosen by k-fold) | " << rep.vlmmChosen.minGain
+	  << " / " << rep.vlmmChosen.smoothing << ", " << rep.fommChosen.smoothing << " |\n";
 	m << "| source hash (SHA-256 of config + clips) | `" << hex(rep.sourceHash) << "` |\n";
 	m << "| total time, wall / cpu (s) | " << rep.trainSeconds << " / " << rep.trainCpuSeconds
 	  << " |\n\n## Time per stage\n\n| stage | wall s | cpu s (all threads) |\n|---|---|---|\n";

@@ -41,9 +41,9 @@ struct TrainConfig {
 	UncertaintyOptions uncertainty;
 	ClusterOptions cluster;
 	int clusterMaxPoints = 6000; // evenly subsampled super-sampled points used by EM
-	VlmmOptions vlmm;
-	int phaseOffsets = 10;            // label sequences at fps from this many offsets of the super-sampled data
-	double vlmmHeldoutFraction = 0.2; // tail of every sequence kept for the log-loss
+	VlmmOptions vlmm;            // maxMemory, minContextProb (the rest is chosen by vlmmSelection)
+	VlmmSelection vlmmSelection; // held-out folds and the minGain / smoothing grids
+	int phaseOffsets = 10;       // label sequences at fps from this many offsets of the super-sampled data
 	bool writePngs = true;
 };
 
@@ -67,7 +67,9 @@ struct TrainReport {
 	std::vector<std::pair<int, double>> messageLengths;
 	int vlmmStates = 0;
 	int vlmmMaxContext = 0;
-	double vlmmLogLossBits = 0, fommLogLossBits = 0;
+	double vlmmLogLossBits = 0, fommLogLossBits = 0; // k-fold over time blocks, nested selection
+	int vlmmHeldoutSymbols = 0;
+	VlmmOptions vlmmChosen, fommChosen; // minGain / smoothing chosen on all the data
 	double trainSeconds = 0;
 	double trainCpuSeconds = 0;
 	std::vector<StageTime> stages;
