@@ -70,11 +70,14 @@ TEST(TrainConfig, BadConfigsNameTheField)
 		  std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("scal", "gplvm:\n  scaling: maybe\n")).find("gplvm.scaling"), std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("L", "vlmm:\n  max_memory: 0\n")).find("vlmm.max_memory"), std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("gain", "vlmm:\n  min_gain: 0.001\n")).find("vlmm.min_gain: expected a non-empty list"),
+	EXPECT_NE(errorOf(writeConfig("gain", "vlmm:\n  min_gain: 0.001\n"))
+			  .find("vlmm.min_gain: expected a non-empty list"),
 		  std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("sm", "vlmm:\n  smoothing: [0.1, 0.01]\n")).find("vlmm.smoothing: expected the values in increasing order"),
+	EXPECT_NE(errorOf(writeConfig("sm", "vlmm:\n  smoothing: [0.1, 0.01]\n"))
+			  .find("vlmm.smoothing: expected the values in increasing order"),
 		  std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("sm0", "vlmm:\n  smoothing: [0, 0.1]\n")).find("vlmm.smoothing[0]"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("sm0", "vlmm:\n  smoothing: [0, 0.1]\n")).find("vlmm.smoothing[0]"),
+		  std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("folds", "vlmm:\n  folds: 1\n")).find("vlmm.folds"), std::string::npos);
 	const std::string missing = writeConfig("clip", "") + ".missing.yaml";
 	{

@@ -177,8 +177,7 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.cluster.regularization = r.real(cl["regularization"], "cluster.regularization", 1e-3, 0, 1);
 
 	const cv::FileNode v = root["vlmm"];
-	r.allowOnly(v, "vlmm",
-		    { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "folds" });
+	r.allowOnly(v, "vlmm", { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "folds" });
 	c.vlmm.maxMemory = r.integer(v["max_memory"], "vlmm.max_memory", 5, 1, 64);
 	c.vlmm.minContextProb = r.real(v["min_context_prob"], "vlmm.min_context_prob", 1e-3, 0, 1);
 	VlmmSelection &sel = c.vlmmSelection;

@@ -455,8 +455,8 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	j << "  \"vlmm_states\": " << rep.vlmmStates << ",\n  \"vlmm_max_context\": " << rep.vlmmMaxContext << ",\n";
 	j << "  \"vlmm_logloss_bits\": " << jsonNumber(rep.vlmmLogLossBits) << ",\n";
 	j << "  \"fomm_logloss_bits\": " << jsonNumber(rep.fommLogLossBits) << ",\n";
-	j << "  \"vlmm_folds\": " << c.vlmmSelection.folds << ",\n  \"vlmm_heldout_symbols\": " << rep.vlmmHeldoutSymbols
-	  << ",\n";
+	j << "  \"vlmm_folds\": " << c.vlmmSelection.folds
+	  << ",\n  \"vlmm_heldout_symbols\": " << rep.vlmmHeldoutSymbols << ",\n";
 	j << "  \"vlmm_min_gain\": " << jsonNumber(rep.vlmmChosen.minGain)
 	  << ",\n  \"vlmm_smoothing\": " << jsonNumber(rep.vlmmChosen.smoothing)
 	  << ",\n  \"fomm_smoothing\": " << jsonNumber(rep.fommChosen.smoothing) << ",\n";

@@ -215,7 +215,8 @@ std::vector<Sequence> blockSequences(const std::vector<ClipLabels> &clips, const
 				if (g < F)
 					hi -= std::min(hi, static_cast<size_t>(guard));
 				if (hi > lo)
-					out.emplace_back(s.begin() + static_cast<long>(lo), s.begin() + static_cast<long>(hi));
+					out.emplace_back(s.begin() + static_cast<long>(lo),
+							 s.begin() + static_cast<long>(hi));
 				f = g;
 			}
 		}
@@ -314,10 +315,7 @@ double Pfsa::logLoss(const std::vector<Sequence> &seqs) const
 	return n > 0 ? bits(seqs) / n : 0.0;
 }
 
-Pfsa learnVlmm(const std::vector<Sequence> &train, int K, const VlmmOptions &o)
-{
-	return learn(train, K, o);
-}
+Pfsa learnVlmm(const std::vector<Sequence> &train, int K, const VlmmOptions &o) { return learn(train, K, o); }
 
 Pfsa learnFirstOrder(const std::vector<Sequence> &train, int K, const VlmmOptions &o)
 {
