@@ -4,155 +4,211 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
-#include <set>
 #include <stdexcept>
 
 namespace pirouette::learn {
 
 namespace {
 
-struct Context {
-	std::vector<double> counts; // weighted next-symbol counts
-	double total = 0;           // n(s)
-	int types = 0;              // T(s): distinct next symbols
-	std::vector<double> p;      // smoothed P(. | s)
-};
-
-using Contexts = std::map<Sequence, Context>;
-
-Sequence suffixOf(Sequence s) // drop the oldest symbol
+// The counted contexts as a suffix trie: the parent of a node is its
+// context without the oldest symbol (its suffix), a child prepends one older
+// symbol. Parents are created before their children, so the node order is a
+// valid order for anything that needs the suffix done first.
+class ContextTrie
 {
-	s.erase(s.begin());
-	return s;
-}
-
-Contexts countContexts(const std::vector<Sequence> &seqs, int K, int L, double weight)
-{
-	Contexts c;
-	for (const Sequence &s : seqs)
-		for (size_t t = 0; t < s.size(); ++t) {
-			if (s[t] < 0 || s[t] >= K)
-				throw std::invalid_argument("VLMM: symbol out of range");
-			for (int k = 0; k <= L && static_cast<size_t>(k) <= t; ++k) {
-				Context &x = c[Sequence(s.begin() + static_cast<long>(t) - k,
-							s.begin() + static_cast<long>(t))];
-				if (x.counts.empty())
-					x.counts.assign(K, 0.0);
-				x.types += x.counts[s[t]] == 0;
-				x.counts[s[t]] += weight;
-				x.total += weight;
+public:
+	ContextTrie(const std::vector<Sequence> &seqs, int K, int L, double weight) : K_(K)
+	{
+		nodes_.push_back(newNode(-1, -1));
+		for (const Sequence &s : seqs)
+			for (size_t t = 0; t < s.size(); ++t) {
+				if (s[t] < 0 || s[t] >= K)
+					throw std::invalid_argument("VLMM: symbol out of range");
+				int n = 0;
+				add(n, s[t], weight);
+				for (size_t k = 1; k <= static_cast<size_t>(L) && k <= t; ++k) {
+					int c = child(n, s[t - k]);
+					if (c < 0) {
+						c = static_cast<int>(nodes_.size());
+						nodes_[static_cast<size_t>(n)].children.emplace_back(s[t - k], c);
+						nodes_.push_back(newNode(n, s[t - k]));
+					}
+					n = c;
+					add(n, s[t], weight);
+				}
 			}
-		}
-	return c;
-}
-
-// Interpolated Witten-Bell down the suffix chain, then the uniform floor
-// (vlmm.h). Shorter contexts first so that every suffix is done before the
-// contexts that back off to it; every suffix of a counted context is counted.
-// The floor is applied to the backed-off distribution of the parent as well,
-// so the result is a mixture of the uniform distribution at every order.
-void smooth(Contexts &c, int K, double floor)
-{
-	std::vector<Contexts::iterator> order;
-	for (auto it = c.begin(); it != c.end(); ++it)
-		order.push_back(it);
-	std::stable_sort(order.begin(), order.end(),
-			 [](const auto &a, const auto &b) { return a->first.size() < b->first.size(); });
-	const std::vector<double> uniform(K, 1.0 / K);
-	for (const auto &it : order) {
-		Context &x = it->second;
-		const std::vector<double> &parent = it->first.empty() ? uniform : c.at(suffixOf(it->first)).p;
-		x.p.resize(K);
-		for (int k = 0; k < K; ++k)
-			x.p[k] = (1 - floor) * (x.counts[k] + x.types * parent[k]) / (x.total + x.types) + floor / K;
 	}
-}
 
-// Growth: every context up to L that is frequent enough and whose
-// next-symbol distribution differs enough (weighted KL, Galata et al. 2001)
-// from the one of its suffix is added, together with its suffixes (suffix
-// closure). Order-1 contexts are always kept.
-std::set<Sequence> growTree(const Contexts &c, int K, const VlmmOptions &o)
-{
-	const double total = c.at({}).total;
-	std::set<Sequence> tree{ {} };
-	for (const auto &[ctx, x] : c) {
-		if (ctx.empty() || static_cast<int>(ctx.size()) > o.maxMemory)
-			continue;
-		const double prob = x.total / total;
-		if (ctx.size() > 1 && prob < o.minContextProb)
-			continue;
-		bool add = ctx.size() == 1;
-		if (!add) {
-			const std::vector<double> &ps = c.at(suffixOf(ctx)).p;
-			double kl = 0;
-			for (int k = 0; k < K; ++k)
-				kl += x.p[k] * std::log(x.p[k] / ps[k]);
-			add = prob * kl > o.minGain;
+	bool empty() const { return nodes_[0].total == 0; }
+
+	// Interpolated Witten-Bell down the suffix chain, then the uniform floor
+	// (vlmm.h). The floor is part of the parent's distribution as well, so
+	// the result mixes the uniform distribution in at every order.
+	void smooth(double floor)
+	{
+		const std::vector<double> uniform(static_cast<size_t>(K_), 1.0 / K_);
+		for (Node &x : nodes_) {
+			const std::vector<double> &parent =
+				x.parent < 0 ? uniform : nodes_[static_cast<size_t>(x.parent)].p;
+			for (size_t k = 0; k < x.p.size(); ++k)
+				x.p[k] = (1 - floor) * (x.counts[k] + x.types * parent[k]) / (x.total + x.types) +
+					 floor / K_;
 		}
-		if (add)
-			for (Sequence s = ctx; !s.empty(); s = suffixOf(s))
-				tree.insert(s);
 	}
-	return tree;
-}
 
-Pfsa buildPfsa(const std::set<Sequence> &tree, const Contexts &counts, int K)
-{
-	// Prefix closure (Ron et al.): for t = t' k, t' must be a state so that the
-	// automaton never forgets a context it still needs. Added prefixes predict
-	// like their longest suffix in the grown tree.
-	std::set<Sequence> nodes = tree;
-	std::map<Sequence, Sequence> predictor;
-	for (const Sequence &s : tree)
-		predictor[s] = s;
-	bool changed = true;
-	while (changed) {
-		changed = false;
-		for (const Sequence &t : std::vector<Sequence>(nodes.begin(), nodes.end())) {
+	// Growth: every context up to L that is frequent enough and whose
+	// next-symbol distribution differs enough (weighted KL, Galata et al.
+	// 2001) from the one of its suffix is added, together with its suffixes
+	// (suffix closure). Order-1 contexts are always kept. Returns a flag per
+	// node.
+	std::vector<char> grow(const VlmmOptions &o) const
+	{
+		std::vector<char> tree(nodes_.size(), 0);
+		tree[0] = 1;
+		const double total = nodes_[0].total;
+		for (size_t i = 1; i < nodes_.size(); ++i) {
+			const Node &x = nodes_[i];
+			if (x.depth > o.maxMemory)
+				continue;
+			bool add = x.depth == 1;
+			if (!add && x.total / total >= o.minContextProb) {
+				const std::vector<double> &ps = nodes_[static_cast<size_t>(x.parent)].p;
+				double kl = 0;
+				for (size_t k = 0; k < ps.size(); ++k)
+					kl += x.p[k] * std::log(x.p[k] / ps[k]);
+				add = x.total / total * kl > o.minGain;
+			}
+			for (int n = static_cast<int>(i); add && n >= 0 && !tree[static_cast<size_t>(n)];
+			     n = nodes_[static_cast<size_t>(n)].parent)
+				tree[static_cast<size_t>(n)] = 1;
+		}
+		return tree;
+	}
+
+	Pfsa pfsa(const std::vector<char> &tree) const
+	{
+		// Prefix closure (Ron et al.): for t = t' k, t' must be a state so that
+		// the automaton never forgets a context it still needs. Every t' is a
+		// counted context (t' was followed by k) and states stay
+		// suffix-closed. Added states predict like their longest suffix in the
+		// grown tree.
+		std::vector<char> state = tree;
+		std::vector<int> work;
+		for (size_t i = 0; i < nodes_.size(); ++i)
+			if (tree[i])
+				work.push_back(static_cast<int>(i));
+		while (!work.empty()) {
+			const Sequence t = context(work.back());
+			work.pop_back();
 			if (t.size() < 2)
 				continue;
-			Sequence p = t;
-			p.pop_back();
-			for (Sequence x = p; !x.empty(); x = suffixOf(x))
-				if (!nodes.count(x)) {
-					nodes.insert(x);
-					Sequence y = x;
-					while (!tree.count(y))
-						y = suffixOf(y);
-					predictor[x] = y;
-					changed = true;
+			for (int n = find(t.rbegin() + 1, t.rend()); n > 0 && !state[static_cast<size_t>(n)];
+			     n = nodes_[static_cast<size_t>(n)].parent) {
+				state[static_cast<size_t>(n)] = 1;
+				work.push_back(n);
+			}
+		}
+		// States in the order of their contexts (oldest symbol first), state 0
+		// the empty context.
+		std::vector<std::pair<Sequence, int>> order;
+		for (size_t i = 0; i < nodes_.size(); ++i)
+			if (state[i])
+				order.emplace_back(context(static_cast<int>(i)), static_cast<int>(i));
+		std::sort(order.begin(), order.end());
+		std::vector<int> index(nodes_.size(), -1);
+		Pfsa m;
+		m.numSymbols = K_;
+		for (const auto &[ctx, n] : order) {
+			index[static_cast<size_t>(n)] = static_cast<int>(m.contexts.size());
+			m.contexts.push_back(ctx);
+		}
+		const int Q = m.numStates();
+		m.transition.resize(Q, K_);
+		m.output.resize(Q, K_);
+		for (const auto &[ctx, n] : order) {
+			const int q = index[static_cast<size_t>(n)];
+			int predictor = n;
+			while (!tree[static_cast<size_t>(predictor)])
+				predictor = nodes_[static_cast<size_t>(predictor)].parent;
+			const std::vector<double> &p = nodes_[static_cast<size_t>(predictor)].p;
+			for (int k = 0; k < K_; ++k) {
+				m.output(q, k) = p[static_cast<size_t>(k)];
+				// Longest suffix of ctx k that is a state: states are
+				// suffix-closed, so walk from the root while they are.
+				int next = 0;
+				size_t older = ctx.size();
+				for (int at = child(0, k); at > 0 && state[static_cast<size_t>(at)];) {
+					next = at;
+					if (older == 0)
+						break;
+					at = child(at, ctx[--older]);
 				}
+				m.transition(q, k) = index[static_cast<size_t>(next)];
+			}
 		}
+		m.initial = Eigen::VectorXd::Zero(Q);
+		return m;
 	}
-	Pfsa m;
-	m.numSymbols = K;
-	std::map<Sequence, int> index;
-	m.contexts.push_back({});
-	index[{}] = 0;
-	for (const Sequence &s : nodes)
-		if (!s.empty()) {
-			index[s] = static_cast<int>(m.contexts.size());
-			m.contexts.push_back(s);
-		}
-	const int Q = m.numStates();
-	m.transition.resize(Q, K);
-	m.output.resize(Q, K);
-	for (int q = 0; q < Q; ++q) {
-		const std::vector<double> &p = counts.at(predictor.at(m.contexts[q])).p;
-		for (int k = 0; k < K; ++k) {
-			m.output(q, k) = p[k];
-			Sequence next = m.contexts[q];
-			next.push_back(k);
-			while (!index.count(next)) // longest suffix of q k that is a state
-				next = suffixOf(next);
-			m.transition(q, k) = index.at(next);
-		}
+
+private:
+	struct Node {
+		int parent;                                // suffix: this context without its oldest symbol
+		int symbol;                                // the oldest symbol
+		int depth;                                 // context length
+		std::vector<std::pair<int, int>> children; // (older symbol, node)
+		std::vector<double> counts;                // weighted next-symbol counts
+		double total = 0;                          // n(s)
+		int types = 0;                             // T(s): distinct next symbols
+		std::vector<double> p;                     // smoothed P(. | s)
+	};
+
+	Node newNode(int parent, int symbol) const
+	{
+		Node x{
+			parent, symbol, parent < 0 ? 0 : nodes_[static_cast<size_t>(parent)].depth + 1, {}, {}, 0, 0, {}
+		};
+		x.counts.assign(static_cast<size_t>(K_), 0.0);
+		x.p.assign(static_cast<size_t>(K_), 0.0);
+		return x;
 	}
-	m.initial = Eigen::VectorXd::Zero(Q);
-	return m;
-}
+
+	void add(int n, int k, double weight)
+	{
+		Node &x = nodes_[static_cast<size_t>(n)];
+		x.types += x.counts[static_cast<size_t>(k)] == 0;
+		x.counts[static_cast<size_t>(k)] += weight;
+		x.total += weight;
+	}
+
+	int child(int n, int symbol) const
+	{
+		for (const auto &[s, c] : nodes_[static_cast<size_t>(n)].children)
+			if (s == symbol)
+				return c;
+		return -1;
+	}
+
+	// The node of the context whose symbols, newest first, are [begin, end).
+	template<typename It>
+	int find(It begin, It end) const
+	{
+		int n = 0;
+		for (It it = begin; it != end && n >= 0; ++it)
+			n = child(n, *it);
+		return n;
+	}
+
+	Sequence context(int n) const // oldest symbol first
+	{
+		Sequence s;
+		for (; n > 0; n = nodes_[static_cast<size_t>(n)].parent)
+			s.push_back(nodes_[static_cast<size_t>(n)].symbol);
+		return s;
+	}
+
+	int K_;
+	std::vector<Node> nodes_;
+};
 
 // s: how often each state is occupied when running over the training data.
 void setInitial(Pfsa &m, const std::vector<Sequence> &train)
@@ -174,11 +230,11 @@ void setInitial(Pfsa &m, const std::vector<Sequence> &train)
 
 Pfsa learn(const std::vector<Sequence> &train, int K, const VlmmOptions &o)
 {
-	Contexts counts = countContexts(train, K, o.maxMemory, o.countWeight);
-	if (!counts.count({}))
+	ContextTrie counts(train, K, o.maxMemory, o.countWeight);
+	if (counts.empty())
 		throw std::invalid_argument("VLMM: no training symbols");
-	smooth(counts, K, o.smoothing);
-	Pfsa m = buildPfsa(growTree(counts, K, o), counts, K);
+	counts.smooth(o.smoothing);
+	Pfsa m = counts.pfsa(counts.grow(o));
 	setInitial(m, train);
 	return m;
 }
@@ -248,19 +304,19 @@ GridBits gridBits(const std::vector<ClipLabels> &clips, int K, const VlmmOptions
 			keep[static_cast<size_t>(exclude)] = false;
 		const std::vector<Sequence> tr = blockSequences(clips, keep, sel.guard),
 					    te = blockSequences(clips, test, 0);
-		Contexts counts = countContexts(tr, K, base.maxMemory, base.countWeight);
-		if (!counts.count({}))
+		ContextTrie counts(tr, K, base.maxMemory, base.countWeight);
+		if (counts.empty())
 			continue;
 		r.symbols += symbols(te);
 		for (size_t i = 0; i < sel.smoothings.size(); ++i) {
-			smooth(counts, K, sel.smoothings[i]);
+			counts.smooth(sel.smoothings[i]);
 			VlmmOptions o = base;
 			o.maxMemory = 1;
-			r.fomm[i] += buildPfsa(growTree(counts, K, o), counts, K).bits(te);
+			r.fomm[i] += counts.pfsa(counts.grow(o)).bits(te);
 			o.maxMemory = base.maxMemory;
 			for (size_t j = 0; j < sel.minGains.size(); ++j) {
 				o.minGain = sel.minGains[j];
-				r.vlmm[i][j] += buildPfsa(growTree(counts, K, o), counts, K).bits(te);
+				r.vlmm[i][j] += counts.pfsa(counts.grow(o)).bits(te);
 			}
 		}
 	}
