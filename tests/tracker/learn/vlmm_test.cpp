@@ -168,10 +168,33 @@ TEST(Vlmm, HeldOutVlmmNotWorseThanFirstOrder)
 {
 	VlmmOptions base = kOptions;
 	const VlmmEvaluation first = evaluateVlmm(asClips(markovChain(6, 500, 8)), 4, base);
-	EXPECT_GT(first.heldoutSymbols, 2900);
+	EXPECT_EQ(first.heldoutSymbols, 3000); // every symbol held out exactly once
 	EXPECT_LE(first.vlmmBits, first.fommBits + 0.005);
 	EXPECT_EQ(learnVlmm(markovChain(6, 500, 8), 4, first.vlmm).maxContextLength(), 1);
 
 	const VlmmEvaluation longer = evaluateVlmm(asClips(sharedPrototype(6, 80, 9)), 5, base);
 	EXPECT_LT(longer.vlmmBits, longer.fommBits - 0.1);
+}
+
+// The phase offsets of a clip are held out together: with two identical
+// offsets of i.i.d. symbols, training on one offset's copy of a held-out block
+// would let a long context memorise it (min_gain 0, smoothing 0.01 then
+// scores 0.28 bits on its training data, against log2 10 = 3.32 bits).
+TEST(Vlmm, HeldOutBlocksDoNotLeakThroughPhaseOffsets)
+{
+	std::mt19937 rng(10);
+	std::uniform_int_distribution<int> symbol(0, 9);
+	std::vector<ClipLabels> clips;
+	for (int c = 0; c < 3; ++c) {
+		Sequence s;
+		for (int t = 0; t < 150; ++t)
+			s.push_back(symbol(rng));
+		Sequence longer = s;
+		longer.push_back(symbol(rng)); // offsets may differ in length by one frame
+		clips.push_back({ s, longer });
+	}
+	const VlmmEvaluation e = evaluateVlmm(clips, 10, kOptions);
+	EXPECT_EQ(e.heldoutSymbols, 3 * 301);
+	EXPECT_GT(e.vlmmBits, 3.2);
+	EXPECT_GT(e.fommBits, 3.2);
 }

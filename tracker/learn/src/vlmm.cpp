@@ -249,14 +249,22 @@ double symbols(const std::vector<Sequence> &seqs)
 
 // The sequences of the blocks with keep[b] set, one per maximal run of kept
 // blocks in every offset of every clip, trimmed by guard frames where the run
-// borders a block that is not kept.
+// borders a block that is not kept. The block boundaries are the same frame
+// indices in all offsets of a clip (from its shortest offset; the last block
+// takes what a longer offset has beyond), so no frame is held out in one
+// offset and trained on in another.
 std::vector<Sequence> blockSequences(const std::vector<ClipLabels> &clips, const std::vector<bool> &keep, int guard)
 {
 	const size_t F = keep.size();
 	std::vector<Sequence> out;
-	for (const ClipLabels &clip : clips)
+	for (const ClipLabels &clip : clips) {
+		size_t T = std::numeric_limits<size_t>::max();
+		for (const Sequence &s : clip)
+			T = std::min(T, s.size());
 		for (const Sequence &s : clip) {
-			const size_t T = s.size();
+			const auto bound = [&](size_t f) {
+				return f == F ? s.size() : T * f / F;
+			};
 			for (size_t f = 0; f < F;) {
 				if (!keep[f]) {
 					++f;
@@ -265,7 +273,7 @@ std::vector<Sequence> blockSequences(const std::vector<ClipLabels> &clips, const
 				size_t g = f;
 				while (g < F && keep[g])
 					++g;
-				size_t lo = T * f / F, hi = T * g / F;
+				size_t lo = bound(f), hi = bound(g);
 				if (f > 0)
 					lo += static_cast<size_t>(guard);
 				if (g < F)
@@ -276,6 +284,7 @@ std::vector<Sequence> blockSequences(const std::vector<ClipLabels> &clips, const
 				f = g;
 			}
 		}
+	}
 	return out;
 }
 
