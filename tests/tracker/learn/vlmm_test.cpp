@@ -193,7 +193,10 @@ TEST(Vlmm, HeldOutBlocksDoNotLeakThroughPhaseOffsets)
 		longer.push_back(symbol(rng)); // offsets may differ in length by one frame
 		clips.push_back({ s, longer });
 	}
-	const VlmmEvaluation e = evaluateVlmm(clips, 10, kOptions);
+	VlmmSelection sel; // the grid points a leak would favour, and the opposite ones
+	sel.minGains = { 0, 1e-2 };
+	sel.smoothings = { 0.01, 0.3 };
+	const VlmmEvaluation e = evaluateVlmm(clips, 10, kOptions, sel);
 	EXPECT_EQ(e.heldoutSymbols, 3 * 301);
 	EXPECT_GT(e.vlmmBits, 3.2);
 	EXPECT_GT(e.fommBits, 3.2);
