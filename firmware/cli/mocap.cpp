@@ -23,6 +23,8 @@ namespace fs = std::filesystem;
 const char *kUsage =
 	"usage: pirouette mocap <sub> ...\n"
 	"  info CLIP [--json]                  frames, fps, duration, joints, retargeting residual\n"
+	"  info CLIP --angles [--fps F]        ... and per DOF the θ range and the largest |Δθ| per frame\n"
+	"                                      (at F, default the clip's rate): Euler flips show up here\n"
 	"  convert CLIP OUT.bvh [--fps F]      retarget onto the 19-DOF model and write BVH (mm)\n"
 	"  features CLIP [--fps F] -o OUT.csv  paper §3 features y = [θ, θ̇, exp(q̇)] (rates per second)\n"
 	"  table DIR [--json] [--angles]       info for every clip under DIR (AMC paired with DIR/**/<subject>.asf);\n"
@@ -228,11 +230,33 @@ void printText(const Info &i)
 		std::printf("residual_mm n/a: %s\n", i.error.c_str());
 }
 
+int printAngles(const mocap::Clip &c, const Args &a)
+{
+	if (a.json)
+		throw std::runtime_error("info --angles prints a text table (no --json)");
+	const mocap::Retargeted r = mocap::retarget(c);
+	const double fps = a.fps > 0 ? a.fps : r.fps;
+	const mocap::ThetaStats st = mocap::thetaStats(mocap::resample(r.poses, r.fps, fps));
+	printText(infoOf(c));
+	std::printf("\n| DOF | θ min deg | θ max deg | span deg | max |Δθ| deg/frame at %.6g fps | limits deg |\n"
+		    "|---|---|---|---|---|---|\n",
+		    fps);
+	for (size_t d = 0; d < size_t(body::kNumDof); ++d) {
+		const auto &k = body::kDofs[d];
+		std::printf("| %s | %.1f | %.1f | %.1f | %.1f | %.0f … %.0f |\n", k.name, st.min[d] * 180 / M_PI,
+			    st.max[d] * 180 / M_PI, (st.max[d] - st.min[d]) * 180 / M_PI, st.maxStep[d] * 180 / M_PI,
+			    k.minRad / body::kDeg, k.maxRad / body::kDeg);
+	}
+	return 0;
+}
+
 int cmdInfo(Args &a)
 {
 	mocap::Clip c = loadFromArgs(a.pos, a);
 	if (!a.pos.empty())
 		throw std::runtime_error("unexpected argument '" + a.pos[0] + "'");
+	if (a.angles)
+		return printAngles(c, a);
 	const Info i = infoOf(c);
 	if (a.json)
 		std::printf("%s\n", toJson(i).c_str());

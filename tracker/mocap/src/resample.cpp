@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <cmath>
 
 #include "pirouette/mocap/mocap.h"
@@ -47,6 +48,22 @@ std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::
 	for (size_t i = 0; i < poses.size(); ++i)
 		body::computeFeatures<double>(poses[i > 0 ? i - 1 : 0], poses[i], fps, y[i]);
 	return y;
+}
+
+ThetaStats thetaStats(const std::vector<Pose<double>> &poses)
+{
+	ThetaStats s;
+	if (poses.empty())
+		return s;
+	s.min = s.max = poses[0].theta;
+	for (size_t i = 1; i < poses.size(); ++i)
+		for (size_t d = 0; d < size_t(body::kNumDof); ++d) {
+			const double t = poses[i].theta[d];
+			s.min[d] = std::min(s.min[d], t);
+			s.max[d] = std::max(s.max[d], t);
+			s.maxStep[d] = std::max(s.maxStep[d], std::fabs(t - poses[i - 1].theta[d]));
+		}
+	return s;
 }
 
 } // namespace pirouette::mocap

@@ -133,6 +133,14 @@ Retargeted retarget(const Clip &clip);
 // frame is at or before the last input frame.
 std::vector<body::Pose<double>> resample(const std::vector<body::Pose<double>> &poses, double fpsIn, double fpsOut);
 
+// Per-DOF range of θ and largest |θ_i − θ_{i−1}| of a pose sequence (rad; the
+// step is per frame at the sequence's rate): the check for Euler flips and
+// winding in retargeted clips (docs/body-model.md, `pirouette mocap info --angles`).
+struct ThetaStats {
+	std::array<double, body::kNumDof> min{}, max{}, maxStep{};
+};
+ThetaStats thetaStats(const std::vector<body::Pose<double>> &poses);
+
 // Writes a 19-DOF motion as BVH (HIERARCHY of the 15 segments, Zrotation
 // Xrotation Yrotation channels, mm). loadBvh() round-trips it; Blender and
 // other standard readers import it. Writes <path>.tmp then renames.
