@@ -1,4 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "pirouette/mocap/mocap.h"
@@ -71,7 +74,15 @@ TEST(Resample, RatesAndSlerp)
 	// Super-sampled frame 5 (t = 1/60 s) is input frame 2 exactly; frame 1 lies 0.4 of the way 0 -> 1.
 	EXPECT_EQ(p300[5].theta, r.poses[2].theta);
 	const double t = 0.4;
-	EXPECT_NEAR(p300[1].theta[3], r.poses[0].theta[3] + t * (r.poses[1].theta[3] - r.poses[0].theta[3]), 1e-12);
+	for (const body::Segment s : { body::Torso, body::LUpperArm, body::RUpperArm, body::LThigh, body::RThigh }) {
+		const Eigen::Quaterniond qa(jointRotation(s, r.poses[0].theta)), qb(jointRotation(s, r.poses[1].theta));
+		EXPECT_LT(Eigen::Quaterniond(jointRotation(s, p300[1].theta)).angularDistance(qa.slerp(t, qb)), 1e-9)
+			<< "joints are interpolated as rotations: " << body::kSegments[s].name;
+	}
+	const int knee = body::dofIndex("l_knee");
+	EXPECT_NEAR(p300[1].theta[size_t(knee)],
+		    r.poses[0].theta[size_t(knee)] + t * (r.poses[1].theta[size_t(knee)] - r.poses[0].theta[size_t(knee)]),
+		    1e-12);
 	EXPECT_LT(p300[1].root.angularDistance(r.poses[0].root.slerp(t, r.poses[1].root)), 1e-9);
 	EXPECT_NEAR(p300[1].root.norm(), 1.0, 1e-12);
 	// Identity rate changes nothing.
@@ -100,4 +111,138 @@ TEST(Features, SequenceRoundTrip)
 	EXPECT_LT(worst, 1e-12);
 	for (int k = body::kFeatThetaDot; k < body::kNumFeatures; ++k)
 		EXPECT_EQ(y[0][size_t(k)], 0.0) << "frame 0 has zero velocity";
+}
+
+namespace {
+
+double dofLo(int d) { return body::kDofs[size_t(d)].minRad; }
+double dofHi(int d) { return body::kDofs[size_t(d)].maxRad; }
+
+// Decomposes a sequence of true angle triples of `seg` the way retarget() does
+// (each frame from the previous result) and checks: the rotation is
+// reproduced, θ stays in the limits, and the step per frame stays below
+// `maxStep`. Returns the decomposed sequence.
+std::vector<std::array<double, body::kNumDof>> decomposeSequence(body::Segment seg,
+								 const std::vector<std::array<double, 3>> &truth,
+								 double maxStep)
+{
+	const int d0 = body::kSegments[seg].firstDof;
+	std::vector<std::array<double, body::kNumDof>> out;
+	std::array<double, body::kNumDof> prev{}, cur{}, th{};
+	for (size_t f = 0; f < truth.size(); ++f) {
+		for (int c = 0; c < 3; ++c)
+			th[size_t(d0 + c)] = truth[f][size_t(c)];
+		const Eigen::Matrix3d r = jointRotation(seg, th);
+		jointAngles(seg, r, prev, cur);
+		EXPECT_LT((jointRotation(seg, cur) - r).norm(), 1e-9) << "frame " << f;
+		for (int c = 0; c < 3; ++c) {
+			const int d = d0 + c;
+			EXPECT_GE(cur[size_t(d)], dofLo(d) - 1e-12) << body::kDofs[size_t(d)].name << " frame " << f;
+			EXPECT_LE(cur[size_t(d)], dofHi(d) + 1e-12) << body::kDofs[size_t(d)].name << " frame " << f;
+			if (f > 0) {
+				EXPECT_LT(std::fabs(cur[size_t(d)] - prev[size_t(d)]), maxStep)
+					<< body::kDofs[size_t(d)].name << " frame " << f;
+			}
+		}
+		out.push_back(cur);
+		prev = cur;
+	}
+	return out;
+}
+
+} // namespace
+
+TEST(Retarget, HipThroughGimbalLockIsContinuous)
+{
+	// Right leg raised sideways past horizontal (r_hip_z = -90° is the lock of
+	// its X-Z-Y chain, the limits reach -120°), flexing and twisting on the
+	// way; frame 50 is exactly at the lock. The limits pick the branch, so θ
+	// follows the true angles.
+	const double deg = M_PI / 180;
+	std::vector<std::array<double, 3>> truth;
+	for (int f = 0; f <= 100; ++f) {
+		const double u = f / 100.0;
+		truth.push_back({ (-20 + 15 * std::sin(2 * M_PI * u)) * deg, (-70 - 40 * u) * deg, (10 + 30 * u) * deg });
+	}
+	const auto got = decomposeSequence(body::RThigh, truth, 3 * deg);
+	const int d0 = body::kSegments[body::RThigh].firstDof;
+	for (size_t f = 0; f < truth.size(); ++f)
+		if (f != 50) {
+			for (int c = 0; c < 3; ++c)
+				EXPECT_NEAR(got[f][size_t(d0 + c)], truth[f][size_t(c)], 1e-6) << "frame " << f;
+		}
+}
+
+TEST(Retarget, ShoulderAtGimbalLockSplitsTheStep)
+{
+	// Left arm raised forward to horizontal (l_shoulder_y = -90°, the lock of
+	// its Z-Y-X chain) and lowered, twisting all the while: at the lock only
+	// θ_z + θ_x is defined and its change is split between the two.
+	const double deg = M_PI / 180;
+	std::vector<std::array<double, 3>> truth;
+	for (int f = 0; f <= 40; ++f)
+		truth.push_back({ -30 * deg, (-90 + 2.0 * std::abs(f - 20)) * deg, (-20 + f) * deg });
+	const auto got = decomposeSequence(body::LUpperArm, truth, 3 * deg);
+	const int d0 = body::kSegments[body::LUpperArm].firstDof;
+	// The two lock-adjacent frames are exact; at the lock the z and x steps are
+	// equal halves of the change of θ_z + θ_x (the minimum-norm split).
+	for (const size_t f : { size_t(19), size_t(21) })
+		for (int c = 0; c < 3; ++c)
+			EXPECT_NEAR(got[f][size_t(d0 + c)], truth[f][size_t(c)], 1e-6) << "frame " << f;
+	const double dz = got[20][size_t(d0)] - got[19][size_t(d0)], dx = got[20][size_t(d0 + 2)] - got[19][size_t(d0 + 2)];
+	EXPECT_NEAR(dz, dx, 1e-9);
+	EXPECT_NEAR(dz + dx, 1 * deg, 1e-9);
+}
+
+TEST(Retarget, TwistDoesNotWind)
+{
+	// Right arm circling three times around its gimbal-lock direction
+	// (straight forward) at 5°: the old unwrapping let θ_z and θ_x wind by whole
+	// turns; now every θ stays inside ±180° and reproduces the rotation.
+	const double deg = M_PI / 180;
+	std::array<double, body::kNumDof> prev{}, cur{};
+	const int d0 = body::kSegments[body::RUpperArm].firstDof;
+	double lo = 1e9, hi = -1e9;
+	for (int f = 0; f <= 360; ++f) {
+		const double phi = 3 * 2 * M_PI * f / 360.0;
+		// Bone direction 5° off +Z (forward), no twist of its own.
+		const Eigen::Vector3d dir(std::sin(5 * deg) * std::cos(phi), std::sin(5 * deg) * std::sin(phi),
+					  std::cos(5 * deg));
+		const Eigen::Matrix3d r =
+			Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d(-1, 0, 0), dir).toRotationMatrix();
+		jointAngles(body::RUpperArm, r, prev, cur);
+		EXPECT_LT((jointRotation(body::RUpperArm, cur) - r).norm(), 1e-9);
+		for (int c = 0; c < 3; ++c) {
+			lo = std::min(lo, cur[size_t(d0 + c)]);
+			hi = std::max(hi, cur[size_t(d0 + c)]);
+		}
+		prev = cur;
+	}
+	EXPECT_GE(lo, -M_PI - 1e-6);
+	EXPECT_LE(hi, M_PI + 1e-6);
+}
+
+TEST(Retarget, DanceClipAnglesStayBounded)
+{
+	// The dance clips whose θ wound by up to 985° (05_05 r_hip_y) before the
+	// decomposition chose solutions by the joint limits (docs/body-model.md).
+	const std::string dir = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
+	for (const char *clip : { "05_05.amc", "05_10.amc" }) {
+		const Retargeted r = retarget(loadClip(dir + clip, dir + "05.asf"));
+		const ThetaStats st = thetaStats(r.poses);
+		std::vector<double> steps;
+		for (size_t i = 1; i < r.poses.size(); ++i)
+			for (size_t d = 0; d < size_t(body::kNumDof); ++d)
+				steps.push_back(std::fabs(r.poses[i].theta[d] - r.poses[i - 1].theta[d]));
+		std::sort(steps.begin(), steps.end());
+		for (int d = 0; d < body::kNumDof; ++d)
+			EXPECT_LE(st.max[size_t(d)] - st.min[size_t(d)], 2 * M_PI + 1e-6)
+				<< clip << " " << body::kDofs[size_t(d)].name;
+		// At 120 fps nearly every step is small (05_05: 99.5 % below 11.3°); the
+		// rest are the coordinate singularity (a limb passing near its lock
+		// direction), the wrap of a full-circle DOF at ±180°, branch changes
+		// where a pose is outside the limits and marker glitches of the source.
+		EXPECT_LT(steps[size_t(0.995 * double(steps.size()))], 15 * M_PI / 180) << clip;
+		EXPECT_LT(r.residualMeanMm, 12.0) << clip;
+	}
 }

@@ -29,7 +29,9 @@ void computeFeatures(const Pose<T> &prev, const Pose<T> &cur, T fps, std::span<T
 {
 	for (int d = 0; d < kNumDof; ++d) {
 		y[kFeatTheta + d] = cur.theta[d];
-		y[kFeatThetaDot + d] = (cur.theta[d] - prev.theta[d]) * fps;
+		// Wrapped: a DOF kept inside its limits jumps by 2π where it crosses
+		// ±π (shoulders); the motion is the short way round.
+		y[kFeatThetaDot + d] = wrapAngle(cur.theta[d] - prev.theta[d]) * fps;
 	}
 	// §3: q̇ = q_{i-1}^{-1} q_i, in the previous pelvis frame.
 	const Quat<T> qdot = prev.root.conjugate() * cur.root;

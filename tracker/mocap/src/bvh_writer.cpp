@@ -80,8 +80,10 @@ std::string bvhText(const BodyModel &model, const std::vector<Pose<double>> &pos
 					    axisRotation<double>(kDofs[d].axis, kDofs[d].sign * pose.theta[size_t(d)]);
 				}
 			}
-			// Z X Y order: i = Z, j = X, k = Y.
-			const Vec3<double> e = detail::eulerDecompose(r, 2, 0, 1, prev[size_t(seg)]);
+			// Z X Y order: i = Z, j = X, k = Y; windows of ±π about the previous
+			// frame unwrap each channel (importers interpolate channels linearly).
+			const Vec3<double> &pr = prev[size_t(seg)];
+			const Vec3<double> e = detail::eulerDecompose(r, 2, 0, 1, pr, pr.array() - M_PI, pr.array() + M_PI);
 			prev[size_t(seg)] = e;
 			appendf(s, " %.6f %.6f %.6f", e[0] * 180.0 / M_PI, e[1] * 180.0 / M_PI, e[2] * 180.0 / M_PI);
 		}

@@ -34,8 +34,20 @@ std::vector<Pose<double>> resample(const std::vector<Pose<double>> &poses, doubl
 		}
 		const Pose<double> &a = poses[i], &b = poses[i + 1];
 		Pose<double> &p = out[k];
-		for (int d = 0; d < body::kNumDof; ++d)
-			p.theta[size_t(d)] = a.theta[size_t(d)] + t * (b.theta[size_t(d)] - a.theta[size_t(d)]);
+		// Interpolating θ linearly would cut through the wrong poses where θ
+		// changes branch or wraps at a limit (docs/body-model.md).
+		for (int s = 0; s < body::kNumSegments; ++s) {
+			const auto seg = body::Segment(s);
+			const int d0 = body::kSegments[s].firstDof;
+			if (body::kSegments[s].dofCount == 3) {
+				const Eigen::Quaterniond qa(jointRotation(seg, a.theta)), qb(jointRotation(seg, b.theta));
+				jointAngles(seg, qa.slerp(t, qb).toRotationMatrix(), a.theta, p.theta);
+			} else if (body::kSegments[s].dofCount == 1) {
+				const double ta = a.theta[size_t(d0)];
+				p.theta[size_t(d0)] =
+					hingeIntoLimits(d0, ta + t * body::wrapAngle(b.theta[size_t(d0)] - ta), ta);
+			}
+		}
 		p.rootPos = a.rootPos + t * (b.rootPos - a.rootPos);
 		p.root = body::slerpShortest(a.root, b.root, t);
 	}

@@ -85,6 +85,41 @@ Vector3d dofAxis(int d) { return double(kDofs[d].sign) * Vector3d::Unit(kDofs[d]
 
 } // namespace
 
+void jointAngles(Segment segment, const Matrix3d &local, const std::array<double, kNumDof> &prev,
+		 std::array<double, kNumDof> &theta)
+{
+	if (kSegments[segment].dofCount != 3)
+		throw std::invalid_argument(std::string("jointAngles: segment '") + kSegments[segment].name +
+					    "' has no 3-DOF joint");
+	const int d0 = kSegments[segment].firstDof;
+	Vector3d pr, lo, hi; // in the chain's angles (θ times the DOF's sign)
+	for (int c = 0; c < 3; ++c) {
+		const DofInfo &k = kDofs[d0 + c];
+		pr[c] = prev[size_t(d0 + c)] * k.sign;
+		lo[c] = k.sign > 0 ? double(k.minRad) : -double(k.maxRad);
+		hi[c] = k.sign > 0 ? double(k.maxRad) : -double(k.minRad);
+	}
+	const Vector3d e =
+		detail::eulerDecompose(local, kDofs[d0].axis, kDofs[d0 + 1].axis, kDofs[d0 + 2].axis, pr, lo, hi);
+	for (int c = 0; c < 3; ++c)
+		theta[size_t(d0 + c)] = e[c] * kDofs[d0 + c].sign;
+}
+
+Matrix3d jointRotation(Segment segment, const std::array<double, kNumDof> &theta)
+{
+	Matrix3d r = Matrix3d::Identity();
+	for (int c = 0; c < kSegments[segment].dofCount; ++c) {
+		const int d = kSegments[segment].firstDof + c;
+		r = r * axisRotation<double>(kDofs[d].axis, kDofs[d].sign * theta[size_t(d)]);
+	}
+	return r;
+}
+
+double hingeIntoLimits(int dof, double angle, double prev)
+{
+	return detail::intoWindow(angle, kDofs[dof].minRad, kDofs[dof].maxRad, prev);
+}
+
 Retargeted retarget(const Clip &clip)
 {
 	const Skeleton &skel = clip.skeleton;
@@ -173,9 +208,6 @@ Retargeted retarget(const Clip &clip)
 
 	// θ per frame from the segment rotations.
 	out.poses.resize(static_cast<size_t>(F));
-	auto dof3 = [](Segment s) {
-		return kSegments[s].firstDof;
-	};
 	auto decomposeAll = [&]() {
 		Pose<double> prev;
 		for (int f = 0; f < F; ++f) {
@@ -184,14 +216,7 @@ Retargeted retarget(const Clip &clip)
 			pose.root = Quaterniond(r.pel).normalized();
 			pose.rootPos = clip.rootPos[size_t(f)];
 			auto set3 = [&](Segment s, const Matrix3d &local) {
-				const int d0 = dof3(s);
-				const Vector3d pr(prev.theta[size_t(d0)] * kDofs[d0].sign,
-						  prev.theta[size_t(d0 + 1)] * kDofs[d0 + 1].sign,
-						  prev.theta[size_t(d0 + 2)] * kDofs[d0 + 2].sign);
-				const Vector3d e = detail::eulerDecompose(local, kDofs[d0].axis, kDofs[d0 + 1].axis,
-									  kDofs[d0 + 2].axis, pr);
-				for (int c = 0; c < 3; ++c)
-					pose.theta[size_t(d0 + c)] = e[c] * kDofs[d0 + c].sign;
+				jointAngles(s, local, prev.theta, pose.theta);
 			};
 			set3(Torso, r.pel.transpose() * r.tor);
 			set3(LUpperArm, r.tor.transpose() * r.lup);
@@ -200,7 +225,7 @@ Retargeted retarget(const Clip &clip)
 			set3(RThigh, r.pel.transpose() * r.rth);
 			auto hinge = [&](int d, const Matrix3d &a, const Quaterniond &rel) {
 				const double t = hingeAngle(a.transpose() * rel.toRotationMatrix() * a, dofAxis(d));
-				pose.theta[size_t(d)] = f > 0 ? unwrapAngle(prev.theta[size_t(d)], t) : t;
+				pose.theta[size_t(d)] = hingeIntoLimits(d, t, prev.theta[size_t(d)]);
 			};
 			hinge(kLE, aLUp, relLE[size_t(f)]);
 			hinge(kRE, aRUp, relRE[size_t(f)]);
@@ -209,18 +234,6 @@ Retargeted retarget(const Clip &clip)
 			if (f > 0 && pose.root.dot(prev.root) < 0)
 				pose.root.coeffs() = -pose.root.coeffs();
 			prev = pose;
-		}
-		// Unwrapping keeps θ continuous; shift each DOF by a whole number of
-		// turns so its clip mean lies in (-π, π] (same pose, same θ across clips).
-		for (int d = 0; d < kNumDof; ++d) {
-			double mean = 0;
-			for (const auto &p : out.poses)
-				mean += p.theta[size_t(d)];
-			mean /= F;
-			const double shift = mean - wrapAngle(mean);
-			if (std::fabs(shift) > 1.0)
-				for (auto &p : out.poses)
-					p.theta[size_t(d)] -= shift;
 		}
 	};
 

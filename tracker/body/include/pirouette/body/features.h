@@ -7,7 +7,7 @@
 //
 // RATE CONVENTION: velocities are PER SECOND, so features of the same motion
 // agree whatever the sampling rate (30 fps training, 300 fps super-sampling):
-//   θ̇_i   = (θ_i - θ_{i-1}) · fps                           [rad/s]
+//   θ̇_i   = wrap(θ_i - θ_{i-1}) · fps  (wrap into (-π, π]) [rad/s]
 //   ω_i   = log(q̇_i) · fps,  q̇_i = q_{i-1}^{-1} q_i        [rad/s]
 // ω_i is the Grassia exp-map vector of q̇ (the rotation vector, |log| <= π),
 // expressed in the pelvis frame of the previous pose. Root position is not a
@@ -31,8 +31,9 @@ inline constexpr int kFeatRootVel = 2 * kNumDof;
 // Names of the 41 features ("spine_x", "d_spine_x", ..., "root_wx").
 const char *featureName(int i);
 
-// y_i from c_{i-1} and c_i at `fps` frames per second. θ_i is used as is
-// (call unwrapThetas on sequences so θ̇ never sees a 2π jump).
+// y_i from c_{i-1} and c_i at `fps` frames per second. θ_i is used as is; θ̇
+// takes the short way round, so a DOF kept inside ±π (retargeted shoulders,
+// docs/body-model.md) gives no 2π spike where it wraps.
 template<typename T>
 void computeFeatures(const Pose<T> &prev, const Pose<T> &cur, T fps, std::span<T, kNumFeatures> y);
 

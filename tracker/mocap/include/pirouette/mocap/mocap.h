@@ -128,8 +128,27 @@ struct Retargeted {
 // joint if the skeleton lacks one of the 15 evaluation joints.
 Retargeted retarget(const Clip &clip);
 
-// Resampling of a pose sequence (θ linear, root position linear, root
-// orientation slerp). Output frame k is at time k / fpsOut; the last output
+// θ of a 3-DOF joint (spine, shoulders, hips) from the segment's rotation
+// relative to its parent, R = R_a(θ_a) R_b(θ_b) R_c(θ_c) along its kDofs chain:
+// of the equivalent Euler solutions (two branches, 2π shifts) the one inside
+// the joint limits, else the one least outside them; between branches equally
+// inside (shoulders) the one with |θ_b| ≤ π/2. So θ is a function of the
+// rotation, not of the path, and no DOF winds up turns. At gimbal lock (θ_b =
+// ±π/2, where only θ_a ± θ_c is defined) the change since `prev` is split
+// equally between θ_a and θ_c (minimum-norm step). Writes the segment's three
+// θ; reads `prev` (the previous frame) for them. Throws std::invalid_argument
+// for a segment without 3 DOFs.
+void jointAngles(body::Segment segment, const Eigen::Matrix3d &local, const std::array<double, body::kNumDof> &prev,
+		 std::array<double, body::kNumDof> &theta);
+// R = product of the segment's DOF rotations (the inverse of jointAngles).
+Eigen::Matrix3d jointRotation(body::Segment segment, const std::array<double, body::kNumDof> &theta);
+// A hinge (1-DOF) angle's 2π-equivalent inside the DOF's limits, or the one
+// nearest them (nearest `prev` if several).
+double hingeIntoLimits(int dof, double angle, double prev);
+
+// Resampling of a pose sequence: each 3-DOF joint's rotation and the root
+// orientation by slerp (then θ by jointAngles), hinges along the shorter arc,
+// root position linear. Output frame k is at time k / fpsOut; the last output
 // frame is at or before the last input frame.
 std::vector<body::Pose<double>> resample(const std::vector<body::Pose<double>> &poses, double fpsIn, double fpsOut);
 
