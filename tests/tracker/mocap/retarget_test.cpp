@@ -81,7 +81,8 @@ TEST(Resample, RatesAndSlerp)
 	}
 	const int knee = body::dofIndex("l_knee");
 	EXPECT_NEAR(p300[1].theta[size_t(knee)],
-		    r.poses[0].theta[size_t(knee)] + t * (r.poses[1].theta[size_t(knee)] - r.poses[0].theta[size_t(knee)]),
+		    r.poses[0].theta[size_t(knee)] +
+			    t * (r.poses[1].theta[size_t(knee)] - r.poses[0].theta[size_t(knee)]),
 		    1e-12);
 	EXPECT_LT(p300[1].root.angularDistance(r.poses[0].root.slerp(t, r.poses[1].root)), 1e-9);
 	EXPECT_NEAR(p300[1].root.norm(), 1.0, 1e-12);
@@ -122,9 +123,8 @@ double dofHi(int d) { return body::kDofs[size_t(d)].maxRad; }
 // (each frame from the previous result) and checks: the rotation is
 // reproduced, θ stays in the limits, and the step per frame stays below
 // `maxStep`. Returns the decomposed sequence.
-std::vector<std::array<double, body::kNumDof>> decomposeSequence(body::Segment seg,
-								 const std::vector<std::array<double, 3>> &truth,
-								 double maxStep)
+std::vector<std::array<double, body::kNumDof>>
+decomposeSequence(body::Segment seg, const std::vector<std::array<double, 3>> &truth, double maxStep)
 {
 	const int d0 = body::kSegments[seg].firstDof;
 	std::vector<std::array<double, body::kNumDof>> out;
@@ -162,7 +162,8 @@ TEST(Retarget, HipThroughGimbalLockIsContinuous)
 	std::vector<std::array<double, 3>> truth;
 	for (int f = 0; f <= 100; ++f) {
 		const double u = f / 100.0;
-		truth.push_back({ (-20 + 15 * std::sin(2 * M_PI * u)) * deg, (-70 - 40 * u) * deg, (10 + 30 * u) * deg });
+		truth.push_back(
+			{ (-20 + 15 * std::sin(2 * M_PI * u)) * deg, (-70 - 40 * u) * deg, (10 + 30 * u) * deg });
 	}
 	const auto got = decomposeSequence(body::RThigh, truth, 3 * deg);
 	const int d0 = body::kSegments[body::RThigh].firstDof;
@@ -189,7 +190,8 @@ TEST(Retarget, ShoulderAtGimbalLockSplitsTheStep)
 	for (const size_t f : { size_t(19), size_t(21) })
 		for (int c = 0; c < 3; ++c)
 			EXPECT_NEAR(got[f][size_t(d0 + c)], truth[f][size_t(c)], 1e-6) << "frame " << f;
-	const double dz = got[20][size_t(d0)] - got[19][size_t(d0)], dx = got[20][size_t(d0 + 2)] - got[19][size_t(d0 + 2)];
+	const double dz = got[20][size_t(d0)] - got[19][size_t(d0)],
+		     dx = got[20][size_t(d0 + 2)] - got[19][size_t(d0 + 2)];
 	EXPECT_NEAR(dz, dx, 1e-9);
 	EXPECT_NEAR(dz + dx, 1 * deg, 1e-9);
 }

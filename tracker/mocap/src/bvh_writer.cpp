@@ -83,7 +83,8 @@ std::string bvhText(const BodyModel &model, const std::vector<Pose<double>> &pos
 			// Z X Y order: i = Z, j = X, k = Y; windows of ±π about the previous
 			// frame unwrap each channel (importers interpolate channels linearly).
 			const Vec3<double> &pr = prev[size_t(seg)];
-			const Vec3<double> e = detail::eulerDecompose(r, 2, 0, 1, pr, pr.array() - M_PI, pr.array() + M_PI);
+			const Vec3<double> e =
+				detail::eulerDecompose(r, 2, 0, 1, pr, pr.array() - M_PI, pr.array() + M_PI);
 			prev[size_t(seg)] = e;
 			appendf(s, " %.6f %.6f %.6f", e[0] * 180.0 / M_PI, e[1] * 180.0 / M_PI, e[2] * 180.0 / M_PI);
 		}

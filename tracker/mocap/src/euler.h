@@ -68,7 +68,8 @@ inline Eigen::Vector3d eulerDecompose(const Eigen::Matrix3d &r, int i, int j, in
 		const double ds = body::wrapAngle(s - (prev[0] + sigma * prev[2]));
 		return windowed(Eigen::Vector3d(prev[0] + 0.5 * ds, b, prev[2] + sigma * 0.5 * ds), cost1);
 	}
-	const Eigen::Vector3d s1(std::atan2(-e * r(j, k), r(k, k)), std::atan2(sb, cb), std::atan2(-e * r(i, j), r(i, i)));
+	const Eigen::Vector3d s1(std::atan2(-e * r(j, k), r(k, k)), std::atan2(sb, cb),
+				 std::atan2(-e * r(i, j), r(i, i)));
 	const Eigen::Vector3d w1 = windowed(s1, cost1);
 	const Eigen::Vector3d w2 = windowed(Eigen::Vector3d(s1[0] + M_PI, M_PI - s1[1], s1[2] + M_PI), cost2);
 	return cost2 < cost1 - 1e-12 ? w2 : w1;

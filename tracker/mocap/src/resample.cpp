@@ -40,7 +40,8 @@ std::vector<Pose<double>> resample(const std::vector<Pose<double>> &poses, doubl
 			const auto seg = body::Segment(s);
 			const int d0 = body::kSegments[s].firstDof;
 			if (body::kSegments[s].dofCount == 3) {
-				const Eigen::Quaterniond qa(jointRotation(seg, a.theta)), qb(jointRotation(seg, b.theta));
+				const Eigen::Quaterniond qa(jointRotation(seg, a.theta)),
+					qb(jointRotation(seg, b.theta));
 				jointAngles(seg, qa.slerp(t, qb).toRotationMatrix(), a.theta, p.theta);
 			} else if (body::kSegments[s].dofCount == 1) {
 				const double ta = a.theta[size_t(d0)];
