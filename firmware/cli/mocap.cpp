@@ -238,14 +238,15 @@ int printAngles(const mocap::Clip &c, const Args &a)
 	const double fps = a.fps > 0 ? a.fps : r.fps;
 	const mocap::ThetaStats st = mocap::thetaStats(mocap::resample(r.poses, r.fps, fps));
 	printText(infoOf(c));
-	std::printf("\n| DOF | θ min deg | θ max deg | span deg | max |Δθ| deg/frame at %.6g fps | limits deg |\n"
-		    "|---|---|---|---|---|---|\n",
-		    fps);
+	std::printf(
+		"\n| DOF | θ min deg | θ max deg | span deg | max |Δθ| deg/frame at %.6g fps | ... wrapped | limits deg "
+		"|\n|---|---|---|---|---|---|---|\n",
+		fps);
 	for (size_t d = 0; d < size_t(body::kNumDof); ++d) {
 		const auto &k = body::kDofs[d];
-		std::printf("| %s | %.1f | %.1f | %.1f | %.1f | %.0f … %.0f |\n", k.name, st.min[d] * 180 / M_PI,
+		std::printf("| %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.0f … %.0f |\n", k.name, st.min[d] * 180 / M_PI,
 			    st.max[d] * 180 / M_PI, (st.max[d] - st.min[d]) * 180 / M_PI, st.maxStep[d] * 180 / M_PI,
-			    k.minRad / body::kDeg, k.maxRad / body::kDeg);
+			    st.maxWrappedStep[d] * 180 / M_PI, k.minRad / body::kDeg, k.maxRad / body::kDeg);
 	}
 	return 0;
 }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/body/features.h"
 
+#include <cmath>
 #include <string>
 
 namespace pirouette::body {
@@ -29,9 +30,11 @@ void computeFeatures(const Pose<T> &prev, const Pose<T> &cur, T fps, std::span<T
 {
 	for (int d = 0; d < kNumDof; ++d) {
 		y[kFeatTheta + d] = cur.theta[d];
-		// Wrapped: a DOF kept inside its limits jumps by 2π where it crosses
-		// ±π (shoulders); the motion is the short way round.
-		y[kFeatThetaDot + d] = wrapAngle(cur.theta[d] - prev.theta[d]) * fps;
+		// The short way round: a DOF kept inside its limits jumps by 2π where
+		// it crosses ±π (shoulders). Wrapped only then, so other differences
+		// stay exact.
+		const T step = cur.theta[d] - prev.theta[d];
+		y[kFeatThetaDot + d] = (std::abs(step) > kPi<T> ? wrapAngle(step) : step) * fps;
 	}
 	// §3: q̇ = q_{i-1}^{-1} q_i, in the previous pelvis frame.
 	const Quat<T> qdot = prev.root.conjugate() * cur.root;

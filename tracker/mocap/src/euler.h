@@ -20,7 +20,7 @@ inline double outside(double x, double lo, double hi) { return std::max({ 0.0, l
 inline double intoWindow(double a, double lo, double hi, double ref)
 {
 	const double mid = 0.5 * (lo + hi);
-	const double base = mid + body::wrapAngle(a - mid);
+	const double base = std::fabs(a - mid) <= M_PI ? a : mid + body::wrapAngle(a - mid); // a itself if it can
 	double best = base;
 	for (const double cand : { base - 2 * M_PI, base + 2 * M_PI }) {
 		const double dc = outside(cand, lo, hi), db = outside(best, lo, hi);
@@ -38,9 +38,12 @@ inline constexpr double kGimbalCos = 1e-9;
 // R = R_i(a) R_j(b) R_k(c) with (i, j, k) distinct axes; returns (a, b, c).
 // Of the equivalent solutions (two Tait-Bryan branches (a, b, c) and
 // (a + π, π − b, c + π), times 2π shifts of each angle) it returns the one
-// inside the windows [lo, hi] (the joint limits), or the one least outside
-// them; between branches equally inside, the one with |b| ≤ π/2. So θ is a
-// function of the rotation, not of the path that led there. At gimbal lock
+// inside the windows [lo, hi] (the joint limits); between branches both
+// inside, the one with |b| ≤ π/2. So θ is a function of the rotation, not of
+// the path that led there. Where neither branch is inside (a pose beyond the
+// limits), each angle is taken nearest its window and the branch nearer
+// `prev`: choosing the less-outside one there flips by π between frames where
+// both are nearly equally outside. At gimbal lock
 // (|cos b| < kGimbalCos) only s = a + σc is determined (σ = ±1): the change of
 // s since `prev` is split equally between a and c, the minimum-norm step
 // that reproduces R.
@@ -72,6 +75,8 @@ inline Eigen::Vector3d eulerDecompose(const Eigen::Matrix3d &r, int i, int j, in
 				 std::atan2(-e * r(i, j), r(i, i)));
 	const Eigen::Vector3d w1 = windowed(s1, cost1);
 	const Eigen::Vector3d w2 = windowed(Eigen::Vector3d(s1[0] + M_PI, M_PI - s1[1], s1[2] + M_PI), cost2);
+	if (cost1 > 0 && cost2 > 0) // outside the limits either way: stay on the branch of `prev`
+		return (w2 - prev).cwiseAbs().sum() < (w1 - prev).cwiseAbs().sum() ? w2 : w1;
 	return cost2 < cost1 - 1e-12 ? w2 : w1;
 }
 

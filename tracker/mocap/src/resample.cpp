@@ -75,6 +75,8 @@ ThetaStats thetaStats(const std::vector<Pose<double>> &poses)
 			s.min[d] = std::min(s.min[d], t);
 			s.max[d] = std::max(s.max[d], t);
 			s.maxStep[d] = std::max(s.maxStep[d], std::fabs(t - poses[i - 1].theta[d]));
+			s.maxWrappedStep[d] =
+				std::max(s.maxWrappedStep[d], std::fabs(body::wrapAngle(t - poses[i - 1].theta[d])));
 		}
 	return s;
 }

@@ -131,9 +131,10 @@ Retargeted retarget(const Clip &clip);
 // θ of a 3-DOF joint (spine, shoulders, hips) from the segment's rotation
 // relative to its parent, R = R_a(θ_a) R_b(θ_b) R_c(θ_c) along its kDofs chain:
 // of the equivalent Euler solutions (two branches, 2π shifts) the one inside
-// the joint limits, else the one least outside them; between branches equally
-// inside (shoulders) the one with |θ_b| ≤ π/2. So θ is a function of the
-// rotation, not of the path, and no DOF winds up turns. At gimbal lock (θ_b =
+// the joint limits; between branches both inside (shoulders) the one with
+// |θ_b| ≤ π/2. So θ is a function of the rotation, not of the path, and no
+// DOF winds up turns. Where no solution is inside the limits, each angle is
+// the one nearest its limits and the branch the one nearer `prev`. At gimbal lock (θ_b =
 // ±π/2, where only θ_a ± θ_c is defined) the change since `prev` is split
 // equally between θ_a and θ_c (minimum-norm step). Writes the segment's three
 // θ; reads `prev` (the previous frame) for them. Throws std::invalid_argument
@@ -153,10 +154,12 @@ double hingeIntoLimits(int dof, double angle, double prev);
 std::vector<body::Pose<double>> resample(const std::vector<body::Pose<double>> &poses, double fpsIn, double fpsOut);
 
 // Per-DOF range of θ and largest |θ_i − θ_{i−1}| of a pose sequence (rad; the
-// step is per frame at the sequence's rate): the check for Euler flips and
-// winding in retargeted clips (docs/body-model.md, `pirouette mocap info --angles`).
+// step is per frame at the sequence's rate), and the largest step taken the
+// short way round (wrapped into (−π, π], as θ̇ in the features): the check for
+// Euler flips and winding in retargeted clips (docs/body-model.md,
+// `pirouette mocap info --angles`).
 struct ThetaStats {
-	std::array<double, body::kNumDof> min{}, max{}, maxStep{};
+	std::array<double, body::kNumDof> min{}, max{}, maxStep{}, maxWrappedStep{};
 };
 ThetaStats thetaStats(const std::vector<body::Pose<double>> &poses);
 
