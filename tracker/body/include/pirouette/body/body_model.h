@@ -270,8 +270,8 @@ template<typename T>
 void boneFrames(const BodyModelT<T> &model, const Pose<T> &pose, std::array<BoneFrame<T>, kNumSegments> &out);
 
 // Clamps θ to the kDofs limits. DOFs whose range is the full circle (the
-// shoulders) are left alone: retargeted sequences are unwrapped and may wind
-// past ±180° near gimbal lock (docs/body-model.md).
+// shoulders) are left alone: any angle is a valid shoulder angle, and
+// retargeting already keeps them in ±180° (docs/body-model.md).
 template<typename T>
 void clampToLimits(Pose<T> &pose);
 

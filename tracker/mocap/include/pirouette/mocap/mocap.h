@@ -111,7 +111,7 @@ std::array<int, body::kNumEvalJoints> mapEvalJoints(const Skeleton &skel);
 
 struct Retargeted {
 	body::BodyModel model;                 // this subject's geometry
-	std::vector<body::Pose<double>> poses; // one per source frame, θ unwrapped
+	std::vector<body::Pose<double>> poses; // one per source frame, θ by jointAngles
 	double fps = 0;                        // = source fps
 	// Residual: distance between source eval joints and model FK eval joints.
 	double residualMeanMm = 0;
