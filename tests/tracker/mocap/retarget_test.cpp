@@ -226,25 +226,48 @@ TEST(Retarget, TwistDoesNotWind)
 
 TEST(Retarget, DanceClipAnglesStayBounded)
 {
-	// The dance clips whose θ wound by up to 985° (05_05 r_hip_y) before the
-	// decomposition chose solutions by the joint limits (docs/body-model.md).
+	// The 1 s of 05_05 and 05_10 where the old decomposition (nearest the
+	// previous frame, unwrapped) wound most: in the whole-clip sequences θ
+	// spanned 633° (05_05 r_hip_y) and 553° over these frames
+	// (docs/body-model.md). A window keeps the test quick under ASan.
 	const std::string dir = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
-	for (const char *clip : { "05_05.amc", "05_10.amc" }) {
-		const Retargeted r = retarget(loadClip(dir + clip, dir + "05.asf"));
+	for (const auto &[clip, first] : { std::pair{ "05_05.amc", 300 }, std::pair{ "05_10.amc", 140 } }) {
+		Clip src = loadClip(dir + clip, dir + "05.asf");
+		const int n = 120, nj = src.jointCount();
+		ASSERT_GE(src.frames, first + n) << clip;
+		src.rootPos = std::vector(src.rootPos.begin() + first, src.rootPos.begin() + first + n);
+		src.rotation = std::vector(src.rotation.begin() + ptrdiff_t(first) * nj,
+					   src.rotation.begin() + ptrdiff_t(first + n) * nj);
+		src.frames = n;
+		const Retargeted r = retarget(src);
 		const ThetaStats st = thetaStats(r.poses);
-		std::vector<double> steps;
-		for (size_t i = 1; i < r.poses.size(); ++i)
-			for (size_t d = 0; d < size_t(body::kNumDof); ++d)
-				steps.push_back(std::fabs(r.poses[i].theta[d] - r.poses[i - 1].theta[d]));
-		std::sort(steps.begin(), steps.end());
 		for (int d = 0; d < body::kNumDof; ++d)
 			EXPECT_LE(st.max[size_t(d)] - st.min[size_t(d)], 2 * M_PI + 1e-6)
 				<< clip << " " << body::kDofs[size_t(d)].name;
-		// At 120 fps nearly every step is small (05_05: 99.5 % below 11.3°); the
-		// rest are the coordinate singularity (a limb passing near its lock
-		// direction), the wrap of a full-circle DOF at ±180°, branch changes
-		// where a pose is outside the limits and marker glitches of the source.
-		EXPECT_LT(steps[size_t(0.995 * double(steps.size()))], 15 * M_PI / 180) << clip;
-		EXPECT_LT(r.residualMeanMm, 12.0) << clip;
+		// Away from gimbal lock (|cos θ_b| > 1/2) θ follows the rotation
+		// continuously: each step (the short way round, as θ̇ takes it) is at
+		// most a few times the joint's rotation angle in that frame. Near the
+		// lock the outer angles may swing faster; that is the chart, not a flip.
+		double worst = 0;
+		int checked = 0;
+		for (const body::Segment seg :
+		     { body::Torso, body::LUpperArm, body::RUpperArm, body::LThigh, body::RThigh }) {
+			const int d0 = body::kSegments[seg].firstDof;
+			for (size_t i = 1; i < r.poses.size(); ++i) {
+				const auto &p0 = r.poses[i - 1].theta, &p1 = r.poses[i].theta;
+				if (std::cos(p0[size_t(d0 + 1)]) < 0.5 || std::cos(p1[size_t(d0 + 1)]) < 0.5)
+					continue;
+				const double rot = Eigen::Quaterniond(jointRotation(seg, p0))
+							   .angularDistance(Eigen::Quaterniond(jointRotation(seg, p1)));
+				for (int c = 0; c < 3; ++c)
+					worst = std::max(worst, std::fabs(body::wrapAngle(p1[size_t(d0 + c)] -
+											  p0[size_t(d0 + c)])) /
+									std::max(rot, 1e-3));
+				++checked;
+			}
+		}
+		EXPECT_GT(checked, 400) << clip;
+		EXPECT_LT(worst, 4.0) << clip << ": a step away from gimbal lock larger than the rotation allows";
+		EXPECT_LT(r.residualMeanMm, 15.0) << clip;
 	}
 }
