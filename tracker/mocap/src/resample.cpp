@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <cmath>
 
 #include "pirouette/mocap/mocap.h"
@@ -33,8 +34,21 @@ std::vector<Pose<double>> resample(const std::vector<Pose<double>> &poses, doubl
 		}
 		const Pose<double> &a = poses[i], &b = poses[i + 1];
 		Pose<double> &p = out[k];
-		for (int d = 0; d < body::kNumDof; ++d)
-			p.theta[size_t(d)] = a.theta[size_t(d)] + t * (b.theta[size_t(d)] - a.theta[size_t(d)]);
+		// Interpolating θ linearly would cut through the wrong poses where θ
+		// changes branch or wraps at a limit (docs/body-model.md).
+		for (int s = 0; s < body::kNumSegments; ++s) {
+			const auto seg = body::Segment(s);
+			const int d0 = body::kSegments[s].firstDof;
+			if (body::kSegments[s].dofCount == 3) {
+				const Eigen::Quaterniond qa(jointRotation(seg, a.theta)),
+					qb(jointRotation(seg, b.theta));
+				jointAngles(seg, qa.slerp(t, qb).toRotationMatrix(), a.theta, p.theta);
+			} else if (body::kSegments[s].dofCount == 1) {
+				const double ta = a.theta[size_t(d0)];
+				p.theta[size_t(d0)] =
+					hingeIntoLimits(d0, ta + t * body::wrapAngle(b.theta[size_t(d0)] - ta), ta);
+			}
+		}
 		p.rootPos = a.rootPos + t * (b.rootPos - a.rootPos);
 		p.root = body::slerpShortest(a.root, b.root, t);
 	}
@@ -47,6 +61,24 @@ std::vector<std::array<double, body::kNumFeatures>> sequenceFeatures(const std::
 	for (size_t i = 0; i < poses.size(); ++i)
 		body::computeFeatures<double>(poses[i > 0 ? i - 1 : 0], poses[i], fps, y[i]);
 	return y;
+}
+
+ThetaStats thetaStats(const std::vector<Pose<double>> &poses)
+{
+	ThetaStats s;
+	if (poses.empty())
+		return s;
+	s.min = s.max = poses[0].theta;
+	for (size_t i = 1; i < poses.size(); ++i)
+		for (size_t d = 0; d < size_t(body::kNumDof); ++d) {
+			const double t = poses[i].theta[d];
+			s.min[d] = std::min(s.min[d], t);
+			s.max[d] = std::max(s.max[d], t);
+			s.maxStep[d] = std::max(s.maxStep[d], std::fabs(t - poses[i - 1].theta[d]));
+			s.maxWrappedStep[d] =
+				std::max(s.maxWrappedStep[d], std::fabs(body::wrapAngle(t - poses[i - 1].theta[d])));
+		}
+	return s;
 }
 
 } // namespace pirouette::mocap
