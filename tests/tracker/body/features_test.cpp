@@ -83,16 +83,3 @@ TEST(Features, FloatMatchesDouble)
 	for (int k = 0; k < kNumFeatures; ++k)
 		EXPECT_NEAR(yd[size_t(k)], double(yf[size_t(k)]), 1e-3 * (1 + std::fabs(yd[size_t(k)])));
 }
-
-TEST(Features, UnwrapSequence)
-{
-	std::vector<Pose<double>> seq(3);
-	seq[0].theta[0] = 3.1;
-	seq[1].theta[0] = -3.1; // really 3.18
-	seq[2].theta[0] = -3.0;
-	seq[1].root.coeffs() = -seq[1].root.coeffs();
-	unwrapSequence<double>(seq);
-	EXPECT_NEAR(seq[1].theta[0], 2 * kPi<double> - 3.1, 1e-12);
-	EXPECT_NEAR(seq[2].theta[0], 2 * kPi<double> - 3.0, 1e-12);
-	EXPECT_GT(seq[1].root.w(), 0);
-}

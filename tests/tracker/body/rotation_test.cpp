@@ -86,14 +86,11 @@ TEST(ExpMap, Reparameterize)
 	EXPECT_LT((c - axis * 3.2).norm(), 1e-12);
 }
 
-TEST(Angles, WrapAndUnwrap)
+TEST(Angles, Wrap)
 {
 	EXPECT_NEAR(wrapAngle(3 * kPi<double>), kPi<double>, 1e-12);
 	EXPECT_NEAR(wrapAngle(-kPi<double>), kPi<double>, 1e-12);
 	EXPECT_NEAR(wrapAngle(0.5 + 4 * kPi<double>), 0.5, 1e-12);
-	EXPECT_NEAR(unwrapAngle(3.1, -3.1), 2 * kPi<double> - 3.1, 1e-12);
-	EXPECT_NEAR(unwrapAngle(-3.1, 3.1), -2 * kPi<double> + 3.1, 1e-12);
-	EXPECT_NEAR(unwrapAngle(10.0, 10.0 - 2 * kPi<double> + 0.1), 10.1, 1e-12);
 }
 
 TEST(Axis, PostRotateMatchesMatrixProduct)

@@ -55,24 +55,11 @@ void poseFromFeatures(const Pose<T> &prev, std::span<const T, kNumFeatures> y, T
 	cur.rootPos = prev.rootPos;
 }
 
-template<typename T>
-void unwrapSequence(std::span<Pose<T>> poses)
-{
-	for (size_t i = 1; i < poses.size(); ++i) {
-		for (int d = 0; d < kNumDof; ++d)
-			poses[i].theta[d] = unwrapAngle(poses[i - 1].theta[d], poses[i].theta[d]);
-		if (poses[i].root.dot(poses[i - 1].root) < T(0))
-			poses[i].root.coeffs() = -poses[i].root.coeffs();
-	}
-}
-
 template void computeFeatures<float>(const Pose<float> &, const Pose<float> &, float, std::span<float, kNumFeatures>);
 template void computeFeatures<double>(const Pose<double> &, const Pose<double> &, double,
 				      std::span<double, kNumFeatures>);
 template void poseFromFeatures<float>(const Pose<float> &, std::span<const float, kNumFeatures>, float, Pose<float> &);
 template void poseFromFeatures<double>(const Pose<double> &, std::span<const double, kNumFeatures>, double,
 				       Pose<double> &);
-template void unwrapSequence<float>(std::span<Pose<float>>);
-template void unwrapSequence<double>(std::span<Pose<double>>);
 
 } // namespace pirouette::body

@@ -42,10 +42,4 @@ void computeFeatures(const Pose<T> &prev, const Pose<T> &cur, T fps, std::span<T
 template<typename T>
 void poseFromFeatures(const Pose<T> &prev, std::span<const T, kNumFeatures> y, T fps, Pose<T> &cur);
 
-// Sequence helpers (host and tests).
-// Makes each θ continuous with the previous frame (unwrapAngle) and each root
-// quaternion in the same hemisphere as the previous one. In place.
-template<typename T>
-void unwrapSequence(std::span<Pose<T>> poses);
-
 } // namespace pirouette::body

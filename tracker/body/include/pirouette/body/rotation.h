@@ -100,14 +100,6 @@ inline T wrapAngle(T a)
 	return a - kPi<T>;
 }
 
-// Angle unwrapping: the angle equal to `a` modulo 2π that is closest to
-// `prev` (so a sequence of angles has no ±2π jumps).
-template<typename T>
-inline T unwrapAngle(T prev, T a)
-{
-	return prev + wrapAngle(a - prev);
-}
-
 // Rotation about a principal axis (0 = X, 1 = Y, 2 = Z) with sign ±1.
 template<typename T>
 inline Mat3<T> axisRotation(int axis, T angle)
