@@ -87,14 +87,19 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	MatrixXd Phi = MatrixXd::Zero(m_, m_);
 	Phi.selfadjointView<Eigen::Lower>().rankUpdate(Kmn);
 	Phi.triangularView<Eigen::StrictlyUpper>() = Phi.transpose();
-	MatrixXd B = k.beta * (Linv * Phi * Linv.transpose());
+	const MatrixXd LiPhi = Linv.triangularView<Eigen::Lower>() * Phi;
+	MatrixXd B = LiPhi * Linv.transpose().triangularView<Eigen::Upper>();
+	B *= k.beta;
 	B.diagonal().array() += 1.0;
 	const Eigen::LLT<MatrixXd> LB(B);
 	if (LB.info() != Eigen::Success)
 		return kInf;
-	const MatrixXd R = LB.matrixL().solve(Linv); // LB^-1 L^-1
-	const MatrixXd H = R.transpose() * R;        // L^-T B^-1 L^-1 = A^-1 / beta
-	const MatrixXd Psi = Kmn * Y_;               // M x D
+	// H = L^-T B^-1 L^-1 = (K_mm + beta Phi)^-1, as R^T R with R = LB^-1 L^-1.
+	const MatrixXd R = LB.matrixL().solve(Linv);
+	MatrixXd H = MatrixXd::Zero(m_, m_);
+	H.selfadjointView<Eigen::Lower>().rankUpdate(R.transpose());
+	H.triangularView<Eigen::StrictlyUpper>() = H.transpose();
+	const MatrixXd Psi = Kmn * Y_; // M x D
 	const MatrixXd Z = H * Psi;
 	// W = Sigma^-1 Y formed explicitly: the closed forms of tr(Y^T W) and
 	// |W|^2 in M x D algebra cancel catastrophically when beta is large.
@@ -109,15 +114,20 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 		return f;
 
 	// dL/dK_nm = G K_nm K_mm^-1 with G = D Sigma^-1 - W W^T, written via
-	// Sigma^-1 K_nm = K_nm A^-1 K_mm; dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1.
-	const MatrixXd KmmInv = Linv.transpose() * Linv;
-	const MatrixXd Omega = Kmn * W; // M x D
+	// Sigma^-1 K_nm = beta K_nm H K_mm; dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1
+	// = -1/2 (D (K_mm^-1 - H) - K_mm^-1 Omega Omega^T K_mm^-1) because
+	// beta H Phi = I - H K_mm. No M x M x M product beyond the inverses.
+	MatrixXd KmmInv = MatrixXd::Zero(m_, m_);
+	KmmInv.selfadjointView<Eigen::Lower>().rankUpdate(Linv.transpose());
+	KmmInv.triangularView<Eigen::StrictlyUpper>() = KmmInv.transpose();
+	// Omega = K_mn W in M x D algebra (an elementwise difference of M x D
+	// terms, not a cancelling sum of squares).
+	const MatrixXd Omega = k.beta * (Psi - k.beta * (Phi * Z));
 	const MatrixXd KiO = KmmInv * Omega;
 	const MatrixXd GnT = (D * k.beta) * (H * Kmn) - KiO * W.transpose(); // M x N
-	MatrixXd Gm = -0.5 * KmmInv * ((D * k.beta) * (Phi * H) - Omega * KiO.transpose());
-	Gm = 0.5 * (Gm + Gm.transpose()).eval();
-	const MatrixXd LBinv = LB.matrixL().solve(MatrixXd::Identity(m_, m_));
-	const double trBinv = LBinv.squaredNorm();
+	const MatrixXd Gm = -0.5 * (D * (KmmInv - H) - KiO * KiO.transpose());
+	// tr(B^-1) = tr(H K_mm)
+	const double trBinv = H.cwiseProduct(Kmm).sum();
 	const double trG = D * k.beta * (N - m_ + trBinv) - W.squaredNorm();
 
 	const MatrixXd TnT = GnT.cwiseProduct(KrNm.transpose()); // M x N
