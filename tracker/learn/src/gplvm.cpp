@@ -7,6 +7,8 @@
 #include <numeric>
 #include <stdexcept>
 
+#include <cblas.h>
+
 #ifdef PIROUETTE_LEARN_OPENMP
 #include <omp.h>
 #endif
@@ -18,12 +20,75 @@ namespace pirouette::learn {
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-MatrixXd squaredDistances(const MatrixXd &a, const MatrixXd &b)
+namespace {
+
+// Explicit OpenBLAS calls for the products of the DTC objective: its kernels
+// are picked at run time for the CPU (AVX2/AVX-512 with FMA), while the tree
+// is built for generic x86-64 (SSE2), which is all Eigen's inline kernels can
+// use. Only these calls go to BLAS; EIGEN_USE_BLAS is not defined (it would
+// have to be defined in every translation unit of a binary). docs/learning.md.
+CBLAS_TRANSPOSE blasTrans(bool t)
 {
-	MatrixXd r = (-2.0 * a) * b.transpose();
+	return t ? CblasTrans : CblasNoTrans;
+}
+
+blasint blasInt(Eigen::Index i)
+{
+	return static_cast<blasint>(i);
+}
+
+// C = alpha op(A) op(B) + beta C; with beta == 0, C is (re)sized and need not be set.
+void gemm(double alpha, const MatrixXd &A, bool ta, const MatrixXd &B, bool tb, double beta, MatrixXd &C)
+{
+	const Eigen::Index m = ta ? A.cols() : A.rows(), n = tb ? B.rows() : B.cols();
+	const Eigen::Index kk = ta ? A.rows() : A.cols();
+	if (beta == 0.0)
+		C.resize(m, n);
+	cblas_dgemm(CblasColMajor, blasTrans(ta), blasTrans(tb), blasInt(m), blasInt(n), blasInt(kk), alpha,
+		    A.data(), blasInt(A.rows()), B.data(), blasInt(B.rows()), beta, C.data(), blasInt(C.rows()));
+}
+
+// C = alpha A A^T (trans = false) or alpha A^T A, both triangles filled.
+void syrk(double alpha, const MatrixXd &A, bool trans, MatrixXd &C)
+{
+	const Eigen::Index n = trans ? A.cols() : A.rows(), kk = trans ? A.rows() : A.cols();
+	C.resize(n, n);
+	cblas_dsyrk(CblasColMajor, CblasLower, blasTrans(trans), blasInt(n), blasInt(kk), alpha, A.data(),
+		    blasInt(A.rows()), 0.0, C.data(), blasInt(n));
+	C.triangularView<Eigen::StrictlyUpper>() = C.transpose();
+}
+
+// B = L^-1 B, L the lower triangle of Lm.
+void trsmLower(const MatrixXd &Lm, MatrixXd &B)
+{
+	cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower, CblasNoTrans, CblasNonUnit, blasInt(B.rows()),
+		    blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(), blasInt(B.rows()));
+}
+
+// B = op(L) B (right = false) or B op(L), L the lower triangle of Lm.
+void trmmLower(const MatrixXd &Lm, bool trans, bool right, MatrixXd &B)
+{
+	cblas_dtrmm(CblasColMajor, right ? CblasRight : CblasLeft, CblasLower, blasTrans(trans), CblasNonUnit,
+		    blasInt(B.rows()), blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(),
+		    blasInt(B.rows()));
+}
+
+template <typename A, typename B>
+void squaredDistancesInto(const A &a, const B &b, MatrixXd &r)
+{
+	r.noalias() = (-2.0 * a) * b.transpose();
 	r.colwise() += a.rowwise().squaredNorm();
 	r.rowwise() += b.rowwise().squaredNorm().transpose();
-	return r.cwiseMax(0.0);
+	r = r.cwiseMax(0.0);
+}
+
+} // namespace
+
+MatrixXd squaredDistances(const MatrixXd &a, const MatrixXd &b)
+{
+	MatrixXd r;
+	squaredDistancesInto(a, b, r);
+	return r;
 }
 
 MatrixXd rbf(const MatrixXd &a, const MatrixXd &b, double gamma)
@@ -62,53 +127,65 @@ MatrixXd DtcObjective::latent(const VectorXd &t) const
 double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 {
 	constexpr double kInf = std::numeric_limits<double>::infinity();
-	MatrixXd free, U;
-	KernelParams k;
-	unpack(theta, free, U, k);
-	const MatrixXd X = Kbc_ ? MatrixXd(*Kbc_ * free) : free;
+	Workspace &w = ws_;
+	const Eigen::Map<const MatrixXd> free(theta.data(), n_, q_);
+	const Eigen::Map<const MatrixXd> U(theta.data() + n_ * q_, m_, q_);
+	const auto lk = theta.tail(4);
+	const KernelParams k{ std::exp(lk[0]), std::exp(lk[1]), std::exp(lk[2]), std::exp(lk[3]) };
+	if (Kbc_)
+		gemm(1.0, *Kbc_, false, free, false, 0.0, w.X);
+	else
+		w.X = free;
+	const MatrixXd &X = w.X;
 	const double N = static_cast<double>(n_), D = static_cast<double>(d_);
 	const double s2 = 1.0 / k.beta;
 
-	const MatrixXd R2nm = squaredDistances(X, U);
-	const MatrixXd KrNm = (R2nm * (-0.5 * k.gamma)).array().exp() * k.alpha;
-	const MatrixXd R2mm = squaredDistances(U, U);
-	const MatrixXd KrMm = (R2mm * (-0.5 * k.gamma)).array().exp() * k.alpha;
-	MatrixXd Kmm = KrMm.array() + k.bias;
-	Kmm.diagonal().array() += jitter_;
-	const MatrixXd Kmn = (KrNm.array() + k.bias).matrix().transpose();
+	// Everything is kept M x N (K_mn and its gradient) so the elementwise
+	// products run over contiguous columns.
+	squaredDistancesInto(U, X, w.R2mn);
+	w.KrMn = (w.R2mn * (-0.5 * k.gamma)).array().exp() * k.alpha;
+	squaredDistancesInto(U, U, w.R2mm);
+	w.KrMm = (w.R2mm * (-0.5 * k.gamma)).array().exp() * k.alpha;
+	w.Kmm = w.KrMm.array() + k.bias;
+	w.Kmm.diagonal().array() += jitter_;
+	w.Kmn = w.KrMn.array() + k.bias;
+	const MatrixXd &Kmn = w.Kmn;
 
 	// Everything below touches the N x M block only through GEMMs with K_mn
-	// (Phi = K_mn K_nm, Psi = K_mn Y, ...): ~4 N M (M + D) flops per call, the
-	// M x M algebra is cheap. Same factorisation as GPy's VarDTC (psi2).
-	const Eigen::LLT<MatrixXd> L(Kmm);
-	if (L.info() != Eigen::Success)
+	// (Phi = K_mn K_nm, Psi = K_mn Y, ...): ~N M (1.5 M + 3 D) multiply-adds
+	// per call, plus ~3 M^3 for the M x M algebra. Same factorisation as
+	// GPy's VarDTC (psi2).
+	w.L.compute(w.Kmm);
+	if (w.L.info() != Eigen::Success)
 		return kInf;
-	const MatrixXd Linv = L.matrixL().solve(MatrixXd::Identity(m_, m_));
-	MatrixXd Phi = MatrixXd::Zero(m_, m_);
-	Phi.selfadjointView<Eigen::Lower>().rankUpdate(Kmn);
-	Phi.triangularView<Eigen::StrictlyUpper>() = Phi.transpose();
-	const MatrixXd LiPhi = Linv.triangularView<Eigen::Lower>() * Phi;
-	MatrixXd B = LiPhi * Linv.transpose().triangularView<Eigen::Upper>();
-	B *= k.beta;
-	B.diagonal().array() += 1.0;
-	const Eigen::LLT<MatrixXd> LB(B);
-	if (LB.info() != Eigen::Success)
+	w.Linv.setIdentity(m_, m_);
+	trsmLower(w.L.matrixLLT(), w.Linv);
+	syrk(1.0, Kmn, false, w.Phi);
+	// B = I + beta L^-1 Phi L^-T
+	w.B = w.Phi;
+	trmmLower(w.Linv, false, false, w.B);
+	trmmLower(w.Linv, true, true, w.B);
+	w.B *= k.beta;
+	w.B.diagonal().array() += 1.0;
+	w.LB.compute(w.B);
+	if (w.LB.info() != Eigen::Success)
 		return kInf;
 	// H = L^-T B^-1 L^-1 = (K_mm + beta Phi)^-1, as R^T R with R = LB^-1 L^-1.
-	const MatrixXd R = LB.matrixL().solve(Linv);
-	MatrixXd H = MatrixXd::Zero(m_, m_);
-	H.selfadjointView<Eigen::Lower>().rankUpdate(R.transpose());
-	H.triangularView<Eigen::StrictlyUpper>() = H.transpose();
-	const MatrixXd Psi = Kmn * Y_; // M x D
-	const MatrixXd Z = H * Psi;
-	// W = Sigma^-1 Y formed explicitly: the closed forms of tr(Y^T W) and
-	// |W|^2 in M x D algebra cancel catastrophically when beta is large.
-	const MatrixXd W = k.beta * (Y_ - k.beta * (Kmn.transpose() * Z));
-	const double logdetB = 2.0 * LB.matrixLLT().diagonal().array().log().sum();
+	w.R = w.Linv;
+	trsmLower(w.LB.matrixLLT(), w.R);
+	syrk(1.0, w.R, true, w.H);
+	gemm(1.0, Kmn, false, Y_, false, 0.0, w.Psi); // M x D
+	gemm(1.0, w.H, false, w.Psi, false, 0.0, w.Z);
+	// W = Sigma^-1 Y = beta Y - beta^2 K_nm Z formed explicitly: the closed
+	// forms of tr(Y^T W) and |W|^2 in M x D algebra cancel catastrophically
+	// when beta is large.
+	w.W = Y_;
+	gemm(-k.beta * k.beta, Kmn, true, w.Z, false, k.beta, w.W);
+	const double logdetB = 2.0 * w.LB.matrixLLT().diagonal().array().log().sum();
 
 	// eq. (1): D/2 ln|Sigma| + 1/2 tr(Sigma^-1 Y Y^T) + 1/2 sum |x|^2 + const,
 	// ln|Sigma| = N ln(1/beta) + ln|B| (matrix determinant lemma).
-	const double f = 0.5 * D * (N * std::log(s2) + logdetB) + 0.5 * Y_.cwiseProduct(W).sum() +
+	const double f = 0.5 * D * (N * std::log(s2) + logdetB) + 0.5 * Y_.cwiseProduct(w.W).sum() +
 			 0.5 * N * D * std::log(2.0 * M_PI) + 0.5 * X.squaredNorm();
 	if (!grad)
 		return f;
@@ -117,39 +194,48 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	// Sigma^-1 K_nm = beta K_nm H K_mm; dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1
 	// = -1/2 (D (K_mm^-1 - H) - K_mm^-1 Omega Omega^T K_mm^-1) because
 	// beta H Phi = I - H K_mm. No M x M x M product beyond the inverses.
-	MatrixXd KmmInv = MatrixXd::Zero(m_, m_);
-	KmmInv.selfadjointView<Eigen::Lower>().rankUpdate(Linv.transpose());
-	KmmInv.triangularView<Eigen::StrictlyUpper>() = KmmInv.transpose();
-	// Omega = K_mn W in M x D algebra (an elementwise difference of M x D
-	// terms, not a cancelling sum of squares).
-	const MatrixXd Omega = k.beta * (Psi - k.beta * (Phi * Z));
-	const MatrixXd KiO = KmmInv * Omega;
-	const MatrixXd GnT = (D * k.beta) * (H * Kmn) - KiO * W.transpose(); // M x N
-	const MatrixXd Gm = -0.5 * (D * (KmmInv - H) - KiO * KiO.transpose());
+	syrk(1.0, w.Linv, true, w.KmmInv);
+	// Omega = K_mn W = beta Psi - beta^2 Phi Z in M x D algebra (an
+	// elementwise difference of M x D terms, not a cancelling sum of squares).
+	w.Omega = w.Psi;
+	gemm(-k.beta * k.beta, w.Phi, false, w.Z, false, k.beta, w.Omega);
+	gemm(1.0, w.KmmInv, false, w.Omega, false, 0.0, w.KiO);
+	gemm(D * k.beta, w.H, false, Kmn, false, 0.0, w.GnT); // M x N
+	gemm(-1.0, w.KiO, false, w.W, true, 1.0, w.GnT);
+	syrk(0.5, w.KiO, false, w.Gm);
+	w.Gm -= (0.5 * D) * (w.KmmInv - w.H);
 	// tr(B^-1) = tr(H K_mm)
-	const double trBinv = H.cwiseProduct(Kmm).sum();
-	const double trG = D * k.beta * (N - m_ + trBinv) - W.squaredNorm();
+	const double trBinv = w.H.cwiseProduct(w.Kmm).sum();
+	const double trG = D * k.beta * (N - m_ + trBinv) - w.W.squaredNorm();
 
-	const MatrixXd TnT = GnT.cwiseProduct(KrNm.transpose()); // M x N
-	const MatrixXd Sm = Gm.cwiseProduct(KrMm);
 	grad->resize(size());
 	VectorXd &g = *grad;
 	auto h = g.tail(4);
-	h[0] = TnT.sum() + Sm.sum();
-	h[1] = -0.5 * k.gamma * (TnT.cwiseProduct(R2nm.transpose()).sum() + Sm.cwiseProduct(R2mm).sum());
-	h[2] = k.bias * (GnT.sum() + Gm.sum());
+	h[2] = k.bias * (w.GnT.sum() + w.Gm.sum());
 	h[3] = -0.5 * s2 * trG;
+	// From here on GnT holds T = GnT o K^rbf_mn and Gm holds S = Gm o K^rbf_mm.
+	MatrixXd &T = w.GnT, &S = w.Gm;
+	T.array() *= w.KrMn.array();
+	S.array() *= w.KrMm.array();
+	h[0] = T.sum() + S.sum();
+	h[1] = -0.5 * k.gamma * (T.cwiseProduct(w.R2mn).sum() + S.cwiseProduct(w.R2mm).sum());
 
 	// d k_rbf(x_i, u_j) / d x_i = -gamma k_rbf (x_i - u_j)
-	MatrixXd dX = -k.gamma * (TnT.colwise().sum().transpose().asDiagonal() * X - TnT.transpose() * U);
-	dX += X;
-	MatrixXd dU = -k.gamma * (TnT.rowwise().sum().asDiagonal() * U - TnT * X);
-	dU -= 2.0 * k.gamma * (Sm.rowwise().sum().asDiagonal() * U - Sm * U);
-	if (Kbc_)
-		Eigen::Map<MatrixXd>(g.data(), n_, q_) = Kbc_->transpose() * dX;
-	else
-		Eigen::Map<MatrixXd>(g.data(), n_, q_) = dX;
-	Eigen::Map<MatrixXd>(g.data() + n_ * q_, m_, q_) = dU;
+	w.dX.noalias() = T.transpose() * U;
+	w.dX -= T.colwise().sum().transpose().asDiagonal() * X;
+	w.dX *= k.gamma;
+	w.dX += X;
+	w.dU.noalias() = T * X - T.rowwise().sum().asDiagonal() * U;
+	w.dU.noalias() += 2.0 * (S * U - S.rowwise().sum().asDiagonal() * U);
+	w.dU *= k.gamma;
+	Eigen::Map<MatrixXd> gFree(g.data(), n_, q_);
+	if (Kbc_) {
+		gemm(1.0, *Kbc_, true, w.dX, false, 0.0, w.gA);
+		gFree = w.gA;
+	} else {
+		gFree = w.dX;
+	}
+	Eigen::Map<MatrixXd>(g.data() + n_ * q_, m_, q_) = w.dU;
 	return f;
 }
 

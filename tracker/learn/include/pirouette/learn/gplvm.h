@@ -42,6 +42,7 @@ public:
 
 	// f(theta); gradient when grad != nullptr (resized). +inf when a
 	// Cholesky factorisation fails (the optimiser then shortens its step).
+	// Reuses a workspace of the object: one evaluation at a time per object.
 	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
 
 	Eigen::VectorXd pack(const Eigen::MatrixXd &free, const Eigen::MatrixXd &U, const KernelParams &k) const;
@@ -50,11 +51,22 @@ public:
 	Eigen::MatrixXd latent(const Eigen::VectorXd &theta) const;
 
 private:
+	// The temporaries of evaluate(), kept between calls: the M x N and M x M
+	// blocks are larger than malloc's mmap threshold, and allocating them
+	// afresh on every call cost more in page faults than the products
+	// (perf, M = 150 on CMU 01_01).
+	struct Workspace {
+		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, Linv, Phi, B, R, H, KmmInv;
+		Eigen::MatrixXd Psi, Z, W, Omega, KiO, GnT, Gm, dX, dU, gA;
+		Eigen::LLT<Eigen::MatrixXd> L, LB;
+	};
+
 	const Eigen::MatrixXd &Y_;
 	const Eigen::MatrixXd *Kbc_;
 	Eigen::Index n_, d_;
 	int q_, m_;
 	double jitter_;
+	mutable Workspace ws_;
 };
 
 enum class OutputScaling { Global, PerDimension };
