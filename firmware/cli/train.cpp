@@ -49,6 +49,8 @@ int runBench(int argc, char **argv)
 			o.maxIterations = std::atoi(v);
 		else if (a == "--bc-gamma-scale" && (v = next()))
 			o.bcGammaScale = std::atof(v);
+		else if (a == "--vfe")
+			o.vfe = true;
 		else if (a == "--threads" && (v = next()))
 			o.threads = std::atoi(v);
 		else if (a == "--scaling" && (v = next()))
@@ -68,10 +70,11 @@ int runBench(int argc, char **argv)
 		});
 		const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
 		std::printf(
-			"train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit; %d iterations (%s), objective %.3f\n"
+			"train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit (training %.2f s, fit %.2f s); "
+			"%d iterations (%s, %d evaluations), objective %.3f\n"
 			"held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
 			"(units of the matrix)\n",
-			r.trainSeconds, cpu, r.iterations, r.stopReason.c_str(), r.finalObjective, r.rmseBackMap,
+			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.stopReason.c_str(), r.evaluations, r.finalObjective, r.rmseBackMap,
 			r.rmseFitted, r.rmseTrain);
 		return 0;
 	} catch (const std::exception &e) {

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -57,9 +58,13 @@ HeldoutResult heldoutBenchmark(const Eigen::MatrixXd &Y, const GplvmOptions &opt
 	const Eigen::MatrixXd Ytr = Y(train, Eigen::all), Yte = Y(test, Eigen::all);
 	HeldoutResult r;
 	const auto t0 = std::chrono::steady_clock::now();
+	const std::clock_t c0 = std::clock();
 	const GplvmModel model = trainGplvm(Ytr, options, progress);
 	r.trainSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+	const std::clock_t c1 = std::clock();
+	r.trainCpuSeconds = static_cast<double>(c1 - c0) / CLOCKS_PER_SEC;
 	r.iterations = model.iterations;
+	r.evaluations = model.evaluations;
 	r.finalObjective = model.objectiveTrace.empty() ? 0 : model.objectiveTrace.back();
 	r.stopReason = model.stopReason;
 	const Eigen::MatrixXd Xb = model.backMap(Yte);
@@ -68,6 +73,7 @@ HeldoutResult heldoutBenchmark(const Eigen::MatrixXd &Y, const GplvmOptions &opt
 	for (Eigen::Index i = 0; i < Yte.rows(); ++i)
 		Xf.row(i) = model.fitLatent(Yte.row(i).transpose(), Xb.row(i).transpose()).transpose();
 	const Eigen::MatrixXd Pf = model.predictMean(Xf);
+	r.fitCpuSeconds = static_cast<double>(std::clock() - c1) / CLOCKS_PER_SEC;
 	const double cells = static_cast<double>(Yte.size());
 	r.rmseBackMap = std::sqrt((Pb - Yte).squaredNorm() / cells);
 	r.rmseFitted = std::sqrt((Pf - Yte).squaredNorm() / cells);

@@ -17,8 +17,11 @@ Eigen::MatrixXd readCsvMatrix(const std::string &path);
 // for every = 10) through the back-mapping alone and through a least-squares
 // latent fit started from it. RMSE in the units of Y.
 struct HeldoutResult {
-	double trainSeconds = 0;
+	double trainSeconds = 0;    // wall
+	double trainCpuSeconds = 0; // process CPU time of the training alone
+	double fitCpuSeconds = 0;   // process CPU time of the held-out latent fits
 	int iterations = 0;
+	int evaluations = 0;
 	double finalObjective = 0;
 	double rmseBackMap = 0;
 	double rmseFitted = 0;
