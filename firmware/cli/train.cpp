@@ -49,8 +49,6 @@ int runBench(int argc, char **argv)
 			o.maxIterations = std::atoi(v);
 		else if (a == "--bc-gamma-scale" && (v = next()))
 			o.bcGammaScale = std::atof(v);
-		else if (a == "--vfe")
-			o.vfe = true;
 		else if (a == "--threads" && (v = next()))
 			o.threads = std::atoi(v);
 		else if (a == "--scaling" && (v = next()))

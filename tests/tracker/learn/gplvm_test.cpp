@@ -88,39 +88,6 @@ TEST(Gplvm, GradientBackConstrained)
 	checkGradient(obj, theta);
 }
 
-TEST(Gplvm, GradientVariationalBound)
-{
-	const int n = 14, d = 6, q = 3, m = 5;
-	const MatrixXd Y = randomMatrix(n, d, 8);
-	const MatrixXd Kbc = rbf(Y, Y, 0.1);
-	const DtcObjective obj(Y, &Kbc, q, m, 1e-6, true);
-	const VectorXd theta = obj.pack(randomMatrix(n, q, 9, 0.3), randomMatrix(m, q, 10), { 0.9, 1.5, 0.02, 40.0 });
-	checkGradient(obj, theta);
-	const DtcObjective free(Y, nullptr, q, m, 1e-6, true);
-	checkGradient(free, free.pack(randomMatrix(n, q, 6), randomMatrix(m, q, 7), { 1.2, 0.8, 0.1, 15.0 }));
-}
-
-TEST(Gplvm, VariationalBoundAddsTheTraceTerm)
-{
-	// f_VFE - f_DTC = beta D / 2 tr(K_nn - Q_nn), computed densely here; it
-	// vanishes (up to jitter) when the pseudo-inputs are the latent points.
-	const int n = 12, d = 4, q = 2, m = 5;
-	const MatrixXd Y = randomMatrix(n, d, 3);
-	const MatrixXd X = randomMatrix(n, q, 4), U = randomMatrix(m, q, 5);
-	const KernelParams k{ 1.3, 0.7, 0.05, 20.0 };
-	const DtcObjective dtc(Y, nullptr, q, m, 1e-8), vfe(Y, nullptr, q, m, 1e-8, true);
-	MatrixXd Kmm = (rbf(U, U, k.gamma) * k.alpha).array() + k.bias;
-	Kmm.diagonal().array() += 1e-8;
-	const MatrixXd Knm = (rbf(X, U, k.gamma) * k.alpha).array() + k.bias;
-	const double trQ = (Knm * Kmm.llt().solve(Knm.transpose())).trace();
-	const double expected = 0.5 * k.beta * d * (n * (k.alpha + k.bias) - trQ);
-	EXPECT_GT(expected, 0.0);
-	EXPECT_NEAR(vfe.evaluate(vfe.pack(X, U, k), nullptr) - dtc.evaluate(dtc.pack(X, U, k), nullptr), expected,
-		    1e-6 * expected);
-	const DtcObjective dtcN(Y, nullptr, q, n, 1e-10), vfeN(Y, nullptr, q, n, 1e-10, true);
-	EXPECT_NEAR(vfeN.evaluate(vfeN.pack(X, X, k), nullptr), dtcN.evaluate(dtcN.pack(X, X, k), nullptr), 1e-5);
-}
-
 TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 {
 	// A 1-D curve embedded in 6-D plus a little noise (noise-free data drives

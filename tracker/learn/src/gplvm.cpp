@@ -96,9 +96,8 @@ MatrixXd rbf(const MatrixXd &a, const MatrixXd &b, double gamma)
 	return (squaredDistances(a, b) * (-0.5 * gamma)).array().exp().matrix();
 }
 
-DtcObjective::DtcObjective(const MatrixXd &Y, const MatrixXd *Kbc, int latentDim, int numInducing, double jitter,
-			   bool vfe)
-	: Y_(Y), Kbc_(Kbc), n_(Y.rows()), d_(Y.cols()), q_(latentDim), m_(numInducing), jitter_(jitter), vfe_(vfe)
+DtcObjective::DtcObjective(const MatrixXd &Y, const MatrixXd *Kbc, int latentDim, int numInducing, double jitter)
+	: Y_(Y), Kbc_(Kbc), n_(Y.rows()), d_(Y.cols()), q_(latentDim), m_(numInducing), jitter_(jitter)
 {
 }
 
@@ -186,13 +185,8 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 
 	// eq. (1): D/2 ln|Sigma| + 1/2 tr(Sigma^-1 Y Y^T) + 1/2 sum |x|^2 + const,
 	// ln|Sigma| = N ln(1/beta) + ln|B| (matrix determinant lemma).
-	double f = 0.5 * D * (N * std::log(s2) + logdetB) + 0.5 * Y_.cwiseProduct(w.W).sum() +
-		   0.5 * N * D * std::log(2.0 * M_PI) + 0.5 * X.squaredNorm();
-	// Titsias (2009) variational bound: + beta D/2 tr(K_nn - Q_nn), with
-	// tr(Q_nn) = tr(K_mm^-1 Phi) = tr(B - I) / beta.
-	const double kDiag = k.alpha + k.bias;
-	const double trace = vfe_ ? 0.5 * D * (k.beta * N * kDiag - (w.B.trace() - m_)) : 0.0;
-	f += trace;
+	const double f = 0.5 * D * (N * std::log(s2) + logdetB) + 0.5 * Y_.cwiseProduct(w.W).sum() +
+			 0.5 * N * D * std::log(2.0 * M_PI) + 0.5 * X.squaredNorm();
 	if (!grad)
 		return f;
 
@@ -211,29 +205,19 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	const double trG = D * k.beta * (N - m_ + trBinv) - w.W.squaredNorm();
 	syrk(0.5, w.KiO, false, w.Gm);
 	w.Gm -= (0.5 * D) * (w.KmmInv - w.H);
-	if (vfe_) {
-		// The trace term adds -beta D K_mm^-1 K_mn to dL/dK_mn (folded into
-		// the H K_mn product) and D/2 K_mm^-1 Phi K_mm^-1 = D/2 L^-T (B - I) L^-1
-		// to dL/dK_mm.
-		w.KiPhiKi = w.B;
-		trmmLower(w.Linv, true, false, w.KiPhiKi);
-		trmmLower(w.Linv, false, true, w.KiPhiKi);
-		w.Gm += (0.5 * D) * (w.KiPhiKi - w.KmmInv);
-		w.H -= w.KmmInv;
-	}
 	gemm(D * k.beta, w.H, false, Kmn, false, 0.0, w.GnT); // M x N
 	gemm(-1.0, w.KiO, false, w.W, true, 1.0, w.GnT);
 
 	grad->resize(size());
 	VectorXd &g = *grad;
 	auto h = g.tail(4);
-	h[2] = k.bias * (w.GnT.sum() + w.Gm.sum() + (vfe_ ? 0.5 * D * k.beta * N : 0.0));
-	h[3] = -0.5 * s2 * trG + trace;
+	h[2] = k.bias * (w.GnT.sum() + w.Gm.sum());
+	h[3] = -0.5 * s2 * trG;
 	// From here on GnT holds T = GnT o K^rbf_mn and Gm holds S = Gm o K^rbf_mm.
 	MatrixXd &T = w.GnT, &S = w.Gm;
 	T.array() *= w.KrMn.array();
 	S.array() *= w.KrMm.array();
-	h[0] = T.sum() + S.sum() + (vfe_ ? 0.5 * D * k.beta * N * k.alpha : 0.0);
+	h[0] = T.sum() + S.sum();
 	h[1] = -0.5 * k.gamma * (T.cwiseProduct(w.R2mn).sum() + S.cwiseProduct(w.R2mm).sum());
 
 	// d k_rbf(x_i, u_j) / d x_i = -gamma k_rbf (x_i - u_j)
@@ -455,7 +439,7 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		U.row(j) = Xinit.row(static_cast<Eigen::Index>((static_cast<double>(j) + 0.5) * n / m));
 	U = kMeans(Xinit, U, 20);
 
-	const DtcObjective obj(model.Y, opt.backConstrained ? &Kbc : nullptr, q, m, opt.jitter, opt.vfe);
+	const DtcObjective obj(model.Y, opt.backConstrained ? &Kbc : nullptr, q, m, opt.jitter);
 	VectorXd theta = obj.pack(free, U, opt.initKernel);
 	LbfgsOptions lo;
 	lo.maxIterations = opt.maxIterations;

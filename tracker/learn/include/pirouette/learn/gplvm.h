@@ -34,7 +34,7 @@ class DtcObjective
 {
 public:
 	DtcObjective(const Eigen::MatrixXd &Y, const Eigen::MatrixXd *Kbc, int latentDim, int numInducing,
-		     double jitter = 1e-6, bool vfe = false);
+		     double jitter = 1e-6);
 
 	int size() const { return static_cast<int>(n_ * q_ + m_ * q_ + 4); }
 	int latentDim() const { return q_; }
@@ -57,7 +57,7 @@ private:
 	// (perf, M = 150 on CMU 01_01).
 	struct Workspace {
 		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, Linv, Phi, B, R, H, KmmInv;
-		Eigen::MatrixXd Psi, Z, W, Omega, KiO, GnT, Gm, KiPhiKi, dX, dU, gA;
+		Eigen::MatrixXd Psi, Z, W, Omega, KiO, GnT, Gm, dX, dU, gA;
 		Eigen::LLT<Eigen::MatrixXd> L, LB;
 	};
 
@@ -66,7 +66,6 @@ private:
 	Eigen::Index n_, d_;
 	int q_, m_;
 	double jitter_;
-	bool vfe_;
 	mutable Workspace ws_;
 };
 
@@ -85,7 +84,6 @@ struct GplvmOptions {
 	double relTolerance = 1e-12;
 	OutputScaling scaling = OutputScaling::Global;
 	double jitter = 1e-6;
-	bool vfe = false;
 	int threads = 0; // 0: leave Eigen/OpenMP default
 	KernelParams initKernel{};
 };
