@@ -82,6 +82,43 @@ void squaredDistancesInto(const A &a, const B &b, MatrixXd &r)
 	r = r.cwiseMax(0.0);
 }
 
+// LAPACK from the same OpenBLAS (its own blocked potrf/trtri/lauum); the
+// trailing arguments are the Fortran lengths of the character arguments.
+extern "C" {
+void dpotrf_(const char *uplo, const blasint *n, double *a, const blasint *lda, blasint *info, size_t);
+void dtrtri_(const char *uplo, const char *diag, const blasint *n, double *a, const blasint *lda, blasint *info,
+	     size_t, size_t);
+void dlauum_(const char *uplo, const blasint *n, double *a, const blasint *lda, blasint *info, size_t);
+}
+
+// A = L L^T in place, L lower with the strict upper triangle zeroed; false
+// when A is not (numerically) positive definite.
+bool potrfLower(MatrixXd &A)
+{
+	const blasint n = blasInt(A.rows());
+	blasint info = 0;
+	dpotrf_("L", &n, A.data(), &n, &info, 1);
+	A.triangularView<Eigen::StrictlyUpper>().setZero();
+	return info == 0;
+}
+
+// L^-1 in place for a lower triangular L (strict upper triangle zero, stays zero).
+void trtriLower(MatrixXd &A)
+{
+	const blasint n = blasInt(A.rows());
+	blasint info = 0;
+	dtrtri_("L", "N", &n, A.data(), &n, &info, 1, 1);
+}
+
+// L^T L in place for a lower triangular L, both triangles filled.
+void lauumLower(MatrixXd &A)
+{
+	const blasint n = blasInt(A.rows());
+	blasint info = 0;
+	dlauum_("L", &n, A.data(), &n, &info, 1);
+	A.triangularView<Eigen::StrictlyUpper>() = A.transpose();
+}
+
 } // namespace
 
 MatrixXd squaredDistances(const MatrixXd &a, const MatrixXd &b)
@@ -155,11 +192,11 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	// (Phi = K_mn K_nm, Psi = K_mn Y, ...): ~N M (1.5 M + 3 D) multiply-adds
 	// per call, plus ~3 M^3 for the M x M algebra. Same factorisation as
 	// GPy's VarDTC (psi2).
-	w.L.compute(w.Kmm);
-	if (w.L.info() != Eigen::Success)
+	w.L = w.Kmm;
+	if (!potrfLower(w.L))
 		return kInf;
-	w.Linv.setIdentity(m_, m_);
-	trsmLower(w.L.matrixLLT(), w.Linv);
+	w.Linv = w.L;
+	trtriLower(w.Linv);
 	syrk(1.0, Kmn, false, w.Phi);
 	// B = I + beta L^-1 Phi L^-T
 	w.B = w.Phi;
@@ -167,13 +204,15 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	trmmLower(w.Linv, true, true, w.B);
 	w.B *= k.beta;
 	w.B.diagonal().array() += 1.0;
-	w.LB.compute(w.B);
-	if (w.LB.info() != Eigen::Success)
+	w.LB = w.B;
+	if (!potrfLower(w.LB))
 		return kInf;
-	// H = L^-T B^-1 L^-1 = (K_mm + beta Phi)^-1, as R^T R with R = LB^-1 L^-1.
+	// H = L^-T B^-1 L^-1 = (K_mm + beta Phi)^-1, as R^T R with the lower
+	// triangular R = LB^-1 L^-1.
 	w.R = w.Linv;
-	trsmLower(w.LB.matrixLLT(), w.R);
-	syrk(1.0, w.R, true, w.H);
+	trsmLower(w.LB, w.R);
+	w.H = w.R;
+	lauumLower(w.H);
 	gemm(1.0, Kmn, false, Y_, false, 0.0, w.Psi); // M x D
 	gemm(1.0, w.H, false, w.Psi, false, 0.0, w.Z);
 	// W = Sigma^-1 Y = beta Y - beta^2 K_nm Z formed explicitly: the closed
@@ -181,7 +220,7 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	// when beta is large.
 	w.W = Y_;
 	gemm(-k.beta * k.beta, Kmn, true, w.Z, false, k.beta, w.W);
-	const double logdetB = 2.0 * w.LB.matrixLLT().diagonal().array().log().sum();
+	const double logdetB = 2.0 * w.LB.diagonal().array().log().sum();
 
 	// eq. (1): D/2 ln|Sigma| + 1/2 tr(Sigma^-1 Y Y^T) + 1/2 sum |x|^2 + const,
 	// ln|Sigma| = N ln(1/beta) + ln|B| (matrix determinant lemma).
@@ -194,7 +233,8 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	// Sigma^-1 K_nm = beta K_nm H K_mm; dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1
 	// = -1/2 (D (K_mm^-1 - H) - K_mm^-1 Omega Omega^T K_mm^-1) because
 	// beta H Phi = I - H K_mm. No M x M x M product beyond the inverses.
-	syrk(1.0, w.Linv, true, w.KmmInv);
+	w.KmmInv = w.Linv;
+	lauumLower(w.KmmInv);
 	// Omega = K_mn W = beta Psi - beta^2 Phi Z in M x D algebra (an
 	// elementwise difference of M x D terms, not a cancelling sum of squares).
 	w.Omega = w.Psi;

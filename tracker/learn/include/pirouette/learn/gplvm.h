@@ -56,9 +56,8 @@ private:
 	// afresh on every call cost more in page faults than the products
 	// (perf, M = 150 on CMU 01_01).
 	struct Workspace {
-		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, Linv, Phi, B, R, H, KmmInv;
+		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, L, Linv, Phi, B, LB, R, H, KmmInv;
 		Eigen::MatrixXd Psi, Z, W, Omega, KiO, GnT, Gm, dX, dU, gA;
-		Eigen::LLT<Eigen::MatrixXd> L, LB;
 	};
 
 	const Eigen::MatrixXd &Y_;
