@@ -21,7 +21,8 @@ int usage()
 {
 	std::fprintf(stderr, "usage: pirouette train CONFIG.yaml --out DIR\n"
 			     "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 1000]\n"
-			     "                       [--bc-gamma-scale 2] [--scaling global|per_dim] [--threads 1]\n");
+			     "                       [--bc-gamma-scale 2] [--scaling global|per_dim] [--threads 1]\n"
+			     "                       [--jitter 1e-6]\n");
 	return 2;
 }
 
@@ -49,6 +50,8 @@ int runBench(int argc, char **argv)
 			o.maxIterations = std::atoi(v);
 		else if (a == "--bc-gamma-scale" && (v = next()))
 			o.bcGammaScale = std::atof(v);
+		else if (a == "--jitter" && (v = next()))
+			o.jitter = std::atof(v);
 		else if (a == "--threads" && (v = next()))
 			o.threads = std::atoi(v);
 		else if (a == "--scaling" && (v = next()))
