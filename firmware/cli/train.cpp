@@ -75,8 +75,8 @@ int runBench(int argc, char **argv)
 			"%d iterations (%s, %d evaluations), objective %.3f\n"
 			"held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
 			"(units of the matrix)\n",
-			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.stopReason.c_str(), r.evaluations, r.finalObjective, r.rmseBackMap,
-			r.rmseFitted, r.rmseTrain);
+			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.stopReason.c_str(),
+			r.evaluations, r.finalObjective, r.rmseBackMap, r.rmseFitted, r.rmseTrain);
 		return 0;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette train: %s\n", e.what());

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/learn/gplvm.h"
 
+#include <cblas.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
-
-#include <cblas.h>
 
 #ifdef PIROUETTE_LEARN_OPENMP
 #include <omp.h>
@@ -27,15 +27,9 @@ namespace {
 // is built for generic x86-64 (SSE2), which is all Eigen's inline kernels can
 // use. Only these calls go to BLAS; EIGEN_USE_BLAS is not defined (it would
 // have to be defined in every translation unit of a binary). docs/learning.md.
-CBLAS_TRANSPOSE blasTrans(bool t)
-{
-	return t ? CblasTrans : CblasNoTrans;
-}
+CBLAS_TRANSPOSE blasTrans(bool t) { return t ? CblasTrans : CblasNoTrans; }
 
-blasint blasInt(Eigen::Index i)
-{
-	return static_cast<blasint>(i);
-}
+blasint blasInt(Eigen::Index i) { return static_cast<blasint>(i); }
 
 // C = alpha op(A) op(B) + beta C; with beta == 0, C is (re)sized and need not be set.
 void gemm(double alpha, const MatrixXd &A, bool ta, const MatrixXd &B, bool tb, double beta, MatrixXd &C)
@@ -44,8 +38,8 @@ void gemm(double alpha, const MatrixXd &A, bool ta, const MatrixXd &B, bool tb, 
 	const Eigen::Index kk = ta ? A.rows() : A.cols();
 	if (beta == 0.0)
 		C.resize(m, n);
-	cblas_dgemm(CblasColMajor, blasTrans(ta), blasTrans(tb), blasInt(m), blasInt(n), blasInt(kk), alpha,
-		    A.data(), blasInt(A.rows()), B.data(), blasInt(B.rows()), beta, C.data(), blasInt(C.rows()));
+	cblas_dgemm(CblasColMajor, blasTrans(ta), blasTrans(tb), blasInt(m), blasInt(n), blasInt(kk), alpha, A.data(),
+		    blasInt(A.rows()), B.data(), blasInt(B.rows()), beta, C.data(), blasInt(C.rows()));
 }
 
 // C = alpha A A^T (trans = false) or alpha A^T A, both triangles filled.
@@ -73,7 +67,7 @@ void trmmLower(const MatrixXd &Lm, bool trans, bool right, MatrixXd &B)
 		    blasInt(B.rows()));
 }
 
-template <typename A, typename B>
+template<typename A, typename B>
 void squaredDistancesInto(const A &a, const B &b, MatrixXd &r)
 {
 	r.noalias() = (-2.0 * a) * b.transpose();
@@ -86,8 +80,8 @@ void squaredDistancesInto(const A &a, const B &b, MatrixXd &r)
 // trailing arguments are the Fortran lengths of the character arguments.
 extern "C" {
 void dpotrf_(const char *uplo, const blasint *n, double *a, const blasint *lda, blasint *info, size_t);
-void dtrtri_(const char *uplo, const char *diag, const blasint *n, double *a, const blasint *lda, blasint *info,
-	     size_t, size_t);
+void dtrtri_(const char *uplo, const char *diag, const blasint *n, double *a, const blasint *lda, blasint *info, size_t,
+	     size_t);
 void dlauum_(const char *uplo, const blasint *n, double *a, const blasint *lda, blasint *info, size_t);
 }
 
