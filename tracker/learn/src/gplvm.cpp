@@ -184,7 +184,7 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 
 	// Everything below touches the N x M block only through GEMMs with K_mn
 	// (Phi = K_mn K_nm, Psi = K_mn Y, ...): ~N M (1.5 M + 3 D) multiply-adds
-	// per call, plus ~3 M^3 for the M x M algebra. Same factorisation as
+	// per call, plus ~1.7 M^3 for the M x M algebra. Same factorisation as
 	// GPy's VarDTC (psi2).
 	w.L = w.Kmm;
 	if (!potrfLower(w.L))
