@@ -63,9 +63,13 @@ ClipData loadClipData(const ClipSpec &spec, const TrainConfig &c)
 	return d;
 }
 
+// RMSE over the 19 joint angles, each difference wrapped into (−π, π]: θ and
+// θ ± 2π are the same pose (the shoulders' θ wraps at ±180°, docs/body-model.md).
 double rmseTheta(const MatrixXd &a, const MatrixXd &b)
 {
-	const MatrixXd d = a.leftCols(body::kNumDof) - b.leftCols(body::kNumDof);
+	const MatrixXd d = (a.leftCols(body::kNumDof) - b.leftCols(body::kNumDof)).unaryExpr([](double x) {
+		return body::wrapAngle(x);
+	});
 	return std::sqrt(d.squaredNorm() / static_cast<double>(d.size()));
 }
 
