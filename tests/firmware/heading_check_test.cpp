@@ -16,6 +16,7 @@
 #include "pirouette/core/model_adapter.h"
 #include "pirouette/sim/world.h"
 
+#include "../hal/sim/sim_test_util.h"
 #include "loop.h"
 #include "loop_pipeline.h"
 #include "sim_motion.h"
@@ -113,16 +114,9 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 	sc.backgroundFrames = uint32_t(background);
 	EXPECT_TRUE(world.init(rig, sc, &motion));
 	std::array<hal::Camera *, kMaxCameras> cams{};
-	for (int c = 0; c < world.cameraCount(); ++c) {
-		hal::CameraConfig cc;
-		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
-		cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
-		EXPECT_TRUE(world.camera(c).configure(cc));
-		EXPECT_TRUE(world.camera(c).start());
+	sim::test::startAll(world);
+	for (int c = 0; c < world.cameraCount(); ++c)
 		cams[size_t(c)] = &world.camera(c);
-	}
-	EXPECT_TRUE(world.trigger().configure(hal::TriggerConfig{}));
-	EXPECT_TRUE(world.trigger().start());
 	world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
 
 	const body::BodyModelF body = motion.model.cast<float>();

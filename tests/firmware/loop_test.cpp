@@ -14,6 +14,8 @@
 #include "pirouette/common/rig.h"
 #include "pirouette/sim/world.h"
 
+#include "../hal/sim/sim_test_util.h"
+
 using namespace pirouette;
 using namespace pirouette::firmware;
 
@@ -80,16 +82,9 @@ struct SimRig {
 		sc.backgroundFrames = 5;
 		EXPECT_TRUE(world.init(rig, sc, nullptr));
 		n = world.cameraCount();
-		for (int c = 0; c < n; ++c) {
-			hal::CameraConfig cc;
-			cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
-			cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
-			EXPECT_TRUE(world.camera(c).configure(cc));
-			EXPECT_TRUE(world.camera(c).start());
+		sim::test::startAll(world);
+		for (int c = 0; c < n; ++c)
 			cams[size_t(c)] = &world.camera(c);
-		}
-		EXPECT_TRUE(world.trigger().configure(hal::TriggerConfig{}));
-		EXPECT_TRUE(world.trigger().start());
 		// The first trigger slot is at 1 s of virtual time.
 		world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
 	}

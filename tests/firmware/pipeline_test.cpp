@@ -13,6 +13,7 @@
 #include "pirouette/sim/figure.h"
 #include "pirouette/sim/world.h"
 
+#include "../hal/sim/sim_test_util.h"
 #include "../tracker/core/synthetic_model.h"
 #include "loop.h"
 #include "loop_pipeline.h"
@@ -105,16 +106,9 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 	sc.backgroundFrames = 22; // the evidence stage learns its background from 20
 	ASSERT_TRUE(world.init(rig, sc, &walker));
 	std::array<hal::Camera *, kMaxCameras> cams{};
-	for (int c = 0; c < world.cameraCount(); ++c) {
-		hal::CameraConfig cc;
-		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
-		cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
-		ASSERT_TRUE(world.camera(c).configure(cc));
-		ASSERT_TRUE(world.camera(c).start());
+	sim::test::startAll(world);
+	for (int c = 0; c < world.cameraCount(); ++c)
 		cams[size_t(c)] = &world.camera(c);
-	}
-	ASSERT_TRUE(world.trigger().configure(hal::TriggerConfig{}));
-	ASSERT_TRUE(world.trigger().start());
 	world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
 
 	core::FilterConfig fc;
