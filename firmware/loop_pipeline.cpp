@@ -127,7 +127,7 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	blind_ = false;
 	headingCheckLeft_ = config_.headingCheckFrames;
 	headingChecked_ = 0;
-	headingGain_ = 0.0;
+	headingGain_ = headingAgreement_ = 0.0;
 }
 
 // One frame of the front/back check (see PipelineConfig): fit the current
@@ -150,13 +150,22 @@ void TrackingPipeline::checkHeading()
 	if (Status s = stage_.refit({ candidates_.data(), 1 }, turned_); !s)
 		return;
 	headingGain_ += double(turned_.fit.quality) - double(ev_.fit.quality);
+	// How well each pose agrees with the fit started from it: a fit can end
+	// better from the turned pose by moving its blobs away from it (seen on
+	// dance clips), which is no evidence for the turned heading.
+	const float dTracked = scorer_.scorePose(tracker_->estimate().pose);
+	scorer_.setEvidence(turned_.fit.mixture);
+	const float dTurned = scorer_.scorePose(turned);
+	scorer_.setEvidence(ev_.fit.mixture);
+	headingAgreement_ += std::log(double(dTurned) + 1e-6) - std::log(double(dTracked) + 1e-6);
 	headingChecked_++;
 	if (--headingCheckLeft_ > 0)
 		return;
 	const double gain = headingGain_ / headingChecked_;
-	const bool flip = gain > double(config_.headingFlipMargin);
-	PLOG(Tracker, Debug, "heading check: turned fit %+.4f over %d frames: %s", gain, headingChecked_,
-	     flip ? "turning" : "kept");
+	const double agreement = headingAgreement_ / headingChecked_;
+	const bool flip = gain > double(config_.headingFlipMargin) && agreement < 0.0;
+	PLOG(Tracker, Debug, "heading check: turned fit %+.4f, log divergence ratio %+.3f over %d frames: %s", gain,
+	     agreement, headingChecked_, flip ? "turning" : "kept");
 	if (!flip)
 		return;
 	core::RootHint hint;

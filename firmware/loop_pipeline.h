@@ -40,9 +40,10 @@ struct PipelineConfig {
 	// symmetric), so one frame cannot tell the heading. For this many
 	// tracked frames after every (re)initialisation the estimate turned by
 	// 180 degrees is fitted too; if its fit quality beats the tracked fit's
-	// by more than headingFlipMargin on average, the particles restart at
-	// the turned heading (and that restart is not checked again). 0
-	// disables the check.
+	// by more than headingFlipMargin on average, and the turned pose agrees
+	// with its fit better than the estimate with its own (blob KL, the
+	// particles' likelihood), the particles restart at the turned heading
+	// (and that restart is not checked again). 0 disables the check.
 	int headingCheckFrames = 12;
 	float headingFlipMargin = 0.005f;
 };
@@ -108,7 +109,8 @@ private:
 	uint64_t lostSince_ = 0;
 	int headingCheckLeft_ = 0; // tracked frames of the front/back check still to run
 	int headingChecked_ = 0;
-	double headingGain_ = 0.0; // sum over the checked frames of turned - tracked quality
+	double headingGain_ = 0.0;      // sum over the checked frames of turned - tracked fit quality
+	double headingAgreement_ = 0.0; // sum of ln(D turned pose vs its fit / D estimate vs its fit)
 	evidence::EvidenceOutput turned_{};
 	uint64_t frame_ = 0;
 	std::array<evidence::ImageView, kMaxCameras> images_{};
