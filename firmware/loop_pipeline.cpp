@@ -8,6 +8,19 @@
 
 namespace pirouette::firmware {
 
+namespace {
+
+// The root orientation of a heading: yaw about the vertical (Y up), w x y z.
+void setYaw(float yaw, float quat[4])
+{
+	quat[0] = std::cos(0.5f * yaw);
+	quat[1] = 0.f;
+	quat[2] = std::sin(0.5f * yaw);
+	quat[3] = 0.f;
+}
+
+} // namespace
+
 Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &body,
 			      std::span<const evidence::BlobShape> shapes, core::PoseTracker &tracker,
 			      hal::Clock &perfClock, const PipelineConfig &config)
@@ -92,9 +105,7 @@ bool TrackingPipeline::search(core::RootHint &hint)
 	for (int h = 0; h < headings; ++h) {
 		const float yaw = 2.f * float(M_PI) * float(h) / float(headings);
 		core::RootHint probe = hint;
-		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
-		for (int c = 0; c < 4; ++c)
-			probe.rootQuat[c] = qy[c];
+		setYaw(yaw, probe.rootQuat);
 		probe.yawSigmaRad = 0.f;
 		probe.posSigmaMm = 0.f;
 		tracker_->reinitialise(probe);
@@ -110,9 +121,7 @@ bool TrackingPipeline::search(core::RootHint &hint)
 	if (Status s = stage_.refit({ candidates_.data(), size_t(nc) }, ev_); !s)
 		return false;
 	const float yaw = yawOf[std::max(0, ev_.fit.candidate)];
-	const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
-	for (int c = 0; c < 4; ++c)
-		hint.rootQuat[c] = qy[c];
+	setYaw(yaw, hint.rootQuat);
 	hint.yawSigmaRad = config_.searchYawSigmaRad;
 	PLOG(Tracker, Debug, "search: %d candidates over %d headings, best heading %.0f deg, quality %.3f (%s)", nc,
 	     headings, double(yaw) * 180.0 / M_PI, double(ev_.fit.quality), ev_.fit.lost ? "lost" : "found");
@@ -133,7 +142,8 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 // One frame of the front/back check (see PipelineConfig): fit the current
 // voxels from the estimate turned by 180 degrees about the vertical through
 // its root and compare with the tracked fit. After headingCheckFrames frames,
-// restart at the turned heading if it fitted better on average. (A
+// restart at the turned heading if it fitted better on average and agreed
+// better with its fit. (A
 // sequential test that stops early was tried: the per-frame gains are
 // correlated over frames, and with 3-5 frames it turned correct headings.)
 void TrackingPipeline::checkHeading()

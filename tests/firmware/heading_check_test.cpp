@@ -28,6 +28,14 @@ namespace {
 
 Eigen::Quaternionf halfTurn() { return Eigen::Quaternionf(0.f, 0.f, 1.f, 0.f); }
 
+void store(const Eigen::Quaternionf &q, float out[4])
+{
+	out[0] = q.w();
+	out[1] = q.x();
+	out[2] = q.y();
+	out[3] = q.z();
+}
+
 class OracleTracker : public core::PoseTracker
 {
 public:
@@ -70,11 +78,7 @@ private:
 		e.jointAngleCount = body::kNumDof;
 		for (int j = 0; j < body::kNumDof; ++j)
 			e.jointAngles[j] = p.theta[size_t(j)];
-		const Eigen::Quaternionf q = turned ? (halfTurn() * p.root).normalized() : p.root;
-		e.rootQuat[0] = q.w();
-		e.rootQuat[1] = q.x();
-		e.rootQuat[2] = q.y();
-		e.rootQuat[3] = q.z();
+		store(turned ? (halfTurn() * p.root).normalized() : p.root, e.rootQuat);
 		for (int c = 0; c < 3; ++c)
 			e.rootPos[c] = p.rootPos[c];
 		estimate_.confidence = 1.f;
@@ -141,13 +145,8 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 		if (i == background && start != Start::EmptyScene) {
 			// The known start, as `pirouette track --init-from-groundtruth`.
 			const body::Pose<float> p = motion.poses[motion.index(i)].cast<float>();
-			const Eigen::Quaternionf q =
-				start == Start::SeededTurned ? (halfTurn() * p.root).normalized() : p.root;
 			core::RootHint h;
-			h.rootQuat[0] = q.w();
-			h.rootQuat[1] = q.x();
-			h.rootQuat[2] = q.y();
-			h.rootQuat[3] = q.z();
+			store(start == Start::SeededTurned ? (halfTurn() * p.root).normalized() : p.root, h.rootQuat);
 			for (int c = 0; c < 3; ++c)
 				h.rootPos[c] = p.rootPos[c];
 			pipeline.seed(h);

@@ -5,8 +5,10 @@
 //     alignment A_s (from the rest pose and the hinge axis of knee/elbow,
 //     which is estimated from the motion as the principal axis of the
 //     relative rotation);
-//  2. θ: Euler decomposition of each 3-DOF joint along its kDofs chain, the
-//     hinge angle of each 1-DOF joint, then unwrapping over time;
+//  2. θ: Euler decomposition of each 3-DOF joint along its kDofs chain and
+//     the hinge angle of each 1-DOF joint, each placed inside its joint
+//     limits (jointAngles, hingeIntoLimits; the previous frame only breaks
+//     ties), so θ is a function of the pose and never winds;
 //  3. the subject's segment offsets: one linear least-squares fit over the
 //     clip (eval-joint positions are linear in the offsets once the segment
 //     rotations are known), ridge-regularised towards the rest-pose values.

@@ -106,7 +106,7 @@ struct GplvmModel {
 	std::string stopReason;
 
 	// Recomputes meanWeights and varWeights from X, U, kernel, Y.
-	void computePredictor(double jitter = 1e-6);
+	void computePredictor(double jitter);
 
 	// GP mean (raw units) and variance (scaled units, without the noise
 	// 1/beta; the per-dimension raw variance is var * outScale^2).
