@@ -44,7 +44,8 @@ struct CanOutput {
 	Mode mode = Mode::Candump;
 	std::string interface = "can0"; // SocketCAN interface (also the name in the candump log)
 	std::string logPath;            // candump mode: the log file
-	uint32_t bitrate = 1000000;     // documentation only: set with `ip link` (docs/hardware.md)
+	uint32_t bitrate =
+		500000; // the DBC's Baudrate; the interface is brought up at it outside (`ip link`, docs/hardware.md)
 };
 
 struct OscOutput {

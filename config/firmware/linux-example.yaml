@@ -25,7 +25,7 @@ outputs:
     enabled: 1
     mode: socketcan
     interface: can0
-    bitrate: 1000000   # set with: ip link set can0 up type can bitrate 1000000
+    bitrate: 500000    # must equal the DBC's Baudrate (config/can/pirouette.dbc); ip link set can0 up type can bitrate 500000
   osc:
     enabled: 1
     host: "192.168.1.50"

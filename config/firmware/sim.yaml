@@ -19,7 +19,7 @@ outputs:
     mode: candump
     interface: can0
     log_path: "pirouette-poses.candump"
-    bitrate: 1000000
+    bitrate: 500000    # the DBC's Baudrate (config/can/pirouette.dbc)
   osc:
     enabled: 1
     host: "127.0.0.1"

@@ -12,7 +12,9 @@ if(TARGET firmware_loop AND TARGET firmware_sim_motion)
 endif()
 # Firmware integration: config, board roots, `pirouette run` (firmware_board).
 if(TARGET firmware_board)
-  pirouette_add_test(NAME firmware_config_test SOURCES config_test.cpp LIBS firmware_board)
+  pirouette_add_test(NAME firmware_config_test SOURCES config_test.cpp ../hal/socketcan/dbc_reader.cpp
+    LIBS firmware_board)
+  target_include_directories(firmware_config_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal/socketcan)
 endif()
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_board_test

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "dbc_reader.h"
+
 using namespace pirouette;
 using namespace pirouette::firmware;
 
@@ -53,6 +55,27 @@ TEST(FirmwareConfig, ShippedConfigsRoundTrip)
 		EXPECT_TRUE(a == b) << rel;
 		::unlink(p.c_str());
 	}
+}
+
+// One CAN story: every shipped firmware config uses the DBC's bitrate, and
+// its trigger rate is the DBC's cycle time (within the 1 ms the attribute
+// can express).
+TEST(FirmwareConfig, ShippedConfigsAgreeWithTheDbc)
+{
+	const auto dbc = socketcan::test::Dbc::load(src("config/can/pirouette.dbc"));
+	ASSERT_TRUE(dbc.attributes().count("Baudrate"));
+	const unsigned long baud = std::stoul(dbc.attributes().at("Baudrate"));
+	for (const char *rel : { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml" }) {
+		FirmwareConfig c;
+		std::string err;
+		ASSERT_TRUE(loadFirmwareConfig(src(rel), c, &err)) << err;
+		EXPECT_EQ(c.can.bitrate, baud) << rel << ": can.bitrate differs from the DBC's Baudrate";
+		const double periodMs = 1000.0 * c.trigger.rateDen / c.trigger.rateNum;
+		for (auto &[id, m] : dbc.messages())
+			EXPECT_NEAR(std::stod(m.attributes.at("GenMsgCycleTime")), periodMs, 1.0)
+				<< rel << " " << m.name;
+	}
+	EXPECT_EQ(FirmwareConfig{}.can.bitrate, baud) << "the built-in default";
 }
 
 TEST(FirmwareConfig, ShippedValues)

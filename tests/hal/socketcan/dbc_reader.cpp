@@ -16,6 +16,9 @@ Dbc Dbc::load(const std::string &path)
 	static const std::regex bo(R"(^BO_\s+(\d+)\s+(\w+)\s*:\s*(\d+)\s+\w+\s*$)");
 	static const std::regex sg(
 		R"(^\s+SG_\s+(\w+)\s*:\s*(\d+)\|(\d+)@([01])([+-])\s*\(([^,]+),([^)]+)\)\s*\[([^|]+)\|([^\]]+)\]\s*"([^"]*)\"\s+.*$)");
+	// BA_ "Name" value;  or  BA_ "Name" BO_ <id> value;  (signal and node
+	// attributes are not used by this DBC and are refused).
+	static const std::regex ba(R"re(^BA_\s+"(\w+)"\s+(?:BO_\s+(\d+)\s+)?("[^"]*"|[-+.\w]+)\s*;\s*$)re");
 	Dbc dbc;
 	DbcMessage *cur = nullptr;
 	std::string line;
@@ -46,6 +49,21 @@ Dbc Dbc::load(const std::string &path)
 			s.max = std::stod(m[9]);
 			s.unit = m[10];
 			cur->signals.push_back(s);
+		} else if (line.rfind("BA_ ", 0) == 0) {
+			if (!std::regex_match(line, m, ba))
+				throw std::runtime_error(path + ":" + std::to_string(lineNo) + ": bad BA_ line");
+			std::string v = m[3];
+			if (v.size() >= 2 && v.front() == '"')
+				v = v.substr(1, v.size() - 2);
+			if (m[2].matched) {
+				auto it = dbc.messages_.find(static_cast<uint32_t>(std::stoul(m[2])));
+				if (it == dbc.messages_.end())
+					throw std::runtime_error(path + ":" + std::to_string(lineNo) +
+								 ": BA_ for an unknown message");
+				it->second.attributes[m[1]] = v;
+			} else {
+				dbc.attributes_[m[1]] = v;
+			}
 		} else if (line.empty()) {
 			cur = nullptr;
 		}

@@ -9,7 +9,8 @@
 namespace pirouette::socketcan::test {
 
 // A minimal DBC reader (BO_ / SG_ lines, Intel and Motorola byte order,
-// signed/unsigned, factor/offset), written from the DBC format description
+// signed/unsigned, factor/offset, BA_ attribute values of the network and
+// of messages), written from the DBC format description
 // and deliberately independent of the encoder: it knows the file, not the
 // encoder's constants.
 struct DbcSignal {
@@ -25,6 +26,7 @@ struct DbcMessage {
 	std::string name;
 	unsigned dlc = 0;
 	std::vector<DbcSignal> signals;
+	std::map<std::string, std::string> attributes; // BA_ "Name" BO_ <id> value; (e.g. GenMsgCycleTime)
 };
 
 class Dbc
@@ -34,11 +36,15 @@ public:
 	static Dbc load(const std::string &path);
 	const DbcMessage *byId(uint32_t id) const;
 	const std::map<uint32_t, DbcMessage> &messages() const { return messages_; }
+	// Network attributes (BA_ "Name" value;), e.g. Baudrate, with the quotes
+	// of a string value removed.
+	const std::map<std::string, std::string> &attributes() const { return attributes_; }
 	// Decodes every signal of a frame into physical values.
 	std::map<std::string, double> decode(uint32_t id, const uint8_t *data, unsigned len) const;
 
 private:
 	std::map<uint32_t, DbcMessage> messages_;
+	std::map<std::string, std::string> attributes_;
 };
 
 } // namespace pirouette::socketcan::test

@@ -120,6 +120,28 @@ TEST(CanDbc, FileIsWellFormed)
 	}
 }
 
+// One bitrate, in one place: the DBC's Baudrate attribute (the firmware
+// configs are checked against it in tests/firmware/config_test.cpp), and a
+// cycle time on every message so tools learn the pose rate from the file.
+TEST(CanDbc, BitrateAndCycleTimesAreDeclared)
+{
+	Dbc dbc = Dbc::load(kDbcPath);
+	ASSERT_TRUE(dbc.attributes().count("Baudrate"));
+	const long baud = std::stol(dbc.attributes().at("Baudrate"));
+	EXPECT_TRUE(baud == 125000 || baud == 250000 || baud == 500000 || baud == 1000000) << baud;
+	// 26 frames of at most 135 bits per pose at the cycle time must fit the bus
+	// (docs/hardware.md, "Bus load") with half of it to spare.
+	for (auto &[id, m] : dbc.messages()) {
+		ASSERT_TRUE(m.attributes.count("GenMsgCycleTime")) << m.name;
+		const long ms = std::stol(m.attributes.at("GenMsgCycleTime"));
+		EXPECT_GT(ms, 0) << m.name;
+		EXPECT_LE(kFramesPerPose * 135.0 / (ms * 1e-3), 0.5 * baud) << m.name;
+		EXPECT_EQ(m.attributes.at("GenMsgCycleTime"),
+			  dbc.messages().begin()->second.attributes.at("GenMsgCycleTime"))
+			<< m.name << ": every frame of a pose is sent at the pose rate";
+	}
+}
+
 TEST(CanDbc, EncoderFramesDecodeWithTheDbc)
 {
 	Dbc dbc = Dbc::load(kDbcPath);
