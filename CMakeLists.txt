@@ -45,3 +45,6 @@ endif()
 # The dependency rule (tracker never links hal or firmware, ...), checked on
 # every configure: see pirouette_check_layering() in PirouetteHelpers.cmake.
 pirouette_check_layering()
+
+# Install rules and the Debian package of the box (docs/deployment.md).
+include(PirouettePackage)

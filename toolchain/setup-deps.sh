@@ -5,6 +5,7 @@
 #   toolchain/setup-deps.sh host      host build, tests, tools, benchmarks
 #   toolchain/setup-deps.sh aarch64   + aarch64 cross compiler, arm64 -dev libs, qemu
 #   toolchain/setup-deps.sh armhf     + armhf cross compiler, armhf -dev libs, qemu
+#   toolchain/setup-deps.sh package   + what toolchain/package.sh --check needs (mmdebstrap, systemd-analyze)
 set -euo pipefail
 
 host_pkgs=(build-essential cmake ninja-build ccache pkg-config git
@@ -27,7 +28,8 @@ for preset in "${@:-host}"; do
     host) ;;
     aarch64) archs+=(arm64); want+=(crossbuild-essential-arm64 qemu-user) ;;
     armhf) archs+=(armhf); want+=(crossbuild-essential-armhf qemu-user) ;;
-    *) echo "setup-deps: unknown preset '$preset' (expected host, aarch64 or armhf)" >&2; exit 2 ;;
+    package) want+=(mmdebstrap systemd dpkg-dev) ;;
+    *) echo "setup-deps: unknown preset '$preset' (expected host, aarch64, armhf or package)" >&2; exit 2 ;;
   esac
 done
 for a in "${archs[@]}"; do

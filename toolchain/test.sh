@@ -16,7 +16,10 @@
 #   toolchain/test.sh --all      host-asan + aarch64 + armhf
 #   PIROUETTE_TEST_PRESETS="aarch64 armhf" toolchain/test.sh   any list
 # Options: --no-deps (skip apt), --no-canary (skip the failure check),
-# --no-fuzz (skip the libFuzzer smoke run of the model-image loader, ~1 min).
+# --no-fuzz (skip the libFuzzer smoke run of the model-image loader, ~1 min),
+# --no-package (skip the packaging step that runs after the presets when
+# aarch64 is among them: toolchain/package.sh --arch amd64,arm64 --check, the
+# .debs, the unit checks and the chroot install test, ~5 min).
 # PIROUETTE_CANARY=1 also builds the deliberately failing canary tests into
 # every preset: the run must then fail (see docs/ci.md).
 set -euo pipefail
@@ -27,6 +30,7 @@ presets="host-asan aarch64"
 deps=1
 canary_check=1
 fuzz_check=1
+package_check=1
 for arg in "$@"; do
 	case "$arg" in
 	--quick) presets="host-asan" ;;
@@ -34,11 +38,13 @@ for arg in "$@"; do
 	--no-deps) deps=0 ;;
 	--no-canary) canary_check=0 ;;
 	--no-fuzz) fuzz_check=0 ;;
-	-h | --help) sed -n '3,22p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+	--no-package) package_check=0 ;;
+	-h | --help) sed -n '3,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
 	*) echo "test.sh: unknown option '$arg' (see --help)" >&2; exit 2 ;;
 	esac
 done
 presets=${PIROUETTE_TEST_PRESETS:-$presets}
+[[ " $presets " == *" aarch64 "* ]] || package_check=0
 # Always explicit, so a canary run does not stick in the build dir's cache.
 extra=(-DPIROUETTE_CANARY=OFF)
 [ "${PIROUETTE_CANARY:-0}" = 1 ] && extra=(-DPIROUETTE_CANARY=ON)
@@ -50,7 +56,8 @@ t0=$SECONDS
 if [ "$deps" = 1 ]; then
 	echo "== dependencies (toolchain/setup-deps.sh host $(echo "$presets" | tr ' ' '\n' | grep -v '^host' | tr '\n' ' '))"
 	# shellcheck disable=SC2046
-	"$root/toolchain/setup-deps.sh" host $(echo "$presets" | tr ' ' '\n' | grep -v '^host' || true)
+	"$root/toolchain/setup-deps.sh" host $(echo "$presets" | tr ' ' '\n' | grep -v '^host' || true) \
+		$([ "$package_check" = 1 ] && echo package)
 fi
 
 summary=()
@@ -155,6 +162,19 @@ for p in $presets; do
 	done
 	tlog= blog=
 done
+
+if [ "$package_check" = 1 ]; then
+	echo "== package (toolchain/package.sh --arch amd64,arm64 --check)"
+	s=$SECONDS
+	if "$root/toolchain/package.sh" --arch amd64,arm64 --check --no-deps >"$logs/package.log" 2>&1; then
+		note "package     ok: amd64 + arm64 .debs, unit verify/security, chroot install test ($((SECONDS - s)) s)"
+		grep -E "exposure level|install test: ok|\.deb \(" "$logs/package.log" | sed 's/^/  /' || true
+	else
+		tail -n 30 "$logs/package.log"
+		note "package     FAILED: see build/logs/package.log"
+		failed=1
+	fi
+fi
 
 echo
 echo "== summary ($((SECONDS - t0)) s total)"

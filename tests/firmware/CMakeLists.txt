@@ -16,6 +16,9 @@ if(TARGET firmware_board)
     LIBS firmware_board)
   target_include_directories(firmware_config_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal/socketcan)
 endif()
+if(TARGET firmware_board)
+  pirouette_add_test(NAME firmware_service_notify_test SOURCES service_notify_test.cpp LIBS firmware_board common_testing)
+endif()
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_board_test
     SOURCES board_test.cpp ../hal/v4l2/fake_v4l2_device.cpp

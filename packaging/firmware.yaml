@@ -1,0 +1,41 @@
+%YAML:1.0
+---
+# The installed box configuration (/etc/pirouette/firmware.yaml, a conffile):
+# V4L2 cameras by the rig's camera names, a GPIO trigger, SocketCAN + OSC
+# outputs, the model from the A/B slots checked against the site's public key.
+# Adapt devices, trigger line and output host to the installation
+# (docs/deployment.md); `systemctl restart pirouette` applies changes.
+board: linux
+rig: "/etc/pirouette/rig.yaml"
+trigger:
+  mode: output
+  rate_num: 30
+  rate_den: 1
+  pulse_width_us: 1000
+  gpio_chip: gpiochip0
+  gpio_line: 17
+  active_high: 1
+cameras:
+  - { name: "office0", device: "/dev/video0", trigger_control: "trigger_mode", trigger_on: 1, trigger_off: 0 }
+  - { name: "office1", device: "/dev/video2", trigger_control: "trigger_mode", trigger_on: 1, trigger_off: 0 }
+  - { name: "office2", device: "/dev/video4", trigger_control: "trigger_mode", trigger_on: 1, trigger_off: 0 }
+  - { name: "office3", device: "/dev/video6", trigger_control: "trigger_mode", trigger_on: 1, trigger_off: 0 }
+outputs:
+  can:
+    enabled: 1
+    mode: socketcan
+    interface: can0
+    bitrate: 500000    # the DBC's Baudrate; systemd-networkd brings can0 up at it (80-pirouette-can.network)
+  osc:
+    enabled: 1
+    host: "127.0.0.1"
+    port: 9000
+    multicast: 0
+    schema: pirouette
+tracker:
+  slot_a: "/var/lib/pirouette/slots/model.a"
+  slot_b: "/var/lib/pirouette/slots/model.b"
+  public_key: "/etc/pirouette/model.pub"
+  particles: 500
+  seed: 1
+  deadline_ms: 33.3
