@@ -39,7 +39,7 @@ for arg in "$@"; do
 	--no-canary) canary_check=0 ;;
 	--no-fuzz) fuzz_check=0 ;;
 	--no-package) package_check=0 ;;
-	-h | --help) sed -n '3,25p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+	-h | --help) sed -n '3,24p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
 	*) echo "test.sh: unknown option '$arg' (see --help)" >&2; exit 2 ;;
 	esac
 done
