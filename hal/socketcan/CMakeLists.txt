@@ -3,4 +3,4 @@
 # sink (non-blocking raw socket behind the CanIo seam) and a candump-log sink.
 pirouette_component(NAME hal_socketcan
   SOURCES src/encoder.cpp src/can_io.cpp src/socketcan_sink.cpp src/candump_sink.cpp
-  PUBLIC_LIBS hal)
+  PUBLIC_LIBS hal hal_status)

@@ -71,9 +71,12 @@ TEST(FirmwareConfig, ShippedConfigsAgreeWithTheDbc)
 		ASSERT_TRUE(loadFirmwareConfig(src(rel), c, &err)) << err;
 		EXPECT_EQ(c.can.bitrate, baud) << rel << ": can.bitrate differs from the DBC's Baudrate";
 		const double periodMs = 1000.0 * c.trigger.rateDen / c.trigger.rateNum;
-		for (auto &[id, m] : dbc.messages())
-			EXPECT_NEAR(std::stod(m.attributes.at("GenMsgCycleTime")), periodMs, 1.0)
-				<< rel << " " << m.name;
+		for (auto &[id, m] : dbc.messages()) {
+			if (m.name != "PIR_STATUS") { // the health frame: 1 Hz, not the pose rate
+				EXPECT_NEAR(std::stod(m.attributes.at("GenMsgCycleTime")), periodMs, 1.0)
+					<< rel << " " << m.name;
+			}
+		}
 	}
 	EXPECT_EQ(FirmwareConfig{}.can.bitrate, baud) << "the built-in default";
 }

@@ -1,2 +1,2 @@
 # SPDX-License-Identifier: Apache-2.0
-pirouette_subdirs(mocks sim replay v4l2 libcamera gpiod socketcan udp frameset)
+pirouette_subdirs(mocks sim replay v4l2 libcamera gpiod socketcan udp frameset status mqtt)

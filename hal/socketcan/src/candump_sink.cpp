@@ -89,4 +89,22 @@ Status CandumpSink::publish(const hal::PoseMessage &pose)
 	return Status::ok();
 }
 
+Status CandumpSink::publishStatus(const hal::StatusRecord &r)
+{
+	if (fd_ < 0)
+		return Status::error(-EBUSY, "candump: publishStatus() needs an open log");
+	CanFrame f;
+	encodeStatus(r, f);
+	const int n = formatLine(buf_, sizeof(buf_) - 1, r.publishNs ? r.publishNs : clock_.nowNs(), ifname_, f);
+	if (n < 0)
+		return Status::error(-EOVERFLOW, "candump: line buffer too small");
+	buf_[n] = '\n';
+	const ssize_t w = ::write(fd_, buf_, static_cast<size_t>(n) + 1);
+	if (w != n + 1) {
+		++drops_;
+		return Status::error(w < 0 ? -errno : -EIO, "candump: write failed, status frame dropped");
+	}
+	return Status::ok();
+}
+
 } // namespace pirouette::socketcan

@@ -106,4 +106,27 @@ void encodePose(const hal::PoseMessage &pose, uint64_t sinkDrops, CanFrame *out)
 	}
 }
 
+void encodeStatus(const hal::StatusRecord &r, CanFrame &out)
+{
+	out = CanFrame{};
+	out.id = kIdStatus;
+	out.len = 8;
+	int present = 0;
+	const int cams =
+		r.cameraCount > hal::StatusRecord::kMaxCameras ? hal::StatusRecord::kMaxCameras : r.cameraCount;
+	for (int i = 0; i < cams; ++i)
+		present += r.cameras[i].present ? 1 : 0;
+	const unsigned slot = r.modelSlot == 'A' ? 1 : r.modelSlot == 'B' ? 2 : r.modelSlot == 'F' ? 3 : 0;
+	putBits(out.data, 0, 4, static_cast<uint64_t>(r.state));
+	putBits(out.data, 4, 2, slot);
+	putBits(out.data, 6, 1, r.signatureState == 1 ? 1 : 0);
+	putBits(out.data, 8, 10, rawUnsigned(r.fps, 0.1, 10));
+	putBits(out.data, 18, 4, static_cast<uint64_t>(present));
+	putBits(out.data, 22, 4, static_cast<uint64_t>(cams));
+	putBits(out.data, 26, 16, r.deadlineMisses & 0xffff);
+	putBits(out.data, 42, 12, r.skippedTriggerSlots & 0xfff);
+	putBits(out.data, 54, 2, r.canState > 3 ? 3 : r.canState);
+	putBits(out.data, 56, 8, rawUnsigned(static_cast<double>(r.uptimeS) / 60.0, 1.0, 8));
+}
+
 } // namespace pirouette::socketcan

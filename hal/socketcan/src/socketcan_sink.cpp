@@ -161,4 +161,14 @@ Status SocketCanSink::publish(const hal::PoseMessage &pose)
 	return service();
 }
 
+Status SocketCanSink::publishStatus(const hal::StatusRecord &r)
+{
+	if (state_ == CanSinkState::Closed)
+		return Status::error(-EBUSY, "socketcan: publishStatus() needs an open sink");
+	CanFrame f;
+	encodeStatus(r, f);
+	push(f);
+	return service();
+}
+
 } // namespace pirouette::socketcan

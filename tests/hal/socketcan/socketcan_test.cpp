@@ -105,7 +105,8 @@ void expectDecodesTo(const Dbc &dbc, const CanFrame *frames, int n, const hal::P
 TEST(CanDbc, FileIsWellFormed)
 {
 	Dbc dbc = Dbc::load(kDbcPath);
-	EXPECT_EQ(dbc.messages().size(), static_cast<size_t>(kFramesPerPose));
+	EXPECT_EQ(dbc.messages().size(), static_cast<size_t>(kFramesPerPose) + 1) << "26 pose frames + PIR_STATUS";
+	ASSERT_NE(dbc.byId(kIdStatus), nullptr);
 	for (auto &[id, m] : dbc.messages()) {
 		EXPECT_LE(id, 0x7ffu) << "11-bit identifiers";
 		EXPECT_EQ(m.dlc, 8u);
@@ -131,15 +132,53 @@ TEST(CanDbc, BitrateAndCycleTimesAreDeclared)
 	EXPECT_TRUE(baud == 125000 || baud == 250000 || baud == 500000 || baud == 1000000) << baud;
 	// 26 frames of at most 135 bits per pose at the cycle time must fit the bus
 	// (docs/hardware.md, "Bus load") with half of it to spare.
+	const std::string poseCycle = dbc.byId(kIdHeader)->attributes.at("GenMsgCycleTime");
 	for (auto &[id, m] : dbc.messages()) {
 		ASSERT_TRUE(m.attributes.count("GenMsgCycleTime")) << m.name;
 		const long ms = std::stol(m.attributes.at("GenMsgCycleTime"));
 		EXPECT_GT(ms, 0) << m.name;
-		EXPECT_LE(kFramesPerPose * 135.0 / (ms * 1e-3), 0.5 * baud) << m.name;
-		EXPECT_EQ(m.attributes.at("GenMsgCycleTime"),
-			  dbc.messages().begin()->second.attributes.at("GenMsgCycleTime"))
-			<< m.name << ": every frame of a pose is sent at the pose rate";
+		if (id == kIdStatus)
+			EXPECT_EQ(ms, 1000) << "the health record is sent once per second";
+		else
+			EXPECT_EQ(m.attributes.at("GenMsgCycleTime"), poseCycle)
+				<< m.name << ": every frame of a pose is sent at the pose rate";
 	}
+	EXPECT_LE(kFramesPerPose * 135.0 / (std::stol(poseCycle) * 1e-3) + 135.0, 0.5 * baud);
+}
+
+// The health frame through the independent DBC reader.
+TEST(CanDbc, StatusFrameDecodesWithTheDbc)
+{
+	Dbc dbc = Dbc::load(kDbcPath);
+	hal::StatusRecord r;
+	r.state = hal::BoxState::NoTrigger;
+	r.modelSlot = 'B';
+	r.signatureState = 1;
+	r.fps = 29.97f;
+	r.cameraCount = 5;
+	for (int i = 0; i < 4; ++i)
+		r.cameras[i].present = true;
+	r.deadlineMisses = 65536 + 17;
+	r.skippedTriggerSlots = 4096 * 3 + 9;
+	r.canState = 2;
+	r.uptimeS = 7 * 60 + 59;
+	CanFrame f;
+	encodeStatus(r, f);
+	ASSERT_EQ(f.id, kIdStatus);
+	auto d = dbc.decode(f.id, f.data, f.len);
+	EXPECT_EQ(d.at("State"), 4);
+	EXPECT_EQ(d.at("ModelSlot"), 2);
+	EXPECT_EQ(d.at("SignatureVerified"), 1);
+	EXPECT_NEAR(d.at("Fps"), 30.0, 1e-9);
+	EXPECT_EQ(d.at("CamerasPresent"), 4);
+	EXPECT_EQ(d.at("CamerasTotal"), 5);
+	EXPECT_EQ(d.at("DeadlineMisses"), 17);
+	EXPECT_EQ(d.at("SkippedTriggerSlots"), 9);
+	EXPECT_EQ(d.at("CanState"), 2);
+	EXPECT_EQ(d.at("UptimeMin"), 8);
+	r.uptimeS = 1000000;
+	encodeStatus(r, f);
+	EXPECT_EQ(dbc.decode(f.id, f.data, f.len).at("UptimeMin"), 255) << "saturates";
 }
 
 TEST(CanDbc, EncoderFramesDecodeWithTheDbc)

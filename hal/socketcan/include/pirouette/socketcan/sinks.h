@@ -46,6 +46,8 @@ public:
 	Status open();
 	void close();
 	Status publish(const hal::PoseMessage &pose) override;
+	// The 1 Hz health frame (PIR_STATUS), through the same ring.
+	Status publishStatus(const hal::StatusRecord &r);
 	Status service();
 	CanSinkState state() const { return state_; }
 	const CanSinkStats &stats() const { return stats_; }
@@ -83,6 +85,8 @@ public:
 	void attach(int fd);
 	void close();
 	Status publish(const hal::PoseMessage &pose) override;
+	// The 1 Hz health frame (PIR_STATUS) as one line.
+	Status publishStatus(const hal::StatusRecord &r);
 	uint64_t droppedPoses() const { return dropped_; }
 
 	// Formats one line, without newline; returns its length. buf >= 64 bytes.
