@@ -261,7 +261,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 
 	const cv::FileNode o = r.section(root, "outputs");
 	if (!o.empty() && o.isMap()) {
-		r.known(o, "outputs.", { "can", "osc" });
+		r.known(o, "outputs.", { "can", "osc", "mqtt" });
 		const cv::FileNode can = o["can"];
 		const std::string kp = "outputs.can.";
 		if (!can.empty() && can.isMap()) {
@@ -291,6 +291,33 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 			c.osc.schema = OscOutput::Schema(r.choice(osc, "schema", op, { "pirouette", "vmc" }, 0));
 		} else if (!osc.empty() && !osc.isNone())
 			r.fail("outputs.osc", "expected a map");
+		const cv::FileNode mq = o["mqtt"];
+		const std::string mp = "outputs.mqtt.";
+		if (!mq.empty() && mq.isMap()) {
+			r.known(mq, mp,
+				{ "enabled", "host", "port", "box_id", "username", "password_file", "keepalive_s" });
+			c.mqtt.enabled = true;
+			r.flag(mq, "enabled", mp, c.mqtt.enabled);
+			r.str(mq, "host", mp, c.mqtt.host);
+			r.integer(mq, "port", mp, c.mqtt.port, 1, 65535);
+			r.str(mq, "box_id", mp, c.mqtt.boxId);
+			r.str(mq, "username", mp, c.mqtt.username);
+			r.str(mq, "password_file", mp, c.mqtt.passwordFile);
+			r.integer(mq, "keepalive_s", mp, c.mqtt.keepaliveS, 5, 600);
+			if (c.mqtt.enabled) {
+				bool idOk = !c.mqtt.boxId.empty() && c.mqtt.boxId.size() <= 32;
+				for (char ch : c.mqtt.boxId)
+					idOk = idOk && ((ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') ||
+							(ch >= '0' && ch <= '9') || ch == '_' || ch == '-');
+				if (!idOk)
+					r.fail("outputs.mqtt.box_id",
+					       "expected 1-32 characters of [A-Za-z0-9_-] (one MQTT topic level), got '" +
+						       c.mqtt.boxId + "'");
+				if (c.mqtt.host.empty())
+					r.fail("outputs.mqtt.host", "expected the broker's host name or address");
+			}
+		} else if (!mq.empty() && !mq.isNone())
+			r.fail("outputs.mqtt", "expected a map");
 	}
 
 	const cv::FileNode k = r.section(root, "tracker");
@@ -365,6 +392,12 @@ Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std:
 		fs << "multicast" << int(c.osc.multicast) << "multicast_ttl" << int(c.osc.multicastTtl);
 		fs << "multicast_interface" << c.osc.multicastInterface;
 		fs << "schema" << (c.osc.schema == OscOutput::Schema::Vmc ? "vmc" : "pirouette") << "}";
+		fs << "mqtt"
+		   << "{"
+		   << "enabled" << int(c.mqtt.enabled) << "host" << c.mqtt.host << "port" << int(c.mqtt.port);
+		fs << "box_id" << c.mqtt.boxId << "username" << c.mqtt.username << "password_file"
+		   << c.mqtt.passwordFile;
+		fs << "keepalive_s" << c.mqtt.keepaliveS << "}";
 		fs << "}";
 		fs << "tracker"
 		   << "{"
@@ -407,6 +440,9 @@ bool operator==(const FirmwareConfig &a, const FirmwareConfig &b)
 	       a.osc.enabled == b.osc.enabled && a.osc.host == b.osc.host && a.osc.port == b.osc.port &&
 	       a.osc.multicast == b.osc.multicast && a.osc.multicastTtl == b.osc.multicastTtl &&
 	       a.osc.multicastInterface == b.osc.multicastInterface && a.osc.schema == b.osc.schema &&
+	       a.mqtt.enabled == b.mqtt.enabled && a.mqtt.host == b.mqtt.host && a.mqtt.port == b.mqtt.port &&
+	       a.mqtt.boxId == b.mqtt.boxId && a.mqtt.username == b.mqtt.username &&
+	       a.mqtt.passwordFile == b.mqtt.passwordFile && a.mqtt.keepaliveS == b.mqtt.keepaliveS &&
 	       a.tracker.model == b.tracker.model && a.tracker.slotA == b.tracker.slotA &&
 	       a.tracker.slotB == b.tracker.slotB && a.tracker.publicKey == b.tracker.publicKey &&
 	       a.tracker.particles == b.tracker.particles && a.tracker.seed == b.tracker.seed &&

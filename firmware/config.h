@@ -59,6 +59,19 @@ struct OscOutput {
 	Schema schema = Schema::Pirouette;
 };
 
+// Fleet status: the 1 Hz health record as retained JSON on
+// pirouette/<box_id>/status of an existing broker, last will "offline",
+// commands on pirouette/<box_id>/cmd (hal/mqtt, docs/deployment.md).
+struct MqttOutput {
+	bool enabled = false;
+	std::string host = "127.0.0.1"; // broker host name or address
+	uint16_t port = 1883;
+	std::string boxId;        // one topic level: [A-Za-z0-9_-]{1,32}
+	std::string username;     // "" = anonymous
+	std::string passwordFile; // file holding the password (kept out of the config)
+	int keepaliveS = 10;
+};
+
 struct TrackerSettings {
 	std::string model;        // one image, or
 	std::string slotA, slotB; // A/B slots (newest valid wins)
@@ -86,6 +99,7 @@ struct FirmwareConfig {
 	std::vector<CameraDevice> cameras; // linux board only
 	CanOutput can;
 	OscOutput osc;
+	MqttOutput mqtt;
 	TrackerSettings tracker;
 	SimSettings sim;
 };

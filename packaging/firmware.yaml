@@ -32,6 +32,12 @@ outputs:
     port: 9000
     multicast: 0
     schema: pirouette
+  mqtt:                # fleet status: retained JSON on pirouette/<box_id>/status, 1 Hz
+    enabled: 0
+    host: "127.0.0.1"
+    port: 1883
+    box_id: "kiosk-01"
+    keepalive_s: 10
 tracker:
   slot_a: "/var/lib/pirouette/slots/model.a"
   slot_b: "/var/lib/pirouette/slots/model.b"

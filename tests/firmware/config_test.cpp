@@ -147,6 +147,11 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		{ "sim: { shape: \"round\" }\n", "sim.shape", "expected one of default, slim" },
 		{ "sim: 3\n", "sim", "expected a map" },
 		{ "trigger: 3\n", "trigger", "expected a map" },
+		{ "outputs: { mqtt: { box_id: \"a/b\" } }\n", "outputs.mqtt.box_id", "one MQTT topic level" },
+		{ "outputs: { mqtt: { box_id: \"k1\", port: 0 } }\n", "outputs.mqtt.port",
+		  "expected an integer in [1" },
+		{ "outputs: { mqtt: { box_id: \"k1\", keepalive_s: 1 } }\n", "outputs.mqtt.keepalive_s", "[5, 600]" },
+		{ "outputs: { mqtt: { box_id: \"k1\", qos: 2 } }\n", "outputs.mqtt.qos", "unknown field" },
 	};
 	for (const Case &c : cases) {
 		const std::string err = loadText(c.yaml);
