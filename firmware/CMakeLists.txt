@@ -39,12 +39,21 @@ if(TARGET firmware_sim_motion AND TARGET hal_replay)
   target_link_libraries(pirouette PRIVATE firmware_sim_motion hal_replay)
 endif()
 
+# Body model pose -> Unity humanoid bone rotations carried in the
+# PoseMessage (hal links no tracker code, so the conversion lives here).
+if(TARGET tracker_body)
+  pirouette_component(NAME firmware_humanoid
+    SOURCES humanoid.cpp
+    PUBLIC_LIBS hal tracker_body)
+  target_include_directories(firmware_humanoid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
 # Frame loop (core engineer): pure steps + runner, the tracking pipeline, the
 # composition roots, and the `track` / `bench` subcommands.
 if(TARGET tracker_core AND TARGET hal_frameset)
   pirouette_component(NAME firmware_loop
     SOURCES loop.cpp loop_pipeline.cpp roots/trackers.cpp
-    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body hal hal_frameset common Threads::Threads)
+    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body firmware_humanoid hal hal_frameset common Threads::Threads)
   target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   if(TARGET hal_replay AND TARGET tracker_mocap)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/args.cpp cli/track_output.cpp cli/track.cpp cli/track2d.cpp cli/bench.cpp

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "humanoid.h"
 #include "pirouette/common/log.h"
 
 namespace pirouette::firmware {
@@ -288,6 +289,7 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	for (int j = 0; j < hal::PoseMessage::kEvalJoints; ++j)
 		for (int c = 0; c < 3; ++c)
 			out.jointsMm[j][c] = fk_.joints[size_t(j)][c];
+	fillHumanoid(body_, p, out);
 	// After this frame's pose is out: a restart at the turned heading
 	// shows from the next frame on.
 	if (headingCheckLeft_ > 0)

@@ -33,3 +33,9 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
   math(EXPR _cli_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_track_test PROPERTIES LABELS integration TIMEOUT ${_cli_timeout})
 endif()
+# Humanoid bones over VMC, decoded by an OSC reader of the test's own and
+# rebuilt into joints (host: the dance clip needs the mocap readers).
+if(TARGET firmware_humanoid AND TARGET hal_udp AND TARGET tracker_mocap)
+  pirouette_add_test(NAME firmware_humanoid_vmc_test SOURCES humanoid_vmc_test.cpp
+    LIBS firmware_humanoid hal_udp tracker_mocap)
+endif()

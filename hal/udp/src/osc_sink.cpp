@@ -20,6 +20,17 @@ OscSink::OscSink(UdpIo &io, hal::Clock &clock, const OscSinkOptions &options)
 	options_.host[sizeof(options_.host) - 1] = '\0';
 	options_.multicastInterface[sizeof(options_.multicastInterface) - 1] = '\0';
 	options_.root[sizeof(options_.root) - 1] = '\0';
+	// As few bone bundles as fit one datagram each (one with the default
+	// root, two with a long one).
+	hal::PoseMessage probe;
+	probe.bonesValid = 1;
+	for (boneBundles_ = 1; boneBundles_ < hal::PoseMessage::kBones; ++boneBundles_) {
+		bool fits = true;
+		for (int part = 1; part < datagrams(probe); ++part)
+			fits = fits && encode(probe, part, buf_, sizeof(buf_)) > 0;
+		if (fits)
+			break;
+	}
 }
 
 OscSink::~OscSink() { close(); }
@@ -37,6 +48,17 @@ Status OscSink::open()
 		return Status::error(-EINVAL, "osc: destination port 0");
 	if (options_.root[0] != '/')
 		return Status::error(-EINVAL, "osc: address root must start with '/'");
+	{
+		// Every bundle has a fixed layout; the longest root must still fit
+		// one datagram with all bones.
+		hal::PoseMessage probe;
+		probe.bonesValid = 1;
+		for (int part = 0; part < datagrams(probe); ++part)
+			if (encode(probe, part, buf_, sizeof(buf_)) == 0)
+				return Status::error(
+					-EMSGSIZE,
+					"osc: address root too long: the bone bundle would not fit one datagram");
+	}
 	UdpIo::SocketOptions so;
 	uint8_t first = static_cast<uint8_t>(addr & 0xff); // network order: first octet in the low byte
 	so.multicast = first >= 224 && first <= 239;
@@ -110,52 +132,99 @@ void OscSink::encodeNative(const hal::PoseMessage &p, OscWriter &w) const
 	}
 }
 
+void OscSink::encodeNativeBones(const hal::PoseMessage &p, int bundle, OscWriter &w) const
+{
+	char addr[96];
+	const char *root = options_.root;
+	const int per = (hal::PoseMessage::kBones + boneBundles_ - 1) / boneBundles_;
+	const int first = bundle * per;
+	const int end = first + per < hal::PoseMessage::kBones ? first + per : hal::PoseMessage::kBones;
+	w.beginBundle();
+	std::snprintf(addr, sizeof(addr), "%s/bones", root);
+	w.beginMessage(addr, "hii");
+	w.h(static_cast<int64_t>(p.frameSeq));
+	w.i(first);
+	w.i(end - first);
+	w.endMessage();
+	for (int b = first; b < end; ++b) {
+		std::snprintf(addr, sizeof(addr), "%s/bone/%s", root, hal::kHumanoidBoneNames[b]);
+		w.beginMessage(addr, "fffffff");
+		for (float v : p.boneOffsetMm[b])
+			w.f(v);
+		for (float v : p.boneQuat[b])
+			w.f(v);
+		w.endMessage();
+	}
+}
+
 void OscSink::encodeVmc(const hal::PoseMessage &p, OscWriter &w) const
 {
-	// VMC speaks Unity: left-handed, Y up, metres, quaternions x y z w.
-	// Mirroring Z maps our right-handed Y-up frame: p -> (x, y, -z),
-	// q(w, x, y, z) -> (w, -x, -y, z).
+	// VMC speaks Unity: left-handed, x right, y up, z forward, metres,
+	// quaternions x y z w. Mirroring X maps the rig's right-handed Y-up frame
+	// and the body's rest frame (facing +Z, left at +X) onto Unity's avatar
+	// rest frame (facing +Z, right at +X): p -> (-x, y, z),
+	// q(w, x, y, z) -> (w, x, -y, -z). Applied to world and bone-local
+	// vectors alike, so a T-pose is identity everywhere.
 	auto pos = [&](const float *mm) {
-		w.f(mm[0] * 0.001f);
+		w.f(-mm[0] * 0.001f);
 		w.f(mm[1] * 0.001f);
-		w.f(-mm[2] * 0.001f);
+		w.f(mm[2] * 0.001f);
 	};
+	auto quat = [&](const float *q) {
+		w.f(q[1]);
+		w.f(-q[2]);
+		w.f(-q[3]);
+		w.f(q[0]);
+	};
+	const bool bones = p.bonesValid != 0;
 	w.beginBundle();
-	w.beginMessage("/VMC/Ext/OK", "i");
+	// v2.7: loaded (bones follow), calibration state, calibration mode,
+	// tracking status.
+	w.beginMessage("/VMC/Ext/OK", "iiii");
+	w.i(bones ? 1 : 0);
+	w.i(p.status & hal::kPoseLearningBackground ? kVmcCalibrating : kVmcCalibrated);
+	w.i(0); // normal calibration mode (not MR)
 	w.i(p.status & hal::kPoseTracking ? 1 : 0);
 	w.endMessage();
 	w.beginMessage("/VMC/Ext/T", "f");
 	w.f(static_cast<float>(static_cast<double>(p.exposureMidNs) * 1e-9));
 	w.endMessage();
+	// The avatar root is the rig's world origin; the pelvis pose travels in
+	// the Hips bone (local to the root).
+	static const float zero[3] = {};
+	static const float identity[4] = { 1.f, 0.f, 0.f, 0.f };
 	w.beginMessage("/VMC/Ext/Root/Pos", "sfffffff");
 	w.s("root");
-	pos(p.rootPositionMm);
-	w.f(-p.rootQuat[1]);
-	w.f(-p.rootQuat[2]);
-	w.f(p.rootQuat[3]);
-	w.f(p.rootQuat[0]);
+	pos(zero);
+	quat(identity);
 	w.endMessage();
-	// No per-bone local rotations in the PoseMessage: joints go out as
-	// virtual trackers (world position, identity rotation).
-	for (int j = 0; j < hal::PoseMessage::kEvalJoints; ++j) {
-		w.beginMessage("/VMC/Ext/Tra/Pos", "sfffffff");
-		w.s(kOscJointNames[j]);
-		pos(p.jointsMm[j]);
-		w.f(0.f);
-		w.f(0.f);
-		w.f(0.f);
-		w.f(1.f);
+	if (!bones)
+		return;
+	for (int b = 0; b < hal::PoseMessage::kBones; ++b) {
+		w.beginMessage("/VMC/Ext/Bone/Pos", "sfffffff");
+		w.s(hal::kHumanoidBoneNames[b]);
+		pos(p.boneOffsetMm[b]);
+		quat(p.boneQuat[b]);
 		w.endMessage();
 	}
 }
 
-size_t OscSink::encode(const hal::PoseMessage &pose, uint8_t *buf, size_t capacity) const
+int OscSink::datagrams(const hal::PoseMessage &pose) const
+{
+	return options_.schema == OscSinkOptions::Schema::Pirouette && pose.bonesValid ? 1 + boneBundles_ : 1;
+}
+
+size_t OscSink::encode(const hal::PoseMessage &pose, int part, uint8_t *buf, size_t capacity) const
 {
 	OscWriter w(buf, capacity);
+	if (part < 0 || part >= datagrams(pose))
+		return 0;
 	if (options_.schema == OscSinkOptions::Schema::Vmc)
 		encodeVmc(pose, w);
-	else
+	else if (part == 0)
 		encodeNative(pose, w);
+	else
+		encodeNativeBones(pose, part - 1, w);
 	return w.ok() ? w.size() : 0;
 }
 
@@ -166,22 +235,26 @@ Status OscSink::publish(const hal::PoseMessage &pose)
 	hal::PoseMessage m = pose;
 	if (m.publishNs == 0)
 		m.publishNs = clock_.nowNs();
-	size_t n = encode(m, buf_, sizeof(buf_));
-	if (n == 0)
-		return Status::error(-EMSGSIZE, "osc: bundle larger than one datagram");
-	stats_.lastBytes = n;
-	int r = io_.sendTo(fd_, buf_, n, to_);
-	if (r >= 0) {
-		++stats_.sent;
-		return Status::ok();
+	const int parts = datagrams(m);
+	for (int part = 0; part < parts; ++part) {
+		size_t n = encode(m, part, buf_, sizeof(buf_));
+		if (n == 0)
+			return Status::error(-EMSGSIZE, "osc: bundle larger than one datagram");
+		stats_.lastBytes = n;
+		int r = io_.sendTo(fd_, buf_, n, to_);
+		if (r >= 0) {
+			++stats_.sent;
+			continue;
+		}
+		if (r == -EAGAIN || r == -ENOBUFS) {
+			++stats_.dropped;
+			return Status::ok(); // dropping is the documented behaviour, not an error
+		}
+		++stats_.errors;
+		PLOG(Udp, Debug, "osc: send failed: %s", std::strerror(-r));
+		return Status::error(r, "osc: send failed");
 	}
-	if (r == -EAGAIN || r == -ENOBUFS) {
-		++stats_.dropped;
-		return Status::ok(); // dropping is the documented behaviour, not an error
-	}
-	++stats_.errors;
-	PLOG(Udp, Debug, "osc: send failed: %s", std::strerror(-r));
-	return Status::error(r, "osc: send failed");
+	return Status::ok();
 }
 
 } // namespace pirouette::udp

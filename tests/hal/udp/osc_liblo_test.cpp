@@ -197,6 +197,24 @@ TEST(OscLiblo, NativeSchemaDecodes)
 	EXPECT_FLOAT_EQ(wrist.num[2], 820.f);
 }
 
+// Bones as the firmware fills them (firmware/humanoid.h); arbitrary values
+// here: this test checks the wire format, firmware_humanoid_vmc_test the
+// geometry.
+void addBones(hal::PoseMessage &p)
+{
+	for (int b = 0; b < hal::PoseMessage::kBones; ++b) {
+		const float a = 0.1f * static_cast<float>(b + 1);
+		p.boneQuat[b][0] = std::cos(a);
+		p.boneQuat[b][1] = std::sin(a) * 0.6f;
+		p.boneQuat[b][2] = std::sin(a) * 0.8f;
+		p.boneQuat[b][3] = 0.f;
+		p.boneOffsetMm[b][0] = 10.f * static_cast<float>(b);
+		p.boneOffsetMm[b][1] = 100.f;
+		p.boneOffsetMm[b][2] = -5.f;
+	}
+	p.bonesValid = 1;
+}
+
 TEST(OscLiblo, VmcSchemaDecodes)
 {
 	LoopbackReceiver rx;
@@ -209,35 +227,77 @@ TEST(OscLiblo, VmcSchemaDecodes)
 	OscSink sink(io, clock, o);
 	ASSERT_TRUE(sink.open());
 	hal::PoseMessage p = samplePose();
+	addBones(p);
 	ASSERT_TRUE(sink.publish(p));
 	ASSERT_TRUE(rx.receive());
-	std::printf("VMC bundle: %zu bytes\n", rx.bytes);
+	std::printf("VMC bundle: %zu bytes, %zu messages\n", rx.bytes, rx.messages.size());
 	auto &m = rx.messages;
-	EXPECT_EQ(m.find("/VMC/Ext/OK")->second.num[0], 1);
+	const Decoded &ok = m.find("/VMC/Ext/OK")->second;
+	ASSERT_EQ(ok.types, "iiii") << "v2.7: loaded, calibration state, calibration mode, tracking status";
+	EXPECT_EQ(ok.num, (std::vector<double>{ 1, 3, 0, 1 }));
 	EXPECT_NEAR(m.find("/VMC/Ext/T")->second.num[0], p.exposureMidNs * 1e-9, 1e-2);
 	const Decoded &root = m.find("/VMC/Ext/Root/Pos")->second;
 	ASSERT_EQ(root.types, "sfffffff");
 	EXPECT_EQ(root.str[0], "root");
-	EXPECT_FLOAT_EQ(root.num[0], 0.1f);
-	EXPECT_FLOAT_EQ(root.num[1], 0.95f);
-	EXPECT_FLOAT_EQ(root.num[2], 0.3f) << "Z mirrored into Unity's left-handed frame";
-	// q(w .5, x .5, y -.5, z .5) -> Unity (x -.5, y .5, z .5, w .5)
-	EXPECT_FLOAT_EQ(root.num[3], -0.5f);
-	EXPECT_FLOAT_EQ(root.num[4], 0.5f);
-	EXPECT_FLOAT_EQ(root.num[5], 0.5f);
-	EXPECT_FLOAT_EQ(root.num[6], 0.5f);
-	EXPECT_EQ(m.count("/VMC/Ext/Tra/Pos"), static_cast<size_t>(hal::PoseMessage::kEvalJoints));
-	auto range = m.equal_range("/VMC/Ext/Tra/Pos");
-	bool sawHead = false;
+	EXPECT_EQ(root.num, (std::vector<double>{ 0, 0, 0, 0, 0, 0, 1 })) << "the avatar root is the rig origin";
+	ASSERT_EQ(m.count("/VMC/Ext/Bone/Pos"), static_cast<size_t>(hal::PoseMessage::kBones));
+	EXPECT_EQ(m.count("/VMC/Ext/Tra/Pos"), 0u);
+	auto range = m.equal_range("/VMC/Ext/Bone/Pos");
+	int seen = 0;
 	for (auto it = range.first; it != range.second; ++it) {
-		if (it->second.str[0] == "head") {
-			sawHead = true;
-			EXPECT_FLOAT_EQ(it->second.num[0], 0.2f);
-			EXPECT_FLOAT_EQ(it->second.num[2], -0.22f);
-			EXPECT_FLOAT_EQ(it->second.num[6], 1.f);
-		}
+		const Decoded &b = it->second;
+		ASSERT_EQ(b.types, "sfffffff");
+		int k = 0;
+		while (k < hal::PoseMessage::kBones && b.str[0] != hal::kHumanoidBoneNames[k])
+			++k;
+		ASSERT_LT(k, hal::PoseMessage::kBones) << b.str[0];
+		++seen;
+		// Mirror X: position (-x, y, z) in metres, quaternion (x, -y, -z, w).
+		EXPECT_FLOAT_EQ(b.num[0], -p.boneOffsetMm[k][0] * 0.001f) << b.str[0];
+		EXPECT_FLOAT_EQ(b.num[1], 0.1f);
+		EXPECT_FLOAT_EQ(b.num[2], -0.005f);
+		EXPECT_FLOAT_EQ(b.num[3], p.boneQuat[k][1]);
+		EXPECT_FLOAT_EQ(b.num[4], -p.boneQuat[k][2]);
+		EXPECT_FLOAT_EQ(b.num[5], -p.boneQuat[k][3]);
+		EXPECT_FLOAT_EQ(b.num[6], p.boneQuat[k][0]);
 	}
-	EXPECT_TRUE(sawHead);
+	EXPECT_EQ(seen, hal::PoseMessage::kBones);
+}
+
+TEST(OscLiblo, NativeBonesGoInASecondBundle)
+{
+	LoopbackReceiver rx;
+	ASSERT_TRUE(rx.ok());
+	SystemUdpIo io;
+	hal::test::ManualClock clock;
+	OscSinkOptions o;
+	o.port = rx.port();
+	OscSink sink(io, clock, o);
+	ASSERT_TRUE(sink.open());
+	hal::PoseMessage p = samplePose();
+	addBones(p);
+	ASSERT_TRUE(sink.publish(p));
+	ASSERT_TRUE(rx.receive());
+	const size_t first = rx.bytes;
+	ASSERT_TRUE(rx.receive()) << "the bone bundle";
+	std::printf("native bundles: %zu + %zu bytes, %zu messages\n", first, rx.bytes, rx.messages.size());
+	auto &m = rx.messages;
+	ASSERT_EQ(m.size(), 4u + hal::PoseMessage::kEvalJoints + 1u + hal::PoseMessage::kBones);
+	const Decoded &head = m.find("/pirouette/bones")->second;
+	EXPECT_EQ(head.types, "hii") << "frame sequence, first bone, bone count";
+	EXPECT_EQ(head.num[0], static_cast<double>(p.frameSeq));
+	EXPECT_EQ(head.num[1], 0);
+	EXPECT_EQ(head.num[2], hal::PoseMessage::kBones);
+	for (int k = 0; k < hal::PoseMessage::kBones; ++k) {
+		auto it = m.find(std::string("/pirouette/bone/") + hal::kHumanoidBoneNames[k]);
+		ASSERT_NE(it, m.end()) << hal::kHumanoidBoneNames[k];
+		ASSERT_EQ(it->second.types, "fffffff");
+		for (int c = 0; c < 3; ++c)
+			EXPECT_FLOAT_EQ(it->second.num[c], p.boneOffsetMm[k][c]) << "rig frame, mm";
+		for (int c = 0; c < 4; ++c)
+			EXPECT_FLOAT_EQ(it->second.num[3 + c], p.boneQuat[k][c]) << "rig frame, w x y z";
+	}
+	EXPECT_EQ(sink.stats().sent, 2u);
 }
 
 } // namespace

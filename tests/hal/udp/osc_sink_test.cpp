@@ -81,15 +81,25 @@ TEST(OscSink, BundlesFitOneDatagram)
 	FakeUdpIo io;
 	hal::test::ManualClock clock;
 	hal::PoseMessage p;
+	p.bonesValid = 1;
+	uint8_t buf0[4096];
 	for (auto schema : { OscSinkOptions::Schema::Pirouette, OscSinkOptions::Schema::Vmc }) {
 		OscSinkOptions o;
 		o.schema = schema;
+		// The longest root the options hold.
+		std::memset(o.root, 'r', sizeof(o.root) - 1);
+		o.root[0] = '/';
 		OscSink sink(io, clock, o);
-		uint8_t buf[4096];
-		size_t n = sink.encode(p, buf, sizeof(buf));
-		EXPECT_GT(n, 0u);
-		EXPECT_LE(n, kMaxDatagram) << "fits a 1500-byte MTU";
-		std::printf("schema %d bundle: %zu bytes\n", static_cast<int>(schema), n);
+		EXPECT_EQ(sink.datagrams(p), schema == OscSinkOptions::Schema::Vmc ? 1 : 3);
+		for (int part = 0; part < sink.datagrams(p); ++part) {
+			uint8_t buf[4096];
+			size_t n = sink.encode(p, part, buf, sizeof(buf));
+			EXPECT_GT(n, 0u);
+			EXPECT_LE(n, kMaxDatagram) << "fits a 1500-byte MTU";
+			std::printf("schema %d bundle %d (31-char root): %zu bytes\n", static_cast<int>(schema), part,
+				    n);
+		}
+		EXPECT_EQ(sink.encode(p, sink.datagrams(p), buf0, sizeof(buf0)), 0u);
 	}
 }
 

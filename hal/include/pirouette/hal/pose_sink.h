@@ -7,6 +7,37 @@
 
 namespace pirouette::hal {
 
+// Unity humanoid bones (HumanBodyBones names) that the body model drives, in
+// the order of PoseMessage::boneQuat. Names are what avatar protocols (VMC)
+// send; the mapping from the body model lives in the firmware
+// (firmware/humanoid.h, docs/integration.md).
+enum HumanoidBone : uint8_t {
+	kHips = 0,
+	kSpine,
+	kChest,
+	kNeck,
+	kHead,
+	kLeftUpperArm,
+	kLeftLowerArm,
+	kLeftHand,
+	kRightUpperArm,
+	kRightLowerArm,
+	kRightHand,
+	kLeftUpperLeg,
+	kLeftLowerLeg,
+	kLeftFoot,
+	kRightUpperLeg,
+	kRightLowerLeg,
+	kRightFoot,
+	kHumanoidBoneCount,
+};
+
+inline constexpr const char *kHumanoidBoneNames[kHumanoidBoneCount] = {
+	"Hips",         "Spine",    "Chest",         "Neck",          "Head",      "LeftUpperArm",
+	"LeftLowerArm", "LeftHand", "RightUpperArm", "RightLowerArm", "RightHand", "LeftUpperLeg",
+	"LeftLowerLeg", "LeftFoot", "RightUpperLeg", "RightLowerLeg", "RightFoot",
+};
+
 // The tracked pose as it leaves the box. Fixed size, copied by value.
 // World frame: that of the rig calibration (rig.yaml), millimetres, Y up.
 struct PoseMessage {
@@ -24,6 +55,19 @@ struct PoseMessage {
 	float jointsMm[kEvalJoints][3] = {}; // world frame, mm
 	uint8_t camerasUsed = 0;
 	uint8_t camerasTotal = 0;
+
+	// Humanoid skeleton (HumanoidBone order) for avatar outputs. Rig world
+	// frame conventions (right-handed, Y up, mm); the rest pose is the body
+	// model's T-pose (facing +Z, left side at +X), where every bone frame is
+	// parallel to the world frame. Valid only when bonesValid != 0.
+	static constexpr int kBones = kHumanoidBoneCount;
+	// Rotation of each bone relative to its parent bone (w, x, y, z); Hips:
+	// relative to the world (= rootQuat).
+	float boneQuat[kBones][4] = {};
+	// Origin of each bone in its parent bone's frame (mm); Hips: in the world
+	// (= rootPositionMm).
+	float boneOffsetMm[kBones][3] = {};
+	uint8_t bonesValid = 0;
 };
 
 enum PoseStatus : uint32_t {

@@ -22,7 +22,7 @@ extern const char *const kOscJointNames[hal::PoseMessage::kEvalJoints];
 struct OscSinkOptions {
 	enum class Schema : uint8_t {
 		Pirouette, // the native /pirouette/... schema (docs/hardware.md)
-		Vmc,       // VMC protocol (Virtual Motion Capture): /VMC/Ext/...
+		Vmc,       // VMC protocol v2.7 (Virtual Motion Capture): /VMC/Ext/...
 	};
 	Schema schema = Schema::Pirouette;
 	char host[40] = "127.0.0.1"; // unicast or multicast (224.0.0.0/4) IPv4
@@ -34,7 +34,7 @@ struct OscSinkOptions {
 };
 
 struct OscSinkStats {
-	uint64_t sent = 0;
+	uint64_t sent = 0;    // datagrams (a native pose with bones is two)
 	uint64_t dropped = 0; // socket buffer full (EAGAIN / ENOBUFS)
 	uint64_t errors = 0;  // other send errors (no route, ...)
 	size_t lastBytes = 0;
@@ -53,11 +53,25 @@ public:
 	Status publish(const hal::PoseMessage &pose) override;
 	const OscSinkStats &stats() const { return stats_; }
 
-	// Encodes without sending (tests, tools). Returns the bundle size, 0 on overflow.
-	size_t encode(const hal::PoseMessage &pose, uint8_t *buf, size_t capacity) const;
+	// Datagrams (bundles) one pose goes out as: VMC 1; native 1, plus the
+	// bone bundles when the pose carries humanoid bones (1 with the default
+	// root, 2 with a root too long for all bones in one datagram).
+	int datagrams(const hal::PoseMessage &pose) const;
+	// Encodes bundle `part` (0 .. datagrams()-1) without sending (tests,
+	// tools). Returns the bundle size, 0 on overflow or a bad part.
+	size_t encode(const hal::PoseMessage &pose, int part, uint8_t *buf, size_t capacity) const;
+	size_t encode(const hal::PoseMessage &pose, uint8_t *buf, size_t capacity) const
+	{
+		return encode(pose, 0, buf, capacity);
+	}
+
+	// /VMC/Ext/OK calibration state values (VMC protocol v2.5).
+	static constexpr int kVmcCalibrating = 2;
+	static constexpr int kVmcCalibrated = 3;
 
 private:
 	void encodeNative(const hal::PoseMessage &pose, OscWriter &w) const;
+	void encodeNativeBones(const hal::PoseMessage &pose, int bundle, OscWriter &w) const;
 	void encodeVmc(const hal::PoseMessage &pose, OscWriter &w) const;
 
 	UdpIo &io_;
@@ -65,6 +79,7 @@ private:
 	OscSinkOptions options_;
 	UdpIo::Endpoint to_{};
 	int fd_ = -1;
+	int boneBundles_ = 1;
 	uint8_t buf_[kMaxDatagram] = {};
 	OscSinkStats stats_{};
 };
