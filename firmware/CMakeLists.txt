@@ -48,12 +48,19 @@ if(TARGET tracker_body)
   target_include_directories(firmware_humanoid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 endif()
 
+# Paced output (--realtime on the virtual-clock boards): holds each pose
+# until the real time of its stream time.
+pirouette_component(NAME firmware_pacer
+  SOURCES pacer.cpp
+  PUBLIC_LIBS hal common)
+target_include_directories(firmware_pacer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 # Frame loop (core engineer): pure steps + runner, the tracking pipeline, the
 # composition roots, and the `track` / `bench` subcommands.
 if(TARGET tracker_core AND TARGET hal_frameset)
   pirouette_component(NAME firmware_loop
     SOURCES loop.cpp loop_pipeline.cpp roots/trackers.cpp
-    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body firmware_humanoid hal hal_frameset common Threads::Threads)
+    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body firmware_humanoid firmware_pacer hal hal_frameset common Threads::Threads)
   target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   if(TARGET hal_replay AND TARGET tracker_mocap)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/args.cpp cli/track_output.cpp cli/track.cpp cli/track2d.cpp cli/bench.cpp
