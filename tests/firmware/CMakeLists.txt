@@ -37,7 +37,7 @@ endif()
 # rebuilt into joints (host: the dance clip needs the mocap readers).
 if(TARGET firmware_humanoid AND TARGET hal_udp AND TARGET tracker_mocap)
   pirouette_add_test(NAME firmware_humanoid_vmc_test SOURCES humanoid_vmc_test.cpp
-    LIBS firmware_humanoid hal_udp tracker_mocap)
+    LIBS firmware_humanoid hal_udp tracker_mocap common_testing)
 endif()
 if(TARGET firmware_pacer AND TARGET hal_replay)
   pirouette_add_test(NAME firmware_pacer_test SOURCES pacer_test.cpp LIBS firmware_pacer hal_replay)

@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/body/body_model.h"
+#include "pirouette/common/testing/alloc_tripwire.h"
 #include "pirouette/mocap/mocap.h"
 #include "pirouette/udp/osc_sink.h"
 
@@ -461,6 +462,38 @@ TEST(HumanoidVmc, OkCarriesLoadedCalibrationAndTracking)
 	EXPECT_EQ(okOf(m), (std::vector<double>{ 1, 3, 0, 1 }));
 	m.status = hal::kPoseLost;
 	EXPECT_EQ(okOf(m), (std::vector<double>{ 1, 3, 0, 0 }));
+}
+
+// Frame-loop path: the conversion and both encoders allocate nothing.
+TEST(HumanoidVmc, FillAndEncodeDoNotAllocate)
+{
+	const body::BodyModelF model = subject().cast<float>();
+	std::mt19937 rng(5);
+	std::vector<body::Pose<float>> poses;
+	for (int i = 0; i < 100; ++i)
+		poses.push_back(randomPose(rng).cast<float>());
+	NullIo io;
+	FixedClock clock;
+	udp::OscSinkOptions vo;
+	vo.schema = udp::OscSinkOptions::Schema::Vmc;
+	udp::OscSink vmc(io, clock, vo), native(io, clock, udp::OscSinkOptions{});
+	ASSERT_TRUE(vmc.open());
+	ASSERT_TRUE(native.open());
+	hal::PoseMessage msg;
+	size_t bytes = 0;
+	common::tripwire::reset();
+	{
+		common::tripwire::Scope armed;
+		for (int i = 0; i < 10000; ++i) {
+			fillHumanoid(model, poses[size_t(i % 100)], msg);
+			bytes += vmc.publish(msg) ? vmc.stats().lastBytes : 0;
+			bytes += native.publish(msg) ? native.stats().lastBytes : 0;
+		}
+	}
+	EXPECT_EQ(common::tripwire::allocations(), 0u);
+	EXPECT_EQ(vmc.stats().sent, 10000u);
+	EXPECT_EQ(native.stats().sent, 20000u);
+	EXPECT_GT(bytes, 0u);
 }
 
 } // namespace
