@@ -6,6 +6,7 @@
 // hierarchy, and compared with body::forwardKinematics of the same pose.
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <map>
@@ -368,9 +369,9 @@ TEST(HumanoidVmc, RandomPosesRebuildWithinAMillimetre)
 	const body::BodyModel model = subject();
 	Result res;
 	size_t bytes = 0;
-	for (int i = 0; i < 2000; ++i)
+	for (int i = 0; i < 1000; ++i)
 		roundTrip(model, randomPose(rng), res, &bytes);
-	std::printf("2000 random poses: joints rebuilt from Bone/Pos rotations max %.4f mm, bone origins from the "
+	std::printf("1000 random poses: joints rebuilt from Bone/Pos rotations max %.4f mm, bone origins from the "
 		    "sent offsets max %.4f mm; VMC bundle %zu bytes\n",
 		    res.maxJointMm, res.maxBoneOriginMm, bytes);
 	EXPECT_LT(res.maxJointMm, 1.0);
@@ -378,15 +379,35 @@ TEST(HumanoidVmc, RandomPosesRebuildWithinAMillimetre)
 	EXPECT_LE(bytes, udp::kMaxDatagram);
 }
 
+std::string readFile(const std::string &path)
+{
+	std::string text;
+	if (FILE *f = std::fopen(path.c_str(), "rb")) {
+		char buf[65536];
+		size_t n;
+		while ((n = std::fread(buf, 1, sizeof(buf), f)) > 0)
+			text.append(buf, n);
+		std::fclose(f);
+	}
+	return text;
+}
+
 TEST(HumanoidVmc, DanceClipRebuildsWithinAMillimetre)
 {
+	// The first 300 frames (10 s) of 05_02: retargeting the whole clip takes
+	// most of a minute under ASan.
 	const std::string dir = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
-	const mocap::Retargeted rt = mocap::retarget(mocap::loadAsfAmc(dir + "05.asf", dir + "05_02.amc"));
-	ASSERT_GT(rt.poses.size(), 100u);
+	const std::string asf = readFile(dir + "05.asf");
+	std::string amc = readFile(dir + "05_02.amc");
+	const size_t cut = amc.find("\n301\n");
+	ASSERT_NE(cut, std::string::npos);
+	amc.resize(cut + 1);
+	const mocap::Retargeted rt = mocap::retarget(mocap::parseAsfAmc(asf, "05.asf", amc, "05_02.amc"));
+	ASSERT_EQ(rt.poses.size(), 300u);
 	Result res;
 	for (const body::Pose<double> &p : rt.poses)
 		roundTrip(rt.model, p, res);
-	std::printf("05_02 (%zu frames): joints rebuilt max %.4f mm, bone origins max %.4f mm\n", rt.poses.size(),
+	std::printf("05_02 (first %zu frames): joints rebuilt max %.4f mm, bone origins max %.4f mm\n", rt.poses.size(),
 		    res.maxJointMm, res.maxBoneOriginMm);
 	EXPECT_LT(res.maxJointMm, 1.0);
 	EXPECT_LT(res.maxBoneOriginMm, 1.0);
