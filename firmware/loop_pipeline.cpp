@@ -4,8 +4,9 @@
 #include <algorithm>
 #include <cmath>
 
-#include "humanoid.h"
 #include "pirouette/common/log.h"
+
+#include "humanoid.h"
 
 namespace pirouette::firmware {
 
