@@ -3,6 +3,7 @@
 // then blob fits seeded by the tracker's predictions) -> particle filter ->
 // sink, with a model image written and loaded through the real schema
 // (a synthetic latent model: this checks the plumbing, not the accuracy).
+#include <cmath>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -39,12 +40,19 @@ class Sink : public hal::PoseSink
 {
 public:
 	int tracking = 0, lost = 0, learning = 0;
+	int bonesMismatch = 0; // humanoid bones present exactly on tracked poses, Hips = root
+
 	const char *name() const override { return "test"; }
 	Status publish(const hal::PoseMessage &p) override
 	{
 		tracking += (p.status & hal::kPoseTracking) != 0;
 		lost += (p.status & hal::kPoseLost) != 0;
 		learning += (p.status & hal::kPoseLearningBackground) != 0;
+		const bool tracked = (p.status & hal::kPoseTracking) != 0;
+		bool ok = (p.bonesValid != 0) == tracked;
+		for (int c = 0; tracked && c < 4; ++c)
+			ok = ok && std::abs(p.boneQuat[hal::kHips][c] - p.rootQuat[c]) < 1e-5f;
+		bonesMismatch += !ok;
 		return Status::ok();
 	}
 };
@@ -130,6 +138,7 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 	EXPECT_EQ(loop.counters().processErrors, 0u);
 	EXPECT_GE(sink.learning, 19);
 	EXPECT_EQ(sink.learning + sink.tracking + sink.lost, frames);
+	EXPECT_EQ(sink.bonesMismatch, 0);
 	const PipelineCounters &pc = pipeline.counters();
 	EXPECT_EQ(pc.learningFrames + pc.trackedFrames + pc.lostFrames + pc.noDataFrames, uint64_t(frames));
 	// After learning, the subject is in view: evidence is computed every frame,
