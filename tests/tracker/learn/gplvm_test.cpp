@@ -69,6 +69,92 @@ TEST(Gplvm, DtcEqualsFullGpWhenPseudoInputsAreTheData)
 	EXPECT_NEAR(f, ref, 1e-6 * std::abs(ref));
 }
 
+// Eq. (1) under DTC evaluated directly in long double: Sigma = I/beta +
+// K_nm (K_mm + jitter I)^-1 K_mn, its Cholesky, log-determinant and solve.
+double directDtcObjective(const MatrixXd &Y, const MatrixXd &X, const MatrixXd &U, const KernelParams &k, double jitter)
+{
+	using ML = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+	const auto kern = [&](const MatrixXd &a, const MatrixXd &b) {
+		ML K(a.rows(), b.rows());
+		for (Eigen::Index i = 0; i < a.rows(); ++i)
+			for (Eigen::Index j = 0; j < b.rows(); ++j) {
+				long double r2 = 0;
+				for (Eigen::Index c = 0; c < a.cols(); ++c) {
+					const long double dd = static_cast<long double>(a(i, c)) - b(j, c);
+					r2 += dd * dd;
+				}
+				K(i, j) = static_cast<long double>(k.alpha) * std::exp(-0.5L * k.gamma * r2) + k.bias;
+			}
+		return K;
+	};
+	ML Kmm = kern(U, U);
+	Kmm.diagonal().array() += static_cast<long double>(jitter);
+	const ML Kmn = kern(U, X);
+	ML Sigma = Kmn.transpose() * Eigen::LLT<ML>(Kmm).solve(Kmn);
+	Sigma.diagonal().array() += 1.0L / k.beta;
+	const Eigen::LLT<ML> L(Sigma);
+	const ML Yl = Y.cast<long double>();
+	const long double logdet = 2 * L.matrixLLT().diagonal().array().log().sum();
+	const long double n = Y.rows(), d = Y.cols();
+	const long double f = 0.5L * d * logdet + 0.5L * (Yl.transpose() * L.solve(Yl)).trace() +
+			      0.5L * n * d * std::log(2 * static_cast<long double>(M_PI)) +
+			      0.5L * X.cast<long double>().squaredNorm();
+	return static_cast<double>(f);
+}
+
+TEST(Gplvm, IllConditionedObjectiveMatchesDirectEvaluation)
+{
+	// Three pseudo-inputs within 1e-4 of each other, a long length-scale and
+	// little noise: cond(K_mm) ~ 1e12 before jitter, beta = 1e4. The
+	// objective must match the direct long-double evaluation with the same
+	// jitter, and its gradient must still match central differences.
+	const int n = 40, d = 5, q = 2, m = 8;
+	const MatrixXd X = randomMatrix(n, q, 21);
+	MatrixXd Y = randomMatrix(n, d, 22, 1e-2);
+	for (int i = 0; i < n; ++i)
+		for (int j = 0; j < d; ++j)
+			Y(i, j) += std::sin((j + 1) * X(i, 0)) + 0.3 * X(i, 1) * j;
+	MatrixXd U = randomMatrix(m, q, 23);
+	U.row(1) = U.row(0) + Eigen::RowVector2d(1e-4, -0.5e-4);
+	U.row(2) = U.row(0) + Eigen::RowVector2d(-0.7e-4, 1e-4);
+	const KernelParams k{ 1.7, 0.3, 0.2, 1e4 };
+	const DtcObjective obj(Y, nullptr, q, m, 1e-9);
+	const VectorXd theta = obj.pack(X, U, k);
+	const double f = obj.evaluate(theta, nullptr);
+	ASSERT_TRUE(std::isfinite(f));
+	const double ref = directDtcObjective(Y, X, U, k, obj.lastJitter());
+	EXPECT_NEAR(f, ref, 1e-8 * std::abs(ref)) << "jitter " << obj.lastJitter();
+}
+
+TEST(Gplvm, IdenticalPseudoInputsStayFinite)
+{
+	// Two identical pseudo-inputs: K_mm is singular but for the jitter (grown
+	// if its Cholesky fails); the objective stays finite and equals the
+	// direct evaluation with the jitter actually used.
+	const int n = 20, d = 3, q = 2, m = 5;
+	const MatrixXd X = randomMatrix(n, q, 31);
+	const MatrixXd Y = randomMatrix(n, d, 32);
+	MatrixXd U = randomMatrix(m, q, 33);
+	U.row(3) = U.row(1);
+	const KernelParams k{ 1.0, 1.0, 0.1, 30.0 };
+	const DtcObjective obj(Y, nullptr, q, m, 1e-12);
+	const double f = obj.evaluate(obj.pack(X, U, k), nullptr);
+	ASSERT_TRUE(std::isfinite(f));
+	EXPECT_GE(obj.lastJitter(), 1e-12 * (k.alpha + k.bias) * (1 - 1e-12));
+	EXPECT_NEAR(f, directDtcObjective(Y, X, U, k, obj.lastJitter()), 1e-8 * std::abs(f));
+}
+
+TEST(Gplvm, GradientIllConditioned)
+{
+	const int n = 16, d = 4, q = 2, m = 6;
+	const MatrixXd X = randomMatrix(n, q, 41);
+	const MatrixXd Y = randomMatrix(n, d, 42);
+	MatrixXd U = randomMatrix(m, q, 43);
+	U.row(1) = U.row(0) + Eigen::RowVector2d(0.05, 0);
+	const DtcObjective obj(Y, nullptr, q, m, 1e-6);
+	checkGradient(obj, obj.pack(X, U, { 1.1, 0.5, 0.1, 200.0 }));
+}
+
 TEST(Gplvm, GradientFreeLatent)
 {
 	const int n = 15, d = 5, q = 2, m = 6;

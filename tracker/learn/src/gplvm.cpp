@@ -52,19 +52,18 @@ void syrk(double alpha, const MatrixXd &A, bool trans, MatrixXd &C)
 	C.triangularView<Eigen::StrictlyUpper>() = C.transpose();
 }
 
-// B = L^-1 B, L the lower triangle of Lm.
-void trsmLower(const MatrixXd &Lm, MatrixXd &B)
+// B = L^-1 B (trans = false) or L^-T B, L the lower triangle of Lm.
+void trsmLower(const MatrixXd &Lm, bool trans, MatrixXd &B)
 {
-	cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower, CblasNoTrans, CblasNonUnit, blasInt(B.rows()),
+	cblas_dtrsm(CblasColMajor, CblasLeft, CblasLower, blasTrans(trans), CblasNonUnit, blasInt(B.rows()),
 		    blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(), blasInt(B.rows()));
 }
 
-// B = op(L) B (right = false) or B op(L), L the lower triangle of Lm.
-void trmmLower(const MatrixXd &Lm, bool trans, bool right, MatrixXd &B)
+// B = B L^-1, L the lower triangle of Lm.
+void trsmRightLower(const MatrixXd &Lm, MatrixXd &B)
 {
-	cblas_dtrmm(CblasColMajor, right ? CblasRight : CblasLeft, CblasLower, blasTrans(trans), CblasNonUnit,
-		    blasInt(B.rows()), blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(),
-		    blasInt(B.rows()));
+	cblas_dtrsm(CblasColMajor, CblasRight, CblasLower, CblasNoTrans, CblasNonUnit, blasInt(B.rows()),
+		    blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(), blasInt(B.rows()));
 }
 
 template<typename A, typename B>
@@ -168,7 +167,7 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	else
 		w.X = free;
 	const MatrixXd &X = w.X;
-	const double N = static_cast<double>(n_), D = static_cast<double>(d_);
+	const double N = static_cast<double>(n_), D = static_cast<double>(d_), M = static_cast<double>(m_);
 	const double s2 = 1.0 / k.beta;
 
 	// Everything is kept M x N (K_mn and its gradient) so the elementwise
@@ -177,43 +176,46 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	w.KrMn = (w.R2mn * (-0.5 * k.gamma)).array().exp() * k.alpha;
 	squaredDistancesInto(U, U, w.R2mm);
 	w.KrMm = (w.R2mm * (-0.5 * k.gamma)).array().exp() * k.alpha;
-	w.Kmm = w.KrMm.array() + k.bias;
-	w.Kmm.diagonal().array() += jitter_;
 	w.Kmn = w.KrMn.array() + k.bias;
 	const MatrixXd &Kmn = w.Kmn;
 
-	// Everything below touches the N x M block only through GEMMs with K_mn
-	// (Phi = K_mn K_nm, Psi = K_mn Y, ...): ~N M (1.5 M + 3 D) multiply-adds
-	// per call, plus ~1.7 M^3 for the M x M algebra. Same factorisation as
-	// GPy's VarDTC (psi2).
-	w.L = w.Kmm;
-	if (!potrfLower(w.L))
+	// L L^T = K_mm + jitter I with the jitter relative to the kernel's
+	// amplitude, grown tenfold while the Cholesky fails.
+	double jitter = jitter_ * (k.alpha + k.bias);
+	bool factored = false;
+	for (int attempt = 0; attempt < kJitterGrowths; ++attempt, jitter *= 10.0) {
+		w.Kmm = w.KrMm.array() + k.bias;
+		w.Kmm.diagonal().array() += jitter;
+		w.L = w.Kmm;
+		factored = potrfLower(w.L);
+		if (factored) {
+			lastJitter_ = jitter;
+			break;
+		}
+	}
+	if (!factored)
 		return kInf;
-	w.Linv = w.L;
-	trtriLower(w.Linv);
-	syrk(1.0, Kmn, false, w.Phi);
-	// B = I + beta L^-1 Phi L^-T
-	w.B = w.Phi;
-	trmmLower(w.Linv, false, false, w.B);
-	trmmLower(w.Linv, true, true, w.B);
-	w.B *= k.beta;
+
+	// Stable DTC algebra (the form of Titsias 2009 / GPy's VarDTC): only
+	// V = L^-1 K_mn and B = I + beta V V^T are formed. B's eigenvalues are
+	// >= 1 however close two pseudo-inputs come; K_mm^-1 and
+	// (K_mm + beta Phi)^-1 are never formed, so their condition number does
+	// not enter the objective. Sigma = I/beta + V^T V,
+	// Sigma^-1 = beta I - beta^2 V^T B^-1 V.
+	w.V = Kmn;
+	trsmLower(w.L, false, w.V);
+	syrk(k.beta, w.V, false, w.B);
 	w.B.diagonal().array() += 1.0;
 	w.LB = w.B;
 	if (!potrfLower(w.LB))
 		return kInf;
-	// H = L^-T B^-1 L^-1 = (K_mm + beta Phi)^-1, as R^T R with the lower
-	// triangular R = LB^-1 L^-1.
-	w.R = w.Linv;
-	trsmLower(w.LB, w.R);
-	w.H = w.R;
-	lauumLower(w.H);
-	gemm(1.0, Kmn, false, Y_, false, 0.0, w.Psi); // M x D
-	gemm(1.0, w.H, false, w.Psi, false, 0.0, w.Z);
-	// W = Sigma^-1 Y = beta Y - beta^2 K_nm Z formed explicitly: the closed
-	// forms of tr(Y^T W) and |W|^2 in M x D algebra cancel catastrophically
-	// when beta is large.
+	gemm(1.0, w.V, false, Y_, false, 0.0, w.C); // V Y, M x D
+	trsmLower(w.LB, false, w.C);
+	trsmLower(w.LB, true, w.C); // C = B^-1 V Y
+	// W = Sigma^-1 Y formed explicitly: the closed forms of tr(Y^T W) in
+	// M x D algebra cancel catastrophically when beta is large.
 	w.W = Y_;
-	gemm(-k.beta * k.beta, Kmn, true, w.Z, false, k.beta, w.W);
+	gemm(-k.beta * k.beta, w.V, true, w.C, false, k.beta, w.W);
 	const double logdetB = 2.0 * w.LB.diagonal().array().log().sum();
 
 	// eq. (1): D/2 ln|Sigma| + 1/2 tr(Sigma^-1 Y Y^T) + 1/2 sum |x|^2 + const,
@@ -223,35 +225,38 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	if (!grad)
 		return f;
 
-	// dL/dK_nm = G K_nm K_mm^-1 with G = D Sigma^-1 - W W^T, written via
-	// Sigma^-1 K_nm = beta K_nm H K_mm; dL/dK_mm = -1/2 K_mm^-1 K_mn G K_nm K_mm^-1
-	// = -1/2 (D (K_mm^-1 - H) - K_mm^-1 Omega Omega^T K_mm^-1) because
-	// beta H Phi = I - H K_mm. No M x M x M product beyond the inverses.
-	w.KmmInv = w.Linv;
-	lauumLower(w.KmmInv);
-	// Omega = K_mn W = beta Psi - beta^2 Phi Z in M x D algebra (an
-	// elementwise difference of M x D terms, not a cancelling sum of squares).
-	w.Omega = w.Psi;
-	gemm(-k.beta * k.beta, w.Phi, false, w.Z, false, k.beta, w.Omega);
-	gemm(1.0, w.KmmInv, false, w.Omega, false, 0.0, w.KiO);
-	// tr(B^-1) = tr(H K_mm)
-	const double trBinv = w.H.cwiseProduct(w.Kmm).sum();
-	const double trG = D * k.beta * (N - m_ + trBinv) - w.W.squaredNorm();
-	syrk(0.5, w.KiO, false, w.Gm);
-	w.Gm -= (0.5 * D) * (w.KmmInv - w.H);
-	gemm(D * k.beta, w.H, false, Kmn, false, 0.0, w.GnT); // M x N
-	gemm(-1.0, w.KiO, false, w.W, true, 1.0, w.GnT);
+	// With G = D Sigma^-1 - W W^T (N x N, never formed):
+	//   dL/dK_mn = K_mm^-1 K_mn G = L^-T (V G),
+	//   dL/dK_mm = -1/2 L^-T (V G V^T) L^-1,
+	// and, since V Sigma^-1 = beta B^-1 V and V W = beta C,
+	//   V G = beta (D B^-1 V - C W^T),  V G V^T = D (I - B^-1) - beta^2 C C^T.
+	w.Binv = w.LB;
+	trtriLower(w.Binv);
+	lauumLower(w.Binv);                                      // B^-1 = LB^-T LB^-1
+	gemm(D * k.beta, w.Binv, false, w.V, false, 0.0, w.GnT); // M x N
+	gemm(-k.beta, w.C, false, w.W, true, 1.0, w.GnT);
+	trsmLower(w.L, true, w.GnT); // dL/dK_mn
+	syrk(0.5 * k.beta * k.beta, w.C, false, w.Gm);
+	w.Gm -= (0.5 * D) * (MatrixXd::Identity(m_, m_) - w.Binv);
+	trsmLower(w.L, true, w.Gm);
+	trsmRightLower(w.L, w.Gm); // dL/dK_mm
+	w.Gm = 0.5 * (w.Gm + w.Gm.transpose()).eval();
+	// tr(Sigma^-1) = beta (N - M + tr(B^-1))
+	const double trG = D * k.beta * (N - M + w.Binv.trace()) - w.W.squaredNorm();
 
 	grad->resize(size());
 	VectorXd &g = *grad;
 	auto h = g.tail(4);
-	h[2] = k.bias * (w.GnT.sum() + w.Gm.sum());
+	// The jitter is proportional to alpha + bias, so it carries a share of
+	// their derivatives through tr(dL/dK_mm).
+	const double jitterShare = jitter * w.Gm.trace() / (k.alpha + k.bias);
+	h[2] = k.bias * (w.GnT.sum() + w.Gm.sum() + jitterShare);
 	h[3] = -0.5 * s2 * trG;
 	// From here on GnT holds T = GnT o K^rbf_mn and Gm holds S = Gm o K^rbf_mm.
 	MatrixXd &T = w.GnT, &S = w.Gm;
 	T.array() *= w.KrMn.array();
 	S.array() *= w.KrMm.array();
-	h[0] = T.sum() + S.sum();
+	h[0] = T.sum() + S.sum() + k.alpha * jitterShare;
 	h[1] = -0.5 * k.gamma * (T.cwiseProduct(w.R2mn).sum() + S.cwiseProduct(w.R2mm).sum());
 
 	// d k_rbf(x_i, u_j) / d x_i = -gamma k_rbf (x_i - u_j)
@@ -497,7 +502,10 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 	model.X = obj.latent(theta);
 	if (opt.backConstrained)
 		model.bcWeights = free;
-	model.computePredictor(opt.jitter);
+	// The predictor uses the jitter the objective used at the optimum.
+	obj.evaluate(theta, nullptr);
+	model.jitter = obj.lastJitter();
+	model.computePredictor(model.jitter);
 	return model;
 }
 

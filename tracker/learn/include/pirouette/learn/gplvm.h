@@ -40,10 +40,15 @@ public:
 	int latentDim() const { return q_; }
 	int numInducing() const { return m_; }
 
-	// f(theta); gradient when grad != nullptr (resized). +inf when a
-	// Cholesky factorisation fails (the optimiser then shortens its step).
-	// Reuses a workspace of the object: one evaluation at a time per object.
+	// f(theta); gradient when grad != nullptr (resized). The jitter added to
+	// K_mm is relative: jitter * (alpha + bias), grown tenfold (up to
+	// kJitterGrowths - 1 times) while the Cholesky of K_mm fails; +inf when it
+	// still fails (the optimiser then shortens its step). Reuses a workspace
+	// of the object: one evaluation at a time per object.
 	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
+	// The absolute jitter the last successful evaluation added to K_mm.
+	double lastJitter() const { return lastJitter_; }
+	static constexpr int kJitterGrowths = 7;
 
 	Eigen::VectorXd pack(const Eigen::MatrixXd &free, const Eigen::MatrixXd &U, const KernelParams &k) const;
 	void unpack(const Eigen::VectorXd &theta, Eigen::MatrixXd &free, Eigen::MatrixXd &U, KernelParams &k) const;
@@ -56,8 +61,8 @@ private:
 	// afresh on every call cost more in page faults than the products
 	// (perf, M = 150 on CMU 01_01).
 	struct Workspace {
-		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, L, Linv, Phi, B, LB, R, H, KmmInv;
-		Eigen::MatrixXd Psi, Z, W, Omega, KiO, GnT, Gm, dX, dU, gA;
+		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, L, V, B, LB, C, W, Binv;
+		Eigen::MatrixXd GnT, Gm, dX, dU, gA;
 	};
 
 	const Eigen::MatrixXd &Y_;
@@ -65,6 +70,7 @@ private:
 	Eigen::Index n_, d_;
 	int q_, m_;
 	double jitter_;
+	mutable double lastJitter_ = 0;
 	mutable Workspace ws_;
 };
 
@@ -82,8 +88,8 @@ struct GplvmOptions {
 	double gradTolerance = 1e-6;
 	double relTolerance = 1e-12;
 	OutputScaling scaling = OutputScaling::Global;
-	double jitter = 1e-6;
-	int threads = 0; // 0: leave Eigen/OpenMP default
+	double jitter = 1e-6; // relative to alpha + bias (DtcObjective::evaluate)
+	int threads = 0;      // 0: leave Eigen/OpenMP default
 	KernelParams initKernel{};
 };
 
@@ -105,7 +111,10 @@ struct GplvmModel {
 	int evaluations = 0; // objective + gradient evaluations (line search included)
 	std::string stopReason;
 
-	// Recomputes meanWeights and varWeights from X, U, kernel, Y.
+	double jitter = 0; // absolute jitter on K_mm at the optimum (DtcObjective::lastJitter)
+
+	// Recomputes meanWeights and varWeights from X, U, kernel, Y; jitter is
+	// absolute (added to the diagonal of K_mm).
 	void computePredictor(double jitter);
 
 	// GP mean (raw units) and variance (scaled units, without the noise
