@@ -72,11 +72,13 @@ int runBench(int argc, char **argv)
 		const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
 		std::printf(
 			"train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit (training %.2f s, fit %.2f s); "
-			"%d iterations (%s, %d evaluations), objective %.3f\n"
+			"%d iterations, %d evaluations, stop: %s, final |gradient|_inf %.3g, %d line-search restarts, "
+			"%d pseudo-inputs re-seeded, objective %.3f\n"
 			"held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
 			"(units of the matrix)\n",
-			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.stopReason.c_str(),
-			r.evaluations, r.finalObjective, r.rmseBackMap, r.rmseFitted, r.rmseTrain);
+			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.evaluations,
+			r.stopReason.c_str(), r.gradInfNorm, r.restarts, r.reseeds, r.finalObjective, r.rmseBackMap,
+			r.rmseFitted, r.rmseTrain);
 		return 0;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette train: %s\n", e.what());

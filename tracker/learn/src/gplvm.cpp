@@ -480,23 +480,75 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 
 	const DtcObjective obj(model.Y, opt.backConstrained ? &Kbc : nullptr, q, m, opt.jitter);
 	VectorXd theta = obj.pack(free, U, opt.initKernel);
+	// L-BFGS in rounds: a round ends early when two pseudo-inputs collapse
+	// (gamma |u_i - u_j|^2 < kCollapse, their kernel columns equal to 5
+	// digits, so K_mm is singular but for the jitter and the pair carries one
+	// pseudo-input's worth of information). The later one of each such pair
+	// is re-seeded at the training latent point the pseudo-inputs cover
+	// least (smallest max_j k(x_i, u_j)) and L-BFGS restarts with an empty
+	// memory; the iteration budget is shared by all rounds.
+	constexpr double kCollapse = 1e-4;
+	constexpr int kMaxReseedRounds = 20;
+	const Eigen::Index nq = n * q;
+	auto collapsedPairs = [&](const VectorXd &t) {
+		const Eigen::Map<const MatrixXd> Ut(t.data() + nq, m, q);
+		const double gamma = std::exp(t[t.size() - 3]);
+		std::vector<std::pair<int, int>> pairs;
+		const MatrixXd d2 = squaredDistances(Ut, Ut);
+		std::vector<bool> taken(static_cast<size_t>(m), false);
+		for (int j = 1; j < m; ++j)
+			for (int i = 0; i < j; ++i)
+				if (!taken[static_cast<size_t>(i)] && gamma * d2(i, j) < kCollapse) {
+					pairs.emplace_back(i, j);
+					taken[static_cast<size_t>(j)] = true;
+					break;
+				}
+		return pairs;
+	};
 	LbfgsOptions lo;
-	lo.maxIterations = opt.maxIterations;
 	lo.gradTolerance = opt.gradTolerance;
 	lo.relTolerance = opt.relTolerance;
 	auto fn = [&](const VectorXd &t, VectorXd &g) {
 		return obj.evaluate(t, &g);
 	};
-	auto cb = [&](int it, double f, const VectorXd &) {
+	int itDone = 0;
+	bool collapsed = false;
+	auto cb = [&](int it, double f, const VectorXd &t) {
 		model.objectiveTrace.push_back(f);
 		if (progress)
-			progress(it, f);
+			progress(itDone + it, f);
+		if (it % 10 == 0 && !collapsedPairs(t).empty()) {
+			collapsed = true;
+			return false;
+		}
 		return true;
 	};
-	const LbfgsResult r = minimizeLbfgs(fn, theta, lo, cb);
-	model.iterations = r.iterations;
-	model.evaluations = r.evaluations;
-	model.stopReason = r.stopReason;
+	LbfgsResult r;
+	for (int round = 0;; ++round) {
+		lo.maxIterations = opt.maxIterations - itDone;
+		lo.maxEvaluations = std::max(1, 4 * opt.maxIterations - model.evaluations);
+		collapsed = false;
+		r = minimizeLbfgs(fn, theta, lo, cb);
+		itDone += r.iterations;
+		model.evaluations += r.evaluations;
+		model.restarts += r.restarts;
+		if (!collapsed || round == kMaxReseedRounds || itDone >= opt.maxIterations)
+			break;
+		const MatrixXd Xnow = obj.latent(theta);
+		Eigen::Map<MatrixXd> Ut(theta.data() + nq, m, q);
+		const double gamma = std::exp(theta[theta.size() - 3]);
+		for (const auto &pr : collapsedPairs(theta)) {
+			const VectorXd cover =
+				(squaredDistances(Xnow, Ut) * (-0.5 * gamma)).array().exp().rowwise().maxCoeff();
+			Eigen::Index worst = 0;
+			cover.minCoeff(&worst);
+			Ut.row(pr.second) = Xnow.row(worst);
+			++model.reseeds;
+		}
+	}
+	model.iterations = itDone;
+	model.stopReason = collapsed ? "pseudo-inputs kept collapsing" : r.stopReason;
+	model.gradInfNorm = r.gradInfNorm;
 
 	obj.unpack(theta, free, model.U, model.kernel);
 	model.X = obj.latent(theta);

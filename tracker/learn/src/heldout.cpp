@@ -65,6 +65,9 @@ HeldoutResult heldoutBenchmark(const Eigen::MatrixXd &Y, const GplvmOptions &opt
 	r.trainCpuSeconds = static_cast<double>(c1 - c0) / CLOCKS_PER_SEC;
 	r.iterations = model.iterations;
 	r.evaluations = model.evaluations;
+	r.restarts = model.restarts;
+	r.reseeds = model.reseeds;
+	r.gradInfNorm = model.gradInfNorm;
 	r.finalObjective = model.objectiveTrace.empty() ? 0 : model.objectiveTrace.back();
 	r.stopReason = model.stopReason;
 	const Eigen::MatrixXd Xb = model.backMap(Yte);

@@ -84,7 +84,9 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 			p += (alpha[i] - beta) * S[i];
 		}
 		double d0 = g.dot(p);
+		bool steepest = m == 0;
 		if (!(d0 < 0)) { // not a descent direction: restart from steepest descent
+			steepest = true;
 			S.clear(), Y.clear(), rho.clear();
 			p = -g;
 			d0 = g.dot(p);
@@ -94,7 +96,6 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 		const Trial t0{ 0, f, d0 };
 		Trial prev = t0;
 		double a = m == 0 ? std::min(1.0, 1.0 / p.lpNorm<Eigen::Infinity>()) : 1.0;
-		bool found = false;
 		Trial best = t0;
 		Eigen::VectorXd bestG = g;
 		auto eval = [&](double step) {
@@ -136,29 +137,31 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 		for (int k = 0; k < opt.maxLineSearch && res.evaluations < maxEval; ++k) {
 			const Trial t = eval(a);
 			if (armijoFails(t) || (k > 0 && t.f >= prev.f)) {
-				found = zoom(prev, t);
+				zoom(prev, t);
 				break;
 			}
-			if (wolfeOk(t)) {
-				found = true;
+			if (wolfeOk(t))
 				break;
-			}
 			if (t.d >= 0) {
-				found = zoom(t, prev);
+				zoom(t, prev);
 				break;
 			}
 			prev = t;
 			a *= 2;
 		}
 		// Accept the best sufficient-decrease point even when the curvature
-		// condition was not met; the BFGS update is skipped if s'y <= 0.
+		// condition was not met; the BFGS update is skipped if s'y <= 0. A
+		// search without one restarts from the current (best) point with an
+		// empty memory, i.e. along steepest descent; when that fails too, f
+		// cannot be decreased along -g at this precision and the run stops.
 		if (!(best.a > 0) || armijoFails(best)) {
-			if (!restarted && !S.empty()) {
+			if (!restarted && !steepest) {
 				S.clear(), Y.clear(), rho.clear();
 				restarted = true;
+				++res.restarts;
 				continue;
 			}
-			res.stopReason = found ? "line search: no decrease" : "line search failed";
+			res.stopReason = "no decrease along steepest descent";
 			break;
 		}
 		restarted = false;
@@ -183,11 +186,12 @@ LbfgsResult minimizeLbfgs(const Objective &fn, Eigen::VectorXd &x, const LbfgsOp
 			break;
 		}
 		if (std::abs(fOld - f) <= opt.relTolerance * std::max(1.0, std::abs(f))) {
-			res.stopReason = "relative tolerance";
+			res.stopReason = "relative decrease";
 			break;
 		}
 	}
 	res.f = f;
+	res.gradInfNorm = g.lpNorm<Eigen::Infinity>();
 	return res;
 }
 

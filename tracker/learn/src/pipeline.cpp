@@ -288,7 +288,8 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	rep.gplvmIterations = gp.iterations;
 	rep.gplvmStop = gp.stopReason;
 	rep.objectiveTrace = gp.objectiveTrace;
-	log << "[train] gplvm       stopped: " << gp.stopReason << " after " << gp.iterations << " iterations\n";
+	log << "[train] gplvm       stopped: " << gp.stopReason << " after " << gp.iterations << " iterations, "
+	    << gp.evaluations << " evaluations, final |gradient|_inf " << gp.gradInfNorm << "\n";
 	stageDone("gplvm");
 
 	// Held-out reconstruction (joint angles, rad).
@@ -447,7 +448,11 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	  << ",\n  \"super_frames\": " << rep.superFrames << ",\n";
 	j << "  \"source_hash\": \"" << hex(rep.sourceHash) << "\",\n";
 	j << "  \"latent_dim\": " << q << ",\n  \"pseudo_inputs\": " << gp.U.rows() << ",\n";
-	j << "  \"gplvm_iterations\": " << rep.gplvmIterations << ",\n  \"gplvm_stop\": \"" << rep.gplvmStop << "\",\n";
+	j << "  \"gplvm_iterations\": " << rep.gplvmIterations << ",\n  \"gplvm_evaluations\": " << gp.evaluations
+	  << ",\n  \"gplvm_stop\": \"" << rep.gplvmStop
+	  << "\",\n  \"gplvm_grad_inf_norm\": " << jsonNumber(gp.gradInfNorm)
+	  << ",\n  \"gplvm_line_search_restarts\": " << gp.restarts << ",\n  \"gplvm_reseeds\": " << gp.reseeds
+	  << ",\n  \"gplvm_jitter\": " << jsonNumber(gp.jitter) << ",\n";
 	j << "  \"objective_final\": " << jsonNumber(rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.back())
 	  << ",\n";
 	j << "  \"kernel\": {\"alpha\": " << jsonNumber(gp.kernel.alpha)
@@ -488,7 +493,10 @@ TrainReport runTraining(const TrainConfig &c, const std::string &outDir, std::os
 	m << "| held-out frames (every " << c.heldoutEvery << "th) | " << rep.heldoutFrames << " |\n";
 	m << "| super-sampled points (" << c.superFps << " fps) | " << rep.superFrames << " |\n";
 	m << "| latent dim q / pseudo-inputs M | " << q << " / " << gp.U.rows() << " |\n";
-	m << "| GPLVM iterations (stop) | " << rep.gplvmIterations << " (" << rep.gplvmStop << ") |\n";
+	m << "| GPLVM iterations / evaluations (stop) | " << rep.gplvmIterations << " / " << gp.evaluations << " ("
+	  << rep.gplvmStop << ") |\n";
+	m << "| GPLVM final gradient inf-norm, line-search restarts, re-seeded pseudo-inputs | " << gp.gradInfNorm
+	  << ", " << gp.restarts << ", " << gp.reseeds << " |\n";
 	m << "| objective first / last | " << (rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.front()) << " / "
 	  << (rep.objectiveTrace.empty() ? NAN : rep.objectiveTrace.back()) << " |\n";
 	m << "| held-out RMSE, back-mapping (rad / deg) | " << rep.heldoutRmseRad << " / "

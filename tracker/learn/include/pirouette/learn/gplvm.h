@@ -108,8 +108,11 @@ struct GplvmModel {
 	Eigen::MatrixXd varWeights;  // M x M: var(x) = k(x,x) - k(x,U) varWeights k(U,x)
 	std::vector<double> objectiveTrace;
 	int iterations = 0;
-	int evaluations = 0; // objective + gradient evaluations (line search included)
-	std::string stopReason;
+	int evaluations = 0;    // objective + gradient evaluations (line search included)
+	int restarts = 0;       // L-BFGS memory restarts after a failed line search
+	int reseeds = 0;        // collapsed pseudo-inputs re-seeded (trainGplvm)
+	double gradInfNorm = 0; // |gradient|_inf at the returned parameters
+	std::string stopReason; // LbfgsResult's stop rule (lbfgs.h)
 
 	double jitter = 0; // absolute jitter on K_mm at the optimum (DtcObjective::lastJitter)
 

@@ -22,6 +22,9 @@ struct HeldoutResult {
 	double fitCpuSeconds = 0;   // process CPU time of the held-out latent fits
 	int iterations = 0;
 	int evaluations = 0;
+	int restarts = 0;
+	int reseeds = 0;
+	double gradInfNorm = 0;
 	double finalObjective = 0;
 	double rmseBackMap = 0;
 	double rmseFitted = 0;

@@ -23,10 +23,24 @@ struct LbfgsOptions {
 	int maxLineSearch = 30;
 };
 
+// Stop rule, checked in this order before each iteration and after each
+// accepted step:
+//   "gradient tolerance"   |g|_inf <= gradTolerance * max(1, |x|_inf)
+//   "max iterations" / "max evaluations"
+//   "relative decrease"    f_k - f_{k+1} <= relTolerance * max(1, |f_{k+1}|)
+//   "no decrease along steepest descent"  a line search found no
+//                          sufficient decrease, and neither did the one
+//                          restarted from the same (best) point with an empty
+//                          memory (f is at its numerical floor along -g)
+//   "stopped by callback"
+// A failed line search is therefore never an end by itself: it restarts the
+// memory (counted in restarts).
 struct LbfgsResult {
 	double f = 0;
+	double gradInfNorm = 0; // |g|_inf at the returned point
 	int iterations = 0;
 	int evaluations = 0;
+	int restarts = 0; // memory restarts after a failed line search
 	std::string stopReason;
 };
 
