@@ -201,3 +201,14 @@ TEST(Vlmm, HeldOutBlocksDoNotLeakThroughPhaseOffsets)
 	EXPECT_GT(e.vlmmBits, 3.2);
 	EXPECT_GT(e.fommBits, 3.2);
 }
+
+TEST(Vlmm, EmptyInputIsNoEvidenceNotAPerfectScore)
+{
+	const Pfsa m = learnVlmm(markovChain(5, 200, 3), 4, kOptions);
+	EXPECT_THROW(m.logLoss({}), std::invalid_argument);
+	EXPECT_THROW(m.logLoss({ Sequence{}, Sequence{} }), std::invalid_argument);
+	EXPECT_DOUBLE_EQ(m.bits({}), 0.0); // total bits of nothing is 0, per symbol it is undefined
+	EXPECT_GT(m.logLoss(markovChain(1, 50, 4)), 0.0);
+	// Clips too short to leave a symbol in any held-out block.
+	EXPECT_THROW(evaluateVlmm({ ClipLabels{ Sequence{} } }, 4, kOptions), std::invalid_argument);
+}

@@ -377,7 +377,10 @@ double Pfsa::bits(const std::vector<Sequence> &seqs) const
 double Pfsa::logLoss(const std::vector<Sequence> &seqs) const
 {
 	const double n = symbols(seqs);
-	return n > 0 ? bits(seqs) / n : 0.0;
+	// No symbols is no evidence, not a perfect score of 0 bits.
+	if (!(n > 0))
+		throw std::invalid_argument("VLMM log-loss: no symbols to score");
+	return bits(seqs) / n;
 }
 
 Pfsa learnVlmm(const std::vector<Sequence> &train, int K, const VlmmOptions &o) { return learn(train, K, o); }
@@ -408,6 +411,8 @@ VlmmEvaluation evaluateVlmm(const std::vector<ClipLabels> &clips, int K, const V
 		r.fommBits += learnFirstOrder(tr, K, fo).bits(te);
 		n += symbols(te);
 	}
+	if (!(n > 0))
+		throw std::invalid_argument("VLMM evaluation: the held-out blocks contain no symbols");
 	r.vlmmBits /= n;
 	r.fommBits /= n;
 	r.heldoutSymbols = static_cast<int>(n);

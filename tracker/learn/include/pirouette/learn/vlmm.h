@@ -39,7 +39,8 @@ struct Pfsa {
 
 	// Total bits of the sequences, starting each in state 0.
 	double bits(const std::vector<Sequence> &seqs) const;
-	// Bits per symbol.
+	// Bits per symbol; throws std::invalid_argument when seqs hold no symbol
+	// (an empty input is no evidence, not a perfect score).
 	double logLoss(const std::vector<Sequence> &seqs) const;
 };
 
@@ -77,7 +78,8 @@ struct VlmmEvaluation {
 	VlmmOptions fomm;
 };
 
-// `base` gives maxMemory, minContextProb and countWeight.
+// `base` gives maxMemory, minContextProb and countWeight. Throws
+// std::invalid_argument when the held-out blocks hold no symbol.
 VlmmEvaluation evaluateVlmm(const std::vector<ClipLabels> &clips, int numSymbols, const VlmmOptions &base,
 			    const VlmmSelection &selection = {});
 
