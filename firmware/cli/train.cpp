@@ -9,6 +9,7 @@
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "pirouette/learn/heldout.h"
 #include "pirouette/learn/pipeline.h"
@@ -19,20 +20,25 @@ namespace {
 
 int usage()
 {
-	std::fprintf(stderr, "usage: pirouette train CONFIG.yaml --out DIR\n"
-			     "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 1000]\n"
-			     "                       [--bc-gamma-scale 2] [--scaling global|per_dim] [--threads 1]\n"
-			     "                       [--jitter 1e-6]\n");
+	std::fprintf(stderr,
+		     "usage: pirouette train CONFIG.yaml --out DIR\n"
+		     "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 500] [--polish 200]\n"
+		     "                       [--full-gp-max-n 1000] [--bc-gamma-scale 2] [--scaling global|per_dim]\n"
+		     "                       [--threads 1] [--jitter 1e-6] [--select]\n");
 	return 2;
 }
 
 int runBench(int argc, char **argv)
 {
 	std::string csv;
+	bool select = false;
 	pirouette::learn::GplvmOptions o;
 	o.latentDim = 3;
+	// The bench defaults (docs/learning.md, "GPy side-by-side"): chosen with
+	// --select on the training rows of the four shared matrices.
 	o.numInducing = 100;
-	o.maxIterations = 1000;
+	o.maxIterations = 500;
+	o.polishIterations = 200;
 	o.threads = 1;
 	for (int i = 1; i < argc; ++i) {
 		const std::string a = argv[i];
@@ -50,6 +56,12 @@ int runBench(int argc, char **argv)
 			o.maxIterations = std::atoi(v);
 		else if (a == "--bc-gamma-scale" && (v = next()))
 			o.bcGammaScale = std::atof(v);
+		else if (a == "--polish" && (v = next()))
+			o.polishIterations = std::atoi(v);
+		else if (a == "--full-gp-max-n" && (v = next()))
+			o.fullGpMaxN = std::atoi(v);
+		else if (a == "--select")
+			select = true;
 		else if (a == "--jitter" && (v = next()))
 			o.jitter = std::atof(v);
 		else if (a == "--threads" && (v = next()))
@@ -61,7 +73,17 @@ int runBench(int argc, char **argv)
 			return usage();
 	}
 	try {
-		const Eigen::MatrixXd Y = pirouette::learn::readCsvMatrix(csv);
+		Eigen::MatrixXd Y = pirouette::learn::readCsvMatrix(csv);
+		if (select) {
+			// Model selection without the reported rows: drop the held-out
+			// rows (i % 10 == 0) and run the same split on what remains.
+			std::vector<Eigen::Index> keep;
+			for (Eigen::Index i = 0; i < Y.rows(); ++i)
+				if (i % 10 != 0)
+					keep.push_back(i);
+			Y = Eigen::MatrixXd(Y(keep, Eigen::all));
+			std::printf("--select: %ld training rows only (rows i %% 10 == 0 removed)\n", long(Y.rows()));
+		}
 		std::printf("matrix %s: %ld x %ld, q=%d M=%d iterations=%d\n", csv.c_str(), long(Y.rows()),
 			    long(Y.cols()), o.latentDim, o.numInducing, o.maxIterations);
 		const std::clock_t c0 = std::clock();
@@ -72,13 +94,13 @@ int runBench(int argc, char **argv)
 		const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
 		std::printf(
 			"train (90%% rows): %.2f s wall, %.2f s cpu incl. held-out fit (training %.2f s, fit %.2f s); "
-			"%d iterations, %d evaluations, stop: %s, final |gradient|_inf %.3g, %d line-search restarts, "
+			"%d DTC + %d full-GP iterations, %d evaluations, stop: %s, final |gradient|_inf %.3g, %d line-search restarts, "
 			"%d pseudo-inputs re-seeded, objective %.3f\n"
 			"held-out RMSE (10%% rows): back-mapping %.3f, least-squares latent %.3f, training rows %.3f "
 			"(units of the matrix)\n",
-			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.evaluations,
-			r.stopReason.c_str(), r.gradInfNorm, r.restarts, r.reseeds, r.finalObjective, r.rmseBackMap,
-			r.rmseFitted, r.rmseTrain);
+			r.trainSeconds, cpu, r.trainCpuSeconds, r.fitCpuSeconds, r.iterations, r.polishIterations,
+			r.evaluations, r.stopReason.c_str(), r.gradInfNorm, r.restarts, r.reseeds, r.finalObjective,
+			r.rmseBackMap, r.rmseFitted, r.rmseTrain);
 		return 0;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette train: %s\n", e.what());

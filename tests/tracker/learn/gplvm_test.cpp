@@ -228,3 +228,34 @@ TEST(Gplvm, TrainReducesObjectiveAndPredicts)
 		}
 	}
 }
+
+TEST(Gplvm, FullGpObjectiveMatchesDenseAndGradient)
+{
+	const int n = 14, d = 4, q = 2;
+	const MatrixXd Y = randomMatrix(n, d, 51);
+	const MatrixXd Kbc = rbf(Y, Y, 0.2);
+	const MatrixXd A = randomMatrix(n, q, 52, 0.4);
+	const KernelParams k{ 1.4, 0.6, 0.08, 25.0 };
+	const FullGpObjective obj(Y, &Kbc, q, 1e-8);
+	VectorXd theta(obj.size());
+	theta.head(n * q) = Eigen::Map<const VectorXd>(A.data(), n * q);
+	theta.tail(4) << std::log(k.alpha), std::log(k.gamma), std::log(k.bias), std::log(k.beta);
+	const MatrixXd X = Kbc * A;
+	MatrixXd K = (rbf(X, X, k.gamma) * k.alpha).array() + k.bias;
+	K.diagonal().array() += 1.0 / k.beta + 1e-8 * (k.alpha + k.bias);
+	const Eigen::LLT<MatrixXd> L(K);
+	const double ref = d * L.matrixLLT().diagonal().array().log().sum() +
+			   0.5 * (Y.transpose() * L.solve(Y)).trace() + 0.5 * n * d * std::log(2 * M_PI) +
+			   0.5 * X.squaredNorm();
+	VectorXd g;
+	const double f = obj.evaluate(theta, &g);
+	EXPECT_NEAR(f, ref, 1e-9 * std::abs(ref));
+	for (int i = 0; i < obj.size(); ++i) {
+		const double h = 1e-5 * std::max(1.0, std::abs(theta[i]));
+		VectorXd tp = theta, tm = theta;
+		tp[i] += h;
+		tm[i] -= h;
+		const double fd = (obj.evaluate(tp, nullptr) - obj.evaluate(tm, nullptr)) / (2 * h);
+		EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
+	}
+}

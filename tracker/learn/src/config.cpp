@@ -139,12 +139,18 @@ TrainConfig loadTrainConfig(const std::string &path)
 
 	const cv::FileNode g = root["gplvm"];
 	r.allowOnly(g, "gplvm",
-		    { "latent_dim", "pseudo_inputs", "iterations", "scaling", "bc_gamma_scale", "threads" });
+		    { "latent_dim", "pseudo_inputs", "iterations", "polish_iterations", "scaling", "bc_gamma_scale",
+		      "threads" });
 	c.gplvm.latentDim = r.integer(g["latent_dim"], "gplvm.latent_dim", 3, 1, 8);
 	if (c.gplvm.latentDim >= body::kNumFeatures)
 		r.fail("gplvm.latent_dim", "expected < the feature dimension " + std::to_string(body::kNumFeatures));
 	c.gplvm.numInducing = r.integer(g["pseudo_inputs"], "gplvm.pseudo_inputs", 100, 1, 1024);
 	c.gplvm.maxIterations = r.integer(g["iterations"], "gplvm.iterations", 1000, 1, 100000);
+	// Off by default here, unlike the bench: the polish makes the model's
+	// pseudo-inputs the N training points (U = X), and the tracker evaluates
+	// the mean over them for every particle (docs/learning.md).
+	c.gplvm.polishIterations = r.integer(g["polish_iterations"], "gplvm.polish_iterations", 0, 0, 100000);
+	c.gplvm.fullGpMaxN = 512; // kMaxPseudoInputs of tracker/core (limits.h): the model image's capacity
 	const std::string scaling = r.string(g["scaling"], "gplvm.scaling", "per_dim", false);
 	if (scaling == "per_dim")
 		c.gplvm.scaling = OutputScaling::PerDimension;

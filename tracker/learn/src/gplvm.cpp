@@ -278,6 +278,69 @@ double DtcObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	return f;
 }
 
+FullGpObjective::FullGpObjective(const MatrixXd &Y, const MatrixXd *Kbc, int latentDim, double jitter)
+	: Y_(Y), Kbc_(Kbc), n_(Y.rows()), d_(Y.cols()), q_(latentDim), jitter_(jitter)
+{
+}
+
+double FullGpObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
+{
+	constexpr double kInf = std::numeric_limits<double>::infinity();
+	Workspace &w = ws_;
+	const Eigen::Map<const MatrixXd> free(theta.data(), n_, q_);
+	const auto lk = theta.tail(4);
+	const KernelParams k{ std::exp(lk[0]), std::exp(lk[1]), std::exp(lk[2]), std::exp(lk[3]) };
+	if (Kbc_)
+		gemm(1.0, *Kbc_, false, free, false, 0.0, w.X);
+	else
+		w.X = free;
+	const MatrixXd &X = w.X;
+	const double N = static_cast<double>(n_), D = static_cast<double>(d_);
+	const double s2 = 1.0 / k.beta;
+	squaredDistancesInto(X, X, w.R2);
+	w.Kr = (w.R2 * (-0.5 * k.gamma)).array().exp() * k.alpha;
+	// eq. (2): K = alpha k_rbf + bias + I/beta (+ a jitter relative to alpha + bias).
+	const double jitter = jitter_ * (k.alpha + k.bias);
+	w.L = w.Kr.array() + k.bias;
+	w.L.diagonal().array() += s2 + jitter;
+	if (!potrfLower(w.L))
+		return kInf;
+	const double logdetK = 2.0 * w.L.diagonal().array().log().sum();
+	w.Kinv = w.L;
+	trtriLower(w.Kinv);
+	lauumLower(w.Kinv);                                // K^-1 = L^-T L^-1
+	gemm(1.0, w.Kinv, false, Y_, false, 0.0, w.Alpha); // K^-1 Y
+	// eq. (1): D/2 ln|K| + 1/2 tr(K^-1 Y Y^T) + ND/2 ln 2 pi + 1/2 sum |x|^2.
+	const double f = 0.5 * D * logdetK + 0.5 * Y_.cwiseProduct(w.Alpha).sum() + 0.5 * N * D * std::log(2.0 * M_PI) +
+			 0.5 * X.squaredNorm();
+	if (!grad)
+		return f;
+	// G = dL/dK = 1/2 (D K^-1 - K^-1 Y Y^T K^-1).
+	syrk(-0.5, w.Alpha, false, w.G);
+	w.G += (0.5 * D) * w.Kinv;
+	grad->resize(size());
+	VectorXd &g = *grad;
+	auto h = g.tail(4);
+	const double trG = w.G.trace();
+	h[2] = k.bias * (w.G.sum() + trG * jitter_);
+	h[3] = -s2 * trG;
+	w.G.array() *= w.Kr.array(); // T = G o alpha k_rbf
+	h[0] = w.G.sum() + k.alpha * jitter_ * trG;
+	h[1] = -0.5 * k.gamma * w.G.cwiseProduct(w.R2).sum();
+	// dL/dx_i = sum_j 2 T_ij (-gamma)(x_i - x_j) + x_i (T symmetric).
+	gemm(2.0 * k.gamma, w.G, false, X, false, 0.0, w.dX);
+	w.dX -= (2.0 * k.gamma) * (w.G.rowwise().sum().asDiagonal() * X);
+	w.dX += X;
+	Eigen::Map<MatrixXd> gFree(g.data(), n_, q_);
+	if (Kbc_) {
+		gemm(1.0, *Kbc_, true, w.dX, false, 0.0, w.gA);
+		gFree = w.gA;
+	} else {
+		gFree = w.dX;
+	}
+	return f;
+}
+
 void GplvmModel::computePredictor(double jitter)
 {
 	const Eigen::Index m = U.rows();
@@ -551,6 +614,51 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 	model.gradInfNorm = r.gradInfNorm;
 
 	obj.unpack(theta, free, model.U, model.kernel);
+	if (n <= opt.fullGpMaxN && opt.polishIterations > 0) {
+		// Full-GP polish: the exact eq. (1) from the DTC solution, then the
+		// exact GP predictor (U = X, M = N).
+		const FullGpObjective full(model.Y, opt.backConstrained ? &Kbc : nullptr, q, opt.jitter);
+		VectorXd tf(full.size());
+		tf.head(nq) = theta.head(nq);
+		tf.tail(4) = theta.tail(4);
+		LbfgsOptions po;
+		po.gradTolerance = opt.gradTolerance;
+		po.relTolerance = opt.relTolerance;
+		po.maxIterations = opt.polishIterations;
+		auto ffn = [&](const VectorXd &t, VectorXd &g) {
+			return full.evaluate(t, &g);
+		};
+		auto fcb = [&](int it, double f, const VectorXd &) {
+			model.objectiveTrace.push_back(f);
+			if (progress)
+				progress(itDone + it, f);
+			return true;
+		};
+		const LbfgsResult pr = minimizeLbfgs(ffn, tf, po, fcb);
+		model.polishIterations = pr.iterations;
+		model.evaluations += pr.evaluations;
+		model.restarts += pr.restarts;
+		model.stopReason = r.stopReason + "; full-GP polish: " + pr.stopReason;
+		model.gradInfNorm = pr.gradInfNorm;
+		model.fullGp = true;
+		free = Eigen::Map<const MatrixXd>(tf.data(), n, q);
+		const auto h = tf.tail(4);
+		model.kernel = { std::exp(h[0]), std::exp(h[1]), std::exp(h[2]), std::exp(h[3]) };
+		model.X = opt.backConstrained ? MatrixXd(Kbc * free) : free;
+		if (opt.backConstrained)
+			model.bcWeights = free;
+		model.U = model.X;
+		model.jitter = opt.jitter * (model.kernel.alpha + model.kernel.bias);
+		// Exact GP predictor: mean = k(x, X) K^-1 Y, var = k** - k K^-1 k^T
+		// with K = K_rbf + bias + (1/beta + jitter) I.
+		MatrixXd K =
+			(rbf(model.X, model.X, model.kernel.gamma) * model.kernel.alpha).array() + model.kernel.bias;
+		K.diagonal().array() += 1.0 / model.kernel.beta + model.jitter;
+		const Eigen::LLT<MatrixXd> L(K);
+		model.meanWeights = L.solve(model.Y);
+		model.varWeights = L.solve(MatrixXd::Identity(n, n));
+		return model;
+	}
 	model.X = obj.latent(theta);
 	if (opt.backConstrained)
 		model.bcWeights = free;

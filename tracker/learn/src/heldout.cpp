@@ -64,6 +64,7 @@ HeldoutResult heldoutBenchmark(const Eigen::MatrixXd &Y, const GplvmOptions &opt
 	const std::clock_t c1 = std::clock();
 	r.trainCpuSeconds = static_cast<double>(c1 - c0) / CLOCKS_PER_SEC;
 	r.iterations = model.iterations;
+	r.polishIterations = model.polishIterations;
 	r.evaluations = model.evaluations;
 	r.restarts = model.restarts;
 	r.reseeds = model.reseeds;

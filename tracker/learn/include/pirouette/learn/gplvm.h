@@ -74,6 +74,31 @@ private:
 	mutable Workspace ws_;
 };
 
+// The exact (dense) eq. (1) with the kernel of eq. (2): K = alpha k_rbf +
+// bias + I/beta + jitter (alpha + bias) I, N^3 per evaluation. Used to
+// polish a DTC solution when N is small enough (GplvmOptions::fullGpMaxN).
+// Parameter layout: [A or X (N*q, column-major) | log alpha, log gamma,
+// log bias, log beta].
+class FullGpObjective
+{
+public:
+	FullGpObjective(const Eigen::MatrixXd &Y, const Eigen::MatrixXd *Kbc, int latentDim, double jitter = 1e-8);
+	int size() const { return static_cast<int>(n_ * q_ + 4); }
+	// f(theta), gradient when grad != nullptr; +inf when the Cholesky of K fails.
+	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
+
+private:
+	struct Workspace {
+		Eigen::MatrixXd X, R2, Kr, L, Kinv, Alpha, G, dX, gA;
+	};
+	const Eigen::MatrixXd &Y_;
+	const Eigen::MatrixXd *Kbc_;
+	Eigen::Index n_, d_;
+	int q_;
+	double jitter_;
+	mutable Workspace ws_;
+};
+
 enum class OutputScaling { Global, PerDimension };
 
 struct GplvmOptions {
@@ -89,7 +114,12 @@ struct GplvmOptions {
 	double relTolerance = 1e-12;
 	OutputScaling scaling = OutputScaling::Global;
 	double jitter = 1e-6; // relative to alpha + bias (DtcObjective::evaluate)
-	int threads = 0;      // 0: leave Eigen/OpenMP default
+	// After the DTC iterations, when N <= fullGpMaxN: polishIterations of
+	// L-BFGS on the exact eq. (1) (FullGpObjective), and the exact GP
+	// predictor (U = X). 0 iterations: DTC only.
+	int fullGpMaxN = 1000;
+	int polishIterations = 0;
+	int threads = 0; // 0: leave Eigen/OpenMP default
 	KernelParams initKernel{};
 };
 
@@ -108,11 +138,13 @@ struct GplvmModel {
 	Eigen::MatrixXd varWeights;  // M x M: var(x) = k(x,x) - k(x,U) varWeights k(U,x)
 	std::vector<double> objectiveTrace;
 	int iterations = 0;
-	int evaluations = 0;    // objective + gradient evaluations (line search included)
-	int restarts = 0;       // L-BFGS memory restarts after a failed line search
-	int reseeds = 0;        // collapsed pseudo-inputs re-seeded (trainGplvm)
-	double gradInfNorm = 0; // |gradient|_inf at the returned parameters
-	std::string stopReason; // LbfgsResult's stop rule (lbfgs.h)
+	int evaluations = 0;      // objective + gradient evaluations (line search included)
+	int restarts = 0;         // L-BFGS memory restarts after a failed line search
+	int reseeds = 0;          // collapsed pseudo-inputs re-seeded (trainGplvm)
+	int polishIterations = 0; // full-GP polish iterations (their evaluations are in evaluations)
+	bool fullGp = false;      // U = X: the exact GP predictor
+	double gradInfNorm = 0;   // |gradient|_inf at the returned parameters
+	std::string stopReason;   // LbfgsResult's stop rule (lbfgs.h)
 
 	double jitter = 0; // absolute jitter on K_mm at the optimum (DtcObjective::lastJitter)
 

@@ -22,6 +22,7 @@ struct HeldoutResult {
 	double fitCpuSeconds = 0;   // process CPU time of the held-out latent fits
 	int iterations = 0;
 	int evaluations = 0;
+	int polishIterations = 0;
 	int restarts = 0;
 	int reseeds = 0;
 	double gradInfNorm = 0;
