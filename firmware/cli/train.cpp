@@ -60,6 +60,12 @@ int runBench(int argc, char **argv)
 			o.polishIterations = std::atoi(v);
 		else if (a == "--full-gp-max-n" && (v = next()))
 			o.fullGpMaxN = std::atoi(v);
+		else if (a == "--init-bias" && (v = next()))
+			o.initKernel.bias = std::atof(v);
+		else if (a == "--init-beta" && (v = next()))
+			o.initKernel.beta = std::atof(v);
+		else if (a == "--bc-ridge" && (v = next()))
+			o.bcRidge = std::atof(v);
 		else if (a == "--select")
 			select = true;
 		else if (a == "--jitter" && (v = next()))

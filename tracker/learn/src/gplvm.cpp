@@ -527,7 +527,7 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		Kbc = rbf(Yc, Yc, model.bcGamma);
 		// A such that Kbc A ~ X0 (ridge-regularised).
 		MatrixXd Kr = Kbc;
-		Kr.diagonal().array() += 1e-3;
+		Kr.diagonal().array() += opt.bcRidge;
 		free = Kr.llt().solve(X0);
 	}
 	// Pseudo-inputs: k-means centres of the initial latent points, started

@@ -109,6 +109,7 @@ struct GplvmOptions {
 	// (scaled outputs), unless bcGamma > 0 gives it directly.
 	double bcGammaScale = 2.0;
 	double bcGamma = 0;
+	double bcRidge = 1e-3; // A starts at (K_bc + bcRidge I)^-1 X_PCA
 	int maxIterations = 1000;
 	double gradTolerance = 1e-6;
 	double relTolerance = 1e-12;
