@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "loop.h"
 
+#include <algorithm>
+
 #include "pirouette/common/log.h"
 
 namespace pirouette::firmware {
@@ -23,22 +25,62 @@ Status FrameLoop::init(hal::Trigger &trigger, hal::Camera *const *cameras, int c
 		sinks_[size_t(i)] = sinks[i];
 	cameraCount_ = cameraCount;
 	counters_ = {};
+	config_ = config;
+	lastEdgeNs_ = clock.nowNs();
+	triggerLost_ = false;
 	return Status::ok();
+}
+
+int64_t FrameLoop::noTriggerForNs() const { return clock_ ? clock_->nowNs() - lastEdgeNs_ : 0; }
+
+void FrameLoop::noteEdge(int64_t edgeNs)
+{
+	if (triggerLost_) {
+		const int64_t gap = edgeNs - lastEdgeNs_;
+		counters_.longestOutageNs = std::max(counters_.longestOutageNs, gap);
+		PLOG(Loop, Warn, "trigger is back after %.1f s without an edge", double(gap) * 1e-9);
+		triggerLost_ = false;
+	}
+	lastEdgeNs_ = edgeNs;
+}
+
+void FrameLoop::noteNoEdge(const Status &s, int64_t waitStartNs)
+{
+	if (s.code() == -EAGAIN)
+		counters_.edgeTimeouts++;
+	else
+		counters_.triggerErrors++;
+	const int64_t now = clock_->nowNs();
+	if (s.code() != -EAGAIN && now - waitStartNs < config_.frameSet.edgeTimeoutNs) {
+		// A trigger that fails at once is waited out like a timeout.
+		clock_->sleepUntilNs(waitStartNs + config_.frameSet.edgeTimeoutNs);
+	}
+	const int64_t silent = clock_->nowNs() - lastEdgeNs_;
+	if (triggerLost_)
+		counters_.longestOutageNs = std::max(counters_.longestOutageNs, silent);
+	else if (silent >= config_.triggerLossNs) {
+		triggerLost_ = true;
+		counters_.triggerOutages++;
+		counters_.longestOutageNs = std::max(counters_.longestOutageNs, silent);
+		PLOG(Loop, Warn, "no trigger for %.1f s (%s)", double(silent) * 1e-9, s.message());
+	}
 }
 
 Status FrameLoop::runOnce()
 {
+	const int64_t waitStart = clock_->nowNs();
 	const int64_t t0 = perf_->nowNs();
 	Status s = assembler_.next(set_);
 	const int64_t t1 = perf_->nowNs();
 	counters_.stage[size_t(Stage::Acquire)].add(t1 - t0, kStageBudgets[size_t(Stage::Acquire)].budgetNs);
 	if (!s) {
-		if (s.code() == -EAGAIN)
-			counters_.edgeTimeouts++;
 		// -EAGAIN: no edge within the timeout (normal while idle);
 		// -ENODATA: the end of a replayed recording.
+		if (s.code() != -ENODATA)
+			noteNoEdge(s, waitStart);
 		return s;
 	}
+	noteEdge(set_.triggerNs);
 	if (set_.partial)
 		counters_.partialSets++;
 

@@ -78,6 +78,9 @@ struct LoopCounters {
 	uint64_t frames = 0;
 	uint64_t deadlineMisses = 0; // frames whose processing exceeded kFrameBudgetNs
 	uint64_t edgeTimeouts = 0;
+	uint64_t triggerErrors = 0;  // waitEdge failures other than a timeout (line lost, ...)
+	uint64_t triggerOutages = 0; // times the trigger stayed silent for LoopConfig::triggerLossNs
+	int64_t longestOutageNs = 0; // longest time without an edge (ended outages and the current one)
 	uint64_t partialSets = 0;
 	uint64_t processErrors = 0;
 	uint64_t sinkErrors = 0;
@@ -114,6 +117,9 @@ public:
 
 struct LoopConfig {
 	frameset::FrameSetOptions frameSet{};
+	// No edge for this long: "no trigger for N s" (logged once, counted as an
+	// outage; the end of the outage is logged with its length).
+	int64_t triggerLossNs = 1'000'000'000;
 };
 
 class FrameLoop
@@ -126,9 +132,17 @@ public:
 		    const LoopConfig &config = {});
 
 	// One frame: -EAGAIN when no trigger edge came within the timeout,
-	// -ENODATA at the end of a replayed recording, otherwise ok (also when
-	// processing failed: that is counted and the pose is marked lost).
+	// -ENODATA at the end of a replayed recording, another error when the
+	// trigger failed (counted; the call then takes at least the edge timeout
+	// on the clock, so no trigger backend can make a caller spin), otherwise
+	// ok (also when processing failed: that is counted and the pose is marked
+	// lost).
 	Status runOnce();
+
+	// Trigger loss: true while no edge came for LoopConfig::triggerLossNs.
+	bool triggerLost() const { return triggerLost_; }
+	// Time since the last edge (or since init()), Clock time base.
+	int64_t noTriggerForNs() const;
 
 	const LoopCounters &counters() const { return counters_; }
 	const frameset::FrameSetStats &frameSetStats() const { return assembler_.stats(); }
@@ -145,6 +159,12 @@ private:
 	int cameraCount_ = 0;
 	LoopCounters counters_{};
 	hal::PoseMessage last_{};
+	LoopConfig config_{};
+	int64_t lastEdgeNs_ = 0;
+	bool triggerLost_ = false;
+
+	void noteEdge(int64_t edgeNs);
+	void noteNoEdge(const Status &s, int64_t waitStartNs);
 };
 
 // Production runner: FrameLoop::runOnce() on its own thread until stop().

@@ -213,7 +213,15 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	};
 	const int64_t deadlineNs = int64_t(cfg.tracker.deadlineMs * 1e6);
 	const int64_t t0 = io.perfClock->nowNs();
-	while (!(opts.stop && opts.stop->load()) && (frames == 0 || loop.counters().frames < frames)) {
+	// A dead trigger cannot hold a bounded run: once the trigger is lost
+	// (LoopConfig::triggerLossNs without an edge) and the run's N trigger
+	// periods of rig time have passed, it ends with what it processed.
+	const int64_t periodNs = int64_t(1'000'000'000ull * cfg.trigger.rateDen / cfg.trigger.rateNum);
+	const int64_t rigStart = clock.nowNs();
+	auto slotsOver = [&] {
+		return frames != 0 && loop.triggerLost() && clock.nowNs() - rigStart >= int64_t(frames) * periodNs;
+	};
+	while (!(opts.stop && opts.stop->load()) && (frames == 0 || loop.counters().frames < frames) && !slotsOver()) {
 		std::array<uint64_t, size_t(Stage::Count) + 1> before{};
 		for (size_t i = 0; i < size_t(Stage::Count); ++i)
 			before[i] = loop.counters().stage[i].count;
@@ -236,6 +244,9 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	const LoopCounters &c = loop.counters();
 	rep.frames = c.frames;
 	rep.edgeTimeouts = c.edgeTimeouts;
+	rep.triggerErrors = c.triggerErrors;
+	rep.triggerOutages = c.triggerOutages;
+	rep.longestOutageS = double(c.longestOutageNs) * 1e-9;
 	rep.partialSets = c.partialSets;
 	rep.processErrors = c.processErrors;
 	for (int i = 0; i < io.cameraCount; ++i)
@@ -294,6 +305,9 @@ std::string formatReport(const RunReport &r)
 		 (unsigned long long)r.frames, (unsigned long long)r.poses, (unsigned long long)r.trackedPoses,
 		 (unsigned long long)r.partialSets, (unsigned long long)r.droppedFrames,
 		 (unsigned long long)r.edgeTimeouts, (unsigned long long)r.processErrors);
+	o += b;
+	snprintf(b, sizeof(b), "trigger outages %llu (longest %.1f s without an edge), trigger errors %llu\n",
+		 (unsigned long long)r.triggerOutages, r.longestOutageS, (unsigned long long)r.triggerErrors);
 	o += b;
 	snprintf(b, sizeof(b),
 		 "deadline misses %llu (> %.1f ms), lost frames %llu, re-initialisations %llu, re-acquired %llu, "

@@ -32,7 +32,10 @@ namespace pirouette::firmware {
 struct RunOptions {
 	std::string recordingDir; // sim board: the recording to replay (else live from sim.clip)
 	std::string modelPath;    // overrides tracker.model of the config
-	uint64_t frames = 0;      // stop after this many processed frame sets (0 = until the end / a signal)
+	// Stop after this many processed frame sets (0 = until the end / a
+	// signal), or once the trigger is lost and this many trigger periods of
+	// rig time have passed.
+	uint64_t frames = 0;
 	const std::atomic<bool> *stop = nullptr; // set from a signal handler
 };
 
@@ -85,6 +88,8 @@ struct RunReport {
 	uint64_t poses = 0;  // poses handed to the sinks
 	uint64_t trackedPoses = 0;
 	uint64_t edgeTimeouts = 0, partialSets = 0, processErrors = 0;
+	uint64_t triggerErrors = 0, triggerOutages = 0; // see LoopCounters
+	double longestOutageS = 0;
 	uint64_t droppedFrames = 0;  // camera frames missing from sets (frame-set assembler)
 	uint64_t deadlineMisses = 0; // over tracker.deadline_ms
 	double deadlineMs = 0;

@@ -31,3 +31,6 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
   math(EXPR _cli_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_track_test PROPERTIES LABELS integration TIMEOUT ${_cli_timeout})
 endif()
+if(TARGET firmware_loop AND TARGET hal_gpiod)
+  pirouette_add_test(NAME firmware_loop_trigger_test SOURCES loop_trigger_test.cpp LIBS firmware_loop hal_gpiod)
+endif()

@@ -299,3 +299,38 @@ TEST(FirmwareRun, LiveSimBoardErrorsNameTheField)
 		EXPECT_NE(err.find(k.expected), std::string::npos) << err;
 	}
 }
+
+// The sim board with every trigger pulse missed: the run neither spins
+// forever nor ignores --frames; it ends once the trigger is lost and the N
+// trigger periods have passed, with the outage in the report.
+TEST(FirmwareRun, AllTriggersMissedEndsTheBoundedRunWithTheOutageReported)
+{
+	const std::string modelPath = tmp("model4") + ".pmdl";
+	image::Diagnostic why;
+	ASSERT_TRUE(model::writeModelImage(model::exampleModel(), modelPath, {}, &why)) << why.message();
+	firmware::FirmwareConfig cfg = liveConfig();
+	cfg.sim.faults = tmp("nopulse") + ".yaml";
+	{
+		std::ofstream f(cfg.sim.faults);
+		f << "%YAML:1.0\n---\ntrigger:\n  miss_probability: 1.0\n";
+	}
+	const common::Rig rig = sim::test::smallRig(3, 96, 72);
+	firmware::RunOptions opts;
+	opts.modelPath = modelPath;
+	opts.frames = 10;
+	auto root = firmware::makeSimBoard();
+	firmware::BoardIo io;
+	std::string err;
+	ASSERT_TRUE(root->build(cfg, rig, opts, io, &err)) << err;
+	firmware::RunReport rep;
+	ASSERT_TRUE(firmware::runFirmware(cfg, rig, opts, io, rep, &err)) << err;
+	EXPECT_EQ(rep.frames, 0u);
+	EXPECT_EQ(rep.triggerOutages, 1u);
+	// Lost after 1 s of 100 ms edge timeouts (the loop's triggerLossNs).
+	EXPECT_GE(rep.edgeTimeouts, 10u);
+	EXPECT_LE(rep.edgeTimeouts, 11u);
+	EXPECT_NE(firmware::formatReport(rep).find("trigger outages 1"), std::string::npos);
+	::unlink(cfg.sim.faults.c_str());
+	::unlink(cfg.can.logPath.c_str());
+	::unlink(modelPath.c_str());
+}

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/gpiod/trigger.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 
@@ -179,12 +180,25 @@ Status GpioTrigger::waitExternal(hal::TriggerEdge &out, int64_t timeoutNs)
 
 Status GpioTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 {
+	if (timeoutNs < 0)
+		timeoutNs = 0;
 	if (state_ == State::Recovering) {
-		if (clock_.nowNs() < nextReopenNs_)
-			return Status::error(-ENODEV, "gpio: trigger line lost, waiting to re-request");
+		// Blocks like a timeout would (until the next re-request or the
+		// timeout, whichever is first): a lost line never makes the caller spin.
+		const int64_t deadline = clock_.nowNs() + timeoutNs;
+		if (clock_.nowNs() < nextReopenNs_) {
+			clock_.sleepUntilNs(std::min(nextReopenNs_, deadline));
+			if (clock_.nowNs() < nextReopenNs_) {
+				++stats_.lostWaits;
+				return Status::error(-ENODEV, "gpio: trigger line lost, waiting to re-request");
+			}
+		}
 		nextReopenNs_ = clock_.nowNs() + options_.reopenIntervalNs;
-		if (!request())
+		if (!request()) {
+			clock_.sleepUntilNs(std::min(nextReopenNs_, std::max(deadline, clock_.nowNs())));
+			++stats_.lostWaits;
 			return Status::error(-ENODEV, "gpio: trigger line lost, waiting to re-request");
+		}
 		PLOG(Trigger, Info, "gpio: trigger line is back");
 		state_ = State::Streaming;
 		// Restart the schedule; seq keeps counting so sets stay ordered.
@@ -194,8 +208,6 @@ Status GpioTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 	}
 	if (state_ != State::Streaming)
 		return Status::error(-EBUSY, "gpio: waitEdge() needs state Streaming");
-	if (timeoutNs < 0)
-		timeoutNs = 0;
 	return config_.mode == Mode::Output ? waitOutput(out, timeoutNs) : waitExternal(out, timeoutNs);
 }
 

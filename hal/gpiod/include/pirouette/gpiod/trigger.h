@@ -27,6 +27,7 @@ struct GpioTriggerStats {
 	uint64_t missedEdges = 0;  // external mode: inferred from time gaps
 	uint64_t timeouts = 0;
 	uint64_t lineErrors = 0;
+	uint64_t lostWaits = 0; // waitEdge() calls that slept out a lost line (Recovering)
 };
 
 // Trigger on a GPIO line. Output: drives one pulse per waitEdge() at the
@@ -36,7 +37,9 @@ struct GpioTriggerStats {
 // kernel timestamp; missed edges (inferred from a gap of more than 1.5
 // nominal periods) show as a jump in seq.
 // States: Closed -configure()-> Configured -start()-> Streaming; a line error
-// -> Recovering (re-requests the line itself).
+// -> Recovering (re-requests the line itself every reopenIntervalNs; until
+// then waitEdge() sleeps out its timeout and returns -ENODEV, it never
+// returns at once, so a lost line cannot make the frame loop spin).
 class GpioTrigger final : public hal::Trigger
 {
 public:
