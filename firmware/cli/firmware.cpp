@@ -11,6 +11,8 @@
 #include <cstring>
 #include <string>
 
+#include "pirouette/common/log.h"
+
 #include "cli/command.h"
 #include "config.h"
 #include "roots/board.h"
@@ -32,7 +34,8 @@ void usage(FILE *out)
 		     "  --recording DIR    sim board: replay this recording (pirouette sim render) instead of\n"
 		     "                     rendering the config's sim.clip live\n"
 		     "  --model M          model image (overrides tracker.model / slots of the config)\n"
-		     "  --frames N         stop after N frame sets (default: end of stream or Ctrl-C)\n"
+		     "  --frames N         stop after N frame sets, or N trigger periods once the trigger\n"
+		     "                     is lost (default: end of stream or Ctrl-C)\n"
 		     "  --board sim|linux  override the config's board\n");
 }
 
@@ -123,10 +126,21 @@ int runFirmwareCommand(int argc, char **argv)
 	opts.stop = &gStop;
 	firmware::RunReport rep;
 	rep.board = root->name();
-	if (!firmware::runFirmware(cfg, rig, opts, io, rep, &err)) {
+	// Logging off the loop's threads: records go to the ring, a low-priority
+	// thread writes them out, at most 5 per second from each message site.
+	log::setRateLimit(5);
+	if (!log::startDrainer())
+		fprintf(stderr, "pirouette firmware: warning: no log drainer thread; logs are written at exit\n");
+	const bool ran = firmware::runFirmware(cfg, rig, opts, io, rep, &err);
+	log::stopDrainer();
+	log::drain();
+	if (!ran) {
 		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
 		return 1;
 	}
+	if (log::suppressedCount())
+		fprintf(stderr, "pirouette firmware: %llu log records suppressed (rate limit or full ring)\n",
+			(unsigned long long)log::suppressedCount());
 	fputs(firmware::formatReport(rep).c_str(), stdout);
 	return 0;
 }
