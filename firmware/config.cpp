@@ -221,7 +221,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	FirmwareConfig c;
 	Reader r{ path, {} };
 	const cv::FileNode root = fs.root();
-	r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim" });
+	r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim", "realtime" });
 	c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
 	r.str(root, "rig", "", c.rig);
 
@@ -314,6 +314,24 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	r.str(sm, "faults", sp, c.sim.faults);
 	r.str(sm, "shape", sp, c.sim.shape);
 
+	const cv::FileNode rt = r.section(root, "realtime");
+	const std::string rp = "realtime.";
+	r.known(rt, rp,
+		{ "enabled", "lock_memory", "prefault_stack_kib", "trigger_priority", "acquire_priority",
+		  "process_priority", "trigger_cpu", "acquire_cpu", "process_cpu" });
+	RealtimeSettings &R = c.realtime;
+	r.flag(rt, "enabled", rp, R.enabled);
+	r.flag(rt, "lock_memory", rp, R.lockMemory);
+	size_t kib = R.prefaultStackBytes / 1024;
+	r.integer(rt, "prefault_stack_kib", rp, kib, 0, 65536);
+	R.prefaultStackBytes = kib * 1024;
+	r.integer(rt, "trigger_priority", rp, R.trigger.priority, 0, 99);
+	r.integer(rt, "acquire_priority", rp, R.acquire.priority, 0, 99);
+	r.integer(rt, "process_priority", rp, R.process.priority, 0, 99);
+	r.integer(rt, "trigger_cpu", rp, R.trigger.cpu, -1, 1023);
+	r.integer(rt, "acquire_cpu", rp, R.acquire.cpu, -1, 1023);
+	r.integer(rt, "process_cpu", rp, R.process.cpu, -1, 1023);
+
 	if (r.failed())
 		return bad(error, r.error);
 	if (Status s = validateFirmwareConfig(c, path, error); !s)
@@ -376,6 +394,13 @@ Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std:
 		   << "clip" << c.sim.clip << "amc" << c.sim.amc << "frames" << double(c.sim.frames)
 		   << "background_frames" << c.sim.backgroundFrames << "faults" << c.sim.faults << "shape"
 		   << c.sim.shape << "}";
+		const RealtimeSettings &R = c.realtime;
+		fs << "realtime"
+		   << "{"
+		   << "enabled" << int(R.enabled) << "lock_memory" << int(R.lockMemory) << "prefault_stack_kib"
+		   << int(R.prefaultStackBytes / 1024) << "trigger_priority" << R.trigger.priority << "acquire_priority"
+		   << R.acquire.priority << "process_priority" << R.process.priority << "trigger_cpu" << R.trigger.cpu
+		   << "acquire_cpu" << R.acquire.cpu << "process_cpu" << R.process.cpu << "}";
 		fs.release();
 	} catch (const cv::Exception &e) {
 		::unlink(tmp.c_str());
@@ -410,7 +435,14 @@ bool operator==(const FirmwareConfig &a, const FirmwareConfig &b)
 	       a.tracker.model == b.tracker.model && a.tracker.slotA == b.tracker.slotA &&
 	       a.tracker.slotB == b.tracker.slotB && a.tracker.publicKey == b.tracker.publicKey &&
 	       a.tracker.particles == b.tracker.particles && a.tracker.seed == b.tracker.seed &&
-	       a.tracker.deadlineMs == b.tracker.deadlineMs && a.rig == b.rig && a.sim.clip == b.sim.clip &&
+	       a.tracker.deadlineMs == b.tracker.deadlineMs && a.realtime.enabled == b.realtime.enabled &&
+	       a.realtime.lockMemory == b.realtime.lockMemory &&
+	       a.realtime.prefaultStackBytes == b.realtime.prefaultStackBytes &&
+	       a.realtime.trigger.priority == b.realtime.trigger.priority &&
+	       a.realtime.acquire.priority == b.realtime.acquire.priority &&
+	       a.realtime.process.priority == b.realtime.process.priority &&
+	       a.realtime.trigger.cpu == b.realtime.trigger.cpu && a.realtime.acquire.cpu == b.realtime.acquire.cpu &&
+	       a.realtime.process.cpu == b.realtime.process.cpu && a.rig == b.rig && a.sim.clip == b.sim.clip &&
 	       a.sim.amc == b.sim.amc && a.sim.frames == b.sim.frames &&
 	       a.sim.backgroundFrames == b.sim.backgroundFrames && a.sim.faults == b.sim.faults &&
 	       a.sim.shape == b.sim.shape;

@@ -14,6 +14,8 @@
 
 #include "pirouette/common/status.h"
 
+#include "realtime.h"
+
 namespace pirouette::firmware {
 
 enum class Board : uint8_t { Sim, Linux };
@@ -79,6 +81,7 @@ struct SimSettings {
 };
 
 struct FirmwareConfig {
+	RealtimeSettings realtime; // linux board's LoopRunner threads
 	Board board = Board::Sim;
 	std::string rig; // the rig YAML (cameras, calibration); --rig overrides
 	TriggerSettings trigger;

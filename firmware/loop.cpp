@@ -2,10 +2,34 @@
 #include "loop.h"
 
 #include <algorithm>
+#include <cerrno>
 
 #include "pirouette/common/log.h"
 
 namespace pirouette::firmware {
+
+const char *seriesName(Series s)
+{
+	switch (s) {
+	case Series::Acquire:
+	case Series::Predict:
+	case Series::Evidence:
+	case Series::Update:
+	case Series::Publish:
+		return kStageBudgets[size_t(s)].name;
+	case Series::Frame:
+		return "frame";
+	case Series::TriggerToSet:
+		return "edge->set";
+	case Series::QueueWait:
+		return "queued";
+	case Series::TriggerToPublish:
+		return "edge->pub";
+	case Series::Count:
+		break;
+	}
+	return "?";
+}
 
 Status FrameLoop::init(hal::Trigger &trigger, hal::Camera *const *cameras, int cameraCount, hal::Clock &clock,
 		       hal::Clock &perfClock, FrameProcessor &processor, hal::PoseSink *const *sinks, int sinkCount,
@@ -15,7 +39,14 @@ Status FrameLoop::init(hal::Trigger &trigger, hal::Camera *const *cameras, int c
 		return Status::error(-EINVAL, "frame loop: camera count outside 1..kMaxCameras");
 	if (sinkCount < 0 || sinkCount > kMaxSinks)
 		return Status::error(-EINVAL, "frame loop: sink count outside 0..kMaxSinks");
-	if (Status s = assembler_.init(trigger, cameras, uint32_t(cameraCount), clock, config.frameSet); !s)
+	if (config.queueDepth < 1 || config.queueDepth > kMaxQueueDepth)
+		return Status::error(-EINVAL, "frame loop: queueDepth outside 1..kMaxQueueDepth");
+	if (config.frameBudgetNs <= 0 || config.triggerLossNs <= 0)
+		return Status::error(-EINVAL, "frame loop: frameBudgetNs and triggerLossNs must be > 0");
+	frameset::FrameSetOptions fo = config.frameSet;
+	// Waiting + processing + being assembled (LoopRunner); runOnce() has one out.
+	fo.maxOutstanding = uint32_t(config.queueDepth) + 2;
+	if (Status s = assembler_.init(trigger, cameras, uint32_t(cameraCount), clock, fo); !s)
 		return s;
 	clock_ = &clock;
 	perf_ = &perfClock;
@@ -26,22 +57,32 @@ Status FrameLoop::init(hal::Trigger &trigger, hal::Camera *const *cameras, int c
 	cameraCount_ = cameraCount;
 	counters_ = {};
 	config_ = config;
-	lastEdgeNs_ = clock.nowNs();
-	triggerLost_ = false;
+	lastEdgeNs_.store(clock.nowNs());
+	triggerLost_.store(false);
+	framesDone_.store(0);
+	for (SampleRing &r : samples_) {
+		r.v.clear();
+		r.v.reserve(config.samples);
+		r.cap = config.samples;
+		r.next = 0;
+	}
 	return Status::ok();
 }
 
-int64_t FrameLoop::noTriggerForNs() const { return clock_ ? clock_->nowNs() - lastEdgeNs_ : 0; }
+int64_t FrameLoop::noTriggerForNs() const { return clock_ ? clock_->nowNs() - lastEdgeNs_.load() : 0; }
 
 void FrameLoop::noteEdge(int64_t edgeNs)
 {
-	if (triggerLost_) {
-		const int64_t gap = edgeNs - lastEdgeNs_;
+	if (triggerLost_.load(std::memory_order_relaxed)) {
+		const int64_t gap = edgeNs - lastEdgeNs_.load();
 		counters_.longestOutageNs = std::max(counters_.longestOutageNs, gap);
 		PLOG(Loop, Warn, "trigger is back after %.1f s without an edge", double(gap) * 1e-9);
-		triggerLost_ = false;
+		triggerLost_.store(false);
 	}
-	lastEdgeNs_ = edgeNs;
+	lastEdgeNs_.store(edgeNs);
+	if (counters_.sets == 0)
+		counters_.firstEdgeNs = edgeNs;
+	counters_.lastEdgeNs = edgeNs;
 }
 
 void FrameLoop::noteNoEdge(const Status &s, int64_t waitStartNs)
@@ -55,45 +96,67 @@ void FrameLoop::noteNoEdge(const Status &s, int64_t waitStartNs)
 		// A trigger that fails at once is waited out like a timeout.
 		clock_->sleepUntilNs(waitStartNs + config_.frameSet.edgeTimeoutNs);
 	}
-	const int64_t silent = clock_->nowNs() - lastEdgeNs_;
-	if (triggerLost_)
+	const int64_t silent = clock_->nowNs() - lastEdgeNs_.load();
+	if (triggerLost_.load(std::memory_order_relaxed))
 		counters_.longestOutageNs = std::max(counters_.longestOutageNs, silent);
 	else if (silent >= config_.triggerLossNs) {
-		triggerLost_ = true;
+		triggerLost_.store(true);
 		counters_.triggerOutages++;
 		counters_.longestOutageNs = std::max(counters_.longestOutageNs, silent);
 		PLOG(Loop, Warn, "no trigger for %.1f s (%s)", double(silent) * 1e-9, s.message());
 	}
 }
 
-Status FrameLoop::runOnce()
+void FrameLoop::addStage(Stage st, int64_t ns)
+{
+	counters_.stage[size_t(st)].add(ns, kStageBudgets[size_t(st)].budgetNs);
+	samples_[size_t(st)].add(ns);
+}
+
+Status FrameLoop::acquire(frameset::FrameSet &set)
 {
 	const int64_t waitStart = clock_->nowNs();
 	const int64_t t0 = perf_->nowNs();
-	Status s = assembler_.next(set_);
+	Status s = assembler_.next(set);
 	const int64_t t1 = perf_->nowNs();
-	counters_.stage[size_t(Stage::Acquire)].add(t1 - t0, kStageBudgets[size_t(Stage::Acquire)].budgetNs);
+	if (s.code() != -ENODATA) // the end of a recording is not a wait
+		addStage(Stage::Acquire, t1 - t0);
 	if (!s) {
 		// -EAGAIN: no edge within the timeout (normal while idle);
 		// -ENODATA: the end of a replayed recording.
-		if (s.code() != -ENODATA)
+		// -ENOBUFS: every set is out (LoopRunner: processing holds them).
+		if (s.code() != -ENODATA && s.code() != -ENOBUFS)
 			noteNoEdge(s, waitStart);
 		return s;
 	}
-	noteEdge(set_.triggerNs);
-	if (set_.partial)
+	noteEdge(set.triggerNs);
+	counters_.sets++;
+	if (set.partial)
 		counters_.partialSets++;
+	samples_[size_t(Series::TriggerToSet)].add(set.completeNs - set.triggerNs);
+	return Status::ok();
+}
 
+void FrameLoop::process(const frameset::FrameSet &set)
+{
+	const int64_t startNs = clock_->nowNs();
+	samples_[size_t(Series::QueueWait)].add(startNs - set.completeNs);
 	FrameInput in;
-	in.triggerSeq = set_.triggerSeq;
-	in.exposureNs = set_.triggerNs;
+	in.triggerSeq = set.triggerSeq;
+	in.triggerNs = set.triggerNs;
 	in.cameraCount = cameraCount_;
-	in.presentMask = set_.presentMask;
-	in.partial = set_.partial;
+	in.presentMask = set.presentMask;
+	in.partial = set.partial;
+	// The set's mid-exposure: the mean of its frames' own stamps (as offsets
+	// from the edge, so the sum cannot overflow); the edge when none came.
+	int64_t offsetSum = 0;
+	int present = 0;
 	for (int c = 0; c < cameraCount_; ++c) {
-		if (!set_.has(uint32_t(c)))
+		if (!set.has(uint32_t(c)))
 			continue;
-		const hal::FrameBuffer &f = set_.frames[size_t(c)];
+		const hal::FrameBuffer &f = set.frames[size_t(c)];
+		offsetSum += f.exposureMidNs - set.triggerNs;
+		present++;
 		if (f.format != hal::PixelFormat::Rgb24 && f.format != hal::PixelFormat::Bgr24)
 			continue; // the evidence stage takes 3-channel colour
 		FrameImage &im = in.images[size_t(c)];
@@ -102,6 +165,7 @@ Status FrameLoop::runOnce()
 		im.height = int(f.height);
 		im.stride = int(f.stride);
 	}
+	in.exposureNs = set.triggerNs + (present ? offsetSum / present : 0);
 
 	hal::PoseMessage pose{};
 	StageTimes times{};
@@ -112,19 +176,19 @@ Status FrameLoop::runOnce()
 		pose.status |= hal::kPoseLost;
 		PLOG(Loop, Warn, "frame %llu: processing failed: %s", (unsigned long long)in.triggerSeq, ps.message());
 	}
-	(void)assembler_.release(set_);
-	counters_.stage[size_t(Stage::Predict)].add(times.predictNs, kStageBudgets[size_t(Stage::Predict)].budgetNs);
-	counters_.stage[size_t(Stage::Evidence)].add(times.evidenceNs, kStageBudgets[size_t(Stage::Evidence)].budgetNs);
-	counters_.stage[size_t(Stage::Update)].add(times.updateNs, kStageBudgets[size_t(Stage::Update)].budgetNs);
+	addStage(Stage::Predict, times.predictNs);
+	addStage(Stage::Evidence, times.evidenceNs);
+	addStage(Stage::Update, times.updateNs);
 
 	pose.frameSeq = in.triggerSeq;
+	pose.triggerNs = in.triggerNs;
 	pose.exposureMidNs = in.exposureNs;
 	pose.camerasTotal = uint8_t(cameraCount_);
 	pose.camerasUsed = uint8_t(__builtin_popcount(in.presentMask));
 	if (in.partial)
 		pose.status |= hal::kPosePartialFrameSet;
 	const int64_t t3 = perf_->nowNs();
-	if (t3 - t2 > kFrameBudgetNs) {
+	if (t3 - t2 > config_.frameBudgetNs) {
 		pose.status |= hal::kPoseDeadlineMiss;
 		counters_.deadlineMisses++;
 	}
@@ -133,38 +197,150 @@ Status FrameLoop::runOnce()
 		if (!sinks_[size_t(i)]->publish(pose))
 			counters_.sinkErrors++;
 	const int64_t t4 = perf_->nowNs();
-	counters_.stage[size_t(Stage::Publish)].add(t4 - t3, kStageBudgets[size_t(Stage::Publish)].budgetNs);
-	counters_.frame.add(t4 - t2, kFrameBudgetNs);
+	addStage(Stage::Publish, t4 - t3);
+	counters_.frame.add(t4 - t2, config_.frameBudgetNs);
+	samples_[size_t(Series::Frame)].add(t4 - t2);
+	samples_[size_t(Series::TriggerToPublish)].add(pose.publishNs - pose.triggerNs);
 	counters_.frames++;
+	framesDone_.fetch_add(1, std::memory_order_relaxed);
 	last_ = pose;
+}
+
+Status FrameLoop::runOnce()
+{
+	if (Status s = acquire(set_); !s)
+		return s;
+	process(set_);
+	(void)assembler_.release(set_);
 	return Status::ok();
 }
 
-void LoopRunner::start(FrameLoop &loop)
+// ---- LoopRunner ----
+
+Status LoopRunner::EdgeQueue::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 {
-	stop();
-	stop_.store(false);
-	running_.store(true);
-	thread_ = std::thread([this, &loop] {
-		while (!stop_.load()) {
-			const Status s = loop.runOnce();
-			if (s.code() == -ENODATA)
-				break;
-		}
-		running_.store(false);
-	});
+	if (!q.pop(out, std::max<int64_t>(timeoutNs, 0)))
+		return Status::error(-EAGAIN, "no trigger edge before the timeout");
+	return Status::ok();
 }
 
-void LoopRunner::join()
+Status LoopRunner::start(FrameLoop &loop, hal::Trigger &trigger, const RealtimeSettings *rt, RealtimeReport *rtReport)
 {
-	if (thread_.joinable())
-		thread_.join();
+	stop();
+	rt_ = rt && rt->enabled && rtReport ? rt : nullptr;
+	rtReport_ = rtReport;
+	if (!waiting_.setCapacity(size_t(loop.config().queueDepth)))
+		return Status::error(-EINVAL, "loop runner: queueDepth outside 1..kMaxQueueDepth");
+	loop_ = &loop;
+	counters_ = {};
+	stop_.store(false);
+	running_.store(true);
+	// The threads are created here, before the run: nothing allocates after.
+	trigger_ = std::thread([this, &trigger] {
+		setup("trigger", rt_ ? rt_->trigger : ThreadRealtime{});
+		triggerThread(trigger);
+	});
+	acquire_ = std::thread([this] {
+		setup("acquire", rt_ ? rt_->acquire : ThreadRealtime{});
+		acquireThread();
+	});
+	process_ = std::thread([this] {
+		setup("process", rt_ ? rt_->process : ThreadRealtime{});
+		processThread();
+	});
+	return Status::ok();
+}
+
+void LoopRunner::setup(const char *name, const ThreadRealtime &t)
+{
+	if (rt_)
+		applyThreadRealtime(name, t, rt_->prefaultStackBytes, *rtReport_);
+}
+
+void LoopRunner::triggerThread(hal::Trigger &trigger)
+{
+	hal::Clock &clock = loop_->clock();
+	const int64_t timeout = loop_->config().frameSet.edgeTimeoutNs;
+	while (!stop_.load(std::memory_order_relaxed)) {
+		hal::TriggerEdge e;
+		const int64_t t0 = clock.nowNs();
+		const Status s = trigger.waitEdge(e, timeout);
+		if (s) {
+			if (counters_.edges == 0)
+				counters_.firstEdgeNs = e.timestampNs;
+			counters_.lastEdgeNs = e.timestampNs;
+			counters_.edges++;
+			if (edges_.q.push(e, nullptr))
+				counters_.edgeOverruns++;
+		} else if (s.code() != -EAGAIN) {
+			counters_.triggerErrors++;
+			if (clock.nowNs() - t0 < timeout)
+				clock.sleepUntilNs(t0 + timeout); // never spin on a failing trigger
+		}
+	}
+}
+
+void LoopRunner::acquireThread()
+{
+	FrameLoop &loop = *loop_;
+	frameset::FrameSet set, back;
+	while (!stop_.load(std::memory_order_relaxed)) {
+		while (done_.tryPop(back))
+			(void)loop.release(back);
+		const Status s = loop.acquire(set);
+		if (s.code() == -ENOBUFS) {
+			// Every set is out (processing holds them): wait for one back.
+			if (done_.pop(back, loop.config().frameSet.edgeTimeoutNs))
+				(void)loop.release(back);
+			continue;
+		}
+		if (!s)
+			continue; // timeouts and trigger loss are counted by the loop
+		if (waiting_.push(set, &back)) {
+			loop.counters().droppedSets++;
+			(void)loop.release(back);
+		}
+	}
+}
+
+void LoopRunner::processThread()
+{
+	FrameLoop &loop = *loop_;
+	frameset::FrameSet set;
+	while (!stop_.load(std::memory_order_relaxed)) {
+		if (!waiting_.pop(set, 50'000'000))
+			continue;
+		loop.process(set);
+		(void)done_.push(set, nullptr); // holds every set that can be out: never full
+	}
 }
 
 void LoopRunner::stop()
 {
 	stop_.store(true);
-	join();
+	waiting_.wake();
+	edges_.q.wake();
+	if (trigger_.joinable())
+		trigger_.join();
+	if (acquire_.joinable())
+		acquire_.join();
+	if (process_.joinable())
+		process_.join();
+	if (loop_) {
+		// The threads are gone: give back what is still out.
+		frameset::FrameSet set;
+		while (waiting_.tryPop(set)) {
+			counters_.leftAtStop++;
+			(void)loop_->release(set);
+		}
+		while (done_.tryPop(set))
+			(void)loop_->release(set);
+		hal::TriggerEdge e;
+		while (edges_.q.tryPop(e)) {
+		}
+		loop_ = nullptr;
+	}
+	running_.store(false);
 }
 
 } // namespace pirouette::firmware

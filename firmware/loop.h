@@ -3,11 +3,16 @@
 
 // The firmware frame loop: acquire a frame set (trigger + N cameras, with a
 // timeout) -> process it (evidence + tracker, see loop_pipeline.h) -> publish
-// the pose to every sink. Pure steps plus a runner: FrameLoop::runOnce() does
-// one frame synchronously (tests, offline tracking, the simulator, which
-// advances virtual time inside the HAL calls); LoopRunner runs it on its own
-// thread in production. Everything is allocated in init(); runOnce() does not
-// allocate (given backends and a processor that do not).
+// the pose to every sink. Pure steps plus two ways to run them:
+//  - FrameLoop::runOnce() does one frame synchronously: acquire, process,
+//    release (tests, offline tracking, the simulator and replay, which
+//    advance virtual time inside the HAL calls, so runs are deterministic);
+//  - LoopRunner (production, the linux board) runs the steps on three
+//    threads: the trigger keeps its cadence on its own thread, acquisition of
+//    set N+1 overlaps processing of set N, and a bounded queue between them
+//    applies the overrun policy (see LoopRunner).
+// Everything is allocated in init(); the steps do not allocate (given
+// backends and a processor that do not).
 //
 // Time: `clock` is the rig's time base (timestamps in messages); `perfClock`
 // measures how long the stages take (CLOCK_MONOTONIC on the box; in the
@@ -17,6 +22,7 @@
 #include <atomic>
 #include <cstdint>
 #include <thread>
+#include <vector>
 
 #include "pirouette/common/status.h"
 #include "pirouette/frameset/assembler.h"
@@ -24,6 +30,9 @@
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/pose_sink.h"
 #include "pirouette/hal/trigger.h"
+
+#include "loop_queue.h"
+#include "realtime.h"
 
 namespace pirouette::firmware {
 
@@ -49,7 +58,9 @@ inline constexpr std::array<StageBudget, size_t(Stage::Count)> kStageBudgets{ {
 	{ Stage::Update, "update", 2'000'000 },      // likelihood + resampling (500 particles)
 	{ Stage::Publish, "publish", 500'000 },      // sinks never block
 } };
-inline constexpr int64_t kFrameBudgetNs = 33'333'333; // processing (all but acquire) per frame
+// Default processing deadline (all but acquire) per frame; the run sets
+// LoopConfig::frameBudgetNs from tracker.deadline_ms.
+inline constexpr int64_t kFrameBudgetNs = 33'333'333;
 
 // Preallocated perf counter of one stage (PX4-style): elapsed last/max/total,
 // count, and how often it went over budget.
@@ -76,7 +87,10 @@ struct LoopCounters {
 	std::array<PerfCounter, size_t(Stage::Count)> stage{};
 	PerfCounter frame; // processing time per frame (predict .. publish)
 	uint64_t frames = 0;
-	uint64_t deadlineMisses = 0; // frames whose processing exceeded kFrameBudgetNs
+	uint64_t sets = 0;                       // frame sets acquired
+	int64_t firstEdgeNs = 0, lastEdgeNs = 0; // of the acquired sets (Clock)
+	uint64_t droppedSets = 0;                // LoopRunner: waiting sets replaced by a newer one (overrun policy)
+	uint64_t deadlineMisses = 0;             // frames whose processing exceeded LoopConfig::frameBudgetNs
 	uint64_t edgeTimeouts = 0;
 	uint64_t triggerErrors = 0;  // waitEdge failures other than a timeout (line lost, ...)
 	uint64_t triggerOutages = 0; // times the trigger stayed silent for LoopConfig::triggerLossNs
@@ -94,7 +108,8 @@ struct FrameImage {
 };
 struct FrameInput {
 	uint64_t triggerSeq = 0;
-	int64_t exposureNs = 0; // trigger edge time (Clock base)
+	int64_t triggerNs = 0;  // trigger edge time (Clock base)
+	int64_t exposureNs = 0; // the set's mid-exposure: mean of its frames' stamps (Clock base)
 	int cameraCount = 0;
 	uint32_t presentMask = 0;
 	bool partial = false;
@@ -115,12 +130,36 @@ public:
 	virtual Status process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times) = 0;
 };
 
+// Per-frame sample series kept for the report's median / p99 (the stages of
+// kStageBudgets, then these).
+enum class Series : uint8_t {
+	Acquire,
+	Predict,
+	Evidence,
+	Update,
+	Publish,
+	Frame,            // processing, predict .. publish (perf clock)
+	TriggerToSet,     // edge -> set complete (Clock)
+	QueueWait,        // set complete -> processing starts (Clock; LoopRunner: time in the queue)
+	TriggerToPublish, // edge -> pose handed to the sinks (Clock)
+	Count
+};
+const char *seriesName(Series s);
+
 struct LoopConfig {
 	frameset::FrameSetOptions frameSet{};
 	// No edge for this long: "no trigger for N s" (logged once, counted as an
 	// outage; the end of the outage is logged with its length).
 	int64_t triggerLossNs = 1'000'000'000;
+	int64_t frameBudgetNs = kFrameBudgetNs; // the one processing deadline
+	// LoopRunner: frame sets that may wait for processing (1..kMaxQueueDepth).
+	// Cameras need queueDepth + 3 buffers (waiting, processing, being
+	// assembled, one in the driver).
+	int queueDepth = 1;
+	size_t samples = 1u << 14; // per series, a ring once full (~9 min at 30 Hz)
 };
+
+inline constexpr int kMaxQueueDepth = 4;
 
 class FrameLoop
 {
@@ -139,16 +178,46 @@ public:
 	// lost).
 	Status runOnce();
 
+	// The steps runOnce() is made of, for LoopRunner's threads: acquire() and
+	// release() on one thread (the cameras'), process() on another.
+	Status acquire(frameset::FrameSet &set);
+	void process(const frameset::FrameSet &set);
+	Status release(frameset::FrameSet &set) { return assembler_.release(set); }
+
 	// Trigger loss: true while no edge came for LoopConfig::triggerLossNs.
-	bool triggerLost() const { return triggerLost_; }
+	bool triggerLost() const { return triggerLost_.load(std::memory_order_relaxed); }
 	// Time since the last edge (or since init()), Clock time base.
 	int64_t noTriggerForNs() const;
+	// Frames processed so far; safe to read from any thread.
+	uint64_t framesDone() const { return framesDone_.load(std::memory_order_relaxed); }
 
+	// Read these when the loop is not running on other threads.
 	const LoopCounters &counters() const { return counters_; }
+	LoopCounters &counters() { return counters_; }
 	const frameset::FrameSetStats &frameSetStats() const { return assembler_.stats(); }
 	const hal::PoseMessage &lastPose() const { return last_; }
+	// The samples of one series in no particular order (at most
+	// LoopConfig::samples, the latest).
+	const std::vector<int64_t> &samples(Series s) const { return samples_[size_t(s)].v; }
+	const LoopConfig &config() const { return config_; }
+	hal::Clock &clock() const { return *clock_; }
 
 private:
+	struct SampleRing {
+		std::vector<int64_t> v;
+		size_t next = 0, cap = 0;
+		void add(int64_t x)
+		{
+			if (v.size() < cap)
+				v.push_back(x); // reserved in init()
+			else if (cap)
+				v[next++ % cap] = x;
+		}
+	};
+	void noteEdge(int64_t edgeNs);
+	void noteNoEdge(const Status &s, int64_t waitStartNs);
+	void addStage(Stage st, int64_t ns);
+
 	frameset::FrameSetAssembler assembler_;
 	frameset::FrameSet set_{};
 	hal::Clock *clock_ = nullptr;
@@ -160,26 +229,82 @@ private:
 	LoopCounters counters_{};
 	hal::PoseMessage last_{};
 	LoopConfig config_{};
-	int64_t lastEdgeNs_ = 0;
-	bool triggerLost_ = false;
-
-	void noteEdge(int64_t edgeNs);
-	void noteNoEdge(const Status &s, int64_t waitStartNs);
+	std::atomic<int64_t> lastEdgeNs_{ 0 };
+	std::atomic<bool> triggerLost_{ false };
+	std::atomic<uint64_t> framesDone_{ 0 };
+	std::array<SampleRing, size_t(Series::Count)> samples_{};
 };
 
-// Production runner: FrameLoop::runOnce() on its own thread until stop().
+// What LoopRunner counts besides the loop's own counters.
+struct RunnerCounters {
+	uint64_t edges = 0;         // edges the trigger thread got
+	uint64_t edgeOverruns = 0;  // edges the acquisition thread had not taken when newer ones came
+	uint64_t triggerErrors = 0; // trigger-thread waitEdge failures other than a timeout
+	uint64_t leftAtStop = 0;    // sets still waiting when the run stopped (released unprocessed)
+	int64_t firstEdgeNs = 0, lastEdgeNs = 0;
+	double triggerRateHz() const
+	{
+		return edges > 1 && lastEdgeNs > firstEdgeNs
+			       ? double(edges - 1) * 1e9 / double(lastEdgeNs - firstEdgeNs)
+			       : 0.0;
+	}
+};
+
+// Production runner: three threads over one FrameLoop.
+//  - trigger: Trigger::waitEdge() in a loop (in output mode that drives the
+//    pulse at t0 + k * period with absolute sleeps on the Clock), so the
+//    cadence does not depend on processing; edges go to the acquisition
+//    thread through a small queue (an edge not taken before 8 newer ones is
+//    counted as an overrun);
+//  - acquisition: gathers each edge's frames (FrameSetAssembler over the edge
+//    queue) and hands the set to processing; releases sets that come back;
+//  - processing: process() + publish, then the set goes back.
+// Overrun policy: LoopConfig::queueDepth sets wait; when a new set finds the
+// queue full, the oldest waiting set is dropped (its frames released at
+// once) and counted in LoopCounters::droppedSets, so processing always gets
+// the newest set and the latency stays bounded; trigger slots are never
+// skipped for it. The loop's trigger must be the EdgeQueue passed to
+// FrameLoop::init() (edgeSource()); the real trigger goes to start().
+// Backends must be on CLOCK_MONOTONIC (the waits are steady-clock timeouts)
+// and take the trigger and the cameras being used from two threads (the GPIO
+// trigger and the V4L2 cameras share no state).
 class LoopRunner
 {
 public:
 	~LoopRunner() { stop(); }
-	void start(FrameLoop &loop);
+	hal::Trigger &edgeSource() { return edges_; }
+	// rt (optional, must outlive the run): each thread applies its
+	// priority / CPU / stack pre-faulting first and reports to rtReport.
+	Status start(FrameLoop &loop, hal::Trigger &trigger, const RealtimeSettings *rt = nullptr,
+		     RealtimeReport *rtReport = nullptr);
 	void stop();
 	bool running() const { return running_.load(); }
-	// Ends by itself at the end of a recording (runOnce() == -ENODATA).
-	void join();
+	const RunnerCounters &counters() const { return counters_; }
 
 private:
-	std::thread thread_;
+	// The trigger as the acquisition thread sees it: edges from the trigger thread.
+	class EdgeQueue final : public hal::Trigger
+	{
+	public:
+		BoundedQueue<hal::TriggerEdge, 8> q;
+		Status configure(const hal::TriggerConfig &) override { return Status::ok(); }
+		Status start() override { return Status::ok(); }
+		Status stop() override { return Status::ok(); }
+		Status waitEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
+	};
+	void setup(const char *name, const ThreadRealtime &t);
+	void triggerThread(hal::Trigger &trigger);
+	void acquireThread();
+	void processThread();
+
+	FrameLoop *loop_ = nullptr;
+	EdgeQueue edges_;
+	BoundedQueue<frameset::FrameSet, kMaxQueueDepth> waiting_;
+	BoundedQueue<frameset::FrameSet, kMaxQueueDepth + 2> done_;
+	RunnerCounters counters_{};
+	const RealtimeSettings *rt_ = nullptr;
+	RealtimeReport *rtReport_ = nullptr;
+	std::thread trigger_, acquire_, process_;
 	std::atomic<bool> running_{ false };
 	std::atomic<bool> stop_{ false };
 };

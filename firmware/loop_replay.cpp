@@ -8,6 +8,7 @@
 #include <ctime>
 #include <unordered_map>
 
+#include "pirouette/common/monotonic.h"
 #include "pirouette/replay/replay.h"
 
 namespace pirouette::cli {
@@ -55,12 +56,7 @@ public:
 	}
 };
 
-double nowSeconds()
-{
-	timespec ts{};
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
+double nowSeconds() { return double(common::monotonicNs()) * 1e-9; }
 
 } // namespace
 

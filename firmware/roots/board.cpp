@@ -74,14 +74,13 @@ void summarise(std::vector<int64_t> &v, StageSummary &s)
 	s.maxMs = double(v.back()) * 1e-6;
 }
 
-} // namespace
+// ---- the steps of a run ----
 
-bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io, RunReport &rep,
-		 std::string *error)
+// The model image (one file or A/B slots, signature when a key is
+// configured), loaded and checked once, straight into the bundle that tracks it.
+bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle &bundle, RunReport &rep,
+	       std::string *error)
 {
-	rep.deadlineMs = cfg.tracker.deadlineMs;
-
-	// ---- model image ----
 	uint8_t key[image::kPublicKeySize];
 	model::LoadOptions lo;
 	if (!cfg.tracker.publicKey.empty()) {
@@ -89,9 +88,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 			return false;
 		lo.publicKey = key;
 	}
-	// Loaded (and checked) once, straight into the bundle that tracks it.
 	std::string modelPath = !opts.modelPath.empty() ? opts.modelPath : cfg.tracker.model;
-	TrackerBundle bundle;
 	model::LoadedModel &checked = bundle.loaded;
 	if (opts.modelPath.empty() && !cfg.tracker.slotA.empty()) {
 		image::SlotReport sr;
@@ -117,7 +114,13 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	}
 	rep.signatureChecked = checked.view().info().signatureChecked;
 	rep.model = modelPath;
+	return true;
+}
 
+// The tracker of the loaded model.
+bool buildTracker(const FirmwareConfig &cfg, const common::Rig &rig, TrackerBundle &bundle, RunReport &rep,
+		  std::string *error)
+{
 	TrackerOptions to;
 	to.particles = cfg.tracker.particles;
 	to.seed = cfg.tracker.seed;
@@ -125,15 +128,12 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		return false;
 	rep.tracker = bundle.tracker->name();
 	rep.particles = bundle.tracker->particleCount();
+	return true;
+}
 
-	TrackingPipeline pipeline;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock); !s) {
-		*error = std::string("tracking pipeline: ") + s.message();
-		return false;
-	}
-
-	// ---- outputs ----
-	hal::Clock &clock = *io.clock;
+// The sinks of the config (SocketCAN or candump, UDP/OSC), each behind a
+// counting wrapper.
+struct Outputs {
 	socketcan::SystemCanIo canIo;
 	udp::SystemUdpIo udpIo;
 	std::unique_ptr<socketcan::CandumpSink> candump;
@@ -141,31 +141,38 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	std::unique_ptr<udp::OscSink> osc;
 	std::array<CountingSink, kMaxSinks> counting{};
 	std::array<hal::PoseSink *, kMaxSinks> sinks{};
-	int nSinks = 0;
-	std::vector<std::string> sinkNames;
+	std::array<std::string, kMaxSinks> names{};
+	int count = 0;
+	void add(hal::PoseSink &s, std::string name)
+	{
+		counting[size_t(count)].inner = &s;
+		sinks[size_t(count)] = &counting[size_t(count)];
+		names[size_t(count)] = std::move(name);
+		count++;
+	}
+};
+
+bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, Outputs &out, std::string *error)
+{
 	if (cfg.can.enabled && cfg.can.mode == CanOutput::Mode::Candump) {
-		candump = std::make_unique<socketcan::CandumpSink>(clock, cfg.can.interface.c_str());
-		if (Status s = candump->open(cfg.can.logPath.c_str()); !s) {
+		out.candump = std::make_unique<socketcan::CandumpSink>(clock, cfg.can.interface.c_str());
+		if (Status s = out.candump->open(cfg.can.logPath.c_str()); !s) {
 			*error = "candump log " + cfg.can.logPath + ": " + s.message();
 			return false;
 		}
-		counting[size_t(nSinks)].inner = candump.get();
-		sinkNames.push_back("candump " + cfg.can.logPath);
-		nSinks++;
+		out.add(*out.candump, "candump " + cfg.can.logPath);
 	}
 	if (cfg.can.enabled && cfg.can.mode == CanOutput::Mode::SocketCan) {
 		socketcan::CanSinkOptions co;
 		snprintf(co.interface, sizeof(co.interface), "%s", cfg.can.interface.c_str());
-		can = std::make_unique<socketcan::SocketCanSink>(canIo, clock, co);
-		if (Status s = can->open(); !s) {
+		out.can = std::make_unique<socketcan::SocketCanSink>(out.canIo, clock, co);
+		if (Status s = out.can->open(); !s) {
 			*error = "CAN interface " + cfg.can.interface + ": " + s.message() +
 				 " (bring it up with `ip link set " + cfg.can.interface + " up type can bitrate " +
 				 std::to_string(cfg.can.bitrate) + "`)";
 			return false;
 		}
-		counting[size_t(nSinks)].inner = can.get();
-		sinkNames.push_back("socketcan " + cfg.can.interface);
-		nSinks++;
+		out.add(*out.can, "socketcan " + cfg.can.interface);
 	}
 	if (cfg.osc.enabled) {
 		udp::OscSinkOptions oo;
@@ -176,114 +183,162 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		oo.multicastTtl = cfg.osc.multicastTtl;
 		snprintf(oo.multicastInterface, sizeof(oo.multicastInterface), "%s",
 			 cfg.osc.multicastInterface.c_str());
-		osc = std::make_unique<udp::OscSink>(udpIo, clock, oo);
-		if (Status s = osc->open(); !s) {
+		out.osc = std::make_unique<udp::OscSink>(out.udpIo, clock, oo);
+		if (Status s = out.osc->open(); !s) {
 			*error = "OSC " + cfg.osc.host + ":" + std::to_string(cfg.osc.port) + ": " + s.message();
 			return false;
 		}
-		counting[size_t(nSinks)].inner = osc.get();
-		sinkNames.push_back(std::string(cfg.osc.schema == OscOutput::Schema::Vmc ? "osc-vmc " : "osc ") +
-				    cfg.osc.host + ":" + std::to_string(cfg.osc.port));
-		nSinks++;
+		out.add(*out.osc, std::string(cfg.osc.schema == OscOutput::Schema::Vmc ? "osc-vmc " : "osc ") +
+					  cfg.osc.host + ":" + std::to_string(cfg.osc.port));
 	}
-	for (int i = 0; i < nSinks; ++i)
-		sinks[size_t(i)] = &counting[size_t(i)];
+	return true;
+}
 
-	// ---- loop ----
-	FrameLoop loop;
-	if (Status s = loop.init(*io.trigger, io.cameras.data(), io.cameraCount, clock, *io.perfClock, pipeline,
-				 sinks.data(), nSinks, io.loop);
-	    !s) {
-		*error = std::string("frame loop: ") + s.message();
-		return false;
+// When a run ends: the end of the stream, opts.frames processed, opts.stop,
+// or -- so a dead trigger cannot hold a bounded run -- the trigger lost
+// (LoopConfig::triggerLossNs without an edge) once the run's N trigger
+// periods of rig time have passed.
+struct RunLimit {
+	const RunOptions &opts;
+	uint64_t frames = 0;
+	int64_t periodNs = 0, rigStartNs = 0;
+	bool reached(const FrameLoop &loop) const
+	{
+		if (opts.stop && opts.stop->load())
+			return true;
+		if (frames == 0)
+			return false;
+		return loop.framesDone() >= frames ||
+		       (loop.triggerLost() && loop.clock().nowNs() - rigStartNs >= int64_t(frames) * periodNs);
 	}
-	const uint64_t frames = opts.frames ? opts.frames : io.streamFrames;
-	// Per-frame samples for median/p99, preallocated (a ring once full).
-	constexpr size_t kSamples = 1u << 16;
-	const size_t nStages = size_t(Stage::Count) + 1;
-	std::vector<std::vector<int64_t>> samples(nStages);
-	for (auto &v : samples)
-		v.reserve(frames ? std::min<size_t>(frames, kSamples) : kSamples);
-	std::array<size_t, size_t(Stage::Count) + 1> cursor{};
-	auto record = [&](size_t i, int64_t ns) {
-		if (samples[i].size() < kSamples)
-			samples[i].push_back(ns);
-		else
-			samples[i][cursor[i]++ % kSamples] = ns;
-	};
-	const int64_t deadlineNs = int64_t(cfg.tracker.deadlineMs * 1e6);
-	const int64_t t0 = io.perfClock->nowNs();
-	// A dead trigger cannot hold a bounded run: once the trigger is lost
-	// (LoopConfig::triggerLossNs without an edge) and the run's N trigger
-	// periods of rig time have passed, it ends with what it processed.
-	const int64_t periodNs = int64_t(1'000'000'000ull * cfg.trigger.rateDen / cfg.trigger.rateNum);
-	const int64_t rigStart = clock.nowNs();
-	auto slotsOver = [&] {
-		return frames != 0 && loop.triggerLost() && clock.nowNs() - rigStart >= int64_t(frames) * periodNs;
-	};
-	while (!(opts.stop && opts.stop->load()) && (frames == 0 || loop.counters().frames < frames) && !slotsOver()) {
-		std::array<uint64_t, size_t(Stage::Count) + 1> before{};
-		for (size_t i = 0; i < size_t(Stage::Count); ++i)
-			before[i] = loop.counters().stage[i].count;
-		before[size_t(Stage::Count)] = loop.counters().frame.count;
-		const Status s = loop.runOnce();
-		if (s.code() == -ENODATA)
+};
+
+// Synchronous: one frame at a time (boards on a virtual clock: the runs are
+// deterministic).
+void runSynchronous(FrameLoop &loop, const RunLimit &limit)
+{
+	while (!limit.reached(loop))
+		if (loop.runOnce().code() == -ENODATA)
 			break; // end of the recording
-		const LoopCounters &c = loop.counters();
-		for (size_t i = 0; i < size_t(Stage::Count); ++i)
-			if (c.stage[i].count != before[i])
-				record(i, c.stage[i].lastNs);
-		if (c.frame.count != before[size_t(Stage::Count)]) {
-			record(size_t(Stage::Count), c.frame.lastNs);
-			if (c.frame.lastNs > deadlineNs)
-				rep.deadlineMisses++;
-		}
-	}
-	rep.wallSeconds = double(io.perfClock->nowNs() - t0) * 1e-9;
+}
 
+// Threaded (boards on CLOCK_MONOTONIC): LoopRunner, checked every 20 ms.
+Status runThreaded(FrameLoop &loop, LoopRunner &runner, hal::Trigger &trigger, hal::Clock &perf, const RunLimit &limit,
+		   const RealtimeSettings &rt, RealtimeReport &rtReport, RunnerCounters &out)
+{
+	if (rt.enabled)
+		applyProcessRealtime(rt, rtReport);
+	if (Status s = runner.start(loop, trigger, &rt, &rtReport); !s)
+		return s;
+	while (!limit.reached(loop))
+		perf.sleepUntilNs(perf.nowNs() + 20'000'000);
+	runner.stop();
+	out = runner.counters();
+	return Status::ok();
+}
+
+void fillReport(const FrameLoop &loop, const TrackingPipeline &pipeline, const Outputs &outs, const BoardIo &io,
+		const RunnerCounters &rc, RunReport &rep)
+{
 	const LoopCounters &c = loop.counters();
 	rep.frames = c.frames;
+	rep.sets = c.sets;
+	rep.droppedSets = c.droppedSets;
+	rep.deadlineMisses = c.deadlineMisses;
 	rep.edgeTimeouts = c.edgeTimeouts;
-	rep.triggerErrors = c.triggerErrors;
+	rep.triggerErrors = c.triggerErrors + rc.triggerErrors;
 	rep.triggerOutages = c.triggerOutages;
 	rep.longestOutageS = double(c.longestOutageNs) * 1e-9;
 	rep.partialSets = c.partialSets;
 	rep.processErrors = c.processErrors;
+	rep.skippedSlots = io.trigger->skippedSlots();
+	rep.edgeOverruns = rc.edgeOverruns;
+	// Threaded: every edge the trigger thread saw; else the acquired sets'.
+	rep.triggerRateHz = io.threaded ? rc.triggerRateHz()
+					: (c.sets > 1 && c.lastEdgeNs > c.firstEdgeNs
+						   ? double(c.sets - 1) * 1e9 / double(c.lastEdgeNs - c.firstEdgeNs)
+						   : 0.0);
+	rep.threaded = io.threaded;
 	for (int i = 0; i < io.cameraCount; ++i)
 		rep.droppedFrames += loop.frameSetStats().missing[size_t(i)];
 	rep.lostFrames = pipeline.counters().lostFrames;
 	rep.reinitialisations = pipeline.counters().reinitialisations;
 	rep.reacquisitions = pipeline.counters().reacquisitions;
 	rep.headingFlips = pipeline.counters().headingFlips;
-	for (int i = 0; i < nSinks; ++i) {
+	for (int i = 0; i < outs.count; ++i) {
 		SinkSummary s;
-		s.name = sinkNames[size_t(i)];
-		s.published = counting[size_t(i)].published;
-		s.errors = counting[size_t(i)].errors;
+		s.name = outs.names[size_t(i)];
+		s.published = outs.counting[size_t(i)].published;
+		s.errors = outs.counting[size_t(i)].errors;
+		const hal::PoseSink *inner = outs.counting[size_t(i)].inner;
+		if (inner == outs.candump.get())
+			s.dropped = outs.candump->droppedPoses();
+		else if (inner == outs.can.get())
+			s.dropped = outs.can->stats().framesDropped;
+		else if (inner == outs.osc.get())
+			s.dropped = outs.osc->stats().dropped;
 		rep.poses = std::max(rep.poses, s.published);
-		rep.trackedPoses = std::max(rep.trackedPoses, counting[size_t(i)].tracked);
+		rep.trackedPoses = std::max(rep.trackedPoses, outs.counting[size_t(i)].tracked);
 		rep.sinks.push_back(s);
 	}
-	if (candump)
-		for (SinkSummary &s : rep.sinks)
-			if (s.name.rfind("candump", 0) == 0)
-				s.dropped = candump->droppedPoses();
-	if (can)
-		for (SinkSummary &s : rep.sinks)
-			if (s.name.rfind("socketcan", 0) == 0)
-				s.dropped = can->stats().framesDropped;
-	if (osc)
-		for (SinkSummary &s : rep.sinks)
-			if (s.name.rfind("osc", 0) == 0)
-				s.dropped = osc->stats().dropped;
-	for (size_t i = 0; i < nStages; ++i) {
+	for (size_t i = 0; i < size_t(Series::Count); ++i) {
 		StageSummary st;
-		st.name = i < size_t(Stage::Count) ? kStageBudgets[i].name : "frame";
-		summarise(samples[i], st);
+		st.name = seriesName(Series(i));
+		std::vector<int64_t> v = loop.samples(Series(i));
+		summarise(v, st);
 		rep.stages.push_back(st);
 	}
 	for (int i = 0; i < io.cameraCount; ++i)
 		rep.cameras.push_back(io.cameraNames[size_t(i)]);
+}
+
+} // namespace
+
+bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io, RunReport &rep,
+		 std::string *error)
+{
+	rep.deadlineMs = cfg.tracker.deadlineMs;
+	TrackerBundle bundle;
+	if (!loadModel(cfg, opts, bundle, rep, error) || !buildTracker(cfg, rig, bundle, rep, error))
+		return false;
+	TrackingPipeline pipeline;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock); !s) {
+		*error = std::string("tracking pipeline: ") + s.message();
+		return false;
+	}
+	Outputs outs;
+	if (!buildOutputs(cfg, *io.clock, outs, error))
+		return false;
+
+	LoopConfig lc = io.loop;
+	lc.frameBudgetNs = int64_t(cfg.tracker.deadlineMs * 1e6); // the one deadline
+	LoopRunner runner;
+	FrameLoop loop;
+	hal::Trigger &loopTrigger = io.threaded ? runner.edgeSource() : *io.trigger;
+	if (Status s = loop.init(loopTrigger, io.cameras.data(), io.cameraCount, *io.clock, *io.perfClock, pipeline,
+				 outs.sinks.data(), outs.count, lc);
+	    !s) {
+		*error = std::string("frame loop: ") + s.message();
+		return false;
+	}
+	RunLimit limit{ opts };
+	limit.frames = opts.frames ? opts.frames : io.streamFrames;
+	limit.periodNs = int64_t(1'000'000'000ull * cfg.trigger.rateDen / cfg.trigger.rateNum);
+	limit.rigStartNs = io.clock->nowNs();
+	RunnerCounters rc;
+	RealtimeReport rtReport;
+	const int64_t t0 = io.perfClock->nowNs();
+	if (io.threaded) {
+		if (Status s = runThreaded(loop, runner, *io.trigger, *io.perfClock, limit, cfg.realtime, rtReport, rc);
+		    !s) {
+			*error = std::string("loop runner: ") + s.message();
+			return false;
+		}
+	} else
+		runSynchronous(loop, limit);
+	rep.wallSeconds = double(io.perfClock->nowNs() - t0) * 1e-9;
+	fillReport(loop, pipeline, outs, io, rc, rep);
+	rep.realtime = rtReport.steps();
 	return true;
 }
 
@@ -306,6 +361,18 @@ std::string formatReport(const RunReport &r)
 		 (unsigned long long)r.partialSets, (unsigned long long)r.droppedFrames,
 		 (unsigned long long)r.edgeTimeouts, (unsigned long long)r.processErrors);
 	o += b;
+	snprintf(b, sizeof(b),
+		 "%s: trigger %.2f Hz, sets %llu, processed %llu, dropped %llu (oldest waiting set, queue full), "
+		 "skipped trigger slots %llu, edge overruns %llu\n",
+		 r.threaded ? "threaded" : "synchronous", r.triggerRateHz, (unsigned long long)r.sets,
+		 (unsigned long long)r.frames, (unsigned long long)r.droppedSets, (unsigned long long)r.skippedSlots,
+		 (unsigned long long)r.edgeOverruns);
+	o += b;
+	for (const RealtimeStep &st : r.realtime) {
+		snprintf(b, sizeof(b), "realtime %s%s: %s\n", st.ok ? "" : "WARNING ", st.what.c_str(),
+			 st.detail.c_str());
+		o += b;
+	}
 	snprintf(b, sizeof(b), "trigger outages %llu (longest %.1f s without an edge), trigger errors %llu\n",
 		 (unsigned long long)r.triggerOutages, r.longestOutageS, (unsigned long long)r.triggerErrors);
 	o += b;
@@ -321,9 +388,9 @@ std::string formatReport(const RunReport &r)
 			 (unsigned long long)s.published, (unsigned long long)s.errors, (unsigned long long)s.dropped);
 		o += b;
 	}
-	o += "stage      count   median ms   p99 ms   max ms\n";
+	o += "stage       count   median ms   p99 ms   max ms\n";
 	for (const StageSummary &s : r.stages) {
-		snprintf(b, sizeof(b), "%-9s %6llu %11.3f %8.3f %8.3f\n", s.name, (unsigned long long)s.count,
+		snprintf(b, sizeof(b), "%-10s %6llu %11.3f %8.3f %8.3f\n", s.name, (unsigned long long)s.count,
 			 s.medianMs, s.p99Ms, s.maxMs);
 		o += b;
 	}

@@ -48,7 +48,10 @@ struct BoardIo {
 	hal::Clock *clock = nullptr;                        // rig time base (virtual in the simulator)
 	hal::Clock *perfClock = nullptr;                    // CLOCK_MONOTONIC: stage timings
 	uint64_t streamFrames = 0; // a finite live source's length (frame sets), 0 = until stopped
-	LoopConfig loop{};
+	// The backends are on CLOCK_MONOTONIC and may be used from the runner's
+	// threads: run with LoopRunner (else one frame at a time, deterministic).
+	bool threaded = false;
+	LoopConfig loop{}; // frameBudgetNs is set from tracker.deadline_ms by runFirmware()
 };
 
 class BoardRoot
@@ -84,19 +87,24 @@ struct RunReport {
 	std::string board, model, modelSlot, tracker;
 	bool signatureChecked = false;
 	int particles = 0;
-	uint64_t frames = 0; // frame sets processed
-	uint64_t poses = 0;  // poses handed to the sinks
+	bool threaded = false;                                        // LoopRunner (else synchronous)
+	uint64_t frames = 0;                                          // frame sets processed
+	uint64_t sets = 0;                                            // frame sets acquired
+	uint64_t droppedSets = 0, skippedSlots = 0, edgeOverruns = 0; // see LoopCounters, RunnerCounters
+	double triggerRateHz = 0;                                     // threaded: measured from the edges' timestamps
+	uint64_t poses = 0;                                           // poses handed to the sinks
 	uint64_t trackedPoses = 0;
 	uint64_t edgeTimeouts = 0, partialSets = 0, processErrors = 0;
 	uint64_t triggerErrors = 0, triggerOutages = 0; // see LoopCounters
 	double longestOutageS = 0;
 	uint64_t droppedFrames = 0;  // camera frames missing from sets (frame-set assembler)
-	uint64_t deadlineMisses = 0; // over tracker.deadline_ms
+	uint64_t deadlineMisses = 0; // processing over tracker.deadline_ms (LoopConfig::frameBudgetNs)
 	double deadlineMs = 0;
 	uint64_t lostFrames = 0, reinitialisations = 0, reacquisitions = 0, headingFlips = 0;
 	std::vector<SinkSummary> sinks;
-	std::vector<StageSummary> stages; // acquire .. publish, then "frame" (processing)
-	std::vector<std::string> cameras; // "name=device"
+	std::vector<StageSummary> stages;   // one per Series: acquire .. publish, frame, then the latencies
+	std::vector<std::string> cameras;   // "name=device"
+	std::vector<RealtimeStep> realtime; // threaded runs with realtime.enabled: each step, ok or a warning
 	double wallSeconds = 0;
 };
 

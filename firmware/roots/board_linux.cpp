@@ -26,23 +26,6 @@ namespace pirouette::firmware {
 
 namespace {
 
-class SteadyClock final : public hal::Clock
-{
-public:
-	int64_t nowNs() const override
-	{
-		timespec ts{};
-		clock_gettime(CLOCK_MONOTONIC, &ts);
-		return int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-	}
-	void sleepUntilNs(int64_t t) override
-	{
-		timespec ts{ time_t(t / 1'000'000'000), long(t % 1'000'000'000) };
-		while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-		}
-	}
-};
-
 template<size_t N>
 void copyTo(char (&dst)[N], const std::string &s)
 {
@@ -159,6 +142,8 @@ public:
 			cc.width = uint32_t(cal.imageWidth);
 			cc.height = uint32_t(cal.imageHeight);
 			cc.format = fc.convert ? hal::PixelFormat::Rgb24 : fc.format;
+			// Waiting + processing + being assembled sets, one in the driver.
+			cc.bufferCount = uint32_t(io.loop.queueDepth + 3);
 			cc.fpsNum = cfg.trigger.rateNum;
 			cc.fpsDen = cfg.trigger.rateDen;
 			cc.trigger =
@@ -186,12 +171,13 @@ public:
 		io.trigger = trigger_.get();
 		io.clock = &clock_;
 		io.perfClock = &clock_;
+		io.threaded = true; // the trigger and the cameras share no state: LoopRunner
 		return Status::ok();
 	}
 
 private:
 	static constexpr int kMaxFormats = 32; // a driver lists far fewer
-	SteadyClock clock_;
+	hal::MonotonicClock clock_;
 	v4l2::SystemV4l2Io systemV4l2_;
 	gpiod::GpiodV1Line systemLine_;
 	v4l2::V4l2Io *v4l2_;

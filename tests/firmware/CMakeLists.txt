@@ -34,3 +34,17 @@ endif()
 if(TARGET firmware_loop AND TARGET hal_gpiod)
   pirouette_add_test(NAME firmware_loop_trigger_test SOURCES loop_trigger_test.cpp LIBS firmware_loop hal_gpiod)
 endif()
+if(TARGET firmware_loop AND TARGET hal_gpiod)
+  pirouette_add_test(NAME firmware_loop_runner_test SOURCES loop_runner_test.cpp LIBS firmware_loop hal_gpiod)
+endif()
+# The cadence / overrun / outage numbers of docs/firmware.md (real time, ~35 s).
+if(TARGET firmware_loop AND TARGET hal_gpiod)
+  pirouette_add_test(NAME firmware_loop_cadence_bench SOURCES loop_cadence_bench.cpp
+    LIBS firmware_loop hal_gpiod LABELS bench)
+endif()
+# The whole box loop without allocation (host and aarch64 under qemu).
+if(TARGET firmware_board)
+  pirouette_add_test(NAME firmware_loop_noalloc_test
+    SOURCES loop_noalloc_test.cpp ../hal/v4l2/fake_v4l2_device.cpp
+    LIBS firmware_board common_testing LABELS integration)
+endif()

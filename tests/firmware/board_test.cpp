@@ -162,18 +162,6 @@ TEST(LinuxBoard, WithoutDevicesFailsNamingTheDevice)
 
 // ---- runFirmware on the simulated rig: the model-image signature ----
 
-class Monotonic final : public hal::Clock
-{
-public:
-	int64_t nowNs() const override
-	{
-		timespec ts{};
-		clock_gettime(CLOCK_MONOTONIC, &ts);
-		return int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-	}
-	void sleepUntilNs(int64_t) override {}
-};
-
 std::string hex(const uint8_t *p, size_t n)
 {
 	std::string s;
@@ -225,7 +213,7 @@ protected:
 		if (!world.init(rig, sim::SimConfig{}, &src))
 			return false;
 		sim::test::startAll(world);
-		Monotonic perf;
+		hal::MonotonicClock perf;
 		firmware::BoardIo io;
 		io.trigger = &world.trigger();
 		io.cameraCount = 2;

@@ -15,25 +15,18 @@
 #include "pirouette/sim/world.h"
 
 #include "../hal/sim/sim_test_util.h"
+#include "../hal/v4l2/manual_clock.h"
 
 using namespace pirouette;
 using namespace pirouette::firmware;
+using hal::test::ManualClock;
 
 namespace {
-
-// A perf clock the test moves by hand.
-class FakeClock : public hal::Clock
-{
-public:
-	int64_t t = 0;
-	int64_t nowNs() const override { return t; }
-	void sleepUntilNs(int64_t until) override { t = std::max(t, until); }
-};
 
 class StubProcessor : public FrameProcessor
 {
 public:
-	FakeClock *perf = nullptr;
+	ManualClock *perf = nullptr;
 	int64_t costNs = 1'000'000;
 	std::atomic<int> calls{ 0 };
 	int withImages = 0;
@@ -45,7 +38,7 @@ public:
 			all = all && in.images[size_t(c)].data != nullptr;
 		withImages += all;
 		if (perf)
-			perf->t += costNs;
+			perf->advance(costNs);
 		times.evidenceNs = costNs;
 		out.status = hal::kPoseTracking;
 		out.confidence = 0.5f;
@@ -95,7 +88,7 @@ struct SimRig {
 TEST(FrameLoop, FramesFlowFromSimRigToSinks)
 {
 	SimRig r;
-	FakeClock perf;
+	ManualClock perf;
 	StubProcessor proc;
 	proc.perf = &perf;
 	CountingSink a, b;
@@ -123,7 +116,7 @@ TEST(FrameLoop, FramesFlowFromSimRigToSinks)
 TEST(FrameLoop, DeadlineMissesAndSinkErrorsAreCounted)
 {
 	SimRig r;
-	FakeClock perf;
+	ManualClock perf;
 	StubProcessor proc;
 	proc.perf = &perf;
 	proc.costNs = kFrameBudgetNs + 1;
@@ -153,22 +146,4 @@ TEST(FrameLoop, BudgetTableCoversEveryStage)
 		if (b.stage != Stage::Acquire)
 			processing += b.budgetNs;
 	EXPECT_LT(processing, kFrameBudgetNs);
-}
-
-TEST(FrameLoop, ThreadedRunnerDrivesTheSameLoop)
-{
-	SimRig r;
-	FakeClock perf;
-	StubProcessor proc;
-	CountingSink a;
-	hal::PoseSink *sinks[1] = { &a };
-	FrameLoop loop;
-	ASSERT_TRUE(loop.init(r.world.trigger(), r.cams.data(), r.n, r.world.clock(), perf, proc, sinks, 1));
-	LoopRunner runner;
-	runner.start(loop);
-	for (int i = 0; i < 2000 && proc.calls.load() < 10; ++i)
-		std::this_thread::sleep_for(std::chrono::milliseconds(5));
-	runner.stop();
-	EXPECT_FALSE(runner.running());
-	EXPECT_GE(proc.calls.load(), 10);
 }

@@ -143,7 +143,7 @@ TEST(FirmwareRun, SimBoardEmitsEveryPoseToCandumpAndOsc)
 	EXPECT_EQ(rep.sinks[1].published, kSlots);
 	EXPECT_EQ(rep.sinks[0].errors + rep.sinks[1].errors, 0u);
 	EXPECT_EQ(rep.cameras.size(), 3u);
-	ASSERT_EQ(rep.stages.size(), size_t(firmware::Stage::Count) + 1);
+	ASSERT_EQ(rep.stages.size(), size_t(firmware::Series::Count));
 	EXPECT_EQ(rep.stages[0].count, kSlots); // acquire
 
 	// The candump log decodes to one 26-frame pose per frame set, in order.

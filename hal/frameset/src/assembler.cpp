@@ -20,13 +20,15 @@ Status FrameSetAssembler::init(hal::Trigger &trigger, hal::Camera *const *camera
 	if (options.setTimeoutNs < 0 || options.edgeTimeoutNs < 0 || options.matchEarlyNs < 0 ||
 	    options.matchLateNs < 0)
 		return Status::error(-EINVAL, "frameset: negative timeout or window");
+	if (options.maxOutstanding < 1)
+		return Status::error(-EINVAL, "frameset: maxOutstanding must be >= 1");
 	trigger_ = &trigger;
 	clock_ = &clock;
 	n_ = n;
 	for (uint32_t i = 0; i < n; ++i)
 		cameras_[i] = cameras[i];
 	options_ = options;
-	outstanding_ = false;
+	outstanding_ = 0;
 	haveSeq_ = false;
 	heldMask_ = 0;
 	stats_ = FrameSetStats{};
@@ -104,8 +106,8 @@ Status FrameSetAssembler::next(FrameSet &out)
 {
 	if (!trigger_)
 		return Status::error(-EBUSY, "frameset: next() before init()");
-	if (outstanding_)
-		return Status::error(-EBUSY, "frameset: previous set not released");
+	if (outstanding_ >= options_.maxOutstanding)
+		return Status::error(-ENOBUFS, "frameset: maxOutstanding sets not released");
 	hal::TriggerEdge edge;
 	Status s = trigger_->waitEdge(edge, options_.edgeTimeoutNs);
 	if (!s) {
@@ -139,13 +141,13 @@ Status FrameSetAssembler::next(FrameSet &out)
 	++stats_.sets;
 	if (out.partial)
 		++stats_.partialSets;
-	outstanding_ = true;
+	++outstanding_;
 	return Status::ok();
 }
 
 Status FrameSetAssembler::release(FrameSet &set)
 {
-	if (!outstanding_)
+	if (outstanding_ == 0)
 		return Status::error(-EINVAL, "frameset: release() without an outstanding set");
 	Status first;
 	for (uint32_t i = 0; i < n_; ++i) {
@@ -156,7 +158,7 @@ Status FrameSetAssembler::release(FrameSet &set)
 			first = s;
 	}
 	set.presentMask = 0;
-	outstanding_ = false;
+	--outstanding_;
 	return first;
 }
 

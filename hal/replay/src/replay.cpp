@@ -11,22 +11,6 @@
 
 namespace pirouette::replay {
 
-int64_t MonotonicClock::nowNs() const
-{
-	timespec ts;
-	clock_gettime(CLOCK_MONOTONIC, &ts);
-	return static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-void MonotonicClock::sleepUntilNs(int64_t t)
-{
-	timespec ts;
-	ts.tv_sec = static_cast<time_t>(t / 1'000'000'000);
-	ts.tv_nsec = static_cast<long>(t % 1'000'000'000);
-	while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-	}
-}
-
 ReplaySession::ReplaySession(const Recording &recording, hal::Clock &clock, Timing timing)
 	: rec_(recording), clock_(clock), timing_(timing)
 {

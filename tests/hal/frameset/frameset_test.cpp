@@ -150,7 +150,7 @@ TEST_F(FrameSetTest, CompleteSets)
 		}
 		EXPECT_EQ(set.completeNs, set.triggerNs + 9 * kMs);
 		FrameSet again;
-		EXPECT_EQ(fs.next(again).code(), -EBUSY) << "must release first";
+		EXPECT_EQ(fs.next(again).code(), -ENOBUFS) << "must release first";
 		ASSERT_TRUE(fs.release(set));
 	}
 	EXPECT_EQ(c0.lent + c1.lent + c2.lent, 0);

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Streams from the first libcamera camera; skipped (exit 77) without one.
 #include <cstdio>
-#include <ctime>
 
 #include <gtest/gtest.h>
 
@@ -10,24 +9,12 @@
 
 namespace {
 
-class MonotonicClock : public pirouette::hal::Clock
-{
-public:
-	int64_t nowNs() const override
-	{
-		timespec ts;
-		clock_gettime(CLOCK_MONOTONIC, &ts);
-		return ts.tv_sec * 1000000000LL + ts.tv_nsec;
-	}
-	void sleepUntilNs(int64_t) override {}
-};
-
 pirouette::libcam::Manager *gManager = nullptr;
 
 TEST(LibcameraStream, StreamsThirtyFrames)
 {
 	using namespace pirouette;
-	MonotonicClock clock;
+	hal::MonotonicClock clock;
 	libcam::LibcameraCamera cam(*gManager, clock, libcam::LibcameraOptions{});
 	hal::CameraConfig c;
 	c.width = 640;

@@ -14,8 +14,9 @@ struct PoseMessage {
 	static constexpr int kEvalJoints = 15; // pelvis, thorax, head, l/r shoulder, elbow, wrist, hip, knee, ankle
 
 	uint64_t frameSeq = 0;                      // trigger sequence number of the frame set
-	int64_t exposureMidNs = 0;                  // mid-exposure time of the frame set, Clock time base
-	int64_t publishNs = 0;                      // when the pose was handed to the sink
+	int64_t triggerNs = 0;                      // the set's trigger edge, Clock time base
+	int64_t exposureMidNs = 0;                  // the set's mid-exposure (mean of its cameras' stamps), Clock
+	int64_t publishNs = 0;                      // when the pose was handed to the sink (latency: - triggerNs)
 	uint32_t status = 0;                        // bit field, see PoseStatus
 	float confidence = 0.f;                     // 0..1
 	float rootPositionMm[3] = {};               // world frame, mm

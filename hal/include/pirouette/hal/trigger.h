@@ -35,6 +35,10 @@ public:
 	virtual Status stop() = 0;
 	// Waits for the next edge (driving it when in Output mode). -EAGAIN on timeout.
 	virtual Status waitEdge(TriggerEdge &out, int64_t timeoutNs) = 0;
+	// Trigger slots that produced no edge: output mode, slots not fired
+	// (late); external mode, edges missed (gaps). For the run report; read
+	// it when no waitEdge() is under way.
+	virtual uint64_t skippedSlots() const { return 0; }
 };
 
 } // namespace pirouette::hal

@@ -40,6 +40,10 @@ struct FrameSetOptions {
 	bool matchByTime = true;
 	int64_t matchEarlyNs = 2'000'000;
 	int64_t matchLateNs = 25'000'000;
+	// Sets that may be out (lent, not yet released) at once: 1 for a loop
+	// that processes each set before the next, more when processing overlaps
+	// acquisition (each camera then needs as many buffers plus one).
+	uint32_t maxOutstanding = 1;
 };
 
 struct FrameSetStats {
@@ -63,7 +67,7 @@ public:
 		    const FrameSetOptions &options);
 	// Waits for the next edge and its frames. -EAGAIN when no edge came in
 	// edgeTimeoutNs; otherwise ok, with out.partial telling whether all
-	// cameras delivered. The previous set must have been released.
+	// cameras delivered. -ENOBUFS when maxOutstanding sets are still out.
 	Status next(FrameSet &out);
 	// Gives every frame of the set back to its camera.
 	Status release(FrameSet &set);
@@ -79,7 +83,7 @@ private:
 	uint32_t n_ = 0;
 	hal::Clock *clock_ = nullptr;
 	FrameSetOptions options_{};
-	bool outstanding_ = false;
+	uint32_t outstanding_ = 0;
 	bool haveSeq_ = false;
 	uint64_t lastSeq_ = 0;
 	// A frame that arrived too early for its set, one slot per camera.

@@ -51,6 +51,7 @@ public:
 	Status start() override;
 	Status stop() override;
 	Status waitEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
+	uint64_t skippedSlots() const override { return stats_.skippedSlots + stats_.missedEdges; }
 
 	State state() const { return state_; }
 	const GpioTriggerStats &stats() const { return stats_; }

@@ -149,11 +149,6 @@ private:
 };
 
 // CLOCK_MONOTONIC as a hal::Clock, for replay at recorded speed.
-class MonotonicClock : public hal::Clock
-{
-public:
-	int64_t nowNs() const override;
-	void sleepUntilNs(int64_t t) override;
-};
+using MonotonicClock = hal::MonotonicClock;
 
 } // namespace pirouette::replay

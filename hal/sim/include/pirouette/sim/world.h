@@ -73,6 +73,7 @@ public:
 
 	bool running() const { return running_; }
 	uint64_t missedPulses() const { return missed_; }
+	uint64_t skippedSlots() const override { return missed_; }
 	uint64_t overflows() const { return overflows_; }
 
 private:
