@@ -86,6 +86,34 @@ TEST(FirmwareConfig, DefaultsWhenSectionsAreMissing)
 	EXPECT_FALSE(c.can.enabled);
 	EXPECT_FALSE(c.osc.enabled);
 	EXPECT_EQ(c.trigger.rateNum, 30u);
+	EXPECT_FALSE(c.realtime.enabled);
+}
+
+TEST(FirmwareConfig, RealtimeSectionIsReadAndSaved)
+{
+	FirmwareConfig c;
+	ASSERT_EQ(loadText("realtime: { enabled: 1, lock_memory: 0, prefault_stack_kib: 128, trigger_priority: 90,\n"
+			   "            process_priority: 50, trigger_cpu: 2, process_cpu: 3 }\n",
+			   &c),
+		  "");
+	EXPECT_TRUE(c.realtime.enabled);
+	EXPECT_FALSE(c.realtime.lockMemory);
+	EXPECT_EQ(c.realtime.prefaultStackBytes, 128u * 1024);
+	EXPECT_EQ(c.realtime.trigger.priority, 90);
+	EXPECT_EQ(c.realtime.acquire.priority, 70); // default
+	EXPECT_EQ(c.realtime.process.priority, 50);
+	EXPECT_EQ(c.realtime.trigger.cpu, 2);
+	EXPECT_EQ(c.realtime.acquire.cpu, -1);
+	EXPECT_EQ(c.realtime.process.cpu, 3);
+	const std::string p = tmpPath("rt");
+	std::string err;
+	ASSERT_TRUE(saveFirmwareConfig(p, c, &err)) << err;
+	FirmwareConfig back;
+	ASSERT_TRUE(loadFirmwareConfig(p, back, &err)) << err;
+	::unlink(p.c_str());
+	EXPECT_TRUE(back == c);
+	back.realtime.process.cpu = 1;
+	EXPECT_FALSE(back == c);
 }
 
 TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
@@ -121,6 +149,10 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		{ "sim: { shape: \"round\" }\n", "sim.shape", "expected one of default, slim" },
 		{ "sim: 3\n", "sim", "expected a map" },
 		{ "trigger: 3\n", "trigger", "expected a map" },
+		{ "realtime: { process_priority: 120 }\n", "realtime.process_priority",
+		  "expected an integer in [0, 99]" },
+		{ "realtime: { acquire_cpu: -2 }\n", "realtime.acquire_cpu", "expected an integer in [-1, 1023]" },
+		{ "realtime: { mlock: 1 }\n", "realtime.mlock", "unknown field (expected one of enabled, lock_memory" },
 	};
 	for (const Case &c : cases) {
 		const std::string err = loadText(c.yaml);
