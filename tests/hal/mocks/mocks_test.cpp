@@ -48,6 +48,6 @@ TEST(HalMocks, ClockMockAndFakeClock)
 	EXPECT_EQ(fc.nowNs(), 100);
 	fc.sleepUntilNs(250);
 	EXPECT_EQ(fc.nowNs(), 250);
-	fc.advanceNs(10);
+	fc.advance(10);
 	EXPECT_EQ(fc.nowNs(), 260);
 }

@@ -17,6 +17,8 @@
 #include "pirouette/hal/pose_sink.h"
 #include "pirouette/hal/trigger.h"
 
+#include "../../../../v4l2/manual_clock.h"
+
 namespace pirouette::hal {
 
 class MockCamera : public Camera
@@ -54,21 +56,8 @@ public:
 	MOCK_METHOD(Status, publish, (const PoseMessage &pose), (override));
 };
 
-// A Clock whose time only moves when told (or when someone sleeps).
-class FakeClock : public Clock
-{
-public:
-	explicit FakeClock(int64_t startNs = 0) : now_(startNs) {}
-	int64_t nowNs() const override { return now_; }
-	void sleepUntilNs(int64_t t) override
-	{
-		if (t > now_)
-			now_ = t;
-	}
-	void advanceNs(int64_t dt) { now_ += dt; }
-
-private:
-	int64_t now_;
-};
+// The tests' one fake clock: time moves only when told or when someone
+// sleeps (tests/hal/v4l2/manual_clock.h).
+using FakeClock = test::ManualClock;
 
 } // namespace pirouette::hal
