@@ -151,7 +151,14 @@ TEST(WholeLoop, TenThousandFrameSetsWithoutAnAllocation)
 	ASSERT_EQ(tripwire::allocations(), 1u);
 	tripwire::reset();
 
-	const int kWarmUp = 40, kSets = 10'000;
+	const int kWarmUp = 40;
+#if defined(__SANITIZE_ADDRESS__)
+	// Sanitizer builds are ~10x slower and count operator new only (no malloc
+	// hook): a shorter run there; the 10,000-set proof is the Release run.
+	const int kSets = 2'000;
+#else
+	const int kSets = 10'000;
+#endif
 	for (int i = 0; i < kWarmUp + kSets; ++i) {
 		if (i == kWarmUp)
 			tripwire::arm();
