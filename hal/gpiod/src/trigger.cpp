@@ -111,6 +111,12 @@ Status GpioTrigger::waitOutput(hal::TriggerEdge &out, int64_t timeoutNs)
 {
 	int64_t now = clock_.nowNs();
 	int64_t slot = slotNs(slot_);
+	if (slot_ == 0 && now > slot + options_.maxLateNs) {
+		// The first wait after start() (or a re-request) starts the
+		// schedule: the time the run took to get here is not skipped slots.
+		t0_ = now;
+		slot = t0_;
+	}
 	if (now > slot + options_.maxLateNs) {
 		// The loop overran: skip to the next slot still ahead rather than
 		// firing a burst of late pulses.

@@ -199,6 +199,23 @@ TEST(GpioTrigger, LateLoopSkipsSlotsInsteadOfBursting)
 	EXPECT_EQ(trig.stats().skippedSlots, 3u);
 }
 
+TEST(GpioTrigger, FirstWaitLongAfterStartStartsTheScheduleWithoutSkips)
+{
+	ManualClock clock;
+	FakeChipLine line(clock);
+	GpioTrigger trig(line, clock, GpioTriggerOptions{});
+	ASSERT_TRUE(trig.configure(outputConfig()));
+	ASSERT_TRUE(trig.start());
+	clock.advance(2000 * kMs); // the run loads its model before the first wait
+	const int64_t first = clock.nowNs();
+	hal::TriggerEdge e;
+	ASSERT_TRUE(trig.waitEdge(e, 100 * kMs));
+	EXPECT_EQ(e.timestampNs, first) << "the schedule starts at the first wait";
+	ASSERT_TRUE(trig.waitEdge(e, 100 * kMs));
+	EXPECT_EQ(e.timestampNs, first + 1'000'000'000LL / 30);
+	EXPECT_EQ(trig.stats().skippedSlots, 0u);
+}
+
 TEST(GpioTrigger, OutputTimeoutBeforeTheNextSlot)
 {
 	ManualClock clock;
