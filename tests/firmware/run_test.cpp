@@ -143,7 +143,7 @@ TEST(FirmwareRun, SimBoardEmitsEveryPoseToCandumpAndOsc)
 	EXPECT_EQ(rep.sinks[1].published, kSlots);
 	EXPECT_EQ(rep.sinks[0].errors + rep.sinks[1].errors, 0u);
 	EXPECT_EQ(rep.cameras.size(), 3u);
-	ASSERT_EQ(rep.stages.size(), size_t(firmware::Stage::Count) + 1);
+	ASSERT_EQ(rep.stages.size(), size_t(firmware::Series::Count));
 	EXPECT_EQ(rep.stages[0].count, kSlots); // acquire
 
 	// The candump log decodes to one 26-frame pose per frame set, in order.
@@ -298,4 +298,39 @@ TEST(FirmwareRun, LiveSimBoardErrorsNameTheField)
 		EXPECT_FALSE(firmware::makeSimBoard()->build(cfg, rig, {}, io, &err));
 		EXPECT_NE(err.find(k.expected), std::string::npos) << err;
 	}
+}
+
+// The sim board with every trigger pulse missed: the run neither spins
+// forever nor ignores --frames; it ends once the trigger is lost and the N
+// trigger periods have passed, with the outage in the report.
+TEST(FirmwareRun, AllTriggersMissedEndsTheBoundedRunWithTheOutageReported)
+{
+	const std::string modelPath = tmp("model4") + ".pmdl";
+	image::Diagnostic why;
+	ASSERT_TRUE(model::writeModelImage(model::exampleModel(), modelPath, {}, &why)) << why.message();
+	firmware::FirmwareConfig cfg = liveConfig();
+	cfg.sim.faults = tmp("nopulse") + ".yaml";
+	{
+		std::ofstream f(cfg.sim.faults);
+		f << "%YAML:1.0\n---\ntrigger:\n  miss_probability: 1.0\n";
+	}
+	const common::Rig rig = sim::test::smallRig(3, 96, 72);
+	firmware::RunOptions opts;
+	opts.modelPath = modelPath;
+	opts.frames = 10;
+	auto root = firmware::makeSimBoard();
+	firmware::BoardIo io;
+	std::string err;
+	ASSERT_TRUE(root->build(cfg, rig, opts, io, &err)) << err;
+	firmware::RunReport rep;
+	ASSERT_TRUE(firmware::runFirmware(cfg, rig, opts, io, rep, &err)) << err;
+	EXPECT_EQ(rep.frames, 0u);
+	EXPECT_EQ(rep.triggerOutages, 1u);
+	// Lost after 1 s of 100 ms edge timeouts (the loop's triggerLossNs).
+	EXPECT_GE(rep.edgeTimeouts, 10u);
+	EXPECT_LE(rep.edgeTimeouts, 11u);
+	EXPECT_NE(firmware::formatReport(rep).find("trigger outages 1"), std::string::npos);
+	::unlink(cfg.sim.faults.c_str());
+	::unlink(cfg.can.logPath.c_str());
+	::unlink(modelPath.c_str());
 }
