@@ -38,6 +38,16 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	sc.colourWeight = 0.f; // until the subject's colours are learnt
 	if (Status s = scorer_.init(body_, appearance_, sc); !s)
 		return s;
+	core::HeadingMonitorConfig hc;
+	hc.window = config_.headingCheckFrames;
+	hc.acquireMargin = config_.headingFlipMargin;
+	hc.steadyMargin = config_.headingSteadyMargin;
+	hc.period = config_.headingCheckPeriod;
+	hc.steadyMaxLogRatio = config_.headingSteadyMaxLogRatio;
+	hc.holdoff = config_.headingHoldoff;
+	if (!heading_.configure(hc))
+		return Status::error(-EINVAL,
+				     "pipeline: heading check window outside 0..64, period < 1 or holdoff < 0");
 	tracker_ = &tracker;
 	perf_ = &perfClock;
 	started_ = tracking_ = haveEstimate_ = blind_ = false;
@@ -134,32 +144,42 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	counters_.reinitialisations++;
 	started_ = true;
 	blind_ = false;
-	headingCheckLeft_ = config_.headingCheckFrames;
-	headingChecked_ = 0;
-	headingGain_ = headingAgreement_ = 0.0;
+	heading_.restart();
 }
 
-// One frame of the front/back check (see PipelineConfig): fit the current
-// voxels from the estimate turned by 180 degrees about the vertical through
-// its root and compare with the tracked fit. After headingCheckFrames frames,
-// restart at the turned heading if it fitted better on average and agreed
-// better with its fit. (A
-// sequential test that stops early was tried: the per-frame gains are
-// correlated over frames, and with 3-5 frames it turned correct headings.)
+// One frame of the front/back check (see PipelineConfig and
+// core::HeadingMonitor): fit the current voxels from the estimate turned by
+// 180 degrees about the vertical through its root, compare with the tracked
+// fit, and restart at the turned heading when the monitor decides so.
 void TrackingPipeline::checkHeading()
 {
-	core::Pose turned = tracker_->estimate().pose;
-	const Eigen::Quaternionf q(turned.rootQuat[0], turned.rootQuat[1], turned.rootQuat[2], turned.rootQuat[3]);
-	const Eigen::Quaternionf t = (Eigen::Quaternionf(0.f, 0.f, 1.f, 0.f) * q).normalized();
-	turned.rootQuat[0] = t.w();
-	turned.rootQuat[1] = t.x();
-	turned.rootQuat[2] = t.y();
-	turned.rootQuat[3] = t.z();
-	generateFor(turned, candidates_[0]);
+	// The turned hypothesis: 180 degrees, and 180 -+ headingTurnSpreadRad
+	// (a track that locked on 135 degrees off is still wrong, and from 180
+	// degrees off the truth is 45 degrees away, which fits badly); the
+	// refit keeps the best of them.
+	const core::Pose &est = tracker_->estimate().pose;
+	const Eigen::Quaternionf q(est.rootQuat[0], est.rootQuat[1], est.rootQuat[2], est.rootQuat[3]);
+	const float spread = config_.headingTurnSpreadRad;
+	const int nt = spread > 0.f ? 3 : 1;
+	core::Pose turnedPoses[3];
+	for (int k = 0; k < nt; ++k) {
+		const float yaw = float(M_PI) + (k == 0 ? 0.f : k == 1 ? -spread : spread);
+		const Eigen::Quaternionf t =
+			(Eigen::Quaternionf(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY())) * q).normalized();
+		core::Pose &turned = turnedPoses[k];
+		turned = est;
+		turned.rootQuat[0] = t.w();
+		turned.rootQuat[1] = t.x();
+		turned.rootQuat[2] = t.y();
+		turned.rootQuat[3] = t.z();
+		generateFor(turned, candidates_[size_t(k)]);
+	}
 	turned_.state = ev_.state;
-	if (Status s = stage_.refit({ candidates_.data(), 1 }, turned_); !s)
+	if (Status s = stage_.refit({ candidates_.data(), size_t(nt) }, turned_); !s)
 		return;
-	headingGain_ += double(turned_.fit.quality) - double(ev_.fit.quality);
+	const core::Pose &turned = turnedPoses[std::clamp(turned_.fit.candidate, 0, nt - 1)];
+	counters_.headingChecks++;
+	const float gain = turned_.fit.quality - ev_.fit.quality;
 	// How well each pose agrees with the fit started from it: a fit can end
 	// better from the turned pose by moving its blobs away from it (seen on
 	// dance clips), which is no evidence for the turned heading.
@@ -167,17 +187,14 @@ void TrackingPipeline::checkHeading()
 	scorer_.setEvidence(turned_.fit.mixture);
 	const float dTurned = scorer_.scorePose(turned);
 	scorer_.setEvidence(ev_.fit.mixture);
-	headingAgreement_ += std::log(double(dTurned) + 1e-6) - std::log(double(dTracked) + 1e-6);
-	headingChecked_++;
-	if (--headingCheckLeft_ > 0)
+	const float logRatio = std::log(dTurned + 1e-6f) - std::log(dTracked + 1e-6f);
+	const bool steady = heading_.phase() == core::HeadingMonitor::Phase::Steady;
+	PLOG(Tracker, Debug, "heading check frame %llu (%s): gain %+.4f log ratio %+.3f", (unsigned long long)frame_,
+	     steady ? "steady" : "acquisition", double(gain), double(logRatio));
+	if (!heading_.add(gain, logRatio))
 		return;
-	const double gain = headingGain_ / headingChecked_;
-	const double agreement = headingAgreement_ / headingChecked_;
-	const bool flip = gain > double(config_.headingFlipMargin) && agreement < 0.0;
-	PLOG(Tracker, Debug, "heading check: turned fit %+.4f, log divergence ratio %+.3f over %d frames: %s", gain,
-	     agreement, headingChecked_, flip ? "turning" : "kept");
-	if (!flip)
-		return;
+	PLOG(Tracker, Debug, "heading check: turned fit %+.4f, log divergence ratio %+.3f over %d checks (%s): turning",
+	     heading_.meanGain(), heading_.meanLogRatio(), heading_.samples(), steady ? "steady" : "acquisition");
 	core::RootHint hint;
 	for (int c = 0; c < 4; ++c)
 		hint.rootQuat[c] = turned.rootQuat[c];
@@ -186,8 +203,10 @@ void TrackingPipeline::checkHeading()
 	hint.posSigmaMm = 30.f;
 	hint.yawSigmaRad = config_.searchYawSigmaRad;
 	seed(hint);
-	headingCheckLeft_ = 0; // decided: the restart is not checked again
+	heading_.turned(); // decided: steady phase after the holdoff
 	counters_.headingFlips++;
+	if (steady)
+		counters_.headingLateFlips++;
 }
 
 Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
@@ -289,9 +308,13 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		for (int c = 0; c < 3; ++c)
 			out.jointsMm[j][c] = fk_.joints[size_t(j)][c];
 	// After this frame's pose is out: a restart at the turned heading
-	// shows from the next frame on.
-	if (headingCheckLeft_ > 0)
+	// shows from the next frame on. The turned fit is evidence work: its
+	// time counts as the evidence stage's.
+	if (heading_.due()) {
+		const int64_t t4 = perf_->nowNs();
 		checkHeading();
+		times.evidenceNs += perf_->nowNs() - t4;
+	}
 	return Status::ok();
 }
 

@@ -14,6 +14,7 @@
 #include "pirouette/body/body_model.h"
 #include "pirouette/common/rig.h"
 #include "pirouette/core/blob_scorer.h"
+#include "pirouette/core/heading_monitor.h"
 #include "pirouette/core/tracker.h"
 #include "pirouette/evidence/appearance.h"
 #include "pirouette/evidence/evidence.h"
@@ -35,17 +36,30 @@ struct PipelineConfig {
 	// about the vertical; the best fit's heading seeds the particles.
 	int searchHeadings = 8;
 	float searchYawSigmaRad = 0.3f; // particle spread about the found heading
-	// Front/back check: a body seen from behind fits the voxels almost as
-	// well as seen from the front (the hull of a jumping jack is nearly
-	// symmetric), so one frame cannot tell the heading. For this many
-	// tracked frames after every (re)initialisation the estimate turned by
-	// 180 degrees is fitted too; if its fit quality beats the tracked fit's
-	// by more than headingFlipMargin on average, and the turned pose agrees
-	// with its fit better than the estimate with its own (blob KL, the
-	// particles' likelihood), the particles restart at the turned heading
-	// (and that restart is not checked again). 0 disables the check.
+	// Front/back check (core::HeadingMonitor): a body seen from behind fits
+	// the voxels almost as well as seen from the front (the hull of a
+	// jumping jack is nearly symmetric), so one frame cannot tell the
+	// heading. On checked frames the estimate turned by 180 degrees is
+	// fitted too; if over a window of checks its fit quality beats the
+	// tracked fit's by more than a margin on average, and the turned pose
+	// agrees with its fit better than the estimate with its own (blob KL, the
+	// particles' likelihood), the particles restart at the turned heading.
+	// Acquisition phase: every tracked frame for headingCheckFrames frames
+	// after every (re)initialisation, margin headingFlipMargin. Steady
+	// phase, for the rest of the track: a sliding window of the last
+	// headingCheckFrames checks, one every headingCheckPeriod tracked
+	// frames, margin headingSteadyMargin (< 0: no steady phase, the check
+	// runs only after (re)initialisations); no check for headingHoldoff
+	// frames after a turn. headingCheckFrames 0 disables the check.
 	int headingCheckFrames = 12;
 	float headingFlipMargin = 0.005f;
+	float headingSteadyMargin = 0.01f;
+	float headingSteadyMaxLogRatio = 0.1f;
+	// The turned hypothesis is fitted from 180 degrees and 180 -+ this
+	// (the best of the three fits is compared); 0: 180 degrees only.
+	float headingTurnSpreadRad = 0.785f;
+	int headingCheckPeriod = 1;
+	int headingHoldoff = 12;
 };
 
 // Counters of the tracking state machine.
@@ -58,7 +72,9 @@ struct PipelineCounters {
 	uint64_t reacquisitions = 0;      // lost -> tracking transitions
 	uint64_t reacquisitionFrames = 0; // sum over reacquisitions of the frames spent lost
 	uint64_t lastReacquisitionFrames = 0;
-	uint64_t headingFlips = 0; // front/back check: restarts at the turned heading
+	uint64_t headingFlips = 0;     // front/back check: restarts at the turned heading
+	uint64_t headingLateFlips = 0; // ... of them in the steady phase (a reversal noticed later)
+	uint64_t headingChecks = 0;    // frames fitted from the turned estimate
 };
 
 class TrackingPipeline : public FrameProcessor
@@ -107,10 +123,7 @@ private:
 	bool blind_ = false; // the particles were last scattered without a heading (no search)
 	bool haveEstimate_ = false;
 	uint64_t lostSince_ = 0;
-	int headingCheckLeft_ = 0; // tracked frames of the front/back check still to run
-	int headingChecked_ = 0;
-	double headingGain_ = 0.0;      // sum over the checked frames of turned - tracked fit quality
-	double headingAgreement_ = 0.0; // sum of ln(D turned pose vs its fit / D estimate vs its fit)
+	core::HeadingMonitor heading_;
 	evidence::EvidenceOutput turned_{};
 	uint64_t frame_ = 0;
 	std::array<evidence::ImageView, kMaxCameras> images_{};

@@ -278,6 +278,20 @@ void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLoss
 	// Frames the tracker did not track count as above 150 mm.
 	const int untracked = r.gtFrames - r.trackedGtFrames;
 	r.shareOver150 = r.gtFrames ? double(over + untracked) / double(r.gtFrames) : 0.0;
+	r.reversedFrames = r.longestReversedRun = 0;
+	int run = 0;
+	for (const TrackedFrame &t : r.frames) {
+		if (!t.tracked || !t.hasGroundTruth)
+			continue;
+		const size_t lh = body::JLHip, rh = body::JRHip;
+		const double tx = double(t.joints[rh][0]) - t.joints[lh][0],
+			     tz = double(t.joints[rh][2]) - t.joints[lh][2];
+		const double gx = t.gt.joints[rh][0] - t.gt.joints[lh][0], gz = t.gt.joints[rh][2] - t.gt.joints[lh][2];
+		const bool reversed = tx * gx + tz * gz < 0.0;
+		r.reversedFrames += reversed;
+		run = reversed ? run + 1 : 0;
+		r.longestReversedRun = std::max(r.longestReversedRun, run);
+	}
 	r.reacquisitionFrames.clear();
 	for (uint64_t f : forceLossFrames) {
 		int n = -1;
@@ -312,13 +326,14 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		"{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
 		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
 		"\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
-		"\"heading_flips\":%llu,"
+		"\"heading_flips\":%llu,\"heading_late_flips\":%llu,\"reversed_frames\":%d,\"longest_reversed_run\":%d,"
 		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
 		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
 		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
 		r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
-		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips, reacq,
+		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips,
+		(unsigned long long)r.pipeline.headingLateFlips, r.reversedFrames, r.longestReversedRun, reacq,
 		r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
 		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
@@ -328,18 +343,20 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r)
 {
 	(void)opt;
-	char buf[512];
+	char buf[768];
 	const auto &st = r.loop.stage;
 	snprintf(
 		buf, sizeof(buf),
 		"%s, %d particles: %zu frames, %.1f fps (predict %.2f ms, evidence %.2f ms, update %.2f ms per frame); "
-		"3-D error over 15 joints: mean %.1f mm, median %.1f mm, %.1f%% of frames > 150 mm; lost %llu frames",
+		"3-D error over 15 joints: mean %.1f mm, median %.1f mm, %.1f%% of frames > 150 mm; lost %llu frames; "
+		"reversed %d frames (longest run %d), %llu heading flips (%llu late)",
 		r.trackerName.c_str(), r.particles, r.frames.size(),
 		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		st[size_t(firmware::Stage::Predict)].meanNs() * 1e-6,
 		st[size_t(firmware::Stage::Evidence)].meanNs() * 1e-6,
 		st[size_t(firmware::Stage::Update)].meanNs() * 1e-6, r.meanErrorMm, r.medianErrorMm,
-		100.0 * r.shareOver150, (unsigned long long)r.lostFrames);
+		100.0 * r.shareOver150, (unsigned long long)r.lostFrames, r.reversedFrames, r.longestReversedRun,
+		(unsigned long long)r.pipeline.headingFlips, (unsigned long long)r.pipeline.headingLateFlips);
 	return buf;
 }
 

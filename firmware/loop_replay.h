@@ -61,6 +61,10 @@ struct TrackRunResult {
 	double meanErrorMm = 0.0, medianErrorMm = 0.0, shareOver150 = 0.0;
 	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
 	std::vector<int> reacquisitionFrames;
+	// Heading: tracked frames with ground truth whose hip line (l_hip ->
+	// r_hip, horizontal) points more than 90 degrees from the truth's (the
+	// track faces the wrong way), and the longest run of them.
+	int reversedFrames = 0, longestReversedRun = 0;
 };
 
 // Root hint from one ground-truth frame: pelvis position and the heading of

@@ -6,8 +6,12 @@
 // subject walks into an empty scene. The tracker is an oracle that reports
 // the true pose -- turned by 180 degrees about the vertical while its last
 // reinitialisation hint pointed the wrong way -- so the tests isolate the
-// pipeline's decisions from the filter.
+// pipeline's decisions from the filter. A late reversal (the filter drifting
+// onto the turned heading in mid-track) is played by the oracle turning on
+// its own at a given frame.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -43,6 +47,7 @@ public:
 	uint64_t slot = 0;   // set by the test before each frame
 	bool turned = false; // the last hint was more than 90 degrees off the truth
 	int reinitialisations = 0;
+	uint64_t turnAtSlot = UINT64_MAX; // late reversal: turns by itself at this slot
 
 	const char *name() const override { return "oracle"; }
 	void reinitialise(const core::RootHint &hint) override
@@ -54,6 +59,8 @@ public:
 	}
 	Status predict() override
 	{
+		if (slot == turnAtSlot)
+			turned = !turned;
 		report();
 		return Status::ok();
 	}
@@ -88,7 +95,8 @@ private:
 };
 
 struct Outcome {
-	uint64_t flips = 0, tracked = 0;
+	uint64_t flips = 0, lateFlips = 0, tracked = 0;
+	int turnedFrames = 0, longestTurnedRun = 0; // frames the oracle reported turned, tracked
 	bool endedTurned = true;
 	// At the first frame with the subject in view: the pipeline reinitialised
 	// (searched) and tracked.
@@ -99,7 +107,10 @@ enum class Start { Seeded, SeededTurned, EmptyScene };
 
 // emptyFrames: frames of empty scene after the 20 the background is learnt
 // from (the pipeline reports them lost and scatters the particles blind).
-Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, uint64_t emptyFrames = 2)
+// lateTurn: frames after the start at which the oracle reverses by itself
+// (0: never); frames: subject frames rendered.
+Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, uint64_t emptyFrames = 2,
+	    uint64_t lateTurn = 0, uint64_t frames = 18, float steadyMargin = PipelineConfig{}.headingSteadyMargin)
 {
 	const uint64_t background = 20 + emptyFrames;
 	Outcome r;
@@ -110,7 +121,7 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 	MotionOptions mo;
 	mo.rateHz = rig.frameRateHz;
 	mo.background = background;
-	mo.frames = 18;
+	mo.frames = frames;
 	const std::string clips = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
 	loadMotion({ clips + "14.asf", clips + "14_14_jj.amc" }, mo, motion);
 	sim::SimWorld world;
@@ -128,8 +139,11 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 	const int nb = core::defaultBlobShapes(body, shapes);
 	OracleTracker oracle;
 	oracle.motion = &motion;
+	if (lateTurn > 0)
+		oracle.turnAtSlot = background + lateTurn;
 	PipelineConfig pc;
 	pc.headingCheckFrames = checkFrames;
+	pc.headingSteadyMargin = steadyMargin;
 	TrackingPipeline pipeline;
 	EXPECT_TRUE(pipeline.init(rig, body, { shapes.data(), size_t(nb) }, oracle, world.clock(), pc));
 	struct NullSink : hal::PoseSink {
@@ -140,7 +154,8 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 	FrameLoop loop;
 	EXPECT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
 			      sinks, 1));
-	for (uint64_t i = 0; i < background + 18; ++i) {
+	int run = 0;
+	for (uint64_t i = 0; i < background + frames; ++i) {
 		oracle.slot = i;
 		if (i == background && start != Start::EmptyScene) {
 			// The known start, as `pirouette track --init-from-groundtruth`.
@@ -159,8 +174,20 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 			r.searchedOnEntry = pipeline.counters().reinitialisations > reinits;
 			r.trackedOnEntry = pipeline.counters().trackedFrames > tracked;
 		}
+		// The pose published this frame faced the wrong way.
+		if (pipeline.counters().trackedFrames > tracked && pipeline.tracking()) {
+			const Eigen::Quaternionf e(
+				pipeline.estimate().pose.rootQuat[0], pipeline.estimate().pose.rootQuat[1],
+				pipeline.estimate().pose.rootQuat[2], pipeline.estimate().pose.rootQuat[3]);
+			const bool wrong =
+				e.angularDistance(motion.poses[motion.index(i)].cast<float>().root) > float(M_PI / 2);
+			r.turnedFrames += wrong;
+			run = wrong ? run + 1 : 0;
+			r.longestTurnedRun = std::max(r.longestTurnedRun, run);
+		}
 	}
 	r.flips = pipeline.counters().headingFlips;
+	r.lateFlips = pipeline.counters().headingLateFlips;
 	r.tracked = pipeline.counters().trackedFrames;
 	r.endedTurned = oracle.turned;
 	return r;
@@ -173,15 +200,41 @@ TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
 	const Outcome r = run(Start::SeededTurned);
 	EXPECT_GE(r.tracked, 14u);
 	EXPECT_EQ(r.flips, 1u);
+	EXPECT_EQ(r.lateFlips, 0u);
 	EXPECT_FALSE(r.endedTurned);
+	EXPECT_LE(r.longestTurnedRun, 15);
+}
+
+// A track that was right at acquisition and reverses later (frame 20, after
+// the acquisition window): the steady phase notices it within 15 frames,
+// and turns once.
+TEST(HeadingCheck, NoticesALateReversal)
+{
+	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, 2, 20, 48);
+	EXPECT_GE(r.tracked, 44u);
+	EXPECT_EQ(r.flips, 1u);
+	EXPECT_EQ(r.lateFlips, 1u);
+	EXPECT_FALSE(r.endedTurned);
+	EXPECT_GT(r.turnedFrames, 0);
+	EXPECT_LE(r.longestTurnedRun, 15);
+}
+
+// Without the steady phase the late reversal stays (what the check guards).
+TEST(HeadingCheck, WithoutTheSteadyPhaseALateReversalStays)
+{
+	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, 2, 20, 48, -1.f);
+	EXPECT_EQ(r.flips, 0u);
+	EXPECT_TRUE(r.endedTurned);
+	EXPECT_GT(r.longestTurnedRun, 15);
 }
 
 TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
 {
-	const Outcome r = run(Start::Seeded);
-	EXPECT_GE(r.tracked, 14u);
-	EXPECT_EQ(r.flips, 0u);
+	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, 2, 0, 40);
+	EXPECT_GE(r.tracked, 36u);
+	EXPECT_EQ(r.flips, 0u); // neither at acquisition nor in the steady phase
 	EXPECT_FALSE(r.endedTurned);
+	EXPECT_EQ(r.turnedFrames, 0);
 }
 
 // The check is what turns it: without it the wrong start stays wrong.

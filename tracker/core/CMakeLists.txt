@@ -13,4 +13,5 @@ pirouette_component(NAME tracker_core
     src/model_adapter.cpp
     src/baselines.cpp
     src/keypoint_scorer.cpp
+    src/heading_monitor.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)
