@@ -39,8 +39,10 @@ const char *trackerKindName(TrackerKind k)
 
 bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *error)
 {
-	static const char *const kNames[] = { "lambda", "root_pos_sigma_mm", "root_rot_sigma_rad", "weight_power",
-					      "switch_keep_gate" };
+	static const char *const kNames[] = {
+		"lambda",           "root_pos_sigma_mm", "root_rot_sigma_rad", "weight_power",       "switch_keep_gate",
+		"refine_particles", "refine_iterations", "refine_step",        "refine_latent_scale"
+	};
 	const std::string t = text;
 	const size_t eq = t.find('=');
 	const std::string name = t.substr(0, eq);
@@ -50,7 +52,8 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 	if (eq == std::string::npos || !known) {
 		*error = "--param " + t +
 			 ": expected name=value with name one of lambda, root_pos_sigma_mm, "
-			 "root_rot_sigma_rad, weight_power, switch_keep_gate";
+			 "root_rot_sigma_rad, weight_power, switch_keep_gate, refine_particles, refine_iterations, "
+			 "refine_step, refine_latent_scale";
 		return false;
 	}
 	char *end = nullptr;
@@ -102,6 +105,14 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 			fc.weightPower = value;
 		else if (name == "switch_keep_gate")
 			fc.switchKeepGate = value;
+		else if (name == "refine_particles")
+			fc.refine.particles = int(value);
+		else if (name == "refine_iterations")
+			fc.refine.iterations = int(value);
+		else if (name == "refine_step")
+			fc.refine.stepScale = value;
+		else if (name == "refine_latent_scale")
+			fc.refine.latentScale = value;
 	}
 	if (opts.particles > 0)
 		fc.particles = opts.particles;

@@ -31,7 +31,9 @@ struct TrackerOptions {
 	int apfLayers = 5;
 	// Overrides of the model image's tracker parameters, by their image
 	// names (lambda, root_pos_sigma_mm, root_rot_sigma_rad,
-	// weight_power, switch_keep_gate): `--param name=value` on the CLI
+	// weight_power, switch_keep_gate) and of the local refinement
+	// (refine_particles, refine_iterations, refine_step,
+	// refine_latent_scale; core::RefineConfig): `--param name=value` on the CLI
 	// (the particle count has its own option, `particles`).
 	std::vector<std::pair<std::string, float>> params;
 };

@@ -14,4 +14,5 @@ pirouette_component(NAME tracker_core
     src/baselines.cpp
     src/keypoint_scorer.cpp
     src/heading_monitor.cpp
+    src/refine.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)

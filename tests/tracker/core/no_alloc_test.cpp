@@ -38,6 +38,7 @@ TEST(NoAlloc, TenThousandFramesAfterInit)
 	FilterConfig c;
 	c.particles = 100;
 	c.predictedPoses = kMaxPredictedPoses;
+	c.refine.particles = 8; // the local refinement is on the hot path too
 	LatentParticleFilter pf;
 	ASSERT_TRUE(pf.init(sm.model, c));
 	coretest::TargetPoseScorer scorer;

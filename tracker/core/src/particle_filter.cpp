@@ -184,6 +184,8 @@ Status LatentParticleFilter::init(const LatentModel &model, const FilterConfig &
 		outputs[joints_ + c] = model.layout.expMapOffset + c;
 	if (Status s = gp_.init(model.gp, outputs, joints_ + 3); !s)
 		return s;
+	if (Status s = refiner_.init(model, config.refine); !s)
+		return s;
 
 	const size_t N = size_t(n_);
 	state_.assign(N * dim_, 0.f);
@@ -222,6 +224,7 @@ void LatentParticleFilter::setConfig(const FilterConfig &c)
 	config_ = c;
 	config_.particles = particles;
 	config_.predictedPoses = std::clamp(c.predictedPoses, 0, kMaxPredictedPoses);
+	refiner_.setConfig(c.refine);
 }
 
 PoseBatch LatentParticleFilter::poses() const
@@ -359,12 +362,34 @@ void LatentParticleFilter::computeEstimate(uint64_t frame)
 	e.dominantPrototype = int32_t(std::max_element(labelMass_.begin(), labelMass_.end()) - labelMass_.begin());
 }
 
+// Local refinement (refine.h) of the particles with the smallest divergence,
+// in place, before the weights: the refined particles carry their new
+// divergence into the weighting and the resampling.
+void LatentParticleFilter::refineBest(Scorer &scorer)
+{
+	if (!refiner_.enabled())
+		return;
+	const int k = LocalRefiner::selectBest(divergence_.data(), n_, refiner_.config().particles, refineIdx_);
+	for (int r = 0; r < k; ++r) {
+		const int i = refineIdx_[r];
+		RefineParticle p;
+		p.x = &state_[size_t(i) * dim_];
+		p.quat = &quat_[size_t(i) * 4];
+		p.pos = &pos_[size_t(i) * 3];
+		p.joints = &joints_a_[size_t(i) * joints_];
+		p.divergence = divergence_[i];
+		if (refiner_.refine(scorer, p) > 0)
+			divergence_[i] = p.divergence;
+	}
+}
+
 Status LatentParticleFilter::update(Scorer &scorer)
 {
 	if (!initialised_)
 		return Status::error(-EPERM, "particle filter: update() before init()");
 	if (Status s = scorer.score(poses(), divergence_.data()); !s)
 		return s;
+	refineBest(scorer);
 	if (!divergenceToWeights(divergence_.data(), n_, config_.weightPower, config_.weightEps, weights_.data()))
 		counters_.degenerateWeights++;
 	computeEstimate(frame_);

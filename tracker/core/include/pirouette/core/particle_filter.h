@@ -7,6 +7,7 @@
 #include "pirouette/common/status.h"
 #include "pirouette/core/gp_mean.h"
 #include "pirouette/core/latent_model.h"
+#include "pirouette/core/refine.h"
 #include "pirouette/core/rng.h"
 #include "pirouette/core/tracker.h"
 
@@ -33,6 +34,9 @@ struct FilterConfig {
 	// it has drifted into k' by local dynamics, and redrawing x would throw
 	// that away. See docs/results.md for the effect.
 	float switchKeepGate = 0.f;
+	// Local refinement of the best particles after scoring (refine.h;
+	// refine.particles = 0: off).
+	RefineConfig refine{};
 	uint64_t seed = 1;
 };
 
@@ -77,11 +81,14 @@ private:
 	void posesFromLatent(int i);
 	void computeEstimate(uint64_t frame);
 	void computePredictions();
+	void refineBest(Scorer &scorer);
 
 	const char *name_ = "latent-vlmm";
 	LatentModel model_{};
 	FilterConfig config_{};
 	GpMean gp_;
+	LocalRefiner refiner_;
+	int refineIdx_[LocalRefiner::kMaxRefined] = {};
 	Rng rng_;
 	int n_ = 0, q_ = 0, dim_ = 0, joints_ = 0;
 	bool initialised_ = false;
