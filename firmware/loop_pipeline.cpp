@@ -48,6 +48,8 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	if (!heading_.configure(hc))
 		return Status::error(-EINVAL,
 				     "pipeline: heading check window outside 0..64, period < 1 or holdoff < 0");
+	if (!modelFit_.configure(config_.modelFit))
+		return Status::error(-EINVAL, "pipeline: out-of-model window outside 0..64 or thresholds reversed");
 	tracker_ = &tracker;
 	perf_ = &perfClock;
 	started_ = tracking_ = haveEstimate_ = blind_ = false;
@@ -145,6 +147,10 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	started_ = true;
 	blind_ = false;
 	heading_.restart();
+	if (counters_.trackedFrames == 0)
+		modelFit_.restart();
+	else
+		modelFit_.pause();
 }
 
 // One frame of the front/back check (see PipelineConfig and
@@ -293,11 +299,28 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		scorer_.setConfig(config_.scorer);
 
 	const core::PoseEstimate &e = tracker_->estimate();
+	// Out of model: the estimate's divergence from the blob shapes alone
+	// (the colour term's level changes when it is switched on).
+	core::BlobScorerConfig shapeOnly = scorer_.config();
+	const float colourWeight = shapeOnly.colourWeight;
+	shapeOnly.colourWeight = 0.f;
+	scorer_.setConfig(shapeOnly);
+	const float dShape = scorer_.scorePose(e.pose);
+	shapeOnly.colourWeight = colourWeight;
+	scorer_.setConfig(shapeOnly);
+	const bool outOfModel = modelFit_.add(dShape);
+	PLOG(Tracker, Debug, "model fit frame %llu: shape D %.4f window mean ln D %.3f%s", (unsigned long long)frame_,
+	     double(dShape), modelFit_.meanLogDivergence(), outOfModel ? " OUT OF MODEL" : "");
 	body::Pose<float> p;
 	core::poseFromEstimate(e.pose, p);
 	body::forwardKinematics(body_, p, fk_);
 	out.status |= hal::kPoseTracking;
 	out.confidence = e.confidence;
+	if (outOfModel) {
+		out.status |= hal::kPoseOutOfModel;
+		out.confidence *= config_.modelFit.flaggedConfidence;
+		counters_.outOfModelFrames++;
+	}
 	for (int c = 0; c < 3; ++c)
 		out.rootPositionMm[c] = e.pose.rootPos[c];
 	for (int c = 0; c < 4; ++c)

@@ -15,6 +15,7 @@
 #include "pirouette/common/rig.h"
 #include "pirouette/core/blob_scorer.h"
 #include "pirouette/core/heading_monitor.h"
+#include "pirouette/core/model_fit_monitor.h"
 #include "pirouette/core/tracker.h"
 #include "pirouette/evidence/appearance.h"
 #include "pirouette/evidence/evidence.h"
@@ -58,6 +59,10 @@ struct PipelineConfig {
 	// The turned hypothesis is fitted from 180 degrees and 180 -+ this
 	// (the best of the three fits is compared); 0: 180 degrees only.
 	float headingTurnSpreadRad = 0.785f;
+	// Out-of-model flag (core::ModelFitMonitor): hal::kPoseOutOfModel and
+	// the confidence times modelFit.flaggedConfidence while the estimate's
+	// blob-shape KL stays high over a window. window 0 disables it.
+	core::ModelFitMonitorConfig modelFit{};
 	int headingCheckPeriod = 1;
 	int headingHoldoff = 12;
 };
@@ -75,6 +80,7 @@ struct PipelineCounters {
 	uint64_t headingFlips = 0;     // front/back check: restarts at the turned heading
 	uint64_t headingLateFlips = 0; // ... of them in the steady phase (a reversal noticed later)
 	uint64_t headingChecks = 0;    // frames fitted from the turned estimate
+	uint64_t outOfModelFrames = 0; // tracked frames published with kPoseOutOfModel
 };
 
 class TrackingPipeline : public FrameProcessor
@@ -124,6 +130,7 @@ private:
 	bool haveEstimate_ = false;
 	uint64_t lostSince_ = 0;
 	core::HeadingMonitor heading_;
+	core::ModelFitMonitor modelFit_;
 	evidence::EvidenceOutput turned_{};
 	uint64_t frame_ = 0;
 	std::array<evidence::ImageView, kMaxCameras> images_{};

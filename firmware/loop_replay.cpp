@@ -327,14 +327,16 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
 		"\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
 		"\"heading_flips\":%llu,\"heading_late_flips\":%llu,\"reversed_frames\":%d,\"longest_reversed_run\":%d,"
+		"\"out_of_model_frames\":%llu,"
 		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
 		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
 		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
 		r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
 		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips,
-		(unsigned long long)r.pipeline.headingLateFlips, r.reversedFrames, r.longestReversedRun, reacq,
-		r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		(unsigned long long)r.pipeline.headingLateFlips, r.reversedFrames, r.longestReversedRun,
+		(unsigned long long)r.pipeline.outOfModelFrames, reacq, r.wallSeconds,
+		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
 		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
 	return buf;

@@ -15,4 +15,5 @@ pirouette_component(NAME tracker_core
     src/keypoint_scorer.cpp
     src/heading_monitor.cpp
     src/refine.cpp
+    src/model_fit_monitor.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-foreach(t rng resample dynamics gp_mean particle_filter refine heading_monitor)
+foreach(t rng resample dynamics gp_mean particle_filter refine heading_monitor model_fit_monitor)
   pirouette_add_test(NAME core_${t}_test SOURCES ${t}_test.cpp LIBS tracker_core)
 endforeach()
 # Monte-Carlo KL checks (100k samples per case) and the 10,000-frame

@@ -34,6 +34,7 @@ public:
 	// The evidence G for this frame (kept by reference until the next call).
 	void setEvidence(const evidence::BlobMixture &observed) { observed_ = &observed; }
 	void setConfig(const BlobScorerConfig &c) { config_ = c; }
+	const BlobScorerConfig &config() const { return config_; }
 
 	Status score(const PoseBatch &poses, float *divergence) override;
 
