@@ -44,7 +44,8 @@ struct CanOutput {
 	Mode mode = Mode::Candump;
 	std::string interface = "can0"; // SocketCAN interface (also the name in the candump log)
 	std::string logPath;            // candump mode: the log file
-	uint32_t bitrate = 1000000;     // documentation only: set with `ip link` (docs/hardware.md)
+	uint32_t bitrate =
+		500000; // the DBC's Baudrate; the interface is brought up at it outside (`ip link`, docs/hardware.md)
 };
 
 struct OscOutput {
@@ -56,6 +57,19 @@ struct OscOutput {
 	uint8_t multicastTtl = 1;
 	std::string multicastInterface;
 	Schema schema = Schema::Pirouette;
+};
+
+// Fleet status: the 1 Hz health record as retained JSON on
+// pirouette/<box_id>/status of an existing broker, last will "offline",
+// commands on pirouette/<box_id>/cmd (hal/mqtt, docs/deployment.md).
+struct MqttOutput {
+	bool enabled = false;
+	std::string host = "127.0.0.1"; // broker host name or address
+	uint16_t port = 1883;
+	std::string boxId;        // one topic level: [A-Za-z0-9_-]{1,32}
+	std::string username;     // "" = anonymous
+	std::string passwordFile; // file holding the password (kept out of the config)
+	int keepaliveS = 10;
 };
 
 struct TrackerSettings {
@@ -85,6 +99,7 @@ struct FirmwareConfig {
 	std::vector<CameraDevice> cameras; // linux board only
 	CanOutput can;
 	OscOutput osc;
+	MqttOutput mqtt;
 	TrackerSettings tracker;
 	SimSettings sim;
 };

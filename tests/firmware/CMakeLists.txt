@@ -12,7 +12,12 @@ if(TARGET firmware_loop AND TARGET firmware_sim_motion)
 endif()
 # Firmware integration: config, board roots, `pirouette run` (firmware_board).
 if(TARGET firmware_board)
-  pirouette_add_test(NAME firmware_config_test SOURCES config_test.cpp LIBS firmware_board)
+  pirouette_add_test(NAME firmware_config_test SOURCES config_test.cpp ../hal/socketcan/dbc_reader.cpp
+    LIBS firmware_board)
+  target_include_directories(firmware_config_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/../hal/socketcan)
+endif()
+if(TARGET firmware_board)
+  pirouette_add_test(NAME firmware_service_notify_test SOURCES service_notify_test.cpp LIBS firmware_board common_testing)
 endif()
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_board_test
@@ -30,4 +35,13 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_track_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
   math(EXPR _cli_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_track_test PROPERTIES LABELS integration TIMEOUT ${_cli_timeout})
+endif()
+# Humanoid bones over VMC, decoded by an OSC reader of the test's own and
+# rebuilt into joints (host: the dance clip needs the mocap readers).
+if(TARGET firmware_humanoid AND TARGET hal_udp AND TARGET tracker_mocap)
+  pirouette_add_test(NAME firmware_humanoid_vmc_test SOURCES humanoid_vmc_test.cpp
+    LIBS firmware_humanoid hal_udp tracker_mocap common_testing)
+endif()
+if(TARGET firmware_pacer AND TARGET hal_replay)
+  pirouette_add_test(NAME firmware_pacer_test SOURCES pacer_test.cpp LIBS firmware_pacer hal_replay)
 endif()
