@@ -13,4 +13,7 @@ pirouette_component(NAME tracker_core
     src/model_adapter.cpp
     src/baselines.cpp
     src/keypoint_scorer.cpp
+    src/heading_monitor.cpp
+    src/refine.cpp
+    src/model_fit_monitor.cpp
   PUBLIC_LIBS common tracker_body tracker_evidence tracker_model Eigen3::Eigen)
