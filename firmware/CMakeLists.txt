@@ -43,7 +43,7 @@ endif()
 # composition roots, and the `track` / `bench` subcommands.
 if(TARGET tracker_core AND TARGET hal_frameset)
   pirouette_component(NAME firmware_loop
-    SOURCES loop.cpp loop_pipeline.cpp roots/trackers.cpp
+    SOURCES loop.cpp loop_pipeline.cpp visitor_calibration.cpp roots/trackers.cpp
     PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body hal hal_frameset common Threads::Threads)
   target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   if(TARGET hal_replay AND TARGET tracker_mocap)

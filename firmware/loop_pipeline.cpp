@@ -34,6 +34,8 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 		return s;
 	if (Status s = stage_.init(rig, appearance_.blobCount(), config_.evidence); !s)
 		return s;
+	if (Status s = calibration_.init(body_, shapes, config_.calibration); !s)
+		return s;
 	core::BlobScorerConfig sc = config.scorer;
 	sc.colourWeight = 0.f; // until the subject's colours are learnt
 	if (Status s = scorer_.init(body_, appearance_, sc); !s)
@@ -190,6 +192,23 @@ void TrackingPipeline::checkHeading()
 	counters_.headingFlips++;
 }
 
+// Visitor calibration: when a round ends, the particles are scored with, the
+// fit is started from and the joints are published from the visitor's body.
+void TrackingPipeline::calibrate()
+{
+	body::Pose<float> p;
+	core::poseFromEstimate(tracker_->estimate().pose, p);
+	if (!calibration_.addFrame(p, ev_.fit))
+		return;
+	body_ = calibration_.body();
+	if (Status s = appearance_.setGeometry(calibration_.shapes()); !s)
+		return;
+	core::BlobScorerConfig sc = config_.scorer;
+	if (counters_.trackedFrames < uint64_t(config_.colourWarmupFrames))
+		sc.colourWeight = 0.f;
+	(void)scorer_.init(body_, appearance_, sc);
+}
+
 Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
 {
 	frame_++;
@@ -272,6 +291,7 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	appearance_.updateColours(ev_.fit.mixture, config_.colourLearnRate);
 	if (counters_.trackedFrames == uint64_t(config_.colourWarmupFrames))
 		scorer_.setConfig(config_.scorer);
+	calibrate();
 
 	const core::PoseEstimate &e = tracker_->estimate();
 	body::Pose<float> p;

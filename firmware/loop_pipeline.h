@@ -19,6 +19,7 @@
 #include "pirouette/evidence/evidence.h"
 
 #include "loop.h"
+#include "visitor_calibration.h"
 
 namespace pirouette::firmware {
 
@@ -46,6 +47,9 @@ struct PipelineConfig {
 	// (and that restart is not checked again). 0 disables the check.
 	int headingCheckFrames = 12;
 	float headingFlipMargin = 0.005f;
+	// Visitor calibration (visitor_calibration.h): the visitor's segment
+	// lengths from the first seconds of tracking.
+	VisitorCalibrationConfig calibration{};
 };
 
 // Counters of the tracking state machine.
@@ -92,6 +96,7 @@ private:
 	bool search(core::RootHint &hint);
 	void generateFor(const core::Pose &pose, evidence::BlobMixture &out) const;
 	void checkHeading();
+	void calibrate(); // visitor calibration hook, once per tracked frame
 
 	PipelineConfig config_{};
 	body::BodyModelF body_{};
@@ -118,6 +123,7 @@ private:
 	std::array<core::Pose, core::kMaxPredictedPoses> predicted_{};
 	body::FkResult<float> fk_{};
 	PipelineCounters counters_{};
+	VisitorCalibration calibration_;
 };
 
 } // namespace pirouette::firmware

@@ -12,6 +12,7 @@
 #include "cli/bench_evidence.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -87,6 +88,7 @@ int benchEvidence(int argc, char **argv)
 	       double(evidence::FitConfig{}.lostQuality));
 	printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
 	const int bg = rec.backgroundFrames();
+	std::array<std::vector<double>, evidence::kMaxBlobs> perBlob; // [blob][yaw]
 	for (const float yaw : yaws) {
 		evidence::EvidenceStage stage;
 		if (Status s = stage.init(rec.rig(), nb, evidence::EvidenceConfig{}); !s) {
@@ -97,6 +99,7 @@ int benchEvidence(int argc, char **argv)
 		std::vector<evidence::ImageView> views(size_t(rec.cameraCount()));
 		std::vector<float> quality;
 		double centreErr = 0;
+		std::array<double, evidence::kMaxBlobs> blobErr{};
 		int lost = 0;
 		for (const replay::RecordingRow &row : rec.rows()) {
 			for (int c = 0; c < rec.cameraCount(); ++c) {
@@ -140,8 +143,12 @@ int benchEvidence(int argc, char **argv)
 			quality.push_back(out.fit.quality);
 			lost += out.fit.lost ? 1 : 0;
 			double e = 0;
-			for (int j = 0; j < nb; ++j)
-				e += double((out.fit.mixture.mean[size_t(j)] - want.mean[size_t(j)]).norm());
+			for (int j = 0; j < nb; ++j) {
+				const double d =
+					double((out.fit.mixture.mean[size_t(j)] - want.mean[size_t(j)]).norm());
+				blobErr[size_t(j)] += d;
+				e += d;
+			}
 			centreErr += e / nb;
 		}
 		if (quality.empty()) {
@@ -154,7 +161,24 @@ int benchEvidence(int argc, char **argv)
 		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(yaw) * 180.0 / M_PI,
 		       q.size(), double(q.front()), double(q[q.size() / 10]), double(q[q.size() / 2]), double(q.back()),
 		       lost, centreErr / double(q.size()));
+		for (int j = 0; j < nb; ++j)
+			perBlob[size_t(j)].push_back(blobErr[size_t(j)] / double(q.size()));
 		fflush(stdout);
+	}
+	// Per body part (blob i is on segment shapes[i].bone): which parts the
+	// evidence misplaces, e.g. the wrists' forearm and hand blobs.
+	printf("\n| blob (segment) |");
+	for (const float yaw : yaws)
+		printf(" centre error mm at %.0f° |", double(yaw) * 180.0 / M_PI);
+	printf("\n|---|");
+	for (size_t y = 0; y < yaws.size(); ++y)
+		printf("---:|");
+	printf("\n");
+	for (int j = 0; j < nb; ++j) {
+		printf("| %s |", body::kSegments[size_t(shapes[size_t(j)].bone)].name);
+		for (const double e : perBlob[size_t(j)])
+			printf(" %.1f |", e);
+		printf("\n");
 	}
 	return 0;
 }

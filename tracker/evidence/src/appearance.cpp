@@ -95,6 +95,29 @@ Status AppearanceModel::init(std::span<const BlobShape> shapes, int boneCount)
 	return Status::ok();
 }
 
+Status AppearanceModel::setGeometry(std::span<const BlobShape> shapes)
+{
+	if (int(shapes.size()) != count_)
+		return Status::error(-EINVAL, "appearance: setGeometry needs the model's blob count");
+	Status st = validateShapes(shapes, boneCount_);
+	if (!st)
+		return st;
+	float sum = 0.f;
+	for (int i = 0; i < count_; i++)
+		sum += shapes[size_t(i)].weight;
+	for (int i = 0; i < count_; i++) {
+		BlobShape &d = shapes_[size_t(i)];
+		const BlobShape &s = shapes[size_t(i)];
+		d.bone = s.bone;
+		for (int k = 0; k < 3; k++)
+			d.mean[k] = s.mean[k];
+		for (int k = 0; k < 6; k++)
+			d.cov[k] = s.cov[k];
+		d.weight = s.weight / sum;
+	}
+	return Status::ok();
+}
+
 void AppearanceModel::generate(std::span<const BoneFrame> bones, BlobMixture &out) const
 {
 	evidence::generate(shapes(), bones, out);

@@ -94,6 +94,11 @@ public:
 	// then effectively ignores colour.
 	void updateColours(const BlobMixture &fitted, float rate);
 
+	// Replaces the geometry (bone, mean, covariance, weight) of every blob,
+	// e.g. with the visitor's calibrated sizes, and keeps the learnt colours.
+	// Same blob count as init(); validated like init(). Allocation-free.
+	Status setGeometry(std::span<const BlobShape> shapes);
+
 private:
 	std::array<BlobShape, kMaxBlobs> shapes_{};
 	int count_ = 0;
