@@ -87,3 +87,30 @@ TEST(Appearance, ColoursFollowSlowly)
 	EXPECT_NEAR(model.shapes()[0].colour[0], 0.6f, 1e-6f);
 	EXPECT_NEAR(model.shapes()[0].colour[1], 0.25f, 1e-6f);
 }
+
+TEST(Appearance, SetGeometryKeepsLearntColours)
+{
+	const BlobShape base[] = { shape(0, 0.f, 10.f, 10.f, 10.f), shape(1, 50.f, 20.f, 20.f, 20.f) };
+	AppearanceModel model;
+	ASSERT_TRUE(model.init(base, 2).isOk());
+	BlobMixture fitted;
+	fitted.count = 2;
+	fitted.weight.fill(1.f);
+	fitted.colour.fill(Eigen::Vector3f(0.f, 1.f, 0.f));
+	fitted.colourVar.fill(0.01f);
+	model.updateColours(fitted, 1.f);
+	// The visitor's geometry: blob 1 longer and moved, weights 1 : 3.
+	BlobShape visitor[] = { shape(0, 0.f, 10.f, 10.f, 10.f), shape(1, 60.f, 20.f, 30.f, 20.f) };
+	visitor[1].weight = 3.f;
+	ASSERT_TRUE(model.setGeometry(visitor).isOk());
+	EXPECT_FLOAT_EQ(model.shapes()[1].mean[1], 60.f);
+	EXPECT_FLOAT_EQ(model.shapes()[1].cov[3], 900.f);
+	EXPECT_FLOAT_EQ(model.shapes()[1].weight, 0.75f);
+	EXPECT_FLOAT_EQ(model.shapes()[1].colour[1], 1.f); // learnt, not the shape's 0
+	EXPECT_FLOAT_EQ(model.shapes()[1].colourVar, 0.01f);
+	// Wrong count or a bad covariance: refused, geometry unchanged.
+	EXPECT_FALSE(model.setGeometry({ visitor, 1 }).isOk());
+	visitor[0].cov[0] = -1.f;
+	EXPECT_FALSE(model.setGeometry(visitor).isOk());
+	EXPECT_FLOAT_EQ(model.shapes()[0].cov[0], 100.f);
+}

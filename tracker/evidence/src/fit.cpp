@@ -27,8 +27,9 @@ Status BlobFitter::init(int maxPoints, const FitConfig &config)
 // c = (x-μ)ᵀΣ⁻¹(x-μ) + v tr(Σ⁻¹) + ln|Σ| - 2 ln β + colour term, i.e. -2 ln of
 // the blob's density (the v tr(Σ⁻¹) term is the expectation of the Mahalanobis
 // distance over the point's own cell). Returns the volume-weighted mean cost.
-float BlobFitter::assign(const FitPoints &points, const BlobMixture &m, float inflate)
+float BlobFitter::assign(const FitPoints &points, const BlobMixture &m, float inflate, const BlobMixture &anchor)
 {
+	const float ak = config_.anchorSigma > 0.f ? 1.f / (config_.anchorSigma * config_.anchorSigma) : 0.f;
 	const float ik = 1.f / inflate;
 	const float logInflate = 3.f * std::log(inflate);
 	const int n = points.count;
@@ -55,18 +56,35 @@ float BlobFitter::assign(const FitPoints &points, const BlobMixture &m, float in
 		const float ck = config_.colourWeight / cv;
 		const float cconst = config_.colourWeight * 3.f * std::log(cv);
 		const float cr = m.colour[size_t(j)].x(), cg = m.colour[size_t(j)].y(), cb = m.colour[size_t(j)].z();
-		for (int p = 0; p < n; p++) {
-			const float dx = px[p] - mx, dy = py[p] - my, dz = pz[p] - mz;
-			const float maha = a00 * dx * dx + a11 * dy * dy + a22 * dz * dz + a01 * dx * dy +
-					   a02 * dx * dz + a12 * dy * dz;
-			const float er = pr[p] - cr, eg = pg[p] - cg, eb = pb[p] - cb;
-			const float col = ck * (er * er + eg * eg + eb * eb) + cconst;
-			const float c = maha + pv[p] * tr + base + ph[p] * col;
-			// Branch-free select so the loop vectorises.
-			const int32_t take = -int32_t(c < best[p]);
-			label[p] = (label[p] & ~take) | (j & take);
-			best[p] = std::min(c, best[p]);
-		}
+		const Eigen::Matrix3f &B = anchor.covInv[size_t(j)];
+		const float b00 = ak * B(0, 0), b11 = ak * B(1, 1), b22 = ak * B(2, 2);
+		const float b01 = ak * 2.f * B(0, 1), b02 = ak * 2.f * B(0, 2), b12 = ak * 2.f * B(1, 2);
+		const float ax = anchor.mean[size_t(j)].x(), ay = anchor.mean[size_t(j)].y(),
+			    az = anchor.mean[size_t(j)].z();
+		// The anchor term only when enabled, so the default loop stays as lean.
+		auto scan = [&]<bool kAnchor>() {
+			for (int p = 0; p < n; p++) {
+				const float dx = px[p] - mx, dy = py[p] - my, dz = pz[p] - mz;
+				float maha = a00 * dx * dx + a11 * dy * dy + a22 * dz * dz + a01 * dx * dy +
+					     a02 * dx * dz + a12 * dy * dz;
+				if constexpr (kAnchor) {
+					const float ex = px[p] - ax, ey = py[p] - ay, ez = pz[p] - az;
+					maha += b00 * ex * ex + b11 * ey * ey + b22 * ez * ez + b01 * ex * ey +
+						b02 * ex * ez + b12 * ey * ez;
+				}
+				const float er = pr[p] - cr, eg = pg[p] - cg, eb = pb[p] - cb;
+				const float col = ck * (er * er + eg * eg + eb * eb) + cconst;
+				const float c = maha + pv[p] * tr + base + ph[p] * col;
+				// Branch-free select so the loop vectorises.
+				const int32_t take = -int32_t(c < best[p]);
+				label[p] = (label[p] & ~take) | (j & take);
+				best[p] = std::min(c, best[p]);
+			}
+		};
+		if (ak > 0.f)
+			scan.template operator()<true>();
+		else
+			scan.template operator()<false>();
 	}
 	double sum = 0, wsum = 0;
 	for (int p = 0; p < n; p++) {
@@ -192,10 +210,10 @@ Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> can
 		for (int it = 0; it < config_.screenIterations; it++) {
 			// First pass with blobs twice as wide, so a blob whose part
 			// moved a little out of its reach still finds it.
-			assign(points, work_, it == 0 ? config_.firstInflation : 1.f);
+			assign(points, work_, it == 0 ? config_.firstInflation : 1.f, candidates[c]);
 			update(points, candidates[c], work_, false);
 		}
-		const float cost = assign(points, work_, 1.f);
+		const float cost = assign(points, work_, 1.f, candidates[c]);
 		if (cost < bestCost) {
 			bestCost = cost;
 			bestIdx = int(c);
@@ -204,14 +222,14 @@ Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> can
 	}
 	const BlobMixture &prior = candidates[size_t(bestIdx)];
 	for (int it = 0; it < config_.iterations; it++) {
-		assign(points, bestMix_, 1.f);
+		assign(points, bestMix_, 1.f, prior);
 		update(points, prior, bestMix_, false);
 	}
 	// Last M-step also measures the colours seen (the evidence's colours,
 	// which AppearanceModel::updateColours learns from).
-	assign(points, bestMix_, 1.f);
+	assign(points, bestMix_, 1.f, prior);
 	update(points, prior, bestMix_, true);
-	bestCost = assign(points, bestMix_, 1.f);
+	bestCost = assign(points, bestMix_, 1.f, prior);
 
 	// Quality: share of the volume within gateSigma (Mahalanobis) of its blob.
 	const float gate2 = config_.gateSigma * config_.gateSigma;

@@ -44,6 +44,13 @@ struct FitConfig {
 	// 0.52-0.82 median (`pirouette bench evidence`, docs/results.md).
 	float lostQuality = 0.75f;
 	float minVolume = 500.f; // less occupied volume (finest cells): no subject, lost
+	// Bone proximity: every point's cost under blob j also counts its
+	// Mahalanobis distance from the candidate's blob j (the pose the fit
+	// started from) scaled by 1/anchorSigma², so a thin limb blob next to
+	// the torso or head cannot walk off with their voxels. 0 disables (the
+	// default: 3 and 2 bring the fit from the true pose 4-8 mm closer to the
+	// truth but do not lower the tracking error, docs/evidence.md).
+	float anchorSigma = 0.f;
 };
 
 struct FitResult {
@@ -69,7 +76,7 @@ public:
 	const FitConfig &config() const { return config_; }
 
 private:
-	float assign(const FitPoints &points, const BlobMixture &m, float inflate);
+	float assign(const FitPoints &points, const BlobMixture &m, float inflate, const BlobMixture &anchor);
 	void update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m, bool final);
 
 	FitConfig config_;
