@@ -89,6 +89,7 @@ int benchEvidence(int argc, char **argv)
 	printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
 	const int bg = rec.backgroundFrames();
 	std::array<std::vector<double>, evidence::kMaxBlobs> perBlob; // [blob][yaw]
+	std::array<std::vector<Eigen::Vector3f>, evidence::kMaxBlobs> perBlobBias;
 	for (const float yaw : yaws) {
 		evidence::EvidenceStage stage;
 		if (Status s = stage.init(rec.rig(), nb, evidence::EvidenceConfig{}); !s) {
@@ -100,6 +101,8 @@ int benchEvidence(int argc, char **argv)
 		std::vector<float> quality;
 		double centreErr = 0;
 		std::array<double, evidence::kMaxBlobs> blobErr{};
+		std::array<Eigen::Vector3f, evidence::kMaxBlobs> blobBias;
+		blobBias.fill(Eigen::Vector3f::Zero());
 		int lost = 0;
 		for (const replay::RecordingRow &row : rec.rows()) {
 			for (int c = 0; c < rec.cameraCount(); ++c) {
@@ -113,6 +116,7 @@ int benchEvidence(int argc, char **argv)
 				views[size_t(c)] = { im.data, im.cols, im.rows, int(im.step) };
 			}
 			evidence::BlobMixture start, want;
+			std::array<Eigen::Matrix3f, body::kNumSegments> wantRot;
 			const int k = int(row.frame) - bg;
 			const bool subject = !row.background && k >= 0 && k < int(truth.poses.size());
 			if (subject) {
@@ -128,6 +132,8 @@ int benchEvidence(int argc, char **argv)
 					app.generate(eb, out);
 				};
 				generate(want);
+				for (int i = 0; i < body::kNumSegments; ++i)
+					wantRot[size_t(i)] = eb[size_t(i)].rotation;
 				p.root = Eigen::Quaternionf(Eigen::AngleAxisf(yaw, Eigen::Vector3f::UnitY())) * p.root;
 				generate(start);
 			}
@@ -147,6 +153,8 @@ int benchEvidence(int argc, char **argv)
 				const double d =
 					double((out.fit.mixture.mean[size_t(j)] - want.mean[size_t(j)]).norm());
 				blobErr[size_t(j)] += d;
+				blobBias[size_t(j)] += wantRot[size_t(shapes[size_t(j)].bone)].transpose() *
+						       (out.fit.mixture.mean[size_t(j)] - want.mean[size_t(j)]);
 				e += d;
 			}
 			centreErr += e / nb;
@@ -161,23 +169,32 @@ int benchEvidence(int argc, char **argv)
 		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(yaw) * 180.0 / M_PI,
 		       q.size(), double(q.front()), double(q[q.size() / 10]), double(q[q.size() / 2]), double(q.back()),
 		       lost, centreErr / double(q.size()));
-		for (int j = 0; j < nb; ++j)
+		for (int j = 0; j < nb; ++j) {
 			perBlob[size_t(j)].push_back(blobErr[size_t(j)] / double(q.size()));
+			perBlobBias[size_t(j)].push_back(blobBias[size_t(j)] / float(q.size()));
+		}
 		fflush(stdout);
 	}
 	// Per body part (blob i is on segment shapes[i].bone): which parts the
-	// evidence misplaces, e.g. the wrists' forearm and hand blobs.
+	// evidence misplaces, e.g. the wrists' forearm and hand blobs, and the
+	// systematic part of it: the mean offset in the bone's frame (x left, y
+	// up, z forward in the T-pose), e.g. a blob shape that does not match the
+	// rendered part's volume.
 	printf("\n| blob (segment) |");
 	for (const float yaw : yaws)
-		printf(" centre error mm at %.0f° |", double(yaw) * 180.0 / M_PI);
+		printf(" centre error mm at %.0f° | mean offset in bone frame x, y, z mm (norm) |",
+		       double(yaw) * 180.0 / M_PI);
 	printf("\n|---|");
 	for (size_t y = 0; y < yaws.size(); ++y)
-		printf("---:|");
+		printf("---:|---:|");
 	printf("\n");
 	for (int j = 0; j < nb; ++j) {
 		printf("| %s |", body::kSegments[size_t(shapes[size_t(j)].bone)].name);
-		for (const double e : perBlob[size_t(j)])
-			printf(" %.1f |", e);
+		for (size_t y = 0; y < yaws.size(); ++y) {
+			const Eigen::Vector3f &b = perBlobBias[size_t(j)][y];
+			printf(" %.1f | %+.0f, %+.0f, %+.0f (%.0f) |", perBlob[size_t(j)][y], double(b.x()),
+			       double(b.y()), double(b.z()), double(b.norm()));
+		}
 		printf("\n");
 	}
 	return 0;
