@@ -4,8 +4,11 @@
 // subject 14 from blob centres of subject 14's own jumping jacks.
 #include "pirouette/body/calibration.h"
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <new>
 #include <random>
 #include <string>
 #include <vector>
@@ -13,6 +16,19 @@
 #include <gtest/gtest.h>
 
 #include "pirouette/mocap/mocap.h"
+
+// Counting allocation hook: addFrame and solve run in the frame loop.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+static std::atomic<long> gAllocs{ 0 };
+void *operator new(std::size_t n)
+{
+	++gAllocs;
+	if (void *p = std::malloc(n ? n : 1))
+		return p;
+	throw std::bad_alloc();
+}
+void operator delete(void *p) noexcept { std::free(p); }
+void operator delete(void *p, std::size_t) noexcept { std::free(p); }
 
 using namespace pirouette;
 using namespace pirouette::body;
@@ -135,4 +151,43 @@ TEST(Calibration, Subject13ToSubject14)
 		EXPECT_NEAR(groupLength(noisy, g), want, 0.05f * want) << kScaleGroupNames[size_t(g)];
 	}
 	printf("residual of the exact case %.1f mm (bone directions differ between subjects)\n", double(rms));
+}
+
+TEST(Calibration, AllocationFreeAndBounded)
+{
+	const BodyModelF base = defaultBodyModel().cast<float>();
+	std::vector<CalibrationAnchor> anchors = anchorsOf(base);
+	for (const int iterations : { 0, 4 }) {
+		CalibrationConfig cc;
+		cc.poseIterations = iterations;
+		BodyCalibrator cal;
+		ASSERT_TRUE(cal.init(base, anchors, cc));
+		std::array<Eigen::Vector3f, BodyCalibrator::kMaxAnchors> observed{};
+		std::array<float, BodyCalibrator::kMaxAnchors> w{};
+		w.fill(1.f);
+		Pose<float> p;
+		p.theta[GThigh] = 0.3f;
+		std::array<BoneFrame<float>, kNumSegments> bones;
+		boneFrames(base, p, bones);
+		for (size_t i = 0; i < anchors.size(); ++i)
+			observed[i] = bones[size_t(anchors[i].segment)].rotation * (1.1f * anchors[i].mean) +
+				      bones[size_t(anchors[i].segment)].origin;
+		const long before = gAllocs.load();
+		for (int f = 0; f < BodyCalibrator::kMaxFrames + 5; ++f)
+			cal.addFrame(p, { observed.data(), anchors.size() }, { w.data(), anchors.size() });
+		Scales k{};
+		EXPECT_TRUE(cal.solve(k));
+		EXPECT_EQ(gAllocs.load() - before, 0) << "poseIterations " << iterations;
+		EXPECT_EQ(cal.frames(), BodyCalibrator::kMaxFrames);
+		for (float v : k) {
+			EXPECT_GE(v, cc.minScale);
+			EXPECT_LE(v, cc.maxScale);
+		}
+	}
+	// Bad configuration and capacities are refused.
+	BodyCalibrator bad;
+	EXPECT_FALSE(bad.init(base, { anchors.data(), 1 }));
+	CalibrationConfig cc;
+	cc.minScale = 0.f;
+	EXPECT_FALSE(bad.init(base, anchors, cc));
 }
