@@ -39,12 +39,28 @@ if(TARGET firmware_sim_motion AND TARGET hal_replay)
   target_link_libraries(pirouette PRIVATE firmware_sim_motion hal_replay)
 endif()
 
+# Body model pose -> Unity humanoid bone rotations carried in the
+# PoseMessage (hal links no tracker code, so the conversion lives here).
+if(TARGET tracker_body)
+  pirouette_component(NAME firmware_humanoid
+    SOURCES humanoid.cpp
+    PUBLIC_LIBS hal tracker_body)
+  target_include_directories(firmware_humanoid PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+endif()
+
+# Paced output (--realtime on the virtual-clock boards): holds each pose
+# until the real time of its stream time.
+pirouette_component(NAME firmware_pacer
+  SOURCES pacer.cpp
+  PUBLIC_LIBS hal common)
+target_include_directories(firmware_pacer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+
 # Frame loop (core engineer): pure steps + runner, the tracking pipeline, the
 # composition roots, and the `track` / `bench` subcommands.
 if(TARGET tracker_core AND TARGET hal_frameset)
   pirouette_component(NAME firmware_loop
     SOURCES loop.cpp loop_pipeline.cpp visitor_calibration.cpp roots/trackers.cpp
-    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body hal hal_frameset common Threads::Threads)
+    PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body firmware_humanoid firmware_pacer hal hal_frameset common Threads::Threads)
   target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   if(TARGET hal_replay AND TARGET tracker_mocap)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/args.cpp cli/track_output.cpp cli/track.cpp cli/track2d.cpp cli/bench.cpp
@@ -59,7 +75,7 @@ endif()
 # renders a mocap clip live).
 if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_socketcan AND TARGET hal_udp)
   pirouette_component(NAME firmware_board
-    SOURCES config.cpp roots/board.cpp roots/board_linux.cpp roots/rgb_camera.cpp
+    SOURCES config.cpp service_notify.cpp roots/board.cpp roots/board_linux.cpp roots/rgb_camera.cpp
     PUBLIC_LIBS firmware_loop hal_socketcan hal_udp hal_v4l2 hal_gpiod OpenCV::runtime)
   if(TARGET hal_replay AND TARGET firmware_sim_motion)
     pirouette_component(NAME firmware_board_sim

@@ -5,20 +5,21 @@
 #   toolchain/setup-deps.sh host      host build, tests, tools, benchmarks
 #   toolchain/setup-deps.sh aarch64   + aarch64 cross compiler, arm64 -dev libs, qemu
 #   toolchain/setup-deps.sh armhf     + armhf cross compiler, armhf -dev libs, qemu
+#   toolchain/setup-deps.sh package   + what toolchain/package.sh --check needs (mmdebstrap, systemd-analyze)
 set -euo pipefail
 
 host_pkgs=(build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libopencv-dev libsodium-dev libgpiod-dev gpiod libcamera-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev liblo-dev liblo-tools
   clang-14 libclang-rt-14-dev clang-format-14 valgrind can-utils
-  libopenblas-serial-dev)
+  libopenblas-serial-dev libmosquitto-dev mosquitto mosquitto-clients)
 # libopenblas-serial-dev: host-only (tracker/learn's GPLVM products, runtime
 # AVX2/AVX-512 dispatch, docs/learning.md); serial so it never starts threads.
 # Libraries the box itself links (multi-arch -dev packages that co-install).
 # Eigen is header-only and Architecture: all, so the host entry covers every
 # target (asking for libeigen3-dev:arm64 never reads as installed).
 target_libs=(libopencv-core-dev libopencv-imgproc-dev libsodium-dev
-  libgpiod-dev libcamera-dev libgtest-dev libgmock-dev libbenchmark-dev)
+  libgpiod-dev libcamera-dev libmosquitto-dev libgtest-dev libgmock-dev libbenchmark-dev)
 
 want=("${host_pkgs[@]}")
 archs=()
@@ -27,7 +28,8 @@ for preset in "${@:-host}"; do
     host) ;;
     aarch64) archs+=(arm64); want+=(crossbuild-essential-arm64 qemu-user) ;;
     armhf) archs+=(armhf); want+=(crossbuild-essential-armhf qemu-user) ;;
-    *) echo "setup-deps: unknown preset '$preset' (expected host, aarch64 or armhf)" >&2; exit 2 ;;
+    package) want+=(mmdebstrap systemd dpkg-dev) ;;
+    *) echo "setup-deps: unknown preset '$preset' (expected host, aarch64, armhf or package)" >&2; exit 2 ;;
   esac
 done
 for a in "${archs[@]}"; do

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "dbc_reader.h"
+
 using namespace pirouette;
 using namespace pirouette::firmware;
 
@@ -53,6 +55,30 @@ TEST(FirmwareConfig, ShippedConfigsRoundTrip)
 		EXPECT_TRUE(a == b) << rel;
 		::unlink(p.c_str());
 	}
+}
+
+// One CAN story: every shipped firmware config uses the DBC's bitrate, and
+// its trigger rate is the DBC's cycle time (within the 1 ms the attribute
+// can express).
+TEST(FirmwareConfig, ShippedConfigsAgreeWithTheDbc)
+{
+	const auto dbc = socketcan::test::Dbc::load(src("config/can/pirouette.dbc"));
+	ASSERT_TRUE(dbc.attributes().count("Baudrate"));
+	const unsigned long baud = std::stoul(dbc.attributes().at("Baudrate"));
+	for (const char *rel : { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml" }) {
+		FirmwareConfig c;
+		std::string err;
+		ASSERT_TRUE(loadFirmwareConfig(src(rel), c, &err)) << err;
+		EXPECT_EQ(c.can.bitrate, baud) << rel << ": can.bitrate differs from the DBC's Baudrate";
+		const double periodMs = 1000.0 * c.trigger.rateDen / c.trigger.rateNum;
+		for (auto &[id, m] : dbc.messages()) {
+			if (m.name != "PIR_STATUS") { // the health frame: 1 Hz, not the pose rate
+				EXPECT_NEAR(std::stod(m.attributes.at("GenMsgCycleTime")), periodMs, 1.0)
+					<< rel << " " << m.name;
+			}
+		}
+	}
+	EXPECT_EQ(FirmwareConfig{}.can.bitrate, baud) << "the built-in default";
 }
 
 TEST(FirmwareConfig, ShippedValues)
@@ -121,6 +147,11 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		{ "sim: { shape: \"round\" }\n", "sim.shape", "expected one of default, slim" },
 		{ "sim: 3\n", "sim", "expected a map" },
 		{ "trigger: 3\n", "trigger", "expected a map" },
+		{ "outputs: { mqtt: { box_id: \"a/b\" } }\n", "outputs.mqtt.box_id", "one MQTT topic level" },
+		{ "outputs: { mqtt: { box_id: \"k1\", port: 0 } }\n", "outputs.mqtt.port",
+		  "expected an integer in [1" },
+		{ "outputs: { mqtt: { box_id: \"k1\", keepalive_s: 1 } }\n", "outputs.mqtt.keepalive_s", "[5, 600]" },
+		{ "outputs: { mqtt: { box_id: \"k1\", qos: 2 } }\n", "outputs.mqtt.qos", "unknown field" },
 	};
 	for (const Case &c : cases) {
 		const std::string err = loadText(c.yaml);

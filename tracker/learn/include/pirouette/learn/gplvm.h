@@ -40,10 +40,15 @@ public:
 	int latentDim() const { return q_; }
 	int numInducing() const { return m_; }
 
-	// f(theta); gradient when grad != nullptr (resized). +inf when a
-	// Cholesky factorisation fails (the optimiser then shortens its step).
-	// Reuses a workspace of the object: one evaluation at a time per object.
+	// f(theta); gradient when grad != nullptr (resized). The jitter added to
+	// K_mm is relative: jitter * (alpha + bias), grown tenfold (up to
+	// kJitterGrowths - 1 times) while the Cholesky of K_mm fails; +inf when it
+	// still fails (the optimiser then shortens its step). Reuses a workspace
+	// of the object: one evaluation at a time per object.
 	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
+	// The absolute jitter the last successful evaluation added to K_mm.
+	double lastJitter() const { return lastJitter_; }
+	static constexpr int kJitterGrowths = 7;
 
 	Eigen::VectorXd pack(const Eigen::MatrixXd &free, const Eigen::MatrixXd &U, const KernelParams &k) const;
 	void unpack(const Eigen::VectorXd &theta, Eigen::MatrixXd &free, Eigen::MatrixXd &U, KernelParams &k) const;
@@ -56,14 +61,40 @@ private:
 	// afresh on every call cost more in page faults than the products
 	// (perf, M = 150 on CMU 01_01).
 	struct Workspace {
-		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, L, Linv, Phi, B, LB, R, H, KmmInv;
-		Eigen::MatrixXd Psi, Z, W, Omega, KiO, GnT, Gm, dX, dU, gA;
+		Eigen::MatrixXd X, R2mn, KrMn, Kmn, R2mm, KrMm, Kmm, L, V, B, LB, C, W, Binv;
+		Eigen::MatrixXd GnT, Gm, dX, dU, gA;
 	};
 
 	const Eigen::MatrixXd &Y_;
 	const Eigen::MatrixXd *Kbc_;
 	Eigen::Index n_, d_;
 	int q_, m_;
+	double jitter_;
+	mutable double lastJitter_ = 0;
+	mutable Workspace ws_;
+};
+
+// The exact (dense) eq. (1) with the kernel of eq. (2): K = alpha k_rbf +
+// bias + I/beta + jitter (alpha + bias) I, N^3 per evaluation. Used to
+// polish a DTC solution when N is small enough (GplvmOptions::fullGpMaxN).
+// Parameter layout: [A or X (N*q, column-major) | log alpha, log gamma,
+// log bias, log beta].
+class FullGpObjective
+{
+public:
+	FullGpObjective(const Eigen::MatrixXd &Y, const Eigen::MatrixXd *Kbc, int latentDim, double jitter = 1e-8);
+	int size() const { return static_cast<int>(n_ * q_ + 4); }
+	// f(theta), gradient when grad != nullptr; +inf when the Cholesky of K fails.
+	double evaluate(const Eigen::VectorXd &theta, Eigen::VectorXd *grad) const;
+
+private:
+	struct Workspace {
+		Eigen::MatrixXd X, R2, Kr, L, Kinv, Alpha, G, dX, gA;
+	};
+	const Eigen::MatrixXd &Y_;
+	const Eigen::MatrixXd *Kbc_;
+	Eigen::Index n_, d_;
+	int q_;
 	double jitter_;
 	mutable Workspace ws_;
 };
@@ -78,11 +109,17 @@ struct GplvmOptions {
 	// (scaled outputs), unless bcGamma > 0 gives it directly.
 	double bcGammaScale = 2.0;
 	double bcGamma = 0;
+	double bcRidge = 1e-3; // A starts at (K_bc + bcRidge I)^-1 X_PCA
 	int maxIterations = 1000;
 	double gradTolerance = 1e-6;
 	double relTolerance = 1e-12;
 	OutputScaling scaling = OutputScaling::Global;
-	double jitter = 1e-6;
+	double jitter = 1e-6; // relative to alpha + bias (DtcObjective::evaluate)
+	// After the DTC iterations, when N <= fullGpMaxN: polishIterations of
+	// L-BFGS on the exact eq. (1) (FullGpObjective), and the exact GP
+	// predictor (U = X). 0 iterations: DTC only.
+	int fullGpMaxN = 1000;
+	int polishIterations = 0;
 	int threads = 0; // 0: leave Eigen/OpenMP default
 	KernelParams initKernel{};
 };
@@ -102,10 +139,18 @@ struct GplvmModel {
 	Eigen::MatrixXd varWeights;  // M x M: var(x) = k(x,x) - k(x,U) varWeights k(U,x)
 	std::vector<double> objectiveTrace;
 	int iterations = 0;
-	int evaluations = 0; // objective + gradient evaluations (line search included)
-	std::string stopReason;
+	int evaluations = 0;      // objective + gradient evaluations (line search included)
+	int restarts = 0;         // L-BFGS memory restarts after a failed line search
+	int reseeds = 0;          // collapsed pseudo-inputs re-seeded (trainGplvm)
+	int polishIterations = 0; // full-GP polish iterations (their evaluations are in evaluations)
+	bool fullGp = false;      // U = X: the exact GP predictor
+	double gradInfNorm = 0;   // |gradient|_inf at the returned parameters
+	std::string stopReason;   // LbfgsResult's stop rule (lbfgs.h)
 
-	// Recomputes meanWeights and varWeights from X, U, kernel, Y.
+	double jitter = 0; // absolute jitter on K_mm at the optimum (DtcObjective::lastJitter)
+
+	// Recomputes meanWeights and varWeights from X, U, kernel, Y; jitter is
+	// absolute (added to the diagonal of K_mm).
 	void computePredictor(double jitter);
 
 	// GP mean (raw units) and variance (scaled units, without the noise
