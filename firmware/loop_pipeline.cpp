@@ -36,6 +36,8 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 		return s;
 	if (Status s = stage_.init(rig, appearance_.blobCount(), config_.evidence); !s)
 		return s;
+	if (Status s = calibration_.init(body_, shapes, config_.calibration); !s)
+		return s;
 	core::BlobScorerConfig sc = config.scorer;
 	sc.colourWeight = 0.f; // until the subject's colours are learnt
 	if (Status s = scorer_.init(body_, appearance_, sc); !s)
@@ -217,6 +219,23 @@ void TrackingPipeline::checkHeading()
 		counters_.headingLateFlips++;
 }
 
+// Visitor calibration: when a round ends, the particles are scored with, the
+// fit is started from and the joints are published from the visitor's body.
+void TrackingPipeline::calibrate()
+{
+	body::Pose<float> p;
+	core::poseFromEstimate(tracker_->estimate().pose, p);
+	if (!calibration_.addFrame(p, ev_.fit))
+		return;
+	body_ = calibration_.body();
+	if (Status s = appearance_.setGeometry(calibration_.shapes()); !s)
+		return;
+	core::BlobScorerConfig sc = config_.scorer;
+	if (counters_.trackedFrames < uint64_t(config_.colourWarmupFrames))
+		sc.colourWeight = 0.f;
+	(void)scorer_.init(body_, appearance_, sc);
+}
+
 Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
 {
 	frame_++;
@@ -299,6 +318,7 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	appearance_.updateColours(ev_.fit.mixture, config_.colourLearnRate);
 	if (counters_.trackedFrames == uint64_t(config_.colourWarmupFrames))
 		scorer_.setConfig(config_.scorer);
+	calibrate();
 
 	const core::PoseEstimate &e = tracker_->estimate();
 	// Out of model: the estimate's divergence from the blob shapes alone

@@ -21,6 +21,7 @@
 #include "pirouette/evidence/evidence.h"
 
 #include "loop.h"
+#include "visitor_calibration.h"
 
 namespace pirouette::firmware {
 
@@ -65,6 +66,9 @@ struct PipelineConfig {
 	core::ModelFitMonitorConfig modelFit{};
 	int headingCheckPeriod = 1;
 	int headingHoldoff = 12;
+	// Visitor calibration (visitor_calibration.h): the visitor's segment
+	// lengths from the first seconds of tracking.
+	VisitorCalibrationConfig calibration{};
 };
 
 // Counters of the tracking state machine.
@@ -114,6 +118,7 @@ private:
 	bool search(core::RootHint &hint);
 	void generateFor(const core::Pose &pose, evidence::BlobMixture &out) const;
 	void checkHeading();
+	void calibrate(); // visitor calibration hook, once per tracked frame
 
 	PipelineConfig config_{};
 	body::BodyModelF body_{};
@@ -138,6 +143,7 @@ private:
 	std::array<core::Pose, core::kMaxPredictedPoses> predicted_{};
 	body::FkResult<float> fk_{};
 	PipelineCounters counters_{};
+	VisitorCalibration calibration_;
 };
 
 } // namespace pirouette::firmware
