@@ -8,6 +8,7 @@
 #include <ctime>
 #include <unordered_map>
 
+#include "pirouette/replay/image_file.h"
 #include "pirouette/replay/replay.h"
 
 namespace pirouette::cli {
@@ -99,6 +100,24 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	out.trackerName = bundle.tracker->name();
 	out.particles = bundle.tracker->particleCount();
 
+	// The silhouette evidence tells a person from a shadow by colour
+	// (chromatic distortion): in grey images every darker pixel is a shadow
+	// and no frame would be tracked. Refused here, with the reason.
+	for (int c = 0; c < rec.cameraCount(); ++c)
+		for (const replay::RecordingRow &r : rec.rows()) {
+			if (r.dropped[size_t(c)])
+				continue;
+			replay::PngInfo info;
+			if (replay::probePng(rec.imagePath(c, r.frame), info, nullptr) && info.grey) {
+				*error = rec.imagePath(c, r.frame) +
+					 ": grey (1-channel) image: the silhouette evidence needs colour to tell the "
+					 "subject from shadows; record or convert camera " +
+					 std::to_string(c) + " to 8-bit RGB";
+				return false;
+			}
+			break;
+		}
+
 	replay::MonotonicClock clock;
 	replay::ReplaySession session(rec, clock, replay::Timing::AsFastAsPossible);
 	std::array<hal::Camera *, firmware::kMaxCameras> cams{};
@@ -184,6 +203,18 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				(unsigned long long)pipeline.counters().lostFrames);
 	}
 	out.wallSeconds = nowSeconds() - t0;
+	std::string firstBad;
+	for (int c = 0; c < nc; ++c) {
+		out.imagesRead += session.camera(c).goodImages();
+		out.imagesRefused += session.camera(c).badImages();
+		if (firstBad.empty())
+			firstBad = session.camera(c).firstError();
+	}
+	if (out.imagesRead == 0) {
+		*error = opt.recordingDir + ": no image could be read (" + std::to_string(out.imagesRefused) +
+			 " refused" + (firstBad.empty() ? std::string(")") : "; first: " + firstBad + ")");
+		return false;
+	}
 	out.loop = loop.counters();
 	out.pipeline = pipeline.counters();
 
@@ -227,11 +258,19 @@ void setGroundTruth(TrackedFrame &t, const replay::GroundTruthFrame &g)
 		t.gt.joints[size_t(j)] = g.jointsMm[size_t(j)];
 	}
 	t.hasGroundTruth = all;
+	t.gtIncomplete = !all;
 }
 
 void scoreFrame(TrackedFrame &t)
 {
 	t.meanErrorMm = t.maxErrorMm = 0.0;
+	// A pose with non-finite joints is no result: not tracked.
+	for (const auto &j : t.joints)
+		for (float v : j)
+			if (t.tracked && !std::isfinite(v)) {
+				t.tracked = false;
+				t.nonFinite = true;
+			}
 	if (!t.tracked || !t.hasGroundTruth)
 		return;
 	double sum = 0, mx = 0;
@@ -251,9 +290,17 @@ void scoreFrame(TrackedFrame &t)
 void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLossFrames)
 {
 	r.gtFrames = r.trackedGtFrames = r.lostFrames = 0;
+	r.gtIncompleteFrames = r.nonFiniteFrames = 0;
+	r.firstIncompleteFrame = -1;
 	std::vector<double> errors;
 	for (const TrackedFrame &t : r.frames) {
 		r.lostFrames += t.tracked ? 0 : 1;
+		r.nonFiniteFrames += t.nonFinite ? 1 : 0;
+		if (t.gtIncomplete) {
+			if (r.firstIncompleteFrame < 0)
+				r.firstIncompleteFrame = int64_t(t.frame);
+			r.gtIncompleteFrames++;
+		}
 		if (!t.hasGroundTruth)
 			continue;
 		r.gtFrames++;
@@ -293,6 +340,35 @@ void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLoss
 	}
 }
 
+std::string jsonNumber(double v, const char *format)
+{
+	if (!std::isfinite(v))
+		return "null";
+	char buf[64];
+	snprintf(buf, sizeof(buf), format, v);
+	return buf;
+}
+
+namespace {
+// Mean / median error: null when nothing was scored (summariseAccuracy's -1)
+// or not finite; errorNote then says why.
+std::string errorMm(double v) { return v < 0 ? "null" : jsonNumber(v); }
+} // namespace
+
+std::string errorNote(const TrackRunResult &r)
+{
+	const char *why = nullptr;
+	if (r.gtFrames == 0)
+		why = "no frame with complete ground truth";
+	else if (r.trackedGtFrames == 0)
+		why = "no frame with ground truth was tracked";
+	else if (!std::isfinite(r.meanErrorMm) || !std::isfinite(r.medianErrorMm))
+		why = "non-finite error";
+	if (!why)
+		return "";
+	return std::string("\"error_note\":\"") + why + "\",";
+}
+
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 {
 	char buf[2048];
@@ -310,16 +386,20 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 	snprintf(
 		buf, sizeof(buf),
 		"{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
-		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
-		"\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
-		"\"heading_flips\":%llu,"
+		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"gt_frames_incomplete\":%d,"
+		"\"non_finite_frames\":%d,\"joints\":%d,\"mean_error_mm\":%s,"
+		"\"median_error_mm\":%s,%s\"share_over_150mm\":%s,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
+		"\"heading_flips\":%llu,\"images_read\":%llu,\"images_refused\":%llu,"
 		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
 		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
-		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
-		r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
-		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips, reacq,
-		r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames,
+		r.gtIncompleteFrames, r.nonFiniteFrames, body::kNumEvalJoints, errorMm(r.meanErrorMm).c_str(),
+		errorMm(r.medianErrorMm).c_str(), errorNote(r).c_str(), jsonNumber(r.shareOver150, "%.4f").c_str(),
+		(unsigned long long)r.lostFrames, (unsigned long long)r.pipeline.reinitialisations,
+		(unsigned long long)r.pipeline.headingFlips, (unsigned long long)r.imagesRead,
+		(unsigned long long)r.imagesRefused, reacq, r.wallSeconds,
+		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
 		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
 	return buf;

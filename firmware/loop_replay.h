@@ -39,6 +39,8 @@ struct TrackedFrame {
 	uint64_t frame = 0;
 	bool tracked = false;
 	bool hasGroundTruth = false;
+	bool gtIncomplete = false; // ground truth present for this frame but missing joints: not scored
+	bool nonFinite = false;    // the tracker reported non-finite joints: counted as not tracked
 	float confidence = 0.f;
 	double meanErrorMm = 0.0, maxErrorMm = 0.0;
 	std::array<std::array<float, 3>, body::kNumEvalJoints> joints{};
@@ -57,7 +59,11 @@ struct TrackRunResult {
 	double wallSeconds = 0.0;
 	// Accuracy over frames with ground truth (lost frames count as > 150 mm).
 	int gtFrames = 0, trackedGtFrames = 0;
-	int lostFrames = 0; // subject frames (not the flagged empty-scene ones) without a tracked pose
+	int lostFrames = 0;         // subject frames (not the flagged empty-scene ones) without a tracked pose
+	int gtIncompleteFrames = 0; // frames whose ground truth misses joints (not scored)
+	int64_t firstIncompleteFrame = -1;
+	int nonFiniteFrames = 0;                    // frames with non-finite tracker output (counted as lost)
+	uint64_t imagesRead = 0, imagesRefused = 0; // replay: images decoded / missing or unreadable
 	double meanErrorMm = 0.0, medianErrorMm = 0.0, shareOver150 = 0.0;
 	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
 	std::vector<int> reacquisitionFrames;
@@ -71,12 +77,17 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 
 // The evaluation shared by every offline tracking command (track, track2d,
 // bench): ground truth of one frame (hasGroundTruth only if all 15 joints are
-// present), its mean / max 3-D error (tracked frames with ground truth), and
+// present; gtIncomplete if some are missing, counted in gtIncompleteFrames and
+// summary.json's gt_frames_incomplete), its mean / max 3-D error (tracked frames with ground truth), and
 // the run's accuracy fields (gtFrames .. reacquisitionFrames) from r.frames.
 void setGroundTruth(TrackedFrame &t, const replay::GroundTruthFrame &g);
 void scoreFrame(TrackedFrame &t);
 void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLossFrames);
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r);
+// A JSON number, or null when not finite (JSON has no nan).
+std::string jsonNumber(double v, const char *format = "%.2f");
+// `"error_note":"why",` when the summary's mean error is null, else "".
+std::string errorNote(const TrackRunResult &r);
 std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r);
 
 } // namespace pirouette::cli

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/common/rig.h"
 
+#include <cmath>
 #include <cstdio>
 #include <set>
 
@@ -168,6 +169,12 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 		if (!(rig.volume.minMm[a] < rig.volume.maxMm[a]))
 			return fail(error, source + ": volume_min/volume_max: expected min < max on every axis",
 				    "rig: volume");
+	if (!(rig.volume.minMm.cwiseAbs().maxCoeff() <= Rig::kMaxDistanceMm &&
+	      rig.volume.maxMm.cwiseAbs().maxCoeff() <= Rig::kMaxDistanceMm))
+		return fail(error,
+			    source + fmt(": volume_min/volume_max: expected coordinates within +-%g mm",
+					 Rig::kMaxDistanceMm),
+			    "rig: volume");
 	std::set<std::string> names;
 	for (size_t i = 0; i < rig.cameras.size(); ++i) {
 		const CameraCalibration &c = rig.cameras[i];
@@ -176,24 +183,40 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 			return fail(error, f + "name: expected a non-empty string", "rig: camera name");
 		if (!names.insert(c.name).second)
 			return fail(error, f + "name: duplicate camera name '" + c.name + "'", "rig: camera name");
-		if (c.imageWidth <= 0 || c.imageHeight <= 0 || c.imageWidth > 16384 || c.imageHeight > 16384)
+		if (c.imageWidth <= 0 || c.imageHeight <= 0 || c.imageWidth > Rig::kMaxImageSide ||
+		    c.imageHeight > Rig::kMaxImageSide || int64_t(c.imageWidth) * c.imageHeight > Rig::kMaxImagePixels)
 			return fail(error,
-				    f + "image_width/image_height: expected 1..16384, got " +
-					    std::to_string(c.imageWidth) + "x" + std::to_string(c.imageHeight),
+				    f + "image_width/image_height: expected 1.." + std::to_string(Rig::kMaxImageSide) +
+					    " each and at most " + std::to_string(Rig::kMaxImagePixels) +
+					    " pixels, got " + std::to_string(c.imageWidth) + "x" +
+					    std::to_string(c.imageHeight),
 				    "rig: image size");
 		const Eigen::Matrix3d &K = c.cameraMatrix;
 		if (!K.allFinite() || !(K(0, 0) > 0) || !(K(1, 1) > 0) || K(1, 0) != 0 || K(2, 0) != 0 ||
 		    K(2, 1) != 0 || K(2, 2) != 1)
 			return fail(error, f + "camera_matrix: expected [fx s cx; 0 fy cy; 0 0 1] with fx, fy > 0",
 				    "rig: camera_matrix");
+		if (!(K(0, 0) <= Rig::kMaxFocalPx && K(1, 1) <= Rig::kMaxFocalPx &&
+		      std::abs(K(0, 1)) <= Rig::kMaxFocalPx))
+			return fail(error,
+				    f + fmt("camera_matrix: expected fx, fy and |s| <= %g px, got fx %g fy %g",
+					    Rig::kMaxFocalPx, K(0, 0), K(1, 1)),
+				    "rig: camera_matrix");
 		if (K(0, 2) < 0 || K(0, 2) > c.imageWidth || K(1, 2) < 0 || K(1, 2) > c.imageHeight)
 			return fail(error,
 				    f + "camera_matrix: principal point " + fmt("(%g, %g)", K(0, 2), K(1, 2)) +
 					    " outside the image",
 				    "rig: camera_matrix");
-		if (!c.distortion.allFinite())
-			return fail(error, f + "distortion_coefficients: expected finite numbers",
-				    "rig: distortion_coefficients");
+		const auto &d = c.distortion;
+		if (!d.allFinite() || !(std::abs(d[0]) <= Rig::kMaxRadialK && std::abs(d[1]) <= Rig::kMaxRadialK &&
+					std::abs(d[4]) <= Rig::kMaxRadialK && std::abs(d[2]) <= Rig::kMaxTangentialP &&
+					std::abs(d[3]) <= Rig::kMaxTangentialP))
+			return fail(
+				error,
+				f + fmt("distortion_coefficients: expected finite k1 k2 p1 p2 k3 with |k| <= %g and "
+					"|p| <= %g",
+					Rig::kMaxRadialK, Rig::kMaxTangentialP),
+				"rig: distortion_coefficients");
 		const double orth = (c.R * c.R.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
 		const double det = c.R.determinant();
 		if (!c.R.allFinite() || orth > 1e-4 || std::abs(det - 1.0) > 1e-4)
@@ -201,8 +224,9 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 				    f + "R: expected a 3x3 rotation matrix (orthonormal, det +1), got det " +
 					    fmt("%.6g, max |R R^T - I| %.3g", det, orth),
 				    "rig: R");
-		if (!c.T.allFinite())
-			return fail(error, f + "T: expected finite numbers (mm)", "rig: T");
+		if (!c.T.allFinite() || !(c.T.cwiseAbs().maxCoeff() <= Rig::kMaxDistanceMm))
+			return fail(error, f + fmt("T: expected finite numbers within +-%g mm", Rig::kMaxDistanceMm),
+				    "rig: T");
 	}
 	return Status::ok();
 }
@@ -249,6 +273,14 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 			double w = 0, h = 0;
 			if (!readNumber(n["image_width"], w) || !readNumber(n["image_height"], h))
 				return fail(error, f + "image_width/image_height: expected integers",
+					    "rig: image size");
+			// Real numbers are accepted (some tools write 640.) but must be
+			// whole and in range before the cast (1e30 would be UB).
+			if (!(w >= 1 && w <= Rig::kMaxImageSide && w == std::floor(w) && h >= 1 &&
+			      h <= Rig::kMaxImageSide && h == std::floor(h)))
+				return fail(error,
+					    f + fmt("image_width/image_height: expected integers 1..%g, got %g x %g",
+						    Rig::kMaxImageSide, w, h),
 					    "rig: image size");
 			c.imageWidth = static_cast<int>(w);
 			c.imageHeight = static_cast<int>(h);

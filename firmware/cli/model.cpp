@@ -35,7 +35,8 @@ void usage(FILE *out)
 		"usage: pirouette model <action> ...\n"
 		"  inspect <image> [--json]                 dimensions, sections, hashes\n"
 		"  verify  <image> [--pubkey K] [limits]    exit 0 if the tracker would load it, else 1 + reason\n"
-		"  sign    <image> --key SECRET [-o OUT]     add/replace the Ed25519 signature (in place by default)\n"
+		"  sign    <image> --key SECRET [--pubkey K] [-o OUT]\n"
+		"                                           add/replace the Ed25519 signature (in place by default)\n"
 		"  keygen  <prefix>                         write <prefix>.pub and <prefix>.key (hex, key 0600)\n"
 		"  install <image> --slot-a A --slot-b B [--pubkey K]\n"
 		"                                           write into the inactive A/B slot, atomically\n"
@@ -122,14 +123,19 @@ bool parseArgs(int argc, char **argv, Args &a)
 			dst = argv[++i];
 			return true;
 		};
-		auto number = [&](uint32_t &dst) {
+		// A limit only lowers the compiled maximum: the tracker's buffers
+		// are sized for that.
+		auto number = [&](uint32_t &dst, uint32_t max) {
 			const char *v = nullptr;
 			if (!value(v))
 				return false;
 			char *end = nullptr;
+			errno = 0;
 			unsigned long n = strtoul(v, &end, 10);
-			if (!*v || *end || n > 0xffffffffUL) {
-				fprintf(stderr, "pirouette model: %s: '%s' is not a count\n", s.c_str(), v);
+			if (!*v || *v == '-' || *end || errno == ERANGE || n < 1 || n > max) {
+				fprintf(stderr,
+					"pirouette model: %s: expected a count in [1, %u] (the compiled maximum), got '%s'\n",
+					s.c_str(), max, v);
 				return false;
 			}
 			dst = uint32_t(n);
@@ -149,9 +155,9 @@ bool parseArgs(int argc, char **argv, Args &a)
 		else if (s == "-o" || s == "--output")
 			ok = value(a.out);
 		else if (s == "--max-particles")
-			ok = number(a.limits.maxParticles);
+			ok = number(a.limits.maxParticles, model::kCompiledLimits.maxParticles);
 		else if (s == "--max-pseudo-points")
-			ok = number(a.limits.maxPseudoPoints);
+			ok = number(a.limits.maxPseudoPoints, model::kCompiledLimits.maxPseudoPoints);
 		else if (s[0] == '-') {
 			fprintf(stderr, "pirouette model: unknown option %s\n", s.c_str());
 			return false;
@@ -322,6 +328,26 @@ int sign(const Args &a)
 	uint8_t sk[image::kSecretKeySize];
 	if (!readKey(a.key, sk, sizeof(sk), "secret key"))
 		return 2;
+	uint8_t derived[image::kPublicKeySize];
+	if (!image::secretKeyConsistent(sk, derived)) {
+		fprintf(stderr,
+			"pirouette model sign: secret key '%s': its public half does not match its seed (not a key pair "
+			"written by keygen); nothing signed\n",
+			a.key);
+		return 1;
+	}
+	if (a.pubkey) {
+		uint8_t pk[image::kPublicKeySize];
+		if (!readKey(a.pubkey, pk, sizeof(pk), "public key"))
+			return 2;
+		if (sodium_memcmp(pk, derived, sizeof(pk)) != 0) {
+			fprintf(stderr,
+				"pirouette model sign: --key %s and --pubkey %s are not one key pair: the box would refuse "
+				"the signature; nothing signed\n",
+				a.key, a.pubkey);
+			return 1;
+		}
+	}
 	image::ImageBuffer in, out;
 	if (!readFile(a.image, in))
 		return 1;
@@ -378,6 +404,11 @@ int slots(const Args &a, bool install)
 {
 	if (!a.slotA || !a.slotB) {
 		fprintf(stderr, "pirouette model: --slot-a and --slot-b are required\n");
+		return 2;
+	}
+	if (image::sameSlotFile(a.slotA, a.slotB)) {
+		fprintf(stderr, "pirouette model: --slot-a %s and --slot-b %s name the same file: A/B needs two\n",
+			a.slotA, a.slotB);
 		return 2;
 	}
 	uint8_t pk[image::kPublicKeySize];

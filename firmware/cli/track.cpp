@@ -5,6 +5,7 @@
 // poses.csv, poses.bvh, errors.csv, errors.png, summary.json and overlay/
 // into DIR (cli/track_output.h).
 #include <cstdio>
+#include <exception>
 #include <string>
 
 #include "pirouette/replay/replay.h"
@@ -25,15 +26,17 @@ void usage(FILE *out)
 		     "  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		     "  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
+		     "  --force           replace an existing non-empty --out (never the recording, the working\n"
+		     "                    directory or a directory holding them)\n"
 		     "  --quiet           only the summary line\n");
 }
 
-int runTrack(int argc, char **argv)
+int runTrackChecked(int argc, char **argv)
 {
 	TrackRunOptions opt;
 	std::string recording, outDir;
 	int overlayEvery = 10;
-	bool quiet = false;
+	bool quiet = false, force = false;
 	ArgReader args("pirouette track", argc, argv);
 	while (args.next()) {
 		if (args.is("--help") || args.is("-h")) {
@@ -55,6 +58,8 @@ int runTrack(int argc, char **argv)
 				opt.forceLossFrames.push_back(f);
 		} else if (args.is("--quiet"))
 			quiet = true;
+		else if (args.is("--force"))
+			force = true;
 		else if (!trackerOption(args, opt.tracker) && !args.positional(recording))
 			args.unknown();
 	}
@@ -67,14 +72,30 @@ int runTrack(int argc, char **argv)
 	}
 	opt.recordingDir = recording;
 	opt.verbose = !quiet;
-	TrackRunResult res;
+	TrackOutputOptions out;
+	out.force = force;
+	out.protectedPaths = { recording, opt.modelPath };
 	std::string error;
+	// Refused before the run, so a long run is not lost to a bad --out.
+	if (!checkOutputTarget(outDir, out, &error)) {
+		fprintf(stderr, "pirouette track: %s\n", error.c_str());
+		return 2;
+	}
+	TrackRunResult res;
 	if (!runTrackOnRecording(opt, res, &error)) {
 		fprintf(stderr, "pirouette track: %s\n", error.c_str());
 		return 1;
 	}
+	if (res.gtIncompleteFrames > 0)
+		fprintf(stderr,
+			"pirouette track: %s/groundtruth.csv: %d frames miss joints (first: frame %lld) and are not "
+			"scored (gt_frames_incomplete in summary.json)\n",
+			recording.c_str(), res.gtIncompleteFrames, (long long)res.firstIncompleteFrame);
+	if (res.imagesRefused > 0)
+		fprintf(stderr,
+			"pirouette track: %s: %llu images missing or unreadable (images_refused in summary.json)\n",
+			recording.c_str(), (unsigned long long)res.imagesRefused);
 	replay::Recording rec;
-	TrackOutputOptions out;
 	out.summaryJson = summaryJson(opt, res);
 	if (overlayEvery > 0 && rec.open(recording)) {
 		out.overlayFrom = &rec;
@@ -86,6 +107,18 @@ int runTrack(int argc, char **argv)
 	}
 	printf("%s\n", summaryLine(opt, res).c_str());
 	return 0;
+}
+
+// The CLI boundary: nothing below may end the process with an uncaught
+// exception (OpenCV and the standard library throw on bad input).
+int runTrack(int argc, char **argv)
+{
+	try {
+		return runTrackChecked(argc, argv);
+	} catch (const std::exception &e) {
+		fprintf(stderr, "pirouette track: %s\n", e.what());
+		return 1;
+	}
 }
 
 } // namespace

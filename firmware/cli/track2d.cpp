@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -46,7 +47,8 @@ void usage(FILE *f)
 		"  --joints a,b,...  use only these joints (default: all 15; the paper used 5)\n"
 		"  --sigma PX        likelihood pixel scale (default 5)\n"
 		"  --gt-root         pin the root position to the ground truth (the paper's helped test)\n"
-		"  --frames N        track only the first N frames with ground truth\n%s",
+		"  --frames N        track only the first N frames with ground truth\n"
+		"  --force           replace an existing non-empty --out (never the recording or the working directory)\n%s",
 		kTrackerOptionsUsage);
 }
 
@@ -88,14 +90,14 @@ bool readKeypoints(const std::string &path, std::map<uint64_t, std::pair<Keypoin
 	return true;
 }
 
-int runTrack2d(int argc, char **argv)
+int runTrack2dChecked(int argc, char **argv)
 {
 	std::string recording, modelPath, outDir, keypointFile;
 	std::vector<std::string> joints;
 	firmware::TrackerOptions topt;
 	int camera = 0, maxFrames = 0;
 	float noise = 2.f, sigma = 5.f;
-	bool gtRoot = false;
+	bool gtRoot = false, force = false;
 	ArgReader args("pirouette track2d", argc, argv);
 	while (args.next()) {
 		if (args.is("--help") || args.is("-h")) {
@@ -117,6 +119,8 @@ int runTrack2d(int argc, char **argv)
 			args.stringList(joints);
 		else if (args.is("--gt-root"))
 			gtRoot = true;
+		else if (args.is("--force"))
+			force = true;
 		else if (args.is("--frames"))
 			args.intValue(maxFrames, 1, 100'000'000);
 		else if (!trackerOption(args, topt) && !args.positional(recording))
@@ -130,8 +134,15 @@ int runTrack2d(int argc, char **argv)
 		return 2;
 	}
 
-	replay::Recording rec;
+	TrackOutputOptions out;
+	out.force = force;
+	out.protectedPaths = { recording, modelPath, keypointFile };
 	std::string err;
+	if (!checkOutputTarget(outDir, out, &err)) {
+		fprintf(stderr, "pirouette track2d: %s\n", err.c_str());
+		return 2;
+	}
+	replay::Recording rec;
 	if (Status s = rec.open(recording, &err); !s) {
 		fprintf(stderr, "pirouette track2d: %s\n", err.c_str());
 		return 1;
@@ -240,15 +251,24 @@ int runTrack2d(int argc, char **argv)
 	}
 	summariseAccuracy(res, {});
 
-	char summary[512];
+	char summary[1024];
+	auto err2 = [](double v) {
+		return v < 0 ? std::string("null") : jsonNumber(v);
+	};
 	snprintf(summary, sizeof(summary),
 		 "{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
-		 "\"camera\":%d,\"gt_root\":%s,\"frames\":%zu,\"gt_frames\":%d,\"mean_error_mm\":%.2f,"
-		 "\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f}",
+		 "\"camera\":%d,\"gt_root\":%s,\"frames\":%zu,\"gt_frames\":%d,\"gt_frames_incomplete\":%d,"
+		 "\"non_finite_frames\":%d,\"joints\":%d,\"mean_error_mm\":%s,"
+		 "\"median_error_mm\":%s,%s\"share_over_150mm\":%s}",
 		 recording.c_str(), modelPath.c_str(), res.trackerName.c_str(), res.particles,
 		 (unsigned long long)topt.seed, camera, gtRoot ? "true" : "false", res.frames.size(), res.gtFrames,
-		 res.meanErrorMm, res.medianErrorMm, res.shareOver150);
-	TrackOutputOptions out;
+		 res.gtIncompleteFrames, res.nonFiniteFrames, body::kNumEvalJoints, err2(res.meanErrorMm).c_str(),
+		 err2(res.medianErrorMm).c_str(), errorNote(res).c_str(), jsonNumber(res.shareOver150, "%.4f").c_str());
+	if (res.gtIncompleteFrames > 0)
+		fprintf(stderr,
+			"pirouette track2d: %s/groundtruth.csv: %d frames miss joints (first: frame %lld) and are not "
+			"scored (gt_frames_incomplete in summary.json)\n",
+			recording.c_str(), res.gtIncompleteFrames, (long long)res.firstIncompleteFrame);
 	out.summaryJson = summary;
 	if (!writeTrackOutputs(outDir, res, out, &err)) {
 		fprintf(stderr, "pirouette track2d: %s\n", err.c_str());
@@ -259,6 +279,16 @@ int runTrack2d(int argc, char **argv)
 	       res.trackerName.c_str(), res.particles, camera, gtRoot ? ", ground-truth root" : "", res.frames.size(),
 	       res.meanErrorMm, res.medianErrorMm, 100.0 * res.shareOver150);
 	return 0;
+}
+
+int runTrack2d(int argc, char **argv)
+{
+	try {
+		return runTrack2dChecked(argc, argv);
+	} catch (const std::exception &e) {
+		fprintf(stderr, "pirouette track2d: %s\n", e.what());
+		return 1;
+	}
 }
 
 } // namespace

@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "cli/track_output.h"
 
+#include <fcntl.h>
+#include <stdio.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <vector>
@@ -14,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pirouette/mocap/mocap.h"
+#include "pirouette/replay/image_file.h"
 
 namespace fs = std::filesystem;
 
@@ -34,9 +39,12 @@ void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t 
 		 const std::string &dir)
 {
 	for (int c = 0; c < rig.cameraCount(); ++c) {
-		cv::Mat img = cv::imread(rec.imagePath(c, frame), cv::IMREAD_COLOR);
-		if (img.empty())
+		cv::Mat img;
+		const common::CameraCalibration &cal = rig.cameras[size_t(c)];
+		if (!replay::readImage(rec.imagePath(c, frame), cal.imageWidth, cal.imageHeight, img, nullptr))
 			continue;
+		if (img.channels() == 1)
+			cv::cvtColor(img, img, cv::COLOR_GRAY2BGR);
 		auto proj = [&](const float *p, cv::Point &out) {
 			Eigen::Vector2d px;
 			if (!rig.cameras[size_t(c)].project(Eigen::Vector3d(p[0], p[1], p[2]), px))
@@ -126,16 +134,99 @@ void plotErrors(const TrackRunResult &r, const std::string &path)
 
 } // namespace
 
+namespace {
+
+// a == b or a is a parent directory of b (both absolute and normalised).
+bool containsPath(const fs::path &a, const fs::path &b)
+{
+	auto ai = a.begin(), bi = b.begin();
+	for (; ai != a.end(); ++ai, ++bi) {
+		if (ai->empty() && std::next(ai) == a.end())
+			break; // trailing separator
+		if (bi == b.end() || *ai != *bi)
+			return false;
+	}
+	return true;
+}
+
+fs::path normalised(const fs::path &p)
+{
+	std::error_code ec;
+	fs::path r = fs::weakly_canonical(fs::absolute(p, ec), ec);
+	if (ec)
+		r = fs::absolute(p, ec).lexically_normal();
+	return r;
+}
+
+} // namespace
+
+bool checkOutputTarget(const std::string &outDir, const TrackOutputOptions &opt, std::string *error)
+{
+	std::error_code ec;
+	if (outDir.empty()) {
+		*error = "--out: expected a directory name";
+		return false;
+	}
+	const fs::path out(outDir);
+	const fs::file_status st = fs::symlink_status(out, ec);
+	if (!fs::exists(st))
+		return true;
+	const bool emptyDir = fs::is_directory(st) && fs::is_empty(out, ec) && !ec;
+	if (emptyDir)
+		return true;
+	if (!opt.force) {
+		*error = "--out " + outDir +
+			 ": exists and is not an empty directory; refusing to replace it (use --force)";
+		return false;
+	}
+	// Even with --force: never the input, the working directory, "/", or a
+	// directory holding one of them (through a symlink as well).
+	std::vector<std::string> keep = opt.protectedPaths;
+	keep.push_back(fs::current_path(ec).string());
+	const fs::path targets[2] = { fs::absolute(out, ec).lexically_normal(), normalised(out) };
+	for (const fs::path &t : targets) {
+		if (t == t.root_path()) {
+			*error = "--out " + outDir + ": refusing to replace the root directory";
+			return false;
+		}
+		for (const std::string &k : keep) {
+			if (k.empty())
+				continue;
+			if (containsPath(t, normalised(k)) || containsPath(t, fs::absolute(k, ec).lexically_normal())) {
+				*error = "--out " + outDir +
+					 ": refusing to replace it even with --force: it is or holds " + k;
+				return false;
+			}
+		}
+	}
+	return true;
+}
+
 bool writeTrackOutputs(const std::string &outDir, const TrackRunResult &res, const TrackOutputOptions &opt,
 		       std::string *error)
 {
+	if (!checkOutputTarget(outDir, opt, error))
+		return false;
 	const fs::path out(outDir);
-	const fs::path tmp = out.string() + ".tmp-" + std::to_string(getpid());
 	std::error_code ec;
-	fs::remove_all(tmp, ec);
-	fs::create_directories(opt.overlayEvery > 0 ? tmp / "overlay" : tmp, ec);
+	if (out.has_parent_path())
+		fs::create_directories(out.parent_path(), ec);
+	std::string tmpl = out.lexically_normal().string();
+	while (tmpl.size() > 1 && tmpl.back() == '/')
+		tmpl.pop_back();
+	tmpl += ".tmp-XXXXXX";
+	std::vector<char> buf(tmpl.begin(), tmpl.end());
+	buf.push_back('\0');
+	if (!mkdtemp(buf.data())) {
+		*error = "cannot create " + tmpl + ": " + strerror(errno);
+		return false;
+	}
+	const fs::path tmp(buf.data());
+	if (opt.overlayEvery > 0)
+		fs::create_directories(tmp / "overlay", ec);
 	if (ec) {
-		*error = "cannot create " + tmp.string() + ": " + ec.message();
+		*error = "cannot create " + (tmp / "overlay").string() + ": " + ec.message();
+		fs::remove_all(tmp, ec);
 		return false;
 	}
 	auto fail = [&](const std::string &why) {
@@ -202,10 +293,30 @@ bool writeTrackOutputs(const std::string &outDir, const TrackRunResult &res, con
 				drawOverlay(opt.overlayFrom->rig(), *opt.overlayFrom, t.frame, t.joints,
 					    t.hasGroundTruth ? &t.gt : nullptr, (tmp / "overlay").string());
 	}
-	fs::remove_all(out, ec);
-	fs::rename(tmp, out, ec);
-	if (ec)
-		return fail("cannot rename " + tmp.string() + " to " + out.string() + ": " + ec.message());
+	// An existing target (allowed by checkOutputTarget) is moved aside first
+	// and removed only once the new one is in place.
+	fs::path aside;
+	if (fs::exists(fs::symlink_status(out, ec))) {
+		for (int attempt = 0; attempt < 16 && aside.empty(); ++attempt) {
+			char name[32];
+			snprintf(name, sizeof(name), ".old-%08x", unsigned(random()));
+			const fs::path a = tmp.string() + name;
+			if (renameat2(AT_FDCWD, out.c_str(), AT_FDCWD, a.c_str(), RENAME_NOREPLACE) == 0)
+				aside = a;
+			else if (errno != EEXIST)
+				return fail("cannot move the old " + out.string() + " aside: " + strerror(errno));
+		}
+		if (aside.empty())
+			return fail("cannot move the old " + out.string() + " aside");
+	}
+	if (renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, out.c_str(), RENAME_NOREPLACE) != 0) {
+		const std::string why = strerror(errno);
+		if (!aside.empty())
+			(void)renameat2(AT_FDCWD, aside.c_str(), AT_FDCWD, out.c_str(), RENAME_NOREPLACE);
+		return fail("cannot rename " + tmp.string() + " to " + out.string() + ": " + why);
+	}
+	if (!aside.empty())
+		fs::remove_all(aside, ec);
 	return true;
 }
 

@@ -9,10 +9,16 @@
 //   DIR/errors.png    the same over time (with ground truth only)
 //   DIR/summary.json  the caller's summary
 //   DIR/overlay/      PNGs of the tracked skeleton over each camera (optional)
-// Everything is written into DIR.tmp-<pid> and renamed onto DIR at the end,
-// so a failed run never leaves a half-written DIR.
+// Everything is written into a fresh temp sibling (mkdtemp: DIR.tmp-XXXXXX)
+// and renamed onto DIR at the end, so a failed run never leaves a half-written
+// DIR. An existing DIR that is not an empty directory is refused unless
+// `force`; even then never when DIR is (or contains) one of the protected
+// paths (the input recording, the working directory), is a parent of one, or
+// is "/". With force the old DIR is moved aside, the new one renamed in, and
+// the old one removed only after that succeeded.
 
 #include <string>
+#include <vector>
 
 #include "pirouette/replay/replay.h"
 
@@ -22,11 +28,18 @@ namespace pirouette::cli {
 
 struct TrackOutputOptions {
 	std::string summaryJson;
+	bool force = false;                      // --force: replace an existing non-empty DIR
+	std::vector<std::string> protectedPaths; // never replaced, nor any directory holding them
 	// Overlays of every overlayEvery-th tracked frame over the recording's
 	// images (nullptr or 0: none).
 	const replay::Recording *overlayFrom = nullptr;
 	int overlayEvery = 0;
 };
+
+// Checks that outDir may be written (see above); the working directory is
+// always protected. Called before a run, so a refusal costs no tracking time,
+// and again by writeTrackOutputs.
+bool checkOutputTarget(const std::string &outDir, const TrackOutputOptions &opt, std::string *error);
 
 bool writeTrackOutputs(const std::string &outDir, const TrackRunResult &res, const TrackOutputOptions &opt,
 		       std::string *error);

@@ -2,6 +2,7 @@
 #include "roots/trackers.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -55,8 +56,12 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 	}
 	char *end = nullptr;
 	const float value = strtof(t.c_str() + eq + 1, &end);
-	if (end == t.c_str() + eq + 1 || *end || !std::isfinite(value) || value < 0.f) {
-		*error = "--param " + t + ": expected a finite value >= 0 after '='";
+	// The range a model image's default must lie in (model::paramRange).
+	const model::ParamRange *r = model::paramRange(name.c_str());
+	if (end == t.c_str() + eq + 1 || *end || !std::isfinite(value) || !r || value < r->min || value > r->max) {
+		char range[64];
+		snprintf(range, sizeof(range), "[%g, %g]", r ? double(r->min) : 0.0, r ? double(r->max) : 0.0);
+		*error = "--param " + t + ": expected a number in " + range + " after '='";
 		return false;
 	}
 	opts.params.emplace_back(name, value);

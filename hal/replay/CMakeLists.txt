@@ -3,7 +3,7 @@
 # Camera and Trigger interfaces. Host-only: PNG decoding needs imgcodecs.
 if(TARGET OpenCV::host)
   pirouette_component(NAME hal_replay
-    SOURCES src/recording.cpp src/replay.cpp src/writer.cpp
+    SOURCES src/image_file.cpp src/recording.cpp src/replay.cpp src/writer.cpp
     PUBLIC_LIBS hal common
     PRIVATE_LIBS OpenCV::host)
 endif()

@@ -106,8 +106,25 @@ Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, Ima
 	Status s = verifyImage(bytes, VerifyOptions{}, view, why);
 	if (!s)
 		return s;
+	uint8_t pk[kPublicKeySize];
+	if (secretKey && !secretKeyConsistent(secretKey, pk))
+		return fail(why, Status::error(-EINVAL, "inconsistent secret key"),
+			    "secret key: its public half does not match its seed (not a key pair from keygen); "
+			    "nothing signed");
 	out.assign(bytes.begin(), bytes.begin() + view.header().payloadSize);
 	seal(out, secretKey);
+	if (secretKey) {
+		// Proof that the result verifies against the key's public half.
+		VerifyOptions vo;
+		vo.publicKey = pk;
+		ImageView check;
+		Diagnostic local;
+		if (!verifyImage(out, vo, check, &local)) {
+			out.clear();
+			return fail(why, Status::error(-EINVAL, "signature does not verify"),
+				    "signed image does not verify: %s", local.message());
+		}
+	}
 	return Status::ok();
 }
 

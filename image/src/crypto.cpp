@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <cctype>
+#include <cstring>
 
 #include <sodium.h>
 
@@ -24,6 +25,21 @@ void generateKeyPair(uint8_t publicKey[kPublicKeySize], uint8_t secretKey[kSecre
 	if (sodium_init() < 0)
 		abort(); // no entropy source: nothing sensible to continue with
 	crypto_sign_keypair(publicKey, secretKey);
+}
+
+bool secretKeyConsistent(const uint8_t secretKey[kSecretKeySize], uint8_t *publicKey)
+{
+	if (sodium_init() < 0)
+		abort();
+	uint8_t seed[crypto_sign_SEEDBYTES], pk[kPublicKeySize], sk[kSecretKeySize];
+	crypto_sign_ed25519_sk_to_seed(seed, secretKey);
+	crypto_sign_seed_keypair(pk, sk, seed);
+	const bool ok = sodium_memcmp(pk, secretKey + crypto_sign_SEEDBYTES, kPublicKeySize) == 0;
+	if (publicKey)
+		memcpy(publicKey, pk, kPublicKeySize);
+	sodium_memzero(seed, sizeof(seed));
+	sodium_memzero(sk, sizeof(sk));
+	return ok;
 }
 
 bool parseHexKey(const char *text, uint8_t *out, size_t size)

@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include <sodium.h>
+
 #include "pirouette/image/format.h"
 
 namespace pirouette::image {
@@ -62,6 +64,16 @@ const char *slotName(int i) { return i == 0 ? "A" : "B"; }
 
 } // namespace
 
+bool sameSlotFile(const char *slotA, const char *slotB)
+{
+	if (!slotA || !slotB || !*slotA || !*slotB)
+		return false;
+	if (!strcmp(slotA, slotB))
+		return true;
+	struct stat a, b;
+	return ::stat(slotA, &a) == 0 && ::stat(slotB, &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino;
+}
+
 FileIo &systemFileIo()
 {
 	static SystemFileIo io;
@@ -72,7 +84,7 @@ Status writeFileAtomic(const char *path, std::span<const uint8_t> bytes, FileIo 
 {
 	char tmp[PATH_MAX];
 	char dir[PATH_MAX];
-	if (snprintf(tmp, sizeof(tmp), "%s.tmp", path) >= int(sizeof(tmp)))
+	if (snprintf(tmp, sizeof(tmp), "%s.tmp-XXXXXXXXXXXXXXXX", path) >= int(sizeof(tmp)))
 		return fail(why, Status::error(-ENAMETOOLONG, "path too long"), "%s: path too long", path);
 	snprintf(dir, sizeof(dir), "%s", path);
 	char *slash = strrchr(dir, '/');
@@ -83,7 +95,18 @@ Status writeFileAtomic(const char *path, std::span<const uint8_t> bytes, FileIo 
 	else
 		*slash = '\0';
 
-	int fd = io.open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+	// An unpredictable name next to the target, created exclusively and
+	// never through a symlink: a file or link planted there beforehand makes
+	// open fail (EEXIST) and another name is tried, it is never written.
+	if (sodium_init() < 0)
+		return fail(why, Status::error(-EIO, "no random source"), "%s: no random source for a temp name", path);
+	int fd = -EEXIST;
+	for (int attempt = 0; attempt < 16 && fd == -EEXIST; ++attempt) {
+		uint64_t r = 0;
+		randombytes_buf(&r, sizeof(r));
+		snprintf(tmp, sizeof(tmp), "%s.tmp-%016" PRIx64, path, r);
+		fd = io.open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW, 0644);
+	}
 	if (fd < 0)
 		return fail(why, Status::error(fd, "cannot create temp file"), "%s: cannot create: %s", tmp,
 			    strerror(-fd));
@@ -178,6 +201,11 @@ Status selectSlot(const char *slotA, const char *slotB, const SlotValidator &val
 Status installImage(std::span<const uint8_t> image, const char *slotA, const char *slotB,
 		    const SlotValidator &validator, int *installedSlot, FileIo &io, Diagnostic *why)
 {
+	if (sameSlotFile(slotA, slotB))
+		return fail(why, Status::error(-EINVAL, "both slots name one file"),
+			    "--slot-a %s and --slot-b %s are the same file: an install would overwrite the active "
+			    "image; nothing written",
+			    slotA, slotB);
 	uint64_t created = 0;
 	Diagnostic own;
 	Status s = validator.validate(image, false, validator.ctx, &created, &own);

@@ -31,3 +31,11 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
   math(EXPR _cli_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_track_test PROPERTIES LABELS integration TIMEOUT ${_cli_timeout})
 endif()
+# Bad input from outside against the CLI (outputs, images, rig, timestamps,
+# ground truth, model verify/sign/slots): refused with a reason, nothing lost.
+if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME firmware_cli_robust_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_robust_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
+  math(EXPR _robust_timeout "180 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
+  set_tests_properties(firmware_cli_robust_test PROPERTIES LABELS integration TIMEOUT ${_robust_timeout})
+endif()

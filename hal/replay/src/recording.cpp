@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -34,23 +36,35 @@ std::vector<std::string> splitCsv(const std::string &line)
 	return out;
 }
 
+// An integer that fits int64 (strtoll clamps an overflow to INT64_MAX and
+// sets ERANGE: refused, not clamped).
 bool parseInt(const std::string &s, int64_t &v)
 {
 	if (s.empty())
 		return false;
 	char *end = nullptr;
+	errno = 0;
 	v = std::strtoll(s.c_str(), &end, 10);
-	return end && *end == 0;
+	return end && *end == 0 && errno != ERANGE;
 }
 
+// A finite number (strtod also reads "nan" and "inf").
 bool parseDouble(const std::string &s, double &v)
 {
 	if (s.empty())
 		return false;
 	char *end = nullptr;
+	errno = 0;
 	v = std::strtod(s.c_str(), &end);
-	return end && *end == 0;
+	return end && *end == 0 && errno != ERANGE && std::isfinite(v);
 }
+
+// Timestamps are ns since the recording clock's epoch, never negative
+// (docs/recording-format.md), and below 2^62 ns (146 years) so mapping them
+// onto a replay clock cannot overflow.
+constexpr int64_t kMaxTimestampNs = int64_t(1) << 62;
+// Ground-truth coordinates: within 1 km of the origin.
+constexpr double kMaxGroundTruthMm = 1e6;
 
 } // namespace
 
@@ -107,18 +121,30 @@ Status Recording::open(const std::string &dir, std::string *error)
 		    (!rows_.empty() && static_cast<uint64_t>(v) <= rows_.back().triggerSeq))
 			return fail(error, where + "trigger_seq: expected an increasing non-negative integer");
 		r.triggerSeq = static_cast<uint64_t>(v);
-		if (!parseInt(f[2], r.triggerNs))
-			return fail(error, where + "trigger_ns: expected an integer (ns)");
+		if (!parseInt(f[2], r.triggerNs) || r.triggerNs < 0 || r.triggerNs >= kMaxTimestampNs)
+			return fail(error,
+				    where + "trigger_ns: expected an integer in [0, 2^62) ns, got '" + f[2] + "'");
+		if (!rows_.empty() && r.triggerNs <= rows_.back().triggerNs)
+			return fail(error, where + "trigger_ns: " + f[2] + " is not after the previous row's " +
+						   std::to_string(rows_.back().triggerNs) +
+						   " (expected increasing times)");
 		if (!parseInt(f[3], v) || (v != 0 && v != 1))
 			return fail(error, where + "background: expected 0 or 1");
 		r.background = v == 1;
 		for (size_t i = 0; i < n; ++i) {
 			const std::string c = "cam" + std::to_string(i);
-			if (!parseInt(f[4 + 3 * i], r.camNs[i]))
-				return fail(error, where + c + "_ns: expected an integer (ns, -1 if dropped)");
 			if (!parseInt(f[5 + 3 * i], v) || (v != 0 && v != 1))
 				return fail(error, where + c + "_dropped: expected 0 or 1");
 			r.dropped[i] = static_cast<uint8_t>(v);
+			const bool okNs =
+				parseInt(f[4 + 3 * i], r.camNs[i]) &&
+				(r.dropped[i] ? r.camNs[i] == -1 : r.camNs[i] >= 0 && r.camNs[i] < kMaxTimestampNs);
+			if (!okNs)
+				return fail(error,
+					    where + c + "_ns: expected " +
+						    (r.dropped[i] ? std::string("-1 (the camera dropped the frame)")
+								  : std::string("an integer in [0, 2^62) ns")) +
+						    ", got '" + f[4 + 3 * i] + "'");
 			if (!parseInt(f[6 + 3 * i], v) || v < 0)
 				return fail(error, where + c + "_flags: expected a non-negative integer");
 			r.flags[i] = static_cast<uint32_t>(v);
@@ -180,8 +206,8 @@ Status Recording::loadGroundTruth(const std::array<const char *, 15> &jointNames
 			return fail(error, where + "joint: unknown name '" + f[1] + "'");
 		double xyz[3];
 		for (int k = 0; k < 3; ++k)
-			if (!parseDouble(f[2 + static_cast<size_t>(k)], xyz[k]))
-				return fail(error, where + "x/y/z: expected numbers (mm)");
+			if (!parseDouble(f[2 + static_cast<size_t>(k)], xyz[k]) || std::abs(xyz[k]) > kMaxGroundTruthMm)
+				return fail(error, where + "x/y/z: expected finite numbers within +-1e6 mm");
 		if (out.empty() || out.back().frame != static_cast<uint64_t>(frame)) {
 			if (!out.empty() && out.back().frame > static_cast<uint64_t>(frame))
 				return fail(error, where + "frame: expected non-decreasing frames");
@@ -190,6 +216,8 @@ Status Recording::loadGroundTruth(const std::array<const char *, 15> &jointNames
 		}
 		for (int k = 0; k < 3; ++k)
 			out.back().jointsMm[static_cast<size_t>(j)][static_cast<size_t>(k)] = xyz[k];
+		if (out.back().present[static_cast<size_t>(j)])
+			return fail(error, where + "joint: '" + f[1] + "' appears twice in frame " + f[0]);
 		out.back().present[static_cast<size_t>(j)] = true;
 	}
 	return Status::ok();

@@ -4,10 +4,10 @@
 #include <cerrno>
 #include <ctime>
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "pirouette/common/log.h"
+#include "pirouette/replay/image_file.h"
 
 namespace pirouette::replay {
 
@@ -162,15 +162,16 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	if (free < 0)
 		return Status::error(-ENOBUFS, "replay camera: all buffers lent out");
 	const std::string path = session_->rec_.imagePath(index_, r.frame);
-	const cv::Mat img = cv::imread(path, cv::IMREAD_UNCHANGED);
-	if (img.empty() || img.cols != static_cast<int>(config_.width) ||
-	    img.rows != static_cast<int>(config_.height) || img.depth() != CV_8U ||
-	    (img.channels() != 1 && img.channels() != 3)) {
-		PLOG(Camera, Error, "replay: %s: missing, unreadable or not %ux%u 8-bit", path.c_str(), config_.width,
-		     config_.height);
+	cv::Mat img;
+	std::string why;
+	if (!readImage(path, static_cast<int>(config_.width), static_cast<int>(config_.height), img, &why)) {
+		PLOG(Camera, Error, "replay: %s", why.c_str());
 		++cursor_;
+		if (badImages_++ == 0)
+			firstError_ = why;
 		return Status::error(-EIO, "replay camera: missing or bad PNG");
 	}
+	++goodImages_;
 	Slot &slot = slots_[static_cast<size_t>(free)];
 	const bool grey = config_.format == hal::PixelFormat::Grey;
 	cv::Mat dst(static_cast<int>(config_.height), static_cast<int>(config_.width), grey ? CV_8UC1 : CV_8UC3,

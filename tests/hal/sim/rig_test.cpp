@@ -216,3 +216,54 @@ TEST(Rig, ValidationNamesFileAndField)
 	// A failing save leaves nothing behind.
 	EXPECT_FALSE(common::saveRig(tmpPath("no_such_dir/x.yaml"), good, &err).isOk());
 }
+
+// Finite but absurd values end in float overflow (UB) downstream: refused
+// against physical ranges, with the field. Written by hand as a user would.
+TEST(Rig, PhysicalRangesAreCheckedFloatSafely)
+{
+	const std::string text = readText(kRigs + "sim5.yaml");
+	struct Case {
+		std::string find, replace, expectField;
+	};
+	const std::vector<Case> cases = {
+		{ "data: [ 0., 9.0927374702350744e+02, 4.2453764559781775e+03 ]", "data: [ 0., 1e300, 4.2e3 ]",
+		  "cameras[0].T" },
+		{ "data: [ -1.0000000000000001e-01, 2.0000000000000000e-02,", "data: [ 1e300, 2.0000000000000000e-02,",
+		  "cameras[0].distortion_coefficients" },
+		{ "-1.0000000000000000e-03, 8.0000000000000004e-04, 0. ]", "50., 8.0000000000000004e-04, 0. ]",
+		  "cameras[0].distortion_coefficients" },
+		{ "image_width: 320", "image_width: 1e30", "cameras[0].image_width" },
+		{ "image_width: 320", "image_width: -1e30", "cameras[0].image_width" },
+		{ "image_width: 320", "image_width: 320.5", "cameras[0].image_width" },
+		{ "image_width: 320\n      image_height: 240", "image_width: 16384\n      image_height: 16384",
+		  "cameras[0].image_width" },
+		{ "image_width: 320\n      image_height: 240", "image_width: 4096\n      image_height: 4096",
+		  "cameras[0].image_width" }, // each side fits, the pixel count does not
+		{ "data: [ -1500., 0., -1500. ]", "data: [ -1e200, 0., -1500. ]", "volume_min" },
+	};
+	for (const Case &c : cases) {
+		std::string t = text;
+		const size_t at = t.find(c.find);
+		ASSERT_NE(at, std::string::npos) << c.find;
+		t.replace(at, c.find.size(), c.replace);
+		const std::string path = tmpPath("range_rig.yaml");
+		writeText(path, t);
+		common::Rig r;
+		std::string err;
+		EXPECT_FALSE(common::loadRig(path, r, &err).isOk()) << c.replace;
+		EXPECT_NE(err.find(c.expectField), std::string::npos) << c.replace << ": " << err;
+	}
+	// A whole number written as a real is fine.
+	std::string t = text;
+	t.replace(t.find("image_width: 320"), 16, "image_width: 320.");
+	writeText(tmpPath("real_width.yaml"), t);
+	common::Rig r;
+	std::string err;
+	EXPECT_TRUE(common::loadRig(tmpPath("real_width.yaml"), r, &err).isOk()) << err;
+	EXPECT_EQ(r.cameras[0].imageWidth, 320);
+	// The in-memory check has the same bounds (saveRig, sim configs).
+	common::Rig big = r;
+	big.cameras[1].cameraMatrix(0, 0) = 1e30;
+	EXPECT_FALSE(common::validateRig(big, "mem", &err).isOk());
+	EXPECT_NE(err.find("cameras[1].camera_matrix"), std::string::npos) << err;
+}

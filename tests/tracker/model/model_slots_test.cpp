@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <dirent.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <string>
 
@@ -253,4 +255,88 @@ TEST_F(Slots, InstallGoesToTheInactiveSlotAndRefusesBadImages)
 	EXPECT_FALSE(image::installImage(bad, a_.c_str(), b_.c_str(), v, &slot, image::systemFileIo(), &why));
 	EXPECT_NE(std::string(why.message()).find("nothing written"), std::string::npos);
 	EXPECT_EQ(createdOfActive(), 300u);
+}
+
+// The temp file of an atomic write has an unpredictable name, is created with
+// O_EXCL | O_NOFOLLOW, so a symlink planted at the old fixed name (path.tmp)
+// or anywhere else is never followed; both slots naming one file is refused.
+TEST_F(Slots, TempFilesNeverFollowAPlantedSymlinkAndSlotsMustDiffer)
+{
+	const std::string victim = dir_ + "/victim";
+	writeFile(victim, image::ImageBuffer{ 'k', 'e', 'e', 'p' });
+	for (const std::string &p : { a_ + ".tmp", b_ + ".tmp" })
+		ASSERT_EQ(symlink(victim.c_str(), p.c_str()), 0);
+	LoadOptions opts;
+	const image::SlotValidator v = slotValidator(opts);
+	int slot = -1;
+	image::Diagnostic why;
+	ASSERT_TRUE(
+		image::installImage(imageCreatedAt(100), a_.c_str(), b_.c_str(), v, &slot, image::systemFileIo(), &why))
+		<< why.message();
+	ASSERT_TRUE(image::writeFileAtomic(b_.c_str(), imageCreatedAt(50), image::systemFileIo(), &why))
+		<< why.message();
+	std::ifstream in(victim, std::ios::binary);
+	std::string kept((std::istreambuf_iterator<char>(in)), {});
+	EXPECT_EQ(kept, "keep");
+	// No temp file left next to the slots.
+	int left = 0;
+	if (DIR *d = opendir(dir_.c_str())) {
+		while (dirent *e = readdir(d))
+			left += strstr(e->d_name, ".tmp-") != nullptr;
+		closedir(d);
+	}
+	EXPECT_EQ(left, 0);
+	for (const std::string &p : { a_ + ".tmp", b_ + ".tmp", victim })
+		unlink(p.c_str());
+
+	// An attacker who wins the race and plants a link at the chosen name
+	// itself: O_EXCL | O_NOFOLLOW make the open fail and another name is used.
+	struct RacingIo : image::FileIo {
+		std::string target;
+		int planted = 0;
+		int open(const char *path, int flags, mode_t mode) override
+		{
+			if (strstr(path, ".tmp-") && planted++ == 0) {
+				EXPECT_EQ(symlink(target.c_str(), path), 0);
+			}
+			return image::systemFileIo().open(path, flags, mode);
+		}
+		ssize_t pwrite(int fd, const void *d, size_t n, off_t o) override
+		{
+			return image::systemFileIo().pwrite(fd, d, n, o);
+		}
+		int fsync(int fd) override { return image::systemFileIo().fsync(fd); }
+		int close(int fd) override { return image::systemFileIo().close(fd); }
+		int rename(const char *a, const char *b) override { return image::systemFileIo().rename(a, b); }
+		int unlink(const char *p) override { return image::systemFileIo().unlink(p); }
+		bool isBlockDevice(const char *p) override { return image::systemFileIo().isBlockDevice(p); }
+	} racing;
+	writeFile(victim, image::ImageBuffer{ 'k', 'e', 'e', 'p' });
+	racing.target = victim;
+	ASSERT_TRUE(image::writeFileAtomic(b_.c_str(), imageCreatedAt(60), racing, &why)) << why.message();
+	EXPECT_EQ(racing.planted, 2); // the planted name was skipped, a second one used
+	{
+		std::ifstream again(victim, std::ios::binary);
+		EXPECT_EQ(std::string((std::istreambuf_iterator<char>(again)), {}), "keep");
+	}
+	if (DIR *d = opendir(dir_.c_str())) {
+		while (dirent *e = readdir(d))
+			if (strstr(e->d_name, ".tmp-"))
+				unlink((dir_ + "/" + e->d_name).c_str()); // the attacker's link
+		closedir(d);
+	}
+	unlink(victim.c_str());
+
+	// The same file twice, by name or through a link.
+	image::Diagnostic same;
+	EXPECT_FALSE(image::installImage(imageCreatedAt(300), a_.c_str(), a_.c_str(), v, &slot, image::systemFileIo(),
+					 &same));
+	EXPECT_NE(std::string(same.message()).find("are the same file"), std::string::npos) << same.message();
+	const std::string link = dir_ + "/link_a";
+	ASSERT_EQ(symlink(a_.c_str(), link.c_str()), 0);
+	EXPECT_TRUE(image::sameSlotFile(a_.c_str(), link.c_str()));
+	EXPECT_FALSE(image::sameSlotFile(a_.c_str(), b_.c_str()));
+	EXPECT_FALSE(image::installImage(imageCreatedAt(300), a_.c_str(), link.c_str(), v, &slot, image::systemFileIo(),
+					 &same));
+	unlink(link.c_str());
 }

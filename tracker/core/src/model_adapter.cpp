@@ -4,8 +4,17 @@
 #include <cmath>
 
 #include "pirouette/body/features.h"
+#include "pirouette/core/limits.h"
 
 namespace pirouette::core {
+
+// An image the loader accepts must fit the tracker's buffers.
+static_assert(model::kCompiledLimits.maxParticles <= uint32_t(kMaxParticles));
+static_assert(model::kCompiledLimits.maxLatentDim <= uint32_t(kMaxLatentDim));
+static_assert(model::kCompiledLimits.maxPseudoPoints <= uint32_t(kMaxPseudoInputs));
+static_assert(model::kCompiledLimits.maxFeatureDim <= uint32_t(kMaxFeatureDim));
+static_assert(model::kCompiledLimits.maxPrototypes <= uint32_t(kMaxPrototypes));
+static_assert(model::kCompiledLimits.maxVlmmStates <= uint32_t(kMaxVlmmStates));
 
 Status latentModelFromView(const model::ModelView &v, float trackingFps, LatentModel &out)
 {

@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <cinttypes>
 #include <cmath>
 #include <cstring>
@@ -99,8 +100,57 @@ Status probabilities(const float *p, uint32_t n, const char *what, uint32_t inde
 
 bool terminated(const char *s, size_t n) { return memchr(s, '\0', n) != nullptr; }
 
-Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims &d, Diagnostic *why)
+constexpr ParamRange kParamRanges[] = {
+	{ "particles", 1.f, float(kCompiledLimits.maxParticles), true },
+	{ "lambda", 0.f, 1e3f, false },
+	{ "root_pos_sigma_mm", 0.f, 1e4f, false },
+	{ "root_rot_sigma_rad", 0.f, 10.f, false },
+	{ "weight_power", 0.f, 100.f, false },
+	{ "switch_keep_gate", 0.f, 1e3f, false },
+};
+
+// The smaller of the caller's limits and the compiled ones, field by field.
+ModelLimits effectiveLimits(const ModelLimits &a)
 {
+	const ModelLimits &c = kCompiledLimits;
+	ModelLimits l;
+	l.maxLatentDim = std::min(a.maxLatentDim, c.maxLatentDim);
+	l.maxPseudoPoints = std::min(a.maxPseudoPoints, c.maxPseudoPoints);
+	l.maxFeatureDim = std::min(a.maxFeatureDim, c.maxFeatureDim);
+	l.maxPrototypes = std::min(a.maxPrototypes, c.maxPrototypes);
+	l.maxVlmmStates = std::min(a.maxVlmmStates, c.maxVlmmStates);
+	l.maxBlobs = std::min(a.maxBlobs, c.maxBlobs);
+	l.maxParticles = std::min(a.maxParticles, c.maxParticles);
+	l.maxDefaults = std::min(a.maxDefaults, c.maxDefaults);
+	return l;
+}
+
+Status checkBody(const float *flat, Diagnostic *why)
+{
+	body::BodyModelF m;
+	m.fromFlat(std::span<const float, body::BodyModelF::kFlatSize>(flat, body::BodyModelF::kFlatSize));
+	for (int i = 0; i < body::kNumSegments; ++i) {
+		const float len = m.tip[i].norm();
+		if (!(len >= 1.f && len <= kMaxSegmentMm))
+			return bad(why, "bad body geometry", "segment %d ('%s'): length %g mm, expected 1..%g", i,
+				   body::kSegments[i].name, double(len), double(kMaxSegmentMm));
+		if (!(m.offset[i].cwiseAbs().maxCoeff() <= kMaxSegmentMm))
+			return bad(why, "bad body geometry", "segment %d ('%s'): offset beyond %g mm", i,
+				   body::kSegments[i].name, double(kMaxSegmentMm));
+		if (!(m.radius[i] >= 0.f && m.radius[i] <= kMaxRadiusMm))
+			return bad(why, "bad body geometry", "segment %d ('%s'): radius %g mm, expected 0..%g", i,
+				   body::kSegments[i].name, double(m.radius[i]), double(kMaxRadiusMm));
+	}
+	for (int j = 0; j < body::kNumEvalJoints; ++j)
+		if (!(m.jointOffset[j].cwiseAbs().maxCoeff() <= kMaxSegmentMm))
+			return bad(why, "bad body geometry", "evaluation joint %d: offset beyond %g mm", j,
+				   double(kMaxSegmentMm));
+	return Status::ok();
+}
+
+Status checkDims(const image::ImageHeader &h, const ModelLimits &requested, ModelDims &d, Diagnostic *why)
+{
+	const ModelLimits lim = effectiveLimits(requested);
 	d.latentDim = h.dims[kDimLatent];
 	d.pseudoPoints = h.dims[kDimPseudo];
 	d.featureDim = h.dims[kDimFeature];
@@ -156,6 +206,16 @@ Status checkDims(const image::ImageHeader &h, const ModelLimits &lim, ModelDims 
 }
 
 } // namespace
+
+const ParamRange *paramRange(const char *key)
+{
+	for (const ParamRange &r : kParamRanges)
+		if (!strcmp(r.key, key))
+			return &r;
+	return nullptr;
+}
+
+std::span<const ParamRange> paramRanges() { return kParamRanges; }
 
 Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, ModelView &out, Diagnostic *why)
 {
@@ -316,11 +376,8 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 				   int(sizeof(r.name)), r.name, b.name);
 	}
 	v.bodyFlat_ = static_cast<const float *>(geo);
-	for (int i = 0; i < body::kNumSegments; ++i) {
-		const float radius = v.bodyFlat_[body::kNumSegments * 6 + i];
-		if (radius < 0)
-			return bad(why, "bad body geometry", "segment %d radius %g < 0", i, double(radius));
-	}
+	if (!(s = checkBody(v.bodyFlat_, why)))
+		return s;
 	v.blobs_ = static_cast<const BlobRecord *>(bl);
 	for (uint32_t b = 0; b < d.blobs; ++b) {
 		const BlobRecord &r = v.blobs_[b];
@@ -343,6 +400,12 @@ Status parseModel(std::span<const uint8_t> bytes, const LoadOptions &opts, Model
 					   i, r.key, *c);
 		if (!std::isfinite(r.value))
 			return bad(why, "bad default value", "default '%s': value not finite", r.key);
+		if (const ParamRange *pr = paramRange(r.key))
+			if (!(r.value >= pr->min && r.value <= pr->max) ||
+			    (pr->integer && r.value != std::floor(r.value)))
+				return bad(why, "default out of range", "default '%s' = %g: expected %s in [%g, %g]",
+					   r.key, double(r.value), pr->integer ? "an integer" : "a number",
+					   double(pr->min), double(pr->max));
 		for (uint32_t j = 0; j < i; ++j)
 			if (!strcmp(v.defaults_[j].key, r.key))
 				return bad(why, "duplicate default", "default '%s' appears twice", r.key);

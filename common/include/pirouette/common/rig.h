@@ -130,6 +130,16 @@ struct CaptureVolume {
 
 struct Rig {
 	static constexpr int kMaxCameras = 8; // compile-time capacity for fixed arrays downstream
+	// Physical, float-safe ranges validateRig() enforces: every value stays
+	// far from where float32 arithmetic downstream (projection, voxel
+	// indices, distortion polynomials) overflows, and a camera's buffers stay
+	// small enough to allocate (a 16384 x 16384 camera would need GBs).
+	static constexpr int kMaxImageSide = 4096;              // pixels, width and height each
+	static constexpr int64_t kMaxImagePixels = 4096 * 3072; // width x height
+	static constexpr double kMaxDistanceMm = 1e5;           // |T|, volume corners: 100 m
+	static constexpr double kMaxFocalPx = 1e6;              // fx, fy, |skew|
+	static constexpr double kMaxRadialK = 1e3;              // |k1|, |k2|, |k3|
+	static constexpr double kMaxTangentialP = 10.0;         // |p1|, |p2|
 
 	std::vector<CameraCalibration> cameras;
 	double frameRateHz = 30.0;
@@ -151,7 +161,9 @@ struct Rig {
 // and field and what was expected (e.g. "rig.yaml: cameras[2].R: expected a
 // 3x3 rotation matrix (det +1), got det -0.98"). Validates sizes, positive
 // focal lengths, principal point inside the image, orthonormal R, finite
-// numbers, 1..kMaxCameras cameras, unique names, frame_rate > 0, volume min < max.
+// numbers, 1..kMaxCameras cameras, unique names, frame_rate > 0, volume min < max,
+// and every value within the physical ranges above (image_width/height must be
+// integers even when written as reals).
 Status loadRig(const std::string &path, Rig &out, std::string *error = nullptr);
 // Checks a Rig in memory (what loadRig checks after parsing). `source` names
 // it in messages.

@@ -101,6 +101,10 @@ Status resignImage(std::span<const uint8_t> bytes, const uint8_t *secretKey, Ima
 constexpr size_t kPublicKeySize = 32;
 constexpr size_t kSecretKeySize = 64;
 void generateKeyPair(uint8_t publicKey[kPublicKeySize], uint8_t secretKey[kSecretKeySize]);
+// A libsodium Ed25519 secret key is seed + public key: true if its public
+// half is the one its seed derives (a mismatched pair signs images that
+// never verify). publicKey, if not null, receives the derived public key.
+bool secretKeyConsistent(const uint8_t secretKey[kSecretKeySize], uint8_t *publicKey = nullptr);
 // Reads/writes a key as a single line of lowercase hex (a key file).
 bool parseHexKey(const char *text, uint8_t *out, size_t size);
 

@@ -31,8 +31,14 @@ public:
 };
 FileIo &systemFileIo();
 
-// Writes path atomically: path.tmp, fsync, rename over path, fsync of the
-// directory. On failure the temp file is removed and path is untouched.
+// True if the two slot paths name the same file (same string, or the same
+// device and inode, e.g. through a link): installImage refuses that.
+bool sameSlotFile(const char *slotA, const char *slotB);
+
+// Writes path atomically: a fresh temp file path.tmp-<random hex> created
+// with O_EXCL | O_NOFOLLOW in path's directory (so a file or symlink planted
+// at a predictable name is never followed or written), fsync, rename over
+// path, fsync of the directory. On failure the temp file is removed and path is untouched.
 Status writeFileAtomic(const char *path, std::span<const uint8_t> bytes, FileIo &io = systemFileIo(),
 		       Diagnostic *why = nullptr);
 

@@ -96,12 +96,18 @@ public:
 	Status stop() override;
 	// Next recorded frame of this camera (rows where it dropped are skipped,
 	// the next frame then carries kFrameGapBefore). -ENODATA at the end,
-	// -EIO when the PNG is missing or has the wrong size.
+	// -EIO when the PNG is missing, not a regular file, has the wrong size
+	// or does not decode (replay::readImage; the reason is logged).
 	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
 	Status release(const hal::FrameBuffer &frame) override;
 
 	// Recording row of the last dequeued frame.
 	size_t lastRow() const { return lastRow_; }
+	// Images delivered / refused (-EIO) so far.
+	uint64_t goodImages() const { return goodImages_; }
+	uint64_t badImages() const { return badImages_; }
+	// Why the first refused image was refused ("" if none was).
+	const std::string &firstError() const { return firstError_; }
 
 private:
 	friend class ReplaySession;
@@ -118,6 +124,8 @@ private:
 	size_t cursor_ = 0;
 	size_t lastRow_ = 0;
 	uint64_t sequence_ = 0;
+	uint64_t goodImages_ = 0, badImages_ = 0;
+	std::string firstError_;
 	bool gap_ = false;
 };
 

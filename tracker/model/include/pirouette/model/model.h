@@ -37,18 +37,40 @@ namespace pirouette::model {
 // ---------------------------------------------------------------------------
 // Compile-time maxima: the tracker sizes its buffers from the image header at
 // init(), so an image above these is refused before anything is allocated.
-// The rig config may lower them further (LoadOptions::limits).
+// The rig config may lower them further (LoadOptions::limits), never raise
+// them: parseModel() applies the smaller of the two. Each is at most the
+// tracker's own capacity (tracker/core limits.h, static_assert in
+// model_adapter.cpp), so an image that verifies is one the tracker can start.
 struct ModelLimits {
-	uint32_t maxLatentDim = 8;       // q
-	uint32_t maxPseudoPoints = 1024; // M
-	uint32_t maxFeatureDim = 256;    // D
-	uint32_t maxPrototypes = 128;    // K
-	uint32_t maxVlmmStates = 4096;   // Q
+	uint32_t maxLatentDim = 8;      // q
+	uint32_t maxPseudoPoints = 512; // M
+	uint32_t maxFeatureDim = 64;    // D
+	uint32_t maxPrototypes = 128;   // K
+	uint32_t maxVlmmStates = 4096;  // Q
 	uint32_t maxBlobs = uint32_t(evidence::kMaxBlobs);
-	uint32_t maxParticles = 8192;
+	uint32_t maxParticles = 4096;
 	uint32_t maxDefaults = 64;
 };
 inline constexpr ModelLimits kCompiledLimits{};
+
+// The range a tracker default stored in the image (DefaultRecord) must lie in;
+// `--param NAME=V` on the command line is checked against the same table.
+// Keys not in the table are informational and only need to be finite.
+struct ParamRange {
+	const char *key;
+	float min, max;
+	bool integer;
+};
+// nullptr for a key without a range.
+const ParamRange *paramRange(const char *key);
+// Every ranged key, in a fixed order.
+std::span<const ParamRange> paramRanges();
+
+// Physical range of the body geometry (BodyModelF, mm): every segment has a
+// tip 1 mm .. kMaxSegmentMm from its origin, offsets and evaluation-joint
+// offsets within kMaxSegmentMm, radii in [0, kMaxRadiusMm].
+inline constexpr float kMaxSegmentMm = 3000.f;
+inline constexpr float kMaxRadiusMm = 1000.f;
 
 // Dimensions, as stored in the image header (and cross-checked against every
 // section's shape at load).
