@@ -25,6 +25,11 @@ option(PIROUETTE_CANARY "Add deliberately failing canary tests (proves failures 
 
 include(PirouetteHelpers)
 include(PirouetteDeps)
+# Fuzz builds: coverage feedback from every library the fuzz targets reach
+# (tests/fuzz, tests/image, tests/tracker/mocap).
+if(PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 if(PIROUETTE_TESTS)
   enable_testing()

@@ -47,7 +47,7 @@ if(TARGET tracker_core AND TARGET hal_frameset)
     PUBLIC_LIBS tracker_core tracker_evidence tracker_model tracker_body hal hal_frameset common Threads::Threads)
   target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   if(TARGET hal_replay AND TARGET tracker_mocap)
-    target_sources(pirouette PRIVATE loop_replay.cpp cli/args.cpp cli/track_output.cpp cli/track.cpp cli/track2d.cpp cli/bench.cpp
+    target_sources(pirouette PRIVATE loop_replay.cpp cli/args.cpp cli/track_output.cpp cli/track.cpp cli/track2d.cpp cli/track_keypoints.cpp cli/bench.cpp
       cli/bench_evidence.cpp)
     target_link_libraries(pirouette PRIVATE firmware_loop hal_replay tracker_mocap OpenCV::host)
   endif()

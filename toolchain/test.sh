@@ -16,7 +16,7 @@
 #   toolchain/test.sh --all      host-asan + aarch64 + armhf
 #   PIROUETTE_TEST_PRESETS="aarch64 armhf" toolchain/test.sh   any list
 # Options: --no-deps (skip apt), --no-canary (skip the failure check),
-# --no-fuzz (skip the libFuzzer smoke run of the model-image loader, ~1 min).
+# --no-fuzz (skip the libFuzzer runs of every outside-input parser, ~3 min).
 # PIROUETTE_CANARY=1 also builds the deliberately failing canary tests into
 # every preset: the run must then fail (see docs/ci.md).
 set -euo pipefail
@@ -79,18 +79,23 @@ if [ "$canary_check" = 1 ]; then
 fi
 
 if [ "$fuzz_check" = 1 ]; then
-	# The model-image loader faces files from the field: a short libFuzzer run
-	# (clang, ASan/UBSan) on every CI run; longer runs in docs/model-image.md.
-	echo "== fuzz smoke: model-image loader (libFuzzer, build/fuzz)"
+	# Every parser of outside input (model image, BVH/ASF/AMC, rig YAML,
+	# firmware and training config, frames.csv/groundtruth.csv, keypoint
+	# files; tests/fuzz/README.md): libFuzzer (clang, ASan/UBSan), each from
+	# its seed corpus for a bounded time (15-20 s, about 2.5 min in all).
+	# Host tools on: the mocap readers and the CLI parsers are host-side.
+	echo "== fuzz: every parser of outside input (libFuzzer, build/fuzz)"
 	s=$SECONDS
 	if {
 		CC=clang-14 CXX=clang++-14 cmake -S "$root" -B "$root/build/fuzz" -G Ninja \
 			-DCMAKE_BUILD_TYPE=RelWithDebInfo -DPIROUETTE_SANITIZE=ON -DPIROUETTE_FUZZ=ON \
-			-DPIROUETTE_BENCH=OFF -DPIROUETTE_HOST_TOOLS=OFF &&
-			cmake --build "$root/build/fuzz" --target fuzz_model_loader -j2 &&
-			ctest --test-dir "$root/build/fuzz" -R fuzz_model_loader_smoke --output-on-failure
+			-DPIROUETTE_BENCH=OFF -DPIROUETTE_HOST_TOOLS=ON \
+			-DCMAKE_CXX_COMPILER_LAUNCHER="$root/toolchain/ccache.sh" \
+			-DCMAKE_C_COMPILER_LAUNCHER="$root/toolchain/ccache.sh" &&
+			cmake --build "$root/build/fuzz" --target fuzz -j2 &&
+			ctest --test-dir "$root/build/fuzz" -L fuzz --output-on-failure -j1
 	} >"$logs/fuzz.log" 2>&1; then
-		note "fuzz        ok: model-image loader smoke run ($((SECONDS - s)) s)"
+		note "fuzz        ok: $(grep -c '_smoke .*Passed' "$logs/fuzz.log") fuzz targets, each from its seeds for 15-20 s ($((SECONDS - s)) s)"
 	else
 		tail -n 30 "$logs/fuzz.log"
 		note "fuzz        FAILED: see build/logs/fuzz.log"

@@ -26,15 +26,13 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/track_keypoints.h"
 #include "cli/track_output.h"
 #include "loop_replay.h"
 
 namespace pirouette::cli {
 
 namespace {
-
-using Keypoints = std::array<std::array<float, 2>, body::kNumEvalJoints>;
-using Visible = std::array<bool, body::kNumEvalJoints>;
 
 void usage(FILE *f)
 {
@@ -50,44 +48,6 @@ void usage(FILE *f)
 		"  --frames N        track only the first N frames with ground truth\n"
 		"  --force           replace an existing non-empty --out (never the recording or the working directory)\n%s",
 		kTrackerOptionsUsage);
-}
-
-// Reads `frame,joint,u,v`; names a bad line and what was expected.
-bool readKeypoints(const std::string &path, std::map<uint64_t, std::pair<Keypoints, Visible>> &out, std::string &err)
-{
-	std::ifstream f(path);
-	if (!f) {
-		err = path + ": cannot open";
-		return false;
-	}
-	std::string line;
-	int n = 0;
-	while (std::getline(f, line)) {
-		++n;
-		if (line.empty() || (n == 1 && line.rfind("frame", 0) == 0))
-			continue;
-		std::stringstream ss(line);
-		std::string fr, name, u, v;
-		if (!std::getline(ss, fr, ',') || !std::getline(ss, name, ',') || !std::getline(ss, u, ',') ||
-		    !std::getline(ss, v)) {
-			err = path + ":" + std::to_string(n) + ": expected `frame,joint,u,v`";
-			return false;
-		}
-		const int j = body::evalJointIndex(name.c_str());
-		char *e1 = nullptr, *e2 = nullptr, *e3 = nullptr;
-		const unsigned long long frame = strtoull(fr.c_str(), &e1, 10);
-		const float pu = strtof(u.c_str(), &e2), pv = strtof(v.c_str(), &e3);
-		if (j < 0 || *e1 || *e2 || *e3 || !std::isfinite(pu) || !std::isfinite(pv)) {
-			err = path + ":" + std::to_string(n) +
-			      ": expected a frame number, one of the 15 joint names "
-			      "(groundtruth.csv) and two finite pixel coordinates";
-			return false;
-		}
-		auto &slot = out[frame];
-		slot.first[size_t(j)] = { pu, pv };
-		slot.second[size_t(j)] = true;
-	}
-	return true;
 }
 
 int runTrack2dChecked(int argc, char **argv)
@@ -170,7 +130,7 @@ int runTrack2dChecked(int argc, char **argv)
 		}
 		use[size_t(j)] = true;
 	}
-	std::map<uint64_t, std::pair<Keypoints, Visible>> given;
+	KeypointFrames given;
 	if (!keypointFile.empty() && !readKeypoints(keypointFile, given, err)) {
 		fprintf(stderr, "pirouette track2d: %s\n", err.c_str());
 		return 1;

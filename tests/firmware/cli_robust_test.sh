@@ -127,6 +127,14 @@ check "summary: gt_frames_incomplete 1, gt_frames 5 of 6" grep -q '"gt_frames":5
 awk -F, -v OFS=, 'NR == 3 { $3 = "nan" } { print }' rec/groundtruth.csv >g/groundtruth.csv
 expect_fail 1 "groundtruth.csv:3: x/y/z: expected finite numbers" "$P" track g "${TRACK[@]}" --out o_g2 --init-from-groundtruth
 
+# Keypoint files (track2d --keypoints): bad frame numbers, absurd pixels, a FIFO.
+printf 'frame,joint,u,v\n-1,pelvis,1,2\n' >kp_neg.csv
+expect_fail 1 "kp_neg.csv:2: expected a frame number" "$P" track2d rec --model m.bin --out o_kp --keypoints kp_neg.csv
+printf 'frame,joint,u,v\n23,pelvis,1e30,2\n' >kp_big.csv
+expect_fail 1 "kp_big.csv:2: expected a frame number" "$P" track2d rec --model m.bin --out o_kp --keypoints kp_big.csv
+mkfifo kp_fifo
+expect_fail 1 "kp_fifo: not a regular file" "$P" track2d rec --model m.bin --out o_kp --keypoints kp_fifo
+
 # 2. Tracker parameters share the image's ranges; verify cannot raise limits.
 expect_fail 2 "--param lambda=5000: expected a number in [0, 1000]" "$P" track rec "${TRACK[@]}" --out o_p --param lambda=5000
 expect_fail 2 "--param weight_power=-1: expected a number in [0, 100]" "$P" track rec "${TRACK[@]}" --out o_p --param weight_power=-1

@@ -8,7 +8,14 @@ if(PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND TARGET tracker_m
   target_compile_options(fuzz_model_loader PRIVATE ${PIROUETTE_WARNINGS} -fsanitize=fuzzer,address,undefined)
   target_link_options(fuzz_model_loader PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(fuzz_model_loader PRIVATE tracker_model PkgConfig::SODIUM)
+  set(_model_work ${CMAKE_CURRENT_BINARY_DIR}/corpus/fuzz_model_loader)
+  file(MAKE_DIRECTORY ${_model_work})
+  if(NOT TARGET fuzz)
+    add_custom_target(fuzz)
+  endif()
+  add_dependencies(fuzz fuzz_model_loader)
   add_test(NAME fuzz_model_loader_smoke
-    COMMAND fuzz_model_loader -runs=20000 -seed=1 -max_len=16384)
+    COMMAND fuzz_model_loader -max_total_time=20 -seed=1 -max_len=16384 -timeout=10 ${_model_work}
+      ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_model_loader)
   set_tests_properties(fuzz_model_loader_smoke PROPERTIES LABELS fuzz TIMEOUT 300)
 endif()

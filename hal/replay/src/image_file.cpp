@@ -80,7 +80,7 @@ Status readRegularFile(const std::string &path, size_t maxBytes, std::string &ou
 	struct stat st;
 	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
 		::close(fd);
-		return fail(error, path + ": not a regular file (FIFO, device or directory in place of an image)");
+		return fail(error, path + ": not a regular file (a FIFO, device or directory)");
 	}
 	if (uint64_t(st.st_size) > maxBytes) {
 		::close(fd);
@@ -112,7 +112,7 @@ Status probePng(const std::string &path, PngInfo &info, std::string *error)
 	struct stat st;
 	if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
 		::close(fd);
-		return fail(error, path + ": not a regular file (FIFO, device or directory in place of an image)");
+		return fail(error, path + ": not a regular file (a FIFO, device or directory)");
 	}
 	uint8_t buf[33];
 	const ssize_t n = ::pread(fd, buf, sizeof(buf), 0);

@@ -17,6 +17,15 @@ if(PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND TARGET tracker_m
     target_compile_definitions(fuzz_mocap_reader PRIVATE PIROUETTE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
   endif()
   target_link_libraries(fuzz_mocap_reader PRIVATE tracker_mocap)
-  add_test(NAME fuzz_mocap_reader_smoke COMMAND fuzz_mocap_reader -runs=20000 -seed=1 -max_len=8192)
+  # Bounded by time, from the seed corpus in tests/fuzz/corpus (new inputs
+  # go to the build tree); part of the `fuzz` target and toolchain/test.sh.
+  set(_mocap_work ${CMAKE_CURRENT_BINARY_DIR}/corpus/fuzz_mocap_reader)
+  file(MAKE_DIRECTORY ${_mocap_work})
+  if(NOT TARGET fuzz)
+    add_custom_target(fuzz)
+  endif()
+  add_dependencies(fuzz fuzz_mocap_reader)
+  add_test(NAME fuzz_mocap_reader_smoke COMMAND fuzz_mocap_reader -max_total_time=15 -seed=1 -max_len=8192
+    -timeout=10 ${_mocap_work} ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_mocap_reader)
   set_tests_properties(fuzz_mocap_reader_smoke PROPERTIES LABELS fuzz TIMEOUT 300)
 endif()
