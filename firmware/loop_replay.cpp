@@ -420,6 +420,19 @@ std::string summaryLine(const TrackRunOptions &opt, const TrackRunResult &r)
 		st[size_t(firmware::Stage::Evidence)].meanNs() * 1e-6,
 		st[size_t(firmware::Stage::Update)].meanNs() * 1e-6, r.meanErrorMm, r.medianErrorMm,
 		100.0 * r.shareOver150, (unsigned long long)r.lostFrames);
+	if (r.meanErrorMm < 0) {
+		// No error without a scored frame: say so instead of "-1.0 mm".
+		std::string line = buf;
+		const size_t at = line.find("3-D error over 15 joints:");
+		const size_t end = line.find(';', at);
+		if (at != std::string::npos && end != std::string::npos)
+			line.replace(at, end - at,
+				     std::string("3-D error: none (") +
+					     (r.gtFrames == 0 ? "no frame with complete ground truth"
+							      : "no frame with ground truth was tracked") +
+					     ")");
+		return line;
+	}
 	return buf;
 }
 
