@@ -218,108 +218,120 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	} catch (const cv::Exception &e) {
 		return bad(error, path + ": not valid YAML: " + e.msg);
 	}
-	FirmwareConfig c;
-	Reader r{ path, {} };
-	const cv::FileNode root = fs.root();
-	r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim" });
-	c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
-	r.str(root, "rig", "", c.rig);
+	// Outside input: a document that is not a map, or any other shape the
+	// FileNode accessors throw on, ends as a message, never as an abort.
+	try {
+		if (!fs.root().isMap())
+			return bad(error, path + ": expected a YAML map of sections (board, rig, trigger, cameras, "
+						 "outputs, tracker, sim)");
+		FirmwareConfig c;
+		Reader r{ path, {} };
+		const cv::FileNode root = fs.root();
+		r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim" });
+		c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
+		r.str(root, "rig", "", c.rig);
 
-	const cv::FileNode t = r.section(root, "trigger");
-	const std::string tp = "trigger.";
-	r.known(t, tp, { "mode", "rate_num", "rate_den", "pulse_width_us", "gpio_chip", "gpio_line", "active_high" });
-	c.trigger.mode = TriggerSettings::Mode(r.choice(t, "mode", tp, { "output", "external" }, 0));
-	r.integer(t, "rate_num", tp, c.trigger.rateNum, 1, 1000000);
-	r.integer(t, "rate_den", tp, c.trigger.rateDen, 1, 1000000);
-	r.integer(t, "pulse_width_us", tp, c.trigger.pulseWidthUs, 1, 1000000);
-	r.str(t, "gpio_chip", tp, c.trigger.gpioChip);
-	r.integer(t, "gpio_line", tp, c.trigger.gpioLine, 0, 4095);
-	r.flag(t, "active_high", tp, c.trigger.activeHigh);
+		const cv::FileNode t = r.section(root, "trigger");
+		const std::string tp = "trigger.";
+		r.known(t, tp,
+			{ "mode", "rate_num", "rate_den", "pulse_width_us", "gpio_chip", "gpio_line", "active_high" });
+		c.trigger.mode = TriggerSettings::Mode(r.choice(t, "mode", tp, { "output", "external" }, 0));
+		r.integer(t, "rate_num", tp, c.trigger.rateNum, 1, 1000000);
+		r.integer(t, "rate_den", tp, c.trigger.rateDen, 1, 1000000);
+		r.integer(t, "pulse_width_us", tp, c.trigger.pulseWidthUs, 1, 1000000);
+		r.str(t, "gpio_chip", tp, c.trigger.gpioChip);
+		r.integer(t, "gpio_line", tp, c.trigger.gpioLine, 0, 4095);
+		r.flag(t, "active_high", tp, c.trigger.activeHigh);
 
-	const cv::FileNode cams = root["cameras"];
-	if (!cams.empty() && !cams.isNone() && !cams.isSeq())
-		r.fail("cameras", "expected a sequence of {name, device}");
-	else if (cams.isSeq())
-		for (int i = 0; i < int(cams.size()); ++i) {
-			const cv::FileNode n = cams[i];
-			const std::string cp = "cameras[" + std::to_string(i) + "].";
-			if (!n.isMap()) {
-				r.fail(cp.substr(0, cp.size() - 1), "expected a map {name, device}");
-				break;
+		const cv::FileNode cams = root["cameras"];
+		if (!cams.empty() && !cams.isNone() && !cams.isSeq())
+			r.fail("cameras", "expected a sequence of {name, device}");
+		else if (cams.isSeq())
+			for (int i = 0; i < int(cams.size()); ++i) {
+				const cv::FileNode n = cams[i];
+				const std::string cp = "cameras[" + std::to_string(i) + "].";
+				if (!n.isMap()) {
+					r.fail(cp.substr(0, cp.size() - 1), "expected a map {name, device}");
+					break;
+				}
+				r.known(n, cp,
+					{ "name", "device", "trigger_control", "trigger_on", "trigger_off",
+					  "exposure_us" });
+				CameraDevice d;
+				r.str(n, "name", cp, d.name);
+				r.str(n, "device", cp, d.device);
+				r.str(n, "trigger_control", cp, d.triggerControl);
+				r.integer(n, "trigger_on", cp, d.triggerOn, -2147483648.0, 2147483647.0);
+				r.integer(n, "trigger_off", cp, d.triggerOff, -2147483648.0, 2147483647.0);
+				r.integer(n, "exposure_us", cp, d.exposureUs, 0, 1000000);
+				c.cameras.push_back(d);
 			}
-			r.known(n, cp,
-				{ "name", "device", "trigger_control", "trigger_on", "trigger_off", "exposure_us" });
-			CameraDevice d;
-			r.str(n, "name", cp, d.name);
-			r.str(n, "device", cp, d.device);
-			r.str(n, "trigger_control", cp, d.triggerControl);
-			r.integer(n, "trigger_on", cp, d.triggerOn, -2147483648.0, 2147483647.0);
-			r.integer(n, "trigger_off", cp, d.triggerOff, -2147483648.0, 2147483647.0);
-			r.integer(n, "exposure_us", cp, d.exposureUs, 0, 1000000);
-			c.cameras.push_back(d);
+
+		const cv::FileNode o = r.section(root, "outputs");
+		if (!o.empty() && o.isMap()) {
+			r.known(o, "outputs.", { "can", "osc" });
+			const cv::FileNode can = o["can"];
+			const std::string kp = "outputs.can.";
+			if (!can.empty() && can.isMap()) {
+				r.known(can, kp, { "enabled", "mode", "interface", "log_path", "bitrate" });
+				c.can.enabled = true;
+				r.flag(can, "enabled", kp, c.can.enabled);
+				c.can.mode = CanOutput::Mode(
+					r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
+				r.str(can, "interface", kp, c.can.interface);
+				r.str(can, "log_path", kp, c.can.logPath);
+				r.integer(can, "bitrate", kp, c.can.bitrate, 10000, 8000000);
+			} else if (!can.empty() && !can.isNone())
+				r.fail("outputs.can", "expected a map");
+			const cv::FileNode osc = o["osc"];
+			const std::string op = "outputs.osc.";
+			if (!osc.empty() && osc.isMap()) {
+				r.known(osc, op,
+					{ "enabled", "host", "port", "multicast", "multicast_ttl",
+					  "multicast_interface", "schema" });
+				c.osc.enabled = true;
+				r.flag(osc, "enabled", op, c.osc.enabled);
+				r.str(osc, "host", op, c.osc.host);
+				r.integer(osc, "port", op, c.osc.port, 1, 65535);
+				r.flag(osc, "multicast", op, c.osc.multicast);
+				r.integer(osc, "multicast_ttl", op, c.osc.multicastTtl, 0, 255);
+				r.str(osc, "multicast_interface", op, c.osc.multicastInterface);
+				c.osc.schema =
+					OscOutput::Schema(r.choice(osc, "schema", op, { "pirouette", "vmc" }, 0));
+			} else if (!osc.empty() && !osc.isNone())
+				r.fail("outputs.osc", "expected a map");
 		}
 
-	const cv::FileNode o = r.section(root, "outputs");
-	if (!o.empty() && o.isMap()) {
-		r.known(o, "outputs.", { "can", "osc" });
-		const cv::FileNode can = o["can"];
-		const std::string kp = "outputs.can.";
-		if (!can.empty() && can.isMap()) {
-			r.known(can, kp, { "enabled", "mode", "interface", "log_path", "bitrate" });
-			c.can.enabled = true;
-			r.flag(can, "enabled", kp, c.can.enabled);
-			c.can.mode =
-				CanOutput::Mode(r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
-			r.str(can, "interface", kp, c.can.interface);
-			r.str(can, "log_path", kp, c.can.logPath);
-			r.integer(can, "bitrate", kp, c.can.bitrate, 10000, 8000000);
-		} else if (!can.empty() && !can.isNone())
-			r.fail("outputs.can", "expected a map");
-		const cv::FileNode osc = o["osc"];
-		const std::string op = "outputs.osc.";
-		if (!osc.empty() && osc.isMap()) {
-			r.known(osc, op,
-				{ "enabled", "host", "port", "multicast", "multicast_ttl", "multicast_interface",
-				  "schema" });
-			c.osc.enabled = true;
-			r.flag(osc, "enabled", op, c.osc.enabled);
-			r.str(osc, "host", op, c.osc.host);
-			r.integer(osc, "port", op, c.osc.port, 1, 65535);
-			r.flag(osc, "multicast", op, c.osc.multicast);
-			r.integer(osc, "multicast_ttl", op, c.osc.multicastTtl, 0, 255);
-			r.str(osc, "multicast_interface", op, c.osc.multicastInterface);
-			c.osc.schema = OscOutput::Schema(r.choice(osc, "schema", op, { "pirouette", "vmc" }, 0));
-		} else if (!osc.empty() && !osc.isNone())
-			r.fail("outputs.osc", "expected a map");
+		const cv::FileNode k = r.section(root, "tracker");
+		const std::string kp = "tracker.";
+		r.known(k, kp, { "model", "slot_a", "slot_b", "public_key", "particles", "seed", "deadline_ms" });
+		r.str(k, "model", kp, c.tracker.model);
+		r.str(k, "slot_a", kp, c.tracker.slotA);
+		r.str(k, "slot_b", kp, c.tracker.slotB);
+		r.str(k, "public_key", kp, c.tracker.publicKey);
+		r.integer(k, "particles", kp, c.tracker.particles, 0, 100000);
+		r.integer(k, "seed", kp, c.tracker.seed, 0, 9007199254740992.0);
+		r.number(k, "deadline_ms", kp, c.tracker.deadlineMs);
+
+		const cv::FileNode sm = r.section(root, "sim");
+		const std::string sp = "sim.";
+		r.known(sm, sp, { "clip", "amc", "frames", "background_frames", "faults", "shape" });
+		r.str(sm, "clip", sp, c.sim.clip);
+		r.str(sm, "amc", sp, c.sim.amc);
+		r.integer(sm, "frames", sp, c.sim.frames, 0, 1e7);
+		r.integer(sm, "background_frames", sp, c.sim.backgroundFrames, 0, 100000);
+		r.str(sm, "faults", sp, c.sim.faults);
+		r.str(sm, "shape", sp, c.sim.shape);
+
+		if (r.failed())
+			return bad(error, r.error);
+		if (Status s = validateFirmwareConfig(c, path, error); !s)
+			return s;
+		out = std::move(c);
+		return Status::ok();
+	} catch (const cv::Exception &e) {
+		return bad(error, path + ": not a valid firmware config: " + e.msg);
 	}
-
-	const cv::FileNode k = r.section(root, "tracker");
-	const std::string kp = "tracker.";
-	r.known(k, kp, { "model", "slot_a", "slot_b", "public_key", "particles", "seed", "deadline_ms" });
-	r.str(k, "model", kp, c.tracker.model);
-	r.str(k, "slot_a", kp, c.tracker.slotA);
-	r.str(k, "slot_b", kp, c.tracker.slotB);
-	r.str(k, "public_key", kp, c.tracker.publicKey);
-	r.integer(k, "particles", kp, c.tracker.particles, 0, 100000);
-	r.integer(k, "seed", kp, c.tracker.seed, 0, 9007199254740992.0);
-	r.number(k, "deadline_ms", kp, c.tracker.deadlineMs);
-
-	const cv::FileNode sm = r.section(root, "sim");
-	const std::string sp = "sim.";
-	r.known(sm, sp, { "clip", "amc", "frames", "background_frames", "faults", "shape" });
-	r.str(sm, "clip", sp, c.sim.clip);
-	r.str(sm, "amc", sp, c.sim.amc);
-	r.integer(sm, "frames", sp, c.sim.frames, 0, 1e7);
-	r.integer(sm, "background_frames", sp, c.sim.backgroundFrames, 0, 100000);
-	r.str(sm, "faults", sp, c.sim.faults);
-	r.str(sm, "shape", sp, c.sim.shape);
-
-	if (r.failed())
-		return bad(error, r.error);
-	if (Status s = validateFirmwareConfig(c, path, error); !s)
-		return s;
-	out = std::move(c);
-	return Status::ok();
 }
 
 Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std::string *error)

@@ -111,6 +111,18 @@ bool readMatrix(const cv::FileNode &node, int rows, int cols, double *out, std::
 		why = "missing";
 		return false;
 	}
+	// The declared shape first: decoding an opencv-matrix allocates
+	// rows x cols before reading its data (a hostile 1e9 x 1e9 would).
+	if (node.isMap()) {
+		const cv::FileNode r = node["rows"], c = node["cols"];
+		const bool shapeOk = r.isInt() && c.isInt() &&
+				     ((int(r) == rows && int(c) == cols) ||
+				      ((rows == 1 || cols == 1) && int(r) == cols && int(c) == rows));
+		if (!shapeOk) {
+			why = fmt("expected a %gx%g opencv-matrix", rows, cols);
+			return false;
+		}
+	}
 	cv::Mat m;
 	try {
 		node >> m;

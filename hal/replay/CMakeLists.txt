@@ -4,6 +4,5 @@
 if(TARGET OpenCV::host)
   pirouette_component(NAME hal_replay
     SOURCES src/image_file.cpp src/recording.cpp src/replay.cpp src/writer.cpp
-    PUBLIC_LIBS hal common
-    PRIVATE_LIBS OpenCV::host)
+    PUBLIC_LIBS hal common OpenCV::host)  # image_file.h hands out cv::Mat
 endif()

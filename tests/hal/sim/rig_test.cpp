@@ -240,6 +240,10 @@ TEST(Rig, PhysicalRangesAreCheckedFloatSafely)
 		{ "image_width: 320\n      image_height: 240", "image_width: 4096\n      image_height: 4096",
 		  "cameras[0].image_width" }, // each side fits, the pixel count does not
 		{ "data: [ -1500., 0., -1500. ]", "data: [ -1e200, 0., -1500. ]", "volume_min" },
+		// A declared shape is checked before decoding allocates rows x cols
+		// (found by fuzz_rig: 1e9 rows timed out in the allocator).
+		{ "volume_min: !!opencv-matrix\n   rows: 3", "volume_min: !!opencv-matrix\n   rows: 1000000000",
+		  "volume_min: expected a 3x1 opencv-matrix" },
 	};
 	for (const Case &c : cases) {
 		std::string t = text;
