@@ -57,7 +57,7 @@ run_demo() {
 	"$pirouette" sim render tests/data/learn/clips/14.asf tests/data/learn/clips/14_14_jj.amc \
 		--rig config/rigs/sim4.yaml --out "$rec" --frames "$frames" --force
 	step "track: pirouette track $rec --model $model --out $trk"
-	"$pirouette" track "$rec" --model "$model" --out "$trk" --quiet
+	"$pirouette" track "$rec" --model "$model" --out "$trk" --quiet --force
 	step "firmware: the box's frame loop (sim board) on $rec -> candump log + OSC to 127.0.0.1:9000"
 	(cd "$out" && "$pirouette" firmware --config "$root/config/firmware/sim.yaml" \
 		--rig "$rec/rig.yaml" --recording "$rec" --model "$model")
