@@ -269,41 +269,6 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 
 		const cv::FileNode o = r.section(root, "outputs");
 		if (!o.empty() && o.isMap()) {
-			r.known(o, "outputs.", { "can", "osc" });
-			const cv::FileNode can = o["can"];
-			const std::string kp = "outputs.can.";
-			if (!can.empty() && can.isMap()) {
-				r.known(can, kp, { "enabled", "mode", "interface", "log_path", "bitrate" });
-				c.can.enabled = true;
-				r.flag(can, "enabled", kp, c.can.enabled);
-				c.can.mode = CanOutput::Mode(
-					r.choice(can, "mode", kp, { "socketcan", "candump" }, int(c.can.mode)));
-				r.str(can, "interface", kp, c.can.interface);
-				r.str(can, "log_path", kp, c.can.logPath);
-				r.integer(can, "bitrate", kp, c.can.bitrate, 10000, 8000000);
-			} else if (!can.empty() && !can.isNone())
-				r.fail("outputs.can", "expected a map");
-			const cv::FileNode osc = o["osc"];
-			const std::string op = "outputs.osc.";
-			if (!osc.empty() && osc.isMap()) {
-				r.known(osc, op,
-					{ "enabled", "host", "port", "multicast", "multicast_ttl",
-					  "multicast_interface", "schema" });
-				c.osc.enabled = true;
-				r.flag(osc, "enabled", op, c.osc.enabled);
-				r.str(osc, "host", op, c.osc.host);
-				r.integer(osc, "port", op, c.osc.port, 1, 65535);
-				r.flag(osc, "multicast", op, c.osc.multicast);
-				r.integer(osc, "multicast_ttl", op, c.osc.multicastTtl, 0, 255);
-				r.str(osc, "multicast_interface", op, c.osc.multicastInterface);
-				c.osc.schema =
-					OscOutput::Schema(r.choice(osc, "schema", op, { "pirouette", "vmc" }, 0));
-			} else if (!osc.empty() && !osc.isNone())
-				r.fail("outputs.osc", "expected a map");
-		}
-
-		const cv::FileNode o = r.section(root, "outputs");
-		if (!o.empty() && o.isMap()) {
 			r.known(o, "outputs.", { "can", "osc", "mqtt" });
 			const cv::FileNode can = o["can"];
 			const std::string kp = "outputs.can.";
