@@ -35,7 +35,7 @@ if(TARGET hal_sim AND TARGET tracker_mocap)
 endif()
 
 if(TARGET firmware_sim_motion AND TARGET hal_replay)
-  target_sources(pirouette PRIVATE cli/sim.cpp)
+  target_sources(pirouette PRIVATE cli/sim.cpp cli/sim_render.cpp)
   target_link_libraries(pirouette PRIVATE firmware_sim_motion hal_replay)
 endif()
 

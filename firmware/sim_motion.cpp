@@ -69,7 +69,7 @@ size_t SimMotion::index(uint64_t slot) const
 sim::Skeleton SimMotion::skeleton(uint64_t slot, std::array<Eigen::Vector3d, body::kNumEvalJoints> *joints) const
 {
 	if (synthetic) {
-		const sim::Skeleton s = sim::syntheticWalker(static_cast<double>(index(slot)) / rate);
+		const sim::Skeleton s = sim::syntheticWalker(static_cast<double>(index(slot) + start) / rate);
 		if (joints) {
 			static const sim::Joint kMap[body::kNumEvalJoints] = {
 				sim::kPelvis, sim::kNeck,   sim::kHeadTop, sim::kLShoulder, sim::kRShoulder,
@@ -108,6 +108,10 @@ void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts,
 	out.clipName = clip[0];
 	if (clip[0] == "synthetic") {
 		out.synthetic = true;
+		if (opts.place)
+			throw std::runtime_error(
+				"synthetic: the walker has its own path (placement needs a mocap clip)");
+		out.start = opts.start;
 		out.frames = opts.frames > 0 ? opts.frames : static_cast<uint64_t>(10 * opts.rateHz);
 	} else {
 		mocap::LoadOptions opt;
@@ -155,17 +159,15 @@ void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts,
 		}
 		if (opts.ground) {
 			// Some sources put the floor elsewhere (e.g. the MotionBuilder BVH of
-			// CMU 16_15 stands ~1 m up): put the lowest shoe point of the clip on Y =
-			// 0.
+			// CMU 16_15 stands ~1 m up): put the lowest ankle of the clip at
+			// kGroundAnkleMm.
 			double minY = 1e18;
 			for (const auto &p : out.poses) {
 				body::FkResult<double> fk;
 				body::forwardKinematics(out.model, p, fk);
-				const sim::Skeleton sk = skeletonFromFk(out.model, fk);
-				for (sim::Joint j : { sim::kLAnkle, sim::kRAnkle, sim::kLToe, sim::kRToe })
-					minY = std::min(minY, static_cast<double>(sk.p[j][1]));
+				minY = std::min({ minY, fk.joints[body::JLAnkle].y(), fk.joints[body::JRAnkle].y() });
 			}
-			const double shift = 42.0 * out.shape.girth - minY;
+			const double shift = kGroundAnkleMm - minY;
 			for (auto &p : out.poses)
 				p.rootPos.y() += shift;
 			if (std::abs(shift) > 50.0 && note) {
@@ -174,11 +176,54 @@ void loadMotion(const std::vector<std::string> &clip, const MotionOptions &opts,
 				*note = out.clipName + ": moved the clip " + b + " in Y to put its feet on the floor";
 			}
 		}
+		if (opts.start >= out.poses.size()) {
+			char b[160];
+			snprintf(b, sizeof(b),
+				 ": --start frame %llu is past the clip's last frame (%zu frames at %.0f Hz)",
+				 static_cast<unsigned long long>(opts.start), out.poses.size(), opts.rateHz);
+			throw std::runtime_error(out.clipName + b);
+		}
+		out.poses.erase(out.poses.begin(), out.poses.begin() + static_cast<long>(opts.start));
 		out.frames = out.poses.size();
 		if (opts.frames > 0)
 			out.frames = std::min<uint64_t>(out.frames, opts.frames);
 		out.poses.resize(out.frames);
+		if (opts.place) {
+			Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+			for (const auto &p : out.poses)
+				mean += p.rootPos;
+			mean /= static_cast<double>(out.poses.size());
+			const Eigen::AngleAxisd yaw(opts.placeYawRad, Eigen::Vector3d::UnitY());
+			for (auto &p : out.poses) {
+				Eigen::Vector3d d = p.rootPos - mean;
+				d.y() = 0;
+				d = yaw * d;
+				p.rootPos =
+					Eigen::Vector3d(opts.placeXMm + d.x(), p.rootPos.y(), opts.placeZMm + d.z());
+				p.root = Eigen::Quaterniond(yaw) * p.root;
+				p.root.normalize();
+			}
+		}
 	}
+}
+
+void placementFromSeed(uint64_t seed, double radiusMm, MotionOptions &opts)
+{
+	// splitmix64: three independent uniforms from the seed.
+	uint64_t z = seed * 0x9E3779B97F4A7C15ull + 0x632BE59BD9B4E019ull;
+	auto next = [&z]() {
+		z += 0x9E3779B97F4A7C15ull;
+		uint64_t x = z;
+		x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+		x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+		x ^= x >> 31;
+		return static_cast<double>(x >> 11) * (1.0 / 9007199254740992.0);
+	};
+	const double r = radiusMm * std::sqrt(next()), a = 2.0 * M_PI * next();
+	opts.place = true;
+	opts.placeXMm = r * std::cos(a);
+	opts.placeZMm = r * std::sin(a);
+	opts.placeYawRad = 2.0 * M_PI * next() - M_PI;
 }
 
 } // namespace pirouette::firmware

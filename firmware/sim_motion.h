@@ -27,15 +27,35 @@ struct MotionOptions {
 	uint64_t frames = 0;     // motion frames to keep (0 = the whole clip; synthetic: 10 s)
 	double bvhUnitMm = 0;    // mm per BVH unit (0 = guessed)
 	bool center = true;      // centre the clip's mean XZ at 0
-	bool ground = true;      // lowest shoe point of the clip on Y = 0
+	bool ground = true;      // lowest ankle of the clip at kGroundAnkleMm above Y = 0
+	// The segment: motion frames [start, start + frames) at the rig rate.
+	// centre and ground use the whole clip, so a segment keeps the height and
+	// place it has in the take.
+	uint64_t start = 0;
+	// Placement of the segment in the capture volume (mocap clips only): the
+	// segment is turned by placeYawRad about the vertical through its mean
+	// root XZ, and that mean is moved to (placeXMm, placeZMm).
+	bool place = false;
+	double placeXMm = 0, placeZMm = 0, placeYawRad = 0;
 	sim::BodyShape shape;
 };
+
+// Ground rule: the lowest ankle joint of a clip is put this high above the
+// floor (CMU's standing ankles are 80-110 mm above its floor; the lowest
+// over a jumping-jack take is 83 mm). The shoes are flattened onto the
+// floor by sim::buildBody where the rigid foot would go through it.
+constexpr double kGroundAnkleMm = 80.0;
+
+// Placement from a seed: mean root XZ uniform in a disc of radiusMm around
+// the origin, heading uniform in [-pi, pi). Deterministic in the seed.
+void placementFromSeed(uint64_t seed, double radiusMm, MotionOptions &opts);
 
 // Subject motion: retargeted mocap through the body model, or the synthetic
 // walker. Gives the scene per slot and the 15 evaluation joints; after the
 // last frame the subject holds its last pose.
 struct SimMotion : sim::SceneSource {
 	bool synthetic = false;
+	uint64_t start = 0; // synthetic: time offset in frames
 	body::BodyModel model;
 	std::vector<body::Pose<double>> poses;
 	uint64_t frames = 0;

@@ -27,6 +27,7 @@
 #include "pirouette/sim/world.h"
 
 #include "cli/command.h"
+#include "cli/sim_render.h"
 #include "sim_motion.h"
 
 namespace {
@@ -43,13 +44,17 @@ const char *kUsage =
 	"render options:\n"
 	"  --faults FILE          sim config: noise, drift, shadows, faults (docs/simulator.md)\n"
 	"  --seed N               overrides the config's seed (same seed -> byte-identical output)\n"
-	"  --frames N             render only the first N motion frames at the rig rate\n"
+	"  --frames N             render only N motion frames at the rig rate (default: to the clip's end)\n"
+	"  --start S | --start-frame N  the segment starts S seconds / N rig-rate frames into the clip\n"
+	"  --place-seed S         place the segment at a random root XZ (disc of 600 mm) and heading\n"
+	"  --offset-mm X,Z --yaw-deg A  place the segment's mean root XZ at (X, Z), turned by A about Y\n"
+	"  --appearance-seed S    random skin, hair, clothes, sleeves (sim::BodyShape::withAppearance)\n"
 	"  --background-frames N  empty-scene frames first (default: config, 30)\n"
 	"  --shape NAME           subject shape: default slim heavy tall short (model mismatch)\n"
 	"  --girth X --limb-scale X --torso-width X   fine shape control (1 = default body)\n"
 	"  --masks                also write true silhouettes to mask<i>/\n"
 	"  --no-center            keep the clip's root position (default: centre its mean XZ at 0)\n"
-	"  --no-ground            keep the clip's height (default: lowest shoe point of the clip on Y = 0)\n"
+	"  --no-ground            keep the clip's height (default: lowest ankle of the clip 80 mm above Y = 0)\n"
 	"  --no-bvh               do not write groundtruth.bvh\n"
 	"  --unit-mm U            mm per BVH unit (default: guessed)\n"
 	"  --force                replace DIR if it exists\n";
@@ -64,38 +69,15 @@ double number(const char *opt, const char *v, double lo, double hi)
 	return x;
 }
 
-// Writes ground truth per row and hands the sim's true masks to the writer.
-struct Hook : replay::CaptureHook {
-	const firmware::SimMotion *motion = nullptr;
-	sim::SimWorld *world = nullptr;
-	bool masks = false;
-	void masksFor(const hal::FrameBuffer *const *frames, int n, const uint8_t **out) override
-	{
-		if (!masks)
-			return;
-		for (int i = 0; i < n; ++i)
-			out[i] = frames[i] ? world->camera(i).maskOf(*frames[i]) : nullptr;
-	}
-	bool onRow(uint64_t frame, uint64_t slot, bool background, replay::RecordingWriter &w) override
-	{
-		if (background)
-			return true;
-		std::array<Eigen::Vector3d, body::kNumEvalJoints> j;
-		motion->skeleton(slot, &j);
-		for (int k = 0; k < body::kNumEvalJoints; ++k)
-			w.addGroundTruth(frame, body::kEvalJointNames[static_cast<size_t>(k)],
-					 j[static_cast<size_t>(k)].data());
-		return true;
-	}
-};
-
 int render(int argc, char **argv)
 {
-	std::vector<std::string> pos;
-	std::string rigPath, out, faults, shapeName = "default";
-	long long seed = -1, frames = -1, bgFrames = -1;
-	double girth = -1, limb = -1, torso = -1, unitMm = 0;
-	bool masks = false, center = true, ground = true, bvh = true, force = false;
+	cli::RenderJob job;
+	std::string shapeName = "default";
+	long long frames = -1, startFrame = -1, placeSeed = -1, appearanceSeed = -1;
+	double startSeconds = -1, girth = -1, limb = -1, torso = -1;
+	double offX = 0, offZ = 0, yawDeg = 0;
+	bool offset = false, yaw = false;
+	firmware::MotionOptions &mo = job.motion;
 	for (int i = 2; i < argc; ++i) {
 		const std::string s = argv[i];
 		auto value = [&]() -> const char * {
@@ -104,17 +86,36 @@ int render(int argc, char **argv)
 			return argv[++i];
 		};
 		if (s == "--rig")
-			rigPath = value();
+			job.rigPath = value();
 		else if (s == "--out")
-			out = value();
+			job.out = value();
 		else if (s == "--faults")
-			faults = value();
+			job.faults = value();
 		else if (s == "--seed")
-			seed = static_cast<long long>(number("--seed", value(), 0, 9e15));
+			job.seed = static_cast<long long>(number("--seed", value(), 0, 9e15));
 		else if (s == "--frames")
 			frames = static_cast<long long>(number("--frames", value(), 1, 1e7));
-		else if (s == "--background-frames")
-			bgFrames = static_cast<long long>(number("--background-frames", value(), 0, 1e5));
+		else if (s == "--start")
+			startSeconds = number("--start", value(), 0, 1e6);
+		else if (s == "--start-frame")
+			startFrame = static_cast<long long>(number("--start-frame", value(), 0, 1e9));
+		else if (s == "--place-seed")
+			placeSeed = static_cast<long long>(number("--place-seed", value(), 0, 9e15));
+		else if (s == "--appearance-seed")
+			appearanceSeed = static_cast<long long>(number("--appearance-seed", value(), 0, 9e15));
+		else if (s == "--offset-mm") {
+			const std::string v = value();
+			const size_t comma = v.find(',');
+			if (comma == std::string::npos)
+				throw std::runtime_error("--offset-mm: expected X,Z in mm, got '" + v + "'");
+			offX = number("--offset-mm", v.substr(0, comma).c_str(), -1e5, 1e5);
+			offZ = number("--offset-mm", v.substr(comma + 1).c_str(), -1e5, 1e5);
+			offset = true;
+		} else if (s == "--yaw-deg") {
+			yawDeg = number("--yaw-deg", value(), -360, 360);
+			yaw = true;
+		} else if (s == "--background-frames")
+			job.bgFrames = static_cast<long long>(number("--background-frames", value(), 0, 1e5));
 		else if (s == "--shape")
 			shapeName = value();
 		else if (s == "--girth")
@@ -124,46 +125,30 @@ int render(int argc, char **argv)
 		else if (s == "--torso-width")
 			torso = number("--torso-width", value(), 0.3, 3);
 		else if (s == "--unit-mm")
-			unitMm = number("--unit-mm", value(), 1e-6, 1e6);
+			mo.bvhUnitMm = number("--unit-mm", value(), 1e-6, 1e6);
 		else if (s == "--masks")
-			masks = true;
+			job.masks = true;
 		else if (s == "--no-center")
-			center = false;
+			mo.center = false;
 		else if (s == "--no-ground")
-			ground = false;
+			mo.ground = false;
 		else if (s == "--no-bvh")
-			bvh = false;
+			job.bvh = false;
 		else if (s == "--force")
-			force = true;
+			job.force = true;
 		else if (s.size() > 1 && s[0] == '-')
 			throw std::runtime_error("unknown option '" + s + "'");
 		else
-			pos.push_back(s);
+			job.clip.push_back(s);
 	}
-	if (pos.empty() || rigPath.empty() || out.empty()) {
+	if (job.clip.empty() || job.rigPath.empty() || job.out.empty()) {
 		fputs(kUsage, stderr);
 		return 2;
 	}
-	common::Rig rig;
-	std::string err;
-	if (!common::loadRig(rigPath, rig, &err))
-		throw std::runtime_error(err);
-	sim::SimConfig cfg;
-	if (!faults.empty() && !sim::loadSimConfig(faults, rig.cameraCount(), cfg, &err))
-		throw std::runtime_error(err);
-	cfg.cameras.resize(static_cast<size_t>(rig.cameraCount()));
-	if (seed >= 0)
-		cfg.seed = static_cast<uint64_t>(seed);
-	if (bgFrames >= 0)
-		cfg.backgroundFrames = static_cast<int>(bgFrames);
-
-	firmware::SimMotion motion;
-	firmware::MotionOptions mo;
-	mo.rateHz = rig.frameRateHz;
-	mo.background = static_cast<uint64_t>(cfg.backgroundFrames);
-	mo.bvhUnitMm = unitMm;
-	mo.center = center;
-	mo.ground = ground;
+	if (startSeconds >= 0 && startFrame >= 0)
+		throw std::runtime_error("--start and --start-frame: give one of them");
+	if (placeSeed >= 0 && (offset || yaw))
+		throw std::runtime_error("--place-seed and --offset-mm/--yaw-deg: give one of them");
 	if (!sim::BodyShape::preset(shapeName.c_str(), mo.shape))
 		throw std::runtime_error("--shape: expected default, slim, heavy, tall or short, got '" + shapeName +
 					 "'");
@@ -173,74 +158,36 @@ int render(int argc, char **argv)
 		mo.shape.torsoWidth = static_cast<float>(torso);
 	if (limb > 0)
 		mo.shape.limbLength = static_cast<float>(limb);
-	if (pos[0] == "synthetic")
-		bvh = false;
+	if (appearanceSeed >= 0)
+		mo.shape = mo.shape.withAppearance(static_cast<uint64_t>(appearanceSeed));
 	mo.frames = frames > 0 ? static_cast<uint64_t>(frames) : 0;
-	std::string note;
-	firmware::loadMotion(pos, mo, motion, &note);
-	if (!note.empty())
-		fprintf(stderr, "pirouette sim render: %s (--no-ground keeps it)\n", note.c_str());
-	const std::string &clipName = motion.clipName;
-
-	sim::SimWorld world;
-	Status s = world.init(rig, cfg, &motion);
-	if (!s)
-		throw std::runtime_error(std::string("sim world: ") + s.message());
-	world.setRenderMasks(masks);
-	hal::TriggerConfig tc;
-	tc.rateNum = static_cast<uint32_t>(std::lround(rig.frameRateHz * 1000));
-	tc.rateDen = 1000;
-	if (!world.trigger().configure(tc) || !world.trigger().start())
-		throw std::runtime_error("sim trigger: configure/start failed");
-	std::vector<hal::Camera *> cams;
-	for (int i = 0; i < world.cameraCount(); ++i) {
-		hal::CameraConfig cc;
-		cc.width = static_cast<uint32_t>(rig.cameras[static_cast<size_t>(i)].imageWidth);
-		cc.height = static_cast<uint32_t>(rig.cameras[static_cast<size_t>(i)].imageHeight);
-		cc.fpsNum = tc.rateNum;
-		cc.fpsDen = tc.rateDen;
-		cc.bufferCount = 8; // frames of up to ~4 open edges are held by capture()
-		Status c = world.camera(i).configure(cc);
-		if (!c || !(c = world.camera(i).start()))
-			throw std::runtime_error(std::string(world.camera(i).name()) + ": " + c.message());
-		cams.push_back(&world.camera(i));
+	if (startFrame >= 0)
+		mo.start = static_cast<uint64_t>(startFrame);
+	job.startSeconds = startSeconds;
+	if (placeSeed >= 0)
+		firmware::placementFromSeed(static_cast<uint64_t>(placeSeed), cli::kPlaceRadiusMm, mo);
+	else if (offset || yaw) {
+		mo.place = true;
+		mo.placeXMm = offX;
+		mo.placeZMm = offZ;
+		mo.placeYawRad = yawDeg * M_PI / 180.0;
 	}
-	replay::RecordingWriter writer;
-	if (!writer.begin(out, rig, force, &err))
-		throw std::runtime_error(err);
-	replay::CaptureOptions co;
-	co.slots = motion.background + motion.frames;
-	co.backgroundSlots = motion.background;
-	Hook hook;
-	hook.motion = &motion;
-	hook.world = &world;
-	hook.masks = masks;
-	replay::CaptureStats stats;
-	const auto t0 = std::chrono::steady_clock::now();
-	s = replay::capture(world.trigger(), cams.data(), world.cameraCount(), world.clock(), co, writer, &hook, stats,
-			    &err);
-	if (!s)
-		throw std::runtime_error(err);
-	if (bvh) {
-		std::vector<body::Pose<double>> used(motion.poses.begin(),
-						     motion.poses.begin() + static_cast<long>(motion.frames));
-		mocap::writeBvh(writer.tmpDir() + "/groundtruth.bvh", motion.model, used, rig.frameRateHz);
-	}
-	replay::RecordingMeta meta;
-	meta.generator = std::string("pirouette sim render ") + PIROUETTE_VERSION;
-	meta.clip = clipName;
-	meta.seed = cfg.seed;
-	if (!writer.finish(meta, &err))
-		throw std::runtime_error(err);
-	const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-	printf("%s: %llu frames (%llu background, %llu motion), %d cameras, seed %llu, %.2f s\n", out.c_str(),
-	       static_cast<unsigned long long>(stats.rows), static_cast<unsigned long long>(motion.background),
-	       static_cast<unsigned long long>(motion.frames), world.cameraCount(),
-	       static_cast<unsigned long long>(cfg.seed), secs);
-	for (int i = 0; i < world.cameraCount(); ++i)
-		printf("  %s: dropped %llu, late %llu\n", world.camera(i).name(),
-		       static_cast<unsigned long long>(stats.dropped[static_cast<size_t>(i)]),
-		       static_cast<unsigned long long>(stats.late[static_cast<size_t>(i)]));
+	cli::RenderResult r;
+	cli::renderRecording(job, r);
+	if (!r.note.empty())
+		fprintf(stderr, "pirouette sim render: %s (--no-ground keeps it)\n", r.note.c_str());
+	printf("%s: %llu frames (%llu background, %llu motion), %d cameras, seed %llu, %.2f s\n", job.out.c_str(),
+	       static_cast<unsigned long long>(r.rows), static_cast<unsigned long long>(r.background),
+	       static_cast<unsigned long long>(r.motionFrames), r.cameras, static_cast<unsigned long long>(r.seed),
+	       r.seconds);
+	if (mo.place)
+		printf("  placed at x %.0f mm, z %.0f mm, heading %+.1f deg; segment from motion frame %llu\n",
+		       mo.placeXMm, mo.placeZMm, mo.placeYawRad * 180.0 / M_PI,
+		       static_cast<unsigned long long>(r.startFrame));
+	for (int i = 0; i < r.cameras; ++i)
+		printf("  cam%d: dropped %llu, late %llu\n", i,
+		       static_cast<unsigned long long>(r.dropped[static_cast<size_t>(i)]),
+		       static_cast<unsigned long long>(r.late[static_cast<size_t>(i)]));
 	return 0;
 }
 

@@ -31,3 +31,7 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
   math(EXPR _cli_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_track_test PROPERTIES LABELS integration TIMEOUT ${_cli_timeout})
 endif()
+# The simulated subject from mocap (segments, placement, feet).
+if(TARGET firmware_sim_motion)
+  pirouette_add_test(NAME firmware_sim_motion_test SOURCES sim_motion_test.cpp LIBS firmware_sim_motion)
+endif()

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/sim/figure.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -133,6 +134,51 @@ bool BodyShape::preset(const char *name, BodyShape &out)
 	return true;
 }
 
+BodyShape BodyShape::withAppearance(uint64_t seed) const
+{
+	BodyShape s = *this;
+	uint64_t z = seed * 0xD1342543DE82EF95ull + 0x2545F4914F6CDD1Dull;
+	auto u = [&z]() { // splitmix64 -> [0, 1)
+		z += 0x9E3779B97F4A7C15ull;
+		uint64_t x = z;
+		x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+		x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+		x ^= x >> 31;
+		return static_cast<float>(x >> 40) * (1.f / 16777216.f);
+	};
+	auto pick = [&](const uint8_t(*table)[3], int n, uint8_t *out) {
+		const int i = std::min(n - 1, static_cast<int>(u() * static_cast<float>(n)));
+		memcpy(out, table[i], 3);
+	};
+	static const uint8_t kSkin[][3] = { { 250, 214, 190 }, { 224, 172, 140 }, { 190, 140, 100 },
+					    { 150, 100, 70 },  { 110, 72, 50 },   { 80, 55, 40 } };
+	static const uint8_t kHair[][3] = { { 20, 15, 10 },    { 60, 40, 25 },  { 120, 80, 40 },
+					    { 200, 170, 110 }, { 150, 60, 30 }, { 180, 180, 175 } };
+	static const uint8_t kCloth[][3] = { { 40, 90, 170 },   { 200, 40, 40 },  { 240, 240, 235 }, { 30, 30, 30 },
+					     { 60, 150, 70 },   { 240, 200, 40 }, { 130, 60, 150 },  { 250, 130, 40 },
+					     { 120, 120, 125 }, { 90, 200, 220 }, { 230, 120, 170 }, { 100, 70, 40 } };
+	static const uint8_t kTrousers[][3] = { { 45, 45, 55 }, { 30, 50, 110 }, { 140, 120, 90 },
+						{ 20, 20, 20 }, { 90, 90, 95 },  { 60, 80, 50 } };
+	static const uint8_t kShoes[][3] = { { 235, 235, 230 }, { 20, 20, 20 }, { 150, 40, 40 }, { 90, 60, 40 } };
+	pick(kSkin, 6, s.skin);
+	pick(kHair, 6, s.hair);
+	pick(kCloth, 12, s.shirt);
+	pick(kTrousers, 6, s.trousers);
+	pick(kShoes, 4, s.shoes);
+	memcpy(s.sleeveL, s.shirt, 3);
+	memcpy(s.sleeveR, s.shirt, 3);
+	s.ownSleeveColours = u() < 0.5f;
+	if (s.ownSleeveColours) {
+		pick(kCloth, 12, s.sleeveL);
+		pick(kCloth, 12, s.sleeveR);
+	}
+	const float sl = u();
+	s.sleeves = sl < 0.25f ? 0 : sl < 0.65f ? 1 : 2;
+	s.shorts = u() < 0.3f;
+	s.hairLength = 0.8f + 0.7f * u();
+	return s;
+}
+
 int buildBody(Skeleton &sk, const BodyShape &shape, Scene &scene)
 {
 	if (shape.limbLength != 1.f) {
@@ -168,7 +214,9 @@ int buildBody(Skeleton &sk, const BodyShape &shape, Scene &scene)
 	const V3 headC = neck + 0.5f * (top - neck);
 	ell(headC, axes, 88.f, 0.5f * headLen, 100.f, shape.skin, kPartHead);
 	const V3 upH = { axes[3], axes[4], axes[5] }, fwdH = { axes[6], axes[7], axes[8] };
-	ell(headC + (0.12f * headLen) * upH - 14.f * fwdH, axes, 92.f, 0.42f * headLen, 100.f, shape.hair, kPartHead);
+	const float hl = shape.hairLength;
+	ell(headC + (0.12f * headLen - 0.1f * headLen * (hl - 1.f)) * upH - (14.f + 10.f * (hl - 1.f)) * fwdH, axes,
+	    92.f, 0.42f * headLen * hl, 100.f, shape.hair, kPartHead);
 	cap(J(kThorax) + 0.5f * (neck - J(kThorax)), headC - (0.2f * headLen) * upH, 46.f, shape.skin, kPartNeck);
 	// Torso and hips.
 	const V3 pelvis = J(kPelvis), thorax = J(kThorax);
@@ -177,20 +225,34 @@ int buildBody(Skeleton &sk, const BodyShape &shape, Scene &scene)
 	ell(pelvis + 0.55f * (thorax - pelvis), axes, 160.f * tw, 0.62f * torsoLen, 105.f, shape.shirt, kPartTorso);
 	cap(J(kLShoulder), J(kRShoulder), 55.f, shape.shirt, kPartShoulders);
 	cap(J(kLHip), J(kRHip), 92.f * tw, shape.trousers, kPartHips);
-	// Arms: shirt sleeves to the elbow, bare forearms and hands.
-	cap(J(kLShoulder), J(kLElbow), 44.f, shape.shirt, kPartUpperArmL);
-	cap(J(kRShoulder), J(kRElbow), 44.f, shape.shirt, kPartUpperArmR);
-	cap(J(kLElbow), J(kLWrist), 35.f, shape.skin, kPartForearmL);
-	cap(J(kRElbow), J(kRWrist), 35.f, shape.skin, kPartForearmR);
+	// Arms: sleeves (to the elbow by default), forearms and hands.
+	const uint8_t *sl = shape.ownSleeveColours ? shape.sleeveL : shape.shirt;
+	const uint8_t *sr = shape.ownSleeveColours ? shape.sleeveR : shape.shirt;
+	cap(J(kLShoulder), J(kLElbow), 44.f, shape.sleeves >= 1 ? sl : shape.skin, kPartUpperArmL);
+	cap(J(kRShoulder), J(kRElbow), 44.f, shape.sleeves >= 1 ? sr : shape.skin, kPartUpperArmR);
+	cap(J(kLElbow), J(kLWrist), 35.f, shape.sleeves >= 2 ? sl : shape.skin, kPartForearmL);
+	cap(J(kRElbow), J(kRWrist), 35.f, shape.sleeves >= 2 ? sr : shape.skin, kPartForearmR);
 	cap(J(kLWrist), J(kLHand), 30.f, shape.skin, kPartHandL);
 	cap(J(kRWrist), J(kRHand), 30.f, shape.skin, kPartHandR);
 	// Legs: trousers, shoes.
 	cap(J(kLHip), J(kLKnee), 72.f, shape.trousers, kPartThighL);
 	cap(J(kRHip), J(kRKnee), 72.f, shape.trousers, kPartThighR);
-	cap(J(kLKnee), J(kLAnkle), 52.f, shape.trousers, kPartShinL);
-	cap(J(kRKnee), J(kRAnkle), 52.f, shape.trousers, kPartShinR);
-	cap(J(kLAnkle), J(kLToe), 42.f, shape.shoes, kPartFootL);
-	cap(J(kRAnkle), J(kRToe), 42.f, shape.shoes, kPartFootR);
+	cap(J(kLKnee), J(kLAnkle), 52.f, shape.shorts ? shape.skin : shape.trousers, kPartShinL);
+	cap(J(kRKnee), J(kRAnkle), 52.f, shape.shorts ? shape.skin : shape.trousers, kPartShinR);
+	const float shoeR = 42.f * g;
+	auto shoe = [&](Joint knee, Joint ankle, Joint toe, BodyPart part) {
+		const V3 a = J(ankle), t = J(toe);
+		const V3 down = normalized(a - J(knee), { 0.f, -1.f, 0.f });
+		const V3 d = t - a;
+		const V3 fwd = normalized(d - dot(d, down) * down, { 0.f, 0.f, 1.f });
+		// Heel: 45 mm behind the ankle, as far down the shin line as the toe.
+		V3 heel = a + dot(d, down) * down - 45.f * fwd, tip = t;
+		heel.y = std::max(heel.y, shoeR);
+		tip.y = std::max(tip.y, shoeR);
+		cap(heel, tip, 42.f, shape.shoes, part);
+	};
+	shoe(kLKnee, kLAnkle, kLToe, kPartFootL);
+	shoe(kRKnee, kRAnkle, kRToe, kPartFootR);
 	return scene.count - before;
 }
 

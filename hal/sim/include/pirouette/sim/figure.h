@@ -78,13 +78,31 @@ struct BodyShape {
 	uint8_t trousers[3] = { 45, 45, 55 };
 	uint8_t shoes[3] = { 235, 235, 230 };
 	uint8_t hair[3] = { 60, 40, 25 };
+	// Appearance variety (appearance()): the sleeves' colours per side (the
+	// shirt's when unset), how far the sleeves reach (0 none: bare upper
+	// arms, 1 to the elbow, 2 to the wrist), shorts (bare shins), the hair's
+	// length (scales the hair ellipsoid down the back of the head).
+	bool ownSleeveColours = false;
+	uint8_t sleeveL[3] = { 40, 90, 170 };
+	uint8_t sleeveR[3] = { 40, 90, 170 };
+	uint8_t sleeves = 1;
+	bool shorts = false;
+	float hairLength = 1.f;
 
 	// Presets: "default", "slim", "heavy", "tall", "short".
 	static bool preset(const char *name, BodyShape &out);
+	// A random appearance from a seed, on this shape's lengths and girth:
+	// skin tone, hair colour and length, shirt, trousers or shorts, shoes,
+	// sleeve length and (one time in two) left/right sleeves of different
+	// colours. Deterministic in the seed.
+	BodyShape withAppearance(uint64_t seed) const;
 };
 
 // Applies shape.limbLength to the skeleton (in place), then appends the body's
 // primitives to `scene`. Returns the number added (0 if the scene is full).
+// Shoes: a capsule from the heel (behind the ankle, as low as the toe end)
+// to the toe; an end that would go through the floor (Y = 0) is lifted onto
+// it, as a shoe flexes on contact, since the rigid foot has no ankle joint.
 int buildBody(Skeleton &skeleton, const BodyShape &shape, Scene &scene);
 
 // A deterministic synthetic subject for tests and benchmarks: walks a circle
