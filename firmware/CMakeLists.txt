@@ -48,8 +48,14 @@ if(TARGET tracker_core AND TARGET hal_frameset)
   target_include_directories(firmware_loop PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   if(TARGET hal_replay AND TARGET tracker_mocap)
     target_sources(pirouette PRIVATE loop_replay.cpp cli/args.cpp cli/track_output.cpp cli/track.cpp cli/track2d.cpp cli/bench.cpp
-      cli/bench_evidence.cpp)
+      cli/bench_evidence.cpp cli/error_budget.cpp)
     target_link_libraries(pirouette PRIVATE firmware_loop hal_replay tracker_mocap OpenCV::host)
+    # The accuracy suite trains (tracker_learn) and renders (cli/sim_render.cpp).
+    if(TARGET tracker_learn AND TARGET firmware_sim_motion)
+      target_sources(pirouette PRIVATE cli/bench_suite.cpp)
+      target_link_libraries(pirouette PRIVATE tracker_learn)
+      target_compile_definitions(pirouette PRIVATE PIROUETTE_HAVE_BENCH_SUITE=1)
+    endif()
   endif()
 endif()
 

@@ -202,6 +202,7 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		TrackedFrame t;
 		t.frame = it->second;
 		t.tracked = (p.status & hal::kPoseTracking) != 0;
+		t.outOfModel = (p.status & hal::kPoseOutOfModel) != 0;
 		t.confidence = p.confidence;
 		for (int j = 0; j < body::kNumEvalJoints; ++j)
 			for (int c = 0; c < 3; ++c)
@@ -246,22 +247,39 @@ void scoreFrame(TrackedFrame &t)
 	}
 	t.meanErrorMm = sum / body::kNumEvalJoints;
 	t.maxErrorMm = mx;
+	// Heading: the hip axis (left - right) in the floor plane, both ways.
+	const double ex = double(t.joints[body::JLHip][0]) - t.joints[body::JRHip][0];
+	const double ez = double(t.joints[body::JLHip][2]) - t.joints[body::JRHip][2];
+	const double gx = t.gt.joints[body::JLHip][0] - t.gt.joints[body::JRHip][0];
+	const double gz = t.gt.joints[body::JLHip][2] - t.gt.joints[body::JRHip][2];
+	t.headingErrorDeg =
+		std::abs(std::remainder(std::atan2(ez, ex) - std::atan2(gz, gx), 2.0 * M_PI)) * 180.0 / M_PI;
 }
 
 void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLossFrames)
 {
 	r.gtFrames = r.trackedGtFrames = r.lostFrames = 0;
+	r.reversedFrames = r.longestReversedRun = r.outOfModelFrames = 0;
 	std::vector<double> errors;
+	double heading = 0;
+	int run = 0;
 	for (const TrackedFrame &t : r.frames) {
 		r.lostFrames += t.tracked ? 0 : 1;
+		r.outOfModelFrames += t.outOfModel ? 1 : 0;
 		if (!t.hasGroundTruth)
 			continue;
 		r.gtFrames++;
 		if (t.tracked) {
 			errors.push_back(t.meanErrorMm);
 			r.trackedGtFrames++;
+			heading += t.headingErrorDeg;
+			const bool reversed = t.headingErrorDeg > 90.0;
+			r.reversedFrames += reversed ? 1 : 0;
+			run = reversed ? run + 1 : 0;
+			r.longestReversedRun = std::max(r.longestReversedRun, run);
 		}
 	}
+	r.headingMeanDeg = r.trackedGtFrames ? heading / r.trackedGtFrames : 0.0;
 	int over = 0;
 	if (!errors.empty()) {
 		double s = 0;
@@ -295,7 +313,7 @@ void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLoss
 
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 {
-	char buf[2048];
+	char buf[4096];
 	const auto &st = r.loop.stage;
 	auto ms = [](const firmware::PerfCounter &c) {
 		return c.meanNs() * 1e-6;
@@ -312,14 +330,16 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		"{\"recording\":\"%s\",\"model\":\"%s\",\"tracker\":\"%s\",\"particles\":%d,\"seed\":%llu,"
 		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"mean_error_mm\":%.2f,"
 		"\"median_error_mm\":%.2f,\"share_over_150mm\":%.4f,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
-		"\"heading_flips\":%llu,"
+		"\"heading_flips\":%llu,\"heading_error_deg\":%.2f,\"reversed_frames\":%d,\"longest_reversed_run\":%d,"
+		"\"out_of_model_frames\":%d,\"evidence_floor_mm\":%.2f,\"model_floor_mm\":%.2f,"
 		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
 		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
 		(unsigned long long)opt.tracker.seed, r.frames.size(), r.gtFrames, r.trackedGtFrames, r.meanErrorMm,
 		r.medianErrorMm, r.shareOver150, (unsigned long long)r.lostFrames,
-		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips, reacq,
-		r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		(unsigned long long)r.pipeline.reinitialisations, (unsigned long long)r.pipeline.headingFlips,
+		r.headingMeanDeg, r.reversedFrames, r.longestReversedRun, r.outOfModelFrames, r.evidenceFloorMm,
+		r.modelFloorMm, reacq, r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
 		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
 	return buf;

@@ -39,7 +39,9 @@ struct TrackedFrame {
 	uint64_t frame = 0;
 	bool tracked = false;
 	bool hasGroundTruth = false;
+	bool outOfModel = false; // hal::kPoseOutOfModel
 	float confidence = 0.f;
+	double headingErrorDeg = 0.0; // |yaw of the estimate's hips - the truth's| (tracked frames with ground truth)
 	double meanErrorMm = 0.0, maxErrorMm = 0.0;
 	std::array<std::array<float, 3>, body::kNumEvalJoints> joints{};
 	body::Pose<float> pose;
@@ -61,6 +63,14 @@ struct TrackRunResult {
 	double meanErrorMm = 0.0, medianErrorMm = 0.0, shareOver150 = 0.0;
 	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
 	std::vector<int> reacquisitionFrames;
+	// Heading (yaw of the left-right hip axis, estimate vs truth), over
+	// tracked frames with ground truth: mean |error|, frames reversed (> 90
+	// degrees) and the longest run of consecutive reversed frames.
+	double headingMeanDeg = 0.0;
+	int reversedFrames = 0, longestReversedRun = 0;
+	int outOfModelFrames = 0; // frames published with kPoseOutOfModel
+	// Error budget (optional, `pirouette track --budget`, the suite): < 0 = not measured.
+	double evidenceFloorMm = -1.0, modelFloorMm = -1.0;
 };
 
 // Root hint from one ground-truth frame: pelvis position and the heading of

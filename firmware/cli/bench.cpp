@@ -18,6 +18,7 @@
 
 #include "cli/args.h"
 #include "cli/bench_evidence.h"
+#include "cli/bench_suite.h"
 #include "cli/command.h"
 #include "loop_replay.h"
 
@@ -242,7 +243,9 @@ int runBench(int argc, char **argv)
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
 		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n"
-		       "       pirouette bench evidence RECORDING [--yaw 0,45,90,180]\n");
+		       "       pirouette bench evidence RECORDING [--yaw 0,45,90,180]\n"
+		       "       pirouette bench suite CONFIG.yaml --out DIR [--seeds N] [--rigs sim4,sim5] [--trackers ...]\n"
+		       "                 [--particles 500] [--segment-frames 90] [--quick] (--help for all)\n");
 		return argc < 2 ? 2 : 0;
 	}
 	if (!strcmp(argv[1], "speed"))
@@ -251,7 +254,11 @@ int runBench(int argc, char **argv)
 		return benchAccuracy(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "evidence"))
 		return benchEvidence(argc - 1, argv + 1);
-	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy, evidence)\n", argv[1]);
+#ifdef PIROUETTE_HAVE_BENCH_SUITE
+	if (!strcmp(argv[1], "suite"))
+		return benchSuite(argc - 1, argv + 1);
+#endif
+	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy, evidence, suite)\n", argv[1]);
 	return 2;
 }
 

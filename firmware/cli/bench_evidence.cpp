@@ -31,73 +31,42 @@
 
 namespace pirouette::cli {
 
-int benchEvidence(int argc, char **argv)
+bool fitFromTruth(const std::string &recording, const std::vector<float> &yaws, std::vector<FitFromTruth> &result,
+		  std::string *error)
 {
-	std::string recording;
-	std::vector<float> yaws;
-	ArgReader args("pirouette bench evidence", argc, argv);
-	while (args.next()) {
-		std::vector<int> deg;
-		if (args.is("--yaw")) {
-			if (args.intList(deg, -360, 360))
-				for (int d : deg)
-					yaws.push_back(float(d * M_PI / 180.0));
-		} else if (args.is("--help") || args.is("-h")) {
-			printf("usage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n");
-			return 0;
-		} else if (!args.positional(recording))
-			args.unknown();
-	}
-	if (args.failed()) {
-		fprintf(stderr, "%s\nusage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n",
-			args.error().c_str());
-		return 2;
-	}
-	if (recording.empty()) {
-		fprintf(stderr, "pirouette bench evidence: RECORDING is required\n");
-		return 2;
-	}
-	if (yaws.empty())
-		yaws = { 0.f, float(M_PI / 4), float(M_PI / 2), float(M_PI) };
-
+	result.clear();
 	replay::Recording rec;
-	std::string err;
-	if (Status s = rec.open(recording, &err); !s) {
-		fprintf(stderr, "pirouette bench evidence: %s\n", err.c_str());
-		return 1;
-	}
+	if (Status s = rec.open(recording, error); !s)
+		return false;
 	mocap::Retargeted truth;
 	try {
 		mocap::LoadOptions lo;
 		lo.bvhUnitMm = 1.0; // written by `pirouette sim render` in mm
 		truth = mocap::retarget(mocap::loadBvh(recording + "/groundtruth.bvh", lo));
 	} catch (const std::exception &e) {
-		fprintf(stderr, "pirouette bench evidence: %s/groundtruth.bvh: %s\n", recording.c_str(), e.what());
-		return 1;
+		*error = recording + "/groundtruth.bvh: " + e.what();
+		return false;
 	}
 	const body::BodyModelF body = truth.model.cast<float>();
 	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes;
 	const int nb = core::defaultBlobShapes(body, shapes);
 	evidence::AppearanceModel app;
 	if (Status s = app.init({ shapes.data(), size_t(nb) }, body::kNumSegments); !s) {
-		fprintf(stderr, "pirouette bench evidence: blob shapes: %s\n", s.message());
-		return 1;
+		*error = std::string("blob shapes: ") + s.message();
+		return false;
 	}
-	printf("| yaw offset | frames | quality min | p10 | median | max | lost (< %.2f) | blob centre error mm (mean) |\n",
-	       double(evidence::FitConfig{}.lostQuality));
-	printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
 	const int bg = rec.backgroundFrames();
 	for (const float yaw : yaws) {
 		evidence::EvidenceStage stage;
 		if (Status s = stage.init(rec.rig(), nb, evidence::EvidenceConfig{}); !s) {
-			fprintf(stderr, "pirouette bench evidence: %s\n", s.message());
-			return 1;
+			*error = s.message();
+			return false;
 		}
 		std::vector<cv::Mat> mats(size_t(rec.cameraCount()));
 		std::vector<evidence::ImageView> views(size_t(rec.cameraCount()));
-		std::vector<float> quality;
+		FitFromTruth r;
+		r.yawRad = yaw;
 		double centreErr = 0;
-		int lost = 0;
 		for (const replay::RecordingRow &row : rec.rows()) {
 			for (int c = 0; c < rec.cameraCount(); ++c) {
 				cv::Mat m = cv::imread(rec.imagePath(c, row.frame), cv::IMREAD_COLOR);
@@ -130,31 +99,73 @@ int benchEvidence(int argc, char **argv)
 			}
 			evidence::EvidenceOutput out;
 			if (Status s = stage.step(views, { &start, size_t(subject ? 1 : 0) }, out); !s) {
-				fprintf(stderr, "pirouette bench evidence: frame %llu: %s\n",
-					(unsigned long long)row.frame, s.message());
-				return 1;
+				*error = "frame " + std::to_string(row.frame) + ": " + s.message();
+				return false;
 			}
 			if (!subject || out.state == evidence::EvidenceState::Learning ||
 			    out.state == evidence::EvidenceState::NoData)
 				continue;
-			quality.push_back(out.fit.quality);
-			lost += out.fit.lost ? 1 : 0;
+			r.quality.push_back(out.fit.quality);
+			r.lost += out.fit.lost ? 1 : 0;
 			double e = 0;
 			for (int j = 0; j < nb; ++j)
 				e += double((out.fit.mixture.mean[size_t(j)] - want.mean[size_t(j)]).norm());
 			centreErr += e / nb;
 		}
-		if (quality.empty()) {
-			fprintf(stderr, "pirouette bench evidence: %s: no subject frames with ground truth\n",
-				recording.c_str());
-			return 1;
+		if (r.quality.empty()) {
+			*error = recording + ": no subject frames with ground truth";
+			return false;
 		}
-		std::vector<float> q = quality;
+		r.centreErrorMm = centreErr / double(r.quality.size());
+		result.push_back(std::move(r));
+	}
+	return true;
+}
+
+int benchEvidence(int argc, char **argv)
+{
+	std::string recording;
+	std::vector<float> yaws;
+	ArgReader args("pirouette bench evidence", argc, argv);
+	while (args.next()) {
+		std::vector<int> deg;
+		if (args.is("--yaw")) {
+			if (args.intList(deg, -360, 360))
+				for (int d : deg)
+					yaws.push_back(float(d * M_PI / 180.0));
+		} else if (args.is("--help") || args.is("-h")) {
+			printf("usage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n");
+			return 0;
+		} else if (!args.positional(recording))
+			args.unknown();
+	}
+	if (args.failed()) {
+		fprintf(stderr, "%s\nusage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n",
+			args.error().c_str());
+		return 2;
+	}
+	if (recording.empty()) {
+		fprintf(stderr, "pirouette bench evidence: RECORDING is required\n");
+		return 2;
+	}
+	if (yaws.empty())
+		yaws = { 0.f, float(M_PI / 4), float(M_PI / 2), float(M_PI) };
+
+	std::vector<FitFromTruth> fits;
+	std::string err;
+	if (!fitFromTruth(recording, yaws, fits, &err)) {
+		fprintf(stderr, "pirouette bench evidence: %s\n", err.c_str());
+		return 1;
+	}
+	printf("| yaw offset | frames | quality min | p10 | median | max | lost (< %.2f) | blob centre error mm (mean) |\n",
+	       double(evidence::FitConfig{}.lostQuality));
+	printf("|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+	for (const FitFromTruth &f : fits) {
+		std::vector<float> q = f.quality;
 		std::sort(q.begin(), q.end());
-		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(yaw) * 180.0 / M_PI,
+		printf("| %.0f° | %zu | %.3f | %.3f | %.3f | %.3f | %d | %.1f |\n", double(f.yawRad) * 180.0 / M_PI,
 		       q.size(), double(q.front()), double(q[q.size() / 10]), double(q[q.size() / 2]), double(q.back()),
-		       lost, centreErr / double(q.size()));
-		fflush(stdout);
+		       f.lost, f.centreErrorMm);
 	}
 	return 0;
 }

@@ -1,9 +1,24 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 
+#include <string>
+#include <vector>
+
 namespace pirouette::cli {
 
 // `pirouette bench evidence`: the blob fit started from the true pose.
 int benchEvidence(int argc, char **argv);
+
+// The same measurement as a function (the accuracy suite's evidence floor):
+// for each yaw offset, the fit from the true pose turned by it, over the
+// recording's subject frames with ground truth.
+struct FitFromTruth {
+	float yawRad = 0.f;
+	std::vector<float> quality; // per frame
+	int lost = 0;
+	double centreErrorMm = 0.0; // mean over frames of the mean fitted-vs-true blob centre distance
+};
+bool fitFromTruth(const std::string &recording, const std::vector<float> &yaws, std::vector<FitFromTruth> &out,
+		  std::string *error);
 
 } // namespace pirouette::cli

@@ -157,13 +157,14 @@ bool writeTrackOutputs(const std::string &outDir, const TrackRunResult &res, con
 				f << line;
 			}
 		}
-		e << "frame,tracked,confidence,mean_error_mm,max_error_mm\n";
+		e << "frame,tracked,confidence,mean_error_mm,max_error_mm,heading_error_deg,out_of_model\n";
 		for (const TrackedFrame &t : res.frames) {
 			if (!t.hasGroundTruth)
 				continue;
-			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f\n", (unsigned long long)t.frame,
+			snprintf(line, sizeof(line), "%llu,%d,%.4f,%.1f,%.1f,%.1f,%d\n", (unsigned long long)t.frame,
 				 t.tracked ? 1 : 0, t.confidence, t.tracked ? t.meanErrorMm : -1.0,
-				 t.tracked ? t.maxErrorMm : -1.0);
+				 t.tracked ? t.maxErrorMm : -1.0, t.tracked ? t.headingErrorDeg : -1.0,
+				 t.outOfModel ? 1 : 0);
 			e << line;
 		}
 		s << opt.summaryJson << "\n";

@@ -33,6 +33,9 @@ enum PoseStatus : uint32_t {
 	kPosePartialFrameSet = 1u << 3, // one or more cameras missing in this set
 	kPoseDeadlineMiss = 1u << 4,
 	kPoseLearningBackground = 1u << 5,
+	// The tracker judges the motion to be outside its model (the pose is
+	// published but should not be trusted as the model's motion).
+	kPoseOutOfModel = 1u << 6,
 };
 
 // Where poses go (CAN, UDP/OSC, a file). publish() never blocks: a full queue

@@ -1,0 +1,205 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "cli/error_budget.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "pirouette/mocap/mocap.h"
+#include "pirouette/replay/replay.h"
+
+#include "cli/bench_evidence.h"
+
+namespace pirouette::cli {
+
+bool evidenceFloorMm(const std::string &recording, double &mm, std::string *error)
+{
+	std::vector<FitFromTruth> fits;
+	if (!fitFromTruth(recording, { 0.f }, fits, error))
+		return false;
+	mm = fits[0].centreErrorMm;
+	return true;
+}
+
+namespace {
+
+// The GP mean (paper §4.1, kernel of eq. (2)) of the theta outputs, double.
+struct ThetaGp {
+	const core::GpPredictorView *gp = nullptr;
+	int offset = 0, count = 0;
+	void eval(const Eigen::VectorXd &x, Eigen::VectorXd &y) const
+	{
+		const int q = gp->latentDim, m = gp->pseudoCount, d = gp->featureDim;
+		y.setZero(count);
+		for (int j = 0; j < m; ++j) {
+			double r2 = 0;
+			for (int a = 0; a < q; ++a) {
+				const double t = x[a] - double(gp->pseudoInputs[j * q + a]);
+				r2 += t * t;
+			}
+			const double k = double(gp->alphaRbf) * std::exp(-0.5 * double(gp->gamma) * r2);
+			for (int o = 0; o < count; ++o)
+				y[o] += k * double(gp->meanWeights[size_t(j) * size_t(d) + size_t(offset + o)]);
+		}
+		for (int o = 0; o < count; ++o) {
+			double bias = 0;
+			for (int j = 0; j < m; ++j)
+				bias += double(gp->meanWeights[size_t(j) * size_t(d) + size_t(offset + o)]);
+			y[o] += double(gp->alphaBias) * bias;
+			const double s = gp->outputScale ? double(gp->outputScale[offset + o]) : 1.0;
+			const double mu = gp->outputMean ? double(gp->outputMean[offset + o]) : 0.0;
+			y[o] = y[o] * s + mu;
+		}
+	}
+};
+
+// Levenberg-Marquardt on |theta_GP(x) - target|^2 from x0 (numeric Jacobian).
+double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorXd &x)
+{
+	const int q = int(x.size());
+	Eigen::VectorXd y, y2;
+	g.eval(x, y);
+	double cost = (y - target).squaredNorm(), lambda = 1e-3;
+	Eigen::MatrixXd J(target.size(), q);
+	for (int it = 0; it < 40; ++it) {
+		for (int a = 0; a < q; ++a) {
+			Eigen::VectorXd xh = x;
+			const double h = 1e-5 * std::max(1.0, std::abs(x[a]));
+			xh[a] += h;
+			g.eval(xh, y2);
+			J.col(a) = (y2 - y) / h;
+		}
+		const Eigen::VectorXd r = y - target;
+		const Eigen::MatrixXd H = J.transpose() * J;
+		const Eigen::VectorXd gr = J.transpose() * r;
+		bool improved = false;
+		for (int tries = 0; tries < 8 && !improved; ++tries) {
+			Eigen::MatrixXd A = H;
+			A.diagonal() += lambda * (H.diagonal().array() + 1e-9).matrix();
+			const Eigen::VectorXd step = A.ldlt().solve(-gr);
+			const Eigen::VectorXd xn = x + step;
+			g.eval(xn, y2);
+			const double c = (y2 - target).squaredNorm();
+			if (c < cost) {
+				improved = true;
+				x = xn;
+				y = y2;
+				const double gain = cost - c;
+				cost = c;
+				lambda = std::max(1e-7, lambda * 0.3);
+				if (gain < 1e-10 * (1.0 + cost))
+					return cost;
+			} else
+				lambda *= 10.0;
+		}
+		if (!improved)
+			break;
+	}
+	return cost;
+}
+
+} // namespace
+
+bool modelFloorMm(const std::string &recording, const firmware::TrackerBundle &bundle, double &mm, std::string *error)
+{
+	replay::Recording rec;
+	if (Status s = rec.open(recording, error); !s)
+		return false;
+	std::vector<replay::GroundTruthFrame> gt;
+	if (Status s = rec.loadGroundTruth(body::kEvalJointNames, gt, error); !s)
+		return false;
+	mocap::Retargeted truth;
+	try {
+		mocap::LoadOptions lo;
+		lo.bvhUnitMm = 1.0;
+		truth = mocap::retarget(mocap::loadBvh(recording + "/groundtruth.bvh", lo));
+	} catch (const std::exception &e) {
+		*error = recording + "/groundtruth.bvh: " + e.what();
+		return false;
+	}
+	const core::GpPredictorView &gp = bundle.latent.gp;
+	ThetaGp g{ &gp, bundle.latent.layout.thetaOffset, bundle.latent.layout.thetaCount };
+	if (g.count != body::kNumDof || gp.latentDim <= 0 || gp.pseudoCount <= 0) {
+		*error = "model floor: the model's GP has no joint-angle outputs";
+		return false;
+	}
+	const int q = gp.latentDim;
+	std::unordered_map<uint64_t, size_t> byFrame;
+	for (size_t i = 0; i < gt.size(); ++i)
+		byFrame[gt[i].frame] = i;
+	const int bg = rec.backgroundFrames();
+	double sum = 0;
+	int n = 0;
+	Eigen::VectorXd prev;
+	for (size_t k = 0; k < truth.poses.size(); ++k) {
+		auto it = byFrame.find(uint64_t(bg) + k);
+		if (it == byFrame.end())
+			continue;
+		const replay::GroundTruthFrame &f = gt[it->second];
+		if (std::find(f.present.begin(), f.present.end(), false) != f.present.end())
+			continue;
+		const body::Pose<double> &p = truth.poses[k];
+		Eigen::VectorXd target(g.count);
+		for (int d = 0; d < g.count; ++d)
+			target[d] = p.theta[size_t(d)];
+		// Starts: the three pseudo-inputs whose mean is closest, and the
+		// previous frame's optimum.
+		std::vector<std::pair<double, int>> order;
+		Eigen::VectorXd x(q), y;
+		for (int j = 0; j < gp.pseudoCount; ++j) {
+			for (int a = 0; a < q; ++a)
+				x[a] = gp.pseudoInputs[j * q + a];
+			g.eval(x, y);
+			order.push_back({ (y - target).squaredNorm(), j });
+		}
+		std::partial_sort(order.begin(), order.begin() + std::min<ptrdiff_t>(3, ptrdiff_t(order.size())),
+				  order.end());
+		std::vector<Eigen::VectorXd> starts;
+		for (size_t s = 0; s < std::min<size_t>(3, order.size()); ++s) {
+			for (int a = 0; a < q; ++a)
+				x[a] = gp.pseudoInputs[order[s].second * q + a];
+			starts.push_back(x);
+		}
+		if (prev.size() == q)
+			starts.push_back(prev);
+		double best = std::numeric_limits<double>::infinity();
+		Eigen::VectorXd bestX;
+		for (Eigen::VectorXd s : starts) {
+			const double c = fitLatent(g, target, s);
+			if (c < best) {
+				best = c;
+				bestX = s;
+			}
+		}
+		prev = bestX;
+		g.eval(bestX, y);
+		body::Pose<float> fit;
+		for (int d = 0; d < g.count; ++d)
+			fit.theta[size_t(d)] = float(y[d]);
+		fit.root = p.root.cast<float>();
+		fit.rootPos = p.rootPos.cast<float>();
+		body::FkResult<float> fk;
+		body::forwardKinematics(bundle.body, fit, fk);
+		double e = 0;
+		for (int j = 0; j < body::kNumEvalJoints; ++j) {
+			Eigen::Vector3d d;
+			for (int c = 0; c < 3; ++c)
+				d[c] = double(fk.joints[size_t(j)][c]) - f.jointsMm[size_t(j)][size_t(c)];
+			e += d.norm();
+		}
+		sum += e / body::kNumEvalJoints;
+		n++;
+	}
+	if (!n) {
+		*error = recording + ": no frames with ground truth for the model floor";
+		return false;
+	}
+	mm = sum / n;
+	return true;
+}
+
+} // namespace pirouette::cli
