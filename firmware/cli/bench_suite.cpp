@@ -33,6 +33,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -127,6 +128,7 @@ struct Settings {
 	bool budget = true;
 	bool quick = false;
 	bool verbose = false;
+	bool oodOnly = false;
 	std::vector<std::string> oodClip; // {asf, amc}
 	std::vector<std::pair<int, int>> oodFrames;
 	std::string rigDir;
@@ -370,98 +372,105 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 	  << (s.forceLoss ? ", forced loss at the segment's middle frame" : "")
 	  << (s.appearance ? ", appearance per seed" : "") << "; " << runs.size() << " runs, " << fmt("%.0f", cpuTotal)
 	  << " s CPU.\n\n";
-	// Summary per rig x tracker.
-	m << "### Summary (every held-out take, every seed)\n\n"
-	  << "| rig | tracker | runs | mean mm (± sd over runs) | median mm | worst run mm | > 150 mm | heading error ° | "
-	     "reversed frames | longest reversed run | lost frames | re-acq. frames mean / max | evidence floor mm | "
-	     "model floor mm | CPU ms / frame | evidence + core ms | fps |\n"
-	  << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-	for (const std::string &rig : s.rigs)
-		for (const std::string &t : s.trackers) {
-			std::vector<const Run *> rs;
-			Stat mean, med, share, head, rev, lr, lost, ev, mf, cpu, pipe, fps;
-			for (const Run &r : runs)
-				if (!r.ood && r.rig == rig && r.tracker == t) {
-					rs.push_back(&r);
-					mean.add(r.mean);
-					med.add(r.median);
-					share.add(100.0 * r.share150);
-					head.add(r.headingDeg);
-					rev.add(r.gtFrames ? 100.0 * r.reversed / r.gtFrames : NAN);
-					lr.add(r.longestReversed);
-					lost.add(r.lost);
-					ev.add(r.evidenceFloor >= 0 ? r.evidenceFloor : NAN);
-					mf.add(r.modelFloor >= 0 ? r.modelFloor : NAN);
-					cpu.add(r.cpuMsPerFrame);
-					pipe.add(r.pipelineMs);
-					fps.add(r.fps);
-				}
-			if (rs.empty())
-				continue;
-			m << "| " << rig << " | " << t << " | " << rs.size() << " | " << pm(mean) << " | "
-			  << fmt("%.1f", med.mean()) << " | " << fmt("%.1f", mean.max()) << " | "
-			  << fmt("%.1f%%", share.mean()) << " | " << fmt("%.1f", head.mean()) << " | "
-			  << fmt("%.1f%%", rev.mean()) << " | " << fmt("%.0f", lr.max()) << " | "
-			  << fmt("%.1f", lost.mean()) << " | " << reacqCell(rs) << " | " << fmt("%.1f", ev.mean())
-			  << " | " << fmt("%.1f", mf.mean()) << " | " << fmt("%.1f", cpu.mean()) << " | "
-			  << fmt("%.2f", pipe.mean()) << " | " << fmt("%.1f", fps.mean()) << " |\n";
-		}
-	// Per take.
-	std::vector<std::string> takes;
+	bool anyIn = false;
 	for (const Run &r : runs)
-		if (!r.ood && std::find(takes.begin(), takes.end(), r.take) == takes.end())
-			takes.push_back(r.take);
-	m << "\n### Per held-out take\n\n"
-	  << "| take | rig | tracker | runs | mean mm (± sd) | worst run mm | > 150 mm | heading error ° | longest "
-	     "reversed run | evidence floor mm | model floor mm |\n"
-	  << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-	for (const std::string &tk : takes)
+		anyIn = anyIn || !r.ood;
+	if (anyIn) {
+		// Summary per rig x tracker.
+		m << "### Summary (every held-out take, every seed)\n\n"
+		  << "| rig | tracker | runs | mean mm (± sd over runs) | median mm | worst run mm | > 150 mm | heading error ° | "
+		     "reversed frames | longest reversed run | lost frames | re-acq. frames mean / max | evidence floor mm | "
+		     "model floor mm | CPU ms / frame | evidence + core ms | fps |\n"
+		  << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
 		for (const std::string &rig : s.rigs)
 			for (const std::string &t : s.trackers) {
-				Stat mean, share, head, lr, ev, mf;
-				int n = 0;
+				std::vector<const Run *> rs;
+				Stat mean, med, share, head, rev, lr, lost, ev, mf, cpu, pipe, fps;
 				for (const Run &r : runs)
-					if (!r.ood && r.take == tk && r.rig == rig && r.tracker == t) {
-						n++;
+					if (!r.ood && r.rig == rig && r.tracker == t) {
+						rs.push_back(&r);
 						mean.add(r.mean);
+						med.add(r.median);
 						share.add(100.0 * r.share150);
 						head.add(r.headingDeg);
+						rev.add(r.gtFrames ? 100.0 * r.reversed / r.gtFrames : NAN);
 						lr.add(r.longestReversed);
+						lost.add(r.lost);
 						ev.add(r.evidenceFloor >= 0 ? r.evidenceFloor : NAN);
 						mf.add(r.modelFloor >= 0 ? r.modelFloor : NAN);
+						cpu.add(r.cpuMsPerFrame);
+						pipe.add(r.pipelineMs);
+						fps.add(r.fps);
+					}
+				if (rs.empty())
+					continue;
+				m << "| " << rig << " | " << t << " | " << rs.size() << " | " << pm(mean) << " | "
+				  << fmt("%.1f", med.mean()) << " | " << fmt("%.1f", mean.max()) << " | "
+				  << fmt("%.1f%%", share.mean()) << " | " << fmt("%.1f", head.mean()) << " | "
+				  << fmt("%.1f%%", rev.mean()) << " | " << fmt("%.0f", lr.max()) << " | "
+				  << fmt("%.1f", lost.mean()) << " | " << reacqCell(rs) << " | "
+				  << fmt("%.1f", ev.mean()) << " | " << fmt("%.1f", mf.mean()) << " | "
+				  << fmt("%.1f", cpu.mean()) << " | " << fmt("%.2f", pipe.mean()) << " | "
+				  << fmt("%.1f", fps.mean()) << " |\n";
+			}
+		// Per take.
+		std::vector<std::string> takes;
+		for (const Run &r : runs)
+			if (!r.ood && std::find(takes.begin(), takes.end(), r.take) == takes.end())
+				takes.push_back(r.take);
+		m << "\n### Per held-out take\n\n"
+		  << "| take | rig | tracker | runs | mean mm (± sd) | worst run mm | > 150 mm | heading error ° | longest "
+		     "reversed run | evidence floor mm | model floor mm |\n"
+		  << "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+		for (const std::string &tk : takes)
+			for (const std::string &rig : s.rigs)
+				for (const std::string &t : s.trackers) {
+					Stat mean, share, head, lr, ev, mf;
+					int n = 0;
+					for (const Run &r : runs)
+						if (!r.ood && r.take == tk && r.rig == rig && r.tracker == t) {
+							n++;
+							mean.add(r.mean);
+							share.add(100.0 * r.share150);
+							head.add(r.headingDeg);
+							lr.add(r.longestReversed);
+							ev.add(r.evidenceFloor >= 0 ? r.evidenceFloor : NAN);
+							mf.add(r.modelFloor >= 0 ? r.modelFloor : NAN);
+						}
+					if (!n)
+						continue;
+					m << "| " << tk << " | " << rig << " | " << t << " | " << n << " | " << pm(mean)
+					  << " | " << fmt("%.1f", mean.max()) << " | " << fmt("%.1f%%", share.mean())
+					  << " | " << fmt("%.1f", head.mean()) << " | " << fmt("%.0f", lr.max())
+					  << " | " << fmt("%.1f", ev.mean()) << " | " << fmt("%.1f", mf.mean())
+					  << " |\n";
+				}
+		// Per joint.
+		m << "\n### Per joint (mean 3-D error mm over tracked frames, every take and seed)\n\n| rig | tracker |";
+		for (const char *j : body::kEvalJointNames)
+			m << " " << j << " |";
+		m << "\n|---|---|";
+		for (int j = 0; j < body::kNumEvalJoints; ++j)
+			m << "---:|";
+		m << "\n";
+		for (const std::string &rig : s.rigs)
+			for (const std::string &t : s.trackers) {
+				std::array<Stat, body::kNumEvalJoints> js;
+				int n = 0;
+				for (const Run &r : runs)
+					if (!r.ood && r.rig == rig && r.tracker == t) {
+						n++;
+						for (int j = 0; j < body::kNumEvalJoints; ++j)
+							js[size_t(j)].add(r.joint[size_t(j)]);
 					}
 				if (!n)
 					continue;
-				m << "| " << tk << " | " << rig << " | " << t << " | " << n << " | " << pm(mean)
-				  << " | " << fmt("%.1f", mean.max()) << " | " << fmt("%.1f%%", share.mean()) << " | "
-				  << fmt("%.1f", head.mean()) << " | " << fmt("%.0f", lr.max()) << " | "
-				  << fmt("%.1f", ev.mean()) << " | " << fmt("%.1f", mf.mean()) << " |\n";
+				m << "| " << rig << " | " << t << " |";
+				for (int j = 0; j < body::kNumEvalJoints; ++j)
+					m << " " << fmt("%.0f", js[size_t(j)].mean()) << " |";
+				m << "\n";
 			}
-	// Per joint.
-	m << "\n### Per joint (mean 3-D error mm over tracked frames, every take and seed)\n\n| rig | tracker |";
-	for (const char *j : body::kEvalJointNames)
-		m << " " << j << " |";
-	m << "\n|---|---|";
-	for (int j = 0; j < body::kNumEvalJoints; ++j)
-		m << "---:|";
-	m << "\n";
-	for (const std::string &rig : s.rigs)
-		for (const std::string &t : s.trackers) {
-			std::array<Stat, body::kNumEvalJoints> js;
-			int n = 0;
-			for (const Run &r : runs)
-				if (!r.ood && r.rig == rig && r.tracker == t) {
-					n++;
-					for (int j = 0; j < body::kNumEvalJoints; ++j)
-						js[size_t(j)].add(r.joint[size_t(j)]);
-				}
-			if (!n)
-				continue;
-			m << "| " << rig << " | " << t << " |";
-			for (int j = 0; j < body::kNumEvalJoints; ++j)
-				m << " " << fmt("%.0f", js[size_t(j)].mean()) << " |";
-			m << "\n";
-		}
+	}
 	// Out of model.
 	bool anyOod = false;
 	for (const Run &r : runs)
@@ -565,7 +574,7 @@ const char kUsageText[] =
 	"usage: pirouette bench suite CONFIG.yaml --out DIR [--seeds N] [--seed-base B] [--rigs sim4,sim5]\n"
 	"             [--trackers ours,fomm,pose-vlmm,apf] [--particles 500] [--segment-frames 90]\n"
 	"             [--background-frames 25] [--takes NAME,...] [--no-forced-loss] [--no-appearance]\n"
-	"             [--no-budget] [--ood-clip ASF,AMC --ood-frames A-B[,C-D]] [--quick]\n"
+	"             [--no-budget] [--ood-clip ASF,AMC --ood-frames A-B[,C-D] [--ood-only]] [--quick] [-v]\n"
 	"  leave-one-take-out accuracy suite (docs/results.md); --quick: 2 seeds, ours only\n";
 
 } // namespace
@@ -611,6 +620,8 @@ int benchSuite(int argc, char **argv)
 			s.budget = false;
 		else if (args.is("--quick"))
 			s.quick = true;
+		else if (args.is("--ood-only"))
+			s.oodOnly = true;
 		else if (args.is("-v") || args.is("--verbose"))
 			s.verbose = true;
 		else if (args.is("--ood-clip")) {
@@ -628,6 +639,8 @@ int benchSuite(int argc, char **argv)
 		args.fail("CONFIG and --out are required");
 	if (!args.failed() && s.oodClip.empty() != s.oodFrames.empty())
 		args.fail("--ood-clip and --ood-frames go together");
+	if (!args.failed() && s.oodOnly && s.oodClip.empty())
+		args.fail("--ood-only needs --ood-clip");
 	if (args.failed()) {
 		fprintf(stderr, "%s\n%s", args.error().c_str(), kUsageText);
 		return 2;
@@ -662,6 +675,22 @@ int benchSuite(int argc, char **argv)
 		fs::create_directories(s.out + "/models");
 		fs::create_directories(s.out + "/rec");
 		std::vector<Run> runs;
+		auto writeOutputs = [&](const std::vector<Run> &rs) {
+			const double cpu = processCpuSeconds() - cpu0;
+			writeFile(s.out + "/suite.md", markdown(s, rs, cpu));
+			writeFile(s.out + "/suite.json", json(s, rs, cpu));
+			std::ostringstream csv;
+			csv << "take,rig,tracker,seed,start_frame,mean_error_mm,share_over_150mm,heading_error_deg,"
+			       "reversed_frames,longest_reversed_run,lost_frames,reacquisition_frames,evidence_floor_mm,"
+			       "model_floor_mm,cpu_ms_per_frame\n";
+			for (const Run &r : rs)
+				csv << r.take << "," << r.rig << "," << r.tracker << "," << r.seed << "," << r.start
+				    << "," << fmt("%.2f", r.mean) << "," << fmt("%.4f", r.share150) << ","
+				    << fmt("%.2f", r.headingDeg) << "," << r.reversed << "," << r.longestReversed << ","
+				    << r.lost << "," << r.reacq << "," << fmt("%.2f", r.evidenceFloor) << ","
+				    << fmt("%.2f", r.modelFloor) << "," << fmt("%.2f", r.cpuMsPerFrame) << "\n";
+			writeFile(s.out + "/runs.csv", csv.str());
+		};
 		auto rigPath = [&](const std::string &rig) {
 			return rig.find('/') != std::string::npos ? rig : s.rigDir + rig + ".yaml";
 		};
@@ -672,29 +701,48 @@ int benchSuite(int argc, char **argv)
 			c.cluster.threads = 1;
 			return c;
 		};
+		// Every take's model first, then seed by seed over the takes, so
+		// that the tables written after each seed cover every take.
+		struct Take {
+			const learn::ClipSpec *held = nullptr;
+			std::string name, model;
+			std::unique_ptr<firmware::TrackerBundle> bundle;
+			uint64_t len = 0, seg = 0;
+		};
+		std::vector<Take> heldOut;
 		for (size_t ti = 0; ti < base.clips.size(); ++ti) {
-			const learn::ClipSpec &held = base.clips[ti];
-			const std::string take = takeName(held);
-			if (!s.takes.empty() && std::find(s.takes.begin(), s.takes.end(), take) == s.takes.end())
+			Take tk;
+			tk.held = &base.clips[ti];
+			tk.name = takeName(*tk.held);
+			if (s.oodOnly ||
+			    (!s.takes.empty() && std::find(s.takes.begin(), s.takes.end(), tk.name) == s.takes.end()))
 				continue;
 			learn::TrainConfig cfg = quiet(base);
 			cfg.clips.erase(cfg.clips.begin() + ptrdiff_t(ti));
-			fprintf(log, "take %s (%zu of %zu)\n", take.c_str(), ti + 1, base.clips.size());
-			const std::string model = trainCached(cfg, s.out + "/models/without-" + take, log);
-			firmware::TrackerBundle bundle;
+			fprintf(log, "take %s (%zu of %zu)\n", tk.name.c_str(), ti + 1, base.clips.size());
+			tk.model = trainCached(cfg, s.out + "/models/without-" + tk.name, log);
+			tk.bundle = std::make_unique<firmware::TrackerBundle>();
 			std::string err;
-			if (s.budget && !bundle.build(model, 30.f, firmware::TrackerOptions{}, &err))
+			if (s.budget && !tk.bundle->build(tk.model, 30.f, firmware::TrackerOptions{}, &err))
 				throw std::runtime_error(err);
 			// The take's length at the rig rate (both rigs share it).
 			firmware::SimMotion probe;
-			firmware::MotionOptions po;
-			loadMotion({ held.skeleton, held.motion }, po, probe);
-			const uint64_t len = probe.frames;
-			const uint64_t seg = std::min<uint64_t>(len, uint64_t(s.segmentFrames));
-			for (int si = 1; si <= s.seeds; ++si) {
+			loadMotion({ tk.held->skeleton, tk.held->motion }, firmware::MotionOptions{}, probe);
+			tk.len = probe.frames;
+			tk.seg = std::min<uint64_t>(tk.len, uint64_t(s.segmentFrames));
+			heldOut.push_back(std::move(tk));
+		}
+		for (int si = 1; si <= s.seeds; ++si) {
+			for (Take &tk : heldOut) {
+				const learn::ClipSpec &held = *tk.held;
+				const std::string &take = tk.name;
+				const std::string &model = tk.model;
+				const firmware::TrackerBundle &bundle = *tk.bundle;
+				const uint64_t seg = tk.seg;
+				std::string err;
 				const uint64_t seed = s.seedBase + uint64_t(si);
 				const uint64_t h = mix(seed ^ mix(hashString(take)));
-				const uint64_t start = (h >> 11) % (len - seg + 1);
+				const uint64_t start = (h >> 11) % (tk.len - seg + 1);
 				for (const std::string &rig : s.rigs) {
 					RenderJob job;
 					job.clip = { held.skeleton, held.motion };
@@ -750,6 +798,7 @@ int benchSuite(int argc, char **argv)
 					}
 				}
 			}
+			writeOutputs(runs);
 		}
 		if (!s.oodClip.empty()) {
 			learn::TrainConfig cfg = quiet(base);
@@ -801,21 +850,9 @@ int benchSuite(int argc, char **argv)
 				}
 			}
 		}
+		writeOutputs(runs);
 		const double cpu = processCpuSeconds() - cpu0;
 		const std::string md = markdown(s, runs, cpu);
-		writeFile(s.out + "/suite.md", md);
-		writeFile(s.out + "/suite.json", json(s, runs, cpu));
-		std::ostringstream csv;
-		csv << "take,rig,tracker,seed,start_frame,mean_error_mm,share_over_150mm,heading_error_deg,reversed_frames,"
-		       "longest_reversed_run,lost_frames,reacquisition_frames,evidence_floor_mm,model_floor_mm,"
-		       "cpu_ms_per_frame\n";
-		for (const Run &r : runs)
-			csv << r.take << "," << r.rig << "," << r.tracker << "," << r.seed << "," << r.start << ","
-			    << fmt("%.2f", r.mean) << "," << fmt("%.4f", r.share150) << "," << fmt("%.2f", r.headingDeg)
-			    << "," << r.reversed << "," << r.longestReversed << "," << r.lost << "," << r.reacq << ","
-			    << fmt("%.2f", r.evidenceFloor) << "," << fmt("%.2f", r.modelFloor) << ","
-			    << fmt("%.2f", r.cpuMsPerFrame) << "\n";
-		writeFile(s.out + "/runs.csv", csv.str());
 		printf("%s", md.c_str());
 		fprintf(log, "wrote %s/suite.md, suite.json, runs.csv (%.0f s CPU)\n", s.out.c_str(), cpu);
 		return 0;

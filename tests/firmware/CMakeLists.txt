@@ -35,3 +35,11 @@ endif()
 if(TARGET firmware_sim_motion)
   pirouette_add_test(NAME firmware_sim_motion_test SOURCES sim_motion_test.cpp LIBS firmware_sim_motion)
 endif()
+# `pirouette sim render --start/--offset-mm` and `pirouette bench suite` (trains a tiny model).
+if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET firmware_sim_motion
+   AND TARGET tracker_learn AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME firmware_cli_suite_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_suite_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
+  math(EXPR _cli_suite_timeout "180 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
+  set_tests_properties(firmware_cli_suite_test PROPERTIES LABELS integration TIMEOUT ${_cli_suite_timeout})
+endif()

@@ -1,0 +1,93 @@
+#!/bin/bash
+# SPDX-License-Identifier: Apache-2.0
+# `pirouette sim render --start/--start-frame/--offset-mm/--yaw-deg` and the
+# accuracy suite `pirouette bench suite` from the command line, tiny: the
+# small training config tests/firmware/data/suite_tiny.yaml, one held-out
+# take, one seed, six frames, sim4. Checks the outputs' shape, that a rerun
+# reuses the cached model and recording, and the refused inputs. The suite's
+# numbers themselves are in docs/results.md.
+# usage: cli_suite_test.sh PIROUETTE SOURCE_DIR
+set -u
+P=$1
+SRC=$2
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fails=0
+check() { # check WHAT COND...
+	local what=$1
+	shift
+	if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; fails=$((fails + 1)); fi
+}
+lines() { wc -l <"$1" | tr -d ' '; }
+expect_fail() { # expect_fail RC TEXT CMD...
+	local rc=$1 text=$2
+	shift 2
+	"$@" >"$T/out" 2>"$T/err"
+	local got=$?
+	if [ "$got" -eq "$rc" ] && grep -qF -- "$text" "$T/err"; then
+		echo "ok: refused ($rc): $text"
+	else
+		echo "FAIL: expected exit $rc and '$text' from: $*"
+		echo "  got exit $got, stderr:"
+		sed 's/^/    /' "$T/err" | head -5
+		fails=$((fails + 1))
+	fi
+}
+RIG="$SRC/config/rigs/sim4.yaml"
+CLIPS="$SRC/tests/data/learn/clips"
+
+# --start-frame: the segment's ground truth is the whole take's, shifted.
+"$P" sim render synthetic --rig "$RIG" --frames 15 --background-frames 2 --out "$T/full" >/dev/null 2>&1
+"$P" sim render synthetic --rig "$RIG" --frames 5 --start-frame 10 --background-frames 2 --out "$T/seg" >/dev/null 2>&1
+check "segment rendered" test -s "$T/seg/groundtruth.csv"
+# full frame f (2 + 10 + k) == segment frame 2 + k, every joint and coordinate.
+awk -F, 'FNR == 1 { next } NR == FNR { if ($1 >= 12) full[($1 - 10) "," $2] = $3 "," $4 "," $5; next }
+	{ n++; if (full[$1 "," $2] != $3 "," $4 "," $5) bad++ } END { exit !(n == 75 && bad == 0) }' \
+	"$T/full/groundtruth.csv" "$T/seg/groundtruth.csv"
+check "--start-frame 10: the segment's 5 x 15 joints are the take's frames 10..14" test $? -eq 0
+"$P" sim render synthetic --rig "$RIG" --frames 5 --start 0.3333 --background-frames 2 --out "$T/seg2" >/dev/null 2>&1
+check "--start 0.3333 s at 30 Hz = --start-frame 10" cmp -s "$T/seg/groundtruth.csv" "$T/seg2/groundtruth.csv"
+
+# Placement: the segment's mean pelvis at the offset.
+"$P" sim render "$CLIPS/13.asf" "$CLIPS/13_30_jj.amc" --rig "$RIG" --frames 8 --start-frame 20 \
+	--background-frames 1 --offset-mm 300,-200 --yaw-deg 90 --out "$T/placed" >"$T/out" 2>&1
+check "placed render exits 0" test $? -eq 0
+check "placed render says where" grep -q "placed at x 300 mm, z -200 mm, heading +90.0 deg" "$T/out"
+awk -F, '$2 == "pelvis" { x += $3; z += $5; n++ } END { exit !(n == 8 && (x / n - 300)^2 < 4 && (z / n + 200)^2 < 4) }' \
+	"$T/placed/groundtruth.csv"
+check "mean pelvis XZ = (300, -200) within 2 mm" test $? -eq 0
+expect_fail 1 "--start and --start-frame: give one of them" \
+	"$P" sim render synthetic --rig "$RIG" --out "$T/x" --start 1 --start-frame 3
+expect_fail 1 "placement needs a mocap clip" "$P" sim render synthetic --rig "$RIG" --out "$T/x" --place-seed 3
+expect_fail 1 "is past the clip's last frame" \
+	"$P" sim render "$CLIPS/13.asf" "$CLIPS/13_30_jj.amc" --rig "$RIG" --out "$T/x" --start-frame 100000
+
+# The suite, tiny. 
+S=(bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/suite" --seeds 1 --rigs "$RIG"
+	--takes 13_30_jj --segment-frames 6 --trackers ours,apf --particles 100)
+"$P" "${S[@]}" >"$T/out" 2>"$T/err"
+check "suite exits 0" test $? -eq 0
+for f in suite.md suite.json runs.csv models/without-13_30_jj/model.bin; do
+	check "suite wrote $f" test -s "$T/suite/$f"
+done
+check "runs.csv: header + 2 runs" test "$(lines "$T/suite/runs.csv")" -eq 3
+check "suite.md: a summary row per tracker" test "$(grep -cE '^\| sim4 \| (ours|apf) \| 1 \|' "$T/suite/suite.md")" -eq 2
+check "suite.md: per-take rows" test "$(grep -c '^| 13_30_jj | sim4 |' "$T/suite/suite.md")" -eq 2
+check "suite.json: both runs, with the floors" test "$(grep -o '"model_floor_mm":[0-9]' "$T/suite/suite.json" | wc -l)" -eq 2
+check "suite trained the model" grep -q "trained" "$T/err"
+"$P" "${S[@]}" >"$T/out2" 2>"$T/err"
+check "rerun exits 0" test $? -eq 0
+check "rerun reuses the model" grep -q "cached" "$T/err"
+check "rerun renders nothing" test "$(grep -c rendered "$T/err")" -eq 0
+check "rerun, same tables (seeded)" cmp -s <(grep '^| 13_30' "$T/out") <(grep '^| 13_30' "$T/out2")
+
+expect_fail 1 "--takes: 'nope' is not a take of" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" \
+	--out "$T/s2" --takes nope
+expect_fail 2 "--ood-clip and --ood-frames go together" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" \
+	--out "$T/s2" --ood-clip a.asf,b.amc
+expect_fail 2 "--trackers: expected ours, fomm, pose-vlmm or apf, got 'best'" \
+	"$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/s2" --trackers best
+expect_fail 2 "CONFIG and --out are required" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml"
+
+echo "$fails failure(s)"
+exit $((fails > 0))
