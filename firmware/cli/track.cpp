@@ -11,6 +11,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/error_budget.h"
 #include "cli/track_output.h"
 #include "loop_replay.h"
 
@@ -25,6 +26,7 @@ void usage(FILE *out)
 		     "  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		     "  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
+		     "  --budget          also measure the error budget (evidence floor, model floor; summary.json)\n"
 		     "  --quiet           only the summary line\n");
 }
 
@@ -33,7 +35,7 @@ int runTrack(int argc, char **argv)
 	TrackRunOptions opt;
 	std::string recording, outDir;
 	int overlayEvery = 10;
-	bool quiet = false;
+	bool quiet = false, budget = false;
 	ArgReader args("pirouette track", argc, argv);
 	while (args.next()) {
 		if (args.is("--help") || args.is("-h")) {
@@ -55,6 +57,8 @@ int runTrack(int argc, char **argv)
 				opt.forceLossFrames.push_back(f);
 		} else if (args.is("--quiet"))
 			quiet = true;
+		else if (args.is("--budget"))
+			budget = true;
 		else if (!trackerOption(args, opt.tracker) && !args.positional(recording))
 			args.unknown();
 	}
@@ -73,6 +77,15 @@ int runTrack(int argc, char **argv)
 		fprintf(stderr, "pirouette track: %s\n", error.c_str());
 		return 1;
 	}
+	if (budget) {
+		firmware::TrackerBundle bundle;
+		if (!bundle.build(opt.modelPath, float(res.fps), opt.tracker, &error) ||
+		    !evidenceFloorMm(recording, res.evidenceFloorMm, &error) ||
+		    !modelFloorMm(recording, bundle, res.modelFloorMm, &error)) {
+			fprintf(stderr, "pirouette track: --budget: %s\n", error.c_str());
+			return 1;
+		}
+	}
 	replay::Recording rec;
 	TrackOutputOptions out;
 	out.summaryJson = summaryJson(opt, res);
@@ -85,6 +98,11 @@ int runTrack(int argc, char **argv)
 		return 1;
 	}
 	printf("%s\n", summaryLine(opt, res).c_str());
+	if (budget)
+		printf("error budget: evidence floor %.1f mm, model floor %.1f mm, filter %.1f mm, heading %.1f deg "
+		       "(%d frames reversed, longest run %d)\n",
+		       res.evidenceFloorMm, res.modelFloorMm, res.meanErrorMm, res.headingMeanDeg, res.reversedFrames,
+		       res.longestReversedRun);
 	return 0;
 }
 
