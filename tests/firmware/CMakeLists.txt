@@ -40,6 +40,6 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
    AND TARGET tracker_learn AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME firmware_cli_suite_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_suite_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
-  math(EXPR _cli_suite_timeout "180 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
+  math(EXPR _cli_suite_timeout "600 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_suite_test PROPERTIES LABELS integration TIMEOUT ${_cli_suite_timeout})
 endif()

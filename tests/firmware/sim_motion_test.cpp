@@ -45,17 +45,17 @@ double hipYaw(const std::array<Eigen::Vector3d, body::kNumEvalJoints> &j)
 TEST(SimMotion, SegmentStartsAnywhereInTheTake)
 {
 	firmware::MotionOptions whole;
-	const firmware::SimMotion all = load("13", "13_29_jj", whole);
+	const firmware::SimMotion all = load("13", "13_30_jj", whole);
 	firmware::MotionOptions seg;
-	seg.start = 40;
+	seg.start = 30;
 	seg.frames = 30;
-	const firmware::SimMotion part = load("13", "13_29_jj", seg);
+	const firmware::SimMotion part = load("13", "13_30_jj", seg);
 	ASSERT_EQ(part.frames, 30u);
-	ASSERT_GT(all.frames, 70u);
-	// Same joints as the whole take's frames 40..69: centring and grounding
+	ASSERT_GE(all.frames, 60u);
+	// Same joints as the whole take's frames 30..59: centring and grounding
 	// are of the whole take, so the segment keeps its place and height.
 	for (uint64_t f = 0; f < 30; ++f) {
-		const auto a = joints(all, 40 + f), b = joints(part, f);
+		const auto a = joints(all, 30 + f), b = joints(part, f);
 		for (int k = 0; k < body::kNumEvalJoints; ++k)
 			EXPECT_LT((a[size_t(k)] - b[size_t(k)]).norm(), 1e-6) << "frame " << f << " joint " << k;
 	}
@@ -63,7 +63,7 @@ TEST(SimMotion, SegmentStartsAnywhereInTheTake)
 	EXPECT_GT((joints(all, 0)[body::JLWrist] - joints(part, 0)[body::JLWrist]).norm(), 10.0);
 	firmware::MotionOptions past;
 	past.start = all.frames;
-	EXPECT_THROW(load("13", "13_29_jj", past), std::runtime_error);
+	EXPECT_THROW(load("13", "13_30_jj", past), std::runtime_error);
 }
 
 TEST(SimMotion, PlacementMovesAndTurnsTheSegmentRigidly)
@@ -71,13 +71,13 @@ TEST(SimMotion, PlacementMovesAndTurnsTheSegmentRigidly)
 	firmware::MotionOptions seg;
 	seg.start = 20;
 	seg.frames = 25;
-	const firmware::SimMotion a = load("14", "14_14_jj", seg);
+	const firmware::SimMotion a = load("13", "13_30_jj", seg);
 	firmware::MotionOptions placed = seg;
 	placed.place = true;
 	placed.placeXMm = 400;
 	placed.placeZMm = -250;
 	placed.placeYawRad = 2.0;
-	const firmware::SimMotion b = load("14", "14_14_jj", placed);
+	const firmware::SimMotion b = load("13", "13_30_jj", placed);
 	Eigen::Vector3d mean = Eigen::Vector3d::Zero();
 	for (const auto &p : b.poses)
 		mean += p.rootPos;
