@@ -6,14 +6,15 @@
 # with the command, the commit and the date.
 #   usage: toolchain/accuracy.sh NAME CONFIG.yaml [suite options...]
 #   e.g.   toolchain/accuracy.sh jumping-jacks config/train/jumping-jacks.yaml --seeds 10
-#          toolchain/accuracy.sh --splice-only NAME OUT_DIR "COMMAND"   (tables of an earlier run)
+#          [COMMIT=abc1234] toolchain/accuracy.sh --splice-only NAME OUT_DIR "COMMAND"   (tables of an earlier run)
 # Environment: P (the pirouette binary, default build/host-release/firmware/pirouette),
 # OUT (output directory, default build/suite/NAME).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 splice() { # NAME SUITE_MD COMMAND
 	local name=$1 md=$2 cmd=$3 commit
-	commit=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- . ':!docs' || echo "+changes")
+	# COMMIT: the commit the binary was built from (default: HEAD, "+changes" if the tree differs).
+	commit=${COMMIT:-$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- . ':!docs' || echo "+changes")}
 	python3 - "$name" "$md" "$cmd" "$commit" <<'PY'
 import sys, datetime, re
 name, md, cmd, commit = sys.argv[1:]

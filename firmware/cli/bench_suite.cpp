@@ -364,17 +364,23 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 	for (std::string &r : s.rigs)
 		r = fs::path(r).stem().string();
 	std::ostringstream m;
-	m << "Settings: config `" << s.config << "`, " << s.seeds << " seeds from " << s.seedBase + 1 << ", rigs";
+	std::vector<int> seedsDone;
+	bool anyIn = false;
+	for (const Run &r : runs) {
+		anyIn = anyIn || !r.ood;
+		if (std::find(seedsDone.begin(), seedsDone.end(), r.seed) == seedsDone.end())
+			seedsDone.push_back(r.seed);
+	}
+	m << "Settings: config `" << s.config << "`, " << seedsDone.size() << " of " << s.seeds << " seeds (from "
+	  << s.seedBase + 1 << ") done, rigs";
 	for (const auto &r : s.rigs)
 		m << " " << r;
-	m << ", " << s.particles << " particles, segments of " << s.segmentFrames << " frames after "
-	  << s.backgroundFrames << " empty-scene frames"
-	  << (s.forceLoss ? ", forced loss at the segment's middle frame" : "")
-	  << (s.appearance ? ", appearance per seed" : "") << "; " << runs.size() << " runs, " << fmt("%.0f", cpuTotal)
+	m << ", " << s.particles << " particles";
+	if (anyIn)
+		m << ", held-out segments of " << s.segmentFrames << " frames after " << s.backgroundFrames
+		  << " empty-scene frames" << (s.forceLoss ? ", forced loss at the segment's middle frame" : "");
+	m << (s.appearance ? ", appearance per seed" : "") << "; " << runs.size() << " runs, " << fmt("%.0f", cpuTotal)
 	  << " s CPU.\n\n";
-	bool anyIn = false;
-	for (const Run &r : runs)
-		anyIn = anyIn || !r.ood;
 	if (anyIn) {
 		// Summary per rig x tracker.
 		m << "### Summary (every held-out take, every seed)\n\n"
