@@ -229,6 +229,7 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		TrackedFrame t;
 		t.frame = it->second;
 		t.tracked = (p.status & hal::kPoseTracking) != 0;
+		t.outOfModel = (p.status & hal::kPoseOutOfModel) != 0;
 		t.confidence = p.confidence;
 		for (int j = 0; j < body::kNumEvalJoints; ++j)
 			for (int c = 0; c < 3; ++c)
@@ -281,6 +282,13 @@ void scoreFrame(TrackedFrame &t)
 	}
 	t.meanErrorMm = sum / body::kNumEvalJoints;
 	t.maxErrorMm = mx;
+	// Heading: the hip axis (left - right) in the floor plane, both ways.
+	const double ex = double(t.joints[body::JLHip][0]) - t.joints[body::JRHip][0];
+	const double ez = double(t.joints[body::JLHip][2]) - t.joints[body::JRHip][2];
+	const double gx = t.gt.joints[body::JLHip][0] - t.gt.joints[body::JRHip][0];
+	const double gz = t.gt.joints[body::JLHip][2] - t.gt.joints[body::JRHip][2];
+	t.headingErrorDeg =
+		std::abs(std::remainder(std::atan2(ez, ex) - std::atan2(gz, gx), 2.0 * M_PI)) * 180.0 / M_PI;
 }
 
 void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLossFrames)
@@ -288,7 +296,10 @@ void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLoss
 	r.gtFrames = r.trackedGtFrames = r.lostFrames = 0;
 	r.gtIncompleteFrames = r.nonFiniteFrames = 0;
 	r.firstIncompleteFrame = -1;
+	r.reversedFrames = r.longestReversedRun = r.outOfModelFrames = 0;
 	std::vector<double> errors;
+	double heading = 0;
+	int run = 0;
 	for (const TrackedFrame &t : r.frames) {
 		r.lostFrames += t.tracked ? 0 : 1;
 		r.nonFiniteFrames += t.nonFinite ? 1 : 0;
@@ -297,14 +308,21 @@ void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLoss
 				r.firstIncompleteFrame = int64_t(t.frame);
 			r.gtIncompleteFrames++;
 		}
+		r.outOfModelFrames += t.outOfModel ? 1 : 0;
 		if (!t.hasGroundTruth)
 			continue;
 		r.gtFrames++;
 		if (t.tracked) {
 			errors.push_back(t.meanErrorMm);
 			r.trackedGtFrames++;
+			heading += t.headingErrorDeg;
+			const bool reversed = t.headingErrorDeg > 90.0;
+			r.reversedFrames += reversed ? 1 : 0;
+			run = reversed ? run + 1 : 0;
+			r.longestReversedRun = std::max(r.longestReversedRun, run);
 		}
 	}
+	r.headingMeanDeg = r.trackedGtFrames ? heading / r.trackedGtFrames : 0.0;
 	int over = 0;
 	if (!errors.empty()) {
 		double s = 0;
@@ -321,20 +339,6 @@ void summariseAccuracy(TrackRunResult &r, const std::vector<uint64_t> &forceLoss
 	// Frames the tracker did not track count as above 150 mm.
 	const int untracked = r.gtFrames - r.trackedGtFrames;
 	r.shareOver150 = r.gtFrames ? double(over + untracked) / double(r.gtFrames) : 0.0;
-	r.reversedFrames = r.longestReversedRun = 0;
-	int run = 0;
-	for (const TrackedFrame &t : r.frames) {
-		if (!t.tracked || !t.hasGroundTruth)
-			continue;
-		const size_t lh = body::JLHip, rh = body::JRHip;
-		const double tx = double(t.joints[rh][0]) - t.joints[lh][0],
-			     tz = double(t.joints[rh][2]) - t.joints[lh][2];
-		const double gx = t.gt.joints[rh][0] - t.gt.joints[lh][0], gz = t.gt.joints[rh][2] - t.gt.joints[lh][2];
-		const bool reversed = tx * gx + tz * gz < 0.0;
-		r.reversedFrames += reversed;
-		run = reversed ? run + 1 : 0;
-		r.longestReversedRun = std::max(r.longestReversedRun, run);
-	}
 	r.reacquisitionFrames.clear();
 	for (uint64_t f : forceLossFrames) {
 		int n = -1;
@@ -381,7 +385,7 @@ std::string errorNote(const TrackRunResult &r)
 
 std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 {
-	char buf[2048];
+	char buf[4096];
 	const auto &st = r.loop.stage;
 	auto ms = [](const firmware::PerfCounter &c) {
 		return c.meanNs() * 1e-6;
@@ -399,8 +403,9 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		"\"frames\":%zu,\"gt_frames\":%d,\"tracked_gt_frames\":%d,\"gt_frames_incomplete\":%d,"
 		"\"non_finite_frames\":%d,\"joints\":%d,\"mean_error_mm\":%s,"
 		"\"median_error_mm\":%s,%s\"share_over_150mm\":%s,\"lost_frames\":%llu,\"reinitialisations\":%llu,"
-		"\"heading_flips\":%llu,\"heading_late_flips\":%llu,\"reversed_frames\":%d,\"longest_reversed_run\":%d,"
-		"\"out_of_model_frames\":%llu,\"images_read\":%llu,\"images_refused\":%llu,"
+		"\"heading_flips\":%llu,\"heading_late_flips\":%llu,\"heading_error_deg\":%s,\"reversed_frames\":%d,"
+		"\"longest_reversed_run\":%d,\"out_of_model_frames\":%d,\"evidence_floor_mm\":%s,\"model_floor_mm\":%s,"
+		"\"images_read\":%llu,\"images_refused\":%llu,"
 		"\"reacquisition_frames\":%s,\"wall_seconds\":%.3f,\"fps\":%.2f,"
 		"\"ms_predict\":%.3f,\"ms_evidence\":%.3f,\"ms_update\":%.3f,\"ms_frame\":%.3f,\"deadline_misses\":%llu}",
 		opt.recordingDir.c_str(), opt.modelPath.c_str(), r.trackerName.c_str(), r.particles,
@@ -409,9 +414,10 @@ std::string summaryJson(const TrackRunOptions &opt, const TrackRunResult &r)
 		errorMm(r.medianErrorMm).c_str(), errorNote(r).c_str(), jsonNumber(r.shareOver150, "%.4f").c_str(),
 		(unsigned long long)r.lostFrames, (unsigned long long)r.pipeline.reinitialisations,
 		(unsigned long long)r.pipeline.headingFlips, (unsigned long long)r.pipeline.headingLateFlips,
-		r.reversedFrames, r.longestReversedRun, (unsigned long long)r.pipeline.outOfModelFrames,
-		(unsigned long long)r.imagesRead, (unsigned long long)r.imagesRefused, reacq, r.wallSeconds,
-		r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
+		r.trackedGtFrames > 0 ? jsonNumber(r.headingMeanDeg, "%.2f").c_str() : "null", r.reversedFrames,
+		r.longestReversedRun, r.outOfModelFrames, errorMm(r.evidenceFloorMm).c_str(),
+		errorMm(r.modelFloorMm).c_str(), (unsigned long long)r.imagesRead, (unsigned long long)r.imagesRefused,
+		reacq, r.wallSeconds, r.wallSeconds > 0 ? double(r.loop.frames) / r.wallSeconds : 0.0,
 		ms(st[size_t(firmware::Stage::Predict)]), ms(st[size_t(firmware::Stage::Evidence)]),
 		ms(st[size_t(firmware::Stage::Update)]), ms(r.loop.frame), (unsigned long long)r.loop.deadlineMisses);
 	return buf;

@@ -41,7 +41,9 @@ struct TrackedFrame {
 	bool hasGroundTruth = false;
 	bool gtIncomplete = false; // ground truth present for this frame but missing joints: not scored
 	bool nonFinite = false;    // the tracker reported non-finite joints: counted as not tracked
+	bool outOfModel = false; // hal::kPoseOutOfModel
 	float confidence = 0.f;
+	double headingErrorDeg = 0.0; // |yaw of the estimate's hips - the truth's| (tracked frames with ground truth)
 	double meanErrorMm = 0.0, maxErrorMm = 0.0;
 	std::array<std::array<float, 3>, body::kNumEvalJoints> joints{};
 	body::Pose<float> pose;
@@ -67,10 +69,14 @@ struct TrackRunResult {
 	double meanErrorMm = 0.0, medianErrorMm = 0.0, shareOver150 = 0.0;
 	// Re-acquisition after each forced loss: frames until the error is < 150 mm again.
 	std::vector<int> reacquisitionFrames;
-	// Heading: tracked frames with ground truth whose hip line (l_hip ->
-	// r_hip, horizontal) points more than 90 degrees from the truth's (the
-	// track faces the wrong way), and the longest run of them.
+	// Heading (yaw of the left-right hip axis, estimate vs truth), over
+	// tracked frames with ground truth: mean |error|, frames reversed (> 90
+	// degrees) and the longest run of consecutive reversed frames.
+	double headingMeanDeg = 0.0;
 	int reversedFrames = 0, longestReversedRun = 0;
+	int outOfModelFrames = 0; // frames published with kPoseOutOfModel
+	// Error budget (optional, `pirouette track --budget`, the suite): < 0 = not measured.
+	double evidenceFloorMm = -1.0, modelFloorMm = -1.0;
 };
 
 // Root hint from one ground-truth frame: pelvis position and the heading of

@@ -12,6 +12,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/error_budget.h"
 #include "cli/track_output.h"
 #include "loop_replay.h"
 
@@ -28,6 +29,7 @@ void usage(FILE *out)
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		     "  --force           replace an existing non-empty --out (never the recording, the working\n"
 		     "                    directory or a directory holding them)\n"
+		     "  --budget          also measure the error budget (evidence floor, model floor; summary.json)\n"
 		     "  --quiet           only the summary line\n");
 }
 
@@ -36,7 +38,7 @@ int runTrackChecked(int argc, char **argv)
 	TrackRunOptions opt;
 	std::string recording, outDir;
 	int overlayEvery = 10;
-	bool quiet = false, force = false;
+	bool quiet = false, force = false, budget = false;
 	ArgReader args("pirouette track", argc, argv);
 	while (args.next()) {
 		if (args.is("--help") || args.is("-h")) {
@@ -60,6 +62,8 @@ int runTrackChecked(int argc, char **argv)
 			quiet = true;
 		else if (args.is("--force"))
 			force = true;
+		else if (args.is("--budget"))
+			budget = true;
 		else if (!trackerOption(args, opt.tracker) && !args.positional(recording))
 			args.unknown();
 	}
@@ -95,6 +99,15 @@ int runTrackChecked(int argc, char **argv)
 		fprintf(stderr,
 			"pirouette track: %s: %llu images missing or unreadable (images_refused in summary.json)\n",
 			recording.c_str(), (unsigned long long)res.imagesRefused);
+	if (budget) {
+		firmware::TrackerBundle bundle;
+		if (!bundle.build(opt.modelPath, float(res.fps), opt.tracker, &error) ||
+		    !evidenceFloorMm(recording, res.evidenceFloorMm, &error) ||
+		    !modelFloorMm(recording, bundle, res.modelFloorMm, &error)) {
+			fprintf(stderr, "pirouette track: --budget: %s\n", error.c_str());
+			return 1;
+		}
+	}
 	replay::Recording rec;
 	out.summaryJson = summaryJson(opt, res);
 	if (overlayEvery > 0 && rec.open(recording)) {
@@ -106,6 +119,11 @@ int runTrackChecked(int argc, char **argv)
 		return 1;
 	}
 	printf("%s\n", summaryLine(opt, res).c_str());
+	if (budget)
+		printf("error budget: evidence floor %.1f mm, model floor %.1f mm, filter %.1f mm, heading %.1f deg "
+		       "(%d frames reversed, longest run %d)\n",
+		       res.evidenceFloorMm, res.modelFloorMm, res.meanErrorMm, res.headingMeanDeg, res.reversedFrames,
+		       res.longestReversedRun);
 	return 0;
 }
 
