@@ -41,7 +41,7 @@ struct TrackedFrame {
 	bool hasGroundTruth = false;
 	bool gtIncomplete = false; // ground truth present for this frame but missing joints: not scored
 	bool nonFinite = false;    // the tracker reported non-finite joints: counted as not tracked
-	bool outOfModel = false; // hal::kPoseOutOfModel
+	bool outOfModel = false;   // hal::kPoseOutOfModel
 	float confidence = 0.f;
 	double headingErrorDeg = 0.0; // |yaw of the estimate's hips - the truth's| (tracked frames with ground truth)
 	double meanErrorMm = 0.0, maxErrorMm = 0.0;
