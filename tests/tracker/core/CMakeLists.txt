@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
-foreach(t rng resample dynamics gp_mean particle_filter)
+foreach(t rng resample dynamics gp_mean particle_filter golden)
   pirouette_add_test(NAME core_${t}_test SOURCES ${t}_test.cpp LIBS tracker_core)
 endforeach()
-# Monte-Carlo KL checks (100k samples per case) and the 10,000-frame
-# no-allocation run: ~1 s and ~3 s in Release, minutes under ASan Debug.
-pirouette_add_test(NAME core_kl_test SOURCES kl_test.cpp LIBS tracker_core LABELS slow)
+# Monte-Carlo KL checks: as many samples as each tolerance needs (5,000 to
+# 20,000 per case, fixed seeds).
+pirouette_add_test(NAME core_kl_test SOURCES kl_test.cpp LIBS tracker_core)
+# The 10,000-frame no-allocation run: ~3 s in Release, longer under ASan Debug.
 pirouette_add_test(NAME core_no_alloc_test SOURCES no_alloc_test.cpp
   LIBS tracker_core common_testing LABELS slow)
 pirouette_add_test(NAME core_blob_scorer_test SOURCES blob_scorer_test.cpp LIBS tracker_core)

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -28,35 +29,76 @@ Gaussian<D> randomGaussian(std::mt19937 &gen, double meanScale, double covScale)
 	return g;
 }
 
+// A Gaussian's log-density with its Cholesky factor computed once (the
+// Monte-Carlo loops below evaluate it hundreds of thousands of times).
+template<int D>
+struct Density {
+	using Vec = Eigen::Matrix<double, D, 1>;
+	using Mat = Eigen::Matrix<double, D, D>;
+	Vec mean;
+	Mat L;           // cov = L L^T
+	double constant; // -1/2 (ln |cov| + D ln 2 pi)
+
+	explicit Density(const Gaussian<D> &g)
+	{
+		mean = g.mean.template cast<double>();
+		Eigen::LLT<Mat> llt(g.cov.template cast<double>());
+		L = llt.matrixL();
+		double logDet = 0;
+		for (int i = 0; i < D; ++i)
+			logDet += 2 * std::log(L(i, i));
+		constant = -0.5 * (logDet + D * std::log(2 * M_PI));
+	}
+	double log(const Vec &x) const
+	{
+		const Vec z = L.template triangularView<Eigen::Lower>().solve(x - mean);
+		return constant - 0.5 * z.squaredNorm();
+	}
+	Vec sample(std::mt19937 &gen, std::normal_distribution<double> &nd) const
+	{
+		Vec z;
+		for (int c = 0; c < D; ++c)
+			z[c] = nd(gen);
+		return mean + L * z;
+	}
+};
+
 template<int D>
 double logDensity(const Gaussian<D> &g, const Eigen::Matrix<double, D, 1> &x)
 {
-	const Eigen::Matrix<double, D, D> S = g.cov.template cast<double>();
-	const Eigen::Matrix<double, D, 1> d = x - g.mean.template cast<double>();
-	Eigen::LLT<Eigen::Matrix<double, D, D>> llt(S);
-	const double maha = d.dot(llt.solve(d));
-	double logDet = 0;
-	for (int i = 0; i < D; ++i)
-		logDet += 2 * std::log(llt.matrixLLT()(i, i));
-	return -0.5 * (maha + logDet + D * std::log(2 * M_PI));
+	return Density<D>(g).log(x);
 }
 
-// E_f[ln f(x) - ln g(x)] by sampling x ~ f.
+struct McEstimate {
+	double mean = 0, standardError = 0;
+	int samples = 0;
+};
+
+// E_f[ln f(x) - ln g(x)] by sampling x ~ f, with its standard error: in
+// batches of 5,000 until 5 standard errors are within 3 % + 0.02 of the
+// estimate (the precision the tests claim), at most maxSamples. Sampling
+// only as long as the tolerance needs keeps the test fast under ASan.
 template<int D>
-double monteCarloKl(const Gaussian<D> &f, const Gaussian<D> &g, int n, std::mt19937 &gen)
+McEstimate monteCarloKl(const Gaussian<D> &f, const Gaussian<D> &g, int maxSamples, std::mt19937 &gen)
 {
 	std::normal_distribution<double> nd(0.0, 1.0);
-	Eigen::LLT<Eigen::Matrix<double, D, D>> llt(f.cov.template cast<double>());
-	const Eigen::Matrix<double, D, D> L = llt.matrixL();
-	double sum = 0;
-	for (int i = 0; i < n; ++i) {
-		Eigen::Matrix<double, D, 1> z;
-		for (int c = 0; c < D; ++c)
-			z[c] = nd(gen);
-		const Eigen::Matrix<double, D, 1> x = f.mean.template cast<double>() + L * z;
-		sum += logDensity(f, x) - logDensity(g, x);
+	const Density<D> df(f), dg(g);
+	double sum = 0, sum2 = 0;
+	McEstimate e;
+	while (e.samples < maxSamples) {
+		for (int i = 0; i < 5000; ++i) {
+			const auto x = df.sample(gen, nd);
+			const double v = df.log(x) - dg.log(x);
+			sum += v;
+			sum2 += v * v;
+		}
+		e.samples += 5000;
+		e.mean = sum / e.samples;
+		e.standardError = std::sqrt(std::max(0.0, sum2 / e.samples - e.mean * e.mean) / e.samples);
+		if (5 * e.standardError < 0.03 * e.mean + 0.02)
+			break;
 	}
-	return sum / n;
+	return e;
 }
 
 // Eq. (7) exactly as printed in the paper.
@@ -69,18 +111,35 @@ double printedEq7(const Gaussian<D> &f, const Gaussian<D> &g)
 	return 0.5 * (std::log(Sf.determinant() / Sg.determinant()) - D + (SfInv * Sg).trace() + d.dot(SfInv * d));
 }
 
+// The closed form against a Monte-Carlo estimate of E_f[ln f - ln g]: the
+// closed form must lie within 5 standard errors of the estimate (a false
+// failure needs a > 5-sigma draw; the seeds are fixed, so it is reproducible
+// either way), and 5 standard errors must be inside 3 % + 0.02 of the value
+// (asserted: the precision the test claims). Where the two directions differ
+// by more than twice that, the reversed direction must be rejected: at
+// least 3 of the 4 random pairs per dimension are that asymmetric.
 template<int D>
 void checkAgainstMonteCarlo(unsigned seed)
 {
 	std::mt19937 gen(seed);
+	int told = 0;
 	for (int trial = 0; trial < 4; ++trial) {
 		const Gaussian<D> f = randomGaussian<D>(gen, 0.7, 1.0);
 		const Gaussian<D> g = randomGaussian<D>(gen, 0.7, 1.5);
 		const double closed = klDivergence<D>(f, g);
-		const double mc = monteCarloKl<D>(f, g, 100000, gen);
-		// MC standard error is ~ sqrt(var/n); 3% + 0.02 absolute is > 4 sigma here.
-		EXPECT_NEAR(closed, mc, 0.03 * mc + 0.02) << "D=" << D << " trial " << trial;
+		const double reversed = klDivergence<D>(g, f);
+		const McEstimate mc = monteCarloKl<D>(f, g, 200000, gen);
+		const double tol = 5 * mc.standardError;
+		ASSERT_LT(tol, 0.03 * mc.mean + 0.02) << "D=" << D << " trial " << trial << ": too few samples";
+		EXPECT_NEAR(closed, mc.mean, tol) << "D=" << D << " trial " << trial;
+		printf("D=%d trial %d: closed %.4f reversed %.4f mc %.4f se %.4f n %d\n", D, trial, closed, reversed,
+		       mc.mean, mc.standardError, mc.samples);
+		if (std::fabs(closed - reversed) > 2 * tol) {
+			told++;
+			EXPECT_GT(std::fabs(reversed - mc.mean), tol) << "D=" << D << " trial " << trial;
+		}
 	}
+	EXPECT_GE(told, 3) << "D=" << D << ": the pairs do not test the direction";
 }
 
 } // namespace
@@ -146,10 +205,15 @@ TEST(Kl, MixtureApproximationMatchesMonteCarloForSeparatedBlobs)
 		blobKl[i] = klDivergence<3>(f[i], g[i]);
 	}
 	const double approx = mixtureKl(n, alpha, beta, blobKl);
-	auto logMix = [&](const Gaussian<3> *c, const float *w, const Eigen::Vector3d &x) {
+	std::vector<Density<3>> df, dg;
+	for (int i = 0; i < n; ++i) {
+		df.emplace_back(f[i]);
+		dg.emplace_back(g[i]);
+	}
+	auto logMix = [&](const std::vector<Density<3>> &c, const float *w, const Eigen::Vector3d &x) {
 		double m = -INFINITY, terms[n];
 		for (int i = 0; i < n; ++i) {
-			terms[i] = std::log(w[i]) + logDensity<3>(c[i], x);
+			terms[i] = std::log(w[i]) + c[size_t(i)].log(x);
 			m = std::max(m, terms[i]);
 		}
 		double s = 0;
@@ -158,17 +222,22 @@ TEST(Kl, MixtureApproximationMatchesMonteCarloForSeparatedBlobs)
 		return m + std::log(s);
 	};
 	std::discrete_distribution<int> pick(alpha, alpha + n);
-	double sum = 0;
-	const int samples = 60000;
+	// The tolerance is the approximation's own error (eq. (6) is not exact),
+	// not sampling noise: the sample count only has to make the noise small
+	// against it, which is asserted.
+	double sum = 0, sum2 = 0;
+	const int samples = 50000;
 	for (int s = 0; s < samples; ++s) {
-		const int i = pick(gen);
-		Eigen::LLT<Eigen::Matrix3d> llt(f[i].cov.cast<double>());
-		Eigen::Vector3d z(nd(gen), nd(gen), nd(gen));
-		const Eigen::Vector3d x = f[i].mean.cast<double>() + llt.matrixL() * z;
-		sum += logMix(f, alpha, x) - logMix(g, beta, x);
+		const Eigen::Vector3d x = df[size_t(pick(gen))].sample(gen, nd);
+		const double v = logMix(df, alpha, x) - logMix(dg, beta, x);
+		sum += v;
+		sum2 += v * v;
 	}
 	const double mc = sum / samples;
-	EXPECT_NEAR(approx, mc, 0.05 * mc + 0.02);
+	const double se = std::sqrt(std::max(0.0, sum2 / samples - mc * mc) / samples);
+	const double tol = 0.05 * mc + 0.02;
+	ASSERT_LT(5 * se, 0.5 * tol) << "too few samples for the tolerance";
+	EXPECT_NEAR(approx, mc, tol);
 }
 
 TEST(Kl, MixtureIgnoresEmptyBlobsAndClampsAtZero)

@@ -54,3 +54,39 @@ TEST(Resample, DegenerateWeightPicksOne)
 	std::vector<float> u(100, 0.01f);
 	EXPECT_NEAR(effectiveSampleSize(u.data(), 100), 100.f, 1e-3f);
 }
+
+TEST(Resample, UnbiasedOverManyDraws)
+{
+	// E[copies of particle i] = N w_i. Systematic resampling gives floor(N w_i)
+	// copies plus one with probability frac(N w_i), so over M independent
+	// draws the mean count has standard error sqrt(f (1 - f) / M), f the
+	// fraction. A resampler whose offset is not uniform on [0, 1/N) (a fixed
+	// offset, say) keeps the floor/ceil property but biases the counts by up
+	// to 1/2, far outside 5 standard errors at M = 4000.
+	Rng rng(3);
+	const int n = 64, draws = 4000;
+	std::vector<float> w(n);
+	double total = 0;
+	for (int i = 0; i < n; ++i) {
+		w[i] = 0.05f + rng.uniform();
+		total += w[i];
+	}
+	for (auto &x : w)
+		x = float(x / total);
+	std::vector<double> copies(n, 0.0);
+	std::vector<int32_t> idx(n);
+	for (int d = 0; d < draws; ++d) {
+		systematicResample(w.data(), n, rng, idx.data());
+		for (int i = 0; i < n; ++i)
+			copies[idx[i]] += 1.0;
+	}
+	int fractional = 0;
+	for (int i = 0; i < n; ++i) {
+		const double expect = n * double(w[i]);
+		const double f = expect - std::floor(expect);
+		fractional += f > 0.1 && f < 0.9;
+		const double se = std::sqrt(f * (1.0 - f) / draws);
+		EXPECT_NEAR(copies[i] / draws, expect, 5.0 * se + 1e-3) << "particle " << i << ", N w = " << expect;
+	}
+	ASSERT_GT(fractional, n / 2); // the weights test the offset, not only the floor
+}

@@ -21,15 +21,34 @@ TEST(Rng, SameSeedSameStream)
 
 TEST(Rng, GoldenValuesAreStable)
 {
-	// Pins the stream: a change here changes every tracking result.
+	// Pins the stream to literal values (xoshiro128+ seeded through two
+	// splitmix64 steps): a change to the seed expansion, the generator or the
+	// float conversions changes every tracking result, and fails here.
+	const uint32_t seed1[4] = { 0x47edea62u, 0xb3e6660bu, 0xfe08b43du, 0x6f8bca7du };
 	Rng r(1);
-	const uint32_t first = r.nextU32();
-	Rng r2(1);
-	EXPECT_EQ(first, r2.nextU32());
-	Rng r3(1);
-	float u = r3.uniform();
-	EXPECT_GE(u, 0.f);
-	EXPECT_LT(u, 1.f);
+	for (uint32_t v : seed1)
+		EXPECT_EQ(r.nextU32(), v);
+	const uint32_t seed42[4] = { 0x58db51c8u, 0x815c6c29u, 0xec0a8dcfu, 0xa5de31d4u };
+	Rng r42(42);
+	for (uint32_t v : seed42)
+		EXPECT_EQ(r42.nextU32(), v);
+	Rng def; // the default seed
+	EXPECT_EQ(def.nextU32(), 0xa87dc30cu);
+	EXPECT_EQ(def.nextU32(), 0xaf2139cbu);
+	// uniform() is the top 24 bits / 2^24: exact.
+	const float uniforms[3] = { 0.365208268f, 0.490713835f, 0.18411833f };
+	Rng u(7);
+	for (float v : uniforms)
+		EXPECT_EQ(u.uniform(), v);
+	// Box-Muller goes through logf/sinf/cosf: equal to a few ulp.
+	const float normals[4] = { -1.41694188f, 0.0827677697f, 1.70172989f, 0.698904812f };
+	Rng n(7);
+	for (float v : normals)
+		EXPECT_NEAR(n.normal(), v, 1e-6f);
+	const uint32_t below[5] = { 494, 905, 0, 11, 606 };
+	Rng b(9);
+	for (uint32_t v : below)
+		EXPECT_EQ(b.below(1000), v);
 }
 
 TEST(Rng, UniformMoments)
