@@ -80,6 +80,107 @@ TEST(BlobScorer, TruePoseScoresZeroAndPerturbationsMore)
 	EXPECT_GT(scorer.scorePose(moved), 0.5f);
 }
 
+namespace {
+
+// Reference eq. (6)/(7) in double precision, written from the textbook form
+// of D_KL(f || g) for Gaussians: 1/2 (ln |Sg|/|Sf| - d + tr(Sg^-1 Sf) +
+// (mg - mf)^T Sg^-1 (mg - mf)). reversed = true computes D_KL(g || f) per
+// blob instead (what eq. (7) as printed gives). Returns the position part
+// and the colour part of sum_i alpha_i (D_KL(f_i || g_i) + ln alpha_i /
+// beta_i) separately (the ln-term goes with the position part).
+struct Reference {
+	double position = 0, colour = 0;
+};
+
+Reference referenceKl(const evidence::BlobMixture &f, const evidence::BlobMixture &g, bool reversed)
+{
+	Reference r;
+	for (int i = 0; i < f.count; ++i) {
+		const evidence::BlobMixture &a = reversed ? g : f, &b = reversed ? f : g;
+		const Eigen::Matrix3d Sa = a.cov[size_t(i)].cast<double>(), Sb = b.cov[size_t(i)].cast<double>();
+		const Eigen::Vector3d d = (b.mean[size_t(i)] - a.mean[size_t(i)]).cast<double>();
+		const Eigen::Matrix3d SbInv = Sb.inverse();
+		const double kl = 0.5 * (std::log(Sb.determinant() / Sa.determinant()) - 3.0 + (SbInv * Sa).trace() +
+					 d.dot(SbInv * d));
+		const double va = a.colourVar[size_t(i)], vb = b.colourVar[size_t(i)];
+		const double dc2 = (b.colour[size_t(i)] - a.colour[size_t(i)]).cast<double>().squaredNorm();
+		const double klc = 0.5 * (3.0 * std::log(vb / va) - 3.0 + 3.0 * va / vb + dc2 / vb);
+		const double alpha = f.weight[size_t(i)], beta = g.weight[size_t(i)];
+		r.position += alpha * (kl + std::log(alpha / beta));
+		r.colour += alpha * klc;
+	}
+	return r;
+}
+
+} // namespace
+
+TEST(BlobScorer, ScoresTheStandardDirectionWithTheColourTerm)
+{
+	// Evidence that differs from the particle's blobs in every respect the
+	// formula sees (wider, shifted, other colours, other weights), so
+	// D_KL(f || g) and D_KL(g || f) differ: the score must be eq. (6) with the
+	// standard direction of eq. (7) (kl.h, docs/results.md "KL direction"),
+	// position and colour. The truth-scores-zero test above cannot tell the
+	// directions apart: both are 0 there.
+	Scene s;
+	BlobKlScorer scorer;
+	ASSERT_TRUE(scorer.init(s.body, s.appearance));
+	Pose pose;
+	pose.rootPos[1] = 1000.f;
+	pose.jointAngles[3] = 0.4f;
+	pose.jointAngles[14] = 0.6f;
+	evidence::BlobMixture f, g;
+	s.evidenceFor(pose, f);
+	g = f;
+	double betaSum = 0;
+	for (int i = 0; i < g.count; ++i) {
+		const size_t k = size_t(i);
+		g.cov[k] *= 1.6f + 0.05f * float(i);
+		g.mean[k] += Eigen::Vector3f(8.f, -5.f, 3.f + float(i));
+		g.refresh(i);
+		g.colour[k] += Eigen::Vector3f(0.1f, -0.05f, 0.15f);
+		g.colourVar[k] = 0.03f;
+		g.weight[k] *= 1.f + 0.2f * float(i % 3);
+		betaSum += g.weight[k];
+	}
+	for (int i = 0; i < g.count; ++i)
+		g.weight[size_t(i)] = float(g.weight[size_t(i)] / betaSum);
+	scorer.setEvidence(g);
+
+	const Reference fg = referenceKl(f, g, false), gf = referenceKl(f, g, true);
+	// The case tells the directions apart, in both terms.
+	ASSERT_GT(std::fabs(fg.position - gf.position), 0.2 * fg.position);
+	ASSERT_GT(std::fabs(fg.colour - gf.colour), 0.2 * fg.colour);
+
+	BlobScorerConfig noColour;
+	noColour.colourWeight = 0.f;
+	scorer.setConfig(noColour);
+	const double position = scorer.scorePose(pose);
+	EXPECT_NEAR(position, fg.position, 1e-3 * fg.position);
+
+	BlobScorerConfig withColour;
+	withColour.colourWeight = 1.f;
+	scorer.setConfig(withColour);
+	const double both = scorer.scorePose(pose);
+	EXPECT_NEAR(both, fg.position + fg.colour, 1e-3 * (fg.position + fg.colour));
+	EXPECT_NEAR(both - position, fg.colour, 2e-3 * fg.colour) << "colour term";
+
+	withColour.colourWeight = 0.5f;
+	scorer.setConfig(withColour);
+	EXPECT_NEAR(scorer.scorePose(pose), fg.position + 0.5 * fg.colour, 1e-3 * (fg.position + fg.colour));
+
+	// The batch path gives the same number as scorePose.
+	float rows[1];
+	PoseBatch b;
+	b.count = 1;
+	b.jointAngleCount = pose.jointAngleCount;
+	b.jointAngles = pose.jointAngles;
+	b.rootQuat = pose.rootQuat;
+	b.rootPos = pose.rootPos;
+	ASSERT_TRUE(scorer.score(b, rows));
+	EXPECT_FLOAT_EQ(rows[0], scorer.scorePose(pose));
+}
+
 TEST(BlobScorer, FilterTracksSyntheticMotionThroughBlobs)
 {
 	// The synthetic latent model's poses, rendered as blob evidence; the

@@ -70,17 +70,13 @@ float BlobKlScorer::divergenceOf(const std::array<body::BoneFrame<float>, body::
 		const body::BoneFrame<float> &b = bones[size_t(s.bone)];
 		const Eigen::Vector3f mf = b.rotation * Eigen::Vector3f(s.mean[0], s.mean[1], s.mean[2]) + b.origin;
 		const Eigen::Matrix3f cf = b.rotation * shapeCov_[i] * b.rotation.transpose();
-		const Eigen::Vector3f d = g.mean[i] - mf;
-		const float trace = g.covInv[i].cwiseProduct(cf).sum();
-		const float maha = d.dot(g.covInv[i] * d);
-		float kl = 0.5f * (g.logDet[i] - shapeLogDet_[i] - 3.f + trace + maha);
+		// Eq. (7) in the standard direction D_KL(f_i || g_i) (kl.h).
+		float kl = gaussianKl<3>(mf, cf, shapeLogDet_[i], g.mean[i], g.covInv[i], g.logDet[i]);
 		if (config_.colourWeight > 0.f && g.colourVar[i] > 0.f && s.colourVar > 0.f) {
-			// Isotropic colour Gaussians: D_KL(N(cf, vf I) || N(cg, vg I)), 3-D.
-			const float vf = s.colourVar, vg = g.colourVar[i];
-			const Eigen::Vector3f dc = g.colour[i] - Eigen::Vector3f(s.colour[0], s.colour[1], s.colour[2]);
-			const float klc =
-				0.5f * (3.f * std::log(vg / vf) - 3.f + 3.f * vf / vg + dc.squaredNorm() / vg);
-			kl += config_.colourWeight * klc;
+			// Position and colour are independent within a blob, so the 6-D
+			// blob's divergence is the sum of the two parts.
+			const Eigen::Vector3f colourF(s.colour[0], s.colour[1], s.colour[2]);
+			kl += config_.colourWeight * isotropicKl<3>(colourF, s.colourVar, g.colour[i], g.colourVar[i]);
 		}
 		blobKl[i] = kl > 0.f ? kl : 0.f;
 		beta[i] = g.weight[i];

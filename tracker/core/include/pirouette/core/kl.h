@@ -71,17 +71,40 @@ bool prepareGaussian(const typename Gaussian<D>::Vec &mean, const typename Gauss
 	return true;
 }
 
+// The closed form of D_KL(f || g), unclamped: f by its mean, covariance and
+// log|Sf|; g by its mean, inverse covariance and log|Sg| (what the evidence
+// stage prepares once per frame, evidence::BlobMixture). The one
+// implementation of the formula: the likelihood the tracker runs
+// (blob_scorer.cpp) calls it, and kl_test.cpp checks it against Monte Carlo.
+template<int D>
+float gaussianKl(const Eigen::Matrix<float, D, 1> &meanF, const Eigen::Matrix<float, D, D> &covF, float logDetF,
+		 const Eigen::Matrix<float, D, 1> &meanG, const Eigen::Matrix<float, D, D> &covInvG, float logDetG)
+{
+	const Eigen::Matrix<float, D, 1> diff = meanG - meanF;
+	// tr(Sg^-1 Sf) = sum_ij (Sg^-1)_ij (Sf)_ji; both symmetric.
+	const float trace = covInvG.cwiseProduct(covF).sum();
+	const float maha = diff.dot(covInvG * diff);
+	return 0.5f * (logDetG - logDetF - float(D) + trace + maha);
+}
+
+// D_KL(N(mf, vf I) || N(mg, vg I)) in D dimensions, unclamped: the colour part
+// of a blob (isotropic colour Gaussians, BlobShape::colourVar). vf, vg > 0.
+template<int D>
+float isotropicKl(const Eigen::Matrix<float, D, 1> &meanF, float varF, const Eigen::Matrix<float, D, 1> &meanG,
+		  float varG)
+{
+	const float d = float(D);
+	const Eigen::Matrix<float, D, 1> diff = meanG - meanF;
+	return 0.5f * (d * std::log(varG / varF) - d + d * varF / varG + diff.squaredNorm() / varG);
+}
+
 // D_KL(f || g) for f given by mean, covariance and log|Sf|, g prepared.
 // Clamped at 0 (rounding can make it slightly negative for f == g).
 template<int D>
 float klDivergence(const typename Gaussian<D>::Vec &meanF, const typename Gaussian<D>::Mat &covF, float logDetF,
 		   const PreparedGaussian<D> &g)
 {
-	const typename Gaussian<D>::Vec diff = g.mean - meanF;
-	// tr(Sg^-1 Sf) = sum_ij (Sg^-1)_ij (Sf)_ji; both symmetric.
-	const float trace = g.covInv.cwiseProduct(covF).sum();
-	const float maha = diff.dot(g.covInv * diff);
-	const float kl = 0.5f * (g.logDet - logDetF - float(D) + trace + maha);
+	const float kl = gaussianKl<D>(meanF, covF, logDetF, g.mean, g.covInv, g.logDet);
 	return kl > 0.f ? kl : 0.f;
 }
 
