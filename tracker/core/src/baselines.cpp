@@ -135,52 +135,33 @@ void PoseSpaceVlmmFilter::clamp(float *theta) const
 		clampJointAngles(theta, J_);
 }
 
-void PoseSpaceVlmmFilter::sample(int k, float *state)
+PrototypeView PoseSpaceVlmmFilter::prototypes() const
 {
-	const float *m = &protoMean_[size_t(k) * dim_];
-	const float *L = &protoChol_[size_t(k) * dim_ * dim_];
-	float *z = scratch_.data();
-	rng_.normals(z, dim_);
-	for (int r = 0; r < dim_; ++r) {
-		float v = m[r];
-		const float *row = L + size_t(r) * dim_;
-		for (int c = 0; c <= r; ++c)
-			v += row[c] * z[c];
-		state[r] = v;
-	}
-	clamp(state);
+	PrototypeView v;
+	v.count = K_;
+	v.dim = dim_;
+	v.means = protoMean_.data();
+	v.chol = protoChol_.data();
+	return v;
 }
 
 PoseBatch PoseSpaceVlmmFilter::poses() const
 {
-	PoseBatch b;
-	b.count = n_;
-	b.jointAngleCount = J_;
-	b.jointAngles = joints_.data();
-	b.rootQuat = quat_.data();
-	b.rootPos = pos_.data();
-	return b;
+	return detail::batchOf(n_, J_, joints_.data(), quat_.data(), pos_.data());
 }
 
 void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
 {
+	const PrototypeView protos = prototypes();
 	for (int i = 0; i < n_; ++i) {
-		PfsaStep st = pfsaStart(model_.pfsa, rng_);
-		if (st.symbol < 0) {
-			st.symbol = int32_t(rng_.below(uint32_t(K_)));
-			st.state = 0;
-		}
+		const PfsaStep st = detail::startParticle(model_.pfsa, K_, rng_);
 		label_[i] = st.symbol;
 		vlmm_[i] = st.state;
 		float *s = &state_[size_t(i) * dim_];
-		sample(st.symbol, s);
+		sampleFromPrototype(protos, st.symbol, rng_, s, scratch_.data());
+		clamp(s);
 		std::copy_n(s, J_, &joints_[size_t(i) * J_]);
-		const float yaw = hint.yawSigmaRad * rng_.normal();
-		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
-		detail::quatMul(qy, hint.rootQuat, &quat_[size_t(i) * 4]);
-		detail::quatNormalise(&quat_[size_t(i) * 4]);
-		for (int c = 0; c < 3; ++c)
-			pos_[size_t(i) * 3 + c] = hint.rootPos[c] + hint.posSigmaMm * rng_.normal();
+		detail::rootFromHint(hint, rng_, &quat_[size_t(i) * 4], &pos_[size_t(i) * 3]);
 		weights_[i] = 1.f / float(n_);
 	}
 	counters_.reinitialisations++;
@@ -196,41 +177,18 @@ void PoseSpaceVlmmFilter::computePredictions()
 
 Status PoseSpaceVlmmFilter::predict()
 {
+	// The same propagation as the latent filter (§5.3, §5.4), in pose space.
+	const PrototypeView protos = prototypes();
+	detail::PropagationParams params;
+	params.lambda = config_.lambda;
 	for (int i = 0; i < n_; ++i) {
 		float *s = &state_[size_t(i) * dim_];
-		const PfsaStep st = pfsaStep(model_.pfsa, vlmm_[i], rng_);
-		if (st.restarted)
-			counters_.pfsaRestarts++;
-		int32_t k = st.symbol >= 0 ? st.symbol : label_[i];
-		if (k != label_[i]) {
-			sample(k, s);
-			counters_.prototypeSwitches++;
-		} else {
-			// §5.4's local dynamics, in pose space.
-			const float *L = &protoChol_[size_t(k) * dim_ * dim_];
-			float *z = scratch_.data();
-			float *noise = z + dim_;
-			rng_.normals(z, dim_);
-			for (int r = 0; r < dim_; ++r) {
-				float v = 0.f;
-				const float *row = L + size_t(r) * dim_;
-				for (int c = 0; c <= r; ++c)
-					v += row[c] * z[c];
-				noise[r] = v;
-			}
-			for (int j = 0; j < J_; ++j) {
-				s[J_ + j] += config_.lambda * noise[J_ + j];
-				s[j] += s[J_ + j] + config_.lambda * noise[j];
-			}
-			clamp(s);
-		}
-		label_[i] = k;
-		if (st.state >= 0)
-			vlmm_[i] = st.state;
+		label_[i] = detail::propagateParticle(model_.pfsa, protos, params, rng_, vlmm_[i], label_[i], s,
+						      scratch_.data(), counters_);
+		clamp(s);
 		std::copy_n(s, J_, &joints_[size_t(i) * J_]);
-		detail::perturbQuat(&quat_[size_t(i) * 4], config_.rootRotSigmaRad, rng_);
-		for (int c = 0; c < 3; ++c)
-			pos_[size_t(i) * 3 + c] += config_.rootPosSigmaMm * rng_.normal();
+		detail::rootRandomWalk(&quat_[size_t(i) * 4], &pos_[size_t(i) * 3], config_.rootRotSigmaRad,
+				       config_.rootPosSigmaMm, rng_);
 	}
 	computePredictions();
 	return Status::ok();
@@ -246,40 +204,21 @@ int PoseSpaceVlmmFilter::predictedPoses(Pose *out, int max) const
 
 Status PoseSpaceVlmmFilter::update(Scorer &scorer)
 {
-	if (Status s = scorer.score(poses(), divergence_.data()); !s)
+	if (Status s = detail::weighParticles(scorer, poses(), config_.weightPower, config_.weightEps,
+					      divergence_.data(), weights_.data(), counters_);
+	    !s)
 		return s;
-	if (!divergenceToWeights(divergence_.data(), n_, config_.weightPower, config_.weightEps, weights_.data()))
-		counters_.degenerateWeights++;
-	detail::weightedMeanPose(poses(), weights_.data(), estimate_.pose);
-	double meanD = 0.0;
-	float minD = INFINITY;
-	for (int i = 0; i < n_; ++i) {
-		meanD += double(weights_[i]) * divergence_[i];
-		minD = std::min(minD, divergence_[i]);
-	}
-	estimate_.meanDivergence = float(meanD);
-	estimate_.minDivergence = minD;
-	estimate_.confidence = float(1.0 / (1.0 + meanD));
-	estimate_.effectiveSampleSize = effectiveSampleSize(weights_.data(), n_);
-	estimate_.frame = counters_.frames++;
-	systematicResample(weights_.data(), n_, rng_, indices_.data());
-	for (int i = 0; i < n_; ++i) {
-		const int s = indices_[i];
-		std::copy_n(&state_[size_t(s) * dim_], dim_, &state2_[size_t(i) * dim_]);
-		std::copy_n(&quat_[size_t(s) * 4], 4, &quat2_[size_t(i) * 4]);
-		std::copy_n(&pos_[size_t(s) * 3], 3, &pos2_[size_t(i) * 3]);
-		vlmm2_[i] = vlmm_[s];
-		label2_[i] = label_[s];
-	}
-	state_.swap(state2_);
-	quat_.swap(quat2_);
-	pos_.swap(pos2_);
-	vlmm_.swap(vlmm2_);
-	label_.swap(label2_);
+	detail::estimateFromWeights(poses(), weights_.data(), divergence_.data(), label_.data(), K_, labelMass_.data(),
+				    counters_.frames++, estimate_);
+	detail::ParticleFields fields;
+	fields.add(state_, state2_, dim_);
+	fields.add(quat_, quat2_, 4);
+	fields.add(pos_, pos2_, 3);
+	fields.add(vlmm_, vlmm2_);
+	fields.add(label_, label2_);
+	detail::resampleParticles(weights_.data(), n_, rng_, indices_.data(), fields, counters_);
 	for (int i = 0; i < n_; ++i)
 		std::copy_n(&state_[size_t(i) * dim_], J_, &joints_[size_t(i) * J_]);
-	std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
-	counters_.resamples++;
 	return Status::ok();
 }
 
@@ -319,13 +258,7 @@ Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &
 
 PoseBatch AnnealedParticleFilter::poses() const
 {
-	PoseBatch b;
-	b.count = n_;
-	b.jointAngleCount = J_;
-	b.jointAngles = theta_.data();
-	b.rootQuat = quat_.data();
-	b.rootPos = pos_.data();
-	return b;
+	return detail::batchOf(n_, J_, theta_.data(), quat_.data(), pos_.data());
 }
 
 void AnnealedParticleFilter::reinitialise(const RootHint &hint)
@@ -336,12 +269,7 @@ void AnnealedParticleFilter::reinitialise(const RootHint &hint)
 			t[j] = initialPose_.jointAngles[j] + config_.thetaSigmaRad * rng_.normal();
 		if (config_.clampToLimits)
 			clampJointAngles(t, J_);
-		const float yaw = hint.yawSigmaRad * rng_.normal();
-		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
-		detail::quatMul(qy, hint.rootQuat, &quat_[size_t(i) * 4]);
-		detail::quatNormalise(&quat_[size_t(i) * 4]);
-		for (int c = 0; c < 3; ++c)
-			pos_[size_t(i) * 3 + c] = hint.rootPos[c] + hint.posSigmaMm * rng_.normal();
+		detail::rootFromHint(hint, rng_, &quat_[size_t(i) * 4], &pos_[size_t(i) * 3]);
 		weights_[i] = 1.f / float(n_);
 	}
 	counters_.reinitialisations++;
@@ -371,26 +299,17 @@ void AnnealedParticleFilter::diffuse(float scale)
 			t[j] += st * rng_.normal();
 		if (config_.clampToLimits)
 			clampJointAngles(t, J_);
-		detail::perturbQuat(&quat_[size_t(i) * 4], sr, rng_);
-		for (int c = 0; c < 3; ++c)
-			pos_[size_t(i) * 3 + c] += sp * rng_.normal();
+		detail::rootRandomWalk(&quat_[size_t(i) * 4], &pos_[size_t(i) * 3], sr, sp, rng_);
 	}
 }
 
 void AnnealedParticleFilter::resample()
 {
-	systematicResample(weights_.data(), n_, rng_, indices_.data());
-	for (int i = 0; i < n_; ++i) {
-		const int s = indices_[i];
-		std::copy_n(&theta_[size_t(s) * J_], J_, &theta2_[size_t(i) * J_]);
-		std::copy_n(&quat_[size_t(s) * 4], 4, &quat2_[size_t(i) * 4]);
-		std::copy_n(&pos_[size_t(s) * 3], 3, &pos2_[size_t(i) * 3]);
-	}
-	theta_.swap(theta2_);
-	quat_.swap(quat2_);
-	pos_.swap(pos2_);
-	std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
-	counters_.resamples++;
+	detail::ParticleFields fields;
+	fields.add(theta_, theta2_, J_);
+	fields.add(quat_, quat2_, 4);
+	fields.add(pos_, pos2_, 3);
+	detail::resampleParticles(weights_.data(), n_, rng_, indices_.data(), fields, counters_);
 }
 
 namespace {
@@ -440,20 +359,13 @@ Status AnnealedParticleFilter::update(Scorer &scorer)
 			}
 			annealWeights(divergence_.data(), n_, std::exp(0.5f * (lo + hi)), dmin, weights_.data());
 		}
-		if (m == config_.layers - 1) {
-			detail::weightedMeanPose(poses(), weights_.data(), estimate_.pose);
-			double meanD = 0.0;
-			for (int i = 0; i < n_; ++i)
-				meanD += double(weights_[i]) * divergence_[i];
-			estimate_.meanDivergence = float(meanD);
-			estimate_.minDivergence = dmin;
-			estimate_.confidence = float(1.0 / (1.0 + meanD));
-			estimate_.effectiveSampleSize = effectiveSampleSize(weights_.data(), n_);
-		}
+		if (m == config_.layers - 1)
+			detail::estimateFromWeights(poses(), weights_.data(), divergence_.data(), nullptr, 0, nullptr,
+						    counters_.frames, estimate_);
 		resample();
 		scale *= shrink;
 	}
-	estimate_.frame = counters_.frames++;
+	counters_.frames++;
 	return Status::ok();
 }
 

@@ -129,6 +129,115 @@ int predictionsByLabel(const PoseBatch &b, const float *w, const int32_t *label,
 	return n;
 }
 
+PfsaStep startParticle(const PfsaView &pfsa, int prototypes, Rng &rng)
+{
+	PfsaStep st = pfsaStart(pfsa, rng);
+	if (st.symbol < 0) {
+		st.symbol = int32_t(rng.below(uint32_t(prototypes)));
+		st.state = 0;
+	}
+	return st;
+}
+
+void rootFromHint(const RootHint &hint, Rng &rng, float *quat, float *pos)
+{
+	const float yaw = hint.yawSigmaRad * rng.normal();
+	const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+	quatMul(qy, hint.rootQuat, quat);
+	quatNormalise(quat);
+	for (int c = 0; c < 3; ++c)
+		pos[c] = hint.rootPos[c] + hint.posSigmaMm * rng.normal();
+}
+
+void rootRandomWalk(float *quat, float *pos, float rotSigmaRad, float posSigmaMm, Rng &rng)
+{
+	perturbQuat(quat, rotSigmaRad, rng);
+	for (int c = 0; c < 3; ++c)
+		pos[c] += posSigmaMm * rng.normal();
+}
+
+int32_t propagateParticle(const PfsaView &pfsa, const PrototypeView &protos, const PropagationParams &params, Rng &rng,
+			  int32_t &vlmmState, int32_t label, float *state, float *scratch, TrackerCounters &counters)
+{
+	// Global dynamics (§5.3).
+	const PfsaStep st = pfsaStep(pfsa, vlmmState, rng);
+	if (st.restarted)
+		counters.pfsaRestarts++;
+	const int32_t k = st.symbol >= 0 ? st.symbol : label;
+	if (k != label) {
+		if (!(params.switchKeepGate > 0.f) ||
+		    !switchKeepingPosition(protos, k, params.switchKeepGate, rng, state, scratch))
+			sampleFromPrototype(protos, k, rng, state, scratch);
+		counters.prototypeSwitches++;
+	} else {
+		// Local dynamics (§5.4).
+		localDynamics(protos, k, params.lambda, rng, state, scratch, params.velocityScale);
+	}
+	if (st.state >= 0)
+		vlmmState = st.state;
+	return k;
+}
+
+Status weighParticles(Scorer &scorer, const PoseBatch &b, float power, float eps, float *divergence, float *weights,
+		      TrackerCounters &counters)
+{
+	if (Status s = scorer.score(b, divergence); !s)
+		return s;
+	if (!divergenceToWeights(divergence, b.count, power, eps, weights))
+		counters.degenerateWeights++;
+	return Status::ok();
+}
+
+void estimateFromWeights(const PoseBatch &b, const float *w, const float *divergence, const int32_t *label, int K,
+			 float *labelMass, uint64_t frame, PoseEstimate &e)
+{
+	e.frame = frame;
+	weightedMeanPose(b, w, e.pose);
+	double meanD = 0.0;
+	float minD = INFINITY;
+	for (int i = 0; i < b.count; ++i) {
+		if (std::isfinite(divergence[i])) {
+			meanD += double(w[i]) * divergence[i];
+			minD = std::min(minD, divergence[i]);
+		}
+	}
+	e.meanDivergence = float(meanD);
+	e.minDivergence = minD;
+	e.confidence = float(1.0 / (1.0 + meanD));
+	e.effectiveSampleSize = effectiveSampleSize(w, b.count);
+	if (label && K > 0) {
+		std::fill(labelMass, labelMass + K, 0.f);
+		for (int i = 0; i < b.count; ++i)
+			labelMass[label[i]] += w[i];
+		e.dominantPrototype = int32_t(std::max_element(labelMass, labelMass + K) - labelMass);
+	}
+}
+
+void resampleParticles(float *weights, int n, Rng &rng, int32_t *indices, const ParticleFields &fields,
+		       TrackerCounters &counters)
+{
+	systematicResample(weights, n, rng, indices);
+	for (int f = 0; f < fields.floatCount; ++f) {
+		const ParticleFields::Floats &field = fields.floats[f];
+		const size_t w = size_t(field.width);
+		const float *from = field.cur->data();
+		float *to = field.next->data();
+		for (int i = 0; i < n; ++i)
+			std::copy_n(from + size_t(indices[i]) * w, w, to + size_t(i) * w);
+		field.cur->swap(*field.next);
+	}
+	for (int f = 0; f < fields.intCount; ++f) {
+		const ParticleFields::Ints &field = fields.ints[f];
+		const int32_t *from = field.cur->data();
+		int32_t *to = field.next->data();
+		for (int i = 0; i < n; ++i)
+			to[i] = from[indices[i]];
+		field.cur->swap(*field.next);
+	}
+	std::fill(weights, weights + n, 1.f / float(n));
+	counters.resamples++;
+}
+
 } // namespace detail
 
 bool divergenceToWeights(const float *divergence, int n, float power, float eps, float *weights)
@@ -226,13 +335,7 @@ void LatentParticleFilter::setConfig(const FilterConfig &c)
 
 PoseBatch LatentParticleFilter::poses() const
 {
-	PoseBatch b;
-	b.count = n_;
-	b.jointAngleCount = joints_;
-	b.jointAngles = joints_a_.data();
-	b.rootQuat = quat_.data();
-	b.rootPos = pos_.data();
-	return b;
+	return detail::batchOf(n_, joints_, joints_a_.data(), quat_.data(), pos_.data());
 }
 
 void LatentParticleFilter::posesFromLatent(int i)
@@ -248,23 +351,11 @@ void LatentParticleFilter::reinitialise(const RootHint &hint)
 	if (!initialised_)
 		return;
 	for (int i = 0; i < n_; ++i) {
-		PfsaStep st = pfsaStart(model_.pfsa, rng_);
-		if (st.symbol < 0) {
-			st.symbol = int32_t(rng_.below(uint32_t(model_.prototypes.count)));
-			st.state = 0;
-		}
+		const PfsaStep st = detail::startParticle(model_.pfsa, model_.prototypes.count, rng_);
 		label_[i] = st.symbol;
 		vlmm_[i] = st.state;
 		sampleFromPrototype(model_.prototypes, st.symbol, rng_, &state_[size_t(i) * dim_], scratch_.data());
-		// Yaw about the world's vertical (Y up), then the hint's orientation.
-		const float yaw = hint.yawSigmaRad * rng_.normal();
-		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
-		float *q = &quat_[size_t(i) * 4];
-		detail::quatMul(qy, hint.rootQuat, q);
-		detail::quatNormalise(q);
-		float *p = &pos_[size_t(i) * 3];
-		for (int c = 0; c < 3; ++c)
-			p[c] = hint.rootPos[c] + hint.posSigmaMm * rng_.normal();
+		detail::rootFromHint(hint, rng_, &quat_[size_t(i) * 4], &pos_[size_t(i) * 3]);
 		posesFromLatent(i);
 		weights_[i] = 1.f / float(n_);
 	}
@@ -277,27 +368,14 @@ Status LatentParticleFilter::predict()
 {
 	if (!initialised_)
 		return Status::error(-EPERM, "particle filter: predict() before init()");
-	const PrototypeView &protos = model_.prototypes;
+	detail::PropagationParams params;
+	params.lambda = config_.lambda;
+	params.switchKeepGate = config_.switchKeepGate;
+	params.velocityScale = model_.latentVelocityScale;
 	for (int i = 0; i < n_; ++i) {
 		float *x = &state_[size_t(i) * dim_];
-		// Global dynamics (§5.3).
-		const PfsaStep st = pfsaStep(model_.pfsa, vlmm_[i], rng_);
-		int32_t k = st.symbol;
-		if (st.restarted)
-			counters_.pfsaRestarts++;
-		if (k < 0) {
-			k = label_[i];
-		} else if (k != label_[i]) {
-			if (!(config_.switchKeepGate > 0.f) ||
-			    !switchKeepingPosition(protos, k, config_.switchKeepGate, rng_, x, scratch_.data()))
-				sampleFromPrototype(protos, k, rng_, x, scratch_.data());
-			counters_.prototypeSwitches++;
-		} else {
-			// Local dynamics (§5.4).
-			localDynamics(protos, k, config_.lambda, rng_, x, scratch_.data(), model_.latentVelocityScale);
-		}
-		label_[i] = k;
-		vlmm_[i] = st.state >= 0 ? st.state : vlmm_[i];
+		label_[i] = detail::propagateParticle(model_.pfsa, model_.prototypes, params, rng_, vlmm_[i], label_[i],
+						      x, scratch_.data(), counters_);
 
 		// Pose from the GP mean at x_t (§5.4): theta_t directly, the root
 		// orientation as q_t = q_{t-1} q_dot_t, both root terms with noise.
@@ -311,12 +389,9 @@ Status LatentParticleFilter::predict()
 		detail::expMapToQuat(w, dq);
 		float *q = &quat_[size_t(i) * 4];
 		detail::quatMul(q, dq, qn);
-		detail::perturbQuat(qn, config_.rootRotSigmaRad, rng_);
 		for (int c = 0; c < 4; ++c)
 			q[c] = qn[c];
-		float *p = &pos_[size_t(i) * 3];
-		for (int c = 0; c < 3; ++c)
-			p[c] += config_.rootPosSigmaMm * rng_.normal();
+		detail::rootRandomWalk(q, &pos_[size_t(i) * 3], config_.rootRotSigmaRad, config_.rootPosSigmaMm, rng_);
 	}
 	computePredictions();
 	return Status::ok();
@@ -339,57 +414,31 @@ int LatentParticleFilter::predictedPoses(Pose *out, int max) const
 
 void LatentParticleFilter::computeEstimate(uint64_t frame)
 {
-	PoseEstimate &e = estimate_;
-	e.frame = frame;
-	detail::weightedMeanPose(poses(), weights_.data(), e.pose);
-	double meanD = 0.0;
-	float minD = INFINITY;
-	std::fill(labelMass_.begin(), labelMass_.end(), 0.f);
-	for (int i = 0; i < n_; ++i) {
-		if (std::isfinite(divergence_[i])) {
-			meanD += double(weights_[i]) * divergence_[i];
-			minD = std::min(minD, divergence_[i]);
-		}
-		labelMass_[label_[i]] += weights_[i];
-	}
-	e.meanDivergence = float(meanD);
-	e.minDivergence = minD;
-	e.confidence = float(1.0 / (1.0 + meanD));
-	e.effectiveSampleSize = effectiveSampleSize(weights_.data(), n_);
-	e.dominantPrototype = int32_t(std::max_element(labelMass_.begin(), labelMass_.end()) - labelMass_.begin());
+	detail::estimateFromWeights(poses(), weights_.data(), divergence_.data(), label_.data(), int(labelMass_.size()),
+				    labelMass_.data(), frame, estimate_);
 }
 
 Status LatentParticleFilter::update(Scorer &scorer)
 {
 	if (!initialised_)
 		return Status::error(-EPERM, "particle filter: update() before init()");
-	if (Status s = scorer.score(poses(), divergence_.data()); !s)
+	if (Status s = detail::weighParticles(scorer, poses(), config_.weightPower, config_.weightEps,
+					      divergence_.data(), weights_.data(), counters_);
+	    !s)
 		return s;
-	if (!divergenceToWeights(divergence_.data(), n_, config_.weightPower, config_.weightEps, weights_.data()))
-		counters_.degenerateWeights++;
 	computeEstimate(frame_);
 	frame_++;
 	counters_.frames++;
 
 	if (estimate_.effectiveSampleSize < config_.resampleEssRatio * float(n_) || config_.resampleEssRatio >= 1.f) {
-		systematicResample(weights_.data(), n_, rng_, indices_.data());
-		for (int i = 0; i < n_; ++i) {
-			const int s = indices_[i];
-			std::copy_n(&state_[size_t(s) * dim_], dim_, &state2_[size_t(i) * dim_]);
-			std::copy_n(&quat_[size_t(s) * 4], 4, &quat2_[size_t(i) * 4]);
-			std::copy_n(&pos_[size_t(s) * 3], 3, &pos2_[size_t(i) * 3]);
-			std::copy_n(&joints_a_[size_t(s) * joints_], joints_, &joints2_[size_t(i) * joints_]);
-			vlmm2_[i] = vlmm_[s];
-			label2_[i] = label_[s];
-		}
-		state_.swap(state2_);
-		quat_.swap(quat2_);
-		pos_.swap(pos2_);
-		joints_a_.swap(joints2_);
-		vlmm_.swap(vlmm2_);
-		label_.swap(label2_);
-		std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
-		counters_.resamples++;
+		detail::ParticleFields fields;
+		fields.add(state_, state2_, dim_);
+		fields.add(quat_, quat2_, 4);
+		fields.add(pos_, pos2_, 3);
+		fields.add(joints_a_, joints2_, joints_);
+		fields.add(vlmm_, vlmm2_);
+		fields.add(label_, label2_);
+		detail::resampleParticles(weights_.data(), n_, rng_, indices_.data(), fields, counters_);
 	}
 	return Status::ok();
 }

@@ -70,7 +70,7 @@ public:
 	PoseBatch poses() const;
 
 private:
-	void sample(int k, float *state);
+	PrototypeView prototypes() const; // the pose-space prototypes
 	void clamp(float *theta) const;
 
 	LatentModel model_{};

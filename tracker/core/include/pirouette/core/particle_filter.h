@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "pirouette/common/status.h"
+#include "pirouette/core/dynamics.h"
 #include "pirouette/core/gp_mean.h"
 #include "pirouette/core/latent_model.h"
 #include "pirouette/core/rng.h"
@@ -128,6 +129,92 @@ void weightedMeanPose(const PoseBatch &b, const float *w, Pose &out);
 // every tracker hands the evidence the same kind of predictions.
 int predictionsByLabel(const PoseBatch &b, const float *w, const int32_t *label, int K, int max, float *labelMass,
 		       float *maskW, Pose *out);
+
+// The particles' poses as the scorer sees them (views, no copy).
+inline PoseBatch batchOf(int count, int jointAngleCount, const float *jointAngles, const float *rootQuat,
+			 const float *rootPos)
+{
+	PoseBatch b;
+	b.count = count;
+	b.jointAngleCount = jointAngleCount;
+	b.jointAngles = jointAngles;
+	b.rootQuat = rootQuat;
+	b.rootPos = rootPos;
+	return b;
+}
+
+// The filter steps every tracker of §7 runs the same way, so that ours and
+// the baselines differ only where the paper says: the space the particles
+// live in and the motion model (baselines.h).
+
+// A particle's first prototype label and VLMM state: drawn from s
+// (pfsaStart), or a uniform prototype at state 0 when s gives none.
+PfsaStep startParticle(const PfsaView &pfsa, int prototypes, Rng &rng);
+
+// The root of a (re)initialised particle: a yaw ~ N(0, yawSigmaRad^2) about
+// the world's vertical (Y up), then the hint's orientation; the position
+// ~ N(hint, posSigmaMm^2 I).
+void rootFromHint(const RootHint &hint, Rng &rng, float *quat, float *pos);
+
+// The root's random walk of one frame: a random rotation (each axis
+// ~ N(0, rotSigmaRad^2), perturbQuat) and a position step ~ N(0, posSigmaMm^2 I).
+void rootRandomWalk(float *quat, float *pos, float rotSigmaRad, float posSigmaMm, Rng &rng);
+
+// One particle's propagation, §5.3 global and §5.4 local dynamics, for
+// prototypes over the particle's state [x, x_dot] (the latent space for ours
+// and baseline (a), the pose space for baseline (b)): the PFSA steps from
+// vlmmState to a prototype k (restarting from s on a context never seen in
+// training). k != label: a new state is drawn from k, or with
+// switchKeepGate > 0 x is kept and x_dot drawn from k given x when x is
+// within the gate (switchKeepingPosition). Otherwise -- also when the PFSA
+// gives no prototype -- the state moves by the local dynamics. Returns the
+// new label; updates vlmmState, state and the counters. scratch: 2 * dim.
+struct PropagationParams {
+	float lambda = 0.2f;        // §5.4 noise scale
+	float switchKeepGate = 0.f; // 0: the paper's redraw on a switch
+	float velocityScale = 1.f;  // x_dot units per frame
+};
+int32_t propagateParticle(const PfsaView &pfsa, const PrototypeView &protos, const PropagationParams &params, Rng &rng,
+			  int32_t &vlmmState, int32_t label, float *state, float *scratch, TrackerCounters &counters);
+
+// Weighting (§5.3, §6.2): the scorer's divergence of every particle, then
+// weights = divergenceToWeights(); counts degenerate weights.
+Status weighParticles(Scorer &scorer, const PoseBatch &b, float power, float eps, float *divergence, float *weights,
+		      TrackerCounters &counters);
+
+// The estimate of a weighted particle set: the weighted mean pose, the
+// weighted mean and the minimum of the finite divergences, confidence, ESS
+// and, when labels are given, the prototype with the most weight (labelMass:
+// K floats of scratch).
+void estimateFromWeights(const PoseBatch &b, const float *w, const float *divergence, const int32_t *label, int K,
+			 float *labelMass, uint64_t frame, PoseEstimate &e);
+
+// The per-particle arrays a resampling gathers: float fields of `width`
+// values per particle and int32 fields of one, each with a second buffer of
+// the same size that is swapped in (never reallocated).
+struct ParticleFields {
+	static constexpr int kMax = 8;
+	struct Floats {
+		std::vector<float> *cur, *next;
+		int width;
+	};
+	struct Ints {
+		std::vector<int32_t> *cur, *next;
+	};
+	Floats floats[kMax];
+	Ints ints[kMax];
+	int floatCount = 0, intCount = 0;
+	void add(std::vector<float> &cur, std::vector<float> &next, int width)
+	{
+		floats[floatCount++] = { &cur, &next, width };
+	}
+	void add(std::vector<int32_t> &cur, std::vector<int32_t> &next) { ints[intCount++] = { &cur, &next }; }
+};
+
+// Systematic resampling (resample.h) of every field by the normalised
+// weights, then uniform weights 1/N; counts the resample. indices: N.
+void resampleParticles(float *weights, int n, Rng &rng, int32_t *indices, const ParticleFields &fields,
+		       TrackerCounters &counters);
 } // namespace detail
 
 } // namespace pirouette::core
