@@ -91,6 +91,68 @@ TEST(Container, EverySingleBitFlipIsRejected)
 	EXPECT_EQ(img, good);
 }
 
+// Every single-bit flip is reported as a corruption of the region it hit,
+// by the check that guards that region: the header by its CRC, the section
+// table by its CRC, each section's data by that section's CRC (naming the
+// section), padding as padding, the digest by the SHA-256. A verifier that
+// skipped one of those checks would still refuse the image (the SHA-256
+// covers the whole payload) but with the wrong message, and fail here.
+TEST(Container, EveryCorruptionNamesItsRegion)
+{
+	uint8_t pk[kPublicKeySize], sk[kSecretKeySize];
+	generateKeyPair(pk, sk);
+	const auto good = tinyImage(sk);
+	VerifyOptions o;
+	o.publicKey = pk;
+	ASSERT_EQ(check(good, o), "");
+	ImageView v;
+	ASSERT_TRUE(verifyImage(good, o, v));
+	const ImageHeader &h = v.header();
+	auto img = good;
+	auto flipAll = [&](size_t from, size_t to, const std::string &expect, const char *region) {
+		ASSERT_LT(from, to) << region;
+		for (size_t byte = from; byte < to; ++byte)
+			for (int bit = 0; bit < 8; ++bit) {
+				img[byte] ^= uint8_t(1u << bit);
+				EXPECT_NE(check(img, o).find(expect), std::string::npos)
+					<< region << ", byte " << byte << " bit " << bit << ": " << check(img, o);
+				img[byte] ^= uint8_t(1u << bit);
+			}
+	};
+	// Header fields that only the CRC guards (the creation time, the source
+	// hash, the schema's dims), and the CRC itself.
+	flipAll(offsetof(ImageHeader, createdUnixSeconds), offsetof(ImageHeader, producerVersion),
+		"header CRC32C mismatch", "header: created");
+	flipAll(offsetof(ImageHeader, sourceHash), offsetof(ImageHeader, reserved), "header CRC32C mismatch",
+		"header: source hash, dims");
+	flipAll(offsetof(ImageHeader, headerCrc32c), kHeaderSize, "header CRC32C mismatch", "header: its CRC");
+	// Each table entry's data CRC field: only the table's CRC guards it.
+	const size_t table = kHeaderSize;
+	for (uint32_t i = 0; i < h.sectionCount; ++i) {
+		const size_t crcAt = table + i * kSectionEntrySize + offsetof(SectionEntry, crc32c);
+		flipAll(crcAt, crcAt + 4, "section table CRC32C mismatch", "table: section crc field");
+	}
+	// Each section's data, by name.
+	int withData = 0;
+	for (uint32_t i = 0; i < h.sectionCount; ++i) {
+		const SectionEntry &e = v.sections()[i];
+		if (!e.size)
+			continue;
+		withData++;
+		char name[5] = {};
+		memcpy(name, &e.id, 4);
+		const std::string expect = "section " + std::to_string(i) + " '" + name + "': CRC32C mismatch";
+		flipAll(e.offset, e.offset + e.size, expect, name);
+	}
+	EXPECT_EQ(withData, 2);
+	// Padding after the first section, the digest, the signature.
+	const SectionEntry &first = v.sections()[0];
+	flipAll(first.offset + first.size, v.sections()[1].offset, "non-zero padding", "padding");
+	flipAll(h.payloadSize, h.payloadSize + kDigestSize, "SHA-256 mismatch", "digest");
+	flipAll(h.payloadSize + kDigestSize, h.imageSize, "signature", "signature");
+	EXPECT_EQ(img, good);
+}
+
 TEST(Container, TruncationAtEveryLength)
 {
 	const auto good = tinyImage();
