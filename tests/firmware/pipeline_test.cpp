@@ -2,7 +2,10 @@
 // The whole frame: simulated rig (walker) -> frame sets -> evidence (learning,
 // then blob fits seeded by the tracker's predictions) -> particle filter ->
 // sink, with a model image written and loaded through the real schema
-// (a synthetic latent model: this checks the plumbing, not the accuracy).
+// (a synthetic latent model: the plumbing, and an accuracy bound on the
+// root, which the blob likelihood places).
+#include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -35,16 +38,31 @@ public:
 	}
 };
 
+// Counts the statuses and, for every tracked frame, the 3-D error of the
+// published pelvis against the walker's (the frame set's sequence number is
+// the simulator's slot).
 class Sink : public hal::PoseSink
 {
 public:
 	int tracking = 0, lost = 0, learning = 0;
+	double pelvisErrorSum = 0;
+	int pelvisFrames = 0;
 	const char *name() const override { return "test"; }
 	Status publish(const hal::PoseMessage &p) override
 	{
 		tracking += (p.status & hal::kPoseTracking) != 0;
 		lost += (p.status & hal::kPoseLost) != 0;
 		learning += (p.status & hal::kPoseLearningBackground) != 0;
+		if (p.status & hal::kPoseTracking) {
+			const sim::Skeleton truth = sim::syntheticWalker(double(p.frameSeq) / 30.0);
+			double e2 = 0;
+			for (int c = 0; c < 3; ++c) {
+				const double d = double(p.jointsMm[0][c]) - double(truth.p[sim::kPelvis][c]);
+				e2 += d * d;
+			}
+			pelvisErrorSum += std::sqrt(e2);
+			pelvisFrames++;
+		}
 		return Status::ok();
 	}
 };
@@ -80,9 +98,15 @@ model::ModelData modelFrom(const core::coretest::SyntheticModel &sm)
 	return d;
 }
 
-} // namespace
+struct PipelineRun {
+	Sink sink;
+	PipelineCounters pipeline{};
+	uint64_t processErrors = 0;
+};
 
-TEST(Pipeline, SimRigThroughEvidenceAndTracker)
+// frames frame sets of the walker on the sim4 rig through the whole pipeline
+// with a filter of `particles` particles seeded with `seed`.
+void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run)
 {
 	core::coretest::SyntheticModel sm(3, 40, 8);
 	const model::ModelData data = modelFrom(sm);
@@ -112,27 +136,62 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 	world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
 
 	core::FilterConfig fc;
-	fc.particles = 100;
+	fc.particles = particles;
+	fc.seed = seed;
 	core::LatentParticleFilter pf;
 	ASSERT_TRUE(pf.init(latent, fc));
 	TrackingPipeline pipeline;
 	ASSERT_TRUE(pipeline.init(rig, view.body(), { shapes.data(), size_t(nb) }, pf, world.clock()));
-	Sink sink;
-	hal::PoseSink *sinks[1] = { &sink };
+	hal::PoseSink *sinks[1] = { &run.sink };
 	FrameLoop loop;
 	ASSERT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
 			      sinks, 1));
-	const int frames = 40;
 	for (int i = 0; i < frames; ++i) {
 		const Status s = loop.runOnce();
 		ASSERT_TRUE(s) << s.message();
 	}
-	EXPECT_EQ(loop.counters().processErrors, 0u);
+	run.processErrors = loop.counters().processErrors;
+	run.pipeline = pipeline.counters();
+}
+
+} // namespace
+
+TEST(Pipeline, SimRigThroughEvidenceAndTracker)
+{
+	const int frames = 40;
+	PipelineRun run;
+	runPipeline(frames, 100, 1, run);
+	const Sink &sink = run.sink;
+	EXPECT_EQ(run.processErrors, 0u);
 	EXPECT_GE(sink.learning, 19);
 	EXPECT_EQ(sink.learning + sink.tracking + sink.lost, frames);
-	const PipelineCounters &pc = pipeline.counters();
+	const PipelineCounters &pc = run.pipeline;
 	EXPECT_EQ(pc.learningFrames + pc.trackedFrames + pc.lostFrames + pc.noDataFrames, uint64_t(frames));
 	// After learning, the subject is in view: evidence is computed every frame,
 	// and the tracker is (re)initialised when the fit is poor.
 	EXPECT_GT(pc.trackedFrames + pc.reinitialisations, 0u);
+}
+
+// An accuracy bound on the rendered clip: the mean 3-D error of the published
+// pelvis over the tracked frames of two seeded runs (60 frame sets, 38 after
+// the background is learnt, 200 particles). The synthetic latent model does
+// not know the walker's limbs, so only the root is a fair yardstick; it is
+// placed by the blob likelihood alone. Measured (host-release): 70 mm
+// (seeds 1 and 2: 62 and 78 mm; seeds 3-5 give 102, 70, 92); with the KL
+// direction of eq. (7) reversed in blob_scorer.cpp 121 mm (110 and 132;
+// seeds 3-5: 123, 111, 113). The bound sits between the two.
+TEST(Pipeline, PelvisErrorOnTheRenderedWalker)
+{
+	double sum = 0;
+	int n = 0;
+	for (uint64_t seed : { 1u, 2u }) {
+		PipelineRun run;
+		runPipeline(60, 200, seed, run);
+		ASSERT_GT(run.sink.pelvisFrames, 5) << "seed " << seed;
+		printf("seed %d: pelvis error %.1f mm over %d tracked frames\n", int(seed),
+		       run.sink.pelvisErrorSum / run.sink.pelvisFrames, run.sink.pelvisFrames);
+		sum += run.sink.pelvisErrorSum;
+		n += run.sink.pelvisFrames;
+	}
+	EXPECT_LT(sum / n, 100.0) << "mean pelvis error (mm)";
 }
