@@ -129,7 +129,7 @@ Status selectSlot(const char *slotA, const char *slotB, const SlotValidator &val
 	for (int i = 0; i < 2; ++i) {
 		SlotState &st = report.slot[i];
 		if (!paths[i] || !*paths[i]) {
-			st.why.fail(Status::error(-ENOENT, "no slot"), "slot %s not configured", slotName(i));
+			(void)st.why.fail(Status::error(-ENOENT, "no slot"), "slot %s not configured", slotName(i));
 			continue;
 		}
 		Status s = maps[i].open(paths[i], &st.why);

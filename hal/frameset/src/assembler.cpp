@@ -62,7 +62,8 @@ void FrameSetAssembler::gather(uint32_t i, FrameSet &out, int64_t deadline)
 		case Match::Stale:
 			heldMask_ &= ~(1u << i);
 			++stats_.staleFrames;
-			cam.release(f);
+			if (!cam.release(f))
+				++stats_.errors[i];
 			break;
 		}
 	}
@@ -89,7 +90,8 @@ void FrameSetAssembler::gather(uint32_t i, FrameSet &out, int64_t deadline)
 			return;
 		case Match::Stale:
 			++stats_.staleFrames;
-			cam.release(f);
+			if (!cam.release(f))
+				++stats_.errors[i];
 			continue;
 		case Match::Early:
 			++stats_.heldFrames;

@@ -201,8 +201,8 @@ Status capture(hal::Trigger &trigger, hal::Camera *const *cameras, int n, hal::C
 	bool edgesDone = false;
 	auto release = [&](Row &r) {
 		for (int i = 0; i < n; ++i)
-			if (r.have[i])
-				cameras[i]->release(r.got[i]);
+			if (r.have[i] && !cameras[i]->release(r.got[i]))
+				++stats.errors[static_cast<size_t>(i)];
 	};
 	for (;;) {
 		// New edges.
@@ -251,7 +251,8 @@ Status capture(hal::Trigger &trigger, hal::Camera *const *cameras, int n, hal::C
 						dst = &r;
 				}
 				if (!dst) { // stale (its row was closed) or unknown
-					cameras[i]->release(f);
+					if (!cameras[i]->release(f))
+						++stats.errors[static_cast<size_t>(i)];
 					continue;
 				}
 				if (f.dequeueNs > dst->edge.timestampNs + options.lateAfterNs) {

@@ -344,7 +344,8 @@ Status SimWorld::init(const common::Rig &rig, const SimConfig &config, SceneSour
 		cam->name_ = rig.cameras[static_cast<size_t>(i)].name;
 		if (!cam->renderer_.init(rig.cameras[static_cast<size_t>(i)], rp))
 			return Status::error(-EINVAL, "sim world: renderer init failed");
-		cam->open();
+		if (Status opened = cam->open(); !opened)
+			return opened;
 		cameras_.push_back(std::move(cam));
 	}
 	nextSlot_ = 0;
