@@ -344,7 +344,8 @@ int play(int argc, char **argv)
 			++present;
 			late[k] += (f.flags & hal::kFrameLate) != 0;
 			offsetSum[k] += static_cast<double>(f.exposureMidNs - e.timestampNs);
-			session.camera(i).release(f);
+			if (!session.camera(i).release(f))
+				++ioErrors[k];
 		}
 		if (verbose)
 			printf("frame %llu seq %llu t %.3f ms: %d/%d cameras%s\n",
