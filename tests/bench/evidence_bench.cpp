@@ -84,7 +84,7 @@ struct Fixture {
 			std::abort();
 		EvidenceOutput out;
 		for (const SimFrame &l : learn)
-			stage->step(views(l), {}, out);
+			(void)stage->step(views(l), {}, out);
 		return stage;
 	}
 };
@@ -110,7 +110,7 @@ void BM_Silhouettes5(benchmark::State &state)
 	SilhouetteConfig cfg;
 	cfg.learnFrames = int(fx.learn.size());
 	for (int c = 0; c < fx.cameras; c++) {
-		bg[size_t(c)].init(320, 240, cfg);
+		(void)bg[size_t(c)].init(320, 240, cfg);
 		for (const SimFrame &l : fx.learn)
 			bg[size_t(c)].step(l.views[size_t(c)], mask.data());
 	}
@@ -138,7 +138,7 @@ void BM_Voxels5(benchmark::State &state)
 		const uint8_t *masks[kMaxCameras] = {};
 		for (int c = 0; c < fx.cameras; c++)
 			masks[c] = fx.frames[f].trueMask[size_t(c)].data();
-		carver.step({ masks, size_t(fx.cameras) }, fx.views(fx.frames[f]), set);
+		(void)carver.step({ masks, size_t(fx.cameras) }, fx.views(fx.frames[f]), set);
 		voxels += set.count;
 		points += set.fit.count;
 		f = (f + 1) % fx.frames.size();
@@ -153,21 +153,21 @@ void BM_Fit(benchmark::State &state)
 	Fixture &fx = fixture();
 	const int candidates = int(state.range(0));
 	VoxelCarver carver;
-	carver.init(fx.sim->rig(), VoxelConfig{});
+	(void)carver.init(fx.sim->rig(), VoxelConfig{});
 	std::vector<VoxelSet> sets(fx.frames.size());
 	for (size_t f = 0; f < fx.frames.size(); f++) {
 		carver.initOutput(sets[f]);
 		const uint8_t *masks[kMaxCameras] = {};
 		for (int c = 0; c < fx.cameras; c++)
 			masks[c] = fx.frames[f].trueMask[size_t(c)].data();
-		carver.step({ masks, size_t(fx.cameras) }, fx.views(fx.frames[f]), sets[f]);
+		(void)carver.step({ masks, size_t(fx.cameras) }, fx.views(fx.frames[f]), sets[f]);
 	}
 	BlobFitter fitter;
-	fitter.init(sets[0].fit.capacity, FitConfig{});
+	(void)fitter.init(sets[0].fit.capacity, FitConfig{});
 	FitResult r;
 	size_t f = 0;
 	for (auto _ : state) {
-		fitter.fit(sets[f].fit, { fx.cands[f].data(), size_t(candidates) }, r);
+		(void)fitter.fit(sets[f].fit, { fx.cands[f].data(), size_t(candidates) }, r);
 		benchmark::DoNotOptimize(r.quality);
 		f = (f + 1) % fx.frames.size();
 	}
@@ -187,7 +187,7 @@ void BM_WholeStage(benchmark::State &state)
 	int tracking = 0;
 	for (auto _ : state) {
 		const double t0 = cpuMs();
-		stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), size_t(candidates) }, out);
+		(void)stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), size_t(candidates) }, out);
 		if (ms.size() < ms.capacity())
 			ms.push_back(cpuMs() - t0);
 		tracking += out.state == EvidenceState::Tracking;
@@ -214,7 +214,7 @@ int runFrames(int n)
 		const size_t f = size_t(i) % fx.frames.size();
 		const auto t0 = std::chrono::steady_clock::now();
 		const double c0 = cpuMs();
-		stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), kCandidates }, out);
+		(void)stage->step(fx.views(fx.frames[f]), { fx.cands[f].data(), kCandidates }, out);
 		cpu.push_back(cpuMs() - c0);
 		wall.push_back(
 			std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());

@@ -50,12 +50,12 @@ void frameSets(benchmark::State &state, bool subject, bool shadows, double noise
 		return;
 	}
 	hal::TriggerConfig tc;
-	world.trigger().configure(tc);
-	world.trigger().start();
+	(void)world.trigger().configure(tc);
+	(void)world.trigger().start();
 	for (int i = 0; i < world.cameraCount(); ++i) {
 		hal::CameraConfig cc;
-		world.camera(i).configure(cc);
-		world.camera(i).start();
+		(void)world.camera(i).configure(cc);
+		(void)world.camera(i).start();
 	}
 	uint64_t sum = 0;
 	for (auto _ : state) {
@@ -71,7 +71,7 @@ void frameSets(benchmark::State &state, bool subject, bool shadows, double noise
 				return;
 			}
 			sum += f.data[f.bytes / 2];
-			world.camera(i).release(f);
+			(void)world.camera(i).release(f);
 		}
 	}
 	benchmark::DoNotOptimize(sum);

@@ -306,7 +306,8 @@ public:
 			v = ImageView{};
 			if (!world_.camera(c).dequeue(fb, 30'000'000) || fb.triggerSeq != edge.seq) {
 				if (fb.data)
-					world_.camera(c).release(fb);
+					if (!world_.camera(c).release(fb))
+						fail("sim: release failed");
 				continue;
 			}
 			const size_t bytes = size_t(fb.stride) * fb.height;
@@ -319,7 +320,8 @@ public:
 			v.width = int(fb.width);
 			v.height = int(fb.height);
 			v.stride = int(fb.stride);
-			world_.camera(c).release(fb);
+			if (!world_.camera(c).release(fb))
+				fail("sim: release failed");
 		}
 	}
 

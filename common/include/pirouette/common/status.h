@@ -11,7 +11,9 @@ namespace pirouette {
 // Result of a call on the hot path or a device: 0 on success, or a negative
 // errno with a short static message naming what failed. No allocation, no
 // exceptions; the message must point to static storage (string literal).
-class Status
+// [[nodiscard]]: dropping a returned Status (or Result) is a compile error
+// under -Werror; where ignoring it is right, say so with (void).
+class [[nodiscard]] Status
 {
 public:
 	constexpr Status() = default;
@@ -35,7 +37,7 @@ private:
 // A value or a Status. T must be cheap to move; used where a function makes
 // one thing (e.g. an opened device) and can fail.
 template<typename T>
-class Result
+class [[nodiscard]] Result
 {
 public:
 	Result(T value) : value_(std::move(value)) {}
