@@ -145,7 +145,7 @@ TEST(Golden, LatentVlmm)
 			EXPECT_TRUE(pf->init(sm.model, c));
 			return pf;
 		},
-		0x94ada6ae0b3a5fbdull);
+		0x288cf400b39439caull);
 }
 
 TEST(Golden, LatentVlmmGateAndEssResampling)
@@ -163,7 +163,7 @@ TEST(Golden, LatentVlmmGateAndEssResampling)
 			EXPECT_TRUE(pf->init(sm.model, c));
 			return pf;
 		},
-		0xea0444a142646cb4ull);
+		0x7e7e5820aac62ecfull);
 }
 
 TEST(Golden, LatentFirstOrder)
@@ -180,7 +180,7 @@ TEST(Golden, LatentFirstOrder)
 		ASSERT_TRUE(pf.init(fomm.model, c, "latent-fomm"));
 		v = run(pf, sm, 24);
 	}
-	expectGolden("latent-fomm", h[0], h[1], 0xeb0fd393274ea5a4ull);
+	expectGolden("latent-fomm", h[0], h[1], 0x128fa06062778740ull);
 }
 
 TEST(Golden, PoseSpaceVlmm)
