@@ -16,6 +16,7 @@
 #include "pirouette/udp/udp_io.h"
 
 #include "loop_pipeline.h"
+#include "roots/supervisor.h"
 #include "roots/trackers.h"
 
 namespace pirouette::firmware {
@@ -100,6 +101,7 @@ bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle 
 		}
 		modelPath = checked.path();
 		rep.modelSlot = sr.reason;
+		rep.slotLetter = sr.active == 0 ? 'A' : sr.active == 1 ? 'B' : '-';
 	} else if (modelPath.empty()) {
 		*error = "no model: set tracker.model or tracker.slot_a/slot_b in the config, or pass --model";
 		return false;
@@ -215,23 +217,29 @@ struct RunLimit {
 
 // Synchronous: one frame at a time (boards on a virtual clock: the runs are
 // deterministic).
-void runSynchronous(FrameLoop &loop, const RunLimit &limit)
+void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, const TrackingPipeline &pipeline,
+		    hal::Clock &perf)
 {
-	while (!limit.reached(loop))
+	while (!limit.reached(loop)) {
 		if (loop.runOnce().code() == -ENODATA)
 			break; // end of the recording
+		sup.tick(perf.nowNs(), loop, pipeline);
+	}
 }
 
 // Threaded (boards on CLOCK_MONOTONIC): LoopRunner, checked every 20 ms.
 Status runThreaded(FrameLoop &loop, LoopRunner &runner, hal::Trigger &trigger, hal::Clock &perf, const RunLimit &limit,
-		   const RealtimeSettings &rt, RealtimeReport &rtReport, RunnerCounters &out)
+		   const RealtimeSettings &rt, RealtimeReport &rtReport, RunnerCounters &out, Supervisor &sup,
+		   const TrackingPipeline &pipeline)
 {
 	if (rt.enabled)
 		applyProcessRealtime(rt, rtReport);
 	if (Status s = runner.start(loop, trigger, &rt, &rtReport); !s)
 		return s;
-	while (!limit.reached(loop))
+	while (!limit.reached(loop)) {
 		perf.sleepUntilNs(perf.nowNs() + 20'000'000);
+		sup.tick(perf.nowNs(), loop, pipeline);
+	}
 	runner.stop();
 	out = runner.counters();
 	return Status::ok();
@@ -328,14 +336,22 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	RunnerCounters rc;
 	RealtimeReport rtReport;
 	const int64_t t0 = io.perfClock->nowNs();
+	Supervisor sup;
+	if (!sup.init(cfg, t0, io.cameraNames.data(), io.cameraCount, outs.can.get(), outs.candump.get(),
+		      rep.slotLetter, rep.signatureChecked, error))
+		return false;
 	if (io.threaded) {
-		if (Status s = runThreaded(loop, runner, *io.trigger, *io.perfClock, limit, cfg.realtime, rtReport, rc);
+		if (Status s = runThreaded(loop, runner, *io.trigger, *io.perfClock, limit, cfg.realtime, rtReport, rc,
+					   sup, pipeline);
 		    !s) {
+			sup.stop();
 			*error = std::string("loop runner: ") + s.message();
 			return false;
 		}
 	} else
-		runSynchronous(loop, limit);
+		runSynchronous(loop, limit, sup, pipeline, *io.perfClock);
+	sup.stop();
+	rep.statusRecords = sup.statusRecords();
 	rep.wallSeconds = double(io.perfClock->nowNs() - t0) * 1e-9;
 	fillReport(loop, pipeline, outs, io, rc, rep);
 	rep.realtime = rtReport.steps();
@@ -367,6 +383,9 @@ std::string formatReport(const RunReport &r)
 		 r.threaded ? "threaded" : "synchronous", r.triggerRateHz, (unsigned long long)r.sets,
 		 (unsigned long long)r.frames, (unsigned long long)r.droppedSets, (unsigned long long)r.skippedSlots,
 		 (unsigned long long)r.edgeOverruns);
+	o += b;
+	snprintf(b, sizeof(b), "status records %llu (1 Hz: STATUS=, MQTT, CAN PIR_STATUS)\n",
+		 (unsigned long long)r.statusRecords);
 	o += b;
 	for (const RealtimeStep &st : r.realtime) {
 		snprintf(b, sizeof(b), "realtime %s%s: %s\n", st.ok ? "" : "WARNING ", st.what.c_str(),

@@ -85,6 +85,7 @@ struct SinkSummary {
 
 struct RunReport {
 	std::string board, model, modelSlot, tracker;
+	char slotLetter = 'F'; // the model's slot: 'A', 'B', or 'F' for a single file
 	bool signatureChecked = false;
 	int particles = 0;
 	bool threaded = false;                                        // LoopRunner (else synchronous)
@@ -105,6 +106,7 @@ struct RunReport {
 	std::vector<StageSummary> stages;   // one per Series: acquire .. publish, frame, then the latencies
 	std::vector<std::string> cameras;   // "name=device"
 	std::vector<RealtimeStep> realtime; // threaded runs with realtime.enabled: each step, ok or a warning
+	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS)
 	double wallSeconds = 0;
 };
 

@@ -1,0 +1,156 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "roots/supervisor.h"
+
+#include <cstdio>
+#include <fstream>
+
+#include "pirouette/common/log.h"
+#include "pirouette/hal/mqtt/mqtt_status.h"
+#include "pirouette/socketcan/sinks.h"
+
+#include "loop.h"
+#include "loop_pipeline.h"
+
+namespace pirouette::firmware {
+
+namespace {
+constexpr int64_t kStatusPeriodNs = 1'000'000'000;
+} // namespace
+
+Supervisor::Supervisor() = default;
+
+Supervisor::~Supervisor() = default;
+
+bool Supervisor::init(const FirmwareConfig &cfg, int64_t nowNs, const std::string *cameraNames, int cameraCount,
+		      socketcan::SocketCanSink *can, socketcan::CandumpSink *candump, char modelSlot,
+		      bool signatureVerified, std::string *error)
+{
+	record_.cameraCount =
+		uint8_t(cameraCount < hal::StatusRecord::kMaxCameras ? cameraCount : hal::StatusRecord::kMaxCameras);
+	for (int i = 0; i < record_.cameraCount; ++i)
+		std::snprintf(record_.cameras[i].name, sizeof(record_.cameras[i].name), "%s", cameraNames[i].c_str());
+	if (Status s = notify_.init(); !s) {
+		*error = std::string("systemd notification: ") + s.message();
+		return false;
+	}
+	can_ = can;
+	candump_ = candump;
+	startNs_ = lastStatusNs_ = nowNs;
+	record_.modelSlot = modelSlot;
+	record_.signatureState = signatureVerified ? 1 : 0;
+	if (cfg.mqtt.enabled) {
+		mqtt::MqttConfig mc;
+		mc.host = cfg.mqtt.host;
+		mc.port = cfg.mqtt.port;
+		mc.boxId = cfg.mqtt.boxId;
+		mc.username = cfg.mqtt.username;
+		mc.keepaliveS = cfg.mqtt.keepaliveS;
+		if (!cfg.mqtt.passwordFile.empty()) {
+			std::ifstream f(cfg.mqtt.passwordFile);
+			if (!f || !std::getline(f, mc.password)) {
+				*error = "outputs.mqtt.password_file: cannot read " + cfg.mqtt.passwordFile;
+				return false;
+			}
+		}
+		mqtt_ = std::make_unique<mqtt::MqttStatusSink>();
+		if (Status s = mqtt_->init(mc, error); !s)
+			return false;
+		PLOG(Loop, Info, "status: MQTT %s on %s:%d", mqtt_->statusTopic().c_str(), mc.host.c_str(), mc.port);
+	}
+	return true;
+}
+
+void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline)
+{
+	const LoopCounters &c = loop.counters();
+	const uint64_t frames = loop.framesDone();
+	if (!ready_ && frames > 0) {
+		ready_ = true;
+		(void)notify_.ready();
+	}
+	// Progress: a processed frame set, or the loop's trigger wait coming back
+	// (a box without a trigger is alive and says so in its status).
+	const uint64_t progress = frames + c.edgeTimeouts + c.triggerErrors;
+	if (progress != lastProgress_) {
+		lastProgress_ = progress;
+		(void)notify_.watchdog(nowNs);
+	}
+	if (mqtt_) {
+		for (mqtt::Command cmd = mqtt_->pollCommand(); cmd != mqtt::Command::None; cmd = mqtt_->pollCommand()) {
+			if (cmd == mqtt::Command::PublishStatus)
+				lastStatusNs_ = nowNs - kStatusPeriodNs;
+			else if (cmd == mqtt::Command::RelearnBackground)
+				PLOG(Loop, Warn,
+				     "status: command relearn-background: background re-learning on command is "
+				     "not available in this firmware; ignored");
+		}
+	}
+	if (nowNs - lastStatusNs_ >= kStatusPeriodNs)
+		publish(nowNs, loop, pipeline);
+}
+
+void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline)
+{
+	const LoopCounters &c = loop.counters();
+	const uint64_t frames = loop.framesDone();
+	hal::StatusRecord &r = record_;
+	const double dt = double(nowNs - lastStatusNs_) * 1e-9;
+	r.publishNs = nowNs;
+	r.uptimeS = uint64_t((nowNs - startNs_) / 1'000'000'000);
+	r.fps = dt > 0 ? float(double(frames - lastFrames_) / dt) : 0.f;
+	lastFrames_ = frames;
+	lastStatusNs_ = nowNs;
+	r.frames = frames;
+	r.deadlineMisses = c.deadlineMisses;
+	r.droppedSets = c.droppedSets;
+	r.lostFrames = pipeline.counters().lostFrames;
+	r.sinkErrors = c.sinkErrors;
+	const frameset::FrameSetStats &fs = loop.frameSetStats();
+	r.skippedTriggerSlots = fs.triggerGaps;
+	// A camera is present when it delivered at least half of this period's
+	// frame sets.
+	bool degraded = false;
+	const uint64_t sets = fs.sets - lastSets_;
+	for (int i = 0; i < r.cameraCount; ++i) {
+		hal::CameraHealth &h = r.cameras[i];
+		const uint64_t missing = fs.missing[size_t(i)];
+		h.present = sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
+		h.dropped = missing;
+		h.delivered = fs.sets > missing ? fs.sets - missing : 0;
+		lastMissing_[size_t(i)] = missing;
+		degraded = degraded || (sets > 0 && !h.present);
+	}
+	lastSets_ = fs.sets;
+	if (can_)
+		r.canState = can_->state() == socketcan::CanSinkState::BusOff ? 2 : 0;
+	else
+		r.canState = candump_ ? 0 : 3;
+	if (loop.triggerLost())
+		r.state = hal::BoxState::NoTrigger;
+	else if (frames == 0 || pipeline.state() == evidence::EvidenceState::Learning)
+		r.state = frames == 0 ? hal::BoxState::Starting : hal::BoxState::LearningBackground;
+	else if (degraded)
+		r.state = hal::BoxState::Degraded;
+	else
+		r.state = pipeline.tracking() ? hal::BoxState::Tracking : hal::BoxState::Lost;
+	records_++;
+	std::snprintf(text_, sizeof(text_), "%s, %.1f fps, %llu frames, %llu deadline misses, %llu lost",
+		      hal::boxStateName(r.state), double(r.fps), (unsigned long long)frames,
+		      (unsigned long long)r.deadlineMisses, (unsigned long long)r.lostFrames);
+	(void)notify_.status(text_);
+	if (mqtt_ && mqtt_->connected())
+		(void)mqtt_->publish(r);
+	if (can_)
+		(void)can_->publishStatus(r);
+	if (candump_)
+		(void)candump_->publishStatus(r);
+}
+
+void Supervisor::stop()
+{
+	(void)notify_.stopping();
+	if (mqtt_)
+		mqtt_->close();
+}
+
+} // namespace pirouette::firmware

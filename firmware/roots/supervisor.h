@@ -1,0 +1,67 @@
+// SPDX-License-Identifier: Apache-2.0
+#pragma once
+
+// What runs beside the frame loop on the run's own (non-realtime) thread:
+// the service manager's notifications (READY=1 after the first processed
+// frame set, WATCHDOG=1 while the loop makes progress, STATUS= once per
+// second) and the 1 Hz health record (hal::StatusRecord) to MQTT (when
+// configured) and as the CAN PIR_STATUS frame. tick() is called every few
+// ms of the run; it reads the loop's counters (plain 64-bit loads while the
+// loop thread writes them: a status figure may be one frame old).
+
+#include <array>
+#include <memory>
+#include <string>
+
+#include "pirouette/hal/status.h"
+
+#include "config.h"
+#include "service_notify.h"
+
+namespace pirouette::mqtt {
+class MqttStatusSink;
+}
+namespace pirouette::socketcan {
+class CandumpSink;
+class SocketCanSink;
+} // namespace pirouette::socketcan
+
+namespace pirouette::firmware {
+
+class FrameLoop;
+class TrackingPipeline;
+
+class Supervisor
+{
+public:
+	Supervisor();
+	~Supervisor();
+	// The notifier and, when cfg.mqtt.enabled, the MQTT sink (a broker that
+	// is down is retried in the background, not an error). can / candump:
+	// the pose sinks that also carry the status frame (either may be null).
+	// cameraNames: the rig's camera names, in the loop's camera order.
+	bool init(const FirmwareConfig &cfg, int64_t nowNs, const std::string *cameraNames, int cameraCount,
+		  socketcan::SocketCanSink *can, socketcan::CandumpSink *candump, char modelSlot,
+		  bool signatureVerified, std::string *error);
+	void tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
+	void stop(); // STOPPING=1, MQTT "offline"
+
+	const hal::StatusRecord &last() const { return record_; }
+	uint64_t statusRecords() const { return records_; }
+
+private:
+	void publish(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
+
+	ServiceNotifier notify_;
+	std::unique_ptr<mqtt::MqttStatusSink> mqtt_;
+	socketcan::SocketCanSink *can_ = nullptr;
+	socketcan::CandumpSink *candump_ = nullptr;
+	hal::StatusRecord record_{};
+	int64_t startNs_ = 0, lastStatusNs_ = 0;
+	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;
+	std::array<uint64_t, hal::StatusRecord::kMaxCameras> lastMissing_{};
+	bool ready_ = false;
+	char text_[160] = {};
+};
+
+} // namespace pirouette::firmware
