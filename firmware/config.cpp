@@ -215,8 +215,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	try {
 		if (!fs.open(path, cv::FileStorage::READ))
 			return bad(error, path + ": cannot open (expected a YAML firmware config)");
-	} catch (const cv::Exception &e) {
-		return bad(error, path + ": not valid YAML: " + e.msg);
+	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
+		return bad(error, path + ": not valid YAML: " + e.what());
 	}
 	// Outside input: a document that is not a map, or any other shape the
 	// FileNode accessors throw on, ends as a message, never as an abort.
@@ -376,8 +376,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 			return s;
 		out = std::move(c);
 		return Status::ok();
-	} catch (const cv::Exception &e) {
-		return bad(error, path + ": not a valid firmware config: " + e.msg);
+	} catch (const std::exception &e) {
+		return bad(error, path + ": not a valid firmware config: " + e.what());
 	}
 }
 

@@ -126,7 +126,7 @@ bool readMatrix(const cv::FileNode &node, int rows, int cols, double *out, std::
 	cv::Mat m;
 	try {
 		node >> m;
-	} catch (const cv::Exception &e) {
+	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
 		why = std::string("not an opencv-matrix (") + e.what() + ")";
 		return false;
 	}
@@ -250,7 +250,7 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 		if (!fs.open(path, cv::FileStorage::READ))
 			return fail(error, path + ": cannot open (expected an OpenCV FileStorage YAML/XML file)",
 				    "rig: cannot open");
-	} catch (const cv::Exception &e) {
+	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
 		return fail(error, path + ": parse error: " + e.what(), "rig: parse error");
 	}
 	Rig rig;
@@ -312,7 +312,7 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 			c.T = Eigen::Vector3d(v[0], v[1], v[2]);
 			rig.cameras.push_back(std::move(c));
 		}
-	} catch (const cv::Exception &e) {
+	} catch (const std::exception &e) {
 		return fail(error, path + ": parse error: " + e.what(), "rig: parse error");
 	}
 	Status s = validateRig(rig, path, error);

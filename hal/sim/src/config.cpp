@@ -259,7 +259,7 @@ Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, s
 			for (size_t k = 0; k < v.size(); ++k)
 				cfg.occluder.rgb[k] = static_cast<uint8_t>(std::clamp(v[k], 0.0, 255.0));
 		}
-	} catch (const cv::Exception &e) {
+	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
 		return c.fail("(parse)", std::string("not valid FileStorage YAML: ") + e.what());
 	}
 	out = std::move(cfg);

@@ -90,8 +90,8 @@ TrainConfig loadTrainConfig(const std::string &path)
 	cv::FileStorage store;
 	try {
 		store.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-	} catch (const cv::Exception &e) {
-		throw ConfigError(path + ": not valid YAML (" + e.msg + ")");
+	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
+		throw ConfigError(path + ": not valid YAML (" + e.what() + ")");
 	}
 	if (!store.isOpened())
 		throw ConfigError(path + ": cannot parse as YAML");
