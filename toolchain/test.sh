@@ -89,7 +89,8 @@ if [ "$fuzz_check" = 1 ]; then
 	# Every parser of outside input (model image, BVH/ASF/AMC, rig YAML,
 	# firmware and training config, frames.csv/groundtruth.csv, keypoint
 	# files; tests/fuzz/README.md): libFuzzer (clang, ASan/UBSan), each from
-	# its seed corpus for a bounded time (15-20 s, about 2.5 min in all).
+	# its seed corpus, a fixed number of inputs from a fixed seed (the same
+	# inputs on every machine for a given tree; PIROUETTE_FUZZ_RUNS).
 	# Host tools on: the mocap readers and the CLI parsers are host-side.
 	echo "== fuzz: every parser of outside input (libFuzzer, build/fuzz)"
 	s=$SECONDS
@@ -102,7 +103,7 @@ if [ "$fuzz_check" = 1 ]; then
 			cmake --build "$root/build/fuzz" --target fuzz -j2 &&
 			ctest --test-dir "$root/build/fuzz" -L fuzz --output-on-failure -j1
 	} >"$logs/fuzz.log" 2>&1; then
-		note "fuzz        ok: $(grep -c '_smoke .*Passed' "$logs/fuzz.log") fuzz targets, each from its seeds for 15-20 s ($((SECONDS - s)) s)"
+		note "fuzz        ok: $(grep -c '_smoke .*Passed' "$logs/fuzz.log") fuzz targets, each $(grep -m1 -o 'PIROUETTE_FUZZ_RUNS:STRING=[0-9]*' "$root/build/fuzz/CMakeCache.txt" | cut -d= -f2) inputs from its seeds ($((SECONDS - s)) s)"
 	else
 		tail -n 30 "$logs/fuzz.log"
 		note "fuzz        FAILED: see build/logs/fuzz.log"

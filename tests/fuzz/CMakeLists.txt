@@ -2,8 +2,11 @@
 # libFuzzer targets for every parser of outside input that has no fuzzer next
 # to its own tests (model image: tests/image, mocap BVH/ASF/AMC:
 # tests/tracker/mocap). clang + -DPIROUETTE_FUZZ=ON only; built by the `fuzz`
-# target. Each is a ctest run (label fuzz) bounded by time, starting from its
-# seed corpus in corpus/<name>/ (read only: new inputs go to the build tree).
+# target. Each is a ctest run (label fuzz) of a fixed number of inputs from a
+# fixed seed, starting from its seed corpus in corpus/<name>/ (read only: new
+# inputs go to the build tree), so a given binary fuzzes the same inputs on
+# every machine and a CI run cannot turn red by luck; the time cap only stops
+# a run on a machine far slower than this one. Longer runs: docs/ci.md.
 # toolchain/test.sh runs them all (the fuzz step).
 if(NOT (PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang"))
   return()
@@ -11,7 +14,6 @@ endif()
 if(NOT TARGET fuzz)
   add_custom_target(fuzz)
 endif()
-set(PIROUETTE_FUZZ_SECONDS 15 CACHE STRING "Seconds each fuzz smoke run (ctest label fuzz) lasts")
 
 # pirouette_fuzz(NAME n SOURCES ... LIBS ... [INCLUDES ...])
 function(pirouette_fuzz)
@@ -31,7 +33,7 @@ function(pirouette_fuzz)
   set(work ${CMAKE_CURRENT_BINARY_DIR}/corpus/${F_NAME})
   file(MAKE_DIRECTORY ${work})
   add_test(NAME ${F_NAME}_smoke
-    COMMAND ${F_NAME} -max_total_time=${PIROUETTE_FUZZ_SECONDS} -seed=1 -max_len=8192 -timeout=10
+    COMMAND ${F_NAME} -runs=${PIROUETTE_FUZZ_RUNS} -max_total_time=${PIROUETTE_FUZZ_SECONDS} -seed=1 -max_len=8192 -timeout=10
       -rss_limit_mb=2048 ${work} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${F_NAME})
   set_tests_properties(${F_NAME}_smoke PROPERTIES LABELS fuzz TIMEOUT 300)
 endfunction()

@@ -15,7 +15,7 @@ if(PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND TARGET tracker_m
   endif()
   add_dependencies(fuzz fuzz_model_loader)
   add_test(NAME fuzz_model_loader_smoke
-    COMMAND fuzz_model_loader -max_total_time=20 -seed=1 -max_len=16384 -timeout=10 ${_model_work}
+    COMMAND fuzz_model_loader -runs=${PIROUETTE_FUZZ_RUNS} -max_total_time=${PIROUETTE_FUZZ_SECONDS} -seed=1 -max_len=16384 -timeout=10 ${_model_work}
       ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_model_loader)
   set_tests_properties(fuzz_model_loader_smoke PROPERTIES LABELS fuzz TIMEOUT 300)
 endif()

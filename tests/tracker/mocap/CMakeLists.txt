@@ -25,7 +25,7 @@ if(PIROUETTE_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND TARGET tracker_m
     add_custom_target(fuzz)
   endif()
   add_dependencies(fuzz fuzz_mocap_reader)
-  add_test(NAME fuzz_mocap_reader_smoke COMMAND fuzz_mocap_reader -max_total_time=15 -seed=1 -max_len=8192
+  add_test(NAME fuzz_mocap_reader_smoke COMMAND fuzz_mocap_reader -runs=${PIROUETTE_FUZZ_RUNS} -max_total_time=${PIROUETTE_FUZZ_SECONDS} -seed=1 -max_len=8192
     -timeout=10 ${_mocap_work} ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/fuzz_mocap_reader)
   set_tests_properties(fuzz_mocap_reader_smoke PROPERTIES LABELS fuzz TIMEOUT 300)
 endif()
