@@ -12,14 +12,15 @@ host_pkgs=(build-essential cmake ninja-build ccache pkg-config git
   libeigen3-dev libopencv-dev libsodium-dev libgpiod-dev gpiod libcamera-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev liblo-dev liblo-tools
   clang-14 libclang-rt-14-dev clang-format-14 valgrind can-utils
-  libopenblas-serial-dev libmosquitto-dev mosquitto mosquitto-clients)
+  libopenblas-serial-dev libmosquitto-dev mosquitto mosquitto-clients libspng-dev)
 # libopenblas-serial-dev: host-only (tracker/learn's GPLVM products, runtime
 # AVX2/AVX-512 dispatch, docs/learning.md); serial so it never starts threads.
 # Libraries the box itself links (multi-arch -dev packages that co-install).
 # Eigen is header-only and Architecture: all, so the host entry covers every
 # target (asking for libeigen3-dev:arm64 never reads as installed).
+# libspng-dev: the replay board's PNG decoder on targets without OpenCV imgcodecs.
 target_libs=(libopencv-core-dev libopencv-imgproc-dev libsodium-dev
-  libgpiod-dev libcamera-dev libmosquitto-dev libgtest-dev libgmock-dev libbenchmark-dev)
+  libgpiod-dev libcamera-dev libmosquitto-dev libspng-dev libgtest-dev libgmock-dev libbenchmark-dev)
 
 want=("${host_pkgs[@]}")
 archs=()
