@@ -10,6 +10,8 @@
 #include <opencv2/core/persistence.hpp>
 
 #include "pirouette/common/log.h"
+#include "pirouette/common/path_message.h"
+#include "pirouette/common/rig_sanity.h"
 
 namespace pirouette::common {
 
@@ -88,11 +90,13 @@ int Rig::findCamera(const std::string &name) const
 
 namespace {
 
+// With `error` the caller reports the message (once); without, it is logged.
 Status fail(std::string *error, const std::string &msg, const char *what)
 {
-	PLOG(Camera, Error, "%s", msg.c_str());
 	if (error)
 		*error = msg;
+	else
+		PLOG(Camera, Error, "%s", msg.c_str());
 	return Status::error(-EINVAL, what);
 }
 
@@ -144,6 +148,85 @@ bool readMatrix(const cv::FileNode &node, int rows, int cols, double *out, std::
 	m.convertTo(d, CV_64F);
 	for (int i = 0; i < rows * cols; ++i)
 		out[i] = d.at<double>(i / d.cols, i % d.cols);
+	return true;
+}
+
+// The declared rows x cols of an opencv-matrix node (0 x 0 when not one).
+void declaredShape(const cv::FileNode &node, int &rows, int &cols)
+{
+	rows = cols = 0;
+	if (node.isMap() && node["rows"].isInt() && node["cols"].isInt()) {
+		rows = int(node["rows"]);
+		cols = int(node["cols"]);
+	}
+}
+
+// OpenCV's 4, 5, 8, 12 or 14 distortion coefficients into the 5-term model.
+bool readDistortion(const cv::FileNode &node, Eigen::Matrix<double, 5, 1> &out, std::string &why)
+{
+	int rows = 0, cols = 0;
+	declaredShape(node, rows, cols);
+	const int n = rows * cols;
+	if (!(rows == 1 || cols == 1) || !(n == 4 || n == 5 || n == 8 || n == 12 || n == 14)) {
+		if (!node.isMap()) {
+			double v[5];
+			if (!readMatrix(node, 1, 5, v, why))
+				return false;
+		}
+		why = "expected a 1xN or Nx1 opencv-matrix with N = 4, 5, 8, 12 or 14 (k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 "
+		      "s3 s4 [tx ty]]]]), got " +
+		      std::to_string(rows) + "x" + std::to_string(cols);
+		return false;
+	}
+	double v[14] = {};
+	if (!readMatrix(node, 1, n, v, why))
+		return false;
+	out.setZero();
+	for (int k = 0; k < std::min(n, 5); ++k)
+		out[k] = v[k];
+	static const char *const kNames[14] = { "k1", "k2", "p1", "p2", "k3", "k4", "k5",
+						"k6", "s1", "s2", "s3", "s4", "tx", "ty" };
+	for (int k = 5; k < n; ++k)
+		if (v[k] != 0.0) {
+			const char *model = k < 8    ? "rational model (CALIB_RATIONAL_MODEL)"
+					    : k < 12 ? "thin-prism model (CALIB_THIN_PRISM_MODEL)"
+						     : "tilted model (CALIB_TILTED_MODEL)";
+			why = std::string(kNames[k]) + " = " + fmt("%g", v[k]) + " is non-zero: OpenCV's " + model +
+			      " is not supported, only k1 k2 p1 p2 k3 (recalibrate without that flag, or zero the "
+			      "terms beyond k3 if they are negligible)";
+			return false;
+		}
+	return true;
+}
+
+// R as a 3x3 matrix, or as a rotation vector (3x1 / 1x3) converted with
+// the cv::Rodrigues formula. `converted` says which.
+bool readRotation(const cv::FileNode &node, Eigen::Matrix3d &out, bool &converted, std::string &why)
+{
+	int rows = 0, cols = 0;
+	declaredShape(node, rows, cols);
+	converted = (rows == 3 && cols == 1) || (rows == 1 && cols == 3);
+	double v[9];
+	if (!converted) {
+		if (!readMatrix(node, 3, 3, v, why)) {
+			why += " (a 3x3 rotation matrix, or a 3x1 rotation vector)";
+			return false;
+		}
+		out = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(v);
+		return true;
+	}
+	if (!readMatrix(node, 3, 1, v, why))
+		return false;
+	for (double x : { v[0], v[1], v[2] })
+		if (!std::isfinite(x) || std::abs(x) > 1e3) {
+			why = "rotation vector: expected finite angles (rad), got " + fmt("%g %g %g", v[0], v[1], v[2]);
+			return false;
+		}
+	// cv::Rodrigues' convention: axis = r / |r|, angle = |r| (the box links
+	// no calib3d, so Eigen does the conversion).
+	const Eigen::Vector3d r(v[0], v[1], v[2]);
+	const double angle = r.norm();
+	out = angle < 1e-300 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(angle, r / angle).toRotationMatrix();
 	return true;
 }
 
@@ -248,7 +331,9 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 	cv::FileStorage fs;
 	try {
 		if (!fs.open(path, cv::FileStorage::READ))
-			return fail(error, path + ": cannot open (expected an OpenCV FileStorage YAML/XML file)",
+			return fail(error,
+				    pathForMessage(path) +
+					    ": cannot open (expected an OpenCV FileStorage YAML/XML file)",
 				    "rig: cannot open");
 	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
 		return fail(error, path + ": parse error: " + e.what(), "rig: parse error");
@@ -268,6 +353,12 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 			if (!readMatrix(fs["volume_max"], 3, 1, v, why))
 				return fail(error, path + ": volume_max: " + why, "rig: volume_max");
 			rig.volume.maxMm = Eigen::Vector3d(v[0], v[1], v[2]);
+		}
+		if (!fs["view_check"].empty()) {
+			double on = 1;
+			if (!readNumber(fs["view_check"], on) || !(on == 0 || on == 1))
+				return fail(error, path + ": view_check: expected 0 or 1", "rig: view_check");
+			rig.viewCheck = on != 0;
 		}
 		const cv::FileNode cams = fs["cameras"];
 		if (cams.empty() || !cams.isSeq())
@@ -299,23 +390,33 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 			if (!readMatrix(n["camera_matrix"], 3, 3, v, why))
 				return fail(error, f + "camera_matrix: " + why, "rig: camera_matrix");
 			c.cameraMatrix = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(v);
-			if (!readMatrix(n["distortion_coefficients"], 1, 5, v, why))
-				return fail(error, f + "distortion_coefficients: " + why + " (k1 k2 p1 p2 k3)",
+			if (!readDistortion(n["distortion_coefficients"], c.distortion, why))
+				return fail(error, f + "distortion_coefficients: " + why,
 					    "rig: distortion_coefficients");
-			for (int k = 0; k < 5; ++k)
-				c.distortion[k] = v[k];
-			if (!readMatrix(n["R"], 3, 3, v, why))
+			bool rvec = false;
+			if (!readRotation(n["R"], c.R, rvec, why))
 				return fail(error, f + "R: " + why, "rig: R");
-			c.R = Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(v);
+			if (rvec)
+				PLOG(Camera, Info,
+				     "%sR: a rotation vector, converted to a matrix as cv::Rodrigues does", f.c_str());
 			if (!readMatrix(n["T"], 3, 1, v, why))
 				return fail(error, f + "T: " + why + " (mm)", "rig: T");
 			c.T = Eigen::Vector3d(v[0], v[1], v[2]);
+			if (!n["view_check"].empty()) {
+				double on = 1;
+				if (!readNumber(n["view_check"], on) || !(on == 0 || on == 1))
+					return fail(error, f + "view_check: expected 0 or 1", "rig: view_check");
+				c.viewCheck = on != 0;
+			}
 			rig.cameras.push_back(std::move(c));
 		}
 	} catch (const std::exception &e) {
 		return fail(error, path + ": parse error: " + e.what(), "rig: parse error");
 	}
 	Status s = validateRig(rig, path, error);
+	if (!s)
+		return s;
+	s = checkRigViews(rig, path, error);
 	if (!s)
 		return s;
 	out = std::move(rig);
@@ -339,6 +440,8 @@ Status saveRig(const std::string &path, const Rig &rig, std::string *error)
 		if (!fs.isOpened())
 			return fail(error, tmp + ": cannot create", "rig: cannot write");
 		fs << "frame_rate" << rig.frameRateHz;
+		if (!rig.viewCheck)
+			fs << "view_check" << 0;
 		fs << "volume_min" << toMat(rig.volume.minMm.data(), 3, 1);
 		fs << "volume_max" << toMat(rig.volume.maxMm.data(), 3, 1);
 		fs << "cameras"
@@ -353,6 +456,8 @@ Status saveRig(const std::string &path, const Rig &rig, std::string *error)
 			fs << "distortion_coefficients" << toMat(c.distortion.data(), 1, 5);
 			fs << "R" << toMat(R.data(), 3, 3);
 			fs << "T" << toMat(c.T.data(), 3, 1);
+			if (!c.viewCheck)
+				fs << "view_check" << 0;
 			fs << "}";
 		}
 		fs << "]";

@@ -103,6 +103,7 @@ struct CameraCalibration {
 	Eigen::Matrix<double, 5, 1> distortion = Eigen::Matrix<double, 5, 1>::Zero(); // k1 k2 p1 p2 k3
 	Eigen::Matrix3d R = Eigen::Matrix3d::Identity();                              // world -> camera rotation
 	Eigen::Vector3d T = Eigen::Vector3d::Zero();                                  // world -> camera translation, mm
+	bool viewCheck = true; // `view_check: 0` in the camera's map skips checkRigViews() (rig_sanity.h)
 
 	// Camera centre in world mm: C = -R^T T.
 	Eigen::Vector3d centreWorld() const { return -R.transpose() * T; }
@@ -144,6 +145,7 @@ struct Rig {
 	std::vector<CameraCalibration> cameras;
 	double frameRateHz = 30.0;
 	CaptureVolume volume;
+	bool viewCheck = true; // top-level `view_check: 0` skips checkRigViews() for every camera
 
 	int cameraCount() const { return static_cast<int>(cameras.size()); }
 	// Trigger period, rounded to ns. Frame k is exposed at k * 1e9 / rate
@@ -163,7 +165,19 @@ struct Rig {
 // focal lengths, principal point inside the image, orthonormal R, finite
 // numbers, 1..kMaxCameras cameras, unique names, frame_rate > 0, volume min < max,
 // and every value within the physical ranges above (image_width/height must be
-// integers even when written as reals).
+// integers even when written as reals), then that every camera views the
+// capture volume from a plausible place (checkRigViews(), rig_sanity.h:
+// catches T in metres and an inverted pose).
+//
+// What OpenCV tools write is accepted where this model can use it:
+//  - R as a 3x1 / 1x3 rotation vector (cv::solvePnP's, cv::calibrateCamera's
+//    rvecs): converted with cv::Rodrigues, with a note in the log;
+//  - distortion_coefficients with 4, 5, 8, 12 or 14 entries (OpenCV's
+//    k1 k2 p1 p2 [k3 [k4 k5 k6 [s1 s2 s3 s4 [tx ty]]]]): 4 means k3 = 0; the
+//    terms beyond k3 (rational, thin-prism, tilted models) are accepted when
+//    zero and refused otherwise, since projection here is the 5-term model.
+// With `error`, the message goes there and nothing is logged (the caller
+// reports it once); without, it is logged.
 Status loadRig(const std::string &path, Rig &out, std::string *error = nullptr);
 // Checks a Rig in memory (what loadRig checks after parsing). `source` names
 // it in messages.
