@@ -5,7 +5,7 @@
 add_executable(pirouette main.cpp)
 target_compile_options(pirouette PRIVATE ${PIROUETTE_WARNINGS})
 target_include_directories(pirouette PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(pirouette PRIVATE common)
+target_link_libraries(pirouette PRIVATE common OpenCV::runtime)
 target_compile_definitions(pirouette PRIVATE PIROUETTE_VERSION="${PROJECT_VERSION}")
 
 # Subcommands (one block per file in cli/):

@@ -41,6 +41,12 @@ int benchSpeed(int argc, char **argv)
 	std::vector<int> counts = { 100, 200, 500, 1000, 2000 };
 	int frames = 300;
 	firmware::TrackerOptions topt;
+	const char *usageText =
+		"usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n";
+	if (wantsHelp(argc, argv, 1)) {
+		fputs(usageText, stdout);
+		return 0;
+	}
 	ArgReader args("pirouette bench speed", argc, argv);
 	while (args.next()) {
 		if (args.is("--model"))
@@ -57,9 +63,7 @@ int benchSpeed(int argc, char **argv)
 			args.unknown();
 	}
 	if (args.failed()) {
-		fprintf(stderr,
-			"%s\nusage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n",
-			args.error().c_str());
+		fprintf(stderr, "%s (see `pirouette bench speed --help`)\n", args.error().c_str());
 		return 2;
 	}
 	if (modelPath.empty()) {
@@ -122,6 +126,12 @@ int benchAccuracy(int argc, char **argv)
 	int runs = 5;
 	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf" };
 	std::vector<int> counts = { 200 };
+	if (wantsHelp(argc, argv, 1)) {
+		printf("usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
+		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F]\n"
+		       "                 [--init-from-groundtruth] [--param NAME=V]\n");
+		return 0;
+	}
 	ArgReader args("pirouette bench accuracy", argc, argv);
 	while (args.next()) {
 		if (args.is("--model"))
@@ -152,10 +162,7 @@ int benchAccuracy(int argc, char **argv)
 			args.unknown();
 	}
 	if (args.failed()) {
-		fprintf(stderr,
-			"%s\nusage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500] "
-			"[--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n",
-			args.error().c_str());
+		fprintf(stderr, "%s (see `pirouette bench accuracy --help`)\n", args.error().c_str());
 		return 2;
 	}
 	if (base.recordingDir.empty() || base.modelPath.empty()) {
@@ -239,7 +246,7 @@ int benchAccuracy(int argc, char **argv)
 
 int runBench(int argc, char **argv)
 {
-	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { // `bench SUB --help`: the SUB's
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
 		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n"
@@ -264,10 +271,18 @@ int runBench(int argc, char **argv)
 
 } // namespace
 
+const Subcommand kBenchSubs[] = { { "speed" },
+				  { "accuracy" },
+				  { "evidence" },
+#ifdef PIROUETTE_HAVE_BENCH_SUITE
+				  { "suite" },
+#endif
+				  { nullptr } };
+
 static const Registrar kReg{
 	{ "bench",
 	  "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines), evidence (fit from the truth)",
-	  runBench }
+	  runBench, kBenchSubs }
 };
 
 } // namespace pirouette::cli

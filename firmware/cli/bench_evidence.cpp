@@ -158,8 +158,7 @@ int benchEvidence(int argc, char **argv)
 			args.unknown();
 	}
 	if (args.failed()) {
-		fprintf(stderr, "%s\nusage: pirouette bench evidence RECORDING [--yaw 0,45,90,180 (degrees)]\n",
-			args.error().c_str());
+		fprintf(stderr, "%s (see `pirouette bench evidence --help`)\n", args.error().c_str());
 		return 2;
 	}
 	if (recording.empty()) {

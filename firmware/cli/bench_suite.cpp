@@ -648,7 +648,7 @@ int benchSuite(int argc, char **argv)
 	if (!args.failed() && s.oodOnly && s.oodClip.empty())
 		args.fail("--ood-only needs --ood-clip");
 	if (args.failed()) {
-		fprintf(stderr, "%s\n%s", args.error().c_str(), kUsageText);
+		fprintf(stderr, "%s (see `pirouette bench suite --help`)\n", args.error().c_str());
 		return 2;
 	}
 	if (s.quick) {

@@ -4,7 +4,10 @@
 // rig, lets the board's composition root (roots/board_*.cpp) build the
 // backends, runs the frame loop until the end of the stream, N frames or
 // SIGINT/SIGTERM, and prints what it did (docs/firmware.md).
+#include <unistd.h>
+
 #include <atomic>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +15,7 @@
 #include <string>
 
 #include "pirouette/common/log.h"
+#include "pirouette/common/path_message.h"
 
 #include "cli/command.h"
 #include "config.h"
@@ -43,6 +47,10 @@ int runFirmwareCommand(int argc, char **argv)
 {
 	std::string cfgPath, rigPath, board;
 	firmware::RunOptions opts;
+	if (wantsHelp(argc, argv, 1)) {
+		usage(stdout);
+		return 0;
+	}
 	for (int i = 1; i < argc; ++i) {
 		const std::string a = argv[i];
 		auto next = [&](const char *what) -> const char * {
@@ -74,17 +82,23 @@ int runFirmwareCommand(int argc, char **argv)
 				return 2;
 			}
 		} else {
-			fprintf(stderr, "pirouette firmware: unknown argument %s\n", a.c_str());
-			usage(stderr);
+			fprintf(stderr, "pirouette firmware: unknown %s %s (see `pirouette firmware --help`)\n",
+				a.size() > 1 && a[0] == '-' ? "option" : "argument", a.c_str());
 			return 2;
 		}
 	}
 	if (cfgPath.empty()) {
-		usage(stderr);
+		fprintf(stderr,
+			"pirouette firmware: --config CFG.yaml is required (see `pirouette firmware --help`)\n");
 		return 2;
 	}
 	std::string err;
 	firmware::FirmwareConfig cfg;
+	if (::access(cfgPath.c_str(), R_OK) != 0) {
+		fprintf(stderr, "pirouette firmware: --config %s: %s\n", common::pathForMessage(cfgPath).c_str(),
+			strerror(errno));
+		return 1;
+	}
 	if (!firmware::loadFirmwareConfig(cfgPath, cfg, &err)) {
 		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
 		return 1;

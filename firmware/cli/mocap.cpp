@@ -103,7 +103,7 @@ mocap::Clip loadFromArgs(std::vector<std::string> &pos, const Args &a)
 		return mocap::loadAsfAmc(asf, amc, opt);
 	}
 	if (pos.empty())
-		throw std::runtime_error("missing CLIP (a .bvh file, or a .asf and a .amc file)");
+		throw pirouette::cli::UsageError("missing CLIP (a .bvh file, or a .asf and a .amc file)");
 	if (hasExt(pos[0], ".amc") || hasExt(pos[0], ".asf"))
 		throw std::runtime_error(pos[0] +
 					 ": an AMC clip needs its ASF skeleton and vice versa (give both files)");
@@ -376,15 +376,13 @@ int cmdTable(Args &a)
 
 int run(int argc, char **argv)
 {
-	if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h")) {
+	if (argc < 2 || pirouette::cli::wantsHelp(argc, argv, 1)) {
 		std::fputs(kUsage, argc < 2 ? stderr : stdout);
 		return argc < 2 ? 2 : 0;
 	}
 	Args a;
-	if (!parseArgs(argc, argv, 2, a)) {
-		std::fputs(kUsage, stderr);
-		return 2;
-	}
+	if (!parseArgs(argc, argv, 2, a))
+		return 2; // parseArgs printed the line
 	const std::string sub = argv[1];
 	try {
 		if (sub == "info")
@@ -395,14 +393,19 @@ int run(int argc, char **argv)
 			return cmdFeatures(a);
 		if (sub == "table")
 			return cmdTable(a);
+	} catch (const pirouette::cli::UsageError &e) {
+		std::fprintf(stderr, "pirouette mocap %s: %s\n", sub.c_str(), e.what());
+		return 2;
 	} catch (const std::exception &e) {
 		std::fprintf(stderr, "pirouette mocap %s: %s\n", sub.c_str(), e.what());
 		return 1;
 	}
-	std::fprintf(stderr, "pirouette mocap: unknown subcommand '%s'\n%s", sub.c_str(), kUsage);
+	std::fprintf(stderr, "pirouette mocap: unknown subcommand '%s'\n", sub.c_str());
 	return 2;
 }
 
-const pirouette::cli::Registrar kReg{ { "mocap", "motion capture: info, convert to 19-DOF BVH, features", run } };
+const pirouette::cli::Subcommand kSubs[] = { { "info" }, { "convert" }, { "features" }, { "table" }, { nullptr } };
+const pirouette::cli::Registrar kReg{ { "mocap", "motion capture: info, convert to 19-DOF BVH, features", run,
+					kSubs } };
 
 } // namespace

@@ -473,16 +473,15 @@ int example(const Args &a)
 
 int run(int argc, char **argv)
 {
-	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+	if (argc < 2 || cli::wantsHelp(argc, argv, 1)) {
 		usage(argc < 2 ? stderr : stdout);
 		return argc < 2 ? 2 : 0;
 	}
 	const std::string action = argv[1];
 	Args a;
-	if (!parseArgs(argc, argv, a)) {
-		usage(stderr);
-		return 2;
-	}
+	if (!parseArgs(argc, argv, a))
+		return 2; // parseArgs printed the line
+
 	const bool needsImage = action != "slots";
 	if (needsImage && !a.image) {
 		fprintf(stderr, "pirouette model %s: missing %s\n", action.c_str(),
@@ -504,10 +503,11 @@ int run(int argc, char **argv)
 	if (action == "example")
 		return example(a);
 	fprintf(stderr, "pirouette model: unknown action '%s'\n", action.c_str());
-	usage(stderr);
 	return 2;
 }
 
-const cli::Registrar kReg{ { "model", "model image: inspect|verify|sign|keygen|install|slots", run } };
+const cli::Subcommand kSubs[] = { { "inspect" }, { "verify" }, { "sign" },    { "keygen" },
+				  { "install" }, { "slots" },  { "example" }, { nullptr } };
+const cli::Registrar kReg{ { "model", "model image: inspect|verify|sign|keygen|install|slots", run, kSubs } };
 
 } // namespace

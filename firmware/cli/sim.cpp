@@ -64,8 +64,8 @@ double number(const char *opt, const char *v, double lo, double hi)
 	char *end = nullptr;
 	const double x = std::strtod(v, &end);
 	if (!end || *end || !std::isfinite(x) || x < lo || x > hi)
-		throw std::runtime_error(std::string(opt) + ": expected a number in [" + std::to_string(lo) + ", " +
-					 std::to_string(hi) + "], got '" + v + "'");
+		throw cli::UsageError(std::string(opt) + ": expected a number in [" + std::to_string(lo) + ", " +
+				      std::to_string(hi) + "], got '" + v + "'");
 	return x;
 }
 
@@ -82,7 +82,7 @@ int render(int argc, char **argv)
 		const std::string s = argv[i];
 		auto value = [&]() -> const char * {
 			if (i + 1 >= argc)
-				throw std::runtime_error(s + ": needs a value");
+				throw cli::UsageError(s + ": needs a value");
 			return argv[++i];
 		};
 		if (s == "--rig")
@@ -107,7 +107,7 @@ int render(int argc, char **argv)
 			const std::string v = value();
 			const size_t comma = v.find(',');
 			if (comma == std::string::npos)
-				throw std::runtime_error("--offset-mm: expected X,Z in mm, got '" + v + "'");
+				throw cli::UsageError("--offset-mm: expected X,Z in mm, got '" + v + "'");
 			offX = number("--offset-mm", v.substr(0, comma).c_str(), -1e5, 1e5);
 			offZ = number("--offset-mm", v.substr(comma + 1).c_str(), -1e5, 1e5);
 			offset = true;
@@ -137,21 +137,22 @@ int render(int argc, char **argv)
 		else if (s == "--force")
 			job.force = true;
 		else if (s.size() > 1 && s[0] == '-')
-			throw std::runtime_error("unknown option '" + s + "'");
+			throw cli::UsageError("unknown option '" + s + "'");
 		else
 			job.clip.push_back(s);
 	}
-	if (job.clip.empty() || job.rigPath.empty() || job.out.empty()) {
-		fputs(kUsage, stderr);
-		return 2;
-	}
+	if (job.clip.empty() || job.rigPath.empty() || job.out.empty())
+		throw cli::UsageError(std::string("missing ") +
+				      (job.clip.empty()      ? "CLIP"
+				       : job.rigPath.empty() ? "--rig RIG.yaml"
+							     : "--out DIR") +
+				      " (see `pirouette sim --help`)");
 	if (startSeconds >= 0 && startFrame >= 0)
-		throw std::runtime_error("--start and --start-frame: give one of them");
+		throw cli::UsageError("--start and --start-frame: give one of them");
 	if (placeSeed >= 0 && (offset || yaw))
-		throw std::runtime_error("--place-seed and --offset-mm/--yaw-deg: give one of them");
+		throw cli::UsageError("--place-seed and --offset-mm/--yaw-deg: give one of them");
 	if (!sim::BodyShape::preset(shapeName.c_str(), mo.shape))
-		throw std::runtime_error("--shape: expected default, slim, heavy, tall or short, got '" + shapeName +
-					 "'");
+		throw cli::UsageError("--shape: expected default, slim, heavy, tall or short, got '" + shapeName + "'");
 	if (girth > 0)
 		mo.shape.girth = static_cast<float>(girth);
 	if (torso > 0)
@@ -197,22 +198,24 @@ int play(int argc, char **argv)
 	bool verbose = false;
 	for (int i = 2; i < argc; ++i) {
 		const std::string s = argv[i];
-		if ((s == "--timing" || s == "--format") && i + 1 < argc)
+		if (s == "--timing" || s == "--format") {
+			if (i + 1 >= argc)
+				throw cli::UsageError(s + ": needs a value");
 			(s == "--timing" ? timing : format) = argv[++i];
-		else if (s == "-v" || s == "--verbose")
+		} else if (s == "-v" || s == "--verbose")
 			verbose = true;
 		else if (s.size() > 1 && s[0] == '-')
-			throw std::runtime_error("unknown option '" + s + "'");
-		else
+			throw cli::UsageError("unknown option '" + s + "'");
+		else if (dir.empty())
 			dir = s;
+		else
+			throw cli::UsageError("unexpected argument '" + s + "'");
 	}
-	if (dir.empty()) {
-		fputs(kUsage, stderr);
-		return 2;
-	}
+	if (dir.empty())
+		throw cli::UsageError("missing DIR, the recording (see `pirouette sim --help`)");
 	if (timing != "fast" && timing != "recorded" && timing != "realtime")
-		throw std::runtime_error("--timing: expected fast, recorded (virtual clock) or realtime, got '" +
-					 timing + "'");
+		throw cli::UsageError("--timing: expected fast, recorded (virtual clock) or realtime, got '" + timing +
+				      "'");
 	hal::PixelFormat fmt;
 	if (format == "rgb")
 		fmt = hal::PixelFormat::Rgb24;
@@ -221,7 +224,7 @@ int play(int argc, char **argv)
 	else if (format == "grey" || format == "gray")
 		fmt = hal::PixelFormat::Grey;
 	else
-		throw std::runtime_error("--format: expected rgb, bgr or grey, got '" + format + "'");
+		throw cli::UsageError("--format: expected rgb, bgr or grey, got '" + format + "'");
 	replay::Recording rec;
 	std::string err;
 	if (!rec.open(dir, &err))
@@ -327,7 +330,7 @@ int play(int argc, char **argv)
 
 int run(int argc, char **argv)
 {
-	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
+	if (argc < 2 || cli::wantsHelp(argc, argv, 1)) {
 		fputs(kUsage, argc < 2 ? stderr : stdout);
 		return argc < 2 ? 2 : 0;
 	}
@@ -336,7 +339,10 @@ int run(int argc, char **argv)
 			return render(argc, argv);
 		if (!strcmp(argv[1], "play"))
 			return play(argc, argv);
-		fprintf(stderr, "pirouette sim: unknown subcommand '%s'\n%s", argv[1], kUsage);
+		fprintf(stderr, "pirouette sim: unknown subcommand '%s'\n", argv[1]);
+		return 2;
+	} catch (const cli::UsageError &e) {
+		fprintf(stderr, "pirouette sim %s: %s\n", argv[1], e.what());
 		return 2;
 	} catch (const std::exception &e) {
 		fprintf(stderr, "pirouette sim %s: %s\n", argv[1], e.what());
@@ -346,5 +352,6 @@ int run(int argc, char **argv)
 
 } // namespace
 
+static const pirouette::cli::Subcommand kSubs[] = { { "render" }, { "play" }, { nullptr } };
 static const pirouette::cli::Registrar kReg{ { "sim", "simulated rig: render recordings, play them through the HAL",
-					       run } };
+					       run, kSubs } };

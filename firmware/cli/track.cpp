@@ -40,11 +40,12 @@ int runTrackChecked(int argc, char **argv)
 	int overlayEvery = 10;
 	bool quiet = false, force = false, budget = false;
 	ArgReader args("pirouette track", argc, argv);
+	if (wantsHelp(argc, argv, 1)) {
+		usage(stdout);
+		return 0;
+	}
 	while (args.next()) {
-		if (args.is("--help") || args.is("-h")) {
-			usage(stdout);
-			return 0;
-		} else if (args.is("--model"))
+		if (args.is("--model"))
 			args.value(opt.modelPath);
 		else if (args.is("--out"))
 			args.value(outDir);
@@ -70,8 +71,7 @@ int runTrackChecked(int argc, char **argv)
 	if (!args.failed() && (recording.empty() || opt.modelPath.empty() || outDir.empty()))
 		args.fail("RECORDING, --model and --out are required");
 	if (args.failed()) {
-		fprintf(stderr, "%s\n", args.error().c_str());
-		usage(stderr);
+		fprintf(stderr, "%s (see `pirouette track --help`)\n", args.error().c_str());
 		return 2;
 	}
 	opt.recordingDir = recording;

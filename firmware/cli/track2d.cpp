@@ -59,11 +59,12 @@ int runTrack2dChecked(int argc, char **argv)
 	float noise = 2.f, sigma = 5.f;
 	bool gtRoot = false, force = false;
 	ArgReader args("pirouette track2d", argc, argv);
+	if (wantsHelp(argc, argv, 1)) {
+		usage(stdout);
+		return 0;
+	}
 	while (args.next()) {
-		if (args.is("--help") || args.is("-h")) {
-			usage(stdout);
-			return 0;
-		} else if (args.is("--model"))
+		if (args.is("--model"))
 			args.value(modelPath);
 		else if (args.is("--out"))
 			args.value(outDir);
@@ -89,8 +90,7 @@ int runTrack2dChecked(int argc, char **argv)
 	if (!args.failed() && (recording.empty() || modelPath.empty() || outDir.empty()))
 		args.fail("RECORDING, --model and --out are required");
 	if (args.failed()) {
-		fprintf(stderr, "%s\n", args.error().c_str());
-		usage(stderr);
+		fprintf(stderr, "%s (see `pirouette track2d --help`)\n", args.error().c_str());
 		return 2;
 	}
 

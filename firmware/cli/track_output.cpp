@@ -66,6 +66,23 @@ void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t 
 			if (proj(joints[size_t(b[0])].data(), a) && proj(joints[size_t(b[1])].data(), bb))
 				cv::line(img, a, bb, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
 		}
+		// Legend: what the lines are, which camera and frame.
+		const double fs = img.cols >= 640 ? 0.5 : 0.35;
+		const int lh = img.cols >= 640 ? 18 : 13;
+		char label[96];
+		snprintf(label, sizeof(label), "%s, frame %llu", cal.name.c_str(), (unsigned long long)frame);
+		cv::rectangle(img, { 0, 0 }, { int(fs * 330), (gt ? 3 : 2) * lh + 4 }, cv::Scalar(255, 255, 255),
+			      cv::FILLED);
+		cv::putText(img, label, { 4, lh - 2 }, cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(0, 0, 0), 1,
+			    cv::LINE_AA);
+		cv::line(img, { 4, 2 * lh - 5 }, { 22, 2 * lh - 5 }, cv::Scalar(0, 0, 255), 2, cv::LINE_AA);
+		cv::putText(img, "tracked pose", { 26, 2 * lh - 1 }, cv::FONT_HERSHEY_SIMPLEX, fs, cv::Scalar(0, 0, 0),
+			    1, cv::LINE_AA);
+		if (gt) {
+			cv::line(img, { 4, 3 * lh - 5 }, { 22, 3 * lh - 5 }, cv::Scalar(0, 200, 0), 1, cv::LINE_AA);
+			cv::putText(img, "ground truth", { 26, 3 * lh - 1 }, cv::FONT_HERSHEY_SIMPLEX, fs,
+				    cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+		}
 		char name[64];
 		snprintf(name, sizeof(name), "/cam%d_%06llu.png", c, (unsigned long long)frame);
 		cv::imwrite(dir + name, img);
@@ -76,7 +93,7 @@ void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t 
 // untracked frames as red ticks at the top, 150 mm as a dashed line.
 void plotErrors(const TrackRunResult &r, const std::string &path)
 {
-	const int W = 900, H = 360, L = 60, R = 20, T = 30, B = 40;
+	const int W = 900, H = 380, L = 60, R = 20, T = 30, B = 60;
 	cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
 	double maxE = 200.0;
 	uint64_t f0 = UINT64_MAX, f1 = 0;
@@ -124,11 +141,36 @@ void plotErrors(const TrackRunResult &r, const std::string &path)
 		 "%s, %d particles: mean 3-D error over 15 joints (mm) per frame; mean %.1f, median %.1f",
 		 r.trackerName.c_str(), r.particles, r.meanErrorMm, r.medianErrorMm);
 	cv::putText(img, title, { L, 20 }, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-	cv::putText(img, "frame " + std::to_string(f0), { L, H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-		    cv::Scalar(0, 0, 0), 1);
-	const std::string last = "frame " + std::to_string(f1);
-	cv::putText(img, last, { W - R - 8 * int(last.size()), H - 15 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
-		    cv::Scalar(0, 0, 0), 1);
+	// Frame ticks at 1, 2 or 5 x 10^k, about 10 over the run.
+	const double raw = double(f1 - f0) / 10.0;
+	const double mag = std::pow(10.0, std::floor(std::log10(std::max(raw, 1.0))));
+	const uint64_t step = std::max<uint64_t>(1, uint64_t(raw / mag < 1.5   ? mag
+							     : raw / mag < 3.5 ? 2 * mag
+							     : raw / mag < 7.5 ? 5 * mag
+									       : 10 * mag));
+	for (uint64_t f = (f0 + step - 1) / step * step; f <= f1; f += step) {
+		cv::line(img, { px(f), H - B }, { px(f), H - B + 5 }, cv::Scalar(0, 0, 0), 1);
+		const std::string t = std::to_string(f);
+		cv::putText(img, t, { px(f) - 4 * int(t.size()), H - B + 18 }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+			    cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	}
+	cv::putText(img, "frame (recording frame number)", { L, H - B + 36 }, cv::FONT_HERSHEY_SIMPLEX, 0.42,
+		    cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	cv::putText(img, "mm", { 8, T - 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	// Legend.
+	int lx = L + 300;
+	const int ly = H - 12;
+	cv::line(img, { lx, ly - 4 }, { lx + 18, ly - 4 }, cv::Scalar(160, 60, 0), 2, cv::LINE_AA);
+	cv::putText(img, "error, tracked frame", { lx + 22, ly }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1,
+		    cv::LINE_AA);
+	lx += 180;
+	cv::line(img, { lx, ly - 4 }, { lx + 6, ly - 4 }, cv::Scalar(0, 140, 255), 1);
+	cv::line(img, { lx + 12, ly - 4 }, { lx + 18, ly - 4 }, cv::Scalar(0, 140, 255), 1);
+	cv::putText(img, "150 mm", { lx + 22, ly }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	lx += 90;
+	cv::line(img, { lx + 8, ly - 10 }, { lx + 8, ly - 2 }, cv::Scalar(0, 0, 255), 1);
+	cv::putText(img, "frame not tracked (top ticks)", { lx + 14, ly }, cv::FONT_HERSHEY_SIMPLEX, 0.4,
+		    cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
 	cv::imwrite(path, img);
 }
 

@@ -2,6 +2,9 @@
 // `pirouette train CONFIG.yaml --out DIR`: the motion-model learning pipeline
 // (paper §4–5, docs/learning.md). `pirouette train --bench CSV`: the GPLVM
 // side-by-side benchmark on a plain matrix (docs/learning.md, "Speed").
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -11,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "pirouette/common/path_message.h"
 #include "pirouette/learn/heldout.h"
 #include "pirouette/learn/pipeline.h"
 
@@ -18,13 +22,15 @@
 
 namespace {
 
-int usage()
+const char kUsage[] = "usage: pirouette train CONFIG.yaml --out DIR   (progress on stderr)\n"
+		      "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 500] [--polish 200]\n"
+		      "                       [--full-gp-max-n 1000] [--bc-gamma-scale 2] [--scaling global|per_dim]\n"
+		      "                       [--threads 1] [--jitter 1e-6] [--select]\n";
+
+// A usage error: one line, exit 2.
+int usage(const std::string &what)
 {
-	std::fprintf(stderr,
-		     "usage: pirouette train CONFIG.yaml --out DIR\n"
-		     "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 500] [--polish 200]\n"
-		     "                       [--full-gp-max-n 1000] [--bc-gamma-scale 2] [--scaling global|per_dim]\n"
-		     "                       [--threads 1] [--jitter 1e-6] [--select]\n");
+	std::fprintf(stderr, "pirouette train: %s (see `pirouette train --help`)\n", what.c_str());
 	return 2;
 }
 
@@ -76,8 +82,12 @@ int runBench(int argc, char **argv)
 			o.scaling = std::strcmp(v, "per_dim") == 0 ? pirouette::learn::OutputScaling::PerDimension
 								   : pirouette::learn::OutputScaling::Global;
 		else
-			return usage();
+			return usage((a.size() > 1 && a[0] == '-' && !v ? "unknown option or missing value: "
+									: "unexpected argument: ") +
+				     a);
 	}
+	if (csv.empty())
+		return usage("--bench needs MATRIX.csv");
 	try {
 		Eigen::MatrixXd Y = pirouette::learn::readCsvMatrix(csv);
 		if (select) {
@@ -95,7 +105,7 @@ int runBench(int argc, char **argv)
 		const std::clock_t c0 = std::clock();
 		const auto r = pirouette::learn::heldoutBenchmark(Y, o, 10, [](int it, double f) {
 			if (it % 100 == 0)
-				std::printf("  iteration %d objective %.3f\n", it, f);
+				std::fprintf(stderr, "  iteration %d objective %.3f\n", it, f);
 		});
 		const double cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
 		std::printf(
@@ -116,6 +126,10 @@ int runBench(int argc, char **argv)
 
 int runTrain(int argc, char **argv)
 {
+	if (pirouette::cli::wantsHelp(argc, argv, 1)) {
+		std::fputs(kUsage, stdout);
+		return 0;
+	}
 	if (argc >= 2 && std::strcmp(argv[1], "--bench") == 0)
 		return runBench(argc, argv);
 	std::string config, out;
@@ -124,15 +138,23 @@ int runTrain(int argc, char **argv)
 			out = argv[++i];
 		else if (argv[i][0] != '-' && config.empty())
 			config = argv[i];
+		else if (argv[i][0] == '-')
+			return usage(std::strcmp(argv[i], "--out") == 0 ? std::string("--out needs a value")
+									: std::string("unknown option ") + argv[i]);
 		else
-			return usage();
+			return usage(std::string("unexpected argument ") + argv[i]);
 	}
 	if (config.empty() || out.empty())
-		return usage();
+		return usage(config.empty() ? "missing CONFIG.yaml" : "--out DIR is required");
+	if (::access(config.c_str(), R_OK) != 0) {
+		std::fprintf(stderr, "pirouette train: %s: %s\n", pirouette::common::pathForMessage(config).c_str(),
+			     std::strerror(errno));
+		return 1;
+	}
 	try {
 		// Parsed and validated up front: a bad config fails before any work.
 		const pirouette::learn::TrainConfig c = pirouette::learn::loadTrainConfig(config);
-		const auto rep = pirouette::learn::runTraining(c, out, std::cout);
+		const auto rep = pirouette::learn::runTraining(c, out, std::cerr); // progress on stderr
 		std::printf("wrote %s/model.bin, report.json, report.md: %d prototypes, %d VLMM states, "
 			    "held-out RMSE %.4f rad, %.1f s (cpu %.1f s)\n",
 			    out.c_str(), rep.prototypes, rep.vlmmStates, rep.heldoutRmseRad, rep.trainSeconds,

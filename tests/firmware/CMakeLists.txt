@@ -70,6 +70,14 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND NOT CMAKE
   math(EXPR _robust_timeout "180 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_robust_test PROPERTIES LABELS integration TIMEOUT ${_robust_timeout})
 endif()
+# The CLI convention on every command and subcommand of the dispatcher
+# (--help, usage errors, runtime errors: firmware/cli/command.h).
+if(TARGET pirouette AND NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME firmware_cli_convention_test
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_convention_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
+  math(EXPR _conv_timeout "120 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
+  set_tests_properties(firmware_cli_convention_test PROPERTIES TIMEOUT ${_conv_timeout})
+endif()
 # The simulated subject from mocap (segments, placement, feet).
 if(TARGET firmware_sim_motion)
   pirouette_add_test(NAME firmware_sim_motion_test SOURCES sim_motion_test.cpp LIBS firmware_sim_motion)
