@@ -72,6 +72,7 @@ int benchSpeed(int argc, char **argv)
 	}
 	printf("| tracker | particles | core us/frame (CPU) | ns/particle |\n|---|---:|---:|---:|\n");
 	for (int n : counts) {
+		fprintf(stderr, "  bench speed: %d particles, %d frames\n", n, frames); // progress
 		topt.particles = n;
 		firmware::TrackerBundle b;
 		std::string error;

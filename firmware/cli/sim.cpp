@@ -57,7 +57,8 @@ const char *kUsage =
 	"  --no-ground            keep the clip's height (default: lowest ankle of the clip 80 mm above Y = 0)\n"
 	"  --no-bvh               do not write groundtruth.bvh\n"
 	"  --unit-mm U            mm per BVH unit (default: guessed)\n"
-	"  --force                replace DIR if it exists\n";
+	"  --force                replace DIR if it exists\n"
+	"Progress goes to stderr every 2 s; the summary to stdout.\n";
 
 double number(const char *opt, const char *v, double lo, double hi)
 {
@@ -174,6 +175,7 @@ int render(int argc, char **argv)
 		mo.placeYawRad = yawDeg * M_PI / 180.0;
 	}
 	cli::RenderResult r;
+	job.progress = true;
 	cli::renderRecording(job, r);
 	if (!r.note.empty())
 		fprintf(stderr, "pirouette sim render: %s (--no-ground keeps it)\n", r.note.c_str());

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "cli/sim_render.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <stdexcept>
 
 #include "pirouette/common/rig.h"
@@ -21,6 +23,11 @@ struct Hook : replay::CaptureHook {
 	const firmware::SimMotion *motion = nullptr;
 	sim::SimWorld *world = nullptr;
 	bool masks = false;
+	// Progress on stderr, at most every 2 s of wall time (a render of a few
+	// seconds prints nothing).
+	bool progress = false;
+	uint64_t totalRows = 0, rows = 0;
+	std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now(), last = start;
 	void masksFor(const hal::FrameBuffer *const *frames, int n, const uint8_t **out) override
 	{
 		if (!masks)
@@ -30,6 +37,20 @@ struct Hook : replay::CaptureHook {
 	}
 	bool onRow(uint64_t frame, uint64_t slot, bool background, replay::RecordingWriter &w) override
 	{
+		++rows;
+		if (progress) {
+			const auto now = std::chrono::steady_clock::now();
+			if (now - last >= std::chrono::seconds(2)) {
+				last = now;
+				const double el = std::chrono::duration<double>(now - start).count();
+				fprintf(stderr,
+					"pirouette sim render: %llu of %llu frames (%.0f%%), %.0f s, about %.0f s left\n",
+					static_cast<unsigned long long>(rows),
+					static_cast<unsigned long long>(totalRows),
+					totalRows ? 100.0 * double(rows) / double(totalRows) : 0.0, el,
+					rows ? el * double(totalRows - std::min(rows, totalRows)) / double(rows) : 0.0);
+			}
+		}
 		if (background)
 			return true;
 		std::array<Eigen::Vector3d, body::kNumEvalJoints> j;
@@ -103,6 +124,8 @@ void renderRecording(const RenderJob &job, RenderResult &result)
 	hook.motion = &motion;
 	hook.world = &world;
 	hook.masks = job.masks;
+	hook.progress = job.progress;
+	hook.totalRows = co.slots;
 	replay::CaptureStats stats;
 	const auto t0 = std::chrono::steady_clock::now();
 	s = replay::capture(world.trigger(), cams.data(), world.cameraCount(), world.clock(), co, writer, &hook, stats,

@@ -25,6 +25,7 @@ struct RenderJob {
 	firmware::MotionOptions
 		motion; // frames, start, placement, shape; rateHz/background are set from the rig/config
 	bool masks = false, bvh = true, force = false;
+	bool progress = false; // progress lines on stderr every 2 s (pirouette sim render)
 };
 
 struct RenderResult {

@@ -93,7 +93,7 @@ void drawOverlay(const common::Rig &rig, const replay::Recording &rec, uint64_t 
 // untracked frames as red ticks at the top, 150 mm as a dashed line.
 void plotErrors(const TrackRunResult &r, const std::string &path)
 {
-	const int W = 900, H = 380, L = 60, R = 20, T = 30, B = 60;
+	const int W = 900, H = 390, L = 60, R = 20, T = 44, B = 60;
 	cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
 	double maxE = 200.0;
 	uint64_t f0 = UINT64_MAX, f1 = 0;
@@ -156,7 +156,8 @@ void plotErrors(const TrackRunResult &r, const std::string &path)
 	}
 	cv::putText(img, "frame (recording frame number)", { L, H - B + 36 }, cv::FONT_HERSHEY_SIMPLEX, 0.42,
 		    cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
-	cv::putText(img, "mm", { 8, T - 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+	cv::putText(img, "error (mm)", { 8, T - 10 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(0, 0, 0), 1,
+		    cv::LINE_AA);
 	// Legend.
 	int lx = L + 300;
 	const int ly = H - 12;

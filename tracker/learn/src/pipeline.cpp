@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iomanip>
 #include <sstream>
+#include <vector>
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -122,6 +123,82 @@ View viewOf(const MatrixXd &P, int size)
 	return { a - m, b + m, c - m, d + m, size };
 }
 
+// Tick positions at 1, 2 or 5 x 10^k covering [lo, hi] with about n ticks.
+std::vector<double> niceTicks(double lo, double hi, int n)
+{
+	const double raw = (hi - lo) / std::max(1, n);
+	const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+	const double step = raw / mag < 1.5 ? mag : raw / mag < 3.5 ? 2 * mag : raw / mag < 7.5 ? 5 * mag : 10 * mag;
+	std::vector<double> t;
+	for (double x = std::ceil(lo / step) * step; x <= hi + 1e-9 * step; x += step)
+		t.push_back(std::abs(x) < 1e-9 * step ? 0.0 : x);
+	return t;
+}
+
+std::string tickLabel(double x)
+{
+	char b[32];
+	snprintf(b, sizeof(b), "%.3g", x);
+	return b;
+}
+
+struct LegendEntry {
+	std::string text;
+	cv::Scalar colour;
+	int marker; // cv::MarkerTypes, -1 a filled dot, -2 an ellipse
+};
+
+struct Chart {
+	cv::Mat img;
+	int legendX = 0, legendY = 0; // where a caller may add below the legend
+};
+
+// Puts a square plot (View v over `plot`) in a frame with a title, axes
+// x0 / x1 with ticks in latent units (the GPLVM's latent space is
+// dimensionless) and a legend underneath.
+Chart framePlot(const cv::Mat &plot, const View &v, const std::string &title, const std::vector<LegendEntry> &legend)
+{
+	const int L = 70, T = 40, R = 20, S = plot.cols, B = 60 + 22 * int(legend.size()) + 40;
+	Chart c;
+	c.img = cv::Mat(T + S + B, L + S + R, CV_8UC3, cv::Scalar(255, 255, 255));
+	plot.copyTo(c.img(cv::Rect(L, T, S, S)));
+	cv::rectangle(c.img, { L - 1, T - 1 }, { L + S, T + S }, cv::Scalar(0, 0, 0), 1);
+	const cv::Scalar black(0, 0, 0);
+	cv::putText(c.img, title, { 10, 24 }, cv::FONT_HERSHEY_SIMPLEX, 0.5, black, 1, cv::LINE_AA);
+	for (double x : niceTicks(v.x0, v.x1, 6)) {
+		const int px = L + v.px(x, v.y0).x;
+		cv::line(c.img, { px, T + S }, { px, T + S + 5 }, black, 1);
+		const std::string t = tickLabel(x);
+		cv::putText(c.img, t, { px - 4 * int(t.size()), T + S + 20 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1,
+			    cv::LINE_AA);
+	}
+	for (double y : niceTicks(v.y0, v.y1, 6)) {
+		const int py = T + v.px(v.x0, y).y;
+		cv::line(c.img, { L - 6, py }, { L - 1, py }, black, 1);
+		const std::string t = tickLabel(y);
+		cv::putText(c.img, t, { L - 10 - 8 * int(t.size()), py + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, black, 1,
+			    cv::LINE_AA);
+	}
+	cv::putText(c.img, "latent x0 (dimensionless)", { L + S / 2 - 90, T + S + 40 }, cv::FONT_HERSHEY_SIMPLEX, 0.45,
+		    black, 1, cv::LINE_AA);
+	cv::putText(c.img, "x1", { 8, T + S / 2 }, cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
+	int y = T + S + 62;
+	for (const LegendEntry &e : legend) {
+		const cv::Point at(L + 10, y);
+		if (e.marker >= 0)
+			cv::drawMarker(c.img, at, e.colour, e.marker, 10, 2);
+		else if (e.marker == -1)
+			cv::circle(c.img, at, 3, e.colour, cv::FILLED);
+		else
+			cv::ellipse(c.img, at, { 9, 5 }, 0, 0, 360, e.colour, 1);
+		cv::putText(c.img, e.text, { L + 26, y + 4 }, cv::FONT_HERSHEY_SIMPLEX, 0.42, black, 1, cv::LINE_AA);
+		y += 22;
+	}
+	c.legendX = L + 10;
+	c.legendY = y - 12;
+	return c;
+}
+
 // Fig. 1 style: predictive variance as shading (dark = uncertain) on the
 // (x0, x1) slice through the mean of the other latent dimensions, pseudo-inputs
 // as red pluses, training points as green crosses.
@@ -152,7 +229,23 @@ cv::Mat latentImage(const GplvmModel &m)
 		cv::drawMarker(img, v.px(m.X(n, 0), m.X(n, 1)), { 0, 160, 0 }, cv::MARKER_TILTED_CROSS, 6, 1);
 	for (Eigen::Index n = 0; n < m.U.rows(); ++n)
 		cv::drawMarker(img, v.px(m.U(n, 0), m.U(n, 1)), { 0, 0, 255 }, cv::MARKER_CROSS, 10, 2);
-	return img;
+	Chart c = framePlot(img, v, "GPLVM latent space: (x0, x1) slice through the mean of the other dims",
+			    { { "training pose (latent position)", { 0, 160, 0 }, cv::MARKER_TILTED_CROSS },
+			      { "pseudo-input (DTC inducing point)", { 0, 0, 255 }, cv::MARKER_CROSS } });
+	// Colour bar of the shading: predictive variance of the GP (eq. 4), as a
+	// fraction of the prior variance alpha + bias.
+	const int bx = c.legendX, by = c.legendY + 10, bw = 150, bh = 12;
+	for (int x = 0; x < bw; ++x) {
+		const auto g = static_cast<uchar>(255.0 * (1.0 - double(x) / (bw - 1)));
+		cv::line(c.img, { bx + x, by }, { bx + x, by + bh }, cv::Scalar(g, g, g), 1);
+	}
+	cv::rectangle(c.img, { bx, by }, { bx + bw, by + bh }, cv::Scalar(0, 0, 0), 1);
+	cv::putText(c.img, "0", { bx - 4, by + bh + 14 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, { 0, 0, 0 }, 1, cv::LINE_AA);
+	cv::putText(c.img, "1", { bx + bw - 4, by + bh + 14 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, { 0, 0, 0 }, 1,
+		    cv::LINE_AA);
+	cv::putText(c.img, "shading: predictive variance / prior variance (dark = uncertain)",
+		    { bx + bw + 12, by + bh - 1 }, cv::FONT_HERSHEY_SIMPLEX, 0.4, { 0, 0, 0 }, 1, cv::LINE_AA);
+	return c.img;
 }
 
 cv::Mat prototypeImage(const MatrixXd &points, const std::vector<int> &labels, const Mixture &mix)
@@ -182,7 +275,12 @@ cv::Mat prototypeImage(const MatrixXd &points, const std::vector<int> &labels, c
 		cv::putText(img, std::to_string(k), v.px(mix.means(k, 0), mix.means(k, 1)), cv::FONT_HERSHEY_SIMPLEX,
 			    0.4, { 0, 0, 0 }, 1);
 	}
-	return img;
+	Chart c = framePlot(img, v,
+			    "Prototypes: " + std::to_string(mix.size()) +
+				    " mixture components (prototypes) on the latent (x0, x1) plane",
+			    { { "latent point (every 3rd), coloured by its component", { 120, 120, 120 }, -1 },
+			      { "component k: 2-sigma ellipse of (x0, x1), label = k", { 0, 0, 0 }, -2 } });
+	return c.img;
 }
 
 std::string jsonNumber(double v)
