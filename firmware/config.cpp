@@ -4,6 +4,7 @@
 #include <strings.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -126,6 +127,28 @@ bool ipv4(const std::string &s, uint32_t &hostOrder)
 	return true;
 }
 
+// RFC 1123 host name syntax (letters, digits, '-', dots between labels);
+// whether it resolves is checked when the OSC sink opens (getaddrinfo).
+bool hostName(const std::string &s)
+{
+	if (s.empty() || s.size() > 253 || s.front() == '.' || s.back() == '-')
+		return false;
+	size_t label = 0;
+	for (size_t i = 0; i < s.size(); ++i) {
+		const char ch = s[i];
+		if (ch == '.') {
+			if (label == 0 || s[i - 1] == '-')
+				return false;
+			label = 0;
+		} else if (std::isalnum(static_cast<unsigned char>(ch)) || (ch == '-' && label > 0)) {
+			if (++label > 63)
+				return false;
+		} else
+			return false;
+	}
+	return true;
+}
+
 Status bad(std::string *error, const std::string &msg)
 {
 	if (error)
@@ -168,11 +191,13 @@ Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, s
 	}
 	if (c.osc.enabled) {
 		uint32_t a = 0;
-		if (!ipv4(c.osc.host, a))
-			return bad(error, src + ": outputs.osc.host: expected a dotted IPv4 address, got '" +
-						  c.osc.host + "'");
+		const bool numeric = ipv4(c.osc.host, a);
+		if (!numeric && !hostName(c.osc.host))
+			return bad(error,
+				   src + ": outputs.osc.host: expected a dotted IPv4 address or a host name, got '" +
+					   c.osc.host + "'");
 		const bool mc = (a >> 28) == 0xE;
-		if (mc != c.osc.multicast)
+		if (numeric && mc != c.osc.multicast)
 			return bad(error, src + ": outputs.osc.multicast: " +
 						  (mc ? "host is a multicast address, expected 1"
 						      : "host is not in 224.0.0.0/4, expected 0"));

@@ -154,7 +154,9 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		{ "trigger: { pulse_width_us: 40000 }\n", "trigger.pulse_width_us", "shorter than the trigger period" },
 		{ "trigger: { gpio_line: \"x\" }\n", "trigger.gpio_line", "expected a number" },
 		{ "outputs: { osc: { port: 70000 } }\n", "outputs.osc.port", "expected an integer in [1, 65535]" },
-		{ "outputs: { osc: { host: \"localhost\" } }\n", "outputs.osc.host", "dotted IPv4" },
+		{ "outputs: { osc: { host: \"bad host!\" } }\n", "outputs.osc.host",
+		  "dotted IPv4 address or a host name" },
+		{ "outputs: { osc: { host: \"-lead.example\" } }\n", "outputs.osc.host", "or a host name" },
 		{ "outputs: { osc: { host: \"239.1.2.3\" } }\n", "outputs.osc.multicast", "expected 1" },
 		{ "outputs: { can: { mode: candump } }\n", "outputs.can.log_path", "expected a file" },
 		{ "outputs: { can: { mode: flexray } }\n", "outputs.can.mode", "expected one of socketcan, candump" },
@@ -190,6 +192,20 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		EXPECT_NE(err.find("fwcfg_t_"), std::string::npos) << c.yaml << " -> " << err;
 		EXPECT_NE(err.find(c.field), std::string::npos) << c.yaml << " -> " << err;
 		EXPECT_NE(err.find(c.expected), std::string::npos) << c.yaml << " -> " << err;
+	}
+}
+
+// Host names are accepted as written (the OSC sink resolves them when it
+// opens; tests/hal/udp/osc_sink_test.cpp); the multicast check applies to
+// numeric addresses.
+TEST(FirmwareConfig, OscHostNames)
+{
+	for (const char *host : { "localhost", "stage-pc.local", "vmc-receiver", "10.0.0.7" }) {
+		FirmwareConfig c;
+		const std::string err =
+			loadText(std::string("outputs: { osc: { enabled: 1, host: \"") + host + "\" } }\n", &c);
+		EXPECT_EQ(err, "") << host;
+		EXPECT_EQ(c.osc.host, host);
 	}
 }
 

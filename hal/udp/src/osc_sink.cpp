@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/udp/osc_sink.h"
 
+#include <arpa/inet.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -40,10 +42,11 @@ Status OscSink::open()
 	if (fd_ >= 0)
 		return Status::error(-EBUSY, "osc: already open");
 	uint32_t addr = 0;
-	if (!parseIpv4(options_.host, addr)) {
-		PLOG(Udp, Error, "osc: bad IPv4 address \"%s\"", options_.host);
-		return Status::error(-EINVAL, "osc: destination is not an IPv4 address");
-	}
+	const char *why = nullptr;
+	// Resolved here, once: publish() never does DNS. The caller reports the
+	// failure (with the host), so nothing is logged here.
+	if (!resolveIpv4(options_.host, addr, &why))
+		return Status::error(-EHOSTUNREACH, why);
 	if (options_.port == 0)
 		return Status::error(-EINVAL, "osc: destination port 0");
 	if (options_.root[0] != '/')
@@ -72,8 +75,12 @@ Status OscSink::open()
 	fd_ = fd;
 	to_.addrBe = addr;
 	to_.port = options_.port;
-	PLOG(Udp, Info, "osc: sending %s poses to %s:%u (%s)",
-	     options_.schema == OscSinkOptions::Schema::Vmc ? "VMC" : "pirouette", options_.host,
+	char dotted[INET_ADDRSTRLEN] = "";
+	struct in_addr ia;
+	ia.s_addr = addr;
+	inet_ntop(AF_INET, &ia, dotted, sizeof(dotted));
+	PLOG(Udp, Info, "osc: sending %s poses to %s (%s):%u (%s)",
+	     options_.schema == OscSinkOptions::Schema::Vmc ? "VMC" : "pirouette", options_.host, dotted,
 	     static_cast<unsigned>(options_.port), so.multicast ? "multicast" : "unicast");
 	return Status::ok();
 }

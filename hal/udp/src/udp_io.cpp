@@ -2,6 +2,7 @@
 #include "pirouette/udp/udp_io.h"
 
 #include <arpa/inet.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
@@ -18,6 +19,50 @@ bool parseIpv4(const char *text, uint32_t &addrBe)
 		return false;
 	addrBe = a.s_addr;
 	return true;
+}
+
+bool resolveIpv4(const char *host, uint32_t &addrBe, const char **why)
+{
+	if (parseIpv4(host, addrBe))
+		return true;
+	const char *reason = "host name does not resolve";
+	if (!host || !*host) {
+		reason = "empty host name";
+	} else {
+		struct addrinfo hints;
+		std::memset(&hints, 0, sizeof(hints));
+		hints.ai_family = AF_INET;
+		hints.ai_socktype = SOCK_DGRAM;
+		struct addrinfo *res = nullptr;
+		const int rc = ::getaddrinfo(host, nullptr, &hints, &res);
+		if (rc == 0 && res && res->ai_addr && res->ai_family == AF_INET) {
+			addrBe = reinterpret_cast<const struct sockaddr_in *>(res->ai_addr)->sin_addr.s_addr;
+			::freeaddrinfo(res);
+			return true;
+		}
+		if (res)
+			::freeaddrinfo(res);
+		switch (rc) {
+		case EAI_NONAME:
+#ifdef EAI_NODATA
+		case EAI_NODATA:
+#endif
+			reason = "host name does not resolve (no such host)";
+			break;
+		case EAI_ADDRFAMILY:
+			reason = "host name has no IPv4 address";
+			break;
+		case EAI_AGAIN:
+			reason = "host name does not resolve (temporary DNS failure; retry or use an IPv4 address)";
+			break;
+		default:
+			reason = "host name does not resolve";
+			break;
+		}
+	}
+	if (why)
+		*why = reason;
+	return false;
 }
 
 int SystemUdpIo::open(const SocketOptions &o)

@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cstring>
 #include <deque>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -127,8 +128,25 @@ TEST(OscSink, UnicastMulticastAndBadAddresses)
 		EXPECT_EQ(io.to.addrBe, inet_addr("239.255.42.99"));
 		EXPECT_EQ(io.to.port, 9000);
 	}
-	std::strcpy(o.host, "not-an-ip");
-	EXPECT_EQ(OscSink(io, clock, o).open().code(), -EINVAL);
+	// Host names resolve once at open() (getaddrinfo); one that does not
+	// fails there with the reason (RFC 6761: .invalid never resolves).
+	std::strcpy(o.host, "localhost");
+	std::strcpy(o.multicastInterface, "");
+	{
+		OscSink sink(io, clock, o);
+		ASSERT_TRUE(sink.open());
+		EXPECT_FALSE(io.opened.multicast);
+		ASSERT_TRUE(sink.publish(hal::PoseMessage{}));
+		EXPECT_EQ(io.to.addrBe, inet_addr("127.0.0.1"));
+	}
+	std::strcpy(o.host, "no-such-host.invalid");
+	{
+		const Status s = OscSink(io, clock, o).open();
+		EXPECT_EQ(s.code(), -EHOSTUNREACH);
+		EXPECT_NE(std::string(s.message()).find("does not resolve"), std::string::npos) << s.message();
+	}
+	std::strcpy(o.host, "");
+	EXPECT_EQ(OscSink(io, clock, o).open().code(), -EHOSTUNREACH);
 	std::strcpy(o.host, "127.0.0.1");
 	o.port = 0;
 	EXPECT_EQ(OscSink(io, clock, o).open().code(), -EINVAL);

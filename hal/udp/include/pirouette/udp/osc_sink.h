@@ -25,8 +25,10 @@ struct OscSinkOptions {
 		Vmc,       // VMC protocol v2.7 (Virtual Motion Capture): /VMC/Ext/...
 	};
 	Schema schema = Schema::Pirouette;
-	char host[40] = "127.0.0.1"; // unicast or multicast (224.0.0.0/4) IPv4
-	uint16_t port = 9000;        // VMC receivers listen on 39539 by default
+	// Unicast or multicast (224.0.0.0/4) IPv4 address, or a host name that
+	// open() resolves once (getaddrinfo, IPv4).
+	char host[256] = "127.0.0.1";
+	uint16_t port = 9000; // VMC receivers listen on 39539 by default
 	uint8_t multicastTtl = 1;
 	bool multicastLoop = true;
 	char multicastInterface[40] = ""; // local address, empty = default route

@@ -41,4 +41,11 @@ public:
 // Parses a dotted IPv4 address; false on bad input.
 bool parseIpv4(const char *text, uint32_t &addrBe);
 
+// A dotted IPv4 address as it is, or a host name ("localhost",
+// "stage-pc.local") resolved with getaddrinfo (AF_INET; the first address).
+// For init only: it may block on DNS and allocates. On failure returns
+// false and `why` (static text) says why: no such host, a temporary DNS
+// failure, no IPv4 address.
+bool resolveIpv4(const char *host, uint32_t &addrBe, const char **why);
+
 } // namespace pirouette::udp
