@@ -88,7 +88,7 @@ fi
 if [ "$fuzz_check" = 1 ]; then
 	# Every parser of outside input (model image, BVH/ASF/AMC, rig YAML,
 	# firmware and training config, frames.csv/groundtruth.csv, keypoint
-	# files; tests/fuzz/README.md): libFuzzer (clang, ASan/UBSan), each from
+	# files, the OSC/VMC and CAN encoders' pose input; tests/fuzz/README.md): libFuzzer (clang, ASan/UBSan), each from
 	# its seed corpus, a fixed number of inputs from a fixed seed (the same
 	# inputs on every machine for a given tree; PIROUETTE_FUZZ_RUNS).
 	# Host tools on: the mocap readers and the CLI parsers are host-side.

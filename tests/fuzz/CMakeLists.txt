@@ -50,3 +50,6 @@ pirouette_fuzz(NAME fuzz_train_config
   SOURCES fuzz_train_config.cpp ${PROJECT_SOURCE_DIR}/tracker/learn/src/config.cpp
   LIBS tracker_body tracker_mocap OpenCV::host
   INCLUDES ${PROJECT_SOURCE_DIR}/tracker/learn/include)
+# The pose encoders (inputs: any pose the tracker could produce, and names).
+pirouette_fuzz(NAME fuzz_osc_encoder SOURCES fuzz_osc_encoder.cpp LIBS hal_udp)
+pirouette_fuzz(NAME fuzz_can_encoder SOURCES fuzz_can_encoder.cpp LIBS hal_socketcan)

@@ -74,7 +74,10 @@ void encodePose(const hal::PoseMessage &pose, uint64_t sinkDrops, CanFrame *out)
 	// Microseconds of the monotonic clock, modulo 2^32 (receivers unwrap).
 	putBits(t.data, 8, 32, static_cast<uint64_t>(pose.exposureMidNs / 1000) & 0xffffffffu);
 	putBits(t.data, 40, 24,
-		rawUnsigned(static_cast<double>(pose.publishNs - pose.exposureMidNs) / 1000.0, 1.0, 24));
+		// In double: the int64 difference of two arbitrary stamps can overflow
+		// (found by fuzz_can_encoder).
+		rawUnsigned((static_cast<double>(pose.publishNs) - static_cast<double>(pose.exposureMidNs)) / 1000.0,
+			    1.0, 24));
 
 	CanFrame &p = frame(kIdRootPos);
 	putBits(p.data, 0, 8, seq8);

@@ -51,6 +51,13 @@ Status OscSink::open()
 		return Status::error(-EINVAL, "osc: destination port 0");
 	if (options_.root[0] != '/')
 		return Status::error(-EINVAL, "osc: address root must start with '/'");
+	// OSC 1.0 address characters: printable ASCII without space and the
+	// pattern characters # * , ? [ ] { } (found by fuzz_osc_encoder: a
+	// non-ASCII root was sent as is).
+	for (const char *c = options_.root; *c; ++c)
+		if (*c < 0x21 || *c > 0x7e || std::strchr("#*,?[]{}", *c))
+			return Status::error(
+				-EINVAL, "osc: address root: only printable ASCII without space or # * , ? [ ] { }");
 	{
 		// Every bundle has a fixed layout; the longest root must still fit
 		// one datagram with all bones.
