@@ -12,6 +12,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "pirouette/common/cv_error.h"
+
 namespace pirouette::firmware {
 
 namespace {
@@ -241,7 +243,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		if (!fs.open(path, cv::FileStorage::READ))
 			return bad(error, path + ": cannot open (expected a YAML firmware config)");
 	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		return bad(error, path + ": not valid YAML: " + e.what());
+		return bad(error, path + ": not valid YAML: " + common::exceptionText(e));
 	}
 	// Outside input: a document that is not a map, or any other shape the
 	// FileNode accessors throw on, ends as a message, never as an abort.
@@ -402,7 +404,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		out = std::move(c);
 		return Status::ok();
 	} catch (const std::exception &e) {
-		return bad(error, path + ": not a valid firmware config: " + e.what());
+		return bad(error, path + ": not a valid firmware config: " + common::exceptionText(e));
 	}
 }
 

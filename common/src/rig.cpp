@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/persistence.hpp>
 
+#include "pirouette/common/cv_error.h"
 #include "pirouette/common/log.h"
 #include "pirouette/common/path_message.h"
 #include "pirouette/common/rig_sanity.h"
@@ -107,21 +108,6 @@ std::string fmt(const char *f, double a = 0, double b = 0, double c = 0)
 	return buf;
 }
 
-// An exception's text in one line and in our words: cv::Exception's what()
-// is OpenCV's "OpenCV(4.x) file.cpp:N: error: (-5:...) text in function
-// 'f'\n"; its err member is the text alone.
-std::string reason(const std::exception &e)
-{
-	const auto *cv = dynamic_cast<const cv::Exception *>(&e);
-	std::string r = cv && !cv->err.empty() ? cv->err : std::string(e.what());
-	while (!r.empty() && (r.back() == '\n' || r.back() == ' '))
-		r.pop_back();
-	for (char &ch : r)
-		if (ch == '\n')
-			ch = ' ';
-	return r;
-}
-
 // Reads an opencv-matrix of exactly rows x cols into `out` (row-major); a
 // 5x1 distortion vector is also accepted for 1x5 (calibration tools write both).
 bool readMatrix(const cv::FileNode &node, int rows, int cols, double *out, std::string &why)
@@ -146,7 +132,7 @@ bool readMatrix(const cv::FileNode &node, int rows, int cols, double *out, std::
 	try {
 		node >> m;
 	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		why = "not an opencv-matrix (" + reason(e) + ")";
+		why = "not an opencv-matrix (" + exceptionText(e) + ")";
 		return false;
 	}
 	if (m.empty()) {
@@ -351,7 +337,7 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 					    ": cannot open (expected an OpenCV FileStorage YAML/XML file)",
 				    "rig: cannot open");
 	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		return fail(error, path + ": parse error: " + reason(e), "rig: parse error");
+		return fail(error, path + ": parse error: " + exceptionText(e), "rig: parse error");
 	}
 	Rig rig;
 	std::string why;
@@ -426,7 +412,7 @@ Status loadRig(const std::string &path, Rig &out, std::string *error)
 			rig.cameras.push_back(std::move(c));
 		}
 	} catch (const std::exception &e) {
-		return fail(error, path + ": parse error: " + reason(e), "rig: parse error");
+		return fail(error, path + ": parse error: " + exceptionText(e), "rig: parse error");
 	}
 	Status s = validateRig(rig, path, error);
 	if (!s)
@@ -479,7 +465,7 @@ Status saveRig(const std::string &path, const Rig &rig, std::string *error)
 		fs.release();
 	} catch (const cv::Exception &e) {
 		std::remove(tmp.c_str());
-		return fail(error, tmp + ": write error: " + reason(e), "rig: write error");
+		return fail(error, tmp + ": write error: " + exceptionText(e), "rig: write error");
 	}
 	if (std::rename(tmp.c_str(), path.c_str()) != 0) {
 		std::remove(tmp.c_str());

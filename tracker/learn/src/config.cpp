@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include "pirouette/body/features.h"
+#include "pirouette/common/cv_error.h"
 #include "pirouette/learn/pipeline.h"
 
 namespace pirouette::learn {
@@ -91,7 +92,7 @@ TrainConfig loadTrainConfig(const std::string &path)
 	try {
 		store.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
 	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		throw ConfigError(path + ": not valid YAML (" + e.what() + ")");
+		throw ConfigError(path + ": not valid YAML (" + pirouette::common::exceptionText(e) + ")");
 	}
 	if (!store.isOpened())
 		throw ConfigError(path + ": cannot parse as YAML");
