@@ -91,5 +91,15 @@ sed -e 's/7.2820590491867824e+02/7.2820590491867824e-01/g; s/3.5404401082410041e
 	"$SRC/config/rigs/sim4.yaml" >metres.yaml
 runtime_case "T looks like metres" sim render synthetic --rig metres.yaml --out r3 --frames 2
 
+# A recording whose frames.csv is refused (the reader used to log the line
+# and hand it back, so it was printed twice).
+if "$P" sim render synthetic --rig "$SRC/config/rigs/sim4.yaml" --frames 2 --background-frames 2 --out rec \
+	>/dev/null 2>&1; then
+	awk -F, 'NR == 3 { $3 = "-5" } { print }' OFS=, rec/frames.csv >f && mv f rec/frames.csv
+	runtime_case "frames.csv:3: trigger_ns" sim play rec
+else
+	bad "sim render of a 4-frame recording failed"
+fi
+
 [ $fails -eq 0 ] && echo "all ok" || echo "$fails failed"
 exit $((fails > 0))

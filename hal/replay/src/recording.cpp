@@ -14,9 +14,10 @@ namespace {
 
 Status fail(std::string *error, const std::string &msg)
 {
-	PLOG(Camera, Error, "%s", msg.c_str());
-	if (error)
+	if (error) // the caller reports it (once)
 		*error = msg;
+	else
+		PLOG(Camera, Error, "%s", msg.c_str());
 	return Status::error(-EINVAL, "replay: bad recording");
 }
 

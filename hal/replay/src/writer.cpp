@@ -22,9 +22,10 @@ namespace {
 
 Status fail(std::string *error, const std::string &msg)
 {
-	PLOG(Camera, Error, "%s", msg.c_str());
-	if (error)
+	if (error) // the caller reports it (once)
 		*error = msg;
+	else
+		PLOG(Camera, Error, "%s", msg.c_str());
 	return Status::error(-EIO, "recording writer: failed");
 }
 

@@ -17,9 +17,10 @@ struct Ctx {
 	Status fail(const std::string &field, const std::string &expected) const
 	{
 		const std::string msg = file + ": " + field + ": " + expected;
-		PLOG(Sim, Error, "%s", msg.c_str());
-		if (error)
+		if (error) // the caller reports it (once)
 			*error = msg;
+		else
+			PLOG(Sim, Error, "%s", msg.c_str());
 		return Status::error(-EINVAL, "sim config: bad field");
 	}
 };
