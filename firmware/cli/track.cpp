@@ -5,9 +5,11 @@
 // poses.csv, poses.bvh, errors.csv, errors.png, summary.json and overlay/
 // into DIR (cli/track_output.h).
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <string>
 
+#include "pirouette/common/log.h"
 #include "pirouette/replay/replay.h"
 
 #include "cli/args.h"
@@ -30,7 +32,7 @@ void usage(FILE *out)
 		     "  --force           replace an existing non-empty --out (never the recording, the working\n"
 		     "                    directory or a directory holding them)\n"
 		     "  --budget          also measure the error budget (evidence floor, model floor; summary.json)\n"
-		     "  --quiet           only the summary line\n");
+		     "  --quiet           only the summary line (and warnings, errors)\n");
 }
 
 int runTrackChecked(int argc, char **argv)
@@ -76,6 +78,9 @@ int runTrackChecked(int argc, char **argv)
 	}
 	opt.recordingDir = recording;
 	opt.verbose = !quiet;
+	// --quiet: the summary line and warnings/errors only (PIROUETTE_LOG still wins).
+	if (quiet && !getenv("PIROUETTE_LOG"))
+		log::setAllLevels(log::Level::Warn);
 	TrackOutputOptions out;
 	out.force = force;
 	out.protectedPaths = { recording, opt.modelPath };

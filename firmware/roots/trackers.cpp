@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "roots/trackers.h"
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+
+#include "pirouette/common/path_message.h"
 
 namespace pirouette::firmware {
 
@@ -76,8 +79,9 @@ Status TrackerBundle::build(const std::string &modelPath, float trackingFps, con
 {
 	image::Diagnostic why;
 	if (Status s = model::loadModel(modelPath.c_str(), model::LoadOptions{}, loaded, &why); !s) {
-		if (error)
-			*error = modelPath + ": " + s.message();
+		if (error) // a relative path that does not open names its directory
+			*error = (s.code() == -ENOENT ? common::pathForMessage(modelPath) : modelPath) + ": " +
+				 s.message();
 		return s;
 	}
 	return buildLoaded(trackingFps, opts, error);

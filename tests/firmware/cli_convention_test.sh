@@ -95,6 +95,7 @@ runtime_case "T looks like metres" sim render synthetic --rig metres.yaml --out 
 # and hand it back, so it was printed twice).
 if "$P" sim render synthetic --rig "$SRC/config/rigs/sim4.yaml" --frames 2 --background-frames 2 --out rec \
 	>/dev/null 2>&1; then
+	runtime_case "no-model.bin (relative to $T)" track rec --model no-model.bin --out t1 --quiet
 	awk -F, 'NR == 3 { $3 = "-5" } { print }' OFS=, rec/frames.csv >f && mv f rec/frames.csv
 	runtime_case "frames.csv:3: trigger_ns" sim play rec
 else
