@@ -75,7 +75,7 @@ endif()
 if(TARGET pirouette AND NOT CMAKE_CROSSCOMPILING)
   add_test(NAME firmware_cli_convention_test
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_convention_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
-  # ~15 s release, ~130 s under ASan on the shared 2-core machine (54 short runs).
+  # ~35 s release, ~135 s under ASan on the shared, loaded 2-core machine (75 checks).
   math(EXPR _conv_timeout "300 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_convention_test PROPERTIES LABELS integration TIMEOUT ${_conv_timeout})
 endif()
