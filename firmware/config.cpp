@@ -190,6 +190,11 @@ Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, s
 		return bad(error, src + ": tracker.particles: expected >= 0");
 	if (!(k.deadlineMs > 0.0) || k.deadlineMs > 10000.0)
 		return bad(error, src + ": tracker.deadline_ms: expected 0 < ms <= 10000");
+	if (!(k.relearnEmptyS >= 0.0) || k.relearnEmptyS > 86400.0)
+		return bad(error, src + ": tracker.relearn_empty_s: expected 0 (off) <= s <= 86400");
+	if (c.devices.retryInitialMs > c.devices.retryMaxMs)
+		return bad(error, src + ": devices.retry_initial_ms: expected <= devices.retry_max_ms (" +
+					  std::to_string(c.devices.retryMaxMs) + ")");
 	const SimSettings &m = c.sim;
 	auto endsWith = [](const std::string &p, const char *ext) {
 		const size_t n = strlen(ext);
@@ -223,11 +228,12 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 	try {
 		if (!fs.root().isMap())
 			return bad(error, path + ": expected a YAML map of sections (board, rig, trigger, cameras, "
-						 "outputs, tracker, sim, realtime)");
+						 "outputs, tracker, sim, realtime, devices)");
 		FirmwareConfig c;
 		Reader r{ path, {} };
 		const cv::FileNode root = fs.root();
-		r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim", "realtime" });
+		r.known(root, "",
+			{ "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim", "realtime", "devices" });
 		c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
 		r.str(root, "rig", "", c.rig);
 
@@ -333,7 +339,9 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 
 		const cv::FileNode k = r.section(root, "tracker");
 		const std::string kp = "tracker.";
-		r.known(k, kp, { "model", "slot_a", "slot_b", "public_key", "particles", "seed", "deadline_ms" });
+		r.known(k, kp,
+			{ "model", "slot_a", "slot_b", "public_key", "particles", "seed", "deadline_ms", "trial_frames",
+			  "relearn_empty_s" });
 		r.str(k, "model", kp, c.tracker.model);
 		r.str(k, "slot_a", kp, c.tracker.slotA);
 		r.str(k, "slot_b", kp, c.tracker.slotB);
@@ -341,6 +349,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		r.integer(k, "particles", kp, c.tracker.particles, 0, 100000);
 		r.integer(k, "seed", kp, c.tracker.seed, 0, 9007199254740992.0);
 		r.number(k, "deadline_ms", kp, c.tracker.deadlineMs);
+		r.integer(k, "trial_frames", kp, c.tracker.trialFrames, 1, 1000000);
+		r.number(k, "relearn_empty_s", kp, c.tracker.relearnEmptyS);
 
 		const cv::FileNode sm = r.section(root, "sim");
 		const std::string sp = "sim.";
@@ -369,6 +379,12 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		r.integer(rt, "trigger_cpu", rp, R.trigger.cpu, -1, 1023);
 		r.integer(rt, "acquire_cpu", rp, R.acquire.cpu, -1, 1023);
 		r.integer(rt, "process_cpu", rp, R.process.cpu, -1, 1023);
+
+		const cv::FileNode dv = r.section(root, "devices");
+		const std::string dp = "devices.";
+		r.known(dv, dp, { "retry_initial_ms", "retry_max_ms" });
+		r.integer(dv, "retry_initial_ms", dp, c.devices.retryInitialMs, 10, 600000);
+		r.integer(dv, "retry_max_ms", dp, c.devices.retryMaxMs, 10, 3600000);
 
 		if (r.failed())
 			return bad(error, r.error);
@@ -435,7 +451,12 @@ Status saveFirmwareConfig(const std::string &path, const FirmwareConfig &c, std:
 		   << "{"
 		   << "model" << c.tracker.model << "slot_a" << c.tracker.slotA << "slot_b" << c.tracker.slotB
 		   << "public_key" << c.tracker.publicKey << "particles" << c.tracker.particles << "seed"
-		   << double(c.tracker.seed) << "deadline_ms" << c.tracker.deadlineMs << "}";
+		   << double(c.tracker.seed) << "deadline_ms" << c.tracker.deadlineMs << "trial_frames"
+		   << int(c.tracker.trialFrames) << "relearn_empty_s" << c.tracker.relearnEmptyS << "}";
+		fs << "devices"
+		   << "{"
+		   << "retry_initial_ms" << int(c.devices.retryInitialMs) << "retry_max_ms" << int(c.devices.retryMaxMs)
+		   << "}";
 		fs << "sim"
 		   << "{"
 		   << "clip" << c.sim.clip << "amc" << c.sim.amc << "frames" << double(c.sim.frames)
@@ -485,8 +506,10 @@ bool operator==(const FirmwareConfig &a, const FirmwareConfig &b)
 	       a.tracker.model == b.tracker.model && a.tracker.slotA == b.tracker.slotA &&
 	       a.tracker.slotB == b.tracker.slotB && a.tracker.publicKey == b.tracker.publicKey &&
 	       a.tracker.particles == b.tracker.particles && a.tracker.seed == b.tracker.seed &&
-	       a.tracker.deadlineMs == b.tracker.deadlineMs && a.realtime.enabled == b.realtime.enabled &&
-	       a.realtime.lockMemory == b.realtime.lockMemory &&
+	       a.tracker.deadlineMs == b.tracker.deadlineMs && a.tracker.trialFrames == b.tracker.trialFrames &&
+	       a.tracker.relearnEmptyS == b.tracker.relearnEmptyS &&
+	       a.devices.retryInitialMs == b.devices.retryInitialMs && a.devices.retryMaxMs == b.devices.retryMaxMs &&
+	       a.realtime.enabled == b.realtime.enabled && a.realtime.lockMemory == b.realtime.lockMemory &&
 	       a.realtime.prefaultStackBytes == b.realtime.prefaultStackBytes &&
 	       a.realtime.trigger.priority == b.realtime.trigger.priority &&
 	       a.realtime.acquire.priority == b.realtime.acquire.priority &&

@@ -81,6 +81,21 @@ struct TrackerSettings {
 	int particles = 0;        // 0 = the model's default
 	uint64_t seed = 1;
 	double deadlineMs = 33.3; // per-frame processing deadline, counted when missed
+	// A/B slots: a slot installed on trial (`pirouette model install`) is
+	// confirmed after this many processed frame sets without a processing
+	// error; until then a failure to load or start it falls back to the
+	// other slot (docs/model-image.md, "Trial and fallback").
+	uint32_t trialFrames = 300;
+	// Background re-learn when the scene has been empty (no subject found,
+	// no occupied volume) for this long; 0 = only on command.
+	double relearnEmptyS = 0;
+};
+
+// Devices missing at start or lost mid-run: reconnected in the background
+// with a back-off from retry_initial_ms doubling up to retry_max_ms.
+struct DeviceSettings {
+	uint32_t retryInitialMs = 500;
+	uint32_t retryMaxMs = 8000;
 };
 
 // Sim board, live mode (no --recording): the subject rendered on the fly from
@@ -105,6 +120,7 @@ struct FirmwareConfig {
 	MqttOutput mqtt;
 	TrackerSettings tracker;
 	SimSettings sim;
+	DeviceSettings devices;
 };
 
 // Parses and validates `path`. Relative paths inside (model, log, key) stay

@@ -16,6 +16,7 @@
 #include "pirouette/udp/udp_io.h"
 
 #include "loop_pipeline.h"
+#include "roots/device_retry.h"
 #include "roots/supervisor.h"
 #include "roots/trackers.h"
 
@@ -154,7 +155,7 @@ struct Outputs {
 	}
 };
 
-bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, Outputs &out, std::string *error)
+bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, const BoardIo &io, Outputs &out, std::string *error)
 {
 	if (cfg.can.enabled && cfg.can.mode == CanOutput::Mode::Candump) {
 		out.candump = std::make_unique<socketcan::CandumpSink>(clock, cfg.can.interface.c_str());
@@ -167,8 +168,11 @@ bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, Outputs &out, st
 	if (cfg.can.enabled && cfg.can.mode == CanOutput::Mode::SocketCan) {
 		socketcan::CanSinkOptions co;
 		snprintf(co.interface, sizeof(co.interface), "%s", cfg.can.interface.c_str());
-		out.can = std::make_unique<socketcan::SocketCanSink>(out.canIo, clock, co);
-		if (Status s = out.can->open(); !s) {
+		// A board that reconnects its devices starts without an absent
+		// interface too; the device retrier reopens it off the frame path.
+		co.backgroundReopen = io.retryDevices;
+		out.can = std::make_unique<socketcan::SocketCanSink>(io.canIo ? *io.canIo : out.canIo, clock, co);
+		if (Status s = io.retryDevices ? out.can->openOrRecover() : out.can->open(); !s) {
 			*error = "CAN interface " + cfg.can.interface + ": " + s.message() +
 				 " (bring it up with `ip link set " + cfg.can.interface + " up type can bitrate " +
 				 std::to_string(cfg.can.bitrate) + "`)";
@@ -315,7 +319,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		return false;
 	}
 	Outputs outs;
-	if (!buildOutputs(cfg, *io.clock, outs, error))
+	if (!buildOutputs(cfg, *io.clock, io, outs, error))
 		return false;
 
 	LoopConfig lc = io.loop;
@@ -340,17 +344,38 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	if (!sup.init(cfg, t0, io.cameraNames.data(), io.cameraCount, outs.can.get(), outs.candump.get(),
 		      rep.slotLetter, rep.signatureChecked, error))
 		return false;
+	sup.watchDevices(io.retrying.data(), io.cameraCount, io.triggerState);
+	sup.onStatus(opts.onStatus);
+	// What is missing is reconnected by the retrier's thread, never the loop's.
+	RetryPolicy rp;
+	rp.initialNs = int64_t(cfg.devices.retryInitialMs) * 1'000'000;
+	rp.maxNs = int64_t(cfg.devices.retryMaxMs) * 1'000'000;
+	DeviceRetrier retrier(rp);
+	for (int i = 0; i < io.cameraCount; ++i)
+		if (io.retrying[size_t(i)])
+			(void)retrier.addCamera(*io.retrying[size_t(i)]);
+	if (outs.can && io.retryDevices)
+		(void)retrier.addCan(*outs.can, "CAN interface " + cfg.can.interface);
+	if (io.retryDevices)
+		retrier.start();
 	if (io.threaded) {
 		if (Status s = runThreaded(loop, runner, *io.trigger, *io.perfClock, limit, cfg.realtime, rtReport, rc,
 					   sup, pipeline);
 		    !s) {
+			retrier.stop();
 			sup.stop();
 			*error = std::string("loop runner: ") + s.message();
 			return false;
 		}
 	} else
 		runSynchronous(loop, limit, sup, pipeline, *io.perfClock);
+	retrier.stop();
 	sup.stop();
+	for (int i = 0; i < io.cameraCount; ++i)
+		if (io.retrying[size_t(i)]) {
+			rep.cameraLosses += io.retrying[size_t(i)]->losses();
+			rep.cameraReconnects += io.retrying[size_t(i)]->reconnects();
+		}
 	rep.statusRecords = sup.statusRecords();
 	rep.wallSeconds = double(io.perfClock->nowNs() - t0) * 1e-9;
 	fillReport(loop, pipeline, outs, io, rc, rep);
@@ -384,9 +409,14 @@ std::string formatReport(const RunReport &r)
 		 (unsigned long long)r.frames, (unsigned long long)r.droppedSets, (unsigned long long)r.skippedSlots,
 		 (unsigned long long)r.edgeOverruns);
 	o += b;
-	snprintf(b, sizeof(b), "status records %llu (1 Hz: STATUS=, MQTT, CAN PIR_STATUS)\n",
+	snprintf(b, sizeof(b), "status records %llu (1 Hz: STATUS=, MQTT, CAN PIR_STATUS, OSC)\n",
 		 (unsigned long long)r.statusRecords);
 	o += b;
+	if (r.cameraLosses || r.cameraReconnects) {
+		snprintf(b, sizeof(b), "cameras lost mid-run %llu, reconnected %llu\n",
+			 (unsigned long long)r.cameraLosses, (unsigned long long)r.cameraReconnects);
+		o += b;
+	}
 	for (const RealtimeStep &st : r.realtime) {
 		snprintf(b, sizeof(b), "realtime %s%s: %s\n", st.ok ? "" : "WARNING ", st.what.c_str(),
 			 st.detail.c_str());

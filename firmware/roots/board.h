@@ -11,11 +11,13 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "pirouette/common/rig.h"
+#include "pirouette/hal/status.h"
 
 #include "config.h"
 #include "loop.h"
@@ -25,6 +27,9 @@ class V4l2Io;
 }
 namespace pirouette::gpiod {
 class GpioLine;
+}
+namespace pirouette::socketcan {
+class CanIo;
 }
 
 namespace pirouette::firmware {
@@ -37,7 +42,12 @@ struct RunOptions {
 	// rig time have passed.
 	uint64_t frames = 0;
 	const std::atomic<bool> *stop = nullptr; // set from a signal handler
+	// Called with every 1 Hz health record, on the run's (non-realtime)
+	// thread; tests watch the status with it.
+	std::function<void(const hal::StatusRecord &)> onStatus;
 };
+
+class RetryingCamera;
 
 // The backends of one board, built, configured and started by its root.
 struct BoardIo {
@@ -52,6 +62,13 @@ struct BoardIo {
 	// threads: run with LoopRunner (else one frame at a time, deterministic).
 	bool threaded = false;
 	LoopConfig loop{}; // frameBudgetNs is set from tracker.deadline_ms by runFirmware()
+	// Devices reconnected in the background (linux board): cameras[i] is
+	// retrying[i] when set; the CAN interface is then also opened even when
+	// absent and reopened by the retrier.
+	std::array<RetryingCamera *, kMaxCameras> retrying{};
+	bool retryDevices = false;
+	std::function<hal::DeviceState()> triggerState; // the trigger line, read at 1 Hz (null: always ok)
+	socketcan::CanIo *canIo = nullptr;              // the SocketCAN seam (null: the system's; tests: a fake)
 };
 
 class BoardRoot
@@ -68,6 +85,8 @@ std::unique_ptr<BoardRoot> makeLinuxBoard();
 // The same board on other system-call seams (the tests' fake V4L2 device and
 // GPIO line); both must outlive the board.
 std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio);
+// The same with a GPIO trigger re-request interval (tests: shorter than 1 s).
+std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio, int64_t gpioReopenNs);
 std::unique_ptr<BoardRoot> makeSimBoard(); // host builds only (nullptr in cross builds)
 
 struct StageSummary {
@@ -106,7 +125,8 @@ struct RunReport {
 	std::vector<StageSummary> stages;   // one per Series: acquire .. publish, frame, then the latencies
 	std::vector<std::string> cameras;   // "name=device"
 	std::vector<RealtimeStep> realtime; // threaded runs with realtime.enabled: each step, ok or a warning
-	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS)
+	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS, OSC)
+	uint64_t cameraLosses = 0, cameraReconnects = 0; // devices gone mid-run / back (RetryingCamera)
 	double wallSeconds = 0;
 };
 

@@ -10,6 +10,7 @@
 
 #include "loop.h"
 #include "loop_pipeline.h"
+#include "roots/device_retry.h"
 
 namespace pirouette::firmware {
 
@@ -58,6 +59,13 @@ bool Supervisor::init(const FirmwareConfig &cfg, int64_t nowNs, const std::strin
 		PLOG(Loop, Info, "status: MQTT %s on %s:%d", mqtt_->statusTopic().c_str(), mc.host.c_str(), mc.port);
 	}
 	return true;
+}
+
+void Supervisor::watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger)
+{
+	for (int i = 0; i < n && i < hal::StatusRecord::kMaxCameras; ++i)
+		cams_[size_t(i)] = cams[i];
+	triggerState_ = std::move(trigger);
 }
 
 void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline)
@@ -114,17 +122,25 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 	for (int i = 0; i < r.cameraCount; ++i) {
 		hal::CameraHealth &h = r.cameras[i];
 		const uint64_t missing = fs.missing[size_t(i)];
-		h.present = sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
+		h.device = cams_[size_t(i)] ? cams_[size_t(i)]->deviceState() : hal::DeviceState::Ok;
+		h.reconnects = cams_[size_t(i)] ? cams_[size_t(i)]->reconnects() : 0;
+		h.present =
+			h.device == hal::DeviceState::Ok && sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
 		h.dropped = missing;
 		h.delivered = fs.sets > missing ? fs.sets - missing : 0;
 		lastMissing_[size_t(i)] = missing;
-		degraded = degraded || (sets > 0 && !h.present);
+		degraded = degraded || h.device != hal::DeviceState::Ok || (sets > 0 && !h.present);
 	}
 	lastSets_ = fs.sets;
-	if (can_)
-		r.canState = can_->state() == socketcan::CanSinkState::BusOff ? 2 : 0;
-	else
+	r.trigger = triggerState_ ? triggerState_() : hal::DeviceState::Ok;
+	if (can_) {
+		const socketcan::CanSinkState cs = can_->state();
+		r.canState = cs == socketcan::CanSinkState::BusOff ? 2 : cs == socketcan::CanSinkState::Open ? 0 : 4;
+		r.canDrops = can_->stats().framesDropped;
+		degraded = degraded || r.canState == 4;
+	} else
 		r.canState = candump_ ? 0 : 3;
+	degraded = degraded || r.trigger != hal::DeviceState::Ok;
 	if (loop.triggerLost())
 		r.state = hal::BoxState::NoTrigger;
 	else if (frames == 0 || pipeline.state() == evidence::EvidenceState::Learning)
@@ -144,6 +160,8 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 		(void)can_->publishStatus(r);
 	if (candump_)
 		(void)candump_->publishStatus(r);
+	if (onStatus_)
+		onStatus_(r);
 }
 
 void Supervisor::stop()

@@ -10,6 +10,7 @@
 // loop thread writes them: a status figure may be one frame old).
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -30,6 +31,7 @@ namespace pirouette::firmware {
 
 class FrameLoop;
 class TrackingPipeline;
+class RetryingCamera;
 
 class Supervisor
 {
@@ -43,6 +45,11 @@ public:
 	bool init(const FirmwareConfig &cfg, int64_t nowNs, const std::string *cameraNames, int cameraCount,
 		  socketcan::SocketCanSink *can, socketcan::CandumpSink *candump, char modelSlot,
 		  bool signatureVerified, std::string *error);
+	// The devices' own states (reconnecting cameras, the trigger line):
+	// cams[i] may be null (a board without reconnection), trigger may be empty.
+	void watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger);
+	// Called with each record after it is sent.
+	void onStatus(std::function<void(const hal::StatusRecord &)> f) { onStatus_ = std::move(f); }
 	void tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
 	void stop(); // STOPPING=1, MQTT "offline"
 
@@ -57,6 +64,9 @@ private:
 	socketcan::SocketCanSink *can_ = nullptr;
 	socketcan::CandumpSink *candump_ = nullptr;
 	hal::StatusRecord record_{};
+	std::array<RetryingCamera *, hal::StatusRecord::kMaxCameras> cams_{};
+	std::function<hal::DeviceState()> triggerState_;
+	std::function<void(const hal::StatusRecord &)> onStatus_;
 	int64_t startNs_ = 0, lastStatusNs_ = 0;
 	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;
 	std::array<uint64_t, hal::StatusRecord::kMaxCameras> lastMissing_{};

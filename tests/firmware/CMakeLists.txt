@@ -82,3 +82,10 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
   math(EXPR _cli_suite_timeout "600 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_suite_test PROPERTIES LABELS integration TIMEOUT ${_cli_suite_timeout})
 endif()
+# Devices vanishing mid-run and missing at start (linux board on fakes at the
+# system-call boundary, real time, ~20 s): the box runs on, degraded.
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_degraded_test
+    SOURCES degraded_test.cpp ../hal/v4l2/fake_v4l2_device.cpp
+    LIBS firmware_board hal_sim)
+endif()

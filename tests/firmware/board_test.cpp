@@ -24,6 +24,7 @@
 #include "../hal/sim/sim_test_util.h"
 #include "../hal/v4l2/fake_v4l2_device.h"
 #include "config.h"
+#include "roots/device_retry.h"
 
 using namespace pirouette;
 
@@ -101,6 +102,14 @@ TEST(LinuxBoard, TakesRgbOrBgrAsItComesWhenOffered)
 	}
 }
 
+// A camera the board cannot use is not the end of the run: the board is
+// built without it (the status says "reconnecting") and the reason is in the
+// camera's report name.
+bool reconnecting(const firmware::BoardIo &io, int c)
+{
+	return io.retrying[size_t(c)] && io.retrying[size_t(c)]->deviceState() == hal::DeviceState::Reconnecting;
+}
+
 TEST(LinuxBoard, CameraWithoutUsableFormatIsNamedWithWhatItOffers)
 {
 	v4l2::test::FakeV4l2Device dev;
@@ -110,11 +119,14 @@ TEST(LinuxBoard, CameraWithoutUsableFormatIsNamedWithWhatItOffers)
 	std::string err;
 	firmware::BoardIo io;
 	auto root = firmware::makeLinuxBoard(dev, line);
-	EXPECT_FALSE(root->build(r.cfg, r.rig, {}, io, &err));
-	EXPECT_NE(err.find("camera c0 (/dev/video0): offers GREY, MJPG;"), std::string::npos) << err;
-	EXPECT_NE(err.find("YUYV"), std::string::npos) << err;
-	root.reset();
-	EXPECT_EQ(dev.openFds, 0) << "the board closes what it opened";
+	ASSERT_TRUE(root->build(r.cfg, r.rig, {}, io, &err)) << err;
+	const std::string &name = io.cameraNames[0];
+	EXPECT_NE(name.find("camera c0 (/dev/video0): offers GREY, MJPG;"), std::string::npos) << name;
+	EXPECT_NE(name.find("YUYV"), std::string::npos) << name;
+	EXPECT_TRUE(reconnecting(io, 0));
+	EXPECT_EQ(dev.openFds, 0) << "a refused device is closed until the next try";
+	hal::FrameBuffer f;
+	EXPECT_EQ(io.cameras[0]->dequeue(f, 0).code(), -ENODEV) << "a missing camera gives no frame, at once";
 }
 
 TEST(LinuxBoard, WrongSizeAndEnumFailureAreNamed)
@@ -125,17 +137,22 @@ TEST(LinuxBoard, WrongSizeAndEnumFailureAreNamed)
 	LinuxRig r;
 	std::string err;
 	firmware::BoardIo io;
-	EXPECT_FALSE(firmware::makeLinuxBoard(dev, line)->build(r.cfg, r.rig, {}, io, &err));
-	EXPECT_NE(err.find("camera c0 (/dev/video0): configure 320x240 YUYV"), std::string::npos) << err;
+	auto root = firmware::makeLinuxBoard(dev, line);
+	ASSERT_TRUE(root->build(r.cfg, r.rig, {}, io, &err)) << err;
+	EXPECT_NE(io.cameraNames[0].find("camera c0 (/dev/video0): configure 320x240 YUYV"), std::string::npos)
+		<< io.cameraNames[0];
+	EXPECT_TRUE(reconnecting(io, 0));
 
 	v4l2::test::FakeV4l2Device dev2;
 	dev2.failNext(VIDIOC_ENUM_FMT, EIO);
-	err.clear();
-	EXPECT_FALSE(firmware::makeLinuxBoard(dev2, line)->build(r.cfg, r.rig, {}, io, &err));
-	EXPECT_NE(err.find("VIDIOC_ENUM_FMT"), std::string::npos) << err;
+	firmware::BoardIo io2;
+	auto root2 = firmware::makeLinuxBoard(dev2, line);
+	ASSERT_TRUE(root2->build(r.cfg, r.rig, {}, io2, &err)) << err;
+	EXPECT_NE(io2.cameraNames[0].find("VIDIOC_ENUM_FMT"), std::string::npos) << io2.cameraNames[0];
+	EXPECT_TRUE(reconnecting(io2, 0));
 }
 
-TEST(LinuxBoard, WithoutDevicesFailsNamingTheDevice)
+TEST(LinuxBoard, MissingDevicesStartTheBoxDegradedAndBadConfigIsAnError)
 {
 	firmware::FirmwareConfig cfg;
 	cfg.board = firmware::Board::Linux;
@@ -146,16 +163,31 @@ TEST(LinuxBoard, WithoutDevicesFailsNamingTheDevice)
 	d.device = "/dev/pirouette-no-such-video";
 	cfg.cameras.push_back(d);
 	std::string err;
-	firmware::BoardIo io;
-	EXPECT_FALSE(firmware::makeLinuxBoard()->build(cfg, rig, {}, io, &err));
-	EXPECT_TRUE(err.find("pirouette-no-such-chip") != std::string::npos ||
-		    err.find("/dev/pirouette-no-such-video") != std::string::npos)
-		<< err;
-	// A rig camera without a device entry is named too.
-	cfg.cameras[0].name = "other";
+	{
+		firmware::BoardIo io;
+		auto root = firmware::makeLinuxBoard();
+		ASSERT_TRUE(root->build(cfg, rig, {}, io, &err)) << err;
+		EXPECT_NE(io.cameraNames[0].find("/dev/pirouette-no-such-video"), std::string::npos)
+			<< io.cameraNames[0];
+		EXPECT_TRUE(reconnecting(io, 0));
+		ASSERT_TRUE(io.triggerState);
+		EXPECT_EQ(io.triggerState(), hal::DeviceState::Reconnecting) << "no GPIO chip: the trigger retries";
+	}
+	// An invalid trigger setting is still an error (it cannot get better).
 	FakeLine line;
 	v4l2::test::FakeV4l2Device dev;
+	cfg.cameras[0].device = "/dev/video0";
+	cfg.trigger.pulseWidthUs = 40000; // longer than the 33 ms period
+	{
+		firmware::BoardIo io;
+		EXPECT_FALSE(firmware::makeLinuxBoard(dev, line)->build(cfg, rig, {}, io, &err));
+		EXPECT_NE(err.find("pulse width"), std::string::npos) << err;
+	}
+	cfg.trigger.pulseWidthUs = 1000;
+	// A rig camera without a device entry is named too.
+	cfg.cameras[0].name = "other";
 	err.clear();
+	firmware::BoardIo io;
 	EXPECT_FALSE(firmware::makeLinuxBoard(dev, line)->build(cfg, rig, {}, io, &err));
 	EXPECT_NE(err.find("rig camera 'c0' has no device"), std::string::npos) << err;
 }

@@ -63,10 +63,26 @@ Status GpioTrigger::configure(const hal::TriggerConfig &config)
 	state_ = State::Closed;
 	config_ = config;
 	periodNs_ = period;
+	requestFailed_ = false;
 	Status s = request();
-	if (!s)
+	if (!s) {
+		requestFailed_ = true;
 		return s;
+	}
 	state_ = State::Configured;
+	return Status::ok();
+}
+
+Status GpioTrigger::startWithoutLine()
+{
+	if (state_ != State::Closed || !requestFailed_)
+		return Status::error(-EBUSY, "gpio: startWithoutLine() needs a configure() that failed to request");
+	t0_ = clock_.nowNs();
+	slot_ = 0;
+	seq_ = 0;
+	haveEdge_ = false;
+	state_ = State::Recovering;
+	nextReopenNs_ = clock_.nowNs() + options_.reopenIntervalNs;
 	return Status::ok();
 }
 

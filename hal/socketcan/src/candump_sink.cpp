@@ -63,6 +63,7 @@ int CandumpSink::formatLine(char *buf, size_t size, int64_t timeNs, const char *
 
 Status CandumpSink::publish(const hal::PoseMessage &pose)
 {
+	std::lock_guard<std::mutex> lock(mutex_);
 	if (fd_ < 0)
 		return Status::error(-EBUSY, "candump: publish() needs an open log");
 	hal::PoseMessage m = pose;
@@ -91,6 +92,7 @@ Status CandumpSink::publish(const hal::PoseMessage &pose)
 
 Status CandumpSink::publishStatus(const hal::StatusRecord &r)
 {
+	std::lock_guard<std::mutex> lock(mutex_);
 	if (fd_ < 0)
 		return Status::error(-EBUSY, "candump: publishStatus() needs an open log");
 	CanFrame f;

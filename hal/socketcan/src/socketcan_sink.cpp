@@ -20,6 +20,7 @@ SocketCanSink::~SocketCanSink() { close(); }
 
 Status SocketCanSink::open()
 {
+	std::lock_guard<std::mutex> lock(mutex_);
 	if (state_ != CanSinkState::Closed)
 		return Status::error(-EBUSY, "socketcan: open() needs state Closed");
 	int fd = io_.open(options_.interface);
@@ -32,8 +33,44 @@ Status SocketCanSink::open()
 	return Status::ok();
 }
 
+Status SocketCanSink::openOrRecover()
+{
+	if (state() != CanSinkState::Closed)
+		return Status::error(-EBUSY, "socketcan: openOrRecover() needs state Closed");
+	if (open())
+		return Status::ok();
+	std::lock_guard<std::mutex> lock(mutex_);
+	++stats_.netDown;
+	PLOG(Can, Warn, "socketcan: %s is not there; running without it, reopening every %lld ms", options_.interface,
+	     static_cast<long long>(options_.reopenIntervalNs / 1000000));
+	state_ = CanSinkState::Recovering;
+	nextReopenNs_ = clock_.nowNs() + options_.reopenIntervalNs;
+	return Status::ok();
+}
+
+Status SocketCanSink::reopen()
+{
+	if (state() != CanSinkState::Recovering)
+		return up() ? Status::ok() : Status::error(-EBUSY, "socketcan: not open");
+	// The socket calls run outside the lock: the frame thread does not
+	// touch fd_ while Recovering, and never waits for them.
+	const int fd = io_.open(options_.interface);
+	if (fd < 0)
+		return Status::error(-ENETDOWN, "socketcan: interface still down");
+	std::lock_guard<std::mutex> lock(mutex_);
+	if (state_ != CanSinkState::Recovering) {
+		io_.close(fd);
+		return Status::ok();
+	}
+	fd_ = fd;
+	state_.store(CanSinkState::Open, std::memory_order_release);
+	PLOG(Can, Info, "socketcan: %s is back", options_.interface);
+	return Status::ok();
+}
+
 void SocketCanSink::close()
 {
+	std::lock_guard<std::mutex> lock(mutex_);
 	if (fd_ >= 0)
 		io_.close(fd_);
 	fd_ = -1;
@@ -128,10 +165,16 @@ Status SocketCanSink::flush()
 
 Status SocketCanSink::service()
 {
+	std::lock_guard<std::mutex> lock(mutex_);
+	return serviceLocked();
+}
+
+Status SocketCanSink::serviceLocked()
+{
 	if (state_ == CanSinkState::Closed)
 		return Status::error(-EBUSY, "socketcan: not open");
 	if (state_ == CanSinkState::Recovering) {
-		if (clock_.nowNs() < nextReopenNs_)
+		if (options_.backgroundReopen || clock_.nowNs() < nextReopenNs_)
 			return Status::error(-ENETDOWN, "socketcan: interface down, waiting to reopen");
 		int fd = io_.open(options_.interface);
 		if (fd < 0) {
@@ -148,6 +191,7 @@ Status SocketCanSink::service()
 
 Status SocketCanSink::publish(const hal::PoseMessage &pose)
 {
+	std::lock_guard<std::mutex> lock(mutex_);
 	if (state_ == CanSinkState::Closed)
 		return Status::error(-EBUSY, "socketcan: publish() needs an open sink");
 	hal::PoseMessage m = pose;
@@ -158,17 +202,18 @@ Status SocketCanSink::publish(const hal::PoseMessage &pose)
 	for (const CanFrame &f : frames)
 		push(f);
 	++stats_.poses;
-	return service();
+	return serviceLocked();
 }
 
 Status SocketCanSink::publishStatus(const hal::StatusRecord &r)
 {
+	std::lock_guard<std::mutex> lock(mutex_);
 	if (state_ == CanSinkState::Closed)
 		return Status::error(-EBUSY, "socketcan: publishStatus() needs an open sink");
 	CanFrame f;
 	encodeStatus(r, f);
 	push(f);
-	return service();
+	return serviceLocked();
 }
 
 } // namespace pirouette::socketcan

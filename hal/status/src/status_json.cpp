@@ -31,6 +31,19 @@ const char *boxStateName(BoxState s)
 	return "unknown";
 }
 
+const char *deviceStateName(DeviceState s)
+{
+	switch (s) {
+	case DeviceState::Ok:
+		return "ok";
+	case DeviceState::Reconnecting:
+		return "reconnecting";
+	case DeviceState::Disabled:
+		return "disabled";
+	}
+	return "unknown";
+}
+
 namespace {
 
 // Appends with snprintf; remembers overflow.
@@ -105,15 +118,17 @@ int formatStatusJson(const StatusRecord &r, const char *boxId, char *out, int n)
 		const CameraHealth &c = r.cameras[i];
 		o.put("{");
 		o.str("name", c.name);
-		o.put("\"present\":%s,\"delivered\":%llu,\"dropped\":%llu,\"late\":%llu}%s",
-		      c.present ? "true" : "false", static_cast<unsigned long long>(c.delivered),
+		o.put("\"present\":%s,\"device\":\"%s\",\"reconnects\":%llu,\"delivered\":%llu,\"dropped\":%llu,"
+		      "\"late\":%llu}%s",
+		      c.present ? "true" : "false", deviceStateName(c.device),
+		      static_cast<unsigned long long>(c.reconnects), static_cast<unsigned long long>(c.delivered),
 		      static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.late),
 		      i + 1 < cams ? "," : "");
 	}
-	static const char *const kCan[] = { "ok", "error_passive", "bus_off", "absent" };
-	o.put("],\"can\":{\"state\":\"%s\",\"drops\":%llu},\"sink_errors\":%llu,",
-	      kCan[r.canState > 3 ? 3 : r.canState], static_cast<unsigned long long>(r.canDrops),
-	      static_cast<unsigned long long>(r.sinkErrors));
+	static const char *const kCan[] = { "ok", "error_passive", "bus_off", "absent", "down" };
+	o.put("],\"trigger\":\"%s\",\"can\":{\"state\":\"%s\",\"drops\":%llu},\"sink_errors\":%llu,",
+	      deviceStateName(r.trigger), kCan[r.canState > 4 ? 3 : r.canState],
+	      static_cast<unsigned long long>(r.canDrops), static_cast<unsigned long long>(r.sinkErrors));
 	const char slot[2] = { r.modelSlot, 0 };
 	o.put("\"model\":{");
 	o.str("slot", slot);

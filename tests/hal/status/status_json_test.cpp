@@ -28,6 +28,9 @@ StatusRecord sample()
 	r.cameras[0].delivered = 107892;
 	std::strcpy(r.cameras[1].name, "we\"ird\\");
 	r.cameras[1].dropped = 12;
+	r.cameras[1].device = DeviceState::Reconnecting;
+	r.cameras[1].reconnects = 2;
+	r.trigger = DeviceState::Reconnecting;
 	r.canState = 2;
 	r.modelSlot = 'B';
 	r.modelVersion = 3;
@@ -48,10 +51,21 @@ TEST(StatusJson, Fields)
 	for (const char *want :
 	     { "\"box\":\"kiosk-07\"", "\"state\":\"tracking\"", "\"uptime_s\":3600", "\"fps\":29.970",
 	       "\"deadline_misses\":3", "\"evidence\":{\"p50\":4.100,\"p99\":6.200}",
-	       "\"name\":\"office0\",\"present\":true,\"delivered\":107892", "\"name\":\"we\\\"ird\\\\\"",
-	       "\"can\":{\"state\":\"bus_off\"",
+	       "\"name\":\"office0\",\"present\":true,\"device\":\"ok\",\"reconnects\":0,\"delivered\":107892",
+	       "\"name\":\"we\\\"ird\\\\\",\"present\":false,\"device\":\"reconnecting\",\"reconnects\":2",
+	       "\"trigger\":\"reconnecting\"", "\"can\":{\"state\":\"bus_off\"",
 	       "\"model\":{\"slot\":\"B\",\"version\":3,\"signature\":\"verified\"}" })
 		EXPECT_NE(s.find(want), std::string::npos) << want << "\n" << s;
+}
+
+TEST(StatusJson, CanInterfaceDownIsNamed)
+{
+	StatusRecord r = sample();
+	r.canState = 4;
+	char buf[2048];
+	const int n = formatStatusJson(r, "b", buf, sizeof(buf));
+	ASSERT_GT(n, 0);
+	EXPECT_NE(std::string(buf).find("\"can\":{\"state\":\"down\""), std::string::npos) << buf;
 }
 
 TEST(StatusJson, NonFiniteNumbersAreNull)

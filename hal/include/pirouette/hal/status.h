@@ -25,10 +25,23 @@ struct StageHealth {
 	float p50Ms = 0.f, p99Ms = 0.f; // over the last status period
 };
 
+// A device's own state, beside what it delivered: a device missing at start
+// or gone mid-run is reconnected in the background (with back-off) while the
+// box runs on without it.
+enum class DeviceState : uint8_t {
+	Ok = 0,           // open and streaming
+	Reconnecting = 1, // missing (at start or since it vanished): retried with back-off
+	Disabled = 2,     // not configured
+};
+
+const char *deviceStateName(DeviceState s); // "ok", "reconnecting", "disabled"
+
 struct CameraHealth {
 	char name[24] = {};
 	uint64_t delivered = 0, dropped = 0, late = 0; // since start
 	bool present = false;                          // delivering frames in this period
+	DeviceState device = DeviceState::Ok;
+	uint64_t reconnects = 0; // times the device came back (reconnected after a loss or a missing start)
 };
 
 struct StatusRecord {
@@ -43,7 +56,10 @@ struct StatusRecord {
 	uint64_t frames = 0, deadlineMisses = 0, skippedTriggerSlots = 0, droppedSets = 0, lostFrames = 0;
 	uint8_t cameraCount = 0;
 	CameraHealth cameras[kMaxCameras]{};
-	uint8_t canState = 0; // 0 ok, 1 error-passive, 2 bus-off, 3 absent/disabled
+	DeviceState trigger = DeviceState::Ok; // the trigger line (GPIO chip)
+	// 0 ok, 1 error-passive, 2 bus-off, 3 absent/disabled, 4 interface down
+	// (reconnecting; the CAN frame cannot say it and carries 3)
+	uint8_t canState = 0;
 	uint64_t canDrops = 0, sinkErrors = 0;
 	char modelSlot = '-';       // 'A', 'B', or 'F' (a single file), '-' none
 	uint32_t modelVersion = 0;  // the image's schema version

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 
 #include "pirouette/common/status.h"
@@ -49,11 +50,16 @@ public:
 	~GpioTrigger() override;
 	Status configure(const hal::TriggerConfig &config) override;
 	Status start() override;
+	// After a configure() that failed only because the line could not be
+	// requested (the chip is missing): starts in Recovering, so waitEdge()
+	// requests the line every reopenIntervalNs (sleeping in between) and the
+	// box runs, in state "no trigger", until the chip appears.
+	Status startWithoutLine();
 	Status stop() override;
 	Status waitEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
 	uint64_t skippedSlots() const override { return stats_.skippedSlots + stats_.missedEdges; }
 
-	State state() const { return state_; }
+	State state() const { return state_.load(std::memory_order_relaxed); } // any thread
 	const GpioTriggerStats &stats() const { return stats_; }
 	int64_t periodNs() const { return periodNs_; }
 
@@ -68,7 +74,8 @@ private:
 	hal::Clock &clock_;
 	GpioTriggerOptions options_;
 	hal::TriggerConfig config_{};
-	State state_ = State::Closed;
+	std::atomic<State> state_{ State::Closed };
+	bool requestFailed_ = false; // the last configure() was valid but its request failed
 	int64_t periodNs_ = 0;
 	int64_t t0_ = 0;
 	uint64_t slot_ = 0; // next output slot

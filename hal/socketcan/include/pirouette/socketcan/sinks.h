@@ -2,7 +2,9 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <mutex>
 
 #include "pirouette/common/status.h"
 #include "pirouette/hal/clock.h"
@@ -17,6 +19,11 @@ inline constexpr uint32_t kQueueFrames = 128; // ~4.9 poses
 struct CanSinkOptions {
 	char interface[16] = "can0";
 	int64_t reopenIntervalNs = 1'000'000'000;
+	// true: a lost interface is reopened only by reopen(), called from a
+	// thread other than the frame loop's (the box's device retrier), so no
+	// socket system call beyond write/read runs on the frame path; false:
+	// service() reopens it every reopenIntervalNs itself.
+	bool backgroundReopen = false;
 };
 
 struct CanSinkStats {
@@ -37,6 +44,9 @@ enum class CanSinkState : uint8_t { Closed, Open, BusOff, Recovering };
 // into a bounded frame ring and writes as much as the kernel takes, never
 // blocking; a full ring drops the oldest frames (fresh poses matter more)
 // and counts. Call service() between poses to flush a backlog early.
+// publish() and publishStatus() may come from two threads (the frame loop's
+// and the 1 Hz status): the ring is guarded by a mutex held for the
+// non-blocking writes only.
 class SocketCanSink final : public hal::PoseSink
 {
 public:
@@ -44,12 +54,25 @@ public:
 	~SocketCanSink() override;
 	const char *name() const override { return "socketcan"; }
 	Status open();
+	// open(), or -- when the interface is not there -- Recovering, so the
+	// box starts without it and reopen() brings it in later. ok either way
+	// (up() tells which) unless the sink is not Closed.
+	Status openOrRecover();
+	// Recovering: one attempt to open the interface (any thread; with
+	// backgroundReopen the only way back). ok when the sink is open after it.
+	Status reopen();
+	bool up() const
+	{
+		const CanSinkState s = state_.load(std::memory_order_acquire);
+		return s == CanSinkState::Open || s == CanSinkState::BusOff;
+	}
 	void close();
 	Status publish(const hal::PoseMessage &pose) override;
 	// The 1 Hz health frame (PIR_STATUS), through the same ring.
 	Status publishStatus(const hal::StatusRecord &r);
 	Status service();
-	CanSinkState state() const { return state_; }
+	CanSinkState state() const { return state_.load(std::memory_order_acquire); }
+	// Read from another thread: the counts may be a frame old.
 	const CanSinkStats &stats() const { return stats_; }
 	uint32_t queued() const { return count_; }
 
@@ -58,11 +81,13 @@ private:
 	void readErrors();
 	Status flush();
 	void lostInterface();
+	Status serviceLocked();
 
 	CanIo &io_;
 	hal::Clock &clock_;
 	CanSinkOptions options_;
-	CanSinkState state_ = CanSinkState::Closed;
+	std::mutex mutex_; // ring_, fd_, the writes
+	std::atomic<CanSinkState> state_{ CanSinkState::Closed };
 	int fd_ = -1;
 	int64_t nextReopenNs_ = 0;
 	std::array<CanFrame, kQueueFrames> ring_{};
@@ -99,6 +124,7 @@ private:
 	bool owned_ = false;
 	uint64_t dropped_ = 0;
 	uint64_t drops_ = 0; // frames not written, sent as the health byte
+	std::mutex mutex_;   // poses and the status line from two threads
 	char buf_[kFramesPerPose * 48] = {};
 };
 
