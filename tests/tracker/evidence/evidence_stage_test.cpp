@@ -61,3 +61,43 @@ TEST(EvidenceStage, FailedCameraAndNoData)
 	ASSERT_TRUE(stage.step(views, { &cand, 1 }, out).isOk());
 	EXPECT_EQ(out.state, EvidenceState::NoData);
 }
+
+// A camera missing while the others learnt the background (dead at start,
+// reconnected later) learns its own background when it comes: the stage
+// does not go back to Learning for it, the camera is left out until its
+// background is in, then used.
+TEST(EvidenceStage, LateCameraLearnsAloneWithoutHoldingTheOthers)
+{
+	Scene &s = scene();
+	EvidenceConfig cfg;
+	cfg.silhouette.learnFrames = 3;
+	EvidenceStage stage;
+	ASSERT_TRUE(stage.init(s.rig, s.model.blobCount(), cfg).isOk());
+	Frame f;
+	BoneFrame bones[kBones];
+	poseBones(motion(0), bones);
+	RenderOptions o;
+	o.subject = false;
+	s.renderer.render(bones, o, f);
+	EvidenceOutput out;
+	std::vector<ImageView> views = f.views();
+	std::vector<ImageView> without = views;
+	without[2].data = nullptr;
+	for (int i = 0; i < 3; i++) {
+		ASSERT_TRUE(stage.step(without, {}, out).isOk());
+		EXPECT_EQ(out.state, EvidenceState::Learning) << i;
+	}
+	BlobMixture cand;
+	s.model.generate(bones, cand);
+	ASSERT_TRUE(stage.step(without, { &cand, 1 }, out).isOk());
+	EXPECT_NE(out.state, EvidenceState::Learning);
+	EXPECT_EQ(out.camerasUsed, 4);
+	// Camera 2 comes: three frames learning it, the stage keeps going on four.
+	for (int i = 0; i < 3; i++) {
+		ASSERT_TRUE(stage.step(views, { &cand, 1 }, out).isOk());
+		EXPECT_NE(out.state, EvidenceState::Learning) << i;
+		EXPECT_EQ(out.camerasUsed, 4) << i;
+	}
+	ASSERT_TRUE(stage.step(views, { &cand, 1 }, out).isOk());
+	EXPECT_EQ(out.camerasUsed, 5) << "its background is in: used";
+}

@@ -38,7 +38,7 @@ Status EvidenceStage::step(std::span<const ImageView> images, std::span<const Bl
 	out.fitPoints = 0;
 	out.fit.lost = true;
 	const uint8_t *use[kMaxCameras] = {};
-	bool learning = false;
+	bool learning = false, anyReady = false;
 	int learned = config_.silhouette.learnFrames;
 	for (int c = 0; c < cameraCount_; c++) {
 		out.foreground[c] = 0.f;
@@ -52,10 +52,14 @@ Status EvidenceStage::step(std::span<const ImageView> images, std::span<const Bl
 			continue;
 		}
 		if (wasLearning) {
+			// Learning holds the stage only while no camera is ready: a
+			// camera that came late (missing at start, reconnected) learns
+			// its background alone and is left out until it is done.
 			learning = true;
 			learned = std::min(learned, bg.learnedFrames());
 			continue;
 		}
+		anyReady = true;
 		const float share = float(fg) / float(bg.width() * bg.height());
 		out.foreground[c] = share;
 		if (share > config_.silhouette.maxForeground) {
@@ -66,7 +70,7 @@ Status EvidenceStage::step(std::span<const ImageView> images, std::span<const Bl
 		out.camerasUsed++;
 	}
 	out.learnedFrames = learned;
-	if (learning) {
+	if (learning && !anyReady) {
 		out.state = EvidenceState::Learning;
 		return Status::ok();
 	}
