@@ -24,6 +24,7 @@
 #include "pirouette/model/schema.h"
 
 #include "cli/command.h"
+#include "roots/model_trial.h"
 
 using namespace pirouette;
 
@@ -432,6 +433,19 @@ int slots(const Args &a, bool install)
 		}
 		printf("installed %s into slot %s (%s)\n", a.image, slot == 0 ? "A" : "B",
 		       slot == 0 ? a.slotA : a.slotB);
+		// On trial until the firmware confirms it (tracker.trial_frames good
+		// frame sets); a trial run that never confirms makes the next start
+		// fall back to the other slot (roots/model_trial.h).
+		std::string err;
+		if (!firmware::writeTrialMark(slot == 0 ? a.slotA : a.slotB, firmware::TrialMark::Installed, &err)) {
+			fprintf(stderr,
+				"pirouette model install: the image is installed but not marked for trial: %s\n",
+				err.c_str());
+			return 1;
+		}
+		printf("slot %s is on trial: the firmware confirms it after tracker.trial_frames good frame sets, and "
+		       "falls back to the other slot if it fails to load or start\n",
+		       slot == 0 ? "A" : "B");
 	}
 	model::LoadedModel lm;
 	image::SlotReport rep;
@@ -448,8 +462,18 @@ int slots(const Args &a, bool install)
 		       rep.slot[0].valid ? "" : jsonEscape(rep.slot[0].why.message()).c_str(),
 		       rep.slot[1].valid ? "true" : "false", rep.slot[1].createdUnixSeconds,
 		       rep.slot[1].valid ? "" : jsonEscape(rep.slot[1].why.message()).c_str());
-	else
+	else {
 		printf("%s\n", rep.reason);
+		const char *paths[2] = { a.slotA, a.slotB };
+		for (int i = 0; i < 2; ++i) {
+			const firmware::TrialMark m = firmware::readTrialMark(paths[i]);
+			if (m != firmware::TrialMark::None)
+				printf("slot %c on trial: %s\n", 'A' + i,
+				       m == firmware::TrialMark::Installed
+					       ? "installed, not yet confirmed by a run"
+					       : "a run started it and has not confirmed it (the next start rejects it)");
+		}
+	}
 	return ok ? 0 : 1;
 }
 

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "pirouette/common/log.h"
 #include "pirouette/image/image.h"
 #include "pirouette/image/slots.h"
 #include "pirouette/model/model.h"
@@ -17,6 +18,7 @@
 
 #include "loop_pipeline.h"
 #include "roots/device_retry.h"
+#include "roots/model_trial.h"
 #include "roots/supervisor.h"
 #include "roots/trackers.h"
 
@@ -81,7 +83,7 @@ void summarise(std::vector<int64_t> &v, StageSummary &s)
 // The model image (one file or A/B slots, signature when a key is
 // configured), loaded and checked once, straight into the bundle that tracks it.
 bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle &bundle, RunReport &rep,
-	       std::string *error)
+	       std::string *error, image::SlotReport *slotsOut = nullptr)
 {
 	uint8_t key[image::kPublicKeySize];
 	model::LoadOptions lo;
@@ -103,6 +105,8 @@ bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle 
 		modelPath = checked.path();
 		rep.modelSlot = sr.reason;
 		rep.slotLetter = sr.active == 0 ? 'A' : sr.active == 1 ? 'B' : '-';
+		if (slotsOut)
+			*slotsOut = sr;
 	} else if (modelPath.empty()) {
 		*error = "no model: set tracker.model or tracker.slot_a/slot_b in the config, or pass --model";
 		return false;
@@ -131,6 +135,72 @@ bool buildTracker(const FirmwareConfig &cfg, const common::Rig &rig, TrackerBund
 		return false;
 	rep.tracker = bundle.tracker->name();
 	rep.particles = bundle.tracker->particleCount();
+	return true;
+}
+
+// The model and its tracker. With A/B slots (docs/deployment.md, "Update
+// the model"): a slot whose trial run never confirmed is rejected first; the
+// chosen slot, when on trial, is marked started; a chosen slot the tracker
+// refuses is rejected when on trial, and the other slot is started instead.
+// rep.modelState says whether the box runs on a fallback.
+bool startModel(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts,
+		std::unique_ptr<TrackerBundle> &bundle, ModelTrial &trial, RunReport &rep, std::string *error)
+{
+	bundle = std::make_unique<TrackerBundle>();
+	const bool slots = opts.modelPath.empty() && !cfg.tracker.slotA.empty();
+	if (!slots)
+		return loadModel(cfg, opts, *bundle, rep, error) && buildTracker(cfg, rig, *bundle, rep, error);
+	const std::string path[2] = { cfg.tracker.slotA, cfg.tracker.slotB };
+	bool fallback = false;
+	for (int i = 0; i < 2; ++i)
+		if (readTrialMark(path[i]) == TrialMark::Started) {
+			std::string why;
+			if (!rejectSlot(path[i], &why))
+				PLOG(Image, Error, "model: %s", why.c_str());
+			rep.modelNotes.push_back(std::string("slot ") + char('A' + i) + " (" + path[i] +
+						 ") rejected: its trial run never confirmed (moved to " +
+						 rejectedPath(path[i]) + ")");
+			fallback = true;
+		}
+	image::SlotReport sr;
+	if (!loadModel(cfg, opts, *bundle, rep, error, &sr))
+		return false;
+	const int active = sr.active;
+	const int other = 1 - active;
+	if (sr.slot[other].present && !sr.slot[other].valid) {
+		rep.modelNotes.push_back(std::string("slot ") + char('A' + other) +
+					 " refused: " + sr.slot[other].why.message());
+		fallback = true;
+	}
+	const bool onTrial = readTrialMark(path[active]) == TrialMark::Installed;
+	if (onTrial && !trial.begin(path[active], cfg.tracker.trialFrames, error))
+		return false;
+	std::string why;
+	if (buildTracker(cfg, rig, *bundle, rep, &why)) {
+		rep.modelState = fallback ? 2 : onTrial ? 1 : 0;
+		return true;
+	}
+	// The tracker refused an image that verified: the other slot, if valid.
+	rep.modelNotes.push_back(std::string("slot ") + char('A' + active) + " refused at start: " + why);
+	if (onTrial) {
+		trial = ModelTrial{};
+		std::string e;
+		if (!rejectSlot(path[active], &e))
+			PLOG(Image, Error, "model: %s", e.c_str());
+	}
+	if (!sr.slot[other].valid) {
+		*error = why + " (and slot " + char('A' + other) + " is not usable)";
+		return false;
+	}
+	bundle = std::make_unique<TrackerBundle>();
+	RunOptions one = opts;
+	one.modelPath = path[other];
+	if (!loadModel(cfg, one, *bundle, rep, error) || !buildTracker(cfg, rig, *bundle, rep, error))
+		return false;
+	rep.slotLetter = char('A' + other);
+	rep.modelSlot = std::string("slot ") + rep.slotLetter + " (fallback: slot " + char('A' + active) +
+			" was refused at start)";
+	rep.modelState = 2;
 	return true;
 }
 
@@ -310,9 +380,13 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		 std::string *error)
 {
 	rep.deadlineMs = cfg.tracker.deadlineMs;
-	TrackerBundle bundle;
-	if (!loadModel(cfg, opts, bundle, rep, error) || !buildTracker(cfg, rig, bundle, rep, error))
+	std::unique_ptr<TrackerBundle> bundlePtr;
+	ModelTrial trial;
+	if (!startModel(cfg, rig, opts, bundlePtr, trial, rep, error))
 		return false;
+	for (const std::string &n : rep.modelNotes)
+		PLOG(Image, Warn, "model: %s", n.c_str());
+	TrackerBundle &bundle = *bundlePtr;
 	TrackingPipeline pipeline;
 	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock); !s) {
 		*error = std::string("tracking pipeline: ") + s.message();
@@ -345,6 +419,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		      rep.slotLetter, rep.signatureChecked, error))
 		return false;
 	sup.watchDevices(io.retrying.data(), io.cameraCount, io.triggerState);
+	sup.watchModel(&trial, rep.modelState);
 	sup.onStatus(opts.onStatus);
 	// What is missing is reconnected by the retrier's thread, never the loop's.
 	RetryPolicy rp;
@@ -371,6 +446,9 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		runSynchronous(loop, limit, sup, pipeline, *io.perfClock);
 	retrier.stop();
 	sup.stop();
+	trial.end();
+	rep.modelState = trial.state() == ModelTrial::State::Confirmed ? uint8_t(0) : rep.modelState;
+	rep.trialConfirmed = trial.state() == ModelTrial::State::Confirmed;
 	for (int i = 0; i < io.cameraCount; ++i)
 		if (io.retrying[size_t(i)]) {
 			rep.cameraLosses += io.retrying[size_t(i)]->losses();
@@ -391,6 +469,10 @@ std::string formatReport(const RunReport &r)
 		 r.signatureChecked ? " (signature ok)" : " (unsigned/unchecked)",
 		 r.modelSlot.empty() ? "" : (", " + r.modelSlot).c_str(), r.tracker.c_str(), r.particles);
 	o += b;
+	for (const std::string &n : r.modelNotes)
+		o += "model: " + n + "\n";
+	if (r.modelState == 1 || r.trialConfirmed)
+		o += r.trialConfirmed ? "model: trial confirmed\n" : "model: on trial, not yet confirmed\n";
 	o += "cameras:";
 	for (const std::string &c : r.cameras)
 		o += " " + c;

@@ -104,7 +104,10 @@ struct SinkSummary {
 
 struct RunReport {
 	std::string board, model, modelSlot, tracker;
-	char slotLetter = 'F'; // the model's slot: 'A', 'B', or 'F' for a single file
+	char slotLetter = 'F';       // the model's slot: 'A', 'B', or 'F' for a single file
+	uint8_t modelState = 0;      // hal::StatusRecord::modelState: 0 ok, 1 trial, 2 fallback (at the end of the run)
+	bool trialConfirmed = false; // this run confirmed the slot's trial
+	std::vector<std::string> modelNotes; // slots refused or rejected at start, and why
 	bool signatureChecked = false;
 	int particles = 0;
 	bool threaded = false;                                        // LoopRunner (else synchronous)

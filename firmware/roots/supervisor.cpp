@@ -11,6 +11,7 @@
 #include "loop.h"
 #include "loop_pipeline.h"
 #include "roots/device_retry.h"
+#include "roots/model_trial.h"
 
 namespace pirouette::firmware {
 
@@ -75,6 +76,7 @@ void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeli
 	if (!ready_ && frames > 0) {
 		ready_ = true;
 		(void)notify_.ready();
+		lastStatusNs_ = nowNs - kStatusPeriodNs; // the first record at once: the box is up
 	}
 	// Progress: a processed frame set, or the loop's trigger wait coming back
 	// (a box without a trigger is alive and says so in its status).
@@ -92,6 +94,11 @@ void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeli
 				     "status: command relearn-background: background re-learning on command is "
 				     "not available in this firmware; ignored");
 		}
+	}
+	if (trial_ && trial_->state() == ModelTrial::State::Trial) {
+		trial_->tick(frames > c.processErrors ? frames - c.processErrors : 0);
+		if (trial_->state() == ModelTrial::State::Confirmed && record_.modelState == 1)
+			record_.modelState = 0;
 	}
 	if (nowNs - lastStatusNs_ >= kStatusPeriodNs)
 		publish(nowNs, loop, pipeline);

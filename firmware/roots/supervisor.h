@@ -32,6 +32,7 @@ namespace pirouette::firmware {
 class FrameLoop;
 class TrackingPipeline;
 class RetryingCamera;
+class ModelTrial;
 
 class Supervisor
 {
@@ -48,6 +49,13 @@ public:
 	// The devices' own states (reconnecting cameras, the trigger line):
 	// cams[i] may be null (a board without reconnection), trigger may be empty.
 	void watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger);
+	// The model's trial (confirmed from the loop's counters at tick()) and
+	// the state at start (hal::StatusRecord::modelState).
+	void watchModel(ModelTrial *trial, uint8_t modelState)
+	{
+		trial_ = trial;
+		record_.modelState = modelState;
+	}
 	// Called with each record after it is sent.
 	void onStatus(std::function<void(const hal::StatusRecord &)> f) { onStatus_ = std::move(f); }
 	void tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
@@ -66,6 +74,7 @@ private:
 	hal::StatusRecord record_{};
 	std::array<RetryingCamera *, hal::StatusRecord::kMaxCameras> cams_{};
 	std::function<hal::DeviceState()> triggerState_;
+	ModelTrial *trial_ = nullptr;
 	std::function<void(const hal::StatusRecord &)> onStatus_;
 	int64_t startNs_ = 0, lastStatusNs_ = 0;
 	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;

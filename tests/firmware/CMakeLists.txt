@@ -89,3 +89,7 @@ if(TARGET firmware_board AND TARGET hal_sim)
     SOURCES degraded_test.cpp ../hal/v4l2/fake_v4l2_device.cpp
     LIBS firmware_board hal_sim)
 endif()
+# Safe model updates: trial, confirmation, fallback (sim board, a few seconds).
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_model_trial_test SOURCES model_trial_test.cpp LIBS firmware_board hal_sim)
+endif()

@@ -132,8 +132,9 @@ int formatStatusJson(const StatusRecord &r, const char *boxId, char *out, int n)
 	const char slot[2] = { r.modelSlot, 0 };
 	o.put("\"model\":{");
 	o.str("slot", slot);
-	o.put("\"version\":%u,\"signature\":\"%s\"}}", r.modelVersion,
-	      r.signatureState == 1 ? "verified" : "unchecked");
+	static const char *const kModel[] = { "ok", "trial", "fallback" };
+	o.put("\"version\":%u,\"signature\":\"%s\",\"state\":\"%s\"}}", r.modelVersion,
+	      r.signatureState == 1 ? "verified" : "unchecked", kModel[r.modelState > 2 ? 0 : r.modelState]);
 	return o.over ? -1 : o.len;
 }
 

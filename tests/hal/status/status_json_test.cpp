@@ -31,6 +31,7 @@ StatusRecord sample()
 	r.cameras[1].device = DeviceState::Reconnecting;
 	r.cameras[1].reconnects = 2;
 	r.trigger = DeviceState::Reconnecting;
+	r.modelState = 1;
 	r.canState = 2;
 	r.modelSlot = 'B';
 	r.modelVersion = 3;
@@ -54,7 +55,7 @@ TEST(StatusJson, Fields)
 	       "\"name\":\"office0\",\"present\":true,\"device\":\"ok\",\"reconnects\":0,\"delivered\":107892",
 	       "\"name\":\"we\\\"ird\\\\\",\"present\":false,\"device\":\"reconnecting\",\"reconnects\":2",
 	       "\"trigger\":\"reconnecting\"", "\"can\":{\"state\":\"bus_off\"",
-	       "\"model\":{\"slot\":\"B\",\"version\":3,\"signature\":\"verified\"}" })
+	       "\"model\":{\"slot\":\"B\",\"version\":3,\"signature\":\"verified\",\"state\":\"trial\"}" })
 		EXPECT_NE(s.find(want), std::string::npos) << want << "\n" << s;
 }
 
@@ -92,9 +93,13 @@ TEST(StatusJson, TooSmallBufferIsRefused)
 	r.cameraCount = StatusRecord::kMaxCameras;
 	for (auto &c : r.cameras) {
 		std::memset(c.name, 'x', sizeof(c.name) - 1);
-		c.delivered = c.dropped = c.late = UINT64_MAX;
+		c.delivered = c.dropped = c.late = c.reconnects = UINT64_MAX;
+		c.device = DeviceState::Reconnecting;
 	}
+	r.trigger = DeviceState::Reconnecting;
+	r.modelState = 2;
+	r.canState = 4;
 	r.frames = r.deadlineMisses = r.skippedTriggerSlots = r.droppedSets = r.lostFrames = UINT64_MAX;
-	char big[2048];
+	char big[kStatusJsonMax];
 	EXPECT_GT(formatStatusJson(r, "0123456789abcdef0123456789abcdef", big, sizeof(big)), 0);
 }

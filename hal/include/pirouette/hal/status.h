@@ -64,9 +64,17 @@ struct StatusRecord {
 	char modelSlot = '-';       // 'A', 'B', or 'F' (a single file), '-' none
 	uint32_t modelVersion = 0;  // the image's schema version
 	uint8_t signatureState = 0; // 0 unsigned/unchecked, 1 verified
+	// 0 ok (confirmed, or a single file), 1 trial (installed, not yet
+	// confirmed), 2 fallback (running on the other slot: this one was
+	// refused -- corrupt, or its trial failed)
+	uint8_t modelState = 0;
 };
 
 extern const char *const kStageNames[StatusRecord::kStages];
+
+// A buffer this size holds the largest record (8 cameras with the longest
+// names and counts, the longest box id); tests/hal/status checks it.
+inline constexpr int kStatusJsonMax = 4096;
 
 // The record as one JSON object (no allocation): writes at most n bytes
 // including the NUL; returns the length, or -1 if it did not fit.

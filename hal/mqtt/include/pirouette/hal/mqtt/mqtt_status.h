@@ -91,7 +91,7 @@ private:
 	static constexpr unsigned kCommands = 16;
 	Command commands_[kCommands]{};
 	std::atomic<unsigned> head_{ 0 }, tail_{ 0 };
-	char json_[2048] = {};
+	char json_[hal::kStatusJsonMax] = {};
 };
 
 } // namespace pirouette::mqtt
