@@ -420,6 +420,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		return false;
 	sup.watchDevices(io.retrying.data(), io.cameraCount, io.triggerState);
 	sup.watchModel(&trial, rep.modelState);
+	sup.sendOsc(outs.osc.get());
 	sup.onStatus(opts.onStatus);
 	// What is missing is reconnected by the retrier's thread, never the loop's.
 	RetryPolicy rp;

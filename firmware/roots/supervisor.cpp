@@ -7,6 +7,7 @@
 #include "pirouette/common/log.h"
 #include "pirouette/hal/mqtt/mqtt_status.h"
 #include "pirouette/socketcan/sinks.h"
+#include "pirouette/udp/osc_sink.h"
 
 #include "loop.h"
 #include "loop_pipeline.h"
@@ -167,6 +168,8 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 		(void)can_->publishStatus(r);
 	if (candump_)
 		(void)candump_->publishStatus(r);
+	if (osc_)
+		(void)osc_->publishStatus(r);
 	if (onStatus_)
 		onStatus_(r);
 }

@@ -19,6 +19,9 @@
 #include "config.h"
 #include "service_notify.h"
 
+namespace pirouette::udp {
+class OscSink;
+}
 namespace pirouette::mqtt {
 class MqttStatusSink;
 }
@@ -56,6 +59,8 @@ public:
 		trial_ = trial;
 		record_.modelState = modelState;
 	}
+	// The OSC sink that also carries the record (<root>/status bundle).
+	void sendOsc(udp::OscSink *osc) { osc_ = osc; }
 	// Called with each record after it is sent.
 	void onStatus(std::function<void(const hal::StatusRecord &)> f) { onStatus_ = std::move(f); }
 	void tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
@@ -75,6 +80,7 @@ private:
 	std::array<RetryingCamera *, hal::StatusRecord::kMaxCameras> cams_{};
 	std::function<hal::DeviceState()> triggerState_;
 	ModelTrial *trial_ = nullptr;
+	udp::OscSink *osc_ = nullptr;
 	std::function<void(const hal::StatusRecord &)> onStatus_;
 	int64_t startNs_ = 0, lastStatusNs_ = 0;
 	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;

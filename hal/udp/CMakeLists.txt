@@ -3,4 +3,4 @@
 # /pirouette schema or VMC protocol, unicast or multicast, non-blocking.
 pirouette_component(NAME hal_udp
   SOURCES src/osc.cpp src/udp_io.cpp src/osc_sink.cpp
-  PUBLIC_LIBS hal)
+  PUBLIC_LIBS hal hal_status)

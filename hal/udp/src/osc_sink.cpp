@@ -257,4 +257,86 @@ Status OscSink::publish(const hal::PoseMessage &pose)
 	return Status::ok();
 }
 
+size_t OscSink::encodeStatus(const hal::StatusRecord &r, uint8_t *buf, size_t capacity) const
+{
+	OscWriter w(buf, capacity);
+	char addr[96];
+	const char *root = options_.root;
+	auto at = [&](const char *leaf) {
+		std::snprintf(addr, sizeof(addr), "%s/status%s", root, leaf);
+		return addr;
+	};
+	w.beginBundle();
+	w.beginMessage(at(""), "sihfi");
+	w.s(hal::boxStateName(r.state));
+	w.i(int32_t(r.uptimeS > 0x7fffffff ? 0x7fffffff : r.uptimeS));
+	w.h(int64_t(r.frames));
+	w.f(r.fps);
+	w.i(r.cameraCount);
+	w.endMessage();
+	w.beginMessage(at("/counters"), "hhhhhh");
+	w.h(int64_t(r.deadlineMisses));
+	w.h(int64_t(r.skippedTriggerSlots));
+	w.h(int64_t(r.droppedSets));
+	w.h(int64_t(r.lostFrames));
+	w.h(int64_t(r.sinkErrors));
+	w.h(int64_t(r.canDrops));
+	w.endMessage();
+	w.beginMessage(at("/stages"), "ffffffffffff");
+	for (const hal::StageHealth &st : r.stages) {
+		w.f(st.p50Ms);
+		w.f(st.p99Ms);
+	}
+	w.endMessage();
+	const int cams =
+		r.cameraCount > hal::StatusRecord::kMaxCameras ? hal::StatusRecord::kMaxCameras : r.cameraCount;
+	for (int i = 0; i < cams; ++i) {
+		const hal::CameraHealth &c = r.cameras[i];
+		char name[sizeof(c.name) + 1];
+		std::snprintf(name, sizeof(name), "%s", c.name);
+		w.beginMessage(at("/camera"), "issihhhh");
+		w.i(i);
+		w.s(name);
+		w.s(hal::deviceStateName(c.device));
+		w.i(c.present ? 1 : 0);
+		w.h(int64_t(c.delivered));
+		w.h(int64_t(c.dropped));
+		w.h(int64_t(c.late));
+		w.h(int64_t(c.reconnects));
+		w.endMessage();
+	}
+	static const char *const kCan[] = { "ok", "error_passive", "bus_off", "absent", "down" };
+	w.beginMessage(at("/devices"), "ss");
+	w.s(hal::deviceStateName(r.trigger));
+	w.s(kCan[r.canState > 4 ? 3 : r.canState]);
+	w.endMessage();
+	static const char *const kModel[] = { "ok", "trial", "fallback" };
+	const char slot[2] = { r.modelSlot, 0 };
+	w.beginMessage(at("/model"), "siss");
+	w.s(slot);
+	w.i(int32_t(r.modelVersion));
+	w.s(r.signatureState == 1 ? "verified" : "unchecked");
+	w.s(kModel[r.modelState > 2 ? 0 : r.modelState]);
+	w.endMessage();
+	return w.ok() ? w.size() : 0;
+}
+
+Status OscSink::publishStatus(const hal::StatusRecord &r)
+{
+	if (fd_ < 0)
+		return Status::error(-EBUSY, "osc: publishStatus() needs an open sink");
+	const size_t n = encodeStatus(r, statusBuf_, sizeof(statusBuf_));
+	if (n == 0)
+		return Status::error(-EMSGSIZE, "osc: status bundle larger than one datagram");
+	const int sent = io_.sendTo(fd_, statusBuf_, n, to_);
+	if (sent >= 0) {
+		++statusSent_;
+		return Status::ok();
+	}
+	++statusDropped_;
+	if (sent == -EAGAIN || sent == -ENOBUFS)
+		return Status::ok();
+	return Status::error(sent, "osc: status send failed");
+}
+
 } // namespace pirouette::udp

@@ -300,5 +300,87 @@ TEST(OscLiblo, NativeBonesGoInASecondBundle)
 	EXPECT_EQ(sink.stats().sent, 2u);
 }
 
+// The 1 Hz health record as the <root>/status bundle (the same record as
+// MQTT's JSON and CAN's PIR_STATUS), decoded by liblo: the largest record
+// (8 cameras with the longest names) fits one datagram.
+TEST(OscLiblo, StatusBundleDecodes)
+{
+	LoopbackReceiver rx;
+	ASSERT_TRUE(rx.ok()) << "cannot bind 127.0.0.1 / create the liblo server";
+	SystemUdpIo io;
+	hal::test::ManualClock clock;
+	OscSinkOptions o;
+	o.port = rx.port();
+	OscSink sink(io, clock, o);
+	ASSERT_TRUE(sink.open());
+	hal::StatusRecord r;
+	r.state = hal::BoxState::Degraded;
+	r.uptimeS = 3600;
+	r.frames = 107892;
+	r.fps = 29.5f;
+	r.deadlineMisses = 3;
+	r.lostFrames = 17;
+	r.stages[2] = { 4.1f, 6.2f };
+	r.cameraCount = hal::StatusRecord::kMaxCameras;
+	for (int i = 0; i < r.cameraCount; ++i) {
+		std::memset(r.cameras[i].name, 'a' + i, sizeof(r.cameras[i].name) - 1);
+		r.cameras[i].present = i != 1;
+		r.cameras[i].delivered = 1000 + uint64_t(i);
+		r.cameras[i].dropped = i == 1 ? 40 : 0;
+	}
+	r.cameras[1].device = hal::DeviceState::Reconnecting;
+	r.cameras[1].reconnects = 2;
+	r.canState = 4;
+	r.modelSlot = 'B';
+	r.modelVersion = 3;
+	r.signatureState = 1;
+	r.modelState = 1;
+	ASSERT_TRUE(sink.publishStatus(r));
+	ASSERT_TRUE(rx.receive()) << "no datagram on loopback";
+	std::printf("status bundle: %zu bytes, %zu messages\n", rx.bytes, rx.messages.size());
+	EXPECT_LE(rx.bytes, kMaxDatagram);
+	auto &m = rx.messages;
+	ASSERT_EQ(m.count("/pirouette/status"), 1u);
+	const Decoded &st = m.find("/pirouette/status")->second;
+	EXPECT_EQ(st.types, "sihfi");
+	EXPECT_EQ(st.str[0], "degraded");
+	EXPECT_EQ(st.num[0], 3600);
+	EXPECT_EQ(st.num[1], 107892);
+	EXPECT_FLOAT_EQ(float(st.num[2]), 29.5f);
+	EXPECT_EQ(st.num[3], 8);
+	const Decoded &cnt = m.find("/pirouette/status/counters")->second;
+	EXPECT_EQ(cnt.types, "hhhhhh");
+	EXPECT_EQ(cnt.num[0], 3);
+	EXPECT_EQ(cnt.num[3], 17);
+	const Decoded &stages = m.find("/pirouette/status/stages")->second;
+	EXPECT_EQ(stages.types.size(), 12u);
+	EXPECT_FLOAT_EQ(float(stages.num[5]), 6.2f);
+	ASSERT_EQ(m.count("/pirouette/status/camera"), 8u);
+	bool sawMissing = false;
+	for (auto it = m.lower_bound("/pirouette/status/camera"); it != m.upper_bound("/pirouette/status/camera");
+	     ++it) {
+		const Decoded &c = it->second;
+		EXPECT_EQ(c.types, "issihhhh");
+		EXPECT_EQ(c.str[0].size(), sizeof(r.cameras[0].name) - 1);
+		if (c.num[0] == 1) {
+			sawMissing = true;
+			EXPECT_EQ(c.str[1], "reconnecting");
+			EXPECT_EQ(c.num[1], 0) << "not present";
+			EXPECT_EQ(c.num[3], 40) << "dropped";
+			EXPECT_EQ(c.num[5], 2) << "reconnects";
+		}
+	}
+	EXPECT_TRUE(sawMissing);
+	const Decoded &dev = m.find("/pirouette/status/devices")->second;
+	EXPECT_EQ(dev.str[0], "ok");
+	EXPECT_EQ(dev.str[1], "down");
+	const Decoded &model = m.find("/pirouette/status/model")->second;
+	EXPECT_EQ(model.types, "siss");
+	EXPECT_EQ(model.str[0], "B");
+	EXPECT_EQ(model.str[1], "verified");
+	EXPECT_EQ(model.str[2], "trial");
+	EXPECT_EQ(sink.statusSent(), 1u);
+}
+
 } // namespace
 } // namespace pirouette::udp

@@ -6,6 +6,7 @@
 #include "pirouette/common/status.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/pose_sink.h"
+#include "pirouette/hal/status.h"
 #include "pirouette/udp/osc.h"
 #include "pirouette/udp/udp_io.h"
 
@@ -51,6 +52,14 @@ public:
 	Status open();
 	void close();
 	Status publish(const hal::PoseMessage &pose) override;
+	// The 1 Hz health record as one bundle under <root>/status (both
+	// schemas; docs/integration.md, "Status message"). May be called from
+	// another thread than publish(): it has its own buffer and counters.
+	Status publishStatus(const hal::StatusRecord &r);
+	// Encodes the status bundle without sending; returns its size, 0 on overflow.
+	size_t encodeStatus(const hal::StatusRecord &r, uint8_t *buf, size_t capacity) const;
+	uint64_t statusSent() const { return statusSent_; }
+	uint64_t statusDropped() const { return statusDropped_; }
 	const OscSinkStats &stats() const { return stats_; }
 
 	// Datagrams (bundles) one pose goes out as: VMC 1; native 1, plus the
@@ -81,6 +90,8 @@ private:
 	int fd_ = -1;
 	int boneBundles_ = 1;
 	uint8_t buf_[kMaxDatagram] = {};
+	uint8_t statusBuf_[kMaxDatagram] = {};
+	uint64_t statusSent_ = 0, statusDropped_ = 0;
 	OscSinkStats stats_{};
 };
 
