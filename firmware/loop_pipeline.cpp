@@ -239,6 +239,15 @@ void TrackingPipeline::calibrate()
 Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, StageTimes &times)
 {
 	frame_++;
+	if (relearn_.exchange(false, std::memory_order_relaxed) ||
+	    (autoRelearnFrames_ > 0 && emptyFrames_ >= autoRelearnFrames_)) {
+		PLOG(Tracker, Info, "background re-learn at frame %llu%s", (unsigned long long)frame_,
+		     emptyFrames_ >= autoRelearnFrames_ && autoRelearnFrames_ ? " (the scene was empty)" : "");
+		stage_.relearnBackground();
+		tracking_ = false;
+		emptyFrames_ = 0;
+		counters_.backgroundRelearns++;
+	}
 	for (int c = 0; c < cameras_; ++c) {
 		const FrameImage &im = in.images[size_t(c)];
 		images_[size_t(c)] = evidence::ImageView{ im.data, im.width, im.height, im.stride };
@@ -297,6 +306,8 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		if (found)
 			break;
 		counters_.lostFrames++;
+		// An empty scene (nothing occupied) counts towards the automatic re-learn.
+		emptyFrames_ = ev_.fit.volume < config_.evidence.fit.minVolume ? emptyFrames_ + 1 : 0;
 		out.status |= counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
 		return Status::ok();
 	}
@@ -314,6 +325,7 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	}
 	tracking_ = true;
 	haveEstimate_ = true;
+	emptyFrames_ = 0;
 	counters_.trackedFrames++;
 	appearance_.updateColours(ev_.fit.mixture, config_.colourLearnRate);
 	if (counters_.trackedFrames == uint64_t(config_.colourWarmupFrames))

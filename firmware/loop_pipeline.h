@@ -9,6 +9,7 @@
 // clock except the perf clock for stage timings.
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 
 #include "pirouette/body/body_model.h"
@@ -81,10 +82,11 @@ struct PipelineCounters {
 	uint64_t reacquisitions = 0;      // lost -> tracking transitions
 	uint64_t reacquisitionFrames = 0; // sum over reacquisitions of the frames spent lost
 	uint64_t lastReacquisitionFrames = 0;
-	uint64_t headingFlips = 0;     // front/back check: restarts at the turned heading
-	uint64_t headingLateFlips = 0; // ... of them in the steady phase (a reversal noticed later)
-	uint64_t headingChecks = 0;    // frames fitted from the turned estimate
-	uint64_t outOfModelFrames = 0; // tracked frames published with kPoseOutOfModel
+	uint64_t headingFlips = 0;       // front/back check: restarts at the turned heading
+	uint64_t headingLateFlips = 0;   // ... of them in the steady phase (a reversal noticed later)
+	uint64_t headingChecks = 0;      // frames fitted from the turned estimate
+	uint64_t outOfModelFrames = 0;   // tracked frames published with kPoseOutOfModel
+	uint64_t backgroundRelearns = 0; // on request, and after autoRelearnFrames of empty scene
 };
 
 class TrackingPipeline : public FrameProcessor
@@ -102,6 +104,13 @@ public:
 	// from a known initial pose"). The next frame's fit starts from the
 	// particles' predicted poses.
 	void seed(const core::RootHint &hint);
+
+	// Background re-learn, from any thread: the next process() starts
+	// learning the background afresh (the scene should be empty).
+	void requestRelearn() { relearn_.store(true, std::memory_order_relaxed); }
+	// Re-learn by itself after this many consecutive frames with an empty
+	// scene (no occupied volume); 0 = off.
+	void setAutoRelearn(uint64_t emptyFrames) { autoRelearnFrames_ = emptyFrames; }
 
 	evidence::EvidenceState state() const { return ev_.state; }
 	const evidence::EvidenceOutput &evidence() const { return ev_; }
@@ -138,6 +147,8 @@ private:
 	core::ModelFitMonitor modelFit_;
 	evidence::EvidenceOutput turned_{};
 	uint64_t frame_ = 0;
+	std::atomic<bool> relearn_{ false };
+	uint64_t autoRelearnFrames_ = 0, emptyFrames_ = 0;
 	std::array<evidence::ImageView, kMaxCameras> images_{};
 	std::array<evidence::BlobMixture, evidence::kMaxCandidates> candidates_{};
 	std::array<core::Pose, core::kMaxPredictedPoses> predicted_{};

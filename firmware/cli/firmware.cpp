@@ -27,6 +27,10 @@ std::atomic<bool> gStop{ false };
 
 void onSignal(int) { gStop.store(true); }
 
+std::atomic<bool> gRelearn{ false };
+
+void onRelearn(int) { gRelearn.store(true); } // SIGUSR1: learn the background again
+
 void usage(FILE *out)
 {
 	fprintf(out, "usage: pirouette firmware --config CFG.yaml [options]\n"
@@ -123,7 +127,9 @@ int runFirmwareCommand(int argc, char **argv)
 	}
 	std::signal(SIGINT, onSignal);
 	std::signal(SIGTERM, onSignal);
+	std::signal(SIGUSR1, onRelearn);
 	opts.stop = &gStop;
+	opts.relearn = &gRelearn;
 	firmware::RunReport rep;
 	rep.board = root->name();
 	// Logging off the loop's threads: records go to the ring, a low-priority

@@ -291,7 +291,7 @@ struct RunLimit {
 
 // Synchronous: one frame at a time (boards on a virtual clock: the runs are
 // deterministic).
-void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, const TrackingPipeline &pipeline,
+void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, TrackingPipeline &pipeline,
 		    hal::Clock &perf)
 {
 	while (!limit.reached(loop)) {
@@ -304,7 +304,7 @@ void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, con
 // Threaded (boards on CLOCK_MONOTONIC): LoopRunner, checked every 20 ms.
 Status runThreaded(FrameLoop &loop, LoopRunner &runner, hal::Trigger &trigger, hal::Clock &perf, const RunLimit &limit,
 		   const RealtimeSettings &rt, RealtimeReport &rtReport, RunnerCounters &out, Supervisor &sup,
-		   const TrackingPipeline &pipeline)
+		   TrackingPipeline &pipeline)
 {
 	if (rt.enabled)
 		applyProcessRealtime(rt, rtReport);
@@ -347,6 +347,7 @@ void fillReport(const FrameLoop &loop, const TrackingPipeline &pipeline, const O
 	rep.reinitialisations = pipeline.counters().reinitialisations;
 	rep.reacquisitions = pipeline.counters().reacquisitions;
 	rep.headingFlips = pipeline.counters().headingFlips;
+	rep.backgroundRelearns = pipeline.counters().backgroundRelearns;
 	for (int i = 0; i < outs.count; ++i) {
 		SinkSummary s;
 		s.name = outs.names[size_t(i)];
@@ -421,6 +422,8 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	sup.watchDevices(io.retrying.data(), io.cameraCount, io.triggerState);
 	sup.watchModel(&trial, rep.modelState);
 	sup.sendOsc(outs.osc.get());
+	sup.relearnFlag(opts.relearn);
+	pipeline.setAutoRelearn(uint64_t(cfg.tracker.relearnEmptyS * rig.frameRateHz + 0.5));
 	sup.onStatus(opts.onStatus);
 	// What is missing is reconnected by the retrier's thread, never the loop's.
 	RetryPolicy rp;
@@ -495,6 +498,11 @@ std::string formatReport(const RunReport &r)
 	snprintf(b, sizeof(b), "status records %llu (1 Hz: STATUS=, MQTT, CAN PIR_STATUS, OSC)\n",
 		 (unsigned long long)r.statusRecords);
 	o += b;
+	if (r.backgroundRelearns) {
+		snprintf(b, sizeof(b), "background re-learnt %llu times (command, SIGUSR1 or empty scene)\n",
+			 (unsigned long long)r.backgroundRelearns);
+		o += b;
+	}
 	if (r.cameraLosses || r.cameraReconnects) {
 		snprintf(b, sizeof(b), "cameras lost mid-run %llu, reconnected %llu\n",
 			 (unsigned long long)r.cameraLosses, (unsigned long long)r.cameraReconnects);

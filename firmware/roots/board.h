@@ -45,6 +45,8 @@ struct RunOptions {
 	// Called with every 1 Hz health record, on the run's (non-realtime)
 	// thread; tests watch the status with it.
 	std::function<void(const hal::StatusRecord &)> onStatus;
+	// Set from a signal handler (SIGUSR1): learn the background again.
+	std::atomic<bool> *relearn = nullptr;
 };
 
 class RetryingCamera;
@@ -130,6 +132,7 @@ struct RunReport {
 	std::vector<RealtimeStep> realtime; // threaded runs with realtime.enabled: each step, ok or a warning
 	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS, OSC)
 	uint64_t cameraLosses = 0, cameraReconnects = 0; // devices gone mid-run / back (RetryingCamera)
+	uint64_t backgroundRelearns = 0;
 	double wallSeconds = 0;
 };
 

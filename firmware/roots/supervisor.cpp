@@ -70,7 +70,7 @@ void Supervisor::watchDevices(RetryingCamera *const *cams, int n, std::function<
 	triggerState_ = std::move(trigger);
 }
 
-void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline)
+void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, TrackingPipeline &pipeline)
 {
 	const LoopCounters &c = loop.counters();
 	const uint64_t frames = loop.framesDone();
@@ -90,11 +90,15 @@ void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeli
 		for (mqtt::Command cmd = mqtt_->pollCommand(); cmd != mqtt::Command::None; cmd = mqtt_->pollCommand()) {
 			if (cmd == mqtt::Command::PublishStatus)
 				lastStatusNs_ = nowNs - kStatusPeriodNs;
-			else if (cmd == mqtt::Command::RelearnBackground)
-				PLOG(Loop, Warn,
-				     "status: command relearn-background: background re-learning on command is "
-				     "not available in this firmware; ignored");
+			else if (cmd == mqtt::Command::RelearnBackground) {
+				PLOG(Loop, Info, "status: command relearn-background: learning the background again");
+				pipeline.requestRelearn();
+			}
 		}
+	}
+	if (relearn_ && relearn_->exchange(false)) {
+		PLOG(Loop, Info, "SIGUSR1: learning the background again");
+		pipeline.requestRelearn();
 	}
 	if (trial_ && trial_->state() == ModelTrial::State::Trial) {
 		trial_->tick(frames > c.processErrors ? frames - c.processErrors : 0);

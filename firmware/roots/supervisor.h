@@ -10,6 +10,7 @@
 // loop thread writes them: a status figure may be one frame old).
 
 #include <array>
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <string>
@@ -63,7 +64,10 @@ public:
 	void sendOsc(udp::OscSink *osc) { osc_ = osc; }
 	// Called with each record after it is sent.
 	void onStatus(std::function<void(const hal::StatusRecord &)> f) { onStatus_ = std::move(f); }
-	void tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
+	// relearn (optional): set from a signal handler (SIGUSR1); taken and
+	// cleared here, like the MQTT command relearn-background.
+	void relearnFlag(std::atomic<bool> *relearn) { relearn_ = relearn; }
+	void tick(int64_t nowNs, const FrameLoop &loop, TrackingPipeline &pipeline);
 	void stop(); // STOPPING=1, MQTT "offline"
 
 	const hal::StatusRecord &last() const { return record_; }
@@ -81,6 +85,7 @@ private:
 	std::function<hal::DeviceState()> triggerState_;
 	ModelTrial *trial_ = nullptr;
 	udp::OscSink *osc_ = nullptr;
+	std::atomic<bool> *relearn_ = nullptr;
 	std::function<void(const hal::StatusRecord &)> onStatus_;
 	int64_t startNs_ = 0, lastStatusNs_ = 0;
 	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;

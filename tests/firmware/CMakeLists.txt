@@ -93,3 +93,7 @@ endif()
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_model_trial_test SOURCES model_trial_test.cpp LIBS firmware_board hal_sim)
 endif()
+# Background re-learn on command and after an empty scene (sim board).
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_relearn_test SOURCES relearn_test.cpp LIBS firmware_board hal_sim)
+endif()

@@ -125,6 +125,16 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 	return Status::ok();
 }
 
+void BackgroundModel::restartLearning()
+{
+	for (int k = 0; k < 3; k++) {
+		std::fill(sum_[k].begin(), sum_[k].end(), 0.f);
+		std::fill(sumSq_[k].begin(), sumSq_[k].end(), 0.f);
+	}
+	learned_ = 0;
+	state_ = SilhouetteState::Learning;
+}
+
 void BackgroundModel::finishLearning()
 {
 	const float inv = 1.f / float(learned_);

@@ -130,6 +130,15 @@ public:
 	// re-initialisation search over headings. Allocation-free.
 	Status refit(std::span<const BlobMixture> candidates, EvidenceOutput &out);
 
+	// Background re-learn: every camera learns its background again from
+	// the next SilhouetteConfig::learnFrames frames (state Learning until
+	// then). Allocation-free.
+	void relearnBackground()
+	{
+		for (int c = 0; c < cameraCount_; c++)
+			background_[c].restartLearning();
+	}
+
 	const uint8_t *mask(int c) const { return masks_[size_t(c)].data(); }
 	const VoxelSet &voxels() const { return voxels_; }
 	const VoxelCarver &carver() const { return carver_; }

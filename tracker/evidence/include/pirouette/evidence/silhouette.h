@@ -65,6 +65,10 @@ public:
 	// foreground pixel count (0 while learning), or -1 for a size mismatch.
 	int step(const ImageView &image, uint8_t *mask);
 
+	// Back to Learning: the next learnFrames frames are learnt afresh
+	// (background re-learn). Allocation-free (clears the accumulators).
+	void restartLearning();
+
 	SilhouetteState state() const { return state_; }
 	int learnedFrames() const { return learned_; }
 	int width() const { return width_; }
