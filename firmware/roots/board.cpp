@@ -396,6 +396,8 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	Outputs outs;
 	if (!buildOutputs(cfg, *io.clock, io, outs, error))
 		return false;
+	if (opts.observer)
+		outs.add(*opts.observer, std::string("observer ") + opts.observer->name());
 
 	LoopConfig lc = io.loop;
 	lc.frameBudgetNs = int64_t(cfg.tracker.deadlineMs * 1e6); // the one deadline

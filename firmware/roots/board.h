@@ -47,6 +47,9 @@ struct RunOptions {
 	std::function<void(const hal::StatusRecord &)> onStatus;
 	// Set from a signal handler (SIGUSR1): learn the background again.
 	std::atomic<bool> *relearn = nullptr;
+	// One more pose sink beside the config's (benches and tests watch every
+	// pose with it; not owned).
+	hal::PoseSink *observer = nullptr;
 };
 
 class RetryingCamera;

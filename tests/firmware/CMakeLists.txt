@@ -97,3 +97,7 @@ endif()
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_relearn_test SOURCES relearn_test.cpp LIBS firmware_board hal_sim)
 endif()
+# The fault suite of docs/firmware.md ("Faults"): one row per fault (sim board, ~1 min).
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_fault_suite_bench SOURCES fault_suite_bench.cpp LIBS firmware_board hal_sim LABELS bench)
+endif()
