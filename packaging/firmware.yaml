@@ -45,3 +45,8 @@ tracker:
   particles: 500
   seed: 1
   deadline_ms: 33.3
+  trial_frames: 300    # a newly installed slot is confirmed after this many good frame sets (10 s)
+  relearn_empty_s: 120 # learn the background again after 2 min of empty scene (0 = only on command)
+devices:               # a camera, CAN interface or GPIO chip missing or lost: reconnected with back-off
+  retry_initial_ms: 500
+  retry_max_ms: 8000

@@ -142,6 +142,33 @@ TEST(FirmwareConfig, RealtimeSectionIsReadAndSaved)
 	EXPECT_FALSE(back == c);
 }
 
+TEST(FirmwareConfig, DevicesTrialAndRelearnAreReadAndSaved)
+{
+	FirmwareConfig c;
+	ASSERT_EQ(loadText("devices: { retry_initial_ms: 250, retry_max_ms: 4000 }\n"
+			   "tracker: { model: \"m.pmdl\", trial_frames: 90, relearn_empty_s: 60 }\n",
+			   &c),
+		  "");
+	EXPECT_EQ(c.devices.retryInitialMs, 250u);
+	EXPECT_EQ(c.devices.retryMaxMs, 4000u);
+	EXPECT_EQ(c.tracker.trialFrames, 90u);
+	EXPECT_EQ(c.tracker.relearnEmptyS, 60.0);
+	const std::string p = tmpPath("dev");
+	std::string err;
+	ASSERT_TRUE(saveFirmwareConfig(p, c, &err)) << err;
+	FirmwareConfig back;
+	ASSERT_TRUE(loadFirmwareConfig(p, back, &err)) << err;
+	::unlink(p.c_str());
+	EXPECT_TRUE(back == c);
+	back.devices.retryMaxMs = 5000;
+	EXPECT_FALSE(back == c);
+	FirmwareConfig d;
+	ASSERT_EQ(loadText("board: sim\n", &d), "");
+	EXPECT_EQ(d.devices.retryInitialMs, 500u) << "defaults";
+	EXPECT_EQ(d.tracker.trialFrames, 300u);
+	EXPECT_EQ(d.tracker.relearnEmptyS, 0.0);
+}
+
 TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 {
 	struct Case {
@@ -184,6 +211,12 @@ TEST(FirmwareConfig, ErrorsNameFileFieldAndExpectation)
 		  "expected an integer in [0, 99]" },
 		{ "realtime: { acquire_cpu: -2 }\n", "realtime.acquire_cpu", "expected an integer in [-1, 1023]" },
 		{ "realtime: { mlock: 1 }\n", "realtime.mlock", "unknown field (expected one of enabled, lock_memory" },
+		{ "devices: { retry_initial_ms: 5 }\n", "devices.retry_initial_ms", "expected an integer in [10" },
+		{ "devices: { retry_initial_ms: 9000, retry_max_ms: 1000 }\n", "devices.retry_initial_ms",
+		  "expected <= devices.retry_max_ms" },
+		{ "devices: { retry: 1 }\n", "devices.retry", "unknown field (expected one of retry_initial_ms" },
+		{ "tracker: { trial_frames: 0 }\n", "tracker.trial_frames", "expected an integer in [1" },
+		{ "tracker: { relearn_empty_s: -1 }\n", "tracker.relearn_empty_s", "expected 0 (off)" },
 	};
 	for (const Case &c : cases) {
 		const std::string err = loadText(c.yaml);

@@ -150,7 +150,7 @@ TEST(FirmwareRun, SimBoardEmitsEveryPoseToCandumpAndOsc)
 	std::ifstream in(log);
 	ASSERT_TRUE(in) << log;
 	std::string line;
-	int lines = 0, headers = 0;
+	int lines = 0, headers = 0, status = 0;
 	while (std::getline(in, line)) {
 		char ifname[16];
 		unsigned id = 0;
@@ -159,12 +159,17 @@ TEST(FirmwareRun, SimBoardEmitsEveryPoseToCandumpAndOsc)
 		EXPECT_STREQ(ifname, "can0");
 		lines++;
 		headers += id == socketcan::kIdHeader;
+		status += id == socketcan::kIdStatus;
 	}
 	EXPECT_EQ(headers, int(kSlots));
-	EXPECT_EQ(lines, int(kSlots) * socketcan::kFramesPerPose);
+	// Besides the poses, the 1 Hz status frame (the first at the first set).
+	EXPECT_GE(status, 1);
+	EXPECT_EQ(status, int(rep.statusRecords));
+	EXPECT_EQ(lines, int(kSlots) * socketcan::kFramesPerPose + status);
 
+	// The pose bundles, and one <root>/status bundle per status record.
 	int other = 0;
-	EXPECT_EQ(rx.bundles(other), int(kSlots));
+	EXPECT_EQ(rx.bundles(other), int(kSlots) + int(rep.statusRecords));
 	EXPECT_EQ(other, 0);
 
 	fs::remove_all(rec);
