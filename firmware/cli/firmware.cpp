@@ -87,6 +87,9 @@ int runFirmwareCommand(int argc, char **argv)
 		usage(stderr);
 		return 2;
 	}
+	// First: a re-learn request during start-up must not end the process
+	// (SIGUSR1's default action); it is taken at the run's first tick.
+	std::signal(SIGUSR1, onRelearn);
 	std::string err;
 	firmware::FirmwareConfig cfg;
 	if (!firmware::loadFirmwareConfig(cfgPath, cfg, &err)) {
@@ -127,7 +130,6 @@ int runFirmwareCommand(int argc, char **argv)
 	}
 	std::signal(SIGINT, onSignal);
 	std::signal(SIGTERM, onSignal);
-	std::signal(SIGUSR1, onRelearn);
 	opts.stop = &gStop;
 	opts.relearn = &gRelearn;
 	firmware::RunReport rep;
