@@ -45,7 +45,8 @@ std::string loadText(const std::string &yaml, FirmwareConfig *out = nullptr)
 
 TEST(FirmwareConfig, ShippedConfigsRoundTrip)
 {
-	for (const char *rel : { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml" }) {
+	for (const char *rel :
+	     { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml", "packaging/firmware.yaml" }) {
 		FirmwareConfig a, b;
 		std::string err;
 		ASSERT_TRUE(loadFirmwareConfig(src(rel), a, &err)) << err;
