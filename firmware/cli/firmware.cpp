@@ -31,6 +31,10 @@ std::atomic<bool> gStop{ false };
 
 void onSignal(int) { gStop.store(true); }
 
+std::atomic<bool> gRelearn{ false };
+
+void onRelearn(int) { gRelearn.store(true); } // SIGUSR1: learn the background again
+
 void usage(FILE *out)
 {
 	fprintf(out, "usage: pirouette firmware --config CFG.yaml [options]\n"
@@ -92,6 +96,9 @@ int runFirmwareCommand(int argc, char **argv)
 			"pirouette firmware: --config CFG.yaml is required (see `pirouette firmware --help`)\n");
 		return 2;
 	}
+	// First: a re-learn request during start-up must not end the process
+	// (SIGUSR1's default action); it is taken at the run's first tick.
+	std::signal(SIGUSR1, onRelearn);
 	std::string err;
 	firmware::FirmwareConfig cfg;
 	if (::access(cfgPath.c_str(), R_OK) != 0) {
@@ -138,6 +145,7 @@ int runFirmwareCommand(int argc, char **argv)
 	std::signal(SIGINT, onSignal);
 	std::signal(SIGTERM, onSignal);
 	opts.stop = &gStop;
+	opts.relearn = &gRelearn;
 	firmware::RunReport rep;
 	rep.board = root->name();
 	// Logging off the loop's threads: records go to the ring, a low-priority

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "pirouette/common/log.h"
 #include "pirouette/image/image.h"
 #include "pirouette/image/slots.h"
 #include "pirouette/model/model.h"
@@ -16,6 +17,8 @@
 #include "pirouette/udp/udp_io.h"
 
 #include "loop_pipeline.h"
+#include "roots/device_retry.h"
+#include "roots/model_trial.h"
 #include "roots/supervisor.h"
 #include "roots/trackers.h"
 
@@ -80,7 +83,7 @@ void summarise(std::vector<int64_t> &v, StageSummary &s)
 // The model image (one file or A/B slots, signature when a key is
 // configured), loaded and checked once, straight into the bundle that tracks it.
 bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle &bundle, RunReport &rep,
-	       std::string *error)
+	       std::string *error, image::SlotReport *slotsOut = nullptr)
 {
 	uint8_t key[image::kPublicKeySize];
 	model::LoadOptions lo;
@@ -102,6 +105,8 @@ bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle 
 		modelPath = checked.path();
 		rep.modelSlot = sr.reason;
 		rep.slotLetter = sr.active == 0 ? 'A' : sr.active == 1 ? 'B' : '-';
+		if (slotsOut)
+			*slotsOut = sr;
 	} else if (modelPath.empty()) {
 		*error = "no model: set tracker.model or tracker.slot_a/slot_b in the config, or pass --model";
 		return false;
@@ -133,6 +138,72 @@ bool buildTracker(const FirmwareConfig &cfg, const common::Rig &rig, TrackerBund
 	return true;
 }
 
+// The model and its tracker. With A/B slots (docs/deployment.md, "Update
+// the model"): a slot whose trial run never confirmed is rejected first; the
+// chosen slot, when on trial, is marked started; a chosen slot the tracker
+// refuses is rejected when on trial, and the other slot is started instead.
+// rep.modelState says whether the box runs on a fallback.
+bool startModel(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts,
+		std::unique_ptr<TrackerBundle> &bundle, ModelTrial &trial, RunReport &rep, std::string *error)
+{
+	bundle = std::make_unique<TrackerBundle>();
+	const bool slots = opts.modelPath.empty() && !cfg.tracker.slotA.empty();
+	if (!slots)
+		return loadModel(cfg, opts, *bundle, rep, error) && buildTracker(cfg, rig, *bundle, rep, error);
+	const std::string path[2] = { cfg.tracker.slotA, cfg.tracker.slotB };
+	bool fallback = false;
+	for (int i = 0; i < 2; ++i)
+		if (readTrialMark(path[i]) == TrialMark::Started) {
+			std::string why;
+			if (!rejectSlot(path[i], &why))
+				PLOG(Image, Error, "model: %s", why.c_str());
+			rep.modelNotes.push_back(std::string("slot ") + char('A' + i) + " (" + path[i] +
+						 ") rejected: its trial run never confirmed (moved to " +
+						 rejectedPath(path[i]) + ")");
+			fallback = true;
+		}
+	image::SlotReport sr;
+	if (!loadModel(cfg, opts, *bundle, rep, error, &sr))
+		return false;
+	const int active = sr.active;
+	const int other = 1 - active;
+	if (sr.slot[other].present && !sr.slot[other].valid) {
+		rep.modelNotes.push_back(std::string("slot ") + char('A' + other) +
+					 " refused: " + sr.slot[other].why.message());
+		fallback = true;
+	}
+	const bool onTrial = readTrialMark(path[active]) == TrialMark::Installed;
+	if (onTrial && !trial.begin(path[active], cfg.tracker.trialFrames, error))
+		return false;
+	std::string why;
+	if (buildTracker(cfg, rig, *bundle, rep, &why)) {
+		rep.modelState = fallback ? 2 : onTrial ? 1 : 0;
+		return true;
+	}
+	// The tracker refused an image that verified: the other slot, if valid.
+	rep.modelNotes.push_back(std::string("slot ") + char('A' + active) + " refused at start: " + why);
+	if (onTrial) {
+		trial = ModelTrial{};
+		std::string e;
+		if (!rejectSlot(path[active], &e))
+			PLOG(Image, Error, "model: %s", e.c_str());
+	}
+	if (!sr.slot[other].valid) {
+		*error = why + " (and slot " + char('A' + other) + " is not usable)";
+		return false;
+	}
+	bundle = std::make_unique<TrackerBundle>();
+	RunOptions one = opts;
+	one.modelPath = path[other];
+	if (!loadModel(cfg, one, *bundle, rep, error) || !buildTracker(cfg, rig, *bundle, rep, error))
+		return false;
+	rep.slotLetter = char('A' + other);
+	rep.modelSlot = std::string("slot ") + rep.slotLetter + " (fallback: slot " + char('A' + active) +
+			" was refused at start)";
+	rep.modelState = 2;
+	return true;
+}
+
 // The sinks of the config (SocketCAN or candump, UDP/OSC), each behind a
 // counting wrapper.
 struct Outputs {
@@ -154,7 +225,7 @@ struct Outputs {
 	}
 };
 
-bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, Outputs &out, std::string *error)
+bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, const BoardIo &io, Outputs &out, std::string *error)
 {
 	if (cfg.can.enabled && cfg.can.mode == CanOutput::Mode::Candump) {
 		out.candump = std::make_unique<socketcan::CandumpSink>(clock, cfg.can.interface.c_str());
@@ -167,8 +238,11 @@ bool buildOutputs(const FirmwareConfig &cfg, hal::Clock &clock, Outputs &out, st
 	if (cfg.can.enabled && cfg.can.mode == CanOutput::Mode::SocketCan) {
 		socketcan::CanSinkOptions co;
 		snprintf(co.interface, sizeof(co.interface), "%s", cfg.can.interface.c_str());
-		out.can = std::make_unique<socketcan::SocketCanSink>(out.canIo, clock, co);
-		if (Status s = out.can->open(); !s) {
+		// A board that reconnects its devices starts without an absent
+		// interface too; the device retrier reopens it off the frame path.
+		co.backgroundReopen = io.retryDevices;
+		out.can = std::make_unique<socketcan::SocketCanSink>(io.canIo ? *io.canIo : out.canIo, clock, co);
+		if (Status s = io.retryDevices ? out.can->openOrRecover() : out.can->open(); !s) {
 			*error = "CAN interface " + cfg.can.interface + ": " + s.message() +
 				 " (bring it up with `ip link set " + cfg.can.interface + " up type can bitrate " +
 				 std::to_string(cfg.can.bitrate) + "`)";
@@ -217,7 +291,7 @@ struct RunLimit {
 
 // Synchronous: one frame at a time (boards on a virtual clock: the runs are
 // deterministic).
-void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, const TrackingPipeline &pipeline,
+void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, TrackingPipeline &pipeline,
 		    hal::Clock &perf)
 {
 	while (!limit.reached(loop)) {
@@ -230,7 +304,7 @@ void runSynchronous(FrameLoop &loop, const RunLimit &limit, Supervisor &sup, con
 // Threaded (boards on CLOCK_MONOTONIC): LoopRunner, checked every 20 ms.
 Status runThreaded(FrameLoop &loop, LoopRunner &runner, hal::Trigger &trigger, hal::Clock &perf, const RunLimit &limit,
 		   const RealtimeSettings &rt, RealtimeReport &rtReport, RunnerCounters &out, Supervisor &sup,
-		   const TrackingPipeline &pipeline)
+		   TrackingPipeline &pipeline)
 {
 	if (rt.enabled)
 		applyProcessRealtime(rt, rtReport);
@@ -273,6 +347,7 @@ void fillReport(const FrameLoop &loop, const TrackingPipeline &pipeline, const O
 	rep.reinitialisations = pipeline.counters().reinitialisations;
 	rep.reacquisitions = pipeline.counters().reacquisitions;
 	rep.headingFlips = pipeline.counters().headingFlips;
+	rep.backgroundRelearns = pipeline.counters().backgroundRelearns;
 	for (int i = 0; i < outs.count; ++i) {
 		SinkSummary s;
 		s.name = outs.names[size_t(i)];
@@ -306,17 +381,23 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		 std::string *error)
 {
 	rep.deadlineMs = cfg.tracker.deadlineMs;
-	TrackerBundle bundle;
-	if (!loadModel(cfg, opts, bundle, rep, error) || !buildTracker(cfg, rig, bundle, rep, error))
+	std::unique_ptr<TrackerBundle> bundlePtr;
+	ModelTrial trial;
+	if (!startModel(cfg, rig, opts, bundlePtr, trial, rep, error))
 		return false;
+	for (const std::string &n : rep.modelNotes)
+		PLOG(Image, Warn, "model: %s", n.c_str());
+	TrackerBundle &bundle = *bundlePtr;
 	TrackingPipeline pipeline;
 	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock); !s) {
 		*error = std::string("tracking pipeline: ") + s.message();
 		return false;
 	}
 	Outputs outs;
-	if (!buildOutputs(cfg, *io.clock, outs, error))
+	if (!buildOutputs(cfg, *io.clock, io, outs, error))
 		return false;
+	if (opts.observer)
+		outs.add(*opts.observer, std::string("observer ") + opts.observer->name());
 
 	LoopConfig lc = io.loop;
 	lc.frameBudgetNs = int64_t(cfg.tracker.deadlineMs * 1e6); // the one deadline
@@ -340,17 +421,45 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	if (!sup.init(cfg, t0, io.cameraNames.data(), io.cameraCount, outs.can.get(), outs.candump.get(),
 		      rep.slotLetter, rep.signatureChecked, error))
 		return false;
+	sup.watchDevices(io.retrying.data(), io.cameraCount, io.triggerState);
+	sup.watchModel(&trial, rep.modelState);
+	sup.sendOsc(outs.osc.get());
+	sup.relearnFlag(opts.relearn);
+	pipeline.setAutoRelearn(uint64_t(cfg.tracker.relearnEmptyS * rig.frameRateHz + 0.5));
+	sup.onStatus(opts.onStatus);
+	// What is missing is reconnected by the retrier's thread, never the loop's.
+	RetryPolicy rp;
+	rp.initialNs = int64_t(cfg.devices.retryInitialMs) * 1'000'000;
+	rp.maxNs = int64_t(cfg.devices.retryMaxMs) * 1'000'000;
+	DeviceRetrier retrier(rp);
+	for (int i = 0; i < io.cameraCount; ++i)
+		if (io.retrying[size_t(i)])
+			(void)retrier.addCamera(*io.retrying[size_t(i)]);
+	if (outs.can && io.retryDevices)
+		(void)retrier.addCan(*outs.can, "CAN interface " + cfg.can.interface);
+	if (io.retryDevices)
+		retrier.start();
 	if (io.threaded) {
 		if (Status s = runThreaded(loop, runner, *io.trigger, *io.perfClock, limit, cfg.realtime, rtReport, rc,
 					   sup, pipeline);
 		    !s) {
+			retrier.stop();
 			sup.stop();
 			*error = std::string("loop runner: ") + s.message();
 			return false;
 		}
 	} else
 		runSynchronous(loop, limit, sup, pipeline, *io.perfClock);
+	retrier.stop();
 	sup.stop();
+	trial.end();
+	rep.modelState = trial.state() == ModelTrial::State::Confirmed ? uint8_t(0) : rep.modelState;
+	rep.trialConfirmed = trial.state() == ModelTrial::State::Confirmed;
+	for (int i = 0; i < io.cameraCount; ++i)
+		if (io.retrying[size_t(i)]) {
+			rep.cameraLosses += io.retrying[size_t(i)]->losses();
+			rep.cameraReconnects += io.retrying[size_t(i)]->reconnects();
+		}
 	rep.statusRecords = sup.statusRecords();
 	rep.wallSeconds = double(io.perfClock->nowNs() - t0) * 1e-9;
 	fillReport(loop, pipeline, outs, io, rc, rep);
@@ -366,6 +475,10 @@ std::string formatReport(const RunReport &r)
 		 r.signatureChecked ? " (signature ok)" : " (unsigned/unchecked)",
 		 r.modelSlot.empty() ? "" : (", " + r.modelSlot).c_str(), r.tracker.c_str(), r.particles);
 	o += b;
+	for (const std::string &n : r.modelNotes)
+		o += "model: " + n + "\n";
+	if (r.modelState == 1 || r.trialConfirmed)
+		o += r.trialConfirmed ? "model: trial confirmed\n" : "model: on trial, not yet confirmed\n";
 	o += "cameras:";
 	for (const std::string &c : r.cameras)
 		o += " " + c;
@@ -384,9 +497,19 @@ std::string formatReport(const RunReport &r)
 		 (unsigned long long)r.frames, (unsigned long long)r.droppedSets, (unsigned long long)r.skippedSlots,
 		 (unsigned long long)r.edgeOverruns);
 	o += b;
-	snprintf(b, sizeof(b), "status records %llu (1 Hz: STATUS=, MQTT, CAN PIR_STATUS)\n",
+	snprintf(b, sizeof(b), "status records %llu (1 Hz: STATUS=, MQTT, CAN PIR_STATUS, OSC)\n",
 		 (unsigned long long)r.statusRecords);
 	o += b;
+	if (r.backgroundRelearns) {
+		snprintf(b, sizeof(b), "background re-learnt %llu times (command, SIGUSR1 or empty scene)\n",
+			 (unsigned long long)r.backgroundRelearns);
+		o += b;
+	}
+	if (r.cameraLosses || r.cameraReconnects) {
+		snprintf(b, sizeof(b), "cameras lost mid-run %llu, reconnected %llu\n",
+			 (unsigned long long)r.cameraLosses, (unsigned long long)r.cameraReconnects);
+		o += b;
+	}
 	for (const RealtimeStep &st : r.realtime) {
 		snprintf(b, sizeof(b), "realtime %s%s: %s\n", st.ok ? "" : "WARNING ", st.what.c_str(),
 			 st.detail.c_str());

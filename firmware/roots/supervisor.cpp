@@ -7,9 +7,12 @@
 #include "pirouette/common/log.h"
 #include "pirouette/hal/mqtt/mqtt_status.h"
 #include "pirouette/socketcan/sinks.h"
+#include "pirouette/udp/osc_sink.h"
 
 #include "loop.h"
 #include "loop_pipeline.h"
+#include "roots/device_retry.h"
+#include "roots/model_trial.h"
 
 namespace pirouette::firmware {
 
@@ -60,13 +63,21 @@ bool Supervisor::init(const FirmwareConfig &cfg, int64_t nowNs, const std::strin
 	return true;
 }
 
-void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline)
+void Supervisor::watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger)
+{
+	for (int i = 0; i < n && i < hal::StatusRecord::kMaxCameras; ++i)
+		cams_[size_t(i)] = cams[i];
+	triggerState_ = std::move(trigger);
+}
+
+void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, TrackingPipeline &pipeline)
 {
 	const LoopCounters &c = loop.counters();
 	const uint64_t frames = loop.framesDone();
 	if (!ready_ && frames > 0) {
 		ready_ = true;
 		(void)notify_.ready();
+		lastStatusNs_ = nowNs - kStatusPeriodNs; // the first record at once: the box is up
 	}
 	// Progress: a processed frame set, or the loop's trigger wait coming back
 	// (a box without a trigger is alive and says so in its status).
@@ -79,11 +90,20 @@ void Supervisor::tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeli
 		for (mqtt::Command cmd = mqtt_->pollCommand(); cmd != mqtt::Command::None; cmd = mqtt_->pollCommand()) {
 			if (cmd == mqtt::Command::PublishStatus)
 				lastStatusNs_ = nowNs - kStatusPeriodNs;
-			else if (cmd == mqtt::Command::RelearnBackground)
-				PLOG(Loop, Warn,
-				     "status: command relearn-background: background re-learning on command is "
-				     "not available in this firmware; ignored");
+			else if (cmd == mqtt::Command::RelearnBackground) {
+				PLOG(Loop, Info, "status: command relearn-background: learning the background again");
+				pipeline.requestRelearn();
+			}
 		}
+	}
+	if (relearn_ && relearn_->exchange(false)) {
+		PLOG(Loop, Info, "SIGUSR1: learning the background again");
+		pipeline.requestRelearn();
+	}
+	if (trial_ && trial_->state() == ModelTrial::State::Trial) {
+		trial_->tick(frames > c.processErrors ? frames - c.processErrors : 0);
+		if (trial_->state() == ModelTrial::State::Confirmed && record_.modelState == 1)
+			record_.modelState = 0;
 	}
 	if (nowNs - lastStatusNs_ >= kStatusPeriodNs)
 		publish(nowNs, loop, pipeline);
@@ -114,17 +134,25 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 	for (int i = 0; i < r.cameraCount; ++i) {
 		hal::CameraHealth &h = r.cameras[i];
 		const uint64_t missing = fs.missing[size_t(i)];
-		h.present = sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
+		h.device = cams_[size_t(i)] ? cams_[size_t(i)]->deviceState() : hal::DeviceState::Ok;
+		h.reconnects = cams_[size_t(i)] ? cams_[size_t(i)]->reconnects() : 0;
+		h.present =
+			h.device == hal::DeviceState::Ok && sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
 		h.dropped = missing;
 		h.delivered = fs.sets > missing ? fs.sets - missing : 0;
 		lastMissing_[size_t(i)] = missing;
-		degraded = degraded || (sets > 0 && !h.present);
+		degraded = degraded || h.device != hal::DeviceState::Ok || (sets > 0 && !h.present);
 	}
 	lastSets_ = fs.sets;
-	if (can_)
-		r.canState = can_->state() == socketcan::CanSinkState::BusOff ? 2 : 0;
-	else
+	r.trigger = triggerState_ ? triggerState_() : hal::DeviceState::Ok;
+	if (can_) {
+		const socketcan::CanSinkState cs = can_->state();
+		r.canState = cs == socketcan::CanSinkState::BusOff ? 2 : cs == socketcan::CanSinkState::Open ? 0 : 4;
+		r.canDrops = can_->stats().framesDropped;
+		degraded = degraded || r.canState == 4;
+	} else
 		r.canState = candump_ ? 0 : 3;
+	degraded = degraded || r.trigger != hal::DeviceState::Ok;
 	if (loop.triggerLost())
 		r.state = hal::BoxState::NoTrigger;
 	else if (frames == 0 || pipeline.state() == evidence::EvidenceState::Learning)
@@ -144,6 +172,10 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 		(void)can_->publishStatus(r);
 	if (candump_)
 		(void)candump_->publishStatus(r);
+	if (osc_)
+		(void)osc_->publishStatus(r);
+	if (onStatus_)
+		onStatus_(r);
 }
 
 void Supervisor::stop()

@@ -10,6 +10,8 @@
 // loop thread writes them: a status figure may be one frame old).
 
 #include <array>
+#include <atomic>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -18,6 +20,9 @@
 #include "config.h"
 #include "service_notify.h"
 
+namespace pirouette::udp {
+class OscSink;
+}
 namespace pirouette::mqtt {
 class MqttStatusSink;
 }
@@ -30,6 +35,8 @@ namespace pirouette::firmware {
 
 class FrameLoop;
 class TrackingPipeline;
+class RetryingCamera;
+class ModelTrial;
 
 class Supervisor
 {
@@ -43,7 +50,24 @@ public:
 	bool init(const FirmwareConfig &cfg, int64_t nowNs, const std::string *cameraNames, int cameraCount,
 		  socketcan::SocketCanSink *can, socketcan::CandumpSink *candump, char modelSlot,
 		  bool signatureVerified, std::string *error);
-	void tick(int64_t nowNs, const FrameLoop &loop, const TrackingPipeline &pipeline);
+	// The devices' own states (reconnecting cameras, the trigger line):
+	// cams[i] may be null (a board without reconnection), trigger may be empty.
+	void watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger);
+	// The model's trial (confirmed from the loop's counters at tick()) and
+	// the state at start (hal::StatusRecord::modelState).
+	void watchModel(ModelTrial *trial, uint8_t modelState)
+	{
+		trial_ = trial;
+		record_.modelState = modelState;
+	}
+	// The OSC sink that also carries the record (<root>/status bundle).
+	void sendOsc(udp::OscSink *osc) { osc_ = osc; }
+	// Called with each record after it is sent.
+	void onStatus(std::function<void(const hal::StatusRecord &)> f) { onStatus_ = std::move(f); }
+	// relearn (optional): set from a signal handler (SIGUSR1); taken and
+	// cleared here, like the MQTT command relearn-background.
+	void relearnFlag(std::atomic<bool> *relearn) { relearn_ = relearn; }
+	void tick(int64_t nowNs, const FrameLoop &loop, TrackingPipeline &pipeline);
 	void stop(); // STOPPING=1, MQTT "offline"
 
 	const hal::StatusRecord &last() const { return record_; }
@@ -57,6 +81,12 @@ private:
 	socketcan::SocketCanSink *can_ = nullptr;
 	socketcan::CandumpSink *candump_ = nullptr;
 	hal::StatusRecord record_{};
+	std::array<RetryingCamera *, hal::StatusRecord::kMaxCameras> cams_{};
+	std::function<hal::DeviceState()> triggerState_;
+	ModelTrial *trial_ = nullptr;
+	udp::OscSink *osc_ = nullptr;
+	std::atomic<bool> *relearn_ = nullptr;
+	std::function<void(const hal::StatusRecord &)> onStatus_;
 	int64_t startNs_ = 0, lastStatusNs_ = 0;
 	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;
 	std::array<uint64_t, hal::StatusRecord::kMaxCameras> lastMissing_{};

@@ -28,6 +28,10 @@ StatusRecord sample()
 	r.cameras[0].delivered = 107892;
 	std::strcpy(r.cameras[1].name, "we\"ird\\");
 	r.cameras[1].dropped = 12;
+	r.cameras[1].device = DeviceState::Reconnecting;
+	r.cameras[1].reconnects = 2;
+	r.trigger = DeviceState::Reconnecting;
+	r.modelState = 1;
 	r.canState = 2;
 	r.modelSlot = 'B';
 	r.modelVersion = 3;
@@ -48,10 +52,21 @@ TEST(StatusJson, Fields)
 	for (const char *want :
 	     { "\"box\":\"kiosk-07\"", "\"state\":\"tracking\"", "\"uptime_s\":3600", "\"fps\":29.970",
 	       "\"deadline_misses\":3", "\"evidence\":{\"p50\":4.100,\"p99\":6.200}",
-	       "\"name\":\"office0\",\"present\":true,\"delivered\":107892", "\"name\":\"we\\\"ird\\\\\"",
-	       "\"can\":{\"state\":\"bus_off\"",
-	       "\"model\":{\"slot\":\"B\",\"version\":3,\"signature\":\"verified\"}" })
+	       "\"name\":\"office0\",\"present\":true,\"device\":\"ok\",\"reconnects\":0,\"delivered\":107892",
+	       "\"name\":\"we\\\"ird\\\\\",\"present\":false,\"device\":\"reconnecting\",\"reconnects\":2",
+	       "\"trigger\":\"reconnecting\"", "\"can\":{\"state\":\"bus_off\"",
+	       "\"model\":{\"slot\":\"B\",\"version\":3,\"signature\":\"verified\",\"state\":\"trial\"}" })
 		EXPECT_NE(s.find(want), std::string::npos) << want << "\n" << s;
+}
+
+TEST(StatusJson, CanInterfaceDownIsNamed)
+{
+	StatusRecord r = sample();
+	r.canState = 4;
+	char buf[2048];
+	const int n = formatStatusJson(r, "b", buf, sizeof(buf));
+	ASSERT_GT(n, 0);
+	EXPECT_NE(std::string(buf).find("\"can\":{\"state\":\"down\""), std::string::npos) << buf;
 }
 
 TEST(StatusJson, NonFiniteNumbersAreNull)
@@ -78,9 +93,13 @@ TEST(StatusJson, TooSmallBufferIsRefused)
 	r.cameraCount = StatusRecord::kMaxCameras;
 	for (auto &c : r.cameras) {
 		std::memset(c.name, 'x', sizeof(c.name) - 1);
-		c.delivered = c.dropped = c.late = UINT64_MAX;
+		c.delivered = c.dropped = c.late = c.reconnects = UINT64_MAX;
+		c.device = DeviceState::Reconnecting;
 	}
+	r.trigger = DeviceState::Reconnecting;
+	r.modelState = 2;
+	r.canState = 4;
 	r.frames = r.deadlineMisses = r.skippedTriggerSlots = r.droppedSets = r.lostFrames = UINT64_MAX;
-	char big[2048];
+	char big[kStatusJsonMax];
 	EXPECT_GT(formatStatusJson(r, "0123456789abcdef0123456789abcdef", big, sizeof(big)), 0);
 }
