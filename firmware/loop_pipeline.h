@@ -111,6 +111,7 @@ public:
 	// FK of the last estimate (world mm, body::kEvalJointNames order).
 	const body::FkResult<float> &lastFk() const { return fk_; }
 	const body::BodyModelF &body() const { return body_; }
+	const VisitorCalibration &calibration() const { return calibration_; }
 	bool tracking() const { return tracking_; }
 
 private:

@@ -9,6 +9,8 @@
 #include <unordered_map>
 
 #include "pirouette/common/monotonic.h"
+#include "pirouette/core/model_adapter.h"
+#include "pirouette/mocap/mocap.h"
 #include "pirouette/replay/image_file.h"
 #include "pirouette/replay/replay.h"
 
@@ -61,6 +63,48 @@ double nowSeconds() { return double(common::monotonicNs()) * 1e-9; }
 
 } // namespace
 
+bool parseCalibrationParam(const char *text, firmware::VisitorCalibrationConfig &c, std::string *error)
+{
+	const std::string t = text;
+	const size_t eq = t.find('=');
+	const std::string name = t.substr(0, eq);
+	char *end = nullptr;
+	const float v = eq == std::string::npos ? NAN : strtof(t.c_str() + eq + 1, &end);
+	if (eq == std::string::npos || end == t.c_str() + eq + 1 || *end || !std::isfinite(v)) {
+		*error = "--calibration " + t + ": expected NAME=NUMBER";
+		return false;
+	}
+	if (name == "rounds")
+		c.rounds = int(v);
+	else if (name == "frames_per_round")
+		c.framesPerRound = int(v);
+	else if (name == "skip_frames")
+		c.skipFrames = int(v);
+	else if (name == "min_quality")
+		c.minQuality = v;
+	else if (name == "min_support")
+		c.minSupport = v;
+	else if (name == "ridge_mm2")
+		c.solver.ridgeMm2 = v;
+	else if (name == "alternations")
+		c.solver.alternations = int(v);
+	else if (name == "pose_iterations")
+		c.solver.poseIterations = int(v);
+	else if (name == "pose_prior")
+		c.solver.posePriorMmPerRad = v;
+	else if (name == "min_scale")
+		c.solver.minScale = v;
+	else if (name == "max_scale")
+		c.solver.maxScale = v;
+	else {
+		*error = "--calibration " + t +
+			 ": unknown name (rounds, frames_per_round, skip_frames, min_quality, min_support, ridge_mm2, "
+			 "alternations, pose_iterations, pose_prior, min_scale, max_scale)";
+		return false;
+	}
+	return true;
+}
+
 // Root hint from one ground-truth frame: pelvis position, and the heading
 // that turns the model's rest-pose hip axis (left hip - right hip) onto the
 // ground truth's, about the vertical (Y up).
@@ -91,7 +135,6 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	firmware::TrackerBundle bundle;
 	if (Status s = bundle.build(opt.modelPath, float(rig.frameRateHz), opt.tracker, error); !s)
 		return false;
-	out.body = bundle.body;
 	out.fps = rig.frameRateHz;
 	out.trackerName = bundle.tracker->name();
 	out.particles = bundle.tracker->particleCount();
@@ -137,8 +180,23 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	(void)session.trigger().configure(hal::TriggerConfig{});
 	(void)session.trigger().start();
 
+	if (opt.bodyFromGroundTruth) {
+		try {
+			mocap::LoadOptions lo;
+			lo.bvhUnitMm = 1.0; // written by `pirouette sim render` in mm
+			bundle.body = mocap::retarget(mocap::loadBvh(opt.recordingDir + "/groundtruth.bvh", lo))
+					      .model.cast<float>();
+		} catch (const std::exception &e) {
+			*error = opt.recordingDir + "/groundtruth.bvh: " + e.what();
+			return false;
+		}
+		bundle.blobCount = core::defaultBlobShapes(bundle.body, bundle.shapes);
+	}
+	out.body = out.initialBody = bundle.body;
 	firmware::TrackingPipeline pipeline;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, clock); !s) {
+	firmware::PipelineConfig pc;
+	pc.calibration = opt.calibration;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, clock, pc); !s) {
 		*error = std::string("pipeline: ") + s.message();
 		return false;
 	}
@@ -213,6 +271,9 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	}
 	out.loop = loop.counters();
 	out.pipeline = pipeline.counters();
+	out.body = pipeline.body();
+	out.calibrationRounds = pipeline.calibration().roundsDone();
+	out.calibrationScales = pipeline.calibration().scales();
 
 	std::unordered_map<uint64_t, size_t> gtIndex;
 	for (size_t i = 0; i < gt.size(); ++i)

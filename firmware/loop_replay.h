@@ -28,6 +28,12 @@ struct TrackRunOptions {
 	// Start from the ground truth's root (pelvis position, heading from the
 	// hips) at the first frame with ground truth, instead of the search.
 	bool initFromGroundTruth = false;
+	// Oracle (error budget): track with the rendered subject's own body (the
+	// recording's groundtruth.bvh retargeted) and default blob shapes from
+	// it, in place of the model image's body and blobs.
+	bool bodyFromGroundTruth = false;
+	// The pipeline's visitor calibration (PipelineConfig::calibration).
+	firmware::VisitorCalibrationConfig calibration{};
 	bool verbose = false;
 };
 
@@ -52,7 +58,10 @@ struct TrackedFrame {
 
 struct TrackRunResult {
 	std::vector<TrackedFrame> frames; // non-background frames, in order
-	body::BodyModelF body;
+	body::BodyModelF body;            // the body tracked with at the end (after any visitor calibration)
+	body::BodyModelF initialBody;     // ... at the start (the model image's, or the oracle's)
+	int calibrationRounds = 0;        // visitor calibration rounds done
+	body::Scales calibrationScales{}; // their length factors, relative to initialBody
 	double fps = 30.0;
 	std::string trackerName;
 	int particles = 0;
@@ -78,6 +87,12 @@ struct TrackRunResult {
 	// Error budget (optional, `pirouette track --budget`, the suite): < 0 = not measured.
 	double evidenceFloorMm = -1.0, modelFloorMm = -1.0;
 };
+
+// `name=value` into the visitor calibration's settings (the CLI's
+// --calibration): rounds, frames_per_round, skip_frames, min_quality,
+// min_support, ridge_mm2, alternations, pose_iterations, pose_prior,
+// min_scale, max_scale. False with a message naming the accepted names.
+bool parseCalibrationParam(const char *text, firmware::VisitorCalibrationConfig &c, std::string *error);
 
 // Root hint from one ground-truth frame: pelvis position and the heading of
 // the hips (the known start of an evaluation run).

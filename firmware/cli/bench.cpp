@@ -20,6 +20,7 @@
 #include "cli/bench_evidence.h"
 #include "cli/bench_suite.h"
 #include "cli/command.h"
+#include "cli/error_budget.h"
 #include "loop_replay.h"
 
 using namespace pirouette;
@@ -237,6 +238,69 @@ int benchAccuracy(int argc, char **argv)
 	return 0;
 }
 
+// `pirouette bench floor RECORDING --model M`: the model floor taken apart
+// (cli/error_budget.h, modelFloorBreakdown): latent or true joint angles on
+// the tracker's or the rendered subject's body, per joint.
+int benchFloor(int argc, char **argv)
+{
+	std::string recording, modelPath;
+	ArgReader args("pirouette bench floor", argc, argv);
+	while (args.next()) {
+		if (args.is("--help") || args.is("-h")) {
+			printf("usage: pirouette bench floor RECORDING --model M\n");
+			return 0;
+		} else if (args.is("--model"))
+			args.value(modelPath);
+		else if (!args.positional(recording))
+			args.unknown();
+	}
+	if (!args.failed() && (recording.empty() || modelPath.empty()))
+		args.fail("RECORDING and --model are required");
+	if (args.failed()) {
+		fprintf(stderr, "%s\nusage: pirouette bench floor RECORDING --model M\n", args.error().c_str());
+		return 2;
+	}
+	firmware::TrackerBundle bundle;
+	std::string err;
+	ModelFloorBreakdown b;
+	if (!bundle.build(modelPath, 30.f, firmware::TrackerOptions{}, &err) ||
+	    !modelFloorBreakdown(recording, bundle, nullptr, b, &err)) {
+		fprintf(stderr, "pirouette bench floor: %s\n", err.c_str());
+		return 1;
+	}
+	printf("%d frames; latent optimum: theta rms %.1f deg from the truth\n", b.frames,
+	       b.thetaRmsRad * 180.0 / M_PI);
+	printf("root free: mean shift (%.0f, %.0f, %.0f) mm, mean rotation %.1f deg, mean rotation vector in the "
+	       "pelvis frame (%.1f, %.1f, %.1f) deg\n",
+	       b.rootShiftMm.x(), b.rootShiftMm.y(), b.rootShiftMm.z(), b.rootAngleRad * 180.0 / M_PI,
+	       b.rootTiltRad.x() * 180.0 / M_PI, b.rootTiltRad.y() * 180.0 / M_PI, b.rootTiltRad.z() * 180.0 / M_PI);
+	printf("| joint angles | body | mean mm |");
+	for (const char *j : body::kEvalJointNames)
+		printf(" %s |", j);
+	printf("\n|---|---|---:|");
+	for (int j = 0; j < body::kNumEvalJoints; ++j)
+		printf("---:|");
+	printf("\n");
+	const struct {
+		const char *theta, *body;
+		const FloorRow *row;
+	} rows[] = { { "latent x*", "tracker", &b.latentTracker },
+		     { "latent x*", "rendered subject", &b.latentTruth },
+		     { "latent, nearest in joints", "tracker", &b.jointTracker },
+		     { "latent, nearest in joints", "rendered subject", &b.jointTruth },
+		     { "latent, nearest in joints, root free", "tracker (model floor)", &b.freeTracker },
+		     { "latent, nearest in joints, root free", "rendered subject", &b.freeTruth },
+		     { "true", "tracker", &b.trueTracker },
+		     { "true", "rendered subject", &b.trueTruth } };
+	for (const auto &r : rows) {
+		printf("| %s | %s | %.1f |", r.theta, r.body, r.row->meanMm);
+		for (double v : r.row->jointMm)
+			printf(" %.0f |", v);
+		printf("\n");
+	}
+	return 0;
+}
+
 int runBench(int argc, char **argv)
 {
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) {
@@ -244,6 +308,7 @@ int runBench(int argc, char **argv)
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
 		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n"
 		       "       pirouette bench evidence RECORDING [--yaw 0,45,90,180]\n"
+		       "       pirouette bench floor RECORDING --model M   (the model floor taken apart)\n"
 		       "       pirouette bench suite CONFIG.yaml --out DIR [--seeds N] [--rigs sim4,sim5] [--trackers ...]\n"
 		       "                 [--particles 500] [--segment-frames 90] [--quick] (--help for all)\n");
 		return argc < 2 ? 2 : 0;
@@ -254,11 +319,13 @@ int runBench(int argc, char **argv)
 		return benchAccuracy(argc - 1, argv + 1);
 	if (!strcmp(argv[1], "evidence"))
 		return benchEvidence(argc - 1, argv + 1);
+	if (!strcmp(argv[1], "floor"))
+		return benchFloor(argc - 1, argv + 1);
 #ifdef PIROUETTE_HAVE_BENCH_SUITE
 	if (!strcmp(argv[1], "suite"))
 		return benchSuite(argc - 1, argv + 1);
 #endif
-	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy, evidence, suite)\n", argv[1]);
+	fprintf(stderr, "pirouette bench: unknown mode '%s' (speed, accuracy, evidence, floor, suite)\n", argv[1]);
 	return 2;
 }
 

@@ -102,10 +102,97 @@ double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorX
 	return cost;
 }
 
+// The 15 joints of latent point x[0..q) posed on `body` at the root
+// (rootPos, root), optionally moved by x[q..q+6) (position mm, rotation
+// vector rad): 45 values, world mm.
+void jointsOf(const ThetaGp &g, const body::BodyModelF &b, const Eigen::Vector3d &rootPos,
+	      const Eigen::Quaterniond &root, int q, const Eigen::VectorXd &x, Eigen::VectorXd &out)
+{
+	Eigen::VectorXd y;
+	g.eval(x.head(q), y);
+	body::Pose<float> p;
+	for (int d = 0; d < g.count; ++d)
+		p.theta[size_t(d)] = float(y[d]);
+	Eigen::Vector3d pos = rootPos;
+	Eigen::Quaterniond rot = root;
+	if (x.size() >= q + 6) {
+		pos += x.segment<3>(q);
+		const Eigen::Vector3d v = x.segment<3>(q + 3);
+		if (v.norm() > 1e-12)
+			rot = Eigen::Quaterniond(Eigen::AngleAxisd(v.norm(), v.normalized())) * root;
+	}
+	p.root = rot.cast<float>();
+	p.rootPos = pos.cast<float>();
+	body::FkResult<float> fk;
+	body::forwardKinematics(b, p, fk);
+	out.resize(3 * body::kNumEvalJoints);
+	for (int j = 0; j < body::kNumEvalJoints; ++j)
+		for (int c = 0; c < 3; ++c)
+			out[3 * j + c] = double(fk.joints[size_t(j)][c]);
+}
+
+// Levenberg-Marquardt on the squared joint distances sum_j |joint_j(x) -
+// truth_j|^2 from x (numeric Jacobian): the latent point (and with x of size
+// q + 6 the root) whose pose is nearest the truth in the joints' space.
+double fitJoints(const ThetaGp &g, const body::BodyModelF &b, const Eigen::Vector3d &rootPos,
+		 const Eigen::Quaterniond &root, int q, const Eigen::VectorXd &target, Eigen::VectorXd &x)
+{
+	const int n = int(x.size());
+	Eigen::VectorXd y, y2;
+	jointsOf(g, b, rootPos, root, q, x, y);
+	double cost = (y - target).squaredNorm(), lambda = 1e-3;
+	Eigen::MatrixXd J(target.size(), n);
+	for (int it = 0; it < 30; ++it) {
+		for (int a = 0; a < n; ++a) {
+			Eigen::VectorXd xh = x;
+			const double h = a < q ? 1e-4 * std::max(1.0, std::abs(x[a])) : a < q + 3 ? 0.5 : 1e-4;
+			xh[a] += h;
+			jointsOf(g, b, rootPos, root, q, xh, y2);
+			J.col(a) = (y2 - y) / h;
+		}
+		const Eigen::VectorXd r = y - target;
+		const Eigen::MatrixXd H = J.transpose() * J;
+		const Eigen::VectorXd gr = J.transpose() * r;
+		bool improved = false;
+		for (int tries = 0; tries < 8 && !improved; ++tries) {
+			Eigen::MatrixXd A = H;
+			A.diagonal() += lambda * (H.diagonal().array() + 1e-9).matrix();
+			const Eigen::VectorXd xn = x + A.ldlt().solve(-gr);
+			jointsOf(g, b, rootPos, root, q, xn, y2);
+			const double c = (y2 - target).squaredNorm();
+			if (c < cost) {
+				improved = true;
+				x = xn;
+				y = y2;
+				const double gain = cost - c;
+				cost = c;
+				lambda = std::max(1e-7, lambda * 0.3);
+				if (gain < 1e-8 * (1.0 + cost))
+					return cost;
+			} else
+				lambda *= 10.0;
+		}
+		if (!improved)
+			break;
+	}
+	return cost;
+}
+
 } // namespace
 
 bool modelFloorMm(const std::string &recording, const firmware::TrackerBundle &bundle, double &mm, std::string *error)
 {
+	ModelFloorBreakdown b;
+	if (!modelFloorBreakdown(recording, bundle, nullptr, b, error))
+		return false;
+	mm = b.freeTracker.meanMm;
+	return true;
+}
+
+bool modelFloorBreakdown(const std::string &recording, const firmware::TrackerBundle &bundle,
+			 const body::BodyModelF *given, ModelFloorBreakdown &out, std::string *error)
+{
+	out = ModelFloorBreakdown{};
 	replay::Recording rec;
 	if (Status s = rec.open(recording, error); !s)
 		return false;
@@ -121,6 +208,7 @@ bool modelFloorMm(const std::string &recording, const firmware::TrackerBundle &b
 		*error = recording + "/groundtruth.bvh: " + e.what();
 		return false;
 	}
+	const body::BodyModelF truthBody = truth.model.cast<float>();
 	const core::GpPredictorView &gp = bundle.latent.gp;
 	ThetaGp g{ &gp, bundle.latent.layout.thetaOffset, bundle.latent.layout.thetaCount };
 	if (g.count != body::kNumDof || gp.latentDim <= 0 || gp.pseudoCount <= 0) {
@@ -132,9 +220,18 @@ bool modelFloorMm(const std::string &recording, const firmware::TrackerBundle &b
 	for (size_t i = 0; i < gt.size(); ++i)
 		byFrame[gt[i].frame] = i;
 	const int bg = rec.backgroundFrames();
-	double sum = 0;
+	// Sums per row: latent x {tracker, truth, given}, true x {tracker, truth, given}.
+	FloorRow *rows[6] = { &out.latentTracker, &out.latentTruth, &out.latentGiven,
+			      &out.trueTracker,   &out.trueTruth,   &out.trueGiven };
+	const body::BodyModelF *bodies[3] = { &bundle.body, &truthBody, given };
+	std::array<std::array<double, body::kNumEvalJoints>, 6> sums{};
+	double thetaSq = 0;
 	int n = 0;
 	Eigen::VectorXd prev;
+	FloorRow *jointRows[6] = { &out.jointTracker, &out.jointTruth, &out.jointGiven,
+				   &out.freeTracker,  &out.freeTruth,  &out.freeGiven };
+	std::array<std::array<double, body::kNumEvalJoints>, 6> jointSums{};
+	std::array<Eigen::VectorXd, 3> prevJoint;
 	for (size_t k = 0; k < truth.poses.size(); ++k) {
 		auto it = byFrame.find(uint64_t(bg) + k);
 		if (it == byFrame.end())
@@ -177,28 +274,95 @@ bool modelFloorMm(const std::string &recording, const firmware::TrackerBundle &b
 		}
 		prev = bestX;
 		g.eval(bestX, y);
-		body::Pose<float> fit;
-		for (int d = 0; d < g.count; ++d)
-			fit.theta[size_t(d)] = float(y[d]);
-		fit.root = p.root.cast<float>();
-		fit.rootPos = p.rootPos.cast<float>();
-		body::FkResult<float> fk;
-		body::forwardKinematics(bundle.body, fit, fk);
-		double e = 0;
-		for (int j = 0; j < body::kNumEvalJoints; ++j) {
-			Eigen::Vector3d d;
-			for (int c = 0; c < 3; ++c)
-				d[c] = double(fk.joints[size_t(j)][c]) - f.jointsMm[size_t(j)][size_t(c)];
-			e += d.norm();
+		thetaSq += (y - target).squaredNorm() / double(g.count);
+		body::Pose<float> poses[2];
+		for (int d = 0; d < g.count; ++d) {
+			poses[0].theta[size_t(d)] = float(y[d]);
+			poses[1].theta[size_t(d)] = float(p.theta[size_t(d)]);
 		}
-		sum += e / body::kNumEvalJoints;
+		for (body::Pose<float> &fit : poses) {
+			fit.root = p.root.cast<float>();
+			fit.rootPos = p.rootPos.cast<float>();
+		}
+		for (int r = 0; r < 6; ++r) {
+			const body::BodyModelF *b = bodies[r % 3];
+			if (!b)
+				continue;
+			body::FkResult<float> fk;
+			body::forwardKinematics(*b, poses[r / 3], fk);
+			for (int j = 0; j < body::kNumEvalJoints; ++j) {
+				Eigen::Vector3d d;
+				for (int c = 0; c < 3; ++c)
+					d[c] = double(fk.joints[size_t(j)][c]) - f.jointsMm[size_t(j)][size_t(c)];
+				sums[size_t(r)][size_t(j)] += d.norm();
+			}
+		}
+		// Joint-space optima on each body, then with the root free.
+		Eigen::VectorXd tj(3 * body::kNumEvalJoints);
+		for (int j = 0; j < body::kNumEvalJoints; ++j)
+			for (int c = 0; c < 3; ++c)
+				tj[3 * j + c] = f.jointsMm[size_t(j)][size_t(c)];
+		auto addRow = [&](int r, const body::BodyModelF &b, const Eigen::VectorXd &xs) {
+			Eigen::VectorXd jp;
+			jointsOf(g, b, p.rootPos, p.root, q, xs, jp);
+			for (int j = 0; j < body::kNumEvalJoints; ++j)
+				jointSums[size_t(r)][size_t(j)] += (jp.segment<3>(3 * j) - tj.segment<3>(3 * j)).norm();
+		};
+		for (int r = 0; r < 3; ++r) {
+			if (!bodies[r])
+				continue;
+			Eigen::VectorXd a = bestX, bx;
+			double c = fitJoints(g, *bodies[r], p.rootPos, p.root, q, tj, a);
+			bx = a;
+			if (prevJoint[size_t(r)].size() == q) {
+				Eigen::VectorXd b2 = prevJoint[size_t(r)];
+				if (fitJoints(g, *bodies[r], p.rootPos, p.root, q, tj, b2) < c)
+					bx = b2;
+			}
+			prevJoint[size_t(r)] = bx;
+			addRow(r, *bodies[r], bx);
+			Eigen::VectorXd fr = Eigen::VectorXd::Zero(q + 6);
+			fr.head(q) = bx;
+			fitJoints(g, *bodies[r], p.rootPos, p.root, q, tj, fr);
+			addRow(3 + r, *bodies[r], fr);
+			if (r == 0) {
+				out.rootShiftMm += fr.segment<3>(q);
+				// World-frame increment v: R' = exp(v) R, in the pelvis frame R^T v.
+				out.rootTiltRad += p.root.conjugate() * Eigen::Vector3d(fr.segment<3>(q + 3));
+				out.rootAngleRad += fr.segment<3>(q + 3).norm();
+			}
+		}
 		n++;
 	}
 	if (!n) {
 		*error = recording + ": no frames with ground truth for the model floor";
 		return false;
 	}
-	mm = sum / n;
+	for (int r = 0; r < 6; ++r) {
+		if (!bodies[r % 3])
+			continue;
+		double m = 0;
+		for (int j = 0; j < body::kNumEvalJoints; ++j) {
+			rows[r]->jointMm[size_t(j)] = sums[size_t(r)][size_t(j)] / n;
+			m += rows[r]->jointMm[size_t(j)];
+		}
+		rows[r]->meanMm = m / body::kNumEvalJoints;
+	}
+	for (int r = 0; r < 6; ++r) {
+		if (!bodies[r % 3])
+			continue;
+		double m = 0;
+		for (int j = 0; j < body::kNumEvalJoints; ++j) {
+			jointRows[r]->jointMm[size_t(j)] = jointSums[size_t(r)][size_t(j)] / n;
+			m += jointRows[r]->jointMm[size_t(j)];
+		}
+		jointRows[r]->meanMm = m / body::kNumEvalJoints;
+	}
+	out.thetaRmsRad = std::sqrt(thetaSq / n);
+	out.rootShiftMm /= n;
+	out.rootTiltRad /= n;
+	out.rootAngleRad /= n;
+	out.frames = n;
 	return true;
 }
 

@@ -8,6 +8,7 @@
 #include <exception>
 #include <string>
 
+#include "pirouette/mocap/mocap.h"
 #include "pirouette/replay/replay.h"
 
 #include "cli/args.h"
@@ -20,6 +21,20 @@ namespace pirouette::cli {
 
 namespace {
 
+// The rendered subject's body (groundtruth.bvh retargeted), for comparing a
+// calibrated body with.
+bool truthBody(const std::string &recording, body::BodyModelF &out)
+{
+	try {
+		mocap::LoadOptions lo;
+		lo.bvhUnitMm = 1.0;
+		out = mocap::retarget(mocap::loadBvh(recording + "/groundtruth.bvh", lo)).model.cast<float>();
+		return true;
+	} catch (const std::exception &) {
+		return false;
+	}
+}
+
 void usage(FILE *out)
 {
 	fprintf(out, "usage: pirouette track RECORDING --model M --out DIR [options]\n%s", kTrackerOptionsUsage);
@@ -29,6 +44,9 @@ void usage(FILE *out)
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
 		     "  --force           replace an existing non-empty --out (never the recording, the working\n"
 		     "                    directory or a directory holding them)\n"
+		     "  --calibration NAME=V  visitor calibration setting (rounds=2, frames_per_round=30, ...;\n"
+		     "                    repeatable; loop_replay.h parseCalibrationParam)\n"
+		     "  --body-from-groundtruth  oracle: track with the rendered subject's own body (groundtruth.bvh)\n"
 		     "  --budget          also measure the error budget (evidence floor, model floor; summary.json)\n"
 		     "  --quiet           only the summary line\n");
 }
@@ -64,7 +82,13 @@ int runTrackChecked(int argc, char **argv)
 			force = true;
 		else if (args.is("--budget"))
 			budget = true;
-		else if (!trackerOption(args, opt.tracker) && !args.positional(recording))
+		else if (args.is("--body-from-groundtruth"))
+			opt.bodyFromGroundTruth = true;
+		else if (args.is("--calibration")) {
+			std::string v, e;
+			if (args.value(v) && !parseCalibrationParam(v.c_str(), opt.calibration, &e))
+				args.fail(e);
+		} else if (!trackerOption(args, opt.tracker) && !args.positional(recording))
 			args.unknown();
 	}
 	if (!args.failed() && (recording.empty() || opt.modelPath.empty() || outDir.empty()))
@@ -99,14 +123,16 @@ int runTrackChecked(int argc, char **argv)
 		fprintf(stderr,
 			"pirouette track: %s: %llu images missing or unreadable (images_refused in summary.json)\n",
 			recording.c_str(), (unsigned long long)res.imagesRefused);
+	ModelFloorBreakdown floors;
 	if (budget) {
 		firmware::TrackerBundle bundle;
 		if (!bundle.build(opt.modelPath, float(res.fps), opt.tracker, &error) ||
 		    !evidenceFloorMm(recording, res.evidenceFloorMm, &error) ||
-		    !modelFloorMm(recording, bundle, res.modelFloorMm, &error)) {
+		    !modelFloorBreakdown(recording, bundle, &res.body, floors, &error)) {
 			fprintf(stderr, "pirouette track: --budget: %s\n", error.c_str());
 			return 1;
 		}
+		res.modelFloorMm = floors.freeTracker.meanMm;
 	}
 	replay::Recording rec;
 	out.summaryJson = summaryJson(opt, res);
@@ -124,6 +150,20 @@ int runTrackChecked(int argc, char **argv)
 		       "(%d frames reversed, longest run %d)\n",
 		       res.evidenceFloorMm, res.modelFloorMm, res.meanErrorMm, res.headingMeanDeg, res.reversedFrames,
 		       res.longestReversedRun);
+	if (budget && (res.calibrationRounds > 0 || opt.bodyFromGroundTruth))
+		printf("model floor on the body tracked with at the end: %.1f mm (rendered subject's body: %.1f mm)\n",
+		       floors.freeGiven.meanMm, floors.freeTruth.meanMm);
+	if (res.calibrationRounds > 0) {
+		printf("visitor calibration: %d rounds, length vs the rendered subject's:", res.calibrationRounds);
+		body::BodyModelF truth;
+		const bool haveTruth = truthBody(recording, truth);
+		for (int g = 0; g < body::kNumScaleGroups; ++g)
+			printf(" %s %.3f%s", body::kScaleGroupNames[size_t(g)],
+			       haveTruth ? double(body::groupLength(res.body, g) / body::groupLength(truth, g))
+					 : double(res.calibrationScales[size_t(g)]),
+			       haveTruth ? "" : " (factor)");
+		printf("\n");
+	}
 	return 0;
 }
 
