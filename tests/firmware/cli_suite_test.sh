@@ -81,6 +81,22 @@ check "rerun reuses the model" grep -q "cached" "$T/err"
 check "rerun renders nothing" test "$(grep -c rendered "$T/err")" -eq 0
 check "rerun, same tables (seeded)" cmp -s <(grep '^| 13_30' "$T/out") <(grep '^| 13_30' "$T/out2")
 
+# The model floor taken apart on the suite's recording and model.
+REC="$T/suite/rec/13_30_jj-sim4-s1"
+"$P" bench floor "$REC" --model "$T/suite/models/without-13_30_jj/model.bin" >"$T/floor" 2>"$T/err"
+check "bench floor exits 0" test $? -eq 0
+row() { grep -F "| $1 | $2 |" "$T/floor" | awk -F'|' '{ gsub(/ /, "", $4); print $4 }'; }
+check "bench floor: 8 rows" test "$(grep -c '^| \(latent\|true\)' "$T/floor")" -eq 8
+check "bench floor: true angles on the rendered body reproduce the truth (< 0.5 mm)" \
+	awk -v v="$(row true 'rendered subject')" 'BEGIN { exit !(v != "" && v < 0.5) }'
+check "bench floor: the root-free floor is at most the true-root one" \
+	awk -v f="$(row 'latent, nearest in joints, root free' 'tracker (model floor)')" \
+	-v r="$(row 'latent, nearest in joints' tracker)" 'BEGIN { exit !(f != "" && r != "" && f <= r + 0.05) }'
+floor=$(row 'latent, nearest in joints, root free' 'tracker (model floor)')
+json=$(grep -o '"model_floor_mm":[0-9.]*' "$T/suite/suite.json" | head -1 | cut -d: -f2)
+check "suite.json's model floor ($json) is bench floor's root-free row ($floor)" \
+	awk -v a="$json" -v b="$floor" 'BEGIN { d = a - b; exit !(a != "" && b != "" && d < 0.06 && d > -0.06) }'
+
 expect_fail 1 "--takes: 'nope' is not a take of" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" \
 	--out "$T/s2" --takes nope
 expect_fail 2 "--ood-clip and --ood-frames go together" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" \
