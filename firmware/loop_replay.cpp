@@ -74,12 +74,13 @@ bool parseCalibrationParam(const char *text, firmware::VisitorCalibrationConfig 
 		*error = "--calibration " + t + ": expected NAME=NUMBER";
 		return false;
 	}
+	const int iv = int(std::clamp(v, -1e6f, 1e6f)); // init() refuses what is out of range
 	if (name == "rounds")
-		c.rounds = int(v);
+		c.rounds = iv;
 	else if (name == "frames_per_round")
-		c.framesPerRound = int(v);
+		c.framesPerRound = iv;
 	else if (name == "skip_frames")
-		c.skipFrames = int(v);
+		c.skipFrames = iv;
 	else if (name == "min_quality")
 		c.minQuality = v;
 	else if (name == "min_support")
@@ -87,9 +88,9 @@ bool parseCalibrationParam(const char *text, firmware::VisitorCalibrationConfig 
 	else if (name == "ridge_mm2")
 		c.solver.ridgeMm2 = v;
 	else if (name == "alternations")
-		c.solver.alternations = int(v);
+		c.solver.alternations = iv;
 	else if (name == "pose_iterations")
-		c.solver.poseIterations = int(v);
+		c.solver.poseIterations = iv;
 	else if (name == "pose_prior")
 		c.solver.posePriorMmPerRad = v;
 	else if (name == "min_scale")
