@@ -45,6 +45,7 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	core::HeadingMonitorConfig hc;
 	hc.window = config_.headingCheckFrames;
 	hc.acquireMargin = config_.headingFlipMargin;
+	hc.acquireMaxLogRatio = config_.headingFlipMaxLogRatio;
 	hc.steadyMargin = config_.headingSteadyMargin;
 	hc.period = config_.headingCheckPeriod;
 	hc.steadyMaxLogRatio = config_.headingSteadyMaxLogRatio;
@@ -56,7 +57,7 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 		return Status::error(-EINVAL, "pipeline: out-of-model window outside 0..64 or thresholds reversed");
 	tracker_ = &tracker;
 	perf_ = &perfClock;
-	started_ = tracking_ = haveEstimate_ = blind_ = false;
+	started_ = tracking_ = haveEstimate_ = blind_ = forceLoss_ = false;
 	counters_ = {};
 	frame_ = 0;
 	return Status::ok();
@@ -267,6 +268,9 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		return s;
 
 	out.status = 0;
+	if (forceLoss_ && ev_.state == evidence::EvidenceState::Tracking)
+		ev_.state = evidence::EvidenceState::Lost;
+	forceLoss_ = false;
 	switch (ev_.state) {
 	case evidence::EvidenceState::Learning:
 		counters_.learningFrames++;

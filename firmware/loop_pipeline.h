@@ -55,6 +55,7 @@ struct PipelineConfig {
 	// frames after a turn. headingCheckFrames 0 disables the check.
 	int headingCheckFrames = 12;
 	float headingFlipMargin = 0.005f;
+	float headingFlipMaxLogRatio = 0.f;
 	float headingSteadyMargin = 0.01f;
 	float headingSteadyMaxLogRatio = 0.1f;
 	// The turned hypothesis is fitted from 180 degrees and 180 -+ this
@@ -102,6 +103,11 @@ public:
 	// from a known initial pose"). The next frame's fit starts from the
 	// particles' predicted poses.
 	void seed(const core::RootHint &hint);
+	// The next frame is handled as lost whatever its fit (the evaluation's
+	// forced loss): the heading search runs on its voxels, the particles
+	// and the front/back check restart from the search, as after a real
+	// loss of the subject.
+	void forceLoss() { forceLoss_ = true; }
 
 	evidence::EvidenceState state() const { return ev_.state; }
 	const evidence::EvidenceOutput &evidence() const { return ev_; }
@@ -133,6 +139,7 @@ private:
 	bool tracking_ = false;
 	bool blind_ = false; // the particles were last scattered without a heading (no search)
 	bool haveEstimate_ = false;
+	bool forceLoss_ = false;
 	uint64_t lostSince_ = 0;
 	core::HeadingMonitor heading_;
 	core::ModelFitMonitor modelFit_;

@@ -34,10 +34,8 @@ class EvalHooks : public firmware::FrameProcessor
 {
 public:
 	firmware::TrackingPipeline *inner = nullptr;
-	core::PoseTracker *tracker = nullptr;
 	const std::unordered_map<uint64_t, uint64_t> *seqToFrame = nullptr;
-	std::vector<uint64_t> frames;
-	core::RootHint hint;
+	std::vector<uint64_t> frames; // forced losses (TrackingPipeline::forceLoss)
 	// Ground-truth start: seed the pipeline at this recording frame, once.
 	bool seedPending = false;
 	uint64_t seedFrame = 0;
@@ -47,7 +45,7 @@ public:
 		auto it = seqToFrame->find(in.triggerSeq);
 		if (it != seqToFrame->end()) {
 			if (std::find(frames.begin(), frames.end(), it->second) != frames.end())
-				tracker->reinitialise(hint);
+				inner->forceLoss();
 			if (seedPending && it->second == seedFrame) {
 				inner->seed(seedHint);
 				seedPending = false;
@@ -167,12 +165,8 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				forced.seedHint = hintFromGroundTruth(bundle.body, g);
 				break;
 			}
-	forced.tracker = bundle.tracker;
 	forced.seqToFrame = &seqToFrame;
 	forced.frames = opt.forceLossFrames;
-	forced.hint.rootPos[1] = 950.f;
-	forced.hint.posSigmaMm = 300.f;
-	forced.hint.yawSigmaRad = 3.14159f;
 
 	CollectSink sink;
 	sink.poses.reserve(rec.rows().size() + 8);

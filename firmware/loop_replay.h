@@ -24,7 +24,7 @@ struct TrackRunOptions {
 	std::string modelPath;
 	firmware::TrackerOptions tracker{};
 	int maxFrames = 0;                     // 0 = all
-	std::vector<uint64_t> forceLossFrames; // recording frames at which the tracker is re-initialised
+	std::vector<uint64_t> forceLossFrames; // recording frames handled as lost (TrackingPipeline::forceLoss)
 	// Start from the ground truth's root (pelvis position, heading from the
 	// hips) at the first frame with ground truth, instead of the search.
 	bool initFromGroundTruth = false;

@@ -66,7 +66,8 @@ bool HeadingMonitor::add(float gain, float logRatio)
 	if (count_ < w)
 		return false;
 	const float margin = phase_ == Phase::Acquisition ? config_.acquireMargin : config_.steadyMargin;
-	const double maxRatio = phase_ == Phase::Acquisition ? 0.0 : double(config_.steadyMaxLogRatio);
+	const double maxRatio =
+		double(phase_ == Phase::Acquisition ? config_.acquireMaxLogRatio : config_.steadyMaxLogRatio);
 	const bool turn = meanGain() > double(margin) && meanLogRatio() < maxRatio;
 	if (turn)
 		return true; // the caller turns and calls turned()
