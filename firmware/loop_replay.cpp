@@ -163,6 +163,15 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				forced.seedPending = true;
 				forced.seedFrame = g.frame;
 				forced.seedHint = hintFromGroundTruth(bundle.body, g);
+				if (opt.initYawOffsetRad != 0.f) {
+					// About the vertical: q' = (cos a/2, 0, sin a/2, 0) * q.
+					float *q = forced.seedHint.rootQuat;
+					const float c = std::cos(0.5f * opt.initYawOffsetRad);
+					const float sn = std::sin(0.5f * opt.initYawOffsetRad);
+					const float w = c * q[0] - sn * q[2], x = c * q[1] + sn * q[3];
+					const float y = c * q[2] + sn * q[0], z = c * q[3] - sn * q[1];
+					q[0] = w, q[1] = x, q[2] = y, q[3] = z;
+				}
 				break;
 			}
 	forced.seqToFrame = &seqToFrame;

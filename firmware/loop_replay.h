@@ -28,6 +28,7 @@ struct TrackRunOptions {
 	// Start from the ground truth's root (pelvis position, heading from the
 	// hips) at the first frame with ground truth, instead of the search.
 	bool initFromGroundTruth = false;
+	float initYawOffsetRad = 0.f; // ... turned by this about the vertical (a reversed start: pi)
 	bool verbose = false;
 };
 

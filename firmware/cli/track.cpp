@@ -4,6 +4,7 @@
 // trigger + cameras -> frame-set assembly -> evidence -> tracker), writing
 // poses.csv, poses.bvh, errors.csv, errors.png, summary.json and overlay/
 // into DIR (cli/track_output.h).
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -27,6 +28,8 @@ void usage(FILE *out)
 		     "  --overlay-every K overlay PNGs every K-th frame (default 10; 0 = none)\n"
 		     "  --force-loss F    force a loss at frame F (re-acquisition test; repeatable)\n"
 		     "  --init-from-groundtruth  start at the ground truth's root and heading instead of the search\n"
+		     "  --init-yaw-offset DEG    with --init-from-groundtruth: start turned by DEG about the vertical\n"
+		     "                    (180: a reversed start, to measure the front/back check)\n"
 		     "  --force           replace an existing non-empty --out (never the recording, the working\n"
 		     "                    directory or a directory holding them)\n"
 		     "  --budget          also measure the error budget (evidence floor, model floor; summary.json)\n"
@@ -54,7 +57,11 @@ int runTrackChecked(int argc, char **argv)
 			args.intValue(overlayEvery, 0, 100'000'000);
 		else if (args.is("--init-from-groundtruth"))
 			opt.initFromGroundTruth = true;
-		else if (args.is("--force-loss")) {
+		else if (args.is("--init-yaw-offset")) {
+			float deg = 0.f;
+			args.floatValue(deg, -360.f, 360.f);
+			opt.initYawOffsetRad = deg * float(M_PI) / 180.f;
+		} else if (args.is("--force-loss")) {
 			uint64_t f = 0;
 			if (args.u64Value(f))
 				opt.forceLossFrames.push_back(f);
