@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -96,6 +97,9 @@ private:
 
 struct Outcome {
 	uint64_t flips = 0, lateFlips = 0, tracked = 0;
+	// Before the oracle's late reversal (all of the run without one).
+	uint64_t flipsBeforeLateTurn = 0;
+	int turnedFramesBeforeLateTurn = 0;
 	int turnedFrames = 0, longestTurnedRun = 0; // frames the oracle reported turned, tracked
 	bool endedTurned = true;
 	// At the first frame with the subject in view: the pipeline reinitialised
@@ -105,59 +109,117 @@ struct Outcome {
 
 enum class Start { Seeded, SeededTurned, EmptyScene };
 
-// emptyFrames: frames of empty scene after the 20 the background is learnt
-// from (the pipeline reports them lost and scatters the particles blind).
-// lateTurn: frames after the start at which the oracle reverses by itself
-// (0: never); frames: subject frames rendered.
-Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, uint64_t emptyFrames = 2,
-	    uint64_t lateTurn = 0, uint64_t frames = 18, float steadyMargin = PipelineConfig{}.headingSteadyMargin)
-{
-	const uint64_t background = 20 + emptyFrames;
-	Outcome r;
-	common::Rig rig;
-	std::string err;
-	EXPECT_TRUE(common::loadRig(std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/sim5.yaml", rig, &err)) << err;
-	SimMotion motion;
-	MotionOptions mo;
-	mo.rateHz = rig.frameRateHz;
-	mo.background = background;
-	mo.frames = frames;
-	const std::string clips = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
-	loadMotion({ clips + "14.asf", clips + "14_14_jj.amc" }, mo, motion);
-	sim::SimWorld world;
-	sim::SimConfig sc;
-	sc.backgroundFrames = uint32_t(background);
-	EXPECT_TRUE(world.init(rig, sc, &motion));
-	std::array<hal::Camera *, kMaxCameras> cams{};
-	sim::test::startAll(world);
-	for (int c = 0; c < world.cameraCount(); ++c)
-		cams[size_t(c)] = &world.camera(c);
-	world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
+// The rendered frames, shared by every test: the frame loop runs once over
+// the simulated rig (20 background frames, kEmptyFrames of empty scene, then
+// kSubjectFrames of the subject) and a capturing processor keeps copies of
+// its frame sets; each test then replays them into its own pipeline. The
+// renders and the frame loop are the same as running each test live; only
+// the rendering is not repeated per test.
+constexpr uint64_t kEmptyFrames = 8;
+constexpr uint64_t kBackground = 20 + kEmptyFrames;
+constexpr uint64_t kSubjectFrames = 48;
 
+struct Capture : FrameProcessor {
+	struct Set {
+		FrameInput input;
+		std::array<std::vector<uint8_t>, kMaxCameras> pixels;
+	};
+	std::vector<Set> sets;
+	Status process(const FrameInput &in, hal::PoseMessage &, StageTimes &) override
+	{
+		Set &s = sets.emplace_back();
+		s.input = in;
+		for (int c = 0; c < in.cameraCount; ++c) {
+			const FrameImage &im = in.images[size_t(c)];
+			s.pixels[size_t(c)].assign(im.data, im.data + size_t(im.stride) * size_t(im.height));
+		}
+		return Status::ok();
+	}
+	// The captured set with its images pointing at the copies.
+	FrameInput input(size_t i) const
+	{
+		FrameInput in = sets[i].input;
+		for (int c = 0; c < in.cameraCount; ++c)
+			in.images[size_t(c)].data = sets[i].pixels[size_t(c)].data();
+		return in;
+	}
+};
+
+struct Scene {
+	common::Rig rig;
+	SimMotion motion;
+	Capture frames;
+};
+
+const Scene &scene()
+{
+	static const Scene *s = [] {
+		auto *sc = new Scene;
+		std::string err;
+		EXPECT_TRUE(
+			common::loadRig(std::string(PIROUETTE_SOURCE_DIR) + "/config/rigs/sim5.yaml", sc->rig, &err))
+			<< err;
+		MotionOptions mo;
+		mo.rateHz = sc->rig.frameRateHz;
+		mo.background = kBackground;
+		mo.frames = kSubjectFrames;
+		const std::string clips = std::string(PIROUETTE_TEST_DATA_DIR) + "/learn/clips/";
+		loadMotion({ clips + "14.asf", clips + "14_14_jj.amc" }, mo, sc->motion);
+		sim::SimWorld world;
+		sim::SimConfig simc;
+		simc.backgroundFrames = uint32_t(kBackground);
+		EXPECT_TRUE(world.init(sc->rig, simc, &sc->motion));
+		std::array<hal::Camera *, kMaxCameras> cams{};
+		sim::test::startAll(world);
+		for (int c = 0; c < world.cameraCount(); ++c)
+			cams[size_t(c)] = &world.camera(c);
+		world.clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
+		struct NullSink : hal::PoseSink {
+			const char *name() const override { return "null"; }
+			Status publish(const hal::PoseMessage &) override { return Status::ok(); }
+		} sink;
+		hal::PoseSink *sinks[1] = { &sink };
+		FrameLoop loop;
+		EXPECT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(),
+				      sc->frames, sinks, 1));
+		for (uint64_t i = 0; i < kBackground + kSubjectFrames; ++i) {
+			const Status st = loop.runOnce();
+			EXPECT_TRUE(st) << st.message();
+		}
+		EXPECT_EQ(sc->frames.sets.size(), size_t(kBackground + kSubjectFrames));
+		return sc;
+	}();
+	return *s;
+}
+
+// The pipeline over the first kBackground + frames captured sets (the
+// pipeline reports the empty-scene frames lost and scatters the particles
+// blind). lateTurn: frames after the start at which the oracle reverses by
+// itself (0: never); frames: subject frames (<= kSubjectFrames).
+Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, uint64_t lateTurn = 0,
+	    uint64_t frames = 18, float steadyMargin = PipelineConfig{}.headingSteadyMargin)
+{
+	Outcome r;
+	const Scene &sc = scene();
+	EXPECT_LE(frames, kSubjectFrames);
+	const SimMotion &motion = sc.motion;
 	const body::BodyModelF body = motion.model.cast<float>();
 	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};
 	const int nb = core::defaultBlobShapes(body, shapes);
 	OracleTracker oracle;
 	oracle.motion = &motion;
 	if (lateTurn > 0)
-		oracle.turnAtSlot = background + lateTurn;
+		oracle.turnAtSlot = kBackground + lateTurn;
 	PipelineConfig pc;
 	pc.headingCheckFrames = checkFrames;
 	pc.headingSteadyMargin = steadyMargin;
 	TrackingPipeline pipeline;
-	EXPECT_TRUE(pipeline.init(rig, body, { shapes.data(), size_t(nb) }, oracle, world.clock(), pc));
-	struct NullSink : hal::PoseSink {
-		const char *name() const override { return "null"; }
-		Status publish(const hal::PoseMessage &) override { return Status::ok(); }
-	} sink;
-	hal::PoseSink *sinks[1] = { &sink };
-	FrameLoop loop;
-	EXPECT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
-			      sinks, 1));
+	hal::MonotonicClock perf;
+	EXPECT_TRUE(pipeline.init(sc.rig, body, { shapes.data(), size_t(nb) }, oracle, perf, pc));
 	int run = 0;
-	for (uint64_t i = 0; i < background + frames; ++i) {
+	for (uint64_t i = 0; i < kBackground + frames && i < sc.frames.sets.size(); ++i) {
 		oracle.slot = i;
-		if (i == background && start != Start::EmptyScene) {
+		if (i == kBackground && start != Start::EmptyScene) {
 			// The known start, as `pirouette track --init-from-groundtruth`.
 			const body::Pose<float> p = motion.poses[motion.index(i)].cast<float>();
 			core::RootHint h;
@@ -168,9 +230,13 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 		}
 		const uint64_t reinits = pipeline.counters().reinitialisations;
 		const uint64_t tracked = pipeline.counters().trackedFrames;
-		const Status s = loop.runOnce();
+		hal::PoseMessage out{};
+		StageTimes times;
+		const Status s = pipeline.process(sc.frames.input(size_t(i)), out, times);
 		EXPECT_TRUE(s) << s.message();
-		if (i == background) {
+		if (i < oracle.turnAtSlot)
+			r.flipsBeforeLateTurn = pipeline.counters().headingFlips;
+		if (i == kBackground) {
 			r.searchedOnEntry = pipeline.counters().reinitialisations > reinits;
 			r.trackedOnEntry = pipeline.counters().trackedFrames > tracked;
 		}
@@ -182,6 +248,8 @@ Outcome run(Start start, int checkFrames = PipelineConfig{}.headingCheckFrames, 
 			const bool wrong =
 				e.angularDistance(motion.poses[motion.index(i)].cast<float>().root) > float(M_PI / 2);
 			r.turnedFrames += wrong;
+			if (i < oracle.turnAtSlot)
+				r.turnedFramesBeforeLateTurn += wrong;
 			run = wrong ? run + 1 : 0;
 			r.longestTurnedRun = std::max(r.longestTurnedRun, run);
 		}
@@ -205,13 +273,32 @@ TEST(HeadingCheck, TurnsAStartFacingTheWrongWay)
 	EXPECT_LE(r.longestTurnedRun, 15);
 }
 
-// A track that was right at acquisition and reverses later (frame 20, after
-// the acquisition window): the steady phase notices it within 15 frames,
-// and turns once.
+// A right start that reverses later: the oracle turns by itself at frame
+// kLateTurn, after the acquisition window (12 frames) and a full steady
+// window. One run serves two tests (the renders and the evidence are the
+// expensive part under ASan).
+constexpr uint64_t kLateTurn = 26;
+const Outcome &lateReversalRun()
+{
+	static const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, kLateTurn, 48);
+	return r;
+}
+
+// Until the late reversal, a start facing the right way is kept: neither the
+// acquisition nor kLateTurn - 12 steady checks turn it.
+TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
+{
+	const Outcome &r = lateReversalRun();
+	EXPECT_GE(r.tracked, 44u);
+	EXPECT_EQ(r.flipsBeforeLateTurn, 0u);
+	EXPECT_EQ(r.turnedFramesBeforeLateTurn, 0);
+}
+
+// ... and the steady phase notices the late reversal within 15 frames, and
+// turns once.
 TEST(HeadingCheck, NoticesALateReversal)
 {
-	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, 2, 20, 48);
-	EXPECT_GE(r.tracked, 44u);
+	const Outcome &r = lateReversalRun();
 	EXPECT_EQ(r.flips, 1u);
 	EXPECT_EQ(r.lateFlips, 1u);
 	EXPECT_FALSE(r.endedTurned);
@@ -222,19 +309,10 @@ TEST(HeadingCheck, NoticesALateReversal)
 // Without the steady phase the late reversal stays (what the check guards).
 TEST(HeadingCheck, WithoutTheSteadyPhaseALateReversalStays)
 {
-	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, 2, 20, 48, -1.f);
+	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, kLateTurn, 48, -1.f);
 	EXPECT_EQ(r.flips, 0u);
 	EXPECT_TRUE(r.endedTurned);
 	EXPECT_GT(r.longestTurnedRun, 15);
-}
-
-TEST(HeadingCheck, KeepsAStartFacingTheRightWay)
-{
-	const Outcome r = run(Start::Seeded, PipelineConfig{}.headingCheckFrames, 2, 0, 40);
-	EXPECT_GE(r.tracked, 36u);
-	EXPECT_EQ(r.flips, 0u); // neither at acquisition nor in the steady phase
-	EXPECT_FALSE(r.endedTurned);
-	EXPECT_EQ(r.turnedFrames, 0);
 }
 
 // The check is what turns it: without it the wrong start stays wrong.
@@ -251,7 +329,7 @@ TEST(HeadingCheck, WithoutTheCheckAWrongStartStaysWrong)
 // nothing of the heading, so the pipeline searches on that frame.
 TEST(HeadingCheck, SubjectWalkingInIsAcquiredBySearch)
 {
-	const Outcome r = run(Start::EmptyScene, PipelineConfig{}.headingCheckFrames, 8);
+	const Outcome r = run(Start::EmptyScene);
 	EXPECT_TRUE(r.searchedOnEntry);
 	EXPECT_TRUE(r.trackedOnEntry);
 	EXPECT_GE(r.tracked, 14u);
