@@ -55,9 +55,9 @@ struct PipelineConfig {
 	// frames after a turn. headingCheckFrames 0 disables the check.
 	int headingCheckFrames = 12;
 	float headingFlipMargin = 0.005f;
-	float headingFlipMaxLogRatio = 0.f;
+	float headingFlipMaxLogRatio = 0.3f;
 	float headingSteadyMargin = 0.01f;
-	float headingSteadyMaxLogRatio = 0.1f;
+	float headingSteadyMaxLogRatio = 0.3f;
 	// The turned hypothesis is fitted from 180 degrees and 180 -+ this
 	// (the best of the three fits is compared); 0: 180 degrees only.
 	float headingTurnSpreadRad = 0.785f;

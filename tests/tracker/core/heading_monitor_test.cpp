@@ -123,3 +123,20 @@ TEST(HeadingMonitor, OffAndBadConfigs)
 	EXPECT_EQ(m.phase(), HeadingMonitor::Phase::Off);
 	EXPECT_FALSE(m.due());
 }
+
+// The acquisition's agreement bound: a turned fit that wins with a mean log
+// ratio of 0.2 turns under a bound of 0.3, not under 0.
+TEST(HeadingMonitor, AcquisitionAgreementBound)
+{
+	for (const float bound : { 0.3f, 0.f }) {
+		HeadingMonitorConfig c = config();
+		c.acquireMaxLogRatio = bound;
+		HeadingMonitor m;
+		ASSERT_TRUE(m.configure(c));
+		m.restart();
+		bool turned = false;
+		for (int i = 0; i < 4; ++i)
+			turned = frame(m, 0.05f, 0.2f) || turned;
+		EXPECT_EQ(turned, bound > 0.2f) << "bound " << bound;
+	}
+}

@@ -36,13 +36,13 @@
 namespace pirouette::core {
 
 struct HeadingMonitorConfig {
-	int window = 12;                // checked frames per decision (1..kMaxWindow); 0 disables the monitor
-	float acquireMargin = 0.005f;   // mean quality gain needed in the acquisition phase
-	float acquireMaxLogRatio = 0.f; // acquisition phase: mean logRatio must be below this
-	float steadyMargin = 0.01f;     // ... in the steady phase; < 0 disables the steady phase
-	float steadyMaxLogRatio = 0.1f; // steady phase: mean logRatio must be below this
-	int period = 1;                 // steady phase: check every period-th tracked frame
-	int holdoff = 12;               // tracked frames after a turn before checking resumes
+	int window = 12;                 // checked frames per decision (1..kMaxWindow); 0 disables the monitor
+	float acquireMargin = 0.005f;    // mean quality gain needed in the acquisition phase
+	float acquireMaxLogRatio = 0.3f; // acquisition phase: mean logRatio must be below this
+	float steadyMargin = 0.01f;      // ... in the steady phase; < 0 disables the steady phase
+	float steadyMaxLogRatio = 0.3f;  // steady phase: mean logRatio must be below this
+	int period = 1;                  // steady phase: check every period-th tracked frame
+	int holdoff = 12;                // tracked frames after a turn before checking resumes
 };
 
 class HeadingMonitor

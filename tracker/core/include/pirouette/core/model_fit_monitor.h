@@ -23,8 +23,8 @@ namespace pirouette::core {
 struct ModelFitMonitorConfig {
 	int window = 8;                  // tracked frames averaged (1..kMaxWindow); 0 disables the flag
 	int warmup = 8;                  // tracked frames ignored after a (re)initialisation (acquisition transient)
-	float onLogDivergence = 0.9f;    // flag when the window mean of ln D exceeds this
-	float offLogDivergence = 0.7f;   // clear when it falls below this (<= onLogDivergence)
+	float onLogDivergence = 1.4f;    // flag when the window mean of ln D exceeds this
+	float offLogDivergence = 1.2f;   // clear when it falls below this (<= onLogDivergence)
 	float flaggedConfidence = 0.25f; // confidence multiplier while flagged
 };
 
