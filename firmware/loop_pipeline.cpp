@@ -115,12 +115,20 @@ void TrackingPipeline::rootHint(core::RootHint &hint) const
 // PoseTracker interface, so the baselines get the same search.
 bool TrackingPipeline::search(core::RootHint &hint)
 {
-	const int headings = std::clamp(config_.searchHeadings, 1, evidence::kMaxCandidates);
+	// A short loss after tracking: only the last estimate's heading.
+	const bool keep = haveEstimate_ && config_.searchKeepHeadingFrames > 0 &&
+			  frame_ - lostSince_ < uint64_t(config_.searchKeepHeadingFrames);
+	float lastYaw = 0.f;
+	if (keep) {
+		const float *q = tracker_->estimate().pose.rootQuat; // w x y z, Y up
+		lastYaw = std::atan2(2.f * (q[0] * q[2] + q[1] * q[3]), 1.f - 2.f * (q[1] * q[1] + q[2] * q[2]));
+	}
+	const int headings = keep ? 1 : std::clamp(config_.searchHeadings, 1, evidence::kMaxCandidates);
 	const int perHeading = std::max(1, evidence::kMaxCandidates / headings);
 	float yawOf[evidence::kMaxCandidates];
 	int nc = 0;
 	for (int h = 0; h < headings; ++h) {
-		const float yaw = 2.f * float(M_PI) * float(h) / float(headings);
+		const float yaw = keep ? lastYaw : 2.f * float(M_PI) * float(h) / float(headings);
 		core::RootHint probe = hint;
 		setYaw(yaw, probe.rootQuat);
 		probe.yawSigmaRad = 0.f;

@@ -38,6 +38,11 @@ struct PipelineConfig {
 	// about the vertical; the best fit's heading seeds the particles.
 	int searchHeadings = 8;
 	float searchYawSigmaRad = 0.3f; // particle spread about the found heading
+	// A loss of at most this many frames after a tracked one searches only
+	// the last estimate's heading (a subject does not turn round in a
+	// fraction of a second; the front/back check still runs after the
+	// restart); longer losses search every heading. 0: always every heading.
+	int searchKeepHeadingFrames = 15;
 	// Front/back check (core::HeadingMonitor): a body seen from behind fits
 	// the voxels almost as well as seen from the front (the hull of a
 	// jumping jack is nearly symmetric), so one frame cannot tell the
