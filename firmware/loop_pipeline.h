@@ -48,9 +48,11 @@ struct PipelineConfig {
 	// jumping jack is nearly symmetric), so one frame cannot tell the
 	// heading. On checked frames the estimate turned by 180 degrees is
 	// fitted too; if over a window of checks its fit quality beats the
-	// tracked fit's by more than a margin on average, and the turned pose
-	// agrees with its fit better than the estimate with its own (blob KL, the
-	// particles' likelihood), the particles restart at the turned heading.
+	// tracked fit's by more than a margin on average, and the mean log ratio
+	// of the turned pose's blob KL against its fit to the estimate's against
+	// its own (the particles' likelihood) is below a bound
+	// (headingFlipMaxLogRatio, headingSteadyMaxLogRatio), the particles
+	// restart at the turned heading.
 	// Acquisition phase: every tracked frame for headingCheckFrames frames
 	// after every (re)initialisation, margin headingFlipMargin. Steady
 	// phase, for the rest of the track: a sliding window of the last

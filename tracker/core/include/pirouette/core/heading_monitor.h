@@ -13,9 +13,13 @@
 //   logRatio  = ln D(turned pose || its fit) - ln D(estimate || its fit)
 // (D: the blob KL of eq. (6), the particles' likelihood). The turned heading
 // wins when, over a window of checked frames, its fit is better on average
-// by more than a margin AND it agrees better with its own fit (mean logRatio
-// below 0) -- a fit can end better from the turned pose only by moving its
-// blobs away from it, which is no evidence for the turned heading.
+// by more than a margin AND it does not agree much worse with its own fit
+// (mean logRatio below a bound, 0.3) -- a fit can end better from the turned
+// pose only by moving its blobs away from it, which is no evidence for the
+// turned heading. The bound is not 0: the tracked estimate is the filter's
+// optimum against its fit and the turned pose is not, so the ratio is
+// biased upwards (on jumping jacks right and reversed windows both have
+// positive means, docs/results.md "Tracker pipeline").
 //
 // Two phases:
 //  - acquisition (after every (re)initialisation): one decision after
