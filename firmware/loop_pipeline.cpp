@@ -45,6 +45,7 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	core::HeadingMonitorConfig hc;
 	hc.window = config_.headingCheckFrames;
 	hc.acquireMargin = config_.headingFlipMargin;
+	hc.acquireMaxLogRatio = config_.headingFlipMaxLogRatio;
 	hc.steadyMargin = config_.headingSteadyMargin;
 	hc.period = config_.headingCheckPeriod;
 	hc.steadyMaxLogRatio = config_.headingSteadyMaxLogRatio;
@@ -56,7 +57,7 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 		return Status::error(-EINVAL, "pipeline: out-of-model window outside 0..64 or thresholds reversed");
 	tracker_ = &tracker;
 	perf_ = &perfClock;
-	started_ = tracking_ = haveEstimate_ = blind_ = false;
+	started_ = tracking_ = haveEstimate_ = blind_ = forceLoss_ = false;
 	counters_ = {};
 	frame_ = 0;
 	return Status::ok();
@@ -114,12 +115,20 @@ void TrackingPipeline::rootHint(core::RootHint &hint) const
 // PoseTracker interface, so the baselines get the same search.
 bool TrackingPipeline::search(core::RootHint &hint)
 {
-	const int headings = std::clamp(config_.searchHeadings, 1, evidence::kMaxCandidates);
+	// A short loss after tracking: only the last estimate's heading.
+	const bool keep = haveEstimate_ && config_.searchKeepHeadingFrames > 0 &&
+			  frame_ - lostSince_ < uint64_t(config_.searchKeepHeadingFrames);
+	float lastYaw = 0.f;
+	if (keep) {
+		const float *q = tracker_->estimate().pose.rootQuat; // w x y z, Y up
+		lastYaw = std::atan2(2.f * (q[0] * q[2] + q[1] * q[3]), 1.f - 2.f * (q[1] * q[1] + q[2] * q[2]));
+	}
+	const int headings = keep ? 1 : std::clamp(config_.searchHeadings, 1, evidence::kMaxCandidates);
 	const int perHeading = std::max(1, evidence::kMaxCandidates / headings);
 	float yawOf[evidence::kMaxCandidates];
 	int nc = 0;
 	for (int h = 0; h < headings; ++h) {
-		const float yaw = 2.f * float(M_PI) * float(h) / float(headings);
+		const float yaw = keep ? lastYaw : 2.f * float(M_PI) * float(h) / float(headings);
 		core::RootHint probe = hint;
 		setYaw(yaw, probe.rootQuat);
 		probe.yawSigmaRad = 0.f;
@@ -276,6 +285,9 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		return s;
 
 	out.status = 0;
+	if (forceLoss_ && ev_.state == evidence::EvidenceState::Tracking)
+		ev_.state = evidence::EvidenceState::Lost;
+	forceLoss_ = false;
 	switch (ev_.state) {
 	case evidence::EvidenceState::Learning:
 		counters_.learningFrames++;

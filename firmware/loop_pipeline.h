@@ -39,14 +39,21 @@ struct PipelineConfig {
 	// about the vertical; the best fit's heading seeds the particles.
 	int searchHeadings = 8;
 	float searchYawSigmaRad = 0.3f; // particle spread about the found heading
+	// A loss of at most this many frames after a tracked one searches only
+	// the last estimate's heading (a subject does not turn round in a
+	// fraction of a second; the front/back check still runs after the
+	// restart); longer losses search every heading. 0: always every heading.
+	int searchKeepHeadingFrames = 15;
 	// Front/back check (core::HeadingMonitor): a body seen from behind fits
 	// the voxels almost as well as seen from the front (the hull of a
 	// jumping jack is nearly symmetric), so one frame cannot tell the
 	// heading. On checked frames the estimate turned by 180 degrees is
 	// fitted too; if over a window of checks its fit quality beats the
-	// tracked fit's by more than a margin on average, and the turned pose
-	// agrees with its fit better than the estimate with its own (blob KL, the
-	// particles' likelihood), the particles restart at the turned heading.
+	// tracked fit's by more than a margin on average, and the mean log ratio
+	// of the turned pose's blob KL against its fit to the estimate's against
+	// its own (the particles' likelihood) is below a bound
+	// (headingFlipMaxLogRatio, headingSteadyMaxLogRatio), the particles
+	// restart at the turned heading.
 	// Acquisition phase: every tracked frame for headingCheckFrames frames
 	// after every (re)initialisation, margin headingFlipMargin. Steady
 	// phase, for the rest of the track: a sliding window of the last
@@ -56,8 +63,9 @@ struct PipelineConfig {
 	// frames after a turn. headingCheckFrames 0 disables the check.
 	int headingCheckFrames = 12;
 	float headingFlipMargin = 0.005f;
+	float headingFlipMaxLogRatio = 0.3f;
 	float headingSteadyMargin = 0.01f;
-	float headingSteadyMaxLogRatio = 0.1f;
+	float headingSteadyMaxLogRatio = 0.3f;
 	// The turned hypothesis is fitted from 180 degrees and 180 -+ this
 	// (the best of the three fits is compared); 0: 180 degrees only.
 	float headingTurnSpreadRad = 0.785f;
@@ -104,6 +112,11 @@ public:
 	// from a known initial pose"). The next frame's fit starts from the
 	// particles' predicted poses.
 	void seed(const core::RootHint &hint);
+	// The next frame is handled as lost whatever its fit (the evaluation's
+	// forced loss): the heading search runs on its voxels, the particles
+	// and the front/back check restart from the search, as after a real
+	// loss of the subject.
+	void forceLoss() { forceLoss_ = true; }
 
 	// Background re-learn, from any thread: the next process() starts
 	// learning the background afresh (the scene should be empty).
@@ -143,6 +156,7 @@ private:
 	bool tracking_ = false;
 	bool blind_ = false; // the particles were last scattered without a heading (no search)
 	bool haveEstimate_ = false;
+	bool forceLoss_ = false;
 	uint64_t lostSince_ = 0;
 	core::HeadingMonitor heading_;
 	core::ModelFitMonitor modelFit_;

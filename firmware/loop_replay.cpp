@@ -36,10 +36,8 @@ class EvalHooks : public firmware::FrameProcessor
 {
 public:
 	firmware::TrackingPipeline *inner = nullptr;
-	core::PoseTracker *tracker = nullptr;
 	const std::unordered_map<uint64_t, uint64_t> *seqToFrame = nullptr;
-	std::vector<uint64_t> frames;
-	core::RootHint hint;
+	std::vector<uint64_t> frames; // forced losses (TrackingPipeline::forceLoss)
 	// Ground-truth start: seed the pipeline at this recording frame, once.
 	bool seedPending = false;
 	uint64_t seedFrame = 0;
@@ -49,7 +47,7 @@ public:
 		auto it = seqToFrame->find(in.triggerSeq);
 		if (it != seqToFrame->end()) {
 			if (std::find(frames.begin(), frames.end(), it->second) != frames.end())
-				tracker->reinitialise(hint);
+				inner->forceLoss();
 			if (seedPending && it->second == seedFrame) {
 				inner->seed(seedHint);
 				seedPending = false;
@@ -224,14 +222,19 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 				forced.seedPending = true;
 				forced.seedFrame = g.frame;
 				forced.seedHint = hintFromGroundTruth(bundle.body, g);
+				if (opt.initYawOffsetRad != 0.f) {
+					// About the vertical: q' = (cos a/2, 0, sin a/2, 0) * q.
+					float *q = forced.seedHint.rootQuat;
+					const float c = std::cos(0.5f * opt.initYawOffsetRad);
+					const float sn = std::sin(0.5f * opt.initYawOffsetRad);
+					const float w = c * q[0] - sn * q[2], x = c * q[1] + sn * q[3];
+					const float y = c * q[2] + sn * q[0], z = c * q[3] - sn * q[1];
+					q[0] = w, q[1] = x, q[2] = y, q[3] = z;
+				}
 				break;
 			}
-	forced.tracker = bundle.tracker;
 	forced.seqToFrame = &seqToFrame;
 	forced.frames = opt.forceLossFrames;
-	forced.hint.rootPos[1] = 950.f;
-	forced.hint.posSigmaMm = 300.f;
-	forced.hint.yawSigmaRad = 3.14159f;
 
 	CollectSink sink;
 	sink.poses.reserve(rec.rows().size() + 8);

@@ -24,10 +24,11 @@ struct TrackRunOptions {
 	std::string modelPath;
 	firmware::TrackerOptions tracker{};
 	int maxFrames = 0;                     // 0 = all
-	std::vector<uint64_t> forceLossFrames; // recording frames at which the tracker is re-initialised
+	std::vector<uint64_t> forceLossFrames; // recording frames handled as lost (TrackingPipeline::forceLoss)
 	// Start from the ground truth's root (pelvis position, heading from the
 	// hips) at the first frame with ground truth, instead of the search.
 	bool initFromGroundTruth = false;
+	float initYawOffsetRad = 0.f; // ... turned by this about the vertical (a reversed start: pi)
 	// Oracle (error budget): track with the rendered subject's own body (the
 	// recording's groundtruth.bvh retargeted) and default blob shapes from
 	// it, in place of the model image's body and blobs.

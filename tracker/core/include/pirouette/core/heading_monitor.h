@@ -13,9 +13,13 @@
 //   logRatio  = ln D(turned pose || its fit) - ln D(estimate || its fit)
 // (D: the blob KL of eq. (6), the particles' likelihood). The turned heading
 // wins when, over a window of checked frames, its fit is better on average
-// by more than a margin AND it agrees better with its own fit (mean logRatio
-// below 0) -- a fit can end better from the turned pose only by moving its
-// blobs away from it, which is no evidence for the turned heading.
+// by more than a margin AND it does not agree much worse with its own fit
+// (mean logRatio below a bound, 0.3) -- a fit can end better from the turned
+// pose only by moving its blobs away from it, which is no evidence for the
+// turned heading. The bound is not 0: the tracked estimate is the filter's
+// optimum against its fit and the turned pose is not, so the ratio is
+// biased upwards (on jumping jacks right and reversed windows both have
+// positive means, docs/results.md "Tracker pipeline").
 //
 // Two phases:
 //  - acquisition (after every (re)initialisation): one decision after
@@ -36,12 +40,13 @@
 namespace pirouette::core {
 
 struct HeadingMonitorConfig {
-	int window = 12;                // checked frames per decision (1..kMaxWindow); 0 disables the monitor
-	float acquireMargin = 0.005f;   // mean quality gain needed in the acquisition phase
-	float steadyMargin = 0.01f;     // ... in the steady phase; < 0 disables the steady phase
-	float steadyMaxLogRatio = 0.1f; // steady phase: mean logRatio must be below this
-	int period = 1;                 // steady phase: check every period-th tracked frame
-	int holdoff = 12;               // tracked frames after a turn before checking resumes
+	int window = 12;                 // checked frames per decision (1..kMaxWindow); 0 disables the monitor
+	float acquireMargin = 0.005f;    // mean quality gain needed in the acquisition phase
+	float acquireMaxLogRatio = 0.3f; // acquisition phase: mean logRatio must be below this
+	float steadyMargin = 0.01f;      // ... in the steady phase; < 0 disables the steady phase
+	float steadyMaxLogRatio = 0.3f;  // steady phase: mean logRatio must be below this
+	int period = 1;                  // steady phase: check every period-th tracked frame
+	int holdoff = 12;                // tracked frames after a turn before checking resumes
 };
 
 class HeadingMonitor
