@@ -226,7 +226,7 @@ int play(int argc, char **argv)
 	std::string err;
 	if (!rec.open(dir, &err))
 		throw std::runtime_error(err);
-	sim::SimClock virtualClock;
+	hal::VirtualClock virtualClock;
 	replay::MonotonicClock wall;
 	hal::Clock &clock =
 		timing == "realtime" ? static_cast<hal::Clock &>(wall) : static_cast<hal::Clock &>(virtualClock);

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Sim board composition root (host only: PNG decoding, mocap readers). Two
-// sources, both on a virtual clock (sim::SimClock) so rig time runs as fast
+// sources, both on a virtual clock (hal::VirtualClock) so rig time runs as fast
 // as the tracker does and every run is the same:
 //  - a recording (--recording DIR, from `pirouette sim render`) replayed
 //    through the replay Trigger/Cameras at its recorded timing;
@@ -178,7 +178,7 @@ private:
 	}
 
 	replay::Recording rec_;
-	sim::SimClock clock_{ 1'000'000'000 };
+	hal::VirtualClock clock_{ 1'000'000'000 };
 	replay::MonotonicClock perf_;
 	std::unique_ptr<replay::ReplaySession> session_;
 	SimMotion motion_;

@@ -35,17 +35,9 @@ void ReplaySession::ensureOrigin()
 
 bool ReplaySession::waitUntil(int64_t t, int64_t timeoutNs)
 {
-	if (timing_ == Timing::AsFastAsPossible)
+	if (timing_ == Timing::AsFastAsPossible || t <= clock_.nowNs())
 		return true;
-	const int64_t now = clock_.nowNs();
-	if (t <= now)
-		return true;
-	if (t > now + timeoutNs) {
-		clock_.sleepUntilNs(now + timeoutNs);
-		return false;
-	}
-	clock_.sleepUntilNs(t);
-	return true;
+	return hal::sleepTowards(clock_, t, hal::deadlineAfter(clock_, timeoutNs));
 }
 
 Status ReplayTrigger::configure(const hal::TriggerConfig &) { return Status::ok(); }

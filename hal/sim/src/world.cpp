@@ -28,14 +28,6 @@ bool listed(const std::vector<uint64_t> &sorted, uint64_t k)
 
 } // namespace
 
-void SimClock::sleepUntilNs(int64_t t)
-{
-	if (t > now_)
-		now_ = t;
-	if (world_)
-		world_->pump();
-}
-
 // ---- SimTrigger ----
 
 Status SimTrigger::configure(const hal::TriggerConfig &config)
@@ -76,7 +68,7 @@ Status SimTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 		return Status::error(-EINVAL, "sim trigger: waitEdge while stopped");
 	SimClock &clock = world_->clock();
 	world_->pump();
-	const int64_t deadline = clock.nowNs() + std::max<int64_t>(timeoutNs, 0);
+	const int64_t deadline = hal::deadlineAfter(clock, timeoutNs);
 	for (;;) {
 		if (count_ > 0) {
 			out = ring_[static_cast<size_t>(head_)];
@@ -84,14 +76,8 @@ Status SimTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 			--count_;
 			return Status::ok();
 		}
-		const int64_t t = world_->slotTimeNs(world_->nextSlot());
-		if (t > deadline) {
-			clock.sleepUntilNs(deadline);
-			if (count_ > 0)
-				continue;
+		if (!hal::sleepTowards(clock, world_->slotTimeNs(world_->nextSlot()), deadline) && count_ == 0)
 			return Status::error(-EAGAIN, "sim trigger: timeout");
-		}
-		clock.sleepUntilNs(t);
 	}
 }
 
@@ -180,7 +166,7 @@ Status SimCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 		return Status::error(-EINVAL, "sim camera: dequeue while not streaming");
 	SimClock &clock = world_->clock();
 	world_->pump();
-	const int64_t deadline = clock.nowNs() + std::max<int64_t>(timeoutNs, 0);
+	const int64_t deadline = hal::deadlineAfter(clock, timeoutNs);
 	for (;;) {
 		if (qCount_ > 0 && nextReadyNs() <= clock.nowNs()) {
 			const int s = queue_[qHead_];
@@ -196,13 +182,8 @@ Status SimCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 		if (dead_ && qCount_ == 0)
 			return Status::error(-ENODEV, "sim camera: device gone (recovering)");
 		const int64_t t = std::min(nextReadyNs(), world_->slotTimeNs(world_->nextSlot()));
-		if (t > deadline) {
-			clock.sleepUntilNs(deadline);
-			if (qCount_ > 0 && nextReadyNs() <= clock.nowNs())
-				continue;
+		if (!hal::sleepTowards(clock, t, deadline) && !(qCount_ > 0 && nextReadyNs() <= clock.nowNs()))
 			return Status::error(-EAGAIN, "sim camera: timeout");
-		}
-		clock.sleepUntilNs(t);
 	}
 }
 
@@ -317,7 +298,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 
 // ---- SimWorld ----
 
-SimWorld::SimWorld() { clock_.world_ = this; }
+SimWorld::SimWorld() { clock_.setListener(this); }
 SimWorld::~SimWorld() = default;
 
 Status SimWorld::init(const common::Rig &rig, const SimConfig &config, SceneSource *source, const RenderParams &render)
@@ -365,7 +346,7 @@ void SimWorld::pump()
 	if (pumping_)
 		return;
 	pumping_ = true;
-	while (slotTimeNs(nextSlot_) <= clock_.now_)
+	while (slotTimeNs(nextSlot_) <= clock_.nowNs())
 		processSlot(nextSlot_++);
 	pumping_ = false;
 }

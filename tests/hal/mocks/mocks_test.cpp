@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/hal/mocks.h"
 
+#include <limits>
+
 #include <gtest/gtest.h>
+
+#include "pirouette/hal/virtual_clock.h"
 
 using namespace pirouette;
 using testing::_;
@@ -50,4 +54,32 @@ TEST(HalMocks, ClockMockAndFakeClock)
 	EXPECT_EQ(fc.nowNs(), 250);
 	fc.advance(10);
 	EXPECT_EQ(fc.nowNs(), 260);
+}
+
+// The virtual backends' timed wait (hal/virtual_clock.h): a deadline never
+// overflows, a wait to an event past the deadline sleeps to the deadline and
+// times out, and a listener hears every move of time.
+TEST(VirtualClock, DeadlineSaturatesAndWaitsStopAtIt)
+{
+	hal::VirtualClock c(1'000);
+	EXPECT_EQ(hal::deadlineAfter(c, -5), 1'000);
+	EXPECT_EQ(hal::deadlineAfter(c, 20), 1'020);
+	EXPECT_EQ(hal::deadlineAfter(c, std::numeric_limits<int64_t>::max()), std::numeric_limits<int64_t>::max());
+
+	EXPECT_TRUE(hal::sleepTowards(c, 1'010, 1'020));
+	EXPECT_EQ(c.nowNs(), 1'010);
+	EXPECT_FALSE(hal::sleepTowards(c, 2'000, 1'020));
+	EXPECT_EQ(c.nowNs(), 1'020);
+	EXPECT_EQ(c.sleeps(), 2);
+
+	struct Counting : hal::VirtualClock::Listener {
+		int moves = 0;
+		void timeMoved() override { ++moves; }
+	} l;
+	c.setListener(&l);
+	c.advanceNs(5);
+	c.sleepUntilNs(0); // into the past: time stays, the listener still hears it
+	EXPECT_EQ(c.nowNs(), 1'025);
+	EXPECT_EQ(l.moves, 2);
+	EXPECT_EQ(c.sleeps(), 3);
 }

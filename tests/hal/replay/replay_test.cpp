@@ -106,7 +106,7 @@ TEST(Replay, RoundTripThroughFilesAndHal)
 	EXPECT_EQ(rec.rows()[3].dropped[1], 1);
 	EXPECT_EQ(rec.cameraCount(), 2);
 
-	sim::SimClock clock;
+	hal::VirtualClock clock;
 	replay::ReplaySession session(rec, clock, replay::Timing::AsFastAsPossible);
 	ASSERT_TRUE(session.trigger().start().isOk());
 	for (int i = 0; i < 2; ++i) {
@@ -163,7 +163,7 @@ TEST(Replay, RecordedTimingSleepsOnTheClock)
 	makeRecording(dir, keep, 5);
 	replay::Recording rec;
 	ASSERT_TRUE(rec.open(dir).isOk());
-	sim::SimClock clock(5'000'000'000);
+	hal::VirtualClock clock(5'000'000'000);
 	replay::ReplaySession session(rec, clock, replay::Timing::Recorded);
 	ASSERT_TRUE(session.trigger().start().isOk());
 	hal::CameraConfig cc;
@@ -213,7 +213,7 @@ TEST(Replay, SameSeedSameFilesAndErrorsNameTheFile)
 	// A missing PNG: the camera reports -EIO for that frame.
 	fs::remove(b + "/cam0/000001.png");
 	ASSERT_TRUE(rec.open(b, &err).isOk()) << err;
-	sim::SimClock clock;
+	hal::VirtualClock clock;
 	replay::ReplaySession session(rec, clock, replay::Timing::AsFastAsPossible);
 	hal::CameraConfig cc;
 	cc.width = 40;

@@ -3,28 +3,18 @@
 
 #include <cstdint>
 
-#include "pirouette/hal/clock.h"
+#include "pirouette/hal/virtual_clock.h"
 
 namespace pirouette::hal::test {
 
-// A clock the test moves by hand; sleepUntilNs() jumps forward. Shared by the
+// The tests' fake clock: the virtual clock of the simulator (hal::VirtualClock,
+// sleepUntilNs() jumps forward), starting at 1 s. Shared by the
 // hardware-backend tests (v4l2, frameset, gpiod).
-class ManualClock : public Clock
+class ManualClock : public VirtualClock
 {
 public:
-	explicit ManualClock(int64_t start = 1'000'000'000) : now_(start) {}
-	int64_t nowNs() const override { return now_; }
-	void sleepUntilNs(int64_t t) override
-	{
-		++sleeps;
-		if (t > now_)
-			now_ = t;
-	}
-	void advance(int64_t dt) { now_ += dt; }
-	int sleeps = 0;
-
-private:
-	int64_t now_;
+	explicit ManualClock(int64_t start = 1'000'000'000) : VirtualClock(start) {}
+	void advance(int64_t dt) { advanceNs(dt); }
 };
 
 } // namespace pirouette::hal::test

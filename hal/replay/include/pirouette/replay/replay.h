@@ -19,6 +19,7 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/hal/virtual_clock.h"
 
 namespace pirouette::replay {
 
@@ -156,7 +157,8 @@ private:
 	int64_t origin_ = 0, rec0_ = 0;
 };
 
-// CLOCK_MONOTONIC as a hal::Clock, for replay at recorded speed.
+// CLOCK_MONOTONIC as a hal::Clock, for replay at recorded speed (hal::VirtualClock
+// for recorded timing in virtual time).
 using MonotonicClock = hal::MonotonicClock;
 
 } // namespace pirouette::replay

@@ -22,6 +22,7 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/hal/virtual_clock.h"
 #include "pirouette/sim/config.h"
 #include "pirouette/sim/renderer.h"
 #include "pirouette/sim/scene.h"
@@ -37,20 +38,9 @@ enum SimFrameFlags : uint32_t {
 
 class SimWorld;
 
-class SimClock : public hal::Clock
-{
-public:
-	explicit SimClock(int64_t startNs = 0) : now_(startNs) {}
-	int64_t nowNs() const override { return now_; }
-	// Advances virtual time (never backwards) and lets the world catch up.
-	void sleepUntilNs(int64_t t) override;
-	void advanceNs(int64_t dt) { sleepUntilNs(now_ + dt); }
-
-private:
-	friend class SimWorld;
-	int64_t now_;
-	SimWorld *world_ = nullptr;
-};
+// The world's virtual time: hal::VirtualClock, with the world listening so
+// that every move of time (a sleep or advanceNs) lets it catch up.
+using SimClock = hal::VirtualClock;
 
 // What is in front of the cameras at a trigger slot. Called once per slot in
 // slot order, from inside HAL calls; fills `scene` (already cleared) with the
@@ -139,7 +129,7 @@ private:
 	Counters counters_;
 };
 
-class SimWorld
+class SimWorld final : private hal::VirtualClock::Listener
 {
 public:
 	static constexpr int64_t kFirstSlotNs = 1'000'000'000; // slot 0 fires at 1 s
@@ -178,7 +168,7 @@ public:
 private:
 	friend class SimCamera;
 	friend class SimTrigger;
-	friend class SimClock;
+	void timeMoved() override { pump(); }
 	void processSlot(uint64_t k);
 
 	common::Rig rig_;
