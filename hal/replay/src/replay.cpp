@@ -74,16 +74,9 @@ Status ReplayTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 
 Status ReplayCamera::configure(const hal::CameraConfig &config)
 {
-	if (state_ != hal::CameraState::Opened && state_ != hal::CameraState::Configured)
-		return Status::error(-EBUSY, "replay camera: configure needs Opened or Configured");
 	const auto &cal = session_->rec_.rig().cameras[static_cast<size_t>(index_)];
-	if (static_cast<int>(config.width) != cal.imageWidth || static_cast<int>(config.height) != cal.imageHeight)
-		return Status::error(-EINVAL, "replay camera: size must equal the recording's rig.yaml");
-	if (config.format != hal::PixelFormat::Rgb24 && config.format != hal::PixelFormat::Bgr24 &&
-	    config.format != hal::PixelFormat::Grey)
-		return Status::error(-EINVAL, "replay camera: formats are Rgb24, Bgr24, Grey");
-	if (config.bufferCount < 1 || config.bufferCount > 32)
-		return Status::error(-EINVAL, "replay camera: bufferCount must be 1..32");
+	if (Status s = checkConfigure(config, cal.imageWidth, cal.imageHeight); !s)
+		return s;
 	config_ = config;
 	const size_t ch = config.format == hal::PixelFormat::Grey ? 1 : 3;
 	slots_.assign(config.bufferCount, Slot{});

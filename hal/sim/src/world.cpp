@@ -93,16 +93,8 @@ Status SimCamera::open()
 
 Status SimCamera::configure(const hal::CameraConfig &config)
 {
-	if (state_ != hal::CameraState::Opened && state_ != hal::CameraState::Configured)
-		return Status::error(-EBUSY, "sim camera: configure needs Opened or Configured");
-	if (static_cast<int>(config.width) != renderer_.width() ||
-	    static_cast<int>(config.height) != renderer_.height())
-		return Status::error(-EINVAL, "sim camera: size must equal the rig calibration's image size");
-	if (config.format != hal::PixelFormat::Rgb24 && config.format != hal::PixelFormat::Bgr24 &&
-	    config.format != hal::PixelFormat::Grey)
-		return Status::error(-EINVAL, "sim camera: formats are Rgb24, Bgr24, Grey");
-	if (config.bufferCount < 1 || config.bufferCount > 32)
-		return Status::error(-EINVAL, "sim camera: bufferCount must be 1..32");
+	if (Status s = checkConfigure(config, renderer_.width(), renderer_.height()); !s)
+		return s;
 	const double rate = static_cast<double>(config.fpsNum) / std::max<uint32_t>(config.fpsDen, 1);
 	if (std::fabs(rate - world_->rig().frameRateHz) > 1e-6 * world_->rig().frameRateHz)
 		return Status::error(-EINVAL, "sim camera: fps must equal the rig's frame_rate");

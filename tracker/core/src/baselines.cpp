@@ -105,20 +105,8 @@ Status PoseSpaceVlmmFilter::init(const LatentModel &model, const PoseSpaceConfig
 		}
 	}
 	const size_t N = size_t(n_);
-	state_.assign(N * dim_, 0.f);
-	state2_.assign(N * dim_, 0.f);
-	quat_.assign(N * 4, 0.f);
-	quat2_.assign(N * 4, 0.f);
-	pos_.assign(N * 3, 0.f);
-	pos2_.assign(N * 3, 0.f);
+	p_.allocate(n_, dim_, true);
 	joints_.assign(N * J_, 0.f);
-	vlmm_.assign(N, 0);
-	vlmm2_.assign(N, 0);
-	label_.assign(N, 0);
-	label2_.assign(N, 0);
-	indices_.assign(N, 0);
-	weights_.assign(N, 1.f / float(n_));
-	divergence_.assign(N, 0.f);
 	scratch_.assign(size_t(2 * dim_), 0.f);
 	labelMass_.assign(size_t(K_), 0.f);
 	maskW_.assign(N, 0.f);
@@ -147,7 +135,7 @@ PrototypeView PoseSpaceVlmmFilter::prototypes() const
 
 PoseBatch PoseSpaceVlmmFilter::poses() const
 {
-	return detail::batchOf(n_, J_, joints_.data(), quat_.data(), pos_.data());
+	return detail::batchOf(n_, J_, joints_.data(), p_.quat.data(), p_.pos.data());
 }
 
 void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
@@ -155,14 +143,14 @@ void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
 	const PrototypeView protos = prototypes();
 	for (int i = 0; i < n_; ++i) {
 		const PfsaStep st = detail::startParticle(model_.pfsa, K_, rng_);
-		label_[i] = st.symbol;
-		vlmm_[i] = st.state;
-		float *s = &state_[size_t(i) * dim_];
+		p_.label[i] = st.symbol;
+		p_.vlmm[i] = st.state;
+		float *s = p_.stateOf(i);
 		sampleFromPrototype(protos, st.symbol, rng_, s, scratch_.data());
 		clamp(s);
 		std::copy_n(s, J_, &joints_[size_t(i) * J_]);
-		detail::rootFromHint(hint, rng_, &quat_[size_t(i) * 4], &pos_[size_t(i) * 3]);
-		weights_[i] = 1.f / float(n_);
+		detail::rootFromHint(hint, rng_, p_.quatOf(i), p_.posOf(i));
+		p_.weights[i] = 1.f / float(n_);
 	}
 	counters_.reinitialisations++;
 	computePredictions();
@@ -171,7 +159,7 @@ void PoseSpaceVlmmFilter::reinitialise(const RootHint &hint)
 void PoseSpaceVlmmFilter::computePredictions()
 {
 	predictedCount_ =
-		detail::predictionsByLabel(poses(), weights_.data(), label_.data(), K_, config_.predictedPoses,
+		detail::predictionsByLabel(poses(), p_.weights.data(), p_.label.data(), K_, config_.predictedPoses,
 					   labelMass_.data(), maskW_.data(), predicted_);
 }
 
@@ -182,13 +170,13 @@ Status PoseSpaceVlmmFilter::predict()
 	detail::PropagationParams params;
 	params.lambda = config_.lambda;
 	for (int i = 0; i < n_; ++i) {
-		float *s = &state_[size_t(i) * dim_];
-		label_[i] = detail::propagateParticle(model_.pfsa, protos, params, rng_, vlmm_[i], label_[i], s,
-						      scratch_.data(), counters_);
+		float *s = p_.stateOf(i);
+		p_.label[i] = detail::propagateParticle(model_.pfsa, protos, params, rng_, p_.vlmm[i], p_.label[i], s,
+							scratch_.data(), counters_);
 		clamp(s);
 		std::copy_n(s, J_, &joints_[size_t(i) * J_]);
-		detail::rootRandomWalk(&quat_[size_t(i) * 4], &pos_[size_t(i) * 3], config_.rootRotSigmaRad,
-				       config_.rootPosSigmaMm, rng_);
+		detail::rootRandomWalk(p_.quatOf(i), p_.posOf(i), config_.rootRotSigmaRad, config_.rootPosSigmaMm,
+				       rng_);
 	}
 	computePredictions();
 	return Status::ok();
@@ -205,20 +193,14 @@ int PoseSpaceVlmmFilter::predictedPoses(Pose *out, int max) const
 Status PoseSpaceVlmmFilter::update(Scorer &scorer)
 {
 	if (Status s = detail::weighParticles(scorer, poses(), config_.weightPower, config_.weightEps,
-					      divergence_.data(), weights_.data(), counters_);
+					      p_.divergence.data(), p_.weights.data(), counters_);
 	    !s)
 		return s;
-	detail::estimateFromWeights(poses(), weights_.data(), divergence_.data(), label_.data(), K_, labelMass_.data(),
-				    counters_.frames++, estimate_);
-	detail::ParticleFields fields;
-	fields.add(state_, state2_, dim_);
-	fields.add(quat_, quat2_, 4);
-	fields.add(pos_, pos2_, 3);
-	fields.add(vlmm_, vlmm2_);
-	fields.add(label_, label2_);
-	detail::resampleParticles(weights_.data(), n_, rng_, indices_.data(), fields, counters_);
+	detail::estimateFromWeights(poses(), p_.weights.data(), p_.divergence.data(), p_.label.data(), K_,
+				    labelMass_.data(), counters_.frames++, estimate_);
+	detail::resampleParticles(p_.weights.data(), n_, rng_, p_.indices.data(), p_.fields(), counters_);
 	for (int i = 0; i < n_; ++i)
-		std::copy_n(&state_[size_t(i) * dim_], J_, &joints_[size_t(i) * J_]);
+		std::copy_n(p_.stateOf(i), J_, &joints_[size_t(i) * J_]);
 	return Status::ok();
 }
 
@@ -238,16 +220,7 @@ Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &
 	config_ = config;
 	n_ = config.particles;
 	J_ = jointAngleCount;
-	const size_t N = size_t(n_);
-	theta_.assign(N * J_, 0.f);
-	theta2_.assign(N * J_, 0.f);
-	quat_.assign(N * 4, 0.f);
-	quat2_.assign(N * 4, 0.f);
-	pos_.assign(N * 3, 0.f);
-	pos2_.assign(N * 3, 0.f);
-	weights_.assign(N, 1.f / float(n_));
-	divergence_.assign(N, 0.f);
-	indices_.assign(N, 0);
+	p_.allocate(n_, J_, false);
 	rng_.reseed(config.seed);
 	initialPose_.jointAngleCount = J_;
 	counters_ = {};
@@ -258,19 +231,19 @@ Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &
 
 PoseBatch AnnealedParticleFilter::poses() const
 {
-	return detail::batchOf(n_, J_, theta_.data(), quat_.data(), pos_.data());
+	return detail::batchOf(n_, J_, p_.state.data(), p_.quat.data(), p_.pos.data());
 }
 
 void AnnealedParticleFilter::reinitialise(const RootHint &hint)
 {
 	for (int i = 0; i < n_; ++i) {
-		float *t = &theta_[size_t(i) * J_];
+		float *t = p_.stateOf(i);
 		for (int j = 0; j < J_; ++j)
 			t[j] = initialPose_.jointAngles[j] + config_.thetaSigmaRad * rng_.normal();
 		if (config_.clampToLimits)
 			clampJointAngles(t, J_);
-		detail::rootFromHint(hint, rng_, &quat_[size_t(i) * 4], &pos_[size_t(i) * 3]);
-		weights_[i] = 1.f / float(n_);
+		detail::rootFromHint(hint, rng_, p_.quatOf(i), p_.posOf(i));
+		p_.weights[i] = 1.f / float(n_);
 	}
 	counters_.reinitialisations++;
 }
@@ -284,7 +257,7 @@ int AnnealedParticleFilter::predictedPoses(Pose *out, int max) const
 	if (max < 1)
 		return 0;
 	out[0] = Pose{};
-	detail::weightedMeanPose(poses(), weights_.data(), out[0]);
+	detail::weightedMeanPose(poses(), p_.weights.data(), out[0]);
 	return 1;
 }
 
@@ -294,22 +267,18 @@ void AnnealedParticleFilter::diffuse(float scale)
 	const float sp = config_.rootPosSigmaMm * scale;
 	const float sr = config_.rootRotSigmaRad * scale;
 	for (int i = 0; i < n_; ++i) {
-		float *t = &theta_[size_t(i) * J_];
+		float *t = p_.stateOf(i);
 		for (int j = 0; j < J_; ++j)
 			t[j] += st * rng_.normal();
 		if (config_.clampToLimits)
 			clampJointAngles(t, J_);
-		detail::rootRandomWalk(&quat_[size_t(i) * 4], &pos_[size_t(i) * 3], sr, sp, rng_);
+		detail::rootRandomWalk(p_.quatOf(i), p_.posOf(i), sr, sp, rng_);
 	}
 }
 
 void AnnealedParticleFilter::resample()
 {
-	detail::ParticleFields fields;
-	fields.add(theta_, theta2_, J_);
-	fields.add(quat_, quat2_, 4);
-	fields.add(pos_, pos2_, 3);
-	detail::resampleParticles(weights_.data(), n_, rng_, indices_.data(), fields, counters_);
+	detail::resampleParticles(p_.weights.data(), n_, rng_, p_.indices.data(), p_.fields(), counters_);
 }
 
 namespace {
@@ -337,31 +306,31 @@ Status AnnealedParticleFilter::update(Scorer &scorer)
 	const float target = config_.survivalRate * float(n_);
 	for (int m = 0; m < config_.layers; ++m) {
 		diffuse(scale);
-		if (Status s = scorer.score(poses(), divergence_.data()); !s)
+		if (Status s = scorer.score(poses(), p_.divergence.data()); !s)
 			return s;
 		float dmin = INFINITY;
 		for (int i = 0; i < n_; ++i)
-			if (std::isfinite(divergence_[i]))
-				dmin = std::min(dmin, divergence_[i]);
+			if (std::isfinite(p_.divergence[i]))
+				dmin = std::min(dmin, p_.divergence[i]);
 		if (!std::isfinite(dmin)) {
-			std::fill(weights_.begin(), weights_.end(), 1.f / float(n_));
+			std::fill(p_.weights.begin(), p_.weights.end(), 1.f / float(n_));
 			counters_.degenerateWeights++;
 		} else {
 			// Bisection on log beta for ESS(beta) = alpha N (ESS falls as beta grows).
 			float lo = -12.f, hi = 12.f;
 			for (int it = 0; it < 30; ++it) {
 				const float mid = 0.5f * (lo + hi);
-				if (annealWeights(divergence_.data(), n_, std::exp(mid), dmin, weights_.data()) >
+				if (annealWeights(p_.divergence.data(), n_, std::exp(mid), dmin, p_.weights.data()) >
 				    target)
 					lo = mid;
 				else
 					hi = mid;
 			}
-			annealWeights(divergence_.data(), n_, std::exp(0.5f * (lo + hi)), dmin, weights_.data());
+			annealWeights(p_.divergence.data(), n_, std::exp(0.5f * (lo + hi)), dmin, p_.weights.data());
 		}
 		if (m == config_.layers - 1)
-			detail::estimateFromWeights(poses(), weights_.data(), divergence_.data(), nullptr, 0, nullptr,
-						    counters_.frames, estimate_);
+			detail::estimateFromWeights(poses(), p_.weights.data(), p_.divergence.data(), nullptr, 0,
+						    nullptr, counters_.frames, estimate_);
 		resample();
 		scale *= shrink;
 	}

@@ -238,6 +238,40 @@ void resampleParticles(float *weights, int n, Rng &rng, int32_t *indices, const 
 	counters.resamples++;
 }
 
+void ParticleSet::allocate(int count, int stateDim, bool labelled)
+{
+	n = count;
+	dim = stateDim;
+	const size_t N = size_t(count);
+	state.assign(N * size_t(dim), 0.f);
+	state2.assign(N * size_t(dim), 0.f);
+	quat.assign(N * 4, 0.f);
+	quat2.assign(N * 4, 0.f);
+	pos.assign(N * 3, 0.f);
+	pos2.assign(N * 3, 0.f);
+	const size_t L = labelled ? N : 0;
+	vlmm.assign(L, 0);
+	vlmm2.assign(L, 0);
+	label.assign(L, 0);
+	label2.assign(L, 0);
+	weights.assign(N, 1.f / float(count));
+	divergence.assign(N, 0.f);
+	indices.assign(N, 0);
+}
+
+ParticleFields ParticleSet::fields()
+{
+	ParticleFields f;
+	f.add(state, state2, dim);
+	f.add(quat, quat2, 4);
+	f.add(pos, pos2, 3);
+	if (!label.empty()) {
+		f.add(vlmm, vlmm2);
+		f.add(label, label2);
+	}
+	return f;
+}
+
 } // namespace detail
 
 bool divergenceToWeights(const float *divergence, int n, float power, float eps, float *weights)
@@ -297,22 +331,10 @@ Status LatentParticleFilter::init(const LatentModel &model, const FilterConfig &
 		return s;
 
 	const size_t N = size_t(n_);
-	state_.assign(N * dim_, 0.f);
-	state2_.assign(N * dim_, 0.f);
-	quat_.assign(N * 4, 0.f);
-	quat2_.assign(N * 4, 0.f);
-	pos_.assign(N * 3, 0.f);
-	pos2_.assign(N * 3, 0.f);
+	p_.allocate(n_, dim_, true);
 	joints_a_.assign(N * joints_, 0.f);
 	joints2_.assign(N * joints_, 0.f);
-	vlmm_.assign(N, 0);
-	vlmm2_.assign(N, 0);
-	label_.assign(N, 0);
-	label2_.assign(N, 0);
-	weights_.assign(N, 1.f / float(n_));
-	divergence_.assign(N, 0.f);
 	maskW_.assign(N, 0.f);
-	indices_.assign(N, 0);
 	gpOut_.assign(size_t(joints_ + 3), 0.f);
 	scratch_.assign(size_t(4 * dim_), 0.f);
 	labelMass_.assign(size_t(model.prototypes.count), 0.f);
@@ -338,12 +360,12 @@ void LatentParticleFilter::setConfig(const FilterConfig &c)
 
 PoseBatch LatentParticleFilter::poses() const
 {
-	return detail::batchOf(n_, joints_, joints_a_.data(), quat_.data(), pos_.data());
+	return detail::batchOf(n_, joints_, joints_a_.data(), p_.quat.data(), p_.pos.data());
 }
 
 void LatentParticleFilter::posesFromLatent(int i)
 {
-	gp_.evaluate(&state_[size_t(i) * dim_], gpOut_.data());
+	gp_.evaluate(p_.stateOf(i), gpOut_.data());
 	float *a = &joints_a_[size_t(i) * joints_];
 	for (int j = 0; j < joints_; ++j)
 		a[j] = gpOut_[j];
@@ -355,12 +377,12 @@ void LatentParticleFilter::reinitialise(const RootHint &hint)
 		return;
 	for (int i = 0; i < n_; ++i) {
 		const PfsaStep st = detail::startParticle(model_.pfsa, model_.prototypes.count, rng_);
-		label_[i] = st.symbol;
-		vlmm_[i] = st.state;
-		sampleFromPrototype(model_.prototypes, st.symbol, rng_, &state_[size_t(i) * dim_], scratch_.data());
-		detail::rootFromHint(hint, rng_, &quat_[size_t(i) * 4], &pos_[size_t(i) * 3]);
+		p_.label[i] = st.symbol;
+		p_.vlmm[i] = st.state;
+		sampleFromPrototype(model_.prototypes, st.symbol, rng_, p_.stateOf(i), scratch_.data());
+		detail::rootFromHint(hint, rng_, p_.quatOf(i), p_.posOf(i));
 		posesFromLatent(i);
-		weights_[i] = 1.f / float(n_);
+		p_.weights[i] = 1.f / float(n_);
 	}
 	started_ = true;
 	counters_.reinitialisations++;
@@ -376,9 +398,9 @@ Status LatentParticleFilter::predict()
 	params.switchKeepGate = config_.switchKeepGate;
 	params.velocityScale = model_.latentVelocityScale;
 	for (int i = 0; i < n_; ++i) {
-		float *x = &state_[size_t(i) * dim_];
-		label_[i] = detail::propagateParticle(model_.pfsa, model_.prototypes, params, rng_, vlmm_[i], label_[i],
-						      x, scratch_.data(), counters_);
+		float *x = p_.stateOf(i);
+		p_.label[i] = detail::propagateParticle(model_.pfsa, model_.prototypes, params, rng_, p_.vlmm[i],
+							p_.label[i], x, scratch_.data(), counters_);
 
 		// Pose from the GP mean at x_t (§5.4): theta_t directly, the root
 		// orientation as q_t = q_{t-1} q_dot_t, both root terms with noise.
@@ -390,11 +412,11 @@ Status LatentParticleFilter::predict()
 		const float s = model_.layout.expMapScale;
 		const float w[3] = { s * gpOut_[joints_], s * gpOut_[joints_ + 1], s * gpOut_[joints_ + 2] };
 		detail::expMapToQuat(w, dq);
-		float *q = &quat_[size_t(i) * 4];
+		float *q = p_.quatOf(i);
 		detail::quatMul(q, dq, qn);
 		for (int c = 0; c < 4; ++c)
 			q[c] = qn[c];
-		detail::rootRandomWalk(q, &pos_[size_t(i) * 3], config_.rootRotSigmaRad, config_.rootPosSigmaMm, rng_);
+		detail::rootRandomWalk(q, p_.posOf(i), config_.rootRotSigmaRad, config_.rootPosSigmaMm, rng_);
 	}
 	computePredictions();
 	return Status::ok();
@@ -403,7 +425,7 @@ Status LatentParticleFilter::predict()
 void LatentParticleFilter::computePredictions()
 {
 	predictedCount_ =
-		detail::predictionsByLabel(poses(), weights_.data(), label_.data(), int(labelMass_.size()),
+		detail::predictionsByLabel(poses(), p_.weights.data(), p_.label.data(), int(labelMass_.size()),
 					   config_.predictedPoses, labelMass_.data(), maskW_.data(), predicted_);
 }
 
@@ -417,8 +439,8 @@ int LatentParticleFilter::predictedPoses(Pose *out, int max) const
 
 void LatentParticleFilter::computeEstimate(uint64_t frame)
 {
-	detail::estimateFromWeights(poses(), weights_.data(), divergence_.data(), label_.data(), int(labelMass_.size()),
-				    labelMass_.data(), frame, estimate_);
+	detail::estimateFromWeights(poses(), p_.weights.data(), p_.divergence.data(), p_.label.data(),
+				    int(labelMass_.size()), labelMass_.data(), frame, estimate_);
 }
 
 // Local refinement (refine.h) of the particles with the smallest divergence,
@@ -428,17 +450,17 @@ void LatentParticleFilter::refineBest(Scorer &scorer)
 {
 	if (!refiner_.enabled())
 		return;
-	const int k = LocalRefiner::selectBest(divergence_.data(), n_, refiner_.config().particles, refineIdx_);
+	const int k = LocalRefiner::selectBest(p_.divergence.data(), n_, refiner_.config().particles, refineIdx_);
 	for (int r = 0; r < k; ++r) {
 		const int i = refineIdx_[r];
 		RefineParticle p;
-		p.x = &state_[size_t(i) * dim_];
-		p.quat = &quat_[size_t(i) * 4];
-		p.pos = &pos_[size_t(i) * 3];
+		p.x = p_.stateOf(i);
+		p.quat = p_.quatOf(i);
+		p.pos = p_.posOf(i);
 		p.joints = &joints_a_[size_t(i) * joints_];
-		p.divergence = divergence_[i];
+		p.divergence = p_.divergence[i];
 		if (refiner_.refine(scorer, p) > 0)
-			divergence_[i] = p.divergence;
+			p_.divergence[i] = p.divergence;
 	}
 }
 
@@ -447,15 +469,15 @@ Status LatentParticleFilter::update(Scorer &scorer)
 	if (!initialised_)
 		return Status::error(-EPERM, "particle filter: update() before init()");
 	if (Status s = detail::weighParticles(scorer, poses(), config_.weightPower, config_.weightEps,
-					      divergence_.data(), weights_.data(), counters_);
+					      p_.divergence.data(), p_.weights.data(), counters_);
 	    !s)
 		return s;
 	// Local refinement (refine.h) moves the best particles and lowers their
 	// divergences; their weights are then recomputed from the new ones.
 	if (refiner_.enabled()) {
 		refineBest(scorer);
-		if (!divergenceToWeights(divergence_.data(), n_, config_.weightPower, config_.weightEps,
-					 weights_.data()))
+		if (!divergenceToWeights(p_.divergence.data(), n_, config_.weightPower, config_.weightEps,
+					 p_.weights.data()))
 			counters_.degenerateWeights++;
 	}
 	computeEstimate(frame_);
@@ -463,14 +485,9 @@ Status LatentParticleFilter::update(Scorer &scorer)
 	counters_.frames++;
 
 	if (estimate_.effectiveSampleSize < config_.resampleEssRatio * float(n_) || config_.resampleEssRatio >= 1.f) {
-		detail::ParticleFields fields;
-		fields.add(state_, state2_, dim_);
-		fields.add(quat_, quat2_, 4);
-		fields.add(pos_, pos2_, 3);
+		detail::ParticleFields fields = p_.fields();
 		fields.add(joints_a_, joints2_, joints_);
-		fields.add(vlmm_, vlmm2_);
-		fields.add(label_, label2_);
-		detail::resampleParticles(weights_.data(), n_, rng_, indices_.data(), fields, counters_);
+		detail::resampleParticles(p_.weights.data(), n_, rng_, p_.indices.data(), fields, counters_);
 	}
 	return Status::ok();
 }

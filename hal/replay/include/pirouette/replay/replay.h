@@ -19,6 +19,7 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/hal/virtual_camera.h"
 #include "pirouette/hal/virtual_clock.h"
 
 namespace pirouette::replay {
@@ -87,11 +88,10 @@ private:
 	bool running_ = false;
 };
 
-class ReplayCamera : public hal::Camera
+class ReplayCamera : public hal::VirtualCamera
 {
 public:
-	const char *name() const override { return name_.c_str(); }
-	hal::CameraState state() const override { return state_; }
+	ReplayCamera() : VirtualCamera(hal::CameraState::Opened) {}
 	Status configure(const hal::CameraConfig &config) override;
 	Status start() override;
 	Status stop() override;
@@ -118,9 +118,6 @@ private:
 	};
 	ReplaySession *session_ = nullptr;
 	int index_ = 0;
-	std::string name_;
-	hal::CameraState state_ = hal::CameraState::Opened;
-	hal::CameraConfig config_;
 	std::vector<Slot> slots_;
 	size_t cursor_ = 0;
 	size_t lastRow_ = 0;

@@ -22,6 +22,7 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/hal/virtual_camera.h"
 #include "pirouette/hal/virtual_clock.h"
 #include "pirouette/sim/config.h"
 #include "pirouette/sim/renderer.h"
@@ -77,11 +78,10 @@ private:
 	uint64_t missed_ = 0, overflows_ = 0;
 };
 
-class SimCamera : public hal::Camera
+class SimCamera : public hal::VirtualCamera
 {
 public:
-	const char *name() const override { return name_.c_str(); }
-	hal::CameraState state() const override { return state_; }
+	SimCamera() : VirtualCamera(hal::CameraState::Closed) {}
 	Status configure(const hal::CameraConfig &config) override;
 	Status start() override;
 	Status stop() override;
@@ -115,9 +115,6 @@ private:
 
 	SimWorld *world_ = nullptr;
 	int index_ = 0;
-	std::string name_;
-	hal::CameraState state_ = hal::CameraState::Closed;
-	hal::CameraConfig config_;
 	CameraRenderer renderer_;
 	std::vector<Slot> slots_;
 	std::vector<uint8_t> rgbScratch_;

@@ -55,7 +55,7 @@ struct PoseSpaceConfig {
 // (Monte-Carlo: samples of [x, x_dot] -> [theta(x), theta_dot(x)], sample mean
 // and covariance), so both trackers share the same segmentation of the
 // motion and differ only in where the particles live.
-class PoseSpaceVlmmFilter : public PoseTracker
+class PoseSpaceVlmmFilter : public ParticleTracker
 {
 public:
 	Status init(const LatentModel &model, const PoseSpaceConfig &config);
@@ -64,9 +64,6 @@ public:
 	Status predict() override;
 	int predictedPoses(Pose *out, int max) const override;
 	Status update(Scorer &scorer) override;
-	const PoseEstimate &estimate() const override { return estimate_; }
-	const TrackerCounters &counters() const override { return counters_; }
-	int particleCount() const override { return n_; }
 	PoseBatch poses() const;
 
 private:
@@ -75,19 +72,13 @@ private:
 
 	LatentModel model_{};
 	PoseSpaceConfig config_{};
-	Rng rng_;
-	int n_ = 0, J_ = 0, dim_ = 0, K_ = 0;
+	int J_ = 0, dim_ = 0, K_ = 0;              // p_.state: N x 2J [theta, theta_dot]
 	std::vector<float> protoMean_, protoChol_; // K x 2J, K x 2J x 2J
-	std::vector<float> state_, state2_;        // N x 2J: [theta, theta_dot]
-	std::vector<float> quat_, quat2_, pos_, pos2_, joints_;
-	std::vector<int32_t> vlmm_, vlmm2_, label_, label2_, indices_;
-	std::vector<float> weights_, divergence_, scratch_;
-	std::vector<float> labelMass_, maskW_; // K, N: predictionsByLabel scratch
+	std::vector<float> joints_, scratch_;      // N x J: theta of each particle
+	std::vector<float> labelMass_, maskW_;     // K, N: predictionsByLabel scratch
 	Pose predicted_[kMaxPredictedPoses];
 	int predictedCount_ = 0;
 	void computePredictions();
-	PoseEstimate estimate_{};
-	TrackerCounters counters_{};
 };
 
 struct AnnealingConfig {
@@ -106,7 +97,7 @@ struct AnnealingConfig {
 // beta_m chosen by bisection so that the layer's effective sample size is
 // survivalRate * N, and the diffusion shrinking by sqrt(survivalRate) per
 // layer (Deutscher et al. 2000, §3). No motion model beyond diffusion.
-class AnnealedParticleFilter : public PoseTracker
+class AnnealedParticleFilter : public ParticleTracker
 {
 public:
 	Status init(int jointAngleCount, const AnnealingConfig &config);
@@ -117,9 +108,6 @@ public:
 	Status predict() override; // nothing: diffusion happens inside the layers
 	int predictedPoses(Pose *out, int max) const override;
 	Status update(Scorer &scorer) override;
-	const PoseEstimate &estimate() const override { return estimate_; }
-	const TrackerCounters &counters() const override { return counters_; }
-	int particleCount() const override { return n_; }
 	PoseBatch poses() const;
 
 private:
@@ -127,14 +115,8 @@ private:
 	void resample();
 
 	AnnealingConfig config_{};
-	Rng rng_;
-	int n_ = 0, J_ = 0;
+	int J_ = 0; // p_.state: N x J joint angles
 	Pose initialPose_{};
-	std::vector<float> theta_, theta2_, quat_, quat2_, pos_, pos2_;
-	std::vector<float> weights_, divergence_;
-	std::vector<int32_t> indices_;
-	PoseEstimate estimate_{};
-	TrackerCounters counters_{};
 };
 
 // Joint limits of the body model (kDofs), in place on count angles.

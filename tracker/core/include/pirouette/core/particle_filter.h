@@ -41,81 +41,6 @@ struct FilterConfig {
 	uint64_t seed = 1;
 };
 
-// The particle filter of §5.3 in the BC-GPLVM latent space with VLMM global
-// dynamics and §5.4 local dynamics. Each particle holds [x, x_dot], the root
-// orientation and position, its VLMM state q_t and prototype label k_t.
-//
-// Memory: init() sizes every array from the model and the config (checked
-// against limits.h) and allocates once; predict()/update() never allocate
-// (tests/tracker/core/no_alloc_test.cpp). Layout: one contiguous float array
-// per field (x, x_dot, root quaternion, root position, joint angles, weights),
-// so each pass of the frame streams through a few arrays.
-//
-// The same class runs baseline (a) of §7 (latent space + first-order Markov
-// model): give it a LatentModel whose pfsa is the first-order chain from
-// deriveFirstOrderChain().
-class LatentParticleFilter : public PoseTracker
-{
-public:
-	Status init(const LatentModel &model, const FilterConfig &config, const char *name = "latent-vlmm");
-
-	const char *name() const override { return name_; }
-	void reinitialise(const RootHint &hint) override;
-	Status predict() override;
-	int predictedPoses(Pose *out, int max) const override;
-	Status update(Scorer &scorer) override;
-	const PoseEstimate &estimate() const override { return estimate_; }
-	const TrackerCounters &counters() const override { return counters_; }
-	int particleCount() const override { return n_; }
-
-	// The particles' poses after predict(), as the scorer sees them.
-	PoseBatch poses() const;
-	const float *weights() const { return weights_.data(); }
-	const int32_t *labels() const { return label_.data(); }
-	const int32_t *vlmmStates() const { return vlmm_.data(); }
-	const float *latent() const { return state_.data(); } // N x 2q: [x, x_dot]
-	int latentDim() const { return q_; }
-	const FilterConfig &config() const { return config_; }
-	void setConfig(const FilterConfig &c); // run-time tunables only (not particles)
-
-private:
-	void posesFromLatent(int i);
-	void computeEstimate(uint64_t frame);
-	void computePredictions();
-	void refineBest(Scorer &scorer);
-
-	const char *name_ = "latent-vlmm";
-	LatentModel model_{};
-	FilterConfig config_{};
-	GpMean gp_;
-	LocalRefiner refiner_;
-	int refineIdx_[LocalRefiner::kMaxRefined] = {};
-	Rng rng_;
-	int n_ = 0, q_ = 0, dim_ = 0, joints_ = 0;
-	bool initialised_ = false;
-	bool started_ = false; // reinitialise() called at least once
-	uint64_t frame_ = 0;
-
-	// Particle fields (N rows each).
-	std::vector<float> state_;    // N x 2q
-	std::vector<float> quat_;     // N x 4 (w, x, y, z)
-	std::vector<float> pos_;      // N x 3
-	std::vector<float> joints_a_; // N x joints
-	std::vector<int32_t> vlmm_, label_;
-	std::vector<float> weights_, divergence_, maskW_;
-	// Double buffers for resampling (swapped, never reallocated).
-	std::vector<float> state2_, quat2_, pos2_, joints2_;
-	std::vector<int32_t> vlmm2_, label2_;
-	std::vector<int32_t> indices_;
-	std::vector<float> gpOut_, scratch_;
-	std::vector<float> labelMass_; // K
-
-	PoseEstimate estimate_{};
-	Pose predicted_[kMaxPredictedPoses];
-	int predictedCount_ = 0;
-	TrackerCounters counters_{};
-};
-
 // Helpers shared with the baselines.
 namespace detail {
 // Quaternion (w, x, y, z) of the exponential map v (Grassia 1998): rotation by
@@ -222,6 +147,104 @@ struct ParticleFields {
 // weights, then uniform weights 1/N; counts the resample. indices: N.
 void resampleParticles(float *weights, int n, Rng &rng, int32_t *indices, const ParticleFields &fields,
 		       TrackerCounters &counters);
+
+// The particle arrays every tracker of §7 holds, one contiguous array per
+// field (N rows each), with the second buffers a resampling swaps in. The
+// VLMM state and prototype label arrays only for the prototype-driven filters
+// (labelled). Allocated once in init(); never resized after.
+struct ParticleSet {
+	int n = 0, dim = 0;
+	std::vector<float> state, state2; // N x dim: [x, x_dot] or the pose-space state
+	std::vector<float> quat, quat2;   // N x 4 (w, x, y, z)
+	std::vector<float> pos, pos2;     // N x 3
+	std::vector<int32_t> vlmm, vlmm2, label, label2;
+	std::vector<float> weights, divergence;
+	std::vector<int32_t> indices;
+	// n particles of dim state values, zeroed, uniform weights 1/n.
+	void allocate(int n, int dim, bool labelled);
+	// The fields a resampling gathers: state, root and, when labelled, labels.
+	ParticleFields fields();
+	float *stateOf(int i) { return &state[size_t(i) * size_t(dim)]; }
+	float *quatOf(int i) { return &quat[size_t(i) * 4]; }
+	float *posOf(int i) { return &pos[size_t(i) * 3]; }
+};
 } // namespace detail
+
+// What every particle tracker of §7 holds beside the PoseTracker interface:
+// the particles, their generator, the estimate and the counters.
+class ParticleTracker : public PoseTracker
+{
+public:
+	const PoseEstimate &estimate() const final { return estimate_; }
+	const TrackerCounters &counters() const final { return counters_; }
+	int particleCount() const final { return n_; }
+
+protected:
+	detail::ParticleSet p_;
+	Rng rng_;
+	int n_ = 0;
+	PoseEstimate estimate_{};
+	TrackerCounters counters_{};
+};
+
+// The particle filter of §5.3 in the BC-GPLVM latent space with VLMM global
+// dynamics and §5.4 local dynamics. Each particle holds [x, x_dot], the root
+// orientation and position, its VLMM state q_t and prototype label k_t.
+//
+// Memory: init() sizes every array from the model and the config (checked
+// against limits.h) and allocates once; predict()/update() never allocate
+// (tests/tracker/core/no_alloc_test.cpp). Layout: one contiguous float array
+// per field (x, x_dot, root quaternion, root position, joint angles, weights),
+// so each pass of the frame streams through a few arrays.
+//
+// The same class runs baseline (a) of §7 (latent space + first-order Markov
+// model): give it a LatentModel whose pfsa is the first-order chain from
+// deriveFirstOrderChain().
+class LatentParticleFilter : public ParticleTracker
+{
+public:
+	Status init(const LatentModel &model, const FilterConfig &config, const char *name = "latent-vlmm");
+
+	const char *name() const override { return name_; }
+	void reinitialise(const RootHint &hint) override;
+	Status predict() override;
+	int predictedPoses(Pose *out, int max) const override;
+	Status update(Scorer &scorer) override;
+
+	// The particles' poses after predict(), as the scorer sees them.
+	PoseBatch poses() const;
+	const float *weights() const { return p_.weights.data(); }
+	const int32_t *labels() const { return p_.label.data(); }
+	const int32_t *vlmmStates() const { return p_.vlmm.data(); }
+	const float *latent() const { return p_.state.data(); } // N x 2q: [x, x_dot]
+	int latentDim() const { return q_; }
+	const FilterConfig &config() const { return config_; }
+	void setConfig(const FilterConfig &c); // run-time tunables only (not particles)
+
+private:
+	void posesFromLatent(int i);
+	void computeEstimate(uint64_t frame);
+	void computePredictions();
+	void refineBest(Scorer &scorer);
+
+	const char *name_ = "latent-vlmm";
+	LatentModel model_{};
+	FilterConfig config_{};
+	GpMean gp_;
+	LocalRefiner refiner_;
+	int refineIdx_[LocalRefiner::kMaxRefined] = {};
+	int q_ = 0, dim_ = 0, joints_ = 0; // p_.state: N x 2q [x, x_dot]
+	bool initialised_ = false;
+	bool started_ = false; // reinitialise() called at least once
+	uint64_t frame_ = 0;
+
+	std::vector<float> joints_a_, joints2_; // N x joints, resampled with p_
+	std::vector<float> maskW_;
+	std::vector<float> gpOut_, scratch_;
+	std::vector<float> labelMass_; // K
+
+	Pose predicted_[kMaxPredictedPoses];
+	int predictedCount_ = 0;
+};
 
 } // namespace pirouette::core
