@@ -1,6 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
 pirouette_component(NAME common
-  SOURCES src/log.cpp src/rig.cpp
-  PUBLIC_LIBS Eigen3::Eigen
-  PRIVATE_LIBS OpenCV::runtime)
+  SOURCES src/config_reader.cpp src/log.cpp src/rig.cpp
+  PUBLIC_LIBS Eigen3::Eigen OpenCV::runtime)  # config_reader.h hands out cv::FileNode
 add_subdirectory(testing)

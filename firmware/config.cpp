@@ -11,110 +11,13 @@
 
 #include <opencv2/core.hpp>
 
+#include "pirouette/common/config_reader.h"
+
 namespace pirouette::firmware {
 
 namespace {
 
-// Collects the first error with "file: field: expected ..." context.
-struct Reader {
-	std::string file;
-	std::string error;
-	bool failed() const { return !error.empty(); }
-	void fail(const std::string &field, const std::string &what)
-	{
-		if (error.empty())
-			error = file + ": " + field + ": " + what;
-	}
-
-	void str(const cv::FileNode &parent, const char *key, const std::string &prefix, std::string &out)
-	{
-		const cv::FileNode n = parent[key];
-		if (n.empty() || n.isNone())
-			return;
-		if (!n.isString()) {
-			fail(prefix + key, "expected a string");
-			return;
-		}
-		out = std::string(n);
-	}
-	bool number(const cv::FileNode &parent, const char *key, const std::string &prefix, double &out)
-	{
-		const cv::FileNode n = parent[key];
-		if (n.empty() || n.isNone())
-			return false;
-		if (!n.isInt() && !n.isReal()) {
-			fail(prefix + key, "expected a number");
-			return false;
-		}
-		out = double(n);
-		return true;
-	}
-	template<typename T>
-	void integer(const cv::FileNode &parent, const char *key, const std::string &prefix, T &out, double lo,
-		     double hi)
-	{
-		double v = 0;
-		if (!number(parent, key, prefix, v))
-			return;
-		if (v != std::floor(v) || v < lo || v > hi) {
-			char b[96];
-			snprintf(b, sizeof(b), "expected an integer in [%.0f, %.0f], got %g", lo, hi, v);
-			fail(prefix + key, b);
-			return;
-		}
-		out = T(v);
-	}
-	void flag(const cv::FileNode &parent, const char *key, const std::string &prefix, bool &out)
-	{
-		int v = out ? 1 : 0;
-		integer(parent, key, prefix, v, 0, 1);
-		out = v != 0;
-	}
-	// One of `names` (index into it).
-	int choice(const cv::FileNode &parent, const char *key, const std::string &prefix,
-		   std::initializer_list<const char *> names, int current)
-	{
-		std::string s;
-		str(parent, key, prefix, s);
-		if (s.empty())
-			return current;
-		int i = 0;
-		std::string list;
-		for (const char *n : names) {
-			if (s == n)
-				return i;
-			list += (i ? ", " : "") + std::string(n);
-			++i;
-		}
-		fail(prefix + key, "expected one of " + list + ", got '" + s + "'");
-		return current;
-	}
-	// Unknown keys are errors: a typo must not silently fall back to a default.
-	void known(const cv::FileNode &n, const std::string &prefix, std::initializer_list<const char *> keys)
-	{
-		if (n.empty() || !n.isMap())
-			return;
-		for (const std::string &k : n.keys()) {
-			bool ok = false;
-			std::string list;
-			for (const char *w : keys) {
-				ok = ok || k == w;
-				list += (list.empty() ? "" : ", ") + std::string(w);
-			}
-			if (!ok)
-				fail(prefix + k, "unknown field (expected one of " + list + ")");
-		}
-	}
-	cv::FileNode section(const cv::FileNode &root, const char *key)
-	{
-		const cv::FileNode n = root[key];
-		if (!n.empty() && !n.isNone() && !n.isMap()) {
-			fail(key, "expected a map");
-			return {}; // reading fields of a non-map would throw
-		}
-		return n;
-	}
-};
+using Reader = common::ConfigReader;
 
 bool ipv4(const std::string &s, uint32_t &hostOrder)
 {
@@ -211,22 +114,17 @@ Status validateFirmwareConfig(const FirmwareConfig &c, const std::string &src, s
 
 Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::string *error)
 {
-	cv::FileStorage fs;
-	try {
-		if (!fs.open(path, cv::FileStorage::READ))
-			return bad(error, path + ": cannot open (expected a YAML firmware config)");
-	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		return bad(error, path + ": not valid YAML: " + e.what());
-	}
+	Reader r;
+	if (!r.open(path, "firmware config"))
+		return bad(error, r.error());
 	// Outside input: a document that is not a map, or any other shape the
 	// FileNode accessors throw on, ends as a message, never as an abort.
 	try {
-		if (!fs.root().isMap())
+		if (!r.root().isMap())
 			return bad(error, path + ": expected a YAML map of sections (board, rig, trigger, cameras, "
 						 "outputs, tracker, sim, realtime)");
 		FirmwareConfig c;
-		Reader r{ path, {} };
-		const cv::FileNode root = fs.root();
+		const cv::FileNode root = r.root();
 		r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim", "realtime" });
 		c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
 		r.str(root, "rig", "", c.rig);
@@ -371,7 +269,7 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 		r.integer(rt, "process_cpu", rp, R.process.cpu, -1, 1023);
 
 		if (r.failed())
-			return bad(error, r.error);
+			return bad(error, r.error());
 		if (Status s = validateFirmwareConfig(c, path, error); !s)
 			return s;
 		out = std::move(c);

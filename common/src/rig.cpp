@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/persistence.hpp>
 
+#include "pirouette/common/config_reader.h"
 #include "pirouette/common/log.h"
 
 namespace pirouette::common {
@@ -245,14 +246,10 @@ Status validateRig(const Rig &rig, const std::string &source, std::string *error
 
 Status loadRig(const std::string &path, Rig &out, std::string *error)
 {
-	cv::FileStorage fs;
-	try {
-		if (!fs.open(path, cv::FileStorage::READ))
-			return fail(error, path + ": cannot open (expected an OpenCV FileStorage YAML/XML file)",
-				    "rig: cannot open");
-	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		return fail(error, path + ": parse error: " + e.what(), "rig: parse error");
-	}
+	ConfigReader reader;
+	if (!reader.open(path, "rig (OpenCV FileStorage)"))
+		return fail(error, reader.error(), "rig: cannot open");
+	const cv::FileNode fs = reader.root();
 	Rig rig;
 	std::string why;
 	try {

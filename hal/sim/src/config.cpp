@@ -6,20 +6,26 @@
 
 #include <opencv2/core.hpp>
 
+#include "pirouette/common/config_reader.h"
 #include "pirouette/common/log.h"
 
 namespace pirouette::sim {
 namespace {
 
+// The first error, through the one config reader ("file:line: field: what").
 struct Ctx {
-	std::string file;
+	common::ConfigReader *reader;
 	std::string *error;
 	Status fail(const std::string &field, const std::string &expected) const
 	{
-		const std::string msg = file + ": " + field + ": " + expected;
-		PLOG(Sim, Error, "%s", msg.c_str());
+		reader->fail(field, expected);
+		return report();
+	}
+	Status report() const
+	{
+		PLOG(Sim, Error, "%s", reader->error().c_str());
 		if (error)
-			*error = msg;
+			*error = reader->error();
 		return Status::error(-EINVAL, "sim config: bad field");
 	}
 };
@@ -164,14 +170,14 @@ const std::set<std::string> kCameraKeys = {
 
 Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, std::string *error)
 {
-	Ctx c{ path, error };
+	common::ConfigReader reader;
+	Ctx c{ &reader, error };
 	SimConfig cfg;
 	cfg.cameras.assign(static_cast<size_t>(std::max(cameraCount, 0)), CameraSimConfig{});
+	if (!reader.open(path, "sim config"))
+		return c.report();
 	try {
-		cv::FileStorage fs;
-		if (!fs.open(path, cv::FileStorage::READ))
-			return c.fail("(file)", "cannot open (expected an OpenCV FileStorage YAML file)");
-		const cv::FileNode root = fs.root();
+		const cv::FileNode root = reader.root();
 		TRY(checkKeys(c, root, "",
 			      { "seed", "noise_sigma", "illumination_drift", "drift_period_s", "shadows",
 				"shadow_strength", "background_frames", "trigger", "camera_defaults", "cameras",
@@ -193,7 +199,7 @@ Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, s
 		cfg.backgroundFrames = static_cast<int>(bg);
 		if (cfg.noiseSigma < 0 || cfg.driftPeriodS <= 0)
 			return c.fail("noise_sigma", "expected noise_sigma >= 0 and drift_period_s > 0");
-		const cv::FileNode trig = fs["trigger"];
+		const cv::FileNode trig = root["trigger"];
 		if (!trig.empty()) {
 			if (!trig.isMap())
 				return c.fail("trigger", "expected a map");
@@ -202,7 +208,7 @@ Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, s
 			TRY(num(c, trig, "trigger.", "miss_probability", cfg.missProbability));
 			TRY(probability(c, "trigger.miss_probability", cfg.missProbability));
 		}
-		const cv::FileNode defs = fs["camera_defaults"];
+		const cv::FileNode defs = root["camera_defaults"];
 		if (!defs.empty()) {
 			if (!defs.isMap())
 				return c.fail("camera_defaults", "expected a map");
@@ -210,7 +216,7 @@ Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, s
 			for (CameraSimConfig &cam : cfg.cameras)
 				TRY(readCamera(c, defs, "camera_defaults.", cam));
 		}
-		const cv::FileNode cams = fs["cameras"];
+		const cv::FileNode cams = root["cameras"];
 		if (!cams.empty()) {
 			if (!cams.isSeq())
 				return c.fail("cameras", "expected a sequence of maps with an `index`");
@@ -231,7 +237,7 @@ Status loadSimConfig(const std::string &path, int cameraCount, SimConfig &out, s
 				TRY(readCamera(c, n, w, cfg.cameras[static_cast<size_t>(idx)]));
 			}
 		}
-		const cv::FileNode occ = fs["occluder"];
+		const cv::FileNode occ = root["occluder"];
 		if (!occ.empty()) {
 			if (!occ.isMap())
 				return c.fail("occluder", "expected a map");

@@ -64,7 +64,7 @@ TEST(TrainConfig, BadConfigsNameTheField)
 	EXPECT_NE(errorOf("/nonexistent/x.yaml").find("no such file"), std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("dim", "gplvm:\n  latent_dim: 41\n")).find("gplvm.latent_dim"),
 		  std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("typo", "gplvm:\n  latent_dims: 3\n")).find("gplvm.latent_dims: unknown key"),
+	EXPECT_NE(errorOf(writeConfig("typo", "gplvm:\n  latent_dims: 3\n")).find("gplvm.latent_dims: unknown field"),
 		  std::string::npos);
 	EXPECT_NE(errorOf(writeConfig("m", "gplvm:\n  pseudo_inputs: 0\n")).find("gplvm.pseudo_inputs"),
 		  std::string::npos);
@@ -102,7 +102,7 @@ TEST(TrainConfig, MoreBadConfigs)
 	EXPECT_NE(errorOf(writeConfig("minmax", "cluster:\n  max_components: 4\n  min_components: 5\n"))
 			  .find("cluster.min_components"),
 		  std::string::npos);
-	EXPECT_NE(errorOf(writeConfig("top", "speed: 2\n")).find("speed: unknown key"), std::string::npos);
+	EXPECT_NE(errorOf(writeConfig("top", "speed: 2\n")).find("speed: unknown field"), std::string::npos);
 	const std::string noSkel = fs::temp_directory_path() / "pirouette_learn_noskel.yaml";
 	std::ofstream(noSkel) << "%YAML:1.0\n---\nclips:\n  - motion: "
 			      << (fs::path(PIROUETTE_TEST_DATA_DIR) / "learn/clips/13_30_jj.amc").string() << "\n";
@@ -129,4 +129,16 @@ TEST(TrainConfig, MorePseudoInputsThanFramesRefusedBeforeTraining)
 	}
 	EXPECT_EQ(log.str().find("gplvm       iteration"), std::string::npos);
 	EXPECT_FALSE(fs::exists(out));
+}
+
+// The input that hung OpenCV's YAML parser inside loadTrainConfig (found by
+// fuzz_train_config at 15000 runs) now fails at once with the file and line.
+TEST(TrainConfig, ParserHangInputFailsFast)
+{
+	const std::string path =
+		std::string(PIROUETTE_SOURCE_DIR) + "/tests/fuzz/corpus/fuzz_train_config/regress-parser-hang.yaml";
+	const std::string e = errorOf(path);
+	EXPECT_NE(e.find(path + ":2: not a training config YAML file"), std::string::npos) << e;
+	EXPECT_NE(errorOf(writeConfig("fields", "gplvm:\n  latent_dim: 41\n")).find(":7: gplvm.latent_dim"),
+		  std::string::npos);
 }

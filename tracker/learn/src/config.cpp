@@ -1,105 +1,27 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <algorithm>
 #include <filesystem>
-#include <set>
 
 #include <opencv2/core.hpp>
 
 #include "pirouette/body/features.h"
+#include "pirouette/common/config_reader.h"
 #include "pirouette/learn/pipeline.h"
 
 namespace pirouette::learn {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-struct Reader {
-	std::string file;
-	[[noreturn]] void fail(const std::string &field, const std::string &what) const
-	{
-		throw ConfigError(file + ": " + field + ": " + what);
-	}
-	void allowOnly(const cv::FileNode &n, const std::string &where, std::set<std::string> keys) const
-	{
-		if (n.empty() || n.isNone())
-			return; // absent section: defaults
-		if (!n.isMap())
-			fail(where.empty() ? "(top level)" : where, "expected a mapping");
-		for (const std::string &k : n.keys())
-			if (!keys.count(k))
-				fail(where.empty() ? k : where + "." + k, "unknown key");
-	}
-	double real(const cv::FileNode &n, const std::string &field, double def, double lo, double hi) const
-	{
-		if (n.empty())
-			return def;
-		if (!n.isReal() && !n.isInt())
-			fail(field, "expected a number");
-		const double v = static_cast<double>(n);
-		if (!(v >= lo && v <= hi))
-			fail(field, "expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-					    "], got " + std::to_string(v));
-		return v;
-	}
-	int integer(const cv::FileNode &n, const std::string &field, int def, int lo, int hi) const
-	{
-		if (n.empty())
-			return def;
-		if (!n.isInt())
-			fail(field, "expected an integer");
-		const int v = static_cast<int>(n);
-		if (v < lo || v > hi)
-			fail(field, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-					    "], got " + std::to_string(v));
-		return v;
-	}
-	std::vector<double> reals(const cv::FileNode &n, const std::string &field, const std::vector<double> &def,
-				  double lo, double hi) const
-	{
-		if (n.empty())
-			return def;
-		if (!n.isSeq() || n.size() == 0)
-			fail(field, "expected a non-empty list of numbers");
-		std::vector<double> v;
-		for (size_t i = 0; i < n.size(); ++i)
-			v.push_back(real(n[static_cast<int>(i)], field + "[" + std::to_string(i) + "]", 0, lo, hi));
-		if (!std::is_sorted(v.begin(), v.end()))
-			fail(field, "expected the values in increasing order");
-		return v;
-	}
-	std::string string(const cv::FileNode &n, const std::string &field, const std::string &def, bool required) const
-	{
-		if (n.empty()) {
-			if (required)
-				fail(field, "missing (required)");
-			return def;
-		}
-		if (!n.isString())
-			fail(field, "expected a string");
-		return static_cast<std::string>(n);
-	}
-};
-
-} // namespace
-
 TrainConfig loadTrainConfig(const std::string &path)
 {
-	if (!fs::exists(path))
-		throw ConfigError(path + ": cannot open (no such file)");
-	cv::FileStorage store;
-	try {
-		store.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-	} catch (const std::exception &e) { // cv::Exception, or the parser's std::length_error / bad_alloc
-		throw ConfigError(path + ": not valid YAML (" + e.what() + ")");
-	}
-	if (!store.isOpened())
-		throw ConfigError(path + ": cannot parse as YAML");
-	const Reader r{ path };
-	const cv::FileNode root = store.root();
-	r.allowOnly(root, "",
-		    { "name", "clips", "fps", "super_fps", "heldout_every", "gplvm", "uncertainty", "cluster", "vlmm",
-		      "png" });
+	common::ConfigReader r;
+	if (!r.open(path, "training config"))
+		throw ConfigError(r.error());
+	r.throwWith([](const std::string &message) { throw ConfigError(message); });
+	const cv::FileNode root = r.root();
+	r.known(root, "",
+		{ "name", "clips", "fps", "super_fps", "heldout_every", "gplvm", "uncertainty", "cluster", "vlmm",
+		  "png" });
 	TrainConfig c;
 	c.path = path;
 	c.name = r.string(root["name"], "name", fs::path(path).stem().string(), false);
@@ -113,7 +35,7 @@ TrainConfig loadTrainConfig(const std::string &path)
 		const cv::FileNode n = clips[static_cast<int>(i)];
 		if (!n.isMap())
 			r.fail(f, "expected a mapping with motion, skeleton, start, end");
-		r.allowOnly(n, f, { "motion", "skeleton", "start", "end" });
+		r.known(n, f + ".", { "motion", "skeleton", "start", "end" });
 		ClipSpec s;
 		s.motion = (base / r.string(n["motion"], f + ".motion", "", true)).lexically_normal().string();
 		if (!fs::is_regular_file(s.motion))
@@ -138,9 +60,9 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.heldoutEvery = r.integer(root["heldout_every"], "heldout_every", 10, 2, 1000);
 
 	const cv::FileNode g = root["gplvm"];
-	r.allowOnly(g, "gplvm",
-		    { "latent_dim", "pseudo_inputs", "iterations", "polish_iterations", "scaling", "bc_gamma_scale",
-		      "threads" });
+	r.known(g, "gplvm.",
+		{ "latent_dim", "pseudo_inputs", "iterations", "polish_iterations", "scaling", "bc_gamma_scale",
+		  "threads" });
 	c.gplvm.latentDim = r.integer(g["latent_dim"], "gplvm.latent_dim", 3, 1, 8);
 	if (c.gplvm.latentDim >= body::kNumFeatures)
 		r.fail("gplvm.latent_dim", "expected < the feature dimension " + std::to_string(body::kNumFeatures));
@@ -162,14 +84,14 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.gplvm.threads = r.integer(g["threads"], "gplvm.threads", 1, 0, 64);
 
 	const cv::FileNode u = root["uncertainty"];
-	r.allowOnly(u, "uncertainty", { "samples", "threads" });
+	r.known(u, "uncertainty.", { "samples", "threads" });
 	c.uncertainty.samples = r.integer(u["samples"], "uncertainty.samples", 100, 2, 100000);
 	c.uncertainty.threads = r.integer(u["threads"], "uncertainty.threads", 1, 1, 64);
 
 	const cv::FileNode cl = root["cluster"];
-	r.allowOnly(cl, "cluster",
-		    { "max_components", "min_components", "max_points", "iterations", "descent_iterations",
-		      "cov_iterations", "regularization", "threads" });
+	r.known(cl, "cluster.",
+		{ "max_components", "min_components", "max_points", "iterations", "descent_iterations",
+		  "cov_iterations", "regularization", "threads" });
 	c.cluster.maxComponents = r.integer(cl["max_components"], "cluster.max_components", 30, 1, 128);
 	c.cluster.minComponents = r.integer(cl["min_components"], "cluster.min_components", 1, 1, 128);
 	if (c.cluster.minComponents > c.cluster.maxComponents)
@@ -183,7 +105,7 @@ TrainConfig loadTrainConfig(const std::string &path)
 	c.cluster.regularization = r.real(cl["regularization"], "cluster.regularization", 1e-3, 0, 1);
 
 	const cv::FileNode v = root["vlmm"];
-	r.allowOnly(v, "vlmm", { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "folds" });
+	r.known(v, "vlmm.", { "max_memory", "min_context_prob", "min_gain", "smoothing", "phase_offsets", "folds" });
 	c.vlmm.maxMemory = r.integer(v["max_memory"], "vlmm.max_memory", 5, 1, 64);
 	c.vlmm.minContextProb = r.real(v["min_context_prob"], "vlmm.min_context_prob", 1e-3, 0, 1);
 	VlmmSelection &sel = c.vlmmSelection;
