@@ -10,30 +10,8 @@
 set -u
 P=$1
 SRC=$2
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
+. "$(dirname "$0")/cli_lib.sh"
 cd "$T" || exit 1
-fails=0
-check() { # check WHAT COND...
-	local what=$1
-	shift
-	if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; fails=$((fails + 1)); fi
-}
-# expect_fail RC TEXT CMD...: exits with RC and prints TEXT on stderr.
-expect_fail() {
-	local rc=$1 text=$2
-	shift 2
-	timeout 120 "$@" >"$T/out" 2>"$T/err"
-	local got=$?
-	if [ "$got" -eq "$rc" ] && grep -qF -- "$text" "$T/err"; then
-		echo "ok: refused ($rc): $text"
-	else
-		echo "FAIL: expected exit $rc and '$text' from: $*"
-		echo "  got exit $got, stderr:"
-		grep -v "info:" "$T/err" | sed 's/^/    /' | head -5
-		fails=$((fails + 1))
-	fi
-}
 TRACK=(--model m.bin --particles 30 --quiet)
 
 "$P" sim render synthetic --rig "$SRC/config/rigs/sim4.yaml" --frames 6 --background-frames 22 \

@@ -10,29 +10,7 @@
 set -u
 P=$1
 SRC=$2
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-fails=0
-check() { # check WHAT COND...
-	local what=$1
-	shift
-	if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; fails=$((fails + 1)); fi
-}
-lines() { wc -l <"$1" | tr -d ' '; }
-expect_fail() { # expect_fail RC TEXT CMD...
-	local rc=$1 text=$2
-	shift 2
-	"$@" >"$T/out" 2>"$T/err"
-	local got=$?
-	if [ "$got" -eq "$rc" ] && grep -qF -- "$text" "$T/err"; then
-		echo "ok: refused ($rc): $text"
-	else
-		echo "FAIL: expected exit $rc and '$text' from: $*"
-		echo "  got exit $got, stderr:"
-		sed 's/^/    /' "$T/err" | head -5
-		fails=$((fails + 1))
-	fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 RIG="$SRC/config/rigs/sim4.yaml"
 CLIPS="$SRC/tests/data/learn/clips"
 
@@ -89,5 +67,4 @@ expect_fail 2 "--trackers: expected ours, fomm, pose-vlmm or apf, got 'best'" \
 	"$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/s2" --trackers best
 expect_fail 2 "CONFIG and --out are required" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml"
 
-echo "$fails failure(s)"
-exit $((fails > 0))
+finish

@@ -10,30 +10,7 @@
 set -u
 P=$1
 SRC=$2
-T=$(mktemp -d)
-trap 'rm -rf "$T"' EXIT
-fails=0
-check() { # check WHAT COND...
-	local what=$1
-	shift
-	if "$@"; then echo "ok: $what"; else echo "FAIL: $what"; fails=$((fails + 1)); fi
-}
-lines() { wc -l <"$1" | tr -d ' '; }
-# expect_fail RC TEXT CMD...: exits with RC and prints TEXT on stderr.
-expect_fail() {
-	local rc=$1 text=$2
-	shift 2
-	"$@" >"$T/out" 2>"$T/err"
-	local got=$?
-	if [ "$got" -eq "$rc" ] && grep -qF -- "$text" "$T/err"; then
-		echo "ok: refused ($rc): $text"
-	else
-		echo "FAIL: expected exit $rc and '$text' from: $*"
-		echo "  got exit $got, stderr:"
-		sed 's/^/    /' "$T/err" | head -5
-		fails=$((fails + 1))
-	fi
-}
+. "$(dirname "$0")/cli_lib.sh"
 
 "$P" sim render synthetic --rig "$SRC/config/rigs/sim4.yaml" --frames 20 --background-frames 25 \
 	--out "$T/rec" >/dev/null 2>"$T/err" || { cat "$T/err"; exit 1; }
@@ -87,5 +64,4 @@ expect_fail 1 "$T/rec/frames.csv" "$P" track "$T/rec" --model "$T/rec/frames.csv
 expect_fail 2 "--runs: expected an integer in [1, 100000], got 'two'" "$P" bench accuracy "$T/rec" --model "$T/m.bin" --runs two
 check "no output from refused runs" test ! -e "$T/t5"
 
-echo "$fails failure(s)"
-exit $((fails > 0))
+finish

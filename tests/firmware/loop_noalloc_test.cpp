@@ -26,6 +26,7 @@
 #include "pirouette/udp/osc_sink.h"
 #include "pirouette/v4l2/camera.h"
 
+#include "../hal/counting_io.h"
 #include "../hal/gpiod/quiet_line.h"
 #include "../hal/v4l2/fake_v4l2_device.h"
 #include "../hal/v4l2/manual_clock.h"
@@ -43,24 +44,8 @@ namespace {
 
 constexpr int kW = 320, kH = 240; // the smallest size the V4L2 backend takes
 
-class CountingCanIo : public socketcan::CanIo
-{
-public:
-	int open(const char *) override { return 3; }
-	int close(int) override { return 0; }
-	int write(int, const socketcan::CanFrame &) override { return ++frames, 0; }
-	int read(int, socketcan::CanFrame &, bool &) override { return 0; }
-	uint64_t frames = 0;
-};
-
-class CountingUdpIo : public udp::UdpIo
-{
-public:
-	int open(const SocketOptions &) override { return 4; }
-	int close(int) override { return 0; }
-	int sendTo(int, const void *, size_t n, const Endpoint &) override { return ++datagrams, int(n); }
-	uint64_t datagrams = 0;
-};
+using hal::test::CountingCanIo;
+using hal::test::CountingUdpIo;
 
 common::Rig twoCameraRig()
 {

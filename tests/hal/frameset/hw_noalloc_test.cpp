@@ -18,6 +18,7 @@
 #include "pirouette/udp/osc_sink.h"
 #include "pirouette/v4l2/camera.h"
 
+#include "../counting_io.h"
 #include "../gpiod/quiet_line.h"
 #include "fake_v4l2_device.h"
 #include "manual_clock.h"
@@ -29,28 +30,8 @@ namespace tripwire = common::tripwire;
 
 using gpiod::test::QuietLine;
 
-class CountingCanIo : public socketcan::CanIo
-{
-public:
-	int open(const char *) override { return 3; }
-	int close(int) override { return 0; }
-	int write(int, const socketcan::CanFrame &) override { return ++frames, 0; }
-	int read(int, socketcan::CanFrame &, bool &) override { return 0; }
-	uint64_t frames = 0;
-};
-
-class CountingUdpIo : public udp::UdpIo
-{
-public:
-	int open(const SocketOptions &) override { return 4; }
-	int close(int) override { return 0; }
-	int sendTo(int, const void *, size_t n, const Endpoint &) override
-	{
-		++datagrams;
-		return static_cast<int>(n);
-	}
-	uint64_t datagrams = 0;
-};
+using hal::test::CountingCanIo;
+using hal::test::CountingUdpIo;
 
 TEST(HardwarePath, NoAllocationOnceStreaming)
 {
