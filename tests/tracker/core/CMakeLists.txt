@@ -5,7 +5,7 @@ endforeach()
 # Monte-Carlo KL checks: as many samples as each tolerance needs (5,000 to
 # 20,000 per case, fixed seeds).
 pirouette_add_test(NAME core_kl_test SOURCES kl_test.cpp LIBS tracker_core)
-# The 10,000-frame no-allocation run: ~3 s in Release, longer under ASan Debug.
+# The 2,000-frame no-allocation run (every path of a frame taken, checked).
 pirouette_add_test(NAME core_no_alloc_test SOURCES no_alloc_test.cpp
   LIBS tracker_core common_testing LABELS slow)
 pirouette_add_test(NAME core_blob_scorer_test SOURCES blob_scorer_test.cpp LIBS tracker_core)
