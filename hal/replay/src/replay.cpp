@@ -86,23 +86,16 @@ Status ReplayCamera::configure(const hal::CameraConfig &config)
 	return Status::ok();
 }
 
-Status ReplayCamera::start()
+hal::CameraState ReplayCamera::onStart()
 {
-	if (state_ != hal::CameraState::Configured)
-		return Status::error(-EBUSY, "replay camera: start needs Configured");
 	session_->ensureOrigin();
-	state_ = hal::CameraState::Streaming;
-	return Status::ok();
+	return hal::CameraState::Streaming;
 }
 
-Status ReplayCamera::stop()
+void ReplayCamera::onStop()
 {
-	if (state_ != hal::CameraState::Streaming)
-		return Status::error(-EBUSY, "replay camera: not streaming");
 	for (Slot &s : slots_)
 		s.lent = false;
-	state_ = hal::CameraState::Configured;
-	return Status::ok();
 }
 
 Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)

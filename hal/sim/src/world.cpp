@@ -113,27 +113,20 @@ Status SimCamera::configure(const hal::CameraConfig &config)
 	return Status::ok();
 }
 
-Status SimCamera::start()
+hal::CameraState SimCamera::onStart()
 {
-	if (state_ != hal::CameraState::Configured)
-		return Status::error(-EBUSY, "sim camera: start needs Configured");
 	world_->pump();
 	for (Slot &s : slots_)
 		s.use = Slot::Use::Free;
 	qHead_ = qCount_ = 0;
-	state_ = dead_ ? hal::CameraState::Recovering : hal::CameraState::Streaming;
-	return Status::ok();
+	return dead_ ? hal::CameraState::Recovering : hal::CameraState::Streaming;
 }
 
-Status SimCamera::stop()
+void SimCamera::onStop()
 {
-	if (state_ != hal::CameraState::Streaming && state_ != hal::CameraState::Recovering)
-		return Status::error(-EBUSY, "sim camera: not streaming");
 	flushQueue();
 	for (Slot &s : slots_)
 		s.use = Slot::Use::Free;
-	state_ = hal::CameraState::Configured;
-	return Status::ok();
 }
 
 void SimCamera::flushQueue()

@@ -16,9 +16,30 @@ class VirtualCamera : public Camera
 public:
 	const char *name() const override { return name_.c_str(); }
 	CameraState state() const override { return state_; }
+	// Configured -> what onStart() returns (Streaming, or Recovering for a
+	// camera that is gone); -EBUSY in any other state.
+	Status start() final
+	{
+		if (state_ != CameraState::Configured)
+			return Status::error(-EBUSY, "virtual camera: start needs Configured");
+		state_ = onStart();
+		return Status::ok();
+	}
+	// Streaming or Recovering -> Configured, every buffer back (onStop());
+	// -EBUSY in any other state.
+	Status stop() final
+	{
+		if (state_ != CameraState::Streaming && state_ != CameraState::Recovering)
+			return Status::error(-EBUSY, "virtual camera: not streaming");
+		onStop();
+		state_ = CameraState::Configured;
+		return Status::ok();
+	}
 
 protected:
 	explicit VirtualCamera(CameraState initial) : state_(initial) {}
+	virtual CameraState onStart() = 0;
+	virtual void onStop() = 0;
 
 	// configure() is allowed in Opened or Configured (-EBUSY), for an image
 	// of exactly width x height, in Rgb24, Bgr24 or Grey, with 1..32

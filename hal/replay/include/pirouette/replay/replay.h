@@ -93,8 +93,6 @@ class ReplayCamera : public hal::VirtualCamera
 public:
 	ReplayCamera() : VirtualCamera(hal::CameraState::Opened) {}
 	Status configure(const hal::CameraConfig &config) override;
-	Status start() override;
-	Status stop() override;
 	// Next recorded frame of this camera (rows where it dropped are skipped,
 	// the next frame then carries kFrameGapBefore). -ENODATA at the end,
 	// -EIO when the PNG is missing, not a regular file, has the wrong size
@@ -116,6 +114,8 @@ private:
 		std::vector<uint8_t> pixels;
 		bool lent = false;
 	};
+	hal::CameraState onStart() override;
+	void onStop() override;
 	ReplaySession *session_ = nullptr;
 	int index_ = 0;
 	std::vector<Slot> slots_;

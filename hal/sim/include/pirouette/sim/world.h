@@ -83,8 +83,6 @@ class SimCamera : public hal::VirtualCamera
 public:
 	SimCamera() : VirtualCamera(hal::CameraState::Closed) {}
 	Status configure(const hal::CameraConfig &config) override;
-	Status start() override;
-	Status stop() override;
 	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
 	Status release(const hal::FrameBuffer &frame) override;
 
@@ -110,6 +108,8 @@ private:
 	};
 	void expose(uint64_t slot, int64_t slotNs, const Scene &scene, const ShadowMap *shadow, bool background,
 		    bool occluder);
+	hal::CameraState onStart() override;
+	void onStop() override;
 	void flushQueue();
 	int64_t nextReadyNs() const;
 
