@@ -35,17 +35,9 @@ void ReplaySession::ensureOrigin()
 
 bool ReplaySession::waitUntil(int64_t t, int64_t timeoutNs)
 {
-	if (timing_ == Timing::AsFastAsPossible)
+	if (timing_ == Timing::AsFastAsPossible || t <= clock_.nowNs())
 		return true;
-	const int64_t now = clock_.nowNs();
-	if (t <= now)
-		return true;
-	if (t > now + timeoutNs) {
-		clock_.sleepUntilNs(now + timeoutNs);
-		return false;
-	}
-	clock_.sleepUntilNs(t);
-	return true;
+	return hal::sleepTowards(clock_, t, hal::deadlineAfter(clock_, timeoutNs));
 }
 
 Status ReplayTrigger::configure(const hal::TriggerConfig &) { return Status::ok(); }
@@ -82,16 +74,9 @@ Status ReplayTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 
 Status ReplayCamera::configure(const hal::CameraConfig &config)
 {
-	if (state_ != hal::CameraState::Opened && state_ != hal::CameraState::Configured)
-		return Status::error(-EBUSY, "replay camera: configure needs Opened or Configured");
 	const auto &cal = session_->rec_.rig().cameras[static_cast<size_t>(index_)];
-	if (static_cast<int>(config.width) != cal.imageWidth || static_cast<int>(config.height) != cal.imageHeight)
-		return Status::error(-EINVAL, "replay camera: size must equal the recording's rig.yaml");
-	if (config.format != hal::PixelFormat::Rgb24 && config.format != hal::PixelFormat::Bgr24 &&
-	    config.format != hal::PixelFormat::Grey)
-		return Status::error(-EINVAL, "replay camera: formats are Rgb24, Bgr24, Grey");
-	if (config.bufferCount < 1 || config.bufferCount > 32)
-		return Status::error(-EINVAL, "replay camera: bufferCount must be 1..32");
+	if (Status s = checkConfigure(config, cal.imageWidth, cal.imageHeight); !s)
+		return s;
 	config_ = config;
 	const size_t ch = config.format == hal::PixelFormat::Grey ? 1 : 3;
 	slots_.assign(config.bufferCount, Slot{});
@@ -101,23 +86,16 @@ Status ReplayCamera::configure(const hal::CameraConfig &config)
 	return Status::ok();
 }
 
-Status ReplayCamera::start()
+hal::CameraState ReplayCamera::onStart()
 {
-	if (state_ != hal::CameraState::Configured)
-		return Status::error(-EBUSY, "replay camera: start needs Configured");
 	session_->ensureOrigin();
-	state_ = hal::CameraState::Streaming;
-	return Status::ok();
+	return hal::CameraState::Streaming;
 }
 
-Status ReplayCamera::stop()
+void ReplayCamera::onStop()
 {
-	if (state_ != hal::CameraState::Streaming)
-		return Status::error(-EBUSY, "replay camera: not streaming");
 	for (Slot &s : slots_)
 		s.lent = false;
-	state_ = hal::CameraState::Configured;
-	return Status::ok();
 }
 
 Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)

@@ -19,6 +19,8 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/hal/virtual_camera.h"
+#include "pirouette/hal/virtual_clock.h"
 
 namespace pirouette::replay {
 
@@ -86,14 +88,11 @@ private:
 	bool running_ = false;
 };
 
-class ReplayCamera : public hal::Camera
+class ReplayCamera : public hal::VirtualCamera
 {
 public:
-	const char *name() const override { return name_.c_str(); }
-	hal::CameraState state() const override { return state_; }
+	ReplayCamera() : VirtualCamera(hal::CameraState::Opened) {}
 	Status configure(const hal::CameraConfig &config) override;
-	Status start() override;
-	Status stop() override;
 	// Next recorded frame of this camera (rows where it dropped are skipped,
 	// the next frame then carries kFrameGapBefore). -ENODATA at the end,
 	// -EIO when the PNG is missing, not a regular file, has the wrong size
@@ -115,11 +114,10 @@ private:
 		std::vector<uint8_t> pixels;
 		bool lent = false;
 	};
+	hal::CameraState onStart() override;
+	void onStop() override;
 	ReplaySession *session_ = nullptr;
 	int index_ = 0;
-	std::string name_;
-	hal::CameraState state_ = hal::CameraState::Opened;
-	hal::CameraConfig config_;
 	std::vector<Slot> slots_;
 	size_t cursor_ = 0;
 	size_t lastRow_ = 0;
@@ -156,7 +154,8 @@ private:
 	int64_t origin_ = 0, rec0_ = 0;
 };
 
-// CLOCK_MONOTONIC as a hal::Clock, for replay at recorded speed.
+// CLOCK_MONOTONIC as a hal::Clock, for replay at recorded speed (hal::VirtualClock
+// for recorded timing in virtual time).
 using MonotonicClock = hal::MonotonicClock;
 
 } // namespace pirouette::replay

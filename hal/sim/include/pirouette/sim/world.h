@@ -22,6 +22,8 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/hal/virtual_camera.h"
+#include "pirouette/hal/virtual_clock.h"
 #include "pirouette/sim/config.h"
 #include "pirouette/sim/renderer.h"
 #include "pirouette/sim/scene.h"
@@ -37,20 +39,9 @@ enum SimFrameFlags : uint32_t {
 
 class SimWorld;
 
-class SimClock : public hal::Clock
-{
-public:
-	explicit SimClock(int64_t startNs = 0) : now_(startNs) {}
-	int64_t nowNs() const override { return now_; }
-	// Advances virtual time (never backwards) and lets the world catch up.
-	void sleepUntilNs(int64_t t) override;
-	void advanceNs(int64_t dt) { sleepUntilNs(now_ + dt); }
-
-private:
-	friend class SimWorld;
-	int64_t now_;
-	SimWorld *world_ = nullptr;
-};
+// The world's virtual time: hal::VirtualClock, with the world listening so
+// that every move of time (a sleep or advanceNs) lets it catch up.
+using SimClock = hal::VirtualClock;
 
 // What is in front of the cameras at a trigger slot. Called once per slot in
 // slot order, from inside HAL calls; fills `scene` (already cleared) with the
@@ -87,14 +78,11 @@ private:
 	uint64_t missed_ = 0, overflows_ = 0;
 };
 
-class SimCamera : public hal::Camera
+class SimCamera : public hal::VirtualCamera
 {
 public:
-	const char *name() const override { return name_.c_str(); }
-	hal::CameraState state() const override { return state_; }
+	SimCamera() : VirtualCamera(hal::CameraState::Closed) {}
 	Status configure(const hal::CameraConfig &config) override;
-	Status start() override;
-	Status stop() override;
 	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
 	Status release(const hal::FrameBuffer &frame) override;
 
@@ -120,14 +108,13 @@ private:
 	};
 	void expose(uint64_t slot, int64_t slotNs, const Scene &scene, const ShadowMap *shadow, bool background,
 		    bool occluder);
+	hal::CameraState onStart() override;
+	void onStop() override;
 	void flushQueue();
 	int64_t nextReadyNs() const;
 
 	SimWorld *world_ = nullptr;
 	int index_ = 0;
-	std::string name_;
-	hal::CameraState state_ = hal::CameraState::Closed;
-	hal::CameraConfig config_;
 	CameraRenderer renderer_;
 	std::vector<Slot> slots_;
 	std::vector<uint8_t> rgbScratch_;
@@ -139,7 +126,7 @@ private:
 	Counters counters_;
 };
 
-class SimWorld
+class SimWorld final : private hal::VirtualClock::Listener
 {
 public:
 	static constexpr int64_t kFirstSlotNs = 1'000'000'000; // slot 0 fires at 1 s
@@ -178,7 +165,7 @@ public:
 private:
 	friend class SimCamera;
 	friend class SimTrigger;
-	friend class SimClock;
+	void timeMoved() override { pump(); }
 	void processSlot(uint64_t k);
 
 	common::Rig rig_;
