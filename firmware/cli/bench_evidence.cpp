@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -63,7 +64,35 @@ bool fitFromTruth(const std::string &recording, const std::vector<float> &yaws, 
 			*error = s.message();
 			return false;
 		}
-		std::vector<cv::Mat> mats(size_t(rec.cameraCount()));
+		const int nc = rec.cameraCount();
+		std::vector<cv::Mat> mats(static_cast<size_t>(nc));
+		// True masks (when rendered with them): a second carver and
+		// fitter on the same frames.
+		bool haveMasks = false;
+		for (const replay::RecordingRow &row : rec.rows())
+			if (!row.background) {
+				haveMasks = std::filesystem::exists(rec.maskPath(0, row.frame));
+				break;
+			}
+		evidence::VoxelCarver truthCarver;
+		evidence::VoxelSet truthVoxels;
+		evidence::BlobFitter truthFitter;
+		if (haveMasks) {
+			const evidence::EvidenceConfig ec{};
+			if (Status s = truthCarver.init(rec.rig(), ec.voxels); !s) {
+				*error = s.message();
+				return false;
+			}
+			truthCarver.initOutput(truthVoxels);
+			if (Status s = truthFitter.init(truthVoxels.fit.capacity, ec.fit); !s) {
+				*error = s.message();
+				return false;
+			}
+		}
+		std::vector<cv::Mat> truthMasks(static_cast<size_t>(nc));
+		std::vector<double> missed(size_t(nc), 0.0), extra(size_t(nc), 0.0), truthFg(size_t(nc), 0.0);
+		std::array<double, evidence::kMaxBlobs> truthBlobErr{};
+		double truthCentreErr = 0;
 		std::vector<evidence::ImageView> views(size_t(rec.cameraCount()));
 		FitFromTruth r;
 		r.yawRad = yaw;
@@ -112,6 +141,44 @@ bool fitFromTruth(const std::string &recording, const std::vector<float> &yaws, 
 			if (!subject || out.state == evidence::EvidenceState::Learning ||
 			    out.state == evidence::EvidenceState::NoData)
 				continue;
+			if (haveMasks) {
+				const uint8_t *use[evidence::kMaxCameras] = {};
+				for (int c = 0; c < nc; ++c) {
+					cv::Mat &tm = truthMasks[size_t(c)];
+					tm = cv::imread(rec.maskPath(c, row.frame), cv::IMREAD_GRAYSCALE);
+					if (tm.empty() || views[size_t(c)].data == nullptr)
+						continue;
+					if (!tm.isContinuous())
+						tm = tm.clone();
+					use[c] = tm.data;
+					const uint8_t *sm = stage.mask(c);
+					const size_t np = size_t(tm.cols) * size_t(tm.rows);
+					for (size_t i = 0; i < np; ++i) {
+						const bool t = tm.data[i] != 0, m = sm[i] != 0;
+						truthFg[size_t(c)] += t;
+						missed[size_t(c)] += t && !m;
+						extra[size_t(c)] += m && !t;
+					}
+				}
+				if (Status s = truthCarver.step({ use, size_t(nc) }, views, truthVoxels);
+				    !s && s.code() == -ENODATA) {
+					*error = "frame " + std::to_string(row.frame) + ": " + s.message();
+					return false;
+				}
+				evidence::FitResult tf;
+				if (Status s = truthFitter.fit(truthVoxels.fit, { &start, 1 }, tf); !s) {
+					*error = "frame " + std::to_string(row.frame) + ": " + s.message();
+					return false;
+				}
+				double e = 0;
+				for (int j = 0; j < nb; ++j) {
+					const double d =
+						double((tf.mixture.mean[size_t(j)] - want.mean[size_t(j)]).norm());
+					truthBlobErr[size_t(j)] += d;
+					e += d;
+				}
+				truthCentreErr += e / nb;
+			}
 			r.quality.push_back(out.fit.quality);
 			r.lost += out.fit.lost ? 1 : 0;
 			double e = 0;
@@ -134,6 +201,18 @@ bool fitFromTruth(const std::string &recording, const std::vector<float> &yaws, 
 			r.segment.push_back(int(shapes[size_t(j)].bone));
 			r.blobErrorMm.push_back(blobErr[size_t(j)] / double(r.quality.size()));
 			r.blobOffsetMm.push_back(blobBias[size_t(j)] / float(r.quality.size()));
+		}
+		r.haveMasks = haveMasks;
+		if (haveMasks) {
+			const double nf = double(r.quality.size());
+			r.truthMaskCentreErrorMm = truthCentreErr / nf;
+			for (int j = 0; j < nb; ++j)
+				r.truthMaskBlobErrorMm.push_back(truthBlobErr[size_t(j)] / nf);
+			for (int c = 0; c < nc; ++c) {
+				const double t = std::max(truthFg[size_t(c)], 1.0);
+				r.maskMissed.push_back(missed[size_t(c)] / t);
+				r.maskExtra.push_back(extra[size_t(c)] / t);
+			}
 		}
 		result.push_back(std::move(r));
 	}
@@ -206,6 +285,24 @@ int benchEvidence(int argc, char **argv)
 			       double(b.z()), double(b.norm()));
 		}
 		printf("\n");
+	}
+	if (fits.front().haveMasks) {
+		// Where the floor comes from: the silhouettes (stage masks vs the
+		// renderer's), and the hull + fit alone (the fit on voxels carved
+		// from the true masks).
+		printf("\n| yaw offset | silhouette missed / extra per camera (share of true foreground) | centre error mm, stage masks | true masks |\n");
+		printf("|---:|---|---:|---:|\n");
+		for (const FitFromTruth &f : fits) {
+			printf("| %.0f° |", double(f.yawRad) * 180.0 / M_PI);
+			for (size_t c = 0; c < f.maskMissed.size(); ++c)
+				printf(" %.3f / %.3f", f.maskMissed[c], f.maskExtra[c]);
+			printf(" | %.1f | %.1f |\n", f.centreErrorMm, f.truthMaskCentreErrorMm);
+		}
+		printf("\n| blob (segment) | centre error mm at %.0f°, stage masks | true masks |\n|---|---:|---:|\n",
+		       double(fits.front().yawRad) * 180.0 / M_PI);
+		for (size_t j = 0; j < fits.front().segment.size(); ++j)
+			printf("| %s | %.1f | %.1f |\n", body::kSegments[size_t(fits.front().segment[j])].name,
+			       fits.front().blobErrorMm[j], fits.front().truthMaskBlobErrorMm[j]);
 	}
 	return 0;
 }

@@ -24,6 +24,16 @@ struct FitFromTruth {
 	std::vector<int> segment;
 	std::vector<double> blobErrorMm;
 	std::vector<Eigen::Vector3f> blobOffsetMm;
+	// Only when the recording has the renderer's true masks (mask<i>/,
+	// `pirouette sim render --masks`): per camera, the stage's silhouette
+	// against the true one as shares of the true foreground (missed =
+	// false negatives, extra = false positives), and the same fit run on
+	// voxels carved from the TRUE masks (the hull and fit's own floor,
+	// without silhouette errors).
+	bool haveMasks = false;
+	std::vector<double> maskMissed, maskExtra;
+	double truthMaskCentreErrorMm = 0.0;
+	std::vector<double> truthMaskBlobErrorMm;
 };
 bool fitFromTruth(const std::string &recording, const std::vector<float> &yaws, std::vector<FitFromTruth> &out,
 		  std::string *error);

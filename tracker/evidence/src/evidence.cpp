@@ -2,10 +2,34 @@
 #include "pirouette/evidence/evidence.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "pirouette/common/log.h"
 
 namespace pirouette::evidence {
+
+void floorShadowRegion(const common::CameraCalibration &cam, const common::CaptureVolume &volume, float marginMm,
+		       uint8_t *floor)
+{
+	const Eigen::Vector3d c = cam.centreWorld();
+	const double y0 = volume.minMm.y();
+	const double m = marginMm;
+	for (int v = 0; v < cam.imageHeight; v++) {
+		for (int u = 0; u < cam.imageWidth; u++) {
+			const Eigen::Vector3d d = cam.pixelRayWorld(Eigen::Vector2d(u, v));
+			bool on = false;
+			if (std::abs(d.y()) > 1e-9) {
+				const double s = (y0 - c.y()) / d.y();
+				if (s > 0) {
+					const Eigen::Vector3d p = c + s * d;
+					on = p.x() >= volume.minMm.x() - m && p.x() <= volume.maxMm.x() + m &&
+					     p.z() >= volume.minMm.z() - m && p.z() <= volume.maxMm.z() + m;
+				}
+			}
+			floor[size_t(v) * size_t(cam.imageWidth) + size_t(u)] = on ? 1 : 0;
+		}
+	}
+}
 
 Status EvidenceStage::init(const common::Rig &rig, int blobCount, const EvidenceConfig &config)
 {
@@ -23,6 +47,12 @@ Status EvidenceStage::init(const common::Rig &rig, int blobCount, const Evidence
 		if (!st)
 			return st;
 		masks_[c].assign(size_t(cal.imageWidth) * size_t(cal.imageHeight), 0);
+		if (config.silhouette.shadowMarginMm >= 0.f) {
+			// The mask buffer holds the floor region until the first mask.
+			floorShadowRegion(cal, rig.volume, config.silhouette.shadowMarginMm, masks_[c].data());
+			background_[c].setShadowRegion(masks_[c].data());
+			std::fill(masks_[c].begin(), masks_[c].end(), uint8_t(0));
+		}
 	}
 	carver_.initOutput(voxels_);
 	return fitter_.init(voxels_.fit.capacity, config.fit);

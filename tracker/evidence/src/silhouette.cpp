@@ -18,6 +18,7 @@ struct RowModel {
 	const float *__restrict kr, *__restrict kg, *__restrict kb; // α coefficients
 	const float *__restrict wr, *__restrict wg, *__restrict wb; // 1/σ²
 	const float *__restrict en;                                 // Σ w E²
+	const float *__restrict lb;                                 // lowest α of the band
 };
 
 // The per-pixel test of one row (a function of its own, so GCC vectorises it:
@@ -28,8 +29,9 @@ int classifyRow(const float *__restrict pr, const float *__restrict pg, const fl
 	const float *__restrict kr = rm.kr, *__restrict kg = rm.kg, *__restrict kb = rm.kb;
 	const float *__restrict wr = rm.wr, *__restrict wg = rm.wg, *__restrict wb = rm.wb;
 	const float *__restrict en = rm.en;
+	const float *__restrict lb = rm.lb;
 	const float chroma2 = t.chroma2, bright2 = t.bright2, deepChroma2 = t.deepChroma2;
-	const float deepLo = t.deepLo, lo = t.lo, hi = t.hi;
+	const float lo = t.lo, hi = t.hi;
 	int count = 0;
 	for (int x = 0; x < W; x++) {
 		const float r = pr[x], g = pg[x], b = pb[x];
@@ -41,8 +43,10 @@ int classifyRow(const float *__restrict pr, const float *__restrict pg, const fl
 		const float q = r * r * wr[x] + g * g * wg[x] + b * b * wb[x];
 		const float cd2 = q - a * a * en[x];
 		const float bd2 = (a - 1.f) * (a - 1.f) * en[x];
-		const int outsideBand = int(a < deepLo) | int(a > hi);
-		const int deep = int(a < lo) & int(cd2 > deepChroma2);
+		// lb = deepLo where a shadow can fall, farShadowLow elsewhere (the
+		// deep-shadow test only applies where lb < lo).
+		const int outsideBand = int(a < lb[x]) | int(a > hi);
+		const int deep = int(a < lo) & int(lb[x] < lo) & int(cd2 > deepChroma2);
 		const int fg = int(cd2 > chroma2) | deep | (outsideBand & int(bd2 > bright2));
 		m[x] = uint8_t(fg);
 		pa[x] = a;
@@ -102,7 +106,8 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 		return Status::error(-EINVAL, "silhouette: learnFrames must be >= 1");
 	if (!(config.noiseFloor > 0.f) || !(config.shadowLow > 0.f) || !(config.shadowLow < 1.f) ||
 	    !(config.highlightHigh > 1.f) || !(config.deepShadowLow > 0.f) ||
-	    !(config.deepShadowLow <= config.shadowLow) || !(config.deepChromaSigma > 0.f))
+	    !(config.deepShadowLow <= config.shadowLow) || !(config.deepChromaSigma > 0.f) ||
+	    !(config.farShadowLow >= config.deepShadowLow) || !(config.farShadowLow < config.highlightHigh))
 		return Status::error(-EINVAL, "silhouette: bad noise floor or shadow band");
 	config_ = config;
 	width_ = width;
@@ -113,8 +118,9 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 	rowR_.assign(size_t(width), 0.f);
 	rowG_.assign(size_t(width), 0.f);
 	rowB_.assign(size_t(width), 0.f);
-	rowA_.assign(size_t(width), 0.f);
+	alpha_.assign(n, 0.f);
 	energy_.assign(n, 0.f);
+	lowBound_.assign(n, config.deepShadowLow);
 	for (int k = 0; k < 3; k++) {
 		mean_[k].assign(n, 0.f);
 		invVar_[k].assign(n, 0.f);
@@ -123,6 +129,12 @@ Status BackgroundModel::init(int width, int height, const SilhouetteConfig &conf
 		sumSq_[k].assign(n, 0.f);
 	}
 	return Status::ok();
+}
+
+void BackgroundModel::setShadowRegion(const uint8_t *floor)
+{
+	for (size_t i = 0; i < lowBound_.size(); i++)
+		lowBound_[i] = (floor == nullptr || floor[i] != 0) ? config_.deepShadowLow : config_.farShadowLow;
 }
 
 void BackgroundModel::finishLearning()
@@ -214,6 +226,7 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 		const float *__restrict kg = alphaK_[1].data() + o;
 		const float *__restrict kb = alphaK_[2].data() + o;
 		const float *__restrict en = energy_.data() + o;
+		const float *__restrict lb = lowBound_.data() + o;
 		uint8_t *__restrict m = mask + o;
 		const bool adapt = (y % kAdaptRows) == phase;
 		// Deinterleave to float rows first: the arithmetic below then
@@ -221,16 +234,73 @@ int BackgroundModel::step(const ImageView &image, uint8_t *mask)
 		float *__restrict pr = rowR_.data();
 		float *__restrict pg = rowG_.data();
 		float *__restrict pb = rowB_.data();
-		float *__restrict pa = rowA_.data();
+		float *__restrict pa = alpha_.data() + o;
 		deinterleave(row, W, pr, pg, pb);
-		const int rowCount = classifyRow(pr, pg, pb, { kr, kg, kb, wr, wg, wb, en }, W, t, m, pa);
+		const int rowCount = classifyRow(pr, pg, pb, { kr, kg, kb, wr, wg, wb, en, lb }, W, t, m, pa);
 		if (adapt) {
 			adaptRow(pr, pg, pb, pa, m, W, rate, er, eg, eb);
 			refreshRow(o, W);
 		}
 		count += rowCount;
 	}
+	if (config_.textureRadius > 0)
+		count += textureTest(mask);
 	return count;
+}
+
+// Second look at the floor pixels called shadow: does the background's
+// texture survive (I = α₀ E over the window, a shadow) or not (a subject
+// of the floor's hue)? Only the few darkened floor pixels are visited.
+int BackgroundModel::textureTest(uint8_t *mask)
+{
+	const int W = width_, H = height_, r = config_.textureRadius;
+	const float lo = config_.shadowLow, amax = config_.textureAlphaMax;
+	const float tau2 = config_.textureSigma * config_.textureSigma;
+	const float *__restrict al = alpha_.data();
+	const float *__restrict en = energy_.data();
+	int added = 0;
+	for (int y = r + 1; y < H - r - 1; y++) {
+		const size_t o = size_t(y) * size_t(W);
+		for (int x = r + 1; x < W - r - 1; x++) {
+			const size_t i = o + size_t(x);
+			// Candidates: background by the pixel test, darkened, where
+			// shadows can fall (lowBound_ below the shadow band's start).
+			if (mask[i] != 0 || !(al[i] < amax) || !(lowBound_[i] < lo))
+				continue;
+			// Roughness of α over the window: second differences (a
+			// linear change of α, a soft shadow's edge, gives none), each
+			// in units of its noise variance 6 σ_α² (σ_α² = 1 / Σ w E²).
+			// Pixels already foreground (the subject beside its shadow)
+			// are left out.
+			float sum = 0.f;
+			int m = 0;
+			for (int dy = -r; dy <= r; dy++) {
+				for (int dx = -r; dx <= r; dx++) {
+					const size_t j = size_t(y + dy) * size_t(W) + size_t(x + dx);
+					if (mask[j] == 1)
+						continue;
+					if (mask[j - 1] != 1 && mask[j + 1] != 1) {
+						const float d = al[j - 1] + al[j + 1] - 2.f * al[j];
+						sum += d * d * en[j];
+						m++;
+					}
+					if (mask[j - size_t(W)] != 1 && mask[j + size_t(W)] != 1) {
+						const float d = al[j - size_t(W)] + al[j + size_t(W)] - 2.f * al[j];
+						sum += d * d * en[j];
+						m++;
+					}
+				}
+			}
+			if (m >= 3 && sum > 6.f * tau2 * float(m)) {
+				mask[i] = 2; // foreground (2: found by this test, while the pass runs)
+				added++;
+			}
+		}
+	}
+	if (added > 0)
+		for (size_t i = 0; i < size_t(W) * size_t(H); i++)
+			mask[i] = mask[i] != 0;
+	return added;
 }
 
 } // namespace pirouette::evidence

@@ -113,6 +113,12 @@ struct EvidenceOutput {
 	float foreground[kMaxCameras] = {}; // share of each camera's pixels in the mask
 };
 
+// Pixels of `cam` (imageWidth*imageHeight bytes, 1 = yes) whose ray meets the
+// floor (Y = volume.minMm.y) within the volume's XZ footprint grown by
+// marginMm: where a shadow of the subject can fall (SilhouetteConfig).
+void floorShadowRegion(const common::CameraCalibration &cam, const common::CaptureVolume &volume, float marginMm,
+		       uint8_t *floor);
+
 // The whole stage. init() allocates; step() does not.
 class EvidenceStage
 {

@@ -50,6 +50,29 @@ struct SilhouetteConfig {
 	float adaptRate = 0.05f;      // blend of the mean towards background pixels, per visit of a
 				      // row (each row is visited every 4th frame)
 	float maxForeground = 0.6f;   // more foreground than this share of the image: camera failed
+	// Where a shadow can fall. A person standing in the capture volume casts
+	// shadows on the floor around them; a pixel whose background is not that
+	// floor (a wall behind the subject, far floor) can only darken by a small
+	// illumination change, so there the band is [farShadowLow, highlightHigh]
+	// and a subject whose colour is a darker copy of the background (a grey
+	// shaded white sleeve before a pale wall) stays foreground. The floor
+	// region: pixels whose ray meets the plane Y = volume min Y within the
+	// volume's XZ footprint grown by shadowMarginMm (EvidenceStage::init).
+	// Negative margin: shadows allowed on every pixel.
+	float shadowMarginMm = 1000.f;
+	float farShadowLow = 0.75f;
+	// A shadow darkens the background and keeps its texture (I = α E with
+	// α smooth); a subject whose colour happens to be a darker copy of the
+	// floor replaces the floor's texture. Pixels of the floor region that
+	// the test above calls shadow (α < textureAlphaMax) are tested again
+	// over a (2 textureRadius + 1)² window of the background pixels around
+	// them: the window is a shadow when I ≈ α₀ E for one α₀, i.e. its
+	// chromatic distortion per sample (in σ²) is below textureSigma²; else
+	// foreground. Over a textureless background the test cannot tell and
+	// keeps the shadow. textureRadius 0: off.
+	int textureRadius = 2;
+	float textureSigma = 2.0f;
+	float textureAlphaMax = 0.95f;
 };
 
 enum class SilhouetteState : uint8_t { Learning, Ready };
@@ -64,6 +87,11 @@ public:
 	// 1 = foreground, 0 = background/shadow) and adapts the model. Returns the
 	// foreground pixel count (0 while learning), or -1 for a size mismatch.
 	int step(const ImageView &image, uint8_t *mask);
+
+	// Pixels (width*height, 1 = the background there is floor a shadow can
+	// fall on) where the shadow band applies; elsewhere the band starts at
+	// farShadowLow. nullptr: shadows allowed everywhere (the init() state).
+	void setShadowRegion(const uint8_t *floor);
 
 	SilhouetteState state() const { return state_; }
 	int learnedFrames() const { return learned_; }
@@ -88,11 +116,14 @@ private:
 	std::vector<float> invVar_[3];
 	std::vector<float> alphaK_[3];
 	std::vector<float> energy_;
+	std::vector<float> lowBound_; // per pixel: lowest α that is still shadow / background
 	// Learning accumulators (sum, sum of squares).
 	std::vector<float> sum_[3];
 	std::vector<float> sumSq_[3];
+	int textureTest(uint8_t *mask);
+
 	std::vector<float> rowR_, rowG_, rowB_; // one deinterleaved row
-	std::vector<float> rowA_;               // its brightness distortions
+	std::vector<float> alpha_;              // brightness distortion of every pixel this frame
 };
 
 } // namespace pirouette::evidence
