@@ -26,6 +26,12 @@ using namespace pirouette::evidence;
 using namespace pirouette::evidence::testing;
 
 namespace {
+// --shadows-everywhere: shadow band on every pixel, no texture test (the
+// silhouette test before the floor region), for a before/after time.
+bool gShadowsEverywhere = false;
+} // namespace
+
+namespace {
 
 constexpr int kCandidates = 3;
 
@@ -80,6 +86,10 @@ struct Fixture {
 		auto stage = std::make_unique<EvidenceStage>();
 		EvidenceConfig cfg;
 		cfg.silhouette.learnFrames = int(learn.size());
+		if (gShadowsEverywhere) { // the silhouette test without the floor region and texture test
+			cfg.silhouette.shadowMarginMm = -1.f;
+			cfg.silhouette.textureRadius = 0;
+		}
 		if (!stage->init(sim->rig(), model.blobCount(), cfg).isOk())
 			std::abort();
 		EvidenceOutput out;
@@ -240,6 +250,9 @@ int runFrames(int n)
 
 int main(int argc, char **argv)
 {
+	for (int i = 1; i < argc; i++)
+		if (std::strcmp(argv[i], "--shadows-everywhere") == 0)
+			gShadowsEverywhere = true;
 	for (int i = 1; i < argc; i++)
 		if (std::strncmp(argv[i], "--frames=", 9) == 0)
 			return runFrames(std::max(1, std::atoi(argv[i] + 9)));
