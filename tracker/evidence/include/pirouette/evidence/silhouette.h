@@ -7,7 +7,11 @@
 // whose colour is a scaled copy of the background colour (0.45 < α < 1.3 and a
 // small chromatic distortion) is background or a cast shadow / highlight, so
 // shadows on the floor and slow global illumination changes do not become
-// foreground. The per-pixel mean follows background pixels slowly (drift).
+// foreground. The shadow band applies only where a shadow can fall (the floor
+// around the capture volume, setShadowRegion), and there a darkened pixel
+// stays background only if the floor's texture survives under it (a subject
+// of the floor's hue replaces it). The per-pixel mean follows background
+// pixels slowly (drift).
 //
 // Lifecycle: init() allocates everything; then step() per frame set. The first
 // `learnFrames` frames of each camera are the learning phase (empty scene):
