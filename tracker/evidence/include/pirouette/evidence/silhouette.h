@@ -67,13 +67,16 @@ struct SilhouetteConfig {
 	float farShadowLow = 0.75f;
 	// A shadow darkens the background and keeps its texture (I = α E with
 	// α smooth); a subject whose colour happens to be a darker copy of the
-	// floor replaces the floor's texture. Pixels of the floor region that
-	// the test above calls shadow (α < textureAlphaMax) are tested again
-	// over a (2 textureRadius + 1)² window of the background pixels around
-	// them: the window is a shadow when I ≈ α₀ E for one α₀, i.e. its
-	// chromatic distortion per sample (in σ²) is below textureSigma²; else
-	// foreground. Over a textureless background the test cannot tell and
-	// keeps the shadow. textureRadius 0: off.
+	// floor replaces the floor's texture, and α = I / E turns rough. Pixels
+	// of the floor region that the test above calls shadow (α <
+	// textureAlphaMax) are tested again over the (2 textureRadius + 1)²
+	// window around them: the mean squared second difference of α
+	// (horizontal and vertical; a linear change of α, a soft shadow's edge,
+	// gives none), in units of its noise variance 6 / Σ w E², above
+	// textureSigma² makes the pixel foreground. Window pixels already
+	// foreground are left out. A textureless background cannot tell and
+	// keeps the shadow; a hard shadow edge comes out as a thin band of
+	// foreground. textureRadius 0: off.
 	int textureRadius = 2;
 	float textureSigma = 2.0f;
 	float textureAlphaMax = 0.95f;
