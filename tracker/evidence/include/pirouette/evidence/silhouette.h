@@ -7,7 +7,11 @@
 // whose colour is a scaled copy of the background colour (0.45 < α < 1.3 and a
 // small chromatic distortion) is background or a cast shadow / highlight, so
 // shadows on the floor and slow global illumination changes do not become
-// foreground. The per-pixel mean follows background pixels slowly (drift).
+// foreground. The shadow band applies only where a shadow can fall (the floor
+// around the capture volume, setShadowRegion), and there a darkened pixel
+// stays background only if the floor's texture survives under it (a subject
+// of the floor's hue replaces it). The per-pixel mean follows background
+// pixels slowly (drift).
 //
 // Lifecycle: init() allocates everything; then step() per frame set. The first
 // `learnFrames` frames of each camera are the learning phase (empty scene):
@@ -50,6 +54,32 @@ struct SilhouetteConfig {
 	float adaptRate = 0.05f;      // blend of the mean towards background pixels, per visit of a
 				      // row (each row is visited every 4th frame)
 	float maxForeground = 0.6f;   // more foreground than this share of the image: camera failed
+	// Where a shadow can fall. A person standing in the capture volume casts
+	// shadows on the floor around them; a pixel whose background is not that
+	// floor (a wall behind the subject, far floor) can only darken by a small
+	// illumination change, so there the band is [farShadowLow, highlightHigh]
+	// and a subject whose colour is a darker copy of the background (a grey
+	// shaded white sleeve before a pale wall) stays foreground. The floor
+	// region: pixels whose ray meets the plane Y = volume min Y within the
+	// volume's XZ footprint grown by shadowMarginMm (EvidenceStage::init).
+	// Negative margin: shadows allowed on every pixel.
+	float shadowMarginMm = 1000.f;
+	float farShadowLow = 0.75f;
+	// A shadow darkens the background and keeps its texture (I = α E with
+	// α smooth); a subject whose colour happens to be a darker copy of the
+	// floor replaces the floor's texture, and α = I / E turns rough. Pixels
+	// of the floor region that the test above calls shadow (α <
+	// textureAlphaMax) are tested again over the (2 textureRadius + 1)²
+	// window around them: the mean squared second difference of α
+	// (horizontal and vertical; a linear change of α, a soft shadow's edge,
+	// gives none), in units of its noise variance 6 / Σ w E², above
+	// textureSigma² makes the pixel foreground. Window pixels already
+	// foreground are left out. A textureless background cannot tell and
+	// keeps the shadow; a hard shadow edge comes out as a thin band of
+	// foreground. textureRadius 0: off.
+	int textureRadius = 2;
+	float textureSigma = 2.0f;
+	float textureAlphaMax = 0.95f;
 };
 
 enum class SilhouetteState : uint8_t { Learning, Ready };
@@ -68,6 +98,10 @@ public:
 	// Back to Learning: the next learnFrames frames are learnt afresh
 	// (background re-learn). Allocation-free (clears the accumulators).
 	void restartLearning();
+	// Pixels (width*height, 1 = the background there is floor a shadow can
+	// fall on) where the shadow band applies; elsewhere the band starts at
+	// farShadowLow. nullptr: shadows allowed everywhere (the init() state).
+	void setShadowRegion(const uint8_t *floor);
 
 	SilhouetteState state() const { return state_; }
 	int learnedFrames() const { return learned_; }
@@ -92,11 +126,14 @@ private:
 	std::vector<float> invVar_[3];
 	std::vector<float> alphaK_[3];
 	std::vector<float> energy_;
+	std::vector<float> lowBound_; // per pixel: lowest α that is still shadow / background
 	// Learning accumulators (sum, sum of squares).
 	std::vector<float> sum_[3];
 	std::vector<float> sumSq_[3];
+	int textureTest(uint8_t *mask);
+
 	std::vector<float> rowR_, rowG_, rowB_; // one deinterleaved row
-	std::vector<float> rowA_;               // its brightness distortions
+	std::vector<float> alpha_;              // brightness distortion of every pixel this frame
 };
 
 } // namespace pirouette::evidence
