@@ -193,9 +193,11 @@ void TrackingPipeline::checkHeading()
 	// How well each pose agrees with the fit started from it: a fit can end
 	// better from the turned pose by moving its blobs away from it (seen on
 	// dance clips), which is no evidence for the turned heading.
-	const float dTracked = scorer_.scorePose(tracker_->estimate().pose);
+	// (Eq. (6) with its reference weights: the monitor's margins are set on
+	// that scale, whatever weighting the particles are scored with.)
+	const float dTracked = scorer_.scorePoseReference(tracker_->estimate().pose);
 	scorer_.setEvidence(turned_.fit.mixture);
-	const float dTurned = scorer_.scorePose(turned);
+	const float dTurned = scorer_.scorePoseReference(turned);
 	scorer_.setEvidence(ev_.fit.mixture);
 	const float logRatio = std::log(dTurned + 1e-6f) - std::log(dTracked + 1e-6f);
 	const bool steady = heading_.phase() == core::HeadingMonitor::Phase::Steady;
@@ -322,12 +324,13 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 
 	const core::PoseEstimate &e = tracker_->estimate();
 	// Out of model: the estimate's divergence from the blob shapes alone
-	// (the colour term's level changes when it is switched on).
+	// (the colour term's level changes when it is switched on), with eq.
+	// (6)'s reference weights (the thresholds are set on that scale).
 	core::BlobScorerConfig shapeOnly = scorer_.config();
 	const float colourWeight = shapeOnly.colourWeight;
 	shapeOnly.colourWeight = 0.f;
 	scorer_.setConfig(shapeOnly);
-	const float dShape = scorer_.scorePose(e.pose);
+	const float dShape = scorer_.scorePoseReference(e.pose);
 	shapeOnly.colourWeight = colourWeight;
 	scorer_.setConfig(shapeOnly);
 	const bool outOfModel = modelFit_.add(dShape);

@@ -138,7 +138,9 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	(void)session.trigger().start();
 
 	firmware::TrackingPipeline pipeline;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, clock); !s) {
+	firmware::PipelineConfig pc;
+	pc.scorer = bundle.scorer;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, clock, pc); !s) {
 		*error = std::string("pipeline: ") + s.message();
 		return false;
 	}

@@ -149,7 +149,9 @@ const char kTrackerOptionsUsage[] =
 	"  --particles N     particle count (default: the model's, else 500)\n"
 	"  --seed S          random seed (default 1)\n"
 	"  --param NAME=V    override a tracker parameter of the model image (lambda,\n"
-	"                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate)\n";
+	"                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate,\n"
+	"                    refine_particles, refine_iterations, refine_step, refine_latent_scale,\n"
+	"                    blob_weight_exponent)\n";
 
 bool trackerOption(ArgReader &args, firmware::TrackerOptions &opts)
 {

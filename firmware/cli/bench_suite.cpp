@@ -121,6 +121,7 @@ struct Settings {
 	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf" };
 	std::vector<std::string> takes; // empty: all
 	int particles = 500;
+	std::vector<std::pair<std::string, float>> params; // --param NAME=V, every tracker
 	int segmentFrames = 90;
 	int backgroundFrames = 25;
 	bool forceLoss = true;
@@ -247,6 +248,7 @@ bool track(const Settings &s, const std::string &recording, const std::string &m
 		return false;
 	}
 	o.tracker.particles = s.particles;
+	o.tracker.params = s.params;
 	o.tracker.seed = uint64_t(run.seed);
 	o.forceLossFrames = forceLoss;
 	TrackRunResult res;
@@ -376,6 +378,8 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 	for (const auto &r : s.rigs)
 		m << " " << r;
 	m << ", " << s.particles << " particles";
+	for (const auto &[name, value] : s.params)
+		m << ", " << name << " = " << value;
 	if (anyIn)
 		m << ", held-out segments of " << s.segmentFrames << " frames after " << s.backgroundFrames
 		  << " empty-scene frames" << (s.forceLoss ? ", forced loss at the segment's middle frame" : "");
@@ -529,9 +533,12 @@ std::string json(const Settings &s, const std::vector<Run> &runs, double cpuTota
 		return std::string(b);
 	};
 	j << "{\"config\":\"" << s.config << "\",\"seeds\":" << s.seeds << ",\"seed_base\":" << s.seedBase
-	  << ",\"particles\":" << s.particles << ",\"segment_frames\":" << s.segmentFrames
-	  << ",\"background_frames\":" << s.backgroundFrames << ",\"forced_loss\":" << (s.forceLoss ? "true" : "false")
-	  << ",\"cpu_seconds\":" << num(cpuTotal) << ",\"runs\":[";
+	  << ",\"particles\":" << s.particles << ",\"params\":{";
+	for (size_t i = 0; i < s.params.size(); ++i)
+		j << (i ? "," : "") << "\"" << s.params[i].first << "\":" << num(s.params[i].second);
+	j << "},\"segment_frames\":" << s.segmentFrames << ",\"background_frames\":" << s.backgroundFrames
+	  << ",\"forced_loss\":" << (s.forceLoss ? "true" : "false") << ",\"cpu_seconds\":" << num(cpuTotal)
+	  << ",\"runs\":[";
 	for (size_t i = 0; i < runs.size(); ++i) {
 		const Run &r = runs[i];
 		j << (i ? ",\n" : "\n") << "{\"take\":\"" << r.take << "\",\"rig\":\"" << r.rig << "\",\"tracker\":\""
@@ -578,7 +585,8 @@ bool parseRanges(const std::string &v, std::vector<std::pair<int, int>> &out)
 
 const char kUsageText[] =
 	"usage: pirouette bench suite CONFIG.yaml --out DIR [--seeds N] [--seed-base B] [--rigs sim4,sim5]\n"
-	"             [--trackers ours,fomm,pose-vlmm,apf] [--particles 500] [--segment-frames 90]\n"
+	"             [--trackers ours,fomm,pose-vlmm,apf] [--particles 500] [--param NAME=V ...]\n"
+	"             [--segment-frames 90]\n"
 	"             [--background-frames 25] [--takes NAME,...] [--no-forced-loss] [--no-appearance]\n"
 	"             [--no-budget] [--ood-clip ASF,AMC --ood-frames A-B[,C-D] [--ood-only]] [--quick] [-v]\n"
 	"  leave-one-take-out accuracy suite (docs/results.md); --quick: 2 seeds, ours only\n";
@@ -614,7 +622,14 @@ int benchSuite(int argc, char **argv)
 			args.stringList(s.takes);
 		else if (args.is("--particles"))
 			args.intValue(s.particles, 1, 1 << 20);
-		else if (args.is("--segment-frames"))
+		else if (args.is("--param")) {
+			// Tracker parameters (pirouette track --param), for every run.
+			std::string v, err;
+			firmware::TrackerOptions o;
+			if (args.value(v) && !firmware::parseTrackerParam(v.c_str(), o, &err))
+				args.fail(err);
+			s.params.insert(s.params.end(), o.params.begin(), o.params.end());
+		} else if (args.is("--segment-frames"))
 			args.intValue(s.segmentFrames, 1, 1'000'000);
 		else if (args.is("--background-frames"))
 			args.intValue(s.backgroundFrames, 21, 100'000);

@@ -310,7 +310,9 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	if (!loadModel(cfg, opts, bundle, rep, error) || !buildTracker(cfg, rig, bundle, rep, error))
 		return false;
 	TrackingPipeline pipeline;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock); !s) {
+	PipelineConfig pc;
+	pc.scorer = bundle.scorer;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock, pc); !s) {
 		*error = std::string("tracking pipeline: ") + s.message();
 		return false;
 	}

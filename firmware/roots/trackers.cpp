@@ -40,10 +40,16 @@ const char *trackerKindName(TrackerKind k)
 
 bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *error)
 {
-	static const char *const kNames[] = {
-		"lambda",           "root_pos_sigma_mm", "root_rot_sigma_rad", "weight_power",       "switch_keep_gate",
-		"refine_particles", "refine_iterations", "refine_step",        "refine_latent_scale"
-	};
+	static const char *const kNames[] = { "lambda",
+					      "root_pos_sigma_mm",
+					      "root_rot_sigma_rad",
+					      "weight_power",
+					      "switch_keep_gate",
+					      "refine_particles",
+					      "refine_iterations",
+					      "refine_step",
+					      "refine_latent_scale",
+					      "blob_weight_exponent" };
 	const std::string t = text;
 	const size_t eq = t.find('=');
 	const std::string name = t.substr(0, eq);
@@ -54,7 +60,7 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 		*error = "--param " + t +
 			 ": expected name=value with name one of lambda, root_pos_sigma_mm, "
 			 "root_rot_sigma_rad, weight_power, switch_keep_gate, refine_particles, refine_iterations, "
-			 "refine_step, refine_latent_scale";
+			 "refine_step, refine_latent_scale, blob_weight_exponent";
 		return false;
 	}
 	char *end = nullptr;
@@ -99,6 +105,8 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 
 	core::FilterConfig fc;
 	core::filterConfigFromView(v, fc);
+	scorer = core::BlobScorerConfig{};
+	core::scorerConfigFromView(v, scorer);
 	for (const auto &[name, value] : opts.params) {
 		if (name == "lambda")
 			fc.lambda = value;
@@ -118,6 +126,8 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 			fc.refine.stepScale = value;
 		else if (name == "refine_latent_scale")
 			fc.refine.latentScale = value;
+		else if (name == "blob_weight_exponent")
+			scorer.blobWeightExponent = value;
 	}
 	if (opts.particles > 0)
 		fc.particles = opts.particles;

@@ -31,10 +31,11 @@ struct TrackerOptions {
 	int apfLayers = 5;
 	// Overrides of the model image's tracker parameters, by their image
 	// names (lambda, root_pos_sigma_mm, root_rot_sigma_rad,
-	// weight_power, switch_keep_gate) and of the local refinement
+	// weight_power, switch_keep_gate), of the local refinement
 	// (refine_particles, refine_iterations, refine_step,
-	// refine_latent_scale; core::RefineConfig): `--param name=value` on the CLI
-	// (the particle count has its own option, `particles`).
+	// refine_latent_scale; core::RefineConfig) and of the likelihood
+	// (blob_weight_exponent; core::BlobScorerConfig): `--param name=value`
+	// on the CLI (the particle count has its own option, `particles`).
 	std::vector<std::pair<std::string, float>> params;
 };
 
@@ -53,6 +54,9 @@ struct TrackerBundle {
 	core::PoseSpaceVlmmFilter poseFilter;
 	core::AnnealedParticleFilter apf;
 	core::PoseTracker *tracker = nullptr;
+	// The likelihood's settings from the image and the overrides; the
+	// caller hands them to the pipeline (PipelineConfig::scorer).
+	core::BlobScorerConfig scorer{};
 
 	// Loads the image (path), builds the tracker. error: a readable reason.
 	Status build(const std::string &modelPath, float trackingFps, const TrackerOptions &opts, std::string *error);

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "pirouette/core/blob_scorer.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -92,9 +94,16 @@ struct Reference {
 	double position = 0, colour = 0;
 };
 
-Reference referenceKl(const evidence::BlobMixture &f, const evidence::BlobMixture &g, bool reversed)
+// gamma: each blob's term weighted by alpha_i^gamma scaled to sum alpha
+// (BlobScorerConfig::blobWeightExponent; 1 = eq. (6) as printed).
+Reference referenceKl(const evidence::BlobMixture &f, const evidence::BlobMixture &g, bool reversed, double gamma = 1.0)
 {
 	Reference r;
+	double sumAlpha = 0, sumPow = 0;
+	for (int i = 0; i < f.count; ++i) {
+		sumAlpha += f.weight[size_t(i)];
+		sumPow += std::pow(double(f.weight[size_t(i)]), gamma);
+	}
 	for (int i = 0; i < f.count; ++i) {
 		const evidence::BlobMixture &a = reversed ? g : f, &b = reversed ? f : g;
 		const Eigen::Matrix3d Sa = a.cov[size_t(i)].cast<double>(), Sb = b.cov[size_t(i)].cast<double>();
@@ -106,8 +115,9 @@ Reference referenceKl(const evidence::BlobMixture &f, const evidence::BlobMixtur
 		const double dc2 = (b.colour[size_t(i)] - a.colour[size_t(i)]).cast<double>().squaredNorm();
 		const double klc = 0.5 * (3.0 * std::log(vb / va) - 3.0 + 3.0 * va / vb + dc2 / vb);
 		const double alpha = f.weight[size_t(i)], beta = g.weight[size_t(i)];
-		r.position += alpha * (kl + std::log(alpha / beta));
-		r.colour += alpha * klc;
+		const double w = std::pow(alpha, gamma) * sumAlpha / sumPow;
+		r.position += w * (kl + std::log(alpha / beta));
+		r.colour += w * klc;
 	}
 	return r;
 }
@@ -179,6 +189,118 @@ TEST(BlobScorer, ScoresTheStandardDirectionWithTheColourTerm)
 	b.rootPos = pose.rootPos;
 	ASSERT_TRUE(scorer.score(b, rows));
 	EXPECT_FLOAT_EQ(rows[0], scorer.scorePose(pose));
+}
+
+TEST(BlobScorer, BlobWeightExponentWeightsEachBlobsTerm)
+{
+	// Eq. (6) weights each blob's term by alpha_i, its share of the body's
+	// volume: the hands carry a fraction of a percent. blobWeightExponent
+	// gamma weights them by alpha_i^gamma (scaled to sum alpha) instead;
+	// checked against the double-precision reference for several gamma on
+	// evidence that differs from the particle in every blob.
+	Scene s;
+	BlobKlScorer scorer;
+	BlobScorerConfig c;
+	c.colourWeight = 1.f;
+	ASSERT_TRUE(scorer.init(s.body, s.appearance, c));
+	Pose pose;
+	pose.rootPos[1] = 1000.f;
+	pose.jointAngles[3] = 0.4f;
+	pose.jointAngles[14] = 0.6f;
+	evidence::BlobMixture f, g;
+	s.evidenceFor(pose, f);
+	g = f;
+	double betaSum = 0;
+	for (int i = 0; i < g.count; ++i) {
+		const size_t k = size_t(i);
+		g.cov[k] *= 1.3f + 0.07f * float(i);
+		g.mean[k] += Eigen::Vector3f(25.f * float(i % 3), -5.f, 3.f + float(i));
+		g.refresh(i);
+		g.colour[k] += Eigen::Vector3f(0.05f, -0.05f, 0.1f);
+		g.colourVar[k] = 0.03f;
+		g.weight[k] *= 1.f + 0.3f * float(i % 3);
+		betaSum += g.weight[k];
+	}
+	for (int i = 0; i < g.count; ++i)
+		g.weight[size_t(i)] = float(g.weight[size_t(i)] / betaSum);
+	scorer.setEvidence(g);
+
+	double sumAlpha = 0, minAlpha = 1, maxAlpha = 0;
+	for (int i = 0; i < f.count; ++i) {
+		sumAlpha += f.weight[size_t(i)];
+		minAlpha = std::min(minAlpha, double(f.weight[size_t(i)]));
+		maxAlpha = std::max(maxAlpha, double(f.weight[size_t(i)]));
+	}
+	// The premise: the volume weights span more than two decades.
+	ASSERT_GT(maxAlpha / minAlpha, 30.0);
+
+	const float reference = scorer.scorePoseReference(pose);
+	double last = -1;
+	for (float gamma : { 1.f, 0.5f, 0.25f, 0.f }) {
+		c.blobWeightExponent = gamma;
+		scorer.setConfig(c);
+		const Reference r = referenceKl(f, g, false, gamma);
+		const double want = r.position + r.colour;
+		const double got = scorer.scorePose(pose);
+		EXPECT_NEAR(got, want, 1e-3 * want) << "gamma " << gamma;
+		// The terms' weights: alpha^gamma, scaled to sum alpha.
+		double sumW = 0;
+		for (int i = 0; i < scorer.blobCount(); ++i)
+			sumW += scorer.termWeights()[i];
+		EXPECT_NEAR(sumW, sumAlpha, 1e-5) << "gamma " << gamma;
+		const double spread =
+			double(*std::max_element(scorer.termWeights(), scorer.termWeights() + scorer.blobCount())) /
+			double(*std::min_element(scorer.termWeights(), scorer.termWeights() + scorer.blobCount()));
+		EXPECT_NEAR(spread, std::pow(maxAlpha / minAlpha, double(gamma)), 1e-3 * spread) << "gamma " << gamma;
+		// The weightings differ on this case, so the check above tells them apart.
+		if (last >= 0) {
+			EXPECT_GT(std::fabs(got - last), 1e-2 * want) << "gamma " << gamma;
+		}
+		last = got;
+		// The monitors' score keeps eq. (6) as printed, whatever gamma.
+		EXPECT_EQ(scorer.scorePoseReference(pose), reference) << "gamma " << gamma;
+	}
+	// gamma = 1 is eq. (6) as printed, bit for bit (the weights are alpha).
+	c.blobWeightExponent = 1.f;
+	scorer.setConfig(c);
+	EXPECT_EQ(scorer.scorePose(pose), reference);
+	for (int i = 0; i < scorer.blobCount(); ++i)
+		EXPECT_EQ(scorer.termWeights()[i], f.weight[size_t(i)]);
+	// A bad exponent is refused by init().
+	c.blobWeightExponent = -1.f;
+	BlobKlScorer bad;
+	EXPECT_FALSE(bad.init(s.body, s.appearance, c));
+}
+
+TEST(BlobScorer, SmallerExponentGivesTheForearmAndHandMoreSay)
+{
+	// What the exponent is for: an error of the forearm and hand alone (an
+	// elbow bend) against one of the whole body (the root shifted), the
+	// arm's share of the score grows as gamma falls (its blobs are small).
+	Scene s;
+	BlobKlScorer scorer;
+	BlobScorerConfig c;
+	c.colourWeight = 0.f;
+	ASSERT_TRUE(scorer.init(s.body, s.appearance, c));
+	Pose truth;
+	truth.rootPos[1] = 1000.f;
+	evidence::BlobMixture g;
+	s.evidenceFor(truth, g);
+	scorer.setEvidence(g);
+	Pose arm = truth, root = truth;
+	for (int j = 0; j < body::kNumDof; ++j)
+		if (std::string(body::kDofs[size_t(j)].name) == "l_elbow")
+			arm.jointAngles[j] += 0.5f;
+	root.rootPos[0] += 20.f;
+	double last = 0;
+	for (float gamma : { 1.f, 0.5f, 0.f }) {
+		c.blobWeightExponent = gamma;
+		scorer.setConfig(c);
+		const double ratio = double(scorer.scorePose(arm)) / double(scorer.scorePose(root));
+		printf("gamma %.1f: D(elbow 0.5 rad) / D(root 20 mm) = %.3f\n", double(gamma), ratio);
+		EXPECT_GT(ratio, 1.2 * last) << "gamma " << gamma;
+		last = ratio;
+	}
 }
 
 TEST(BlobScorer, FilterTracksSyntheticMotionThroughBlobs)

@@ -55,10 +55,22 @@ Status BlobKlScorer::init(const body::BodyModelF &body, const evidence::Appearan
 		shapeLogDet_[i] = std::log(det);
 		alpha_[i] = s.weight;
 	}
+	if (!(std::isfinite(config.blobWeightExponent) && config.blobWeightExponent >= 0.f))
+		return Status::error(-EINVAL, "blob scorer: blob weight exponent must be finite and >= 0");
+	setConfig(config);
 	return Status::ok();
 }
 
-float BlobKlScorer::divergenceOf(const std::array<body::BoneFrame<float>, body::kNumSegments> &bones)
+void BlobKlScorer::setConfig(const BlobScorerConfig &c)
+{
+	config_ = c;
+	// A bad exponent (not finite or < 0) falls back to eq. (6) as printed.
+	if (!blobTermWeights(blobs_, alpha_.data(), config_.blobWeightExponent, weight_.data()))
+		(void)blobTermWeights(blobs_, alpha_.data(), 1.f, weight_.data());
+}
+
+float BlobKlScorer::divergenceOf(const std::array<body::BoneFrame<float>, body::kNumSegments> &bones,
+				 const float *weight)
 {
 	const evidence::BlobMixture &g = *observed_;
 	const auto shapes = appearance_->shapes();
@@ -81,7 +93,8 @@ float BlobKlScorer::divergenceOf(const std::array<body::BoneFrame<float>, body::
 		blobKl[i] = kl > 0.f ? kl : 0.f;
 		beta[i] = g.weight[i];
 	}
-	return mixtureKl(n, alpha_.data(), beta, blobKl, config_.betaFloor);
+	// Eq. (6), each blob's term weighted by weight[i] (alpha_i: as printed).
+	return mixtureKl(n, weight, alpha_.data(), beta, blobKl, config_.betaFloor);
 }
 
 Status BlobKlScorer::score(const PoseBatch &poses, float *divergence)
@@ -95,7 +108,7 @@ Status BlobKlScorer::score(const PoseBatch &poses, float *divergence)
 	for (int i = 0; i < poses.count; ++i) {
 		poseFromBatch(poses, i, pose);
 		body::boneFrames(body_, pose, bones);
-		divergence[i] = divergenceOf(bones);
+		divergence[i] = divergenceOf(bones, weight_.data());
 	}
 	return Status::ok();
 }
@@ -108,7 +121,18 @@ float BlobKlScorer::scorePose(const Pose &p)
 	poseFromEstimate(p, pose);
 	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
 	body::boneFrames(body_, pose, bones);
-	return divergenceOf(bones);
+	return divergenceOf(bones, weight_.data());
+}
+
+float BlobKlScorer::scorePoseReference(const Pose &p)
+{
+	if (!appearance_ || !observed_)
+		return INFINITY;
+	body::Pose<float> pose;
+	poseFromEstimate(p, pose);
+	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+	body::boneFrames(body_, pose, bones);
+	return divergenceOf(bones, alpha_.data());
 }
 
 } // namespace pirouette::core

@@ -62,6 +62,15 @@ void filterConfigFromView(const model::ModelView &v, FilterConfig &c)
 	c.rootRotSigmaRad = v.param("root_rot_sigma_rad", c.rootRotSigmaRad);
 	c.weightPower = v.param("weight_power", c.weightPower);
 	c.switchKeepGate = v.param("switch_keep_gate", c.switchKeepGate);
+	c.refine.particles = int(v.param("refine_particles", float(c.refine.particles)));
+	c.refine.iterations = int(v.param("refine_iterations", float(c.refine.iterations)));
+	c.refine.stepScale = v.param("refine_step", c.refine.stepScale);
+	c.refine.latentScale = v.param("refine_latent_scale", c.refine.latentScale);
+}
+
+void scorerConfigFromView(const model::ModelView &v, BlobScorerConfig &c)
+{
+	c.blobWeightExponent = v.param("blob_weight_exponent", c.blobWeightExponent);
 }
 
 int blobShapesFromView(const model::ModelView &v, std::span<evidence::BlobShape> out)

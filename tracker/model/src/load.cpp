@@ -107,6 +107,11 @@ constexpr ParamRange kParamRanges[] = {
 	{ "root_rot_sigma_rad", 0.f, 10.f, false },
 	{ "weight_power", 0.f, 100.f, false },
 	{ "switch_keep_gate", 0.f, 1e3f, false },
+	{ "blob_weight_exponent", 0.f, 4.f, false },
+	{ "refine_particles", 0.f, 64.f, true },
+	{ "refine_iterations", 0.f, 50.f, true },
+	{ "refine_step", 1e-3f, 100.f, false },
+	{ "refine_latent_scale", 1e-4f, 10.f, false },
 };
 
 // The smaller of the caller's limits and the compiled ones, field by field.

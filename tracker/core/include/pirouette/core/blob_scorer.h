@@ -16,11 +16,23 @@ struct BlobScorerConfig {
 	// subject's colours are learnt).
 	float colourWeight = 1.f;
 	float betaFloor = 1e-3f; // eq. (6): evidence blob with no support
+	// Weight of each blob's term in eq. (6): w_i ~ alpha_i^gamma, scaled to
+	// sum alpha (kl.h blobTermWeights). gamma = 1 is eq. (6) as printed:
+	// the mixture weights alpha_i, which are the blobs' shares of the body's
+	// volume (model_adapter.cpp defaultBlobShapes), so the two hand blobs
+	// carry ~0.4 % of the divergence and a hand 300 mm off moves it less
+	// than a torso blob 10 mm off. gamma < 1 gives the extremities more say
+	// (0: every blob the same). Model parameter `blob_weight_exponent`
+	// (`--param blob_weight_exponent=G`); how the default was chosen:
+	// docs/decisions.md. The ln(alpha_i / beta_i) term does not depend on
+	// the particle; it keeps alpha.
+	float blobWeightExponent = 1.f;
 };
 
 // The likelihood of §6.2: for each particle, generate its appearance model
 // (float FK + blobs attached to the bones, §6.1) and compare it with the image
-// evidence by eq. (6) with the standard closed form of D_KL(f_i || g_i) (see
+// evidence by eq. (6) (each blob's term weighted as
+// BlobScorerConfig::blobWeightExponent says) with the standard closed form of D_KL(f_i || g_i) (see
 // kl.h for the direction and the eq. (7) erratum). The evidence blobs' inverse
 // covariances and log-determinants come prepared with the BlobMixture; the
 // particle blobs' log-determinants are rotation-invariant, so they are taken
@@ -33,16 +45,24 @@ public:
 		    const BlobScorerConfig &config = {});
 	// The evidence G for this frame (kept by reference until the next call).
 	void setEvidence(const evidence::BlobMixture &observed) { observed_ = &observed; }
-	void setConfig(const BlobScorerConfig &c) { config_ = c; }
+	// Also recomputes the blob terms' weights (no allocation).
+	void setConfig(const BlobScorerConfig &c);
 	const BlobScorerConfig &config() const { return config_; }
 
 	Status score(const PoseBatch &poses, float *divergence) override;
 
 	// Divergence of one pose (for tests and the estimate's report).
 	float scorePose(const Pose &pose);
+	// The same with the reference weighting of eq. (6) (w = alpha, whatever
+	// blobWeightExponent says): for monitors whose thresholds are set on
+	// that scale (the heading check, the out-of-model flag).
+	float scorePoseReference(const Pose &pose);
+	// The weight of each blob's term (blobCount() values).
+	const float *termWeights() const { return weight_.data(); }
+	int blobCount() const { return blobs_; }
 
 private:
-	float divergenceOf(const std::array<body::BoneFrame<float>, body::kNumSegments> &bones);
+	float divergenceOf(const std::array<body::BoneFrame<float>, body::kNumSegments> &bones, const float *weight);
 
 	body::BodyModelF body_{};
 	const evidence::AppearanceModel *appearance_ = nullptr;
@@ -52,6 +72,7 @@ private:
 	std::array<Eigen::Matrix3f, evidence::kMaxBlobs> shapeCov_{}; // bone frame
 	std::array<float, evidence::kMaxBlobs> shapeLogDet_{};
 	std::array<float, evidence::kMaxBlobs> alpha_{};
+	std::array<float, evidence::kMaxBlobs> weight_{}; // w_i of the blob terms
 };
 
 // Converts one row of a batch into the body model's pose type.

@@ -127,17 +127,57 @@ float klDivergence(const Gaussian<D> &f, const Gaussian<D> &g)
 // floored at betaFloor (an evidence blob with no support should cost a lot,
 // not infinity). The sum is clamped at 0: the ln-term can make the
 // approximation slightly negative, and the weight mapping needs D >= 0.
-inline float mixtureKl(int n, const float *alpha, const float *beta, const float *blobKl, float betaFloor = 1e-6f)
+//
+// The weighted form: each blob's term is weighted by w_i instead of alpha_i,
+//   sum_i w_i ( D_KL(f_i || g_i) + ln(alpha_i / beta_i) ),
+// which is eq. (6) for w == alpha (BlobScorerConfig::blobWeightExponent says
+// why another w). Blobs with alpha_i == 0 or w_i == 0 contribute nothing.
+inline float mixtureKl(int n, const float *weight, const float *alpha, const float *beta, const float *blobKl,
+		       float betaFloor)
 {
 	float sum = 0.f;
 	for (int i = 0; i < n; ++i) {
 		const float a = alpha[i];
-		if (!(a > 0.f))
+		const float w = weight[i];
+		if (!(a > 0.f) || !(w > 0.f))
 			continue;
 		const float b = beta[i] > betaFloor ? beta[i] : betaFloor;
-		sum += a * (blobKl[i] + std::log(a / b));
+		sum += w * (blobKl[i] + std::log(a / b));
 	}
 	return sum > 0.f ? sum : 0.f;
+}
+
+inline float mixtureKl(int n, const float *alpha, const float *beta, const float *blobKl, float betaFloor = 1e-6f)
+{
+	return mixtureKl(n, alpha, alpha, beta, blobKl, betaFloor);
+}
+
+// The per-blob weights of the weighted form: w_i proportional to
+// alpha_i^gamma, scaled so that sum w = sum alpha (the divergence keeps its
+// scale). gamma = 1 gives w = alpha exactly (eq. (6) as printed), gamma = 0
+// equal weights. Blobs with alpha_i <= 0 get w_i = 0. Returns false (w all
+// 0) when gamma is not finite and >= 0 or no alpha_i > 0.
+inline bool blobTermWeights(int n, const float *alpha, float gamma, float *w)
+{
+	const bool okGamma = std::isfinite(gamma) && gamma >= 0.f;
+	double sumAlpha = 0.0, sumPow = 0.0;
+	for (int i = 0; i < n; ++i) {
+		w[i] = 0.f;
+		if (!okGamma || !(alpha[i] > 0.f))
+			continue;
+		w[i] = gamma == 1.f ? alpha[i] : std::pow(alpha[i], gamma);
+		sumAlpha += alpha[i];
+		sumPow += w[i];
+	}
+	if (!(sumPow > 0.0)) {
+		for (int i = 0; i < n; ++i)
+			w[i] = 0.f;
+		return false;
+	}
+	if (gamma != 1.f)
+		for (int i = 0; i < n; ++i)
+			w[i] = float(double(w[i]) * sumAlpha / sumPow);
+	return true;
 }
 
 } // namespace pirouette::core

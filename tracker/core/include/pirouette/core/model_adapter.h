@@ -4,6 +4,7 @@
 #include <span>
 
 #include "pirouette/body/body_model.h"
+#include "pirouette/core/blob_scorer.h"
 #include "pirouette/core/latent_model.h"
 #include "pirouette/core/particle_filter.h"
 #include "pirouette/evidence/appearance.h"
@@ -25,11 +26,16 @@ namespace pirouette::core {
 //                               (then scaled by 1/trackingFps), 0 (default)
 //                               when per frame, as §5.4 writes it.
 //   particles, lambda, root_pos_sigma_mm, root_rot_sigma_rad, weight_power,
-//   switch_keep_gate            FilterConfig fields (filterConfigFromView).
+//   switch_keep_gate, refine_particles, refine_iterations, refine_step,
+//   refine_latent_scale         FilterConfig fields (filterConfigFromView).
+//   blob_weight_exponent        BlobScorerConfig::blobWeightExponent
+//                               (scorerConfigFromView).
 Status latentModelFromView(const model::ModelView &view, float trackingFps, LatentModel &out);
 
 // Overrides the FilterConfig fields the image sets (keys above).
 void filterConfigFromView(const model::ModelView &view, FilterConfig &config);
+// Overrides the BlobScorerConfig fields the image sets (keys above).
+void scorerConfigFromView(const model::ModelView &view, BlobScorerConfig &config);
 
 // The appearance blobs of the image (the schema stores evidence::BlobShape
 // records verbatim; the subject's body is ModelView::body()). Returns the
