@@ -53,12 +53,17 @@ int benchSpeed(int argc, char **argv)
 			std::string k;
 			if (args.value(k) && !firmware::parseTrackerKind(k.c_str(), topt.kind))
 				args.fail("--tracker: expected ours, fomm, pose-vlmm or apf, got '" + k + "'");
+		} else if (args.is("--param")) {
+			std::string v, err;
+			if (args.value(v) && !firmware::parseTrackerParam(v.c_str(), topt, &err))
+				args.fail(err);
 		} else
 			args.unknown();
 	}
 	if (args.failed()) {
 		fprintf(stderr,
-			"%s\nusage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n",
+			"%s\nusage: pirouette bench speed --model M [--particles 100,200,...] [--frames N] [--tracker T]\n"
+			"                           [--param NAME=V ...]\n",
 			args.error().c_str());
 		return 2;
 	}
@@ -81,7 +86,7 @@ int benchSpeed(int argc, char **argv)
 			return 1;
 		}
 		core::BlobKlScorer scorer;
-		(void)scorer.init(b.body, appearance);
+		(void)scorer.init(b.body, appearance, b.scorer);
 		// Evidence: the appearance of the tracker's first predicted pose, a
 		// stand-in of the same size as a real blob fit.
 		(void)b.tracker->predict();
