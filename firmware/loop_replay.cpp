@@ -138,9 +138,21 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 	(void)session.trigger().start();
 
 	firmware::TrackingPipeline pipeline;
+	// The stage times (the suite's "evidence + core ms") in this thread's
+	// CPU time: the frame budget is CPU time on one core, and wall clock on
+	// a shared machine counts the other processes' time too.
+	struct ThreadCpuClock final : hal::Clock {
+		int64_t nowNs() const override
+		{
+			timespec ts{};
+			clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+			return int64_t(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+		}
+		void sleepUntilNs(int64_t) override {}
+	} cpuClock;
 	firmware::PipelineConfig pc;
 	pc.scorer = bundle.scorer;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, clock, pc); !s) {
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, cpuClock, pc); !s) {
 		*error = std::string("pipeline: ") + s.message();
 		return false;
 	}

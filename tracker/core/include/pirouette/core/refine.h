@@ -27,8 +27,11 @@
 namespace pirouette::core {
 
 struct RefineConfig {
-	int particles = 16;        // best particles refined per frame (0: off)
-	int iterations = 2;        // descent steps per refined particle
+	// 64 x 4: the most refinement inside the frame budget, chosen on the
+	// suite's tuning split (docs/decisions.md "Refinement of 64 particles
+	// x 4 steps").
+	int particles = 64;        // best particles refined per frame (0: off)
+	int iterations = 4;        // descent steps per refined particle
 	float latentScale = 0.05f; // latent unit scale, times the pseudo-inputs' per-dim sd
 	float posScaleMm = 20.f;   // root position scale
 	float yawScaleRad = 0.05f; // heading scale
