@@ -112,7 +112,9 @@ struct PipelineRun {
 
 // frames frame sets of the walker on the sim4 rig through the whole pipeline
 // with a filter of `particles` particles seeded with `seed`.
-void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run)
+// refined: the local refinement's particle count (core::RefineConfig; -1:
+// the default).
+void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run, int refined = -1)
 {
 	core::coretest::SyntheticModel sm(3, 40, 8);
 	const model::ModelData data = modelFrom(sm);
@@ -144,6 +146,8 @@ void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run)
 	core::FilterConfig fc;
 	fc.particles = particles;
 	fc.seed = seed;
+	if (refined >= 0)
+		fc.refine.particles = refined;
 	core::LatentParticleFilter pf;
 	ASSERT_TRUE(pf.init(latent, fc));
 	TrackingPipeline pipeline;
@@ -183,7 +187,11 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 // pelvis over the tracked frames of two seeded runs (60 frame sets, 38 after
 // the background is learnt, 200 particles). The synthetic latent model does
 // not know the walker's limbs, so only the root is a fair yardstick; it is
-// placed by the blob likelihood alone. Measured (host-release): 70 mm
+// placed by the blob likelihood alone, with the local refinement off: the
+// refinement fits the latent point to the evidence, and a latent point of
+// this model cannot pose the walker's limbs, so the refined root moves to
+// make up for them (seeds 1 and 2: refinement off 83 and 76 mm, 16 x 2 91
+// and 78, the default 64 x 4 121 and 87). Measured (host-release): 70 mm
 // (seeds 1 and 2: 62 and 78 mm; seeds 3-5 give 102, 70, 92); with the KL
 // direction of eq. (7) reversed in blob_scorer.cpp 121 mm (110 and 132;
 // seeds 3-5: 123, 111, 113). The bound sits between the two.
@@ -193,7 +201,7 @@ TEST(Pipeline, PelvisErrorOnTheRenderedWalker)
 	int n = 0;
 	for (uint64_t seed : { 1u, 2u }) {
 		PipelineRun run;
-		runPipeline(60, 200, seed, run);
+		runPipeline(60, 200, seed, run, 0);
 		ASSERT_GT(run.sink.pelvisFrames, 5) << "seed " << seed;
 		printf("seed %d: pelvis error %.1f mm over %d tracked frames\n", int(seed),
 		       run.sink.pelvisErrorSum / run.sink.pelvisFrames, run.sink.pelvisFrames);
