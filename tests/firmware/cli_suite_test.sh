@@ -80,6 +80,12 @@ check "rerun exits 0" test $? -eq 0
 check "rerun reuses the model" grep -q "cached" "$T/err"
 check "rerun renders nothing" test "$(grep -c rendered "$T/err")" -eq 0
 check "rerun, same tables (seeded)" cmp -s <(grep '^| 13_30' "$T/out") <(grep '^| 13_30' "$T/out2")
+"$P" "${S[@]}" --param refine_particles=0 --param blob_weight_exponent=0.5 >"$T/out3" 2>"$T/err"
+check "--param run exits 0" test $? -eq 0
+check "--param in the settings line" grep -q "refine_particles = 0, blob_weight_exponent = 0.5" "$T/suite/suite.md"
+check "--param in suite.json" grep -q '"params":{"refine_particles":0.000,"blob_weight_exponent":0.500}' \
+	"$T/suite/suite.json"
+check "--param changes the track" bash -c "! cmp -s <(grep '^| 13_30_jj | sim4 | ours' '$T/out') <(grep '^| 13_30_jj | sim4 | ours' '$T/out3')"
 
 expect_fail 1 "--takes: 'nope' is not a take of" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" \
 	--out "$T/s2" --takes nope
@@ -87,6 +93,8 @@ expect_fail 2 "--ood-clip and --ood-frames go together" "$P" bench suite "$SRC/t
 	--out "$T/s2" --ood-clip a.asf,b.amc
 expect_fail 2 "--trackers: expected ours, fomm, pose-vlmm or apf, got 'best'" \
 	"$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/s2" --trackers best
+expect_fail 2 "--param nope=1: expected name=value" \
+	"$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/s2" --param nope=1
 expect_fail 2 "CONFIG and --out are required" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml"
 
 echo "$fails failure(s)"
