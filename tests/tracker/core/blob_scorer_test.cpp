@@ -313,6 +313,10 @@ TEST(BlobScorer, FilterTracksSyntheticMotionThroughBlobs)
 	c.particles = 150;
 	c.weightPower = 2.f;
 	c.rootPosSigmaMm = 5.f;
+	// The refinement as when the bound below was set (the default 64 x 4
+	// takes 150 s under ASan here).
+	c.refine.particles = 16;
+	c.refine.iterations = 2;
 	LatentParticleFilter pf;
 	ASSERT_TRUE(pf.init(sm.model, c));
 	RootHint hint;
