@@ -43,7 +43,8 @@ int benchSpeed(int argc, char **argv)
 	int frames = 300;
 	firmware::TrackerOptions topt;
 	const char *usageText =
-		"usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n";
+		"usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
+		"                           [--param NAME=V ...]\n";
 	if (wantsHelp(argc, argv, 1)) {
 		fputs(usageText, stdout);
 		return 0;
@@ -60,6 +61,10 @@ int benchSpeed(int argc, char **argv)
 			std::string k;
 			if (args.value(k) && !firmware::parseTrackerKind(k.c_str(), topt.kind))
 				args.fail("--tracker: expected ours, fomm, pose-vlmm or apf, got '" + k + "'");
+		} else if (args.is("--param")) {
+			std::string v, err;
+			if (args.value(v) && !firmware::parseTrackerParam(v.c_str(), topt, &err))
+				args.fail(err);
 		} else
 			args.unknown();
 	}
@@ -87,7 +92,7 @@ int benchSpeed(int argc, char **argv)
 			return 1;
 		}
 		core::BlobKlScorer scorer;
-		(void)scorer.init(b.body, appearance);
+		(void)scorer.init(b.body, appearance, b.scorer);
 		// Evidence: the appearance of the tracker's first predicted pose, a
 		// stand-in of the same size as a real blob fit.
 		(void)b.tracker->predict();

@@ -389,7 +389,9 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		PLOG(Image, Warn, "model: %s", n.c_str());
 	TrackerBundle &bundle = *bundlePtr;
 	TrackingPipeline pipeline;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock); !s) {
+	PipelineConfig pc;
+	pc.scorer = bundle.scorer;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock, pc); !s) {
 		*error = std::string("tracking pipeline: ") + s.message();
 		return false;
 	}
