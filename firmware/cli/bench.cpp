@@ -347,6 +347,7 @@ int runBench(int argc, char **argv)
 const Subcommand kBenchSubs[] = { { "speed" },
 				  { "accuracy" },
 				  { "evidence" },
+				  { "floor" },
 #ifdef PIROUETTE_HAVE_BENCH_SUITE
 				  { "suite" },
 #endif
@@ -354,7 +355,7 @@ const Subcommand kBenchSubs[] = { { "speed" },
 
 static const Registrar kReg{
 	{ "bench",
-	  "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines), evidence (fit from the truth)",
+	  "tracker benchmarks: speed (core time vs particles), accuracy (ours vs baselines), evidence (fit from the truth), floor (the model floor taken apart)",
 	  runBench, kBenchSubs }
 };
 

@@ -34,7 +34,7 @@ check "placed render says where" grep -q "placed at x 300 mm, z -200 mm, heading
 awk -F, '$2 == "pelvis" { x += $3; z += $5; n++ } END { exit !(n == 8 && (x / n - 300)^2 < 4 && (z / n + 200)^2 < 4) }' \
 	"$T/placed/groundtruth.csv"
 check "mean pelvis XZ = (300, -200) within 2 mm" test $? -eq 0
-expect_fail 1 "--start and --start-frame: give one of them" \
+expect_fail 2 "--start and --start-frame: give one of them" \
 	"$P" sim render synthetic --rig "$RIG" --out "$T/x" --start 1 --start-frame 3
 expect_fail 1 "placement needs a mocap clip" "$P" sim render synthetic --rig "$RIG" --out "$T/x" --place-seed 3
 expect_fail 1 "is past the clip's last frame" \

@@ -184,24 +184,25 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 }
 
 // An accuracy bound on the rendered clip: the mean 3-D error of the published
-// pelvis over the tracked frames of two seeded runs (60 frame sets, 38 after
+// pelvis over the tracked frames of two seeded runs (90 frame sets, 68 after
 // the background is learnt, 200 particles). The synthetic latent model does
 // not know the walker's limbs, so only the root is a fair yardstick; it is
 // placed by the blob likelihood alone, with the local refinement off: the
 // refinement fits the latent point to the evidence, and a latent point of
 // this model cannot pose the walker's limbs, so the refined root moves to
-// make up for them (seeds 1 and 2: refinement off 83 and 76 mm, 16 x 2 91
-// and 78, the default 64 x 4 121 and 87). Measured (host-release): 70 mm
-// (seeds 1 and 2: 62 and 78 mm; seeds 3-5 give 102, 70, 92); with the KL
-// direction of eq. (7) reversed in blob_scorer.cpp 121 mm (110 and 132;
-// seeds 3-5: 123, 111, 113). The bound sits between the two.
+// make up for them. The model supports 5-8 of the 15 blobs, so the fit
+// quality sits near the lost threshold and only 9-10 frames of a run are
+// tracked; 60 frame sets left 4-5 after the floor-only shadow band of the
+// silhouettes. Measured (host-release, 90 sets): seeds 1 and 2 73 and 87 mm
+// over 10 and 9 tracked frames; with 60 sets and the KL direction of eq. (7)
+// reversed in the scorer 121 mm (110 and 132). The bound sits between.
 TEST(Pipeline, PelvisErrorOnTheRenderedWalker)
 {
 	double sum = 0;
 	int n = 0;
 	for (uint64_t seed : { 1u, 2u }) {
 		PipelineRun run;
-		runPipeline(60, 200, seed, run, 0);
+		runPipeline(90, 200, seed, run, 0);
 		ASSERT_GT(run.sink.pelvisFrames, 5) << "seed " << seed;
 		printf("seed %d: pelvis error %.1f mm over %d tracked frames\n", int(seed),
 		       run.sink.pelvisErrorSum / run.sink.pelvisFrames, run.sink.pelvisFrames);
