@@ -36,7 +36,7 @@ endif()
 
 if(TARGET firmware_sim_motion AND TARGET hal_replay)
   target_sources(pirouette PRIVATE cli/sim.cpp cli/sim_render.cpp)
-  target_link_libraries(pirouette PRIVATE firmware_sim_motion hal_replay)
+  target_link_libraries(pirouette PRIVATE firmware_sim_motion hal_replay hal_replay_writer)
 endif()
 
 # Body model pose -> Unity humanoid bone rotations carried in the
@@ -90,6 +90,13 @@ if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_
     target_link_libraries(pirouette PRIVATE firmware_board_sim)
   else()
     target_sources(firmware_board PRIVATE roots/board_sim_none.cpp)
+  endif()
+  # The replay board (libspng): every build with hal_replay, cross included.
+  if(TARGET hal_replay)
+    target_sources(firmware_board PRIVATE roots/board_replay.cpp)
+    target_link_libraries(firmware_board PUBLIC hal_replay)
+  else()
+    target_sources(firmware_board PRIVATE roots/board_replay_none.cpp)
   endif()
   target_sources(pirouette PRIVATE cli/firmware.cpp)
   target_link_libraries(pirouette PRIVATE firmware_board)

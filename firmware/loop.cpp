@@ -192,11 +192,17 @@ void FrameLoop::process(const frameset::FrameSet &set)
 		pose.status |= hal::kPoseDeadlineMiss;
 		counters_.deadlineMisses++;
 	}
+	int64_t pacedNs = 0;
+	if (pacer_) {
+		// Paced output: wait for the real time of this edge (not processing).
+		pacer_->pace(in.triggerNs);
+		pacedNs = perf_->nowNs() - t3;
+	}
 	pose.publishNs = clock_->nowNs();
 	for (int i = 0; i < sinkCount_; ++i)
 		if (!sinks_[size_t(i)]->publish(pose))
 			counters_.sinkErrors++;
-	const int64_t t4 = perf_->nowNs();
+	const int64_t t4 = perf_->nowNs() - pacedNs;
 	addStage(Stage::Publish, t4 - t3);
 	counters_.frame.add(t4 - t2, config_.frameBudgetNs);
 	samples_[size_t(Series::Frame)].add(t4 - t2);

@@ -32,6 +32,7 @@
 #include "pirouette/hal/trigger.h"
 
 #include "loop_queue.h"
+#include "pacer.h"
 #include "realtime.h"
 
 namespace pirouette::firmware {
@@ -184,6 +185,13 @@ public:
 	void process(const frameset::FrameSet &set);
 	Status release(frameset::FrameSet &set) { return assembler_.release(set); }
 
+	// Paced output (virtual-clock boards, `pirouette firmware --realtime`):
+	// process() holds each pose until pacer->pace(trigger edge time) returns,
+	// right before the sinks, so poses leave at the rig's frame rate in real
+	// time. The wait is not processing time (not in `frame`, `publish` or the
+	// deadline). nullptr (default): publish at once. Set before running.
+	void setPacer(Pacer *pacer) { pacer_ = pacer; }
+
 	// Trigger loss: true while no edge came for LoopConfig::triggerLossNs.
 	bool triggerLost() const { return triggerLost_.load(std::memory_order_relaxed); }
 	// Time since the last edge (or since init()), Clock time base.
@@ -223,6 +231,7 @@ private:
 	hal::Clock *clock_ = nullptr;
 	hal::Clock *perf_ = nullptr;
 	FrameProcessor *processor_ = nullptr;
+	Pacer *pacer_ = nullptr;
 	std::array<hal::PoseSink *, kMaxSinks> sinks_{};
 	int sinkCount_ = 0;
 	int cameraCount_ = 0;

@@ -20,6 +20,14 @@ void Pacer::pace(int64_t streamNs)
 {
 	if (!clock_)
 		return;
+	paceOnce(streamNs);
+	stats_.lastOutNs = clock_->nowNs();
+	if (stats_.frames == 1)
+		stats_.firstOutNs = stats_.lastOutNs;
+}
+
+void Pacer::paceOnce(int64_t streamNs)
+{
 	stats_.frames++;
 	const int64_t now = clock_->nowNs();
 	const bool backwards = anchored_ && streamNs < lastStream_;

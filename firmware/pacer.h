@@ -27,6 +27,10 @@ struct PacerStats {
 	uint64_t late = 0;      // frames already past their time (published at once)
 	uint64_t reanchors = 0; // schedule restarts (stall > maxLag, time going back)
 	int64_t maxLateNs = 0;  // worst lateness of a frame that did not restart
+	// Real time at which pace() returned for the first and the last frame:
+	// the mean output period over the run (restarts included).
+	int64_t firstOutNs = 0, lastOutNs = 0;
+	double meanPeriodNs() const { return frames > 1 ? double(lastOutNs - firstOutNs) / double(frames - 1) : 0.0; }
 };
 
 class Pacer
@@ -44,6 +48,7 @@ public:
 	const PacerStats &stats() const { return stats_; }
 
 private:
+	void paceOnce(int64_t streamNs);
 	hal::Clock *clock_ = nullptr;
 	int64_t maxLagNs_ = 0;
 	bool anchored_ = false;

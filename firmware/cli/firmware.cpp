@@ -29,14 +29,18 @@ void onSignal(int) { gStop.store(true); }
 
 void usage(FILE *out)
 {
-	fprintf(out, "usage: pirouette firmware --config CFG.yaml [options]\n"
-		     "  --rig RIG.yaml     the rig (cameras, calibration); overrides `rig:` of the config\n"
-		     "  --recording DIR    sim board: replay this recording (pirouette sim render) instead of\n"
-		     "                     rendering the config's sim.clip live\n"
-		     "  --model M          model image (overrides tracker.model / slots of the config)\n"
-		     "  --frames N         stop after N frame sets, or N trigger periods once the trigger\n"
-		     "                     is lost (default: end of stream or Ctrl-C)\n"
-		     "  --board sim|linux  override the config's board\n");
+	fprintf(out,
+		"usage: pirouette firmware --config CFG.yaml [options]\n"
+		"  --rig RIG.yaml     the rig (cameras, calibration); overrides `rig:` of the config\n"
+		"  --recording DIR    sim board: replay this recording (pirouette sim render) instead of\n"
+		"                     rendering the config's sim.clip live\n"
+		"  --model M          model image (overrides tracker.model / slots of the config)\n"
+		"  --frames N         stop after N frame sets, or N trigger periods once the trigger\n"
+		"                     is lost (default: end of stream or Ctrl-C)\n"
+		"  --board sim|replay|linux  override the config's board (replay: --recording DIR on\n"
+		"                     any build, the cross builds included)\n"
+		"  --realtime         sim and replay boards: publish at the rig's frame rate in real time (paced),\n"
+		"                     not as fast as the tracker computes\n");
 }
 
 int runFirmwareCommand(int argc, char **argv)
@@ -63,6 +67,8 @@ int runFirmwareCommand(int argc, char **argv)
 			opts.recordingDir = next("--recording");
 		else if (a == "--model")
 			opts.modelPath = next("--model");
+		else if (a == "--realtime")
+			opts.paced = true;
 		else if (a == "--board")
 			board = next("--board");
 		else if (a == "--frames") {
@@ -89,12 +95,18 @@ int runFirmwareCommand(int argc, char **argv)
 		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
 		return 1;
 	}
+	const bool replayBoard = board == "replay";
 	if (board == "sim")
 		cfg.board = firmware::Board::Sim;
 	else if (board == "linux")
 		cfg.board = firmware::Board::Linux;
-	else if (!board.empty()) {
-		fprintf(stderr, "pirouette firmware: --board: expected sim or linux, got '%s'\n", board.c_str());
+	else if (!board.empty() && !replayBoard) {
+		fprintf(stderr, "pirouette firmware: --board: expected sim, replay or linux, got '%s'\n",
+			board.c_str());
+		return 2;
+	}
+	if (replayBoard && opts.recordingDir.empty()) {
+		fprintf(stderr, "pirouette firmware: --board replay needs --recording DIR\n");
 		return 2;
 	}
 	if (rigPath.empty())
@@ -109,11 +121,16 @@ int runFirmwareCommand(int argc, char **argv)
 		fprintf(stderr, "pirouette firmware: %s\n", err.c_str());
 		return 1;
 	}
-	std::unique_ptr<firmware::BoardRoot> root =
-		cfg.board == firmware::Board::Linux ? firmware::makeLinuxBoard() : firmware::makeSimBoard();
+	std::unique_ptr<firmware::BoardRoot> root = replayBoard                           ? firmware::makeReplayBoard()
+						    : cfg.board == firmware::Board::Linux ? firmware::makeLinuxBoard()
+											  : firmware::makeSimBoard();
+	if (!root && replayBoard) {
+		fprintf(stderr, "pirouette firmware: the replay board is not in this build (no libspng)\n");
+		return 1;
+	}
 	if (!root) {
 		fprintf(stderr, "pirouette firmware: the sim board is not in this build (host builds only: it needs "
-				"the recording reader and the mocap readers); use --board linux\n");
+				"the mocap readers); use --board replay --recording DIR or --board linux\n");
 		return 1;
 	}
 	firmware::BoardIo io;

@@ -18,7 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "pirouette/mocap/mocap.h"
-#include "pirouette/replay/image_file.h"
+#include "pirouette/replay/image_file_cv.h"
 
 namespace fs = std::filesystem;
 

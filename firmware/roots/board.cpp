@@ -329,6 +329,20 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		*error = std::string("frame loop: ") + s.message();
 		return false;
 	}
+	// Paced output on the virtual-clock boards: poses leave at the real time
+	// of their trigger edge; a stall of more than two periods restarts the
+	// schedule instead of bursting (pacer.h).
+	hal::MonotonicClock realClock;
+	Pacer pacer;
+	rep.paced = opts.paced && !io.threaded;
+	if (rep.paced) {
+		const int64_t period = int64_t(1'000'000'000ull * cfg.trigger.rateDen / cfg.trigger.rateNum);
+		if (Status s = pacer.init(realClock, 2 * period); !s) {
+			*error = std::string("pacer: ") + s.message();
+			return false;
+		}
+		loop.setPacer(&pacer);
+	}
 	RunLimit limit{ opts };
 	limit.frames = opts.frames ? opts.frames : io.streamFrames;
 	limit.periodNs = int64_t(1'000'000'000ull * cfg.trigger.rateDen / cfg.trigger.rateNum);
@@ -354,6 +368,7 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 	rep.statusRecords = sup.statusRecords();
 	rep.wallSeconds = double(io.perfClock->nowNs() - t0) * 1e-9;
 	fillReport(loop, pipeline, outs, io, rc, rep);
+	rep.pacer = pacer.stats();
 	rep.realtime = rtReport.steps();
 	return true;
 }
@@ -390,6 +405,15 @@ std::string formatReport(const RunReport &r)
 	for (const RealtimeStep &st : r.realtime) {
 		snprintf(b, sizeof(b), "realtime %s%s: %s\n", st.ok ? "" : "WARNING ", st.what.c_str(),
 			 st.detail.c_str());
+		o += b;
+	}
+	if (r.paced) {
+		snprintf(b, sizeof(b),
+			 "paced (--realtime): mean output period %.3f ms, waited %llu, late %llu (worst %.1f ms), "
+			 "schedule restarts %llu\n",
+			 r.pacer.meanPeriodNs() * 1e-6, (unsigned long long)r.pacer.waited,
+			 (unsigned long long)r.pacer.late, double(r.pacer.maxLateNs) * 1e-6,
+			 (unsigned long long)r.pacer.reanchors);
 		o += b;
 	}
 	snprintf(b, sizeof(b), "trigger outages %llu (longest %.1f s without an edge), trigger errors %llu\n",

@@ -37,6 +37,11 @@ struct RunOptions {
 	// rig time have passed.
 	uint64_t frames = 0;
 	const std::atomic<bool> *stop = nullptr; // set from a signal handler
+	// Paced output (`--realtime`): boards on a virtual clock (sim, replay)
+	// hold each pose until the real time of its trigger edge (firmware::Pacer),
+	// so the outputs run at the rig's frame rate instead of compute speed.
+	// Boards on CLOCK_MONOTONIC (linux) are paced by their trigger already.
+	bool paced = false;
 };
 
 // The backends of one board, built, configured and started by its root.
@@ -69,6 +74,9 @@ std::unique_ptr<BoardRoot> makeLinuxBoard();
 // GPIO line); both must outlive the board.
 std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio);
 std::unique_ptr<BoardRoot> makeSimBoard(); // host builds only (nullptr in cross builds)
+// A recording replayed at its recorded timing on a virtual clock (every
+// build; needs RunOptions::recordingDir). nullptr without hal_replay.
+std::unique_ptr<BoardRoot> makeReplayBoard();
 
 struct StageSummary {
 	const char *name = "";
@@ -107,6 +115,8 @@ struct RunReport {
 	std::vector<std::string> cameras;   // "name=device"
 	std::vector<RealtimeStep> realtime; // threaded runs with realtime.enabled: each step, ok or a warning
 	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS)
+	bool paced = false;                 // RunOptions::paced on a virtual-clock board
+	PacerStats pacer{};
 	double wallSeconds = 0;
 };
 

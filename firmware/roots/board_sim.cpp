@@ -2,8 +2,8 @@
 // Sim board composition root (host only: PNG decoding, mocap readers). Two
 // sources, both on a virtual clock (sim::SimClock) so rig time runs as fast
 // as the tracker does and every run is the same:
-//  - a recording (--recording DIR, from `pirouette sim render`) replayed
-//    through the replay Trigger/Cameras at its recorded timing;
+//  - a recording (--recording DIR, from `pirouette sim render`): the replay
+//    board (board_replay.cpp), recorded timing;
 //  - live (no recording, `sim.clip` in the firmware config): the simulated
 //    rig (SimTrigger + SimCameras + renderer, hal_sim) renders the subject of
 //    a mocap clip (sim_motion.h) into every camera as the loop asks for frames.
@@ -44,47 +44,13 @@ public:
 	}
 
 private:
+	// A recording: the replay board (roots/board_replay.cpp), the same in
+	// host and cross builds.
 	Status buildReplay(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
 			   std::string *error)
 	{
-		if (Status s = rec_.open(opts.recordingDir, error); !s)
-			return s;
-		const common::Rig &rr = rec_.rig();
-		if (rr.cameraCount() != rig.cameraCount()) {
-			*error = opts.recordingDir + "/rig.yaml has " + std::to_string(rr.cameraCount()) +
-				 " cameras, the --rig has " + std::to_string(rig.cameraCount()) +
-				 " (expected the same rig)";
-			return Status::error(-EINVAL, "rig mismatch");
-		}
-		for (int c = 0; c < rig.cameraCount(); ++c)
-			if (rr.cameras[size_t(c)].name != rig.cameras[size_t(c)].name) {
-				*error = opts.recordingDir + "/rig.yaml: camera " + std::to_string(c) + " is '" +
-					 rr.cameras[size_t(c)].name + "', the --rig says '" +
-					 rig.cameras[size_t(c)].name + "'";
-				return Status::error(-EINVAL, "rig mismatch");
-			}
-		// Start the virtual clock at 1 s, like the sim world (0 is "no time").
-		session_ = std::make_unique<replay::ReplaySession>(rec_, clock_, replay::Timing::Recorded);
-		hal::TriggerConfig tc;
-		tc.rateNum = cfg.trigger.rateNum;
-		tc.rateDen = cfg.trigger.rateDen;
-		tc.pulseWidthUs = cfg.trigger.pulseWidthUs;
-		(void)session_->trigger().configure(tc);
-		for (int c = 0; c < rig.cameraCount(); ++c) {
-			if (Status s = startCamera(session_->camera(c), rig, c, cfg, error); !s)
-				return s;
-			io.cameras[size_t(c)] = &session_->camera(c);
-			io.cameraNames[size_t(c)] = rig.cameras[size_t(c)].name + "=replay";
-		}
-		if (Status s = session_->trigger().start(); !s) {
-			*error = std::string("replay trigger: ") + s.message();
-			return s;
-		}
-		io.cameraCount = rig.cameraCount();
-		io.trigger = &session_->trigger();
-		io.clock = &clock_;
-		io.perfClock = &perf_;
-		return Status::ok();
+		replay_ = makeReplayBoard();
+		return replay_->build(cfg, rig, opts, io, error);
 	}
 
 	Status buildLive(const FirmwareConfig &cfg, const common::Rig &rig, BoardIo &io, std::string *error)
@@ -177,10 +143,8 @@ private:
 		return s;
 	}
 
-	replay::Recording rec_;
-	sim::SimClock clock_{ 1'000'000'000 };
+	std::unique_ptr<BoardRoot> replay_;
 	replay::MonotonicClock perf_;
-	std::unique_ptr<replay::ReplaySession> session_;
 	SimMotion motion_;
 	std::unique_ptr<sim::SimWorld> world_;
 };

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// Builds without hal_replay and the mocap readers (cross builds: no
-// imgcodecs for PNG recordings, no mocap) have no sim board; `pirouette
-// firmware` then says so.
+// Builds without the simulator's mocap readers (cross builds) have no sim
+// board; `pirouette firmware` then says so (recordings run on the replay
+// board there: --board replay).
 #include "roots/board.h"
 
 namespace pirouette::firmware {

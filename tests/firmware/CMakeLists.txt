@@ -25,7 +25,7 @@ if(TARGET firmware_board AND TARGET hal_sim)
     LIBS firmware_board hal_sim)
 endif()
 if(TARGET firmware_board_sim)
-  pirouette_add_test(NAME firmware_run_test SOURCES run_test.cpp LIBS firmware_board_sim hal_replay OpenCV::host LABELS integration)
+  pirouette_add_test(NAME firmware_run_test SOURCES run_test.cpp LIBS firmware_board_sim hal_replay hal_replay_writer OpenCV::host LABELS integration)
 endif()
 # `pirouette track / track2d / bench` from the command line (host: the
 # commands need the mocap readers and the simulator's renderer).
@@ -81,4 +81,17 @@ if(TARGET pirouette AND TARGET firmware_loop AND TARGET hal_replay AND TARGET fi
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_suite_test.sh $<TARGET_FILE:pirouette> ${PROJECT_SOURCE_DIR})
   math(EXPR _cli_suite_timeout "600 * ${PIROUETTE_TEST_TIMEOUT_SCALE}")
   set_tests_properties(firmware_cli_suite_test PROPERTIES LABELS integration TIMEOUT ${_cli_suite_timeout})
+endif()
+# The soak (toolchain/soak.sh runs it for 100,000 frame sets under ASan):
+# the whole sim-board run with a trigger outage, a camera unplug and an
+# overrun burst; a 3000-set run by default (label bench, not a unit test).
+if(TARGET firmware_board_sim)
+  pirouette_add_test(NAME firmware_soak_bench NO_GTEST_MAIN SOURCES soak_bench.cpp
+    LIBS firmware_board_sim common_testing LABELS bench TIMEOUT 900)
+endif()
+# The replay board end to end on every build (aarch64 / armhf under qemu):
+# poses equal to the host's run of the committed recording.
+if(TARGET firmware_board AND TARGET hal_replay)
+  pirouette_add_test(NAME firmware_replay_board_test SOURCES replay_board_test.cpp LIBS firmware_board
+    LABELS integration)
 endif()

@@ -7,7 +7,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <random>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -146,4 +149,117 @@ TEST(FrameLoop, BudgetTableCoversEveryStage)
 		if (b.stage != Stage::Acquire)
 			processing += b.budgetNs;
 	EXPECT_LT(processing, kFrameBudgetNs);
+}
+
+// Paced output (`pirouette firmware --realtime`): the sim rig runs on its
+// virtual clock as fast as the processor computes; with a Pacer on a "real"
+// clock the poses reach the sinks one frame period apart in real time. The
+// real clock is a ManualClock the processor advances by its compute time
+// (2..30 ms, random), so the test does not depend on the machine's headroom.
+namespace {
+
+class RealTimeSink : public hal::PoseSink
+{
+public:
+	const hal::Clock *real = nullptr;
+	std::vector<int64_t> at;
+	const char *name() const override { return "real-time"; }
+	Status publish(const hal::PoseMessage &) override
+	{
+		at.push_back(real->nowNs());
+		return Status::ok();
+	}
+};
+
+class ComputingProcessor : public FrameProcessor
+{
+public:
+	ManualClock *real = nullptr;
+	std::mt19937 rng{ 3 };
+	int64_t burstFrom = -1, burstTo = -1, burstNs = 0; // frames [from, to) take burstNs
+	int64_t k = 0;
+	Status process(const FrameInput &, hal::PoseMessage &out, StageTimes &) override
+	{
+		const bool burst = k >= burstFrom && k < burstTo;
+		real->advance(burst ? burstNs : std::uniform_int_distribution<int64_t>(2'000'000, 30'000'000)(rng));
+		k++;
+		out.status = hal::kPoseTracking;
+		return Status::ok();
+	}
+};
+
+double meanPeriodMs(const std::vector<int64_t> &t)
+{
+	return t.size() > 1 ? double(t.back() - t.front()) / double(t.size() - 1) * 1e-6 : 0.0;
+}
+
+} // namespace
+
+TEST(FrameLoop, PacedOutputLeavesAtTheFramePeriod)
+{
+	constexpr double kPeriodMs = 1000.0 / 30.0;
+	for (const bool paced : { false, true }) {
+		SimRig r;
+		ManualClock real(7'000'000'000);
+		ComputingProcessor proc;
+		proc.real = &real;
+		RealTimeSink sink;
+		sink.real = &real;
+		hal::PoseSink *sinks[1] = { &sink };
+		Pacer pacer;
+		ASSERT_TRUE(pacer.init(real, 2 * 33'333'333));
+		FrameLoop loop;
+		ASSERT_TRUE(loop.init(r.world.trigger(), r.cams.data(), r.n, r.world.clock(), real, proc, sinks, 1));
+		if (paced)
+			loop.setPacer(&pacer);
+		for (int i = 0; i < 300; ++i)
+			ASSERT_TRUE(loop.runOnce());
+		ASSERT_EQ(sink.at.size(), 300u);
+		const double mean = meanPeriodMs(sink.at);
+		if (!paced) {
+			// As fast as it computes: the mean compute time (16 ms), not 33.3.
+			EXPECT_LT(mean, kPeriodMs - 10.0);
+			continue;
+		}
+		EXPECT_NEAR(mean, kPeriodMs, 1.0);
+		// Every pose waited for its slot (compute < period), none was late.
+		EXPECT_EQ(pacer.stats().frames, 300u);
+		EXPECT_EQ(pacer.stats().late, 0u);
+		EXPECT_EQ(pacer.stats().reanchors, 0u);
+		EXPECT_NEAR(pacer.stats().meanPeriodNs() * 1e-6, kPeriodMs, 1.0);
+		for (size_t i = 1; i < sink.at.size(); ++i)
+			EXPECT_LE(std::llabs(sink.at[i] - sink.at[i - 1] - 33'333'333), 1) << i;
+		// The wait is not processing: no deadline misses, `frame` is the compute.
+		EXPECT_EQ(loop.counters().deadlineMisses, 0u);
+		EXPECT_LE(loop.counters().frame.maxNs, 30'000'000);
+	}
+}
+
+TEST(FrameLoop, PacedOutputRestartsAfterAnOverrunBurstInsteadOfBursting)
+{
+	SimRig r;
+	ManualClock real(7'000'000'000);
+	ComputingProcessor proc;
+	proc.real = &real;
+	proc.burstFrom = 100;
+	proc.burstTo = 110;
+	proc.burstNs = 50'000'000; // 10 frames of 50 ms: 167 ms behind at the end
+	RealTimeSink sink;
+	sink.real = &real;
+	hal::PoseSink *sinks[1] = { &sink };
+	Pacer pacer;
+	ASSERT_TRUE(pacer.init(real, 2 * 33'333'333));
+	FrameLoop loop;
+	ASSERT_TRUE(loop.init(r.world.trigger(), r.cams.data(), r.n, r.world.clock(), real, proc, sinks, 1));
+	loop.setPacer(&pacer);
+	for (int i = 0; i < 300; ++i)
+		ASSERT_TRUE(loop.runOnce());
+	const PacerStats &st = pacer.stats();
+	EXPECT_GT(st.late, 0u);
+	EXPECT_GE(st.reanchors, 1u);
+	EXPECT_EQ(loop.counters().deadlineMisses, 10u);
+	// The schedule restarted behind the stall instead of bursting the
+	// missed slots out: after the burst, one period apart again.
+	for (size_t i = 120; i < sink.at.size(); ++i)
+		EXPECT_LE(std::llabs(sink.at[i] - sink.at[i - 1] - 33'333'333), 1) << i;
 }

@@ -33,6 +33,9 @@ pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
 pkg_check_modules(GPIOD IMPORTED_TARGET libgpiod)
 pkg_check_modules(LIBCAMERA IMPORTED_TARGET libcamera)
 pkg_check_modules(MOSQUITTO IMPORTED_TARGET libmosquitto)
+# libspng: the replay board's PNG decoder, the one decoder on every build
+# (OpenCV imgcodecs is not co-installable for the cross targets).
+pkg_check_modules(SPNG IMPORTED_TARGET spng)
 if(PIROUETTE_HOST_TOOLS)
   pkg_check_modules(LIBLO IMPORTED_TARGET liblo)
 endif()
@@ -49,7 +52,7 @@ endif()
 # with the offending path rather than at link time with "file in wrong format".
 if(CMAKE_CROSSCOMPILING)
   foreach(lib OPENCV_CORE_LIB OPENCV_IMGPROC_LIB SODIUM_LINK_LIBRARIES GPIOD_LINK_LIBRARIES
-      LIBCAMERA_LINK_LIBRARIES MOSQUITTO_LINK_LIBRARIES GTEST_LIBRARY benchmark_DIR GTest_DIR)
+      LIBCAMERA_LINK_LIBRARIES MOSQUITTO_LINK_LIBRARIES SPNG_LINK_LIBRARIES GTEST_LIBRARY benchmark_DIR GTest_DIR)
     foreach(path ${${lib}})
       if(path MATCHES "x86_64-linux-gnu")
         message(FATAL_ERROR "cross build (${CMAKE_LIBRARY_ARCHITECTURE}) picked a host library: ${lib}=${path}")

@@ -38,7 +38,7 @@ file(CONFIGURE OUTPUT ${PIROUETTE_PATHS_HEADER} CONTENT [=[
 # or benchmark linking one of them is host-only: in builds without host tools
 # (the cross presets) it is left out with a STATUS line instead of failing the
 # configure. It still runs in host-asan. Unknown targets still fail (typos).
-set(PIROUETTE_HOST_ONLY_LIBS OpenCV::host PkgConfig::LIBLO tracker_mocap tracker_learn)
+set(PIROUETTE_HOST_ONLY_LIBS OpenCV::host PkgConfig::LIBLO tracker_mocap tracker_learn hal_replay_writer)
 
 function(_pirouette_host_only_skip name libs out)
   set(${out} FALSE PARENT_SCOPE)

@@ -170,6 +170,13 @@ std::string Recording::imagePath(int camera, uint64_t frame) const
 	return dir_ + buf;
 }
 
+bool Recording::imagePath(int camera, uint64_t frame, char *buf, size_t size) const
+{
+	const int n = snprintf(buf, size, "%s/cam%d/%06llu.png", dir_.c_str(), camera,
+			       static_cast<unsigned long long>(frame));
+	return n > 0 && size_t(n) < size;
+}
+
 std::string Recording::maskPath(int camera, uint64_t frame) const
 {
 	char buf[64];

@@ -2,9 +2,8 @@
 #include "pirouette/replay/replay.h"
 
 #include <cerrno>
+#include <cstring>
 #include <ctime>
-
-#include <opencv2/imgproc.hpp>
 
 #include "pirouette/common/log.h"
 #include "pirouette/replay/image_file.h"
@@ -97,6 +96,10 @@ Status ReplayCamera::configure(const hal::CameraConfig &config)
 	slots_.assign(config.bufferCount, Slot{});
 	for (Slot &s : slots_)
 		s.pixels.assign(static_cast<size_t>(config.width) * config.height * ch, 0);
+	if (Status s = png_.init(static_cast<int>(config.width), static_cast<int>(config.height)); !s)
+		return s;
+	decoded_.assign(static_cast<size_t>(config.width) * config.height * 3, 0);
+	path_.assign(session_->rec_.dir().size() + 64, 0);
 	state_ = hal::CameraState::Configured;
 	return Status::ok();
 }
@@ -145,10 +148,17 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 		}
 	if (free < 0)
 		return Status::error(-ENOBUFS, "replay camera: all buffers lent out");
-	const std::string path = session_->rec_.imagePath(index_, r.frame);
-	cv::Mat img;
-	std::string why;
-	if (!readImage(path, static_cast<int>(config_.width), static_cast<int>(config_.height), img, &why)) {
+	int channels = 0;
+	Status ds = session_->rec_.imagePath(index_, r.frame, path_.data(), path_.size())
+			    ? png_.read(path_.data(), decoded_.data(), decoded_.size(), channels, nullptr)
+			    : Status::error(-ENAMETOOLONG, "path too long");
+	if (!ds) {
+		// The error path may allocate: the reason, once more with its text.
+		std::string why;
+		if (ds.code() != -ENAMETOOLONG)
+			(void)png_.read(path_.data(), decoded_.data(), decoded_.size(), channels, &why);
+		else
+			why = session_->rec_.imagePath(index_, r.frame) + ": path too long";
 		PLOG(Camera, Error, "replay: %s", why.c_str());
 		++cursor_;
 		if (badImages_++ == 0)
@@ -158,19 +168,25 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	++goodImages_;
 	Slot &slot = slots_[static_cast<size_t>(free)];
 	const bool grey = config_.format == hal::PixelFormat::Grey;
-	cv::Mat dst(static_cast<int>(config_.height), static_cast<int>(config_.width), grey ? CV_8UC1 : CV_8UC3,
-		    slot.pixels.data());
-	if (img.channels() == 1) {
+	const size_t pixels = static_cast<size_t>(config_.width) * config_.height;
+	uint8_t *dst = slot.pixels.data();
+	const uint8_t *src = decoded_.data();
+	if (channels == 1) {
 		if (grey)
-			img.copyTo(dst);
+			memcpy(dst, src, pixels);
 		else
-			cv::cvtColor(img, dst, cv::COLOR_GRAY2RGB);
+			for (size_t p = 0; p < pixels; ++p)
+				dst[3 * p] = dst[3 * p + 1] = dst[3 * p + 2] = src[p];
 	} else if (grey) {
-		cv::cvtColor(img, dst, cv::COLOR_BGR2GRAY);
+		rgbToGrey(src, dst, pixels);
 	} else if (config_.format == hal::PixelFormat::Rgb24) {
-		cv::cvtColor(img, dst, cv::COLOR_BGR2RGB);
+		memcpy(dst, src, pixels * 3);
 	} else {
-		img.copyTo(dst);
+		for (size_t p = 0; p < pixels; ++p) {
+			dst[3 * p] = src[3 * p + 2];
+			dst[3 * p + 1] = src[3 * p + 1];
+			dst[3 * p + 2] = src[3 * p];
+		}
 	}
 	slot.lent = true;
 	out = hal::FrameBuffer{};

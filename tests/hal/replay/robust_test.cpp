@@ -13,7 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "pirouette/common/rig.h"
-#include "pirouette/replay/image_file.h"
+#include "pirouette/replay/image_file_cv.h"
 #include "pirouette/replay/replay.h"
 
 using namespace pirouette;

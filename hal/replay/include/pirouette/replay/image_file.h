@@ -6,13 +6,19 @@
 // (O_NONBLOCK, so a FIFO or device cannot block the reader; fstat S_ISREG),
 // the PNG header's declared size is checked against the camera's rig size
 // before anything is decoded (a header claiming 100000 x 100000 never reaches
-// the decoder), and decoder exceptions end as an error, not an abort.
-// Host-side: allocates.
+// the decoder), and a corrupt file ends as an error, never an abort.
+//
+// One decoder on every build (host, aarch64, armhf): libspng. PngReader is
+// the replay camera's: its file buffer and the decoder's working memory (an
+// arena handed to libspng and zlib) are allocated in init(), so reading and
+// decoding an image of the configured size allocates nothing. readImage() is
+// the convenience for host tools (allocates). For a cv::Mat (BGR) see
+// image_file_cv.h (host builds).
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
-
-#include <opencv2/core.hpp>
+#include <vector>
 
 #include "pirouette/common/status.h"
 
@@ -35,8 +41,46 @@ Status readRegularFile(const std::string &path, size_t maxBytes, std::string &ou
 // Reads the PNG header of path (regular files only).
 Status probePng(const std::string &path, PngInfo &out, std::string *error);
 
-// Reads and decodes path as an 8-bit 1- or 3-channel PNG of exactly
-// width x height (a 4-channel PNG is decoded as 3 channels). out is BGR or grey.
-Status readImage(const std::string &path, int width, int height, cv::Mat &out, std::string *error);
+// An 8-bit image, rows packed (stride = width * channels): 1 channel grey or
+// 3 channels RGB.
+struct Image8 {
+	std::vector<uint8_t> pixels;
+	int width = 0, height = 0, channels = 0;
+};
+
+class PngReader
+{
+public:
+	PngReader() = default;
+	~PngReader();
+	PngReader(const PngReader &) = delete;
+	PngReader &operator=(const PngReader &) = delete;
+
+	// Images of exactly width x height; preallocates everything.
+	Status init(int width, int height);
+	// Reads `path` (regular files only, header checked first) and decodes an
+	// 8-bit PNG into dst (at least width * height * 3 bytes): grey PNGs
+	// (colour types 0, 4) as 1 channel, all others as RGB (palette expanded,
+	// alpha dropped), channels set accordingly. Allocation-free on success;
+	// on failure *error (if given) says why, naming the file.
+	Status read(const char *path, uint8_t *dst, size_t dstBytes, int &channels, std::string *error);
+	// Decoder allocations that did not fit the preallocated arena (0 is the
+	// design; they are served by malloc and still freed).
+	uint64_t arenaFallbacks() const;
+
+	struct Arena; // the decoder's working memory (image_file.cpp)
+
+private:
+	int width_ = 0, height_ = 0;
+	std::vector<uint8_t> file_;
+	Arena *arena_ = nullptr;
+};
+
+// Reads and decodes path as an 8-bit PNG of exactly width x height (see
+// PngReader::read; out is grey or RGB). Allocates: host tools.
+Status readImage(const std::string &path, int width, int height, Image8 &out, std::string *error);
+
+// Grey (BT.601 weights, OpenCV's fixed-point rounding) from packed RGB.
+void rgbToGrey(const uint8_t *rgb, uint8_t *grey, size_t pixels);
 
 } // namespace pirouette::replay

@@ -7,7 +7,9 @@
 // either as recorded (the session sleeps on the given Clock until each
 // recorded time, mapped so the first edge is at start()) or as fast as
 // possible (no sleeping; timestamps still the recorded ones, shifted the same
-// way). Host-side: decoding PNG uses OpenCV imgcodecs and allocates.
+// way). PNGs are decoded with libspng (image_file.h) into buffers allocated
+// at configure(): after that a frame is read, decoded and delivered without
+// allocating (host, aarch64 and armhf builds alike).
 
 #include <array>
 #include <cstdint>
@@ -19,6 +21,7 @@
 #include "pirouette/hal/camera.h"
 #include "pirouette/hal/clock.h"
 #include "pirouette/hal/trigger.h"
+#include "pirouette/replay/image_file.h"
 
 namespace pirouette::replay {
 
@@ -52,6 +55,8 @@ public:
 	int cameraCount() const { return rig_.cameraCount(); }
 	int backgroundFrames() const;
 	std::string imagePath(int camera, uint64_t frame) const;
+	// The same into buf (no allocation); false if it does not fit.
+	bool imagePath(int camera, uint64_t frame, char *buf, size_t size) const;
 	std::string maskPath(int camera, uint64_t frame) const;
 	// Reads groundtruth.csv; `jointNames` gives the column order (15 names).
 	Status loadGroundTruth(const std::array<const char *, 15> &jointNames, std::vector<GroundTruthFrame> &out,
@@ -97,7 +102,7 @@ public:
 	// Next recorded frame of this camera (rows where it dropped are skipped,
 	// the next frame then carries kFrameGapBefore). -ENODATA at the end,
 	// -EIO when the PNG is missing, not a regular file, has the wrong size
-	// or does not decode (replay::readImage; the reason is logged).
+	// or does not decode (replay::PngReader; the reason is logged).
 	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
 	Status release(const hal::FrameBuffer &frame) override;
 
@@ -121,6 +126,9 @@ private:
 	hal::CameraState state_ = hal::CameraState::Opened;
 	hal::CameraConfig config_;
 	std::vector<Slot> slots_;
+	PngReader png_;
+	std::vector<uint8_t> decoded_; // width x height x 3: the decoder's output
+	std::vector<char> path_;       // the image path, built per frame
 	size_t cursor_ = 0;
 	size_t lastRow_ = 0;
 	uint64_t sequence_ = 0;
