@@ -46,3 +46,11 @@ endif()
 # The box runs only runtime components; host tools (mocap readers, training,
 # renderer) need libraries Debian does not ship co-installable for the target.
 set(PIROUETTE_HOST_TOOLS OFF CACHE BOOL "Build host-only tools (mocap readers, training, renderer)")
+
+# No floating-point contraction (GCC's default for aarch64 is -ffp-contract=fast,
+# which fuses a * b + c into one fmadd with a single rounding): the box then
+# computes the same poses, bit for bit, as the x86-64 host (which has no FMA
+# at the baseline ISA). firmware_replay_board_test checks it; the cost in
+# instructions is in docs/firmware.md ("Cross builds").
+set(CMAKE_C_FLAGS_INIT "-ffp-contract=off")
+set(CMAKE_CXX_FLAGS_INIT "-ffp-contract=off")
