@@ -6,7 +6,7 @@
 # sets injected (tests/firmware/soak_bench.cpp says what is checked). One
 # process, nice 19, output to a file.
 #
-#   toolchain/soak.sh [FRAMES] [--paced]     # default 100000 frame sets
+#   toolchain/soak.sh [FRAMES] [bench options: --paced, --warmup N, --max-seconds S, --rig, --model]
 #   (paced: at the rig's 30 Hz in real time, 100000 sets = 56 min)
 #
 # Exit 0 when every check passed and LeakSanitizer found no leak.

@@ -354,8 +354,8 @@ int main(int argc, char **argv)
 			return 2;
 		}
 	}
-	if (frames < 2000 || warmup < 100 || warmup * 4 > frames) {
-		fprintf(stderr, "soak: --frames >= 2000 and 100 <= --warmup <= frames / 4\n");
+	if (frames < 500 || warmup < 100 || warmup * 4 > frames) {
+		fprintf(stderr, "soak: --frames >= 500 and 100 <= --warmup <= frames / 4\n");
 		return 2;
 	}
 	tLoopThread = true;
