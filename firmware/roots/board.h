@@ -50,6 +50,11 @@ struct RunOptions {
 	// One more pose sink beside the config's (benches and tests watch every
 	// pose with it; not owned).
 	hal::PoseSink *observer = nullptr;
+	// Paced output (`--realtime`): boards on a virtual clock (sim, replay)
+	// hold each pose until the real time of its trigger edge (firmware::Pacer),
+	// so the outputs run at the rig's frame rate instead of compute speed.
+	// Boards on CLOCK_MONOTONIC (linux) are paced by their trigger already.
+	bool paced = false;
 };
 
 class RetryingCamera;
@@ -93,6 +98,9 @@ std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &g
 // The same with a GPIO trigger re-request interval (tests: shorter than 1 s).
 std::unique_ptr<BoardRoot> makeLinuxBoard(v4l2::V4l2Io &v4l2, gpiod::GpioLine &gpio, int64_t gpioReopenNs);
 std::unique_ptr<BoardRoot> makeSimBoard(); // host builds only (nullptr in cross builds)
+// A recording replayed at its recorded timing on a virtual clock (every
+// build; needs RunOptions::recordingDir). nullptr without hal_replay.
+std::unique_ptr<BoardRoot> makeReplayBoard();
 
 struct StageSummary {
 	const char *name = "";
@@ -136,6 +144,8 @@ struct RunReport {
 	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS, OSC)
 	uint64_t cameraLosses = 0, cameraReconnects = 0; // devices gone mid-run / back (RetryingCamera)
 	uint64_t backgroundRelearns = 0;
+	bool paced = false;                 // RunOptions::paced on a virtual-clock board
+	PacerStats pacer{};
 	double wallSeconds = 0;
 };
 
