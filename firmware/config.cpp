@@ -12,8 +12,8 @@
 
 #include <opencv2/core.hpp>
 
-#include "pirouette/common/cv_error.h"
 #include "pirouette/common/config_reader.h"
+#include "pirouette/common/cv_error.h"
 
 namespace pirouette::firmware {
 
@@ -156,7 +156,8 @@ Status loadFirmwareConfig(const std::string &path, FirmwareConfig &out, std::str
 						 "outputs, tracker, sim, realtime, devices)");
 		FirmwareConfig c;
 		const cv::FileNode root = r.root();
-		r.known(root, "", { "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim", "realtime", "devices" });
+		r.known(root, "",
+			{ "board", "rig", "trigger", "cameras", "outputs", "tracker", "sim", "realtime", "devices" });
 		c.board = Board(r.choice(root, "board", "", { "sim", "linux" }, int(c.board)));
 		r.str(root, "rig", "", c.rig);
 

@@ -270,7 +270,7 @@ int benchFloor(int argc, char **argv)
 	if (!args.failed() && (recording.empty() || modelPath.empty()))
 		args.fail("RECORDING and --model are required");
 	if (args.failed()) {
-		fprintf(stderr, "%s\nusage: pirouette bench floor RECORDING --model M\n", args.error().c_str());
+		fprintf(stderr, "%s (see `pirouette bench floor --help`)\n", args.error().c_str());
 		return 2;
 	}
 	firmware::TrackerBundle bundle;

@@ -11,7 +11,6 @@
 #include <string>
 
 #include "pirouette/common/log.h"
-
 #include "pirouette/mocap/mocap.h"
 #include "pirouette/replay/replay.h"
 

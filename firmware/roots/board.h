@@ -144,7 +144,7 @@ struct RunReport {
 	uint64_t statusRecords = 0;         // 1 Hz health records sent (STATUS=, MQTT, CAN PIR_STATUS, OSC)
 	uint64_t cameraLosses = 0, cameraReconnects = 0; // devices gone mid-run / back (RetryingCamera)
 	uint64_t backgroundRelearns = 0;
-	bool paced = false;                 // RunOptions::paced on a virtual-clock board
+	bool paced = false; // RunOptions::paced on a virtual-clock board
 	PacerStats pacer{};
 	double wallSeconds = 0;
 };
