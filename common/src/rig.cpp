@@ -9,8 +9,8 @@
 #include <opencv2/core.hpp>
 #include <opencv2/core/persistence.hpp>
 
-#include "pirouette/common/cv_error.h"
 #include "pirouette/common/config_reader.h"
+#include "pirouette/common/cv_error.h"
 #include "pirouette/common/log.h"
 #include "pirouette/common/rig_sanity.h"
 

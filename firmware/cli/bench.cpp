@@ -344,10 +344,7 @@ int runBench(int argc, char **argv)
 
 } // namespace
 
-const Subcommand kBenchSubs[] = { { "speed" },
-				  { "accuracy" },
-				  { "evidence" },
-				  { "floor" },
+const Subcommand kBenchSubs[] = { { "speed" }, { "accuracy" }, { "evidence" }, { "floor" },
 #ifdef PIROUETTE_HAVE_BENCH_SUITE
 				  { "suite" },
 #endif
