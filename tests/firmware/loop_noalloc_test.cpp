@@ -137,9 +137,11 @@ TEST(WholeLoop, TenThousandFrameSetsWithoutAnAllocation)
 	tripwire::reset();
 
 	const int kWarmUp = 40;
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__SANITIZE_ADDRESS__) || defined(__aarch64__) || defined(__arm__)
 	// Sanitizer builds are ~10x slower and count operator new only (no malloc
-	// hook): a shorter run there; the 10,000-set proof is the Release run.
+	// hook), and the ARM builds run under qemu (10,000 sets took 1163 s there
+	// on the loaded machine): a shorter run; the 10,000-set proof is the host
+	// Release run.
 	const int kSets = 2'000;
 #else
 	const int kSets = 10'000;
