@@ -13,6 +13,10 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   # Scoped to GCC 12 so a newer compiler makes it an error again.
   if(CMAKE_CXX_COMPILER_VERSION VERSION_GREATER_EQUAL 12 AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
     list(APPEND PIROUETTE_WARNINGS -Wno-error=restrict)
+    # The same compiler at -O1 (the sanitizer builds) reports std::function
+    # members inside libstdc++'s std::regex as maybe-uninitialized (a false
+    # positive in the library's own code); printed, not fatal, for GCC 12.
+    list(APPEND PIROUETTE_WARNINGS -Wno-error=maybe-uninitialized)
   endif()
 endif()
 

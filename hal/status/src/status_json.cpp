@@ -51,12 +51,15 @@ struct Out {
 	char *p;
 	int n, len = 0;
 	bool over = false;
-	template<typename... A>
-	void put(const char *fmt, A... a)
+	// Literal text (no arguments): written through "%s", so a text is never
+	// a format (clang's -Wformat-security).
+	void put(const char *text) { put("%s", text); }
+	template<typename A0, typename... A>
+	void put(const char *fmt, A0 a0, A... a)
 	{
 		if (over)
 			return;
-		const int w = std::snprintf(p + len, static_cast<size_t>(n - len), fmt, a...);
+		const int w = std::snprintf(p + len, static_cast<size_t>(n - len), fmt, a0, a...);
 		if (w < 0 || w >= n - len)
 			over = true;
 		else
