@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <unordered_map>
 #include <vector>
@@ -57,21 +58,26 @@ struct ThetaGp {
 	}
 };
 
-// Levenberg-Marquardt on |theta_GP(x) - target|^2 from x0 (numeric Jacobian).
-double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorXd &x)
+// Levenberg-Marquardt on |f(x) - target|^2 from x (forward-difference
+// Jacobian with step h(a, x_a) for coordinate a): at most `iterations`
+// Jacobians, stopping when a step gains less than stopTol * (1 + cost).
+// Returns the final cost; x holds its point.
+double levenbergMarquardt(const std::function<void(const Eigen::VectorXd &, Eigen::VectorXd &)> &f,
+			  const std::function<double(int, double)> &h, const Eigen::VectorXd &target, int iterations,
+			  double stopTol, Eigen::VectorXd &x)
 {
-	const int q = int(x.size());
+	const int n = int(x.size());
 	Eigen::VectorXd y, y2;
-	g.eval(x, y);
+	f(x, y);
 	double cost = (y - target).squaredNorm(), lambda = 1e-3;
-	Eigen::MatrixXd J(target.size(), q);
-	for (int it = 0; it < 40; ++it) {
-		for (int a = 0; a < q; ++a) {
+	Eigen::MatrixXd J(target.size(), n);
+	for (int it = 0; it < iterations; ++it) {
+		for (int a = 0; a < n; ++a) {
 			Eigen::VectorXd xh = x;
-			const double h = 1e-5 * std::max(1.0, std::abs(x[a]));
-			xh[a] += h;
-			g.eval(xh, y2);
-			J.col(a) = (y2 - y) / h;
+			const double step = h(a, x[a]);
+			xh[a] += step;
+			f(xh, y2);
+			J.col(a) = (y2 - y) / step;
 		}
 		const Eigen::VectorXd r = y - target;
 		const Eigen::MatrixXd H = J.transpose() * J;
@@ -80,9 +86,8 @@ double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorX
 		for (int tries = 0; tries < 8 && !improved; ++tries) {
 			Eigen::MatrixXd A = H;
 			A.diagonal() += lambda * (H.diagonal().array() + 1e-9).matrix();
-			const Eigen::VectorXd step = A.ldlt().solve(-gr);
-			const Eigen::VectorXd xn = x + step;
-			g.eval(xn, y2);
+			const Eigen::VectorXd xn = x + A.ldlt().solve(-gr);
+			f(xn, y2);
 			const double c = (y2 - target).squaredNorm();
 			if (c < cost) {
 				improved = true;
@@ -91,7 +96,7 @@ double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorX
 				const double gain = cost - c;
 				cost = c;
 				lambda = std::max(1e-7, lambda * 0.3);
-				if (gain < 1e-10 * (1.0 + cost))
+				if (gain < stopTol * (1.0 + cost))
 					return cost;
 			} else
 				lambda *= 10.0;
@@ -100,6 +105,14 @@ double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorX
 			break;
 	}
 	return cost;
+}
+
+// |theta_GP(x) - target|^2 from x0.
+double fitLatent(const ThetaGp &g, const Eigen::VectorXd &target, Eigen::VectorXd &x)
+{
+	return levenbergMarquardt([&](const Eigen::VectorXd &v, Eigen::VectorXd &y) { g.eval(v, y); },
+				  [](int, double xa) { return 1e-5 * std::max(1.0, std::abs(xa)); }, target, 40, 1e-10,
+				  x);
 }
 
 // The 15 joints of latent point x[0..q) posed on `body` at the root
@@ -132,50 +145,17 @@ void jointsOf(const ThetaGp &g, const body::BodyModelF &b, const Eigen::Vector3d
 }
 
 // Levenberg-Marquardt on the squared joint distances sum_j |joint_j(x) -
-// truth_j|^2 from x (numeric Jacobian): the latent point (and with x of size
-// q + 6 the root) whose pose is nearest the truth in the joints' space.
+// truth_j|^2 from x: the latent point (and with x of size q + 6 the root)
+// whose pose is nearest the truth in the joints' space.
 double fitJoints(const ThetaGp &g, const body::BodyModelF &b, const Eigen::Vector3d &rootPos,
 		 const Eigen::Quaterniond &root, int q, const Eigen::VectorXd &target, Eigen::VectorXd &x)
 {
-	const int n = int(x.size());
-	Eigen::VectorXd y, y2;
-	jointsOf(g, b, rootPos, root, q, x, y);
-	double cost = (y - target).squaredNorm(), lambda = 1e-3;
-	Eigen::MatrixXd J(target.size(), n);
-	for (int it = 0; it < 30; ++it) {
-		for (int a = 0; a < n; ++a) {
-			Eigen::VectorXd xh = x;
-			const double h = a < q ? 1e-4 * std::max(1.0, std::abs(x[a])) : a < q + 3 ? 0.5 : 1e-4;
-			xh[a] += h;
-			jointsOf(g, b, rootPos, root, q, xh, y2);
-			J.col(a) = (y2 - y) / h;
-		}
-		const Eigen::VectorXd r = y - target;
-		const Eigen::MatrixXd H = J.transpose() * J;
-		const Eigen::VectorXd gr = J.transpose() * r;
-		bool improved = false;
-		for (int tries = 0; tries < 8 && !improved; ++tries) {
-			Eigen::MatrixXd A = H;
-			A.diagonal() += lambda * (H.diagonal().array() + 1e-9).matrix();
-			const Eigen::VectorXd xn = x + A.ldlt().solve(-gr);
-			jointsOf(g, b, rootPos, root, q, xn, y2);
-			const double c = (y2 - target).squaredNorm();
-			if (c < cost) {
-				improved = true;
-				x = xn;
-				y = y2;
-				const double gain = cost - c;
-				cost = c;
-				lambda = std::max(1e-7, lambda * 0.3);
-				if (gain < 1e-8 * (1.0 + cost))
-					return cost;
-			} else
-				lambda *= 10.0;
-		}
-		if (!improved)
-			break;
-	}
-	return cost;
+	return levenbergMarquardt(
+		[&](const Eigen::VectorXd &v, Eigen::VectorXd &y) { jointsOf(g, b, rootPos, root, q, v, y); },
+		[q](int a, double xa) { return a < q       ? 1e-4 * std::max(1.0, std::abs(xa))
+					       : a < q + 3 ? 0.5
+							   : 1e-4; },
+		target, 30, 1e-8, x);
 }
 
 } // namespace
