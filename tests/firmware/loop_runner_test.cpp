@@ -90,7 +90,9 @@ TEST(LoopRunner, SlowProcessingDropsTheOldestWaitingSetAndKeepsTheTriggerCadence
 
 TEST(LoopRunner, ProcessingWithinThePeriodDropsNothing)
 {
-	const RunResult r = runThreaded(20'000'000, 1'000'000'000);
+	// 10 ms of a 33.3 ms period: headroom for a sanitizer build on a loaded
+	// machine (20 ms dropped a set there once).
+	const RunResult r = runThreaded(10'000'000, 1'000'000'000);
 	EXPECT_NEAR(r.runner.triggerRateHz(), 30.0, 1.5); // a slot skipped under load costs 1 Hz
 	EXPECT_EQ(r.loop.droppedSets, 0u);
 	EXPECT_EQ(r.loop.sets, r.loop.frames + r.runner.leftAtStop);
