@@ -145,7 +145,7 @@ void ArgReader::unknown()
 }
 
 const char kTrackerOptionsUsage[] =
-	"  --tracker ours|fomm|pose-vlmm|apf   which tracker (default ours; baselines of paper sec. 7)\n"
+	"  --tracker ours|fomm|pose-vlmm|apf|latent-apf   which tracker (default ours; baselines of paper sec. 7)\n"
 	"  --particles N     particle count (default: the model's, else 500)\n"
 	"  --seed S          random seed (default 1)\n"
 	"  --param NAME=V    override a tracker parameter of the model image (lambda,\n"
@@ -158,7 +158,8 @@ bool trackerOption(ArgReader &args, firmware::TrackerOptions &opts)
 	std::string v;
 	if (args.is("--tracker")) {
 		if (args.value(v) && !firmware::parseTrackerKind(v.c_str(), opts.kind))
-			args.fail("--tracker: expected ours, fomm, pose-vlmm or apf, got '" + v + "'");
+			args.fail(std::string("--tracker: expected ") + firmware::kTrackerKindNames + ", got '" + v +
+				  "'");
 	} else if (args.is("--particles"))
 		args.intValue(opts.particles, 1, 1 << 20);
 	else if (args.is("--seed"))

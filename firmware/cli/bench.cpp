@@ -60,7 +60,8 @@ int benchSpeed(int argc, char **argv)
 		else if (args.is("--tracker")) {
 			std::string k;
 			if (args.value(k) && !firmware::parseTrackerKind(k.c_str(), topt.kind))
-				args.fail("--tracker: expected ours, fomm, pose-vlmm or apf, got '" + k + "'");
+				args.fail(std::string("--tracker: expected ") + firmware::kTrackerKindNames +
+					  ", got '" + k + "'");
 		} else if (args.is("--param")) {
 			std::string v, err;
 			if (args.value(v) && !firmware::parseTrackerParam(v.c_str(), topt, &err))
@@ -131,11 +132,11 @@ int benchAccuracy(int argc, char **argv)
 {
 	TrackRunOptions base;
 	int runs = 5;
-	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf" };
+	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf", "latent-apf" };
 	std::vector<int> counts = { 200 };
 	if (wantsHelp(argc, argv, 1)) {
 		printf("usage: pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
-		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F]\n"
+		       "                 [--trackers ours,fomm,pose-vlmm,apf,latent-apf] [--frames N] [--force-loss F]\n"
 		       "                 [--init-from-groundtruth] [--param NAME=V]\n");
 		return 0;
 	}
@@ -163,8 +164,8 @@ int benchAccuracy(int argc, char **argv)
 			if (args.stringList(trackers))
 				for (const std::string &t : trackers)
 					if (firmware::TrackerKind k; !firmware::parseTrackerKind(t.c_str(), k))
-						args.fail("--trackers: expected ours, fomm, pose-vlmm or apf, got '" +
-							  t + "'");
+						args.fail(std::string("--trackers: expected ") +
+							  firmware::kTrackerKindNames + ", got '" + t + "'");
 		} else if (!args.positional(base.recordingDir))
 			args.unknown();
 	}
@@ -319,7 +320,7 @@ int runBench(int argc, char **argv)
 	if (argc < 2 || !strcmp(argv[1], "--help") || !strcmp(argv[1], "-h")) { // `bench SUB --help`: the SUB's
 		printf("usage: pirouette bench speed --model M [--particles 100,200,500,1000,2000] [--frames N] [--tracker T]\n"
 		       "       pirouette bench accuracy RECORDING --model M [--runs R] [--particles 200,500]\n"
-		       "                 [--trackers ours,fomm,pose-vlmm,apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n"
+		       "                 [--trackers ours,fomm,pose-vlmm,apf,latent-apf] [--frames N] [--force-loss F] [--init-from-groundtruth] [--param NAME=V]\n"
 		       "       pirouette bench evidence RECORDING [--yaw 0,45,90,180]\n"
 		       "       pirouette bench floor RECORDING --model M   (the model floor taken apart)\n"
 		       "       pirouette bench suite CONFIG.yaml --out DIR [--seeds N] [--rigs sim4,sim5] [--trackers ...]\n"

@@ -118,7 +118,7 @@ struct Settings {
 	int seeds = 10;
 	uint64_t seedBase = 0;
 	std::vector<std::string> rigs = { "sim4", "sim5" };
-	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf" };
+	std::vector<std::string> trackers = { "ours", "fomm", "pose-vlmm", "apf", "latent-apf" };
 	std::vector<std::string> takes; // empty: all
 	int particles = 500;
 	std::vector<std::pair<std::string, float>> params; // --param NAME=V, every tracker
@@ -585,7 +585,7 @@ bool parseRanges(const std::string &v, std::vector<std::pair<int, int>> &out)
 
 const char kUsageText[] =
 	"usage: pirouette bench suite CONFIG.yaml --out DIR [--seeds N] [--seed-base B] [--rigs sim4,sim5]\n"
-	"             [--trackers ours,fomm,pose-vlmm,apf] [--particles 500] [--param NAME=V ...]\n"
+	"             [--trackers ours,fomm,pose-vlmm,apf,latent-apf] [--particles 500] [--param NAME=V ...]\n"
 	"             [--segment-frames 90]\n"
 	"             [--background-frames 25] [--takes NAME,...] [--no-forced-loss] [--no-appearance]\n"
 	"             [--no-budget] [--ood-clip ASF,AMC --ood-frames A-B[,C-D] [--ood-only]] [--quick] [-v]\n"
@@ -615,8 +615,8 @@ int benchSuite(int argc, char **argv)
 			if (args.stringList(s.trackers))
 				for (const std::string &t : s.trackers)
 					if (firmware::TrackerKind k; !firmware::parseTrackerKind(t.c_str(), k))
-						args.fail("--trackers: expected ours, fomm, pose-vlmm or apf, got '" +
-							  t + "'");
+						args.fail(std::string("--trackers: expected ") +
+							  firmware::kTrackerKindNames + ", got '" + t + "'");
 			trackersGiven = true;
 		} else if (args.is("--takes"))
 			args.stringList(s.takes);

@@ -11,6 +11,8 @@
 
 namespace pirouette::firmware {
 
+const char kTrackerKindNames[] = "ours, fomm, pose-vlmm, apf or latent-apf";
+
 bool parseTrackerKind(const char *name, TrackerKind &out)
 {
 	if (!strcmp(name, "ours") || !strcmp(name, "latent-vlmm"))
@@ -21,6 +23,8 @@ bool parseTrackerKind(const char *name, TrackerKind &out)
 		out = TrackerKind::PoseVlmm;
 	else if (!strcmp(name, "apf"))
 		out = TrackerKind::Annealed;
+	else if (!strcmp(name, "latent-apf"))
+		out = TrackerKind::LatentAnnealed;
 	else
 		return false;
 	return true;
@@ -37,6 +41,8 @@ const char *trackerKindName(TrackerKind k)
 		return "pose-vlmm";
 	case TrackerKind::Annealed:
 		return "apf";
+	case TrackerKind::LatentAnnealed:
+		return "latent-apf";
 	}
 	return "?";
 }
@@ -161,11 +167,19 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 		tracker = &poseFilter;
 		break;
 	}
-	case TrackerKind::Annealed: {
+	case TrackerKind::Annealed:
+	case TrackerKind::LatentAnnealed: {
 		core::AnnealingConfig ac;
 		ac.particles = fc.particles;
 		ac.layers = opts.apfLayers;
 		ac.seed = fc.seed;
+		tracker = &apf;
+		if (opts.kind == TrackerKind::LatentAnnealed) {
+			// Fig. 3's middle row: the same annealing over latent points,
+			// which start from the PFSA's first prototypes (no initial pose).
+			s = apf.init(latent, ac);
+			break;
+		}
 		s = apf.init(latent.layout.thetaCount, ac);
 		if (s) {
 			// APF has no prior to draw from: start it at the pose of the
@@ -183,18 +197,14 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 				}
 			}
 			core::GpMean gp;
-			int outputs[core::kMaxJointAngles];
-			for (int j = 0; j < latent.layout.thetaCount; ++j)
-				outputs[j] = latent.layout.thetaOffset + j;
 			core::Pose p0;
 			p0.jointAngleCount = latent.layout.thetaCount;
-			if (gp.init(latent.gp, outputs, latent.layout.thetaCount))
+			if (gp.initJointAngles(latent))
 				gp.evaluate(latent.prototypes.means + size_t(best) * latent.prototypes.dim,
 					    p0.jointAngles);
 			apf.setInitialPose(p0);
 			apf.reinitialise(core::RootHint{});
 		}
-		tracker = &apf;
 		break;
 	}
 	}

@@ -19,16 +19,19 @@
 
 namespace pirouette::firmware {
 
-enum class TrackerKind : uint8_t { Ours, LatentFomm, PoseVlmm, Annealed };
-// "ours" (latent + VLMM), "fomm" (latent + first-order), "pose-vlmm", "apf".
+enum class TrackerKind : uint8_t { Ours, LatentFomm, PoseVlmm, Annealed, LatentAnnealed };
+// "ours" (latent + VLMM), "fomm" (latent + first-order), "pose-vlmm", "apf"
+// (annealed, pose space), "latent-apf" (annealed, latent space).
 bool parseTrackerKind(const char *name, TrackerKind &out);
+// The accepted names, for messages: "ours, fomm, pose-vlmm, apf or latent-apf".
+extern const char kTrackerKindNames[];
 const char *trackerKindName(TrackerKind k);
 
 struct TrackerOptions {
 	TrackerKind kind = TrackerKind::Ours;
 	int particles = 0; // 0: the model's default (or 500)
 	uint64_t seed = 1;
-	int apfLayers = 5;
+	int apfLayers = 5; // apf and latent-apf
 	// Overrides of the model image's tracker parameters, by their image
 	// names (lambda, root_pos_sigma_mm, root_rot_sigma_rad,
 	// weight_power, switch_keep_gate), of the local refinement

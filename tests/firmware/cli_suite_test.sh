@@ -42,16 +42,16 @@ expect_fail 1 "is past the clip's last frame" \
 
 # The suite, tiny. 
 S=(bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/suite" --seeds 1 --rigs "$RIG"
-	--takes 13_30_jj --segment-frames 6 --trackers ours,apf --particles 100)
+	--takes 13_30_jj --segment-frames 6 --trackers ours,apf,latent-apf --particles 100)
 "$P" "${S[@]}" >"$T/out" 2>"$T/err"
 check "suite exits 0" test $? -eq 0
 for f in suite.md suite.json runs.csv models/without-13_30_jj/model.bin; do
 	check "suite wrote $f" test -s "$T/suite/$f"
 done
-check "runs.csv: header + 2 runs" test "$(lines "$T/suite/runs.csv")" -eq 3
-check "suite.md: a summary row per tracker" test "$(grep -cE '^\| sim4 \| (ours|apf) \| 1 \|' "$T/suite/suite.md")" -eq 2
-check "suite.md: per-take rows" test "$(grep -c '^| 13_30_jj | sim4 |' "$T/suite/suite.md")" -eq 2
-check "suite.json: both runs, with the floors" test "$(grep -o '"model_floor_mm":[0-9]' "$T/suite/suite.json" | wc -l)" -eq 2
+check "runs.csv: header + 3 runs" test "$(lines "$T/suite/runs.csv")" -eq 4
+check "suite.md: a summary row per tracker" test "$(grep -cE '^\| sim4 \| (ours|apf|latent-apf) \| 1 \|' "$T/suite/suite.md")" -eq 3
+check "suite.md: per-take rows" test "$(grep -c '^| 13_30_jj | sim4 |' "$T/suite/suite.md")" -eq 3
+check "suite.json: every run, with the floors" test "$(grep -o '"model_floor_mm":[0-9]' "$T/suite/suite.json" | wc -l)" -eq 3
 check "suite trained the model" grep -q "trained" "$T/err"
 "$P" "${S[@]}" >"$T/out2" 2>"$T/err"
 check "rerun exits 0" test $? -eq 0
@@ -85,7 +85,7 @@ expect_fail 1 "--takes: 'nope' is not a take of" "$P" bench suite "$SRC/tests/fi
 	--out "$T/s2" --takes nope
 expect_fail 2 "--ood-clip and --ood-frames go together" "$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" \
 	--out "$T/s2" --ood-clip a.asf,b.amc
-expect_fail 2 "--trackers: expected ours, fomm, pose-vlmm or apf, got 'best'" \
+expect_fail 2 "--trackers: expected ours, fomm, pose-vlmm, apf or latent-apf, got 'best'" \
 	"$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/s2" --trackers best
 expect_fail 2 "--param nope=1: expected name=value" \
 	"$P" bench suite "$SRC/tests/firmware/data/suite_tiny.yaml" --out "$T/s2" --param nope=1

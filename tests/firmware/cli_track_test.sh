@@ -50,7 +50,7 @@ check "failed track2d leaves no output" test ! -e "$T/t4"
 
 # Checked options and missing inputs.
 expect_fail 2 "--particles: expected an integer in [1, 1048576], got '5OO'" "$P" track "$T/rec" --model "$T/m.bin" --out "$T/t5" --particles 5OO
-expect_fail 2 "--tracker: expected ours, fomm, pose-vlmm or apf, got 'best'" \
+expect_fail 2 "--tracker: expected ours, fomm, pose-vlmm, apf or latent-apf, got 'best'" \
 	"$P" track "$T/rec" --model "$T/m.bin" --out "$T/t5" --tracker best
 expect_fail 2 "--param lambda: expected name=value" "$P" track2d "$T/rec" --model "$T/m.bin" --out "$T/t5" --param lambda
 expect_fail 2 "--camera 7: the recording's rig has cameras 0..3" \

@@ -2,7 +2,7 @@
 // Golden outputs of every tracker of tracker/core for a fixed seed: the
 // latent-space filter with the VLMM (and with the gate and ESS-triggered
 // resampling), the first-order baseline (a), the pose-space VLMM (b) and the
-// annealed filter (c), run along the synthetic motion. Each run is reduced
+// annealed filters (c) and (d), run along the synthetic motion. Each run is reduced
 // to a 64-bit FNV-1a hash of every particle's pose, the weights, the
 // estimate and the counters. A refactoring of the shared filter steps must
 // keep these bit for bit; a change that is meant to change the results
@@ -213,4 +213,20 @@ TEST(Golden, Annealed)
 			return f;
 		},
 		0x01e2f8c73bee43b6ull);
+}
+
+TEST(Golden, LatentAnnealed)
+{
+	check(
+		"latent-apf",
+		[](const SyntheticModel &sm) {
+			auto f = std::make_unique<AnnealedParticleFilter>();
+			AnnealingConfig c;
+			c.particles = 64;
+			c.layers = 3;
+			c.seed = 10;
+			EXPECT_TRUE(f->init(sm.model, c));
+			return f;
+		},
+		0x540394346fc4f603ull);
 }

@@ -10,6 +10,7 @@
 #include "pirouette/body/body_model.h"
 #include "pirouette/common/log.h"
 #include "pirouette/core/dynamics.h"
+#include "pirouette/core/limits.h"
 #include "pirouette/core/resample.h"
 
 namespace pirouette::core {
@@ -205,43 +206,116 @@ Status PoseSpaceVlmmFilter::update(Scorer &scorer)
 }
 
 // ---------------------------------------------------------------------------
-// (c) Annealed particle filter
+// (c), (d) Annealed particle filter in the pose space or the latent space
 
-Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &config)
+Status AnnealedParticleFilter::checkConfig(const AnnealingConfig &config) const
 {
 	if (config.particles < 1 || config.particles > kMaxParticles)
 		return Status::error(-EINVAL, "APF: particle count outside 1..kMaxParticles");
 	if (config.layers < 1 || config.layers > kMaxAnnealingLayers)
 		return Status::error(-EINVAL, "APF: layer count outside 1..kMaxAnnealingLayers");
-	if (jointAngleCount < 1 || jointAngleCount > kMaxJointAngles)
-		return Status::error(-EINVAL, "APF: joint angle count out of range");
 	if (!(config.survivalRate > 0.f && config.survivalRate < 1.f))
 		return Status::error(-EINVAL, "APF: survival rate must be in (0, 1)");
-	config_ = config;
-	n_ = config.particles;
-	J_ = jointAngleCount;
-	p_.allocate(n_, J_, false);
-	rng_.reseed(config.seed);
+	if (!(config.latentSigmaScale > 0.f) || !std::isfinite(config.latentSigmaScale))
+		return Status::error(-EINVAL, "APF: latent sigma scale must be positive");
+	return Status::ok();
+}
+
+void AnnealedParticleFilter::allocate(int stateDim)
+{
+	n_ = config_.particles;
+	p_.allocate(n_, stateDim, false);
+	rng_.reseed(config_.seed);
 	initialPose_.jointAngleCount = J_;
 	counters_ = {};
 	reinitialise(RootHint{});
 	counters_.reinitialisations = 0;
+}
+
+Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &config)
+{
+	if (Status s = checkConfig(config); !s)
+		return s;
+	if (jointAngleCount < 1 || jointAngleCount > kMaxJointAngles)
+		return Status::error(-EINVAL, "APF: joint angle count out of range");
+	config_ = config;
+	latent_ = false;
+	J_ = jointAngleCount;
+	sigma_.assign(size_t(J_), config.thetaSigmaRad);
+	joints_.clear();
+	joints2_.clear();
+	allocate(J_);
+	return Status::ok();
+}
+
+Status AnnealedParticleFilter::init(const LatentModel &model, const AnnealingConfig &config)
+{
+	if (Status s = checkConfig(config); !s)
+		return s;
+	if (Status s = validate(model); !s)
+		return s;
+	const int q = model.gp.latentDim;
+	J_ = model.layout.thetaCount;
+	if (Status s = gp_.initJointAngles(model); !s)
+		return s;
+	config_ = config;
+	latent_ = true;
+	model_ = model;
+	// The per-frame latent displacement the prototypes expect along each
+	// dimension: E_k[(v x_dot_d)^2] = v^2 (mu_d^2 + Sigma_dd), Sigma_dd the
+	// squared row of the Cholesky factor, averaged over the prototypes.
+	const PrototypeView &pr = model.prototypes;
+	const float v = model.latentVelocityScale;
+	sigma_.assign(size_t(q), 0.f);
+	for (int d = 0; d < q; ++d) {
+		double sum = 0.0;
+		for (int k = 0; k < pr.count; ++k) {
+			const int r = q + d;
+			const double mu = pr.means[size_t(k) * pr.dim + r];
+			const float *L = pr.chol + (size_t(k) * pr.dim + r) * pr.dim;
+			double var = 0.0;
+			for (int c = 0; c <= r; ++c)
+				var += double(L[c]) * L[c];
+			sum += double(v) * v * (mu * mu + var);
+		}
+		sigma_[size_t(d)] = config.latentSigmaScale * float(std::sqrt(sum / pr.count));
+	}
+	const size_t N = size_t(config.particles);
+	joints_.assign(N * J_, 0.f);
+	joints2_.assign(N * J_, 0.f);
+	draw_.assign(size_t(2 * q), 0.f);
+	scratch_.assign(size_t(4 * q), 0.f);
+	allocate(q);
 	return Status::ok();
 }
 
 PoseBatch AnnealedParticleFilter::poses() const
 {
-	return detail::batchOf(n_, J_, p_.state.data(), p_.quat.data(), p_.pos.data());
+	return detail::batchOf(n_, J_, latent_ ? joints_.data() : p_.state.data(), p_.quat.data(), p_.pos.data());
+}
+
+void AnnealedParticleFilter::jointsFromState(int i)
+{
+	if (latent_)
+		gp_.evaluate(p_.stateOf(i), &joints_[size_t(i) * J_]);
+	else if (config_.clampToLimits)
+		clampJointAngles(p_.stateOf(i), J_);
 }
 
 void AnnealedParticleFilter::reinitialise(const RootHint &hint)
 {
 	for (int i = 0; i < n_; ++i) {
 		float *t = p_.stateOf(i);
-		for (int j = 0; j < J_; ++j)
-			t[j] = initialPose_.jointAngles[j] + config_.thetaSigmaRad * rng_.normal();
-		if (config_.clampToLimits)
-			clampJointAngles(t, J_);
+		if (latent_) {
+			// x from the prototype the PFSA starts in (x_dot dropped: no dynamics).
+			const PfsaStep st = detail::startParticle(model_.pfsa, model_.prototypes.count, rng_);
+			sampleFromPrototype(model_.prototypes, st.symbol, rng_, draw_.data(), scratch_.data());
+			std::copy_n(draw_.data(), p_.dim, t);
+		} else {
+			for (int j = 0; j < J_; ++j)
+				t[j] = initialPose_.jointAngles[j] + config_.thetaSigmaRad * rng_.normal();
+		}
+		jointsFromState(i);
 		detail::rootFromHint(hint, rng_, p_.quatOf(i), p_.posOf(i));
 		p_.weights[i] = 1.f / float(n_);
 	}
@@ -263,22 +337,23 @@ int AnnealedParticleFilter::predictedPoses(Pose *out, int max) const
 
 void AnnealedParticleFilter::diffuse(float scale)
 {
-	const float st = config_.thetaSigmaRad * scale;
 	const float sp = config_.rootPosSigmaMm * scale;
 	const float sr = config_.rootRotSigmaRad * scale;
 	for (int i = 0; i < n_; ++i) {
 		float *t = p_.stateOf(i);
-		for (int j = 0; j < J_; ++j)
-			t[j] += st * rng_.normal();
-		if (config_.clampToLimits)
-			clampJointAngles(t, J_);
+		for (int d = 0; d < p_.dim; ++d)
+			t[d] += sigma_[size_t(d)] * scale * rng_.normal();
+		jointsFromState(i);
 		detail::rootRandomWalk(p_.quatOf(i), p_.posOf(i), sr, sp, rng_);
 	}
 }
 
 void AnnealedParticleFilter::resample()
 {
-	detail::resampleParticles(p_.weights.data(), n_, rng_, p_.indices.data(), p_.fields(), counters_);
+	detail::ParticleFields fields = p_.fields();
+	if (latent_)
+		fields.add(joints_, joints2_, J_);
+	detail::resampleParticles(p_.weights.data(), n_, rng_, p_.indices.data(), fields, counters_);
 }
 
 namespace {

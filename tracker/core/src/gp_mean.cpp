@@ -40,6 +40,17 @@ Status GpMean::init(const GpPredictorView &gp, const int *outputs, int outputCou
 	return Status::ok();
 }
 
+Status GpMean::initJointAngles(const LatentModel &model)
+{
+	const int n = model.layout.thetaCount;
+	if (n < 1 || n > kMaxJointAngles)
+		return Status::error(-EINVAL, "GP mean: joint angle count out of range");
+	int outputs[kMaxJointAngles];
+	for (int j = 0; j < n; ++j)
+		outputs[j] = model.layout.thetaOffset + j;
+	return init(model.gp, outputs, n);
+}
+
 void GpMean::evaluate(const float *x, float *out) const
 {
 	// The kernel's bias term contributes alphaBias * sum_j W_j, precomputed.

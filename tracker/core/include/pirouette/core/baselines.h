@@ -8,7 +8,10 @@
 //   (b) VLMM propagation in the full pose space (Caillette et al. 2005):
 //       PoseSpaceVlmmFilter.
 //   (c) Annealed particle filter in the full pose space (Deutscher et al.
-//       2000), 5 layers by default: AnnealedParticleFilter.
+//       2000), 5 layers by default: AnnealedParticleFilter::init(J, ...).
+//   (d) Annealed particle filter in the BC-GPLVM latent space (Fig. 3's
+//       middle row, 5 layers x 500 particles): the same class,
+//       AnnealedParticleFilter::init(model, ...).
 
 #include <cstdint>
 #include <vector>
@@ -85,37 +88,71 @@ struct AnnealingConfig {
 	int particles = 500; // per layer (the paper's Fig. 3: 5 layers x 500)
 	int layers = 5;
 	float survivalRate = 0.5f;   // alpha_m of Deutscher et al.: target ESS / N per layer
-	float thetaSigmaRad = 0.15f; // diffusion of the first layer, per joint angle
+	float thetaSigmaRad = 0.15f; // pose space: diffusion of the first layer, per joint angle
+	// Latent space: the first layer's diffusion along each latent dimension,
+	// as a multiple of the per-frame latent displacement the motion
+	// prototypes expect along it (diffusionSigma()).
+	float latentSigmaScale = 1.f;
 	float rootPosSigmaMm = 40.f;
 	float rootRotSigmaRad = 0.05f;
-	bool clampToLimits = true;
+	bool clampToLimits = true; // pose space: the body model's joint limits
 	uint64_t seed = 1;
 };
 
-// (c) Annealed particle filtering in the full pose space: each frame runs
-// `layers` rounds of (diffuse, weight with w = exp(-beta_m D), resample),
-// beta_m chosen by bisection so that the layer's effective sample size is
-// survivalRate * N, and the diffusion shrinking by sqrt(survivalRate) per
-// layer (Deutscher et al. 2000, §3). No motion model beyond diffusion.
+// (c) and (d): annealed particle filtering. Each frame runs `layers` rounds
+// of (diffuse, weight with w = exp(-beta_m D), resample), beta_m chosen by
+// bisection so that the layer's effective sample size is survivalRate * N,
+// and the diffusion shrinking by sqrt(survivalRate) per layer (Deutscher et
+// al. 2000, §3). No motion model beyond diffusion.
+//   init(J, ...): the particles are joint angles (full pose space, "apf");
+//     reinitialise() starts them around setInitialPose().
+//   init(model, ...): the particles are latent points x (q-D) and their
+//     joint angles the GP mean at x (§4.1), so every particle is a pose of
+//     the learnt manifold ("latent-apf"); reinitialise() draws x from the
+//     prototypes the PFSA starts in (as ours does), and the diffusion along
+//     latent dimension d is diffusionSigma()[d].
+// Both share the root's steps and the resampling with ours
+// (particle_filter.h, detail::).
 class AnnealedParticleFilter : public ParticleTracker
 {
 public:
 	Status init(int jointAngleCount, const AnnealingConfig &config);
-	const char *name() const override { return "apf"; }
+	Status init(const LatentModel &model, const AnnealingConfig &config);
+	const char *name() const override { return latent_ ? "latent-apf" : "apf"; }
 	void reinitialise(const RootHint &hint) override;
-	// Sets the starting pose of reinitialise() (APF has no prior to draw from).
+	// Sets the starting pose of reinitialise() in the pose space (that APF
+	// has no prior to draw from; the latent one ignores it).
 	void setInitialPose(const Pose &p) { initialPose_ = p; }
 	Status predict() override; // nothing: diffusion happens inside the layers
 	int predictedPoses(Pose *out, int max) const override;
 	Status update(Scorer &scorer) override;
 	PoseBatch poses() const;
+	bool latentSpace() const { return latent_; }
+	// The first layer's diffusion per state dimension: thetaSigmaRad per
+	// joint angle, or latentSigmaScale times the per-frame displacement the
+	// prototypes expect along each latent dimension d,
+	// sqrt(mean_k E_k[(v x_dot_d)^2]) over the K prototypes' x_dot marginals
+	// (v: latentVelocityScale).
+	const float *diffusionSigma() const { return sigma_.data(); }
+	// Particle i's state: J joint angles or q latent values.
+	const float *particleState(int i) const { return &p_.state[size_t(i) * size_t(p_.dim)]; }
 
 private:
+	Status checkConfig(const AnnealingConfig &config) const;
+	void allocate(int stateDim);
+	void jointsFromState(int i);
 	void diffuse(float scale);
 	void resample();
 
 	AnnealingConfig config_{};
-	int J_ = 0; // p_.state: N x J joint angles
+	int J_ = 0; // joint angles per particle
+	bool latent_ = false;
+	// Latent space only: the model, its GP mean (theta outputs), the joint
+	// angles of each particle (N x J, resampled with p_) and scratch.
+	LatentModel model_{};
+	GpMean gp_;
+	std::vector<float> joints_, joints2_, draw_, scratch_;
+	std::vector<float> sigma_; // per state dimension: the first layer's diffusion
 	Pose initialPose_{};
 };
 

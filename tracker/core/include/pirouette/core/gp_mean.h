@@ -18,6 +18,8 @@ class GpMean
 public:
 	// outputs: indices into the D features, in the order they are wanted.
 	Status init(const GpPredictorView &gp, const int *outputs, int outputCount);
+	// The model's joint angles only (layout.thetaCount outputs from thetaOffset).
+	Status initJointAngles(const LatentModel &model);
 
 	// x: q values; out: outputCount values. Allocation-free.
 	void evaluate(const float *x, float *out) const;
