@@ -6,9 +6,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <new>
 
 namespace pirouette::replay {
@@ -147,9 +150,12 @@ static_assert(sizeof(BlockHeader) == 16, "16-byte header");
 void *arenaMalloc(size_t n)
 {
 	PngReader::Arena *a = tArena;
-	const size_t need = ((n + 15) & ~size_t(15)) + sizeof(BlockHeader);
-	if (n > (size_t(1) << 40))
+	// Absurd sizes (over 1 TiB, or a quarter of the address space where
+	// size_t is 32 bits, as on armhf) are refused before the rounding below
+	// can wrap.
+	if (uint64_t(n) > std::min<uint64_t>(uint64_t(1) << 40, std::numeric_limits<size_t>::max() / 4))
 		return nullptr;
+	const size_t need = ((n + 15) & ~size_t(15)) + sizeof(BlockHeader);
 	if (a && a->cap - a->used >= need) {
 		auto *h = reinterpret_cast<BlockHeader *>(a->base + a->used);
 		a->used += need;
