@@ -18,6 +18,7 @@
 // measures how long the stages take (CLOCK_MONOTONIC on the box; in the
 // simulator virtual time does not move while we compute, so the two differ).
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstdint>
@@ -207,6 +208,10 @@ public:
 	// The samples of one series in no particular order (at most
 	// LoopConfig::samples, the latest).
 	const std::vector<int64_t> &samples(Series s) const { return samples_[size_t(s)].v; }
+	// Over the whole run, not only the latest samples: how many were added
+	// and the largest (0 when none).
+	uint64_t sampleTotal(Series s) const { return samples_[size_t(s)].total; }
+	int64_t sampleMax(Series s) const { return samples_[size_t(s)].max; }
 	const LoopConfig &config() const { return config_; }
 	hal::Clock &clock() const { return *clock_; }
 
@@ -214,8 +219,11 @@ private:
 	struct SampleRing {
 		std::vector<int64_t> v;
 		size_t next = 0, cap = 0;
+		uint64_t total = 0;
+		int64_t max = 0;
 		void add(int64_t x)
 		{
+			max = total++ ? std::max(max, x) : x;
 			if (v.size() < cap)
 				v.push_back(x); // reserved in init()
 			else if (cap)

@@ -369,6 +369,10 @@ void fillReport(const FrameLoop &loop, const TrackingPipeline &pipeline, const O
 		st.name = seriesName(Series(i));
 		std::vector<int64_t> v = loop.samples(Series(i));
 		summarise(v, st);
+		// Median and p99 are of the latest samples; the count and the
+		// maximum are of the whole run (a burst an hour ago stays visible).
+		st.count = loop.sampleTotal(Series(i));
+		st.maxMs = double(loop.sampleMax(Series(i))) * 1e-6;
 		rep.stages.push_back(st);
 	}
 	for (int i = 0; i < io.cameraCount; ++i)

@@ -104,8 +104,8 @@ std::unique_ptr<BoardRoot> makeReplayBoard();
 
 struct StageSummary {
 	const char *name = "";
-	uint64_t count = 0;
-	double medianMs = 0, p99Ms = 0, maxMs = 0;
+	uint64_t count = 0;                        // samples over the whole run
+	double medianMs = 0, p99Ms = 0, maxMs = 0; // median, p99: the latest LoopConfig::samples; max: the run
 };
 
 struct SinkSummary {

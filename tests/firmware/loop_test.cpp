@@ -116,6 +116,33 @@ TEST(FrameLoop, FramesFlowFromSimRigToSinks)
 	EXPECT_EQ(a.lastSeq, loop.lastPose().frameSeq);
 }
 
+TEST(FrameLoop, SampleRingKeepsTheRunsCountAndMaximumAfterItWraps)
+{
+	// An overrun burst early in a long run must stay visible in the report
+	// once the ring of the latest samples has wrapped past it.
+	SimRig r;
+	ManualClock perf;
+	StubProcessor proc;
+	proc.perf = &perf;
+	CountingSink a;
+	hal::PoseSink *sinks[1] = { &a };
+	LoopConfig lc;
+	lc.samples = 4;
+	FrameLoop loop;
+	ASSERT_TRUE(loop.init(r.world.trigger(), r.cams.data(), r.n, r.world.clock(), perf, proc, sinks, 1, lc));
+	for (int i = 0; i < 10; ++i) {
+		proc.costNs = i == 1 ? 50'000'000 : 1'000'000;
+		const Status s = loop.runOnce();
+		ASSERT_TRUE(s) << s.message() << " " << s.code();
+	}
+	const std::vector<int64_t> &v = loop.samples(Series::Evidence);
+	EXPECT_EQ(v.size(), 4u);
+	for (int64_t x : v)
+		EXPECT_EQ(x, 1'000'000); // the burst left the ring ...
+	EXPECT_EQ(loop.sampleTotal(Series::Evidence), 10u);
+	EXPECT_EQ(loop.sampleMax(Series::Evidence), 50'000'000); // ... but not the run's maximum
+}
+
 TEST(FrameLoop, DeadlineMissesAndSinkErrorsAreCounted)
 {
 	SimRig r;
