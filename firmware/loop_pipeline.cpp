@@ -358,8 +358,15 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	shapeOnly.colourWeight = colourWeight;
 	scorer_.setConfig(shapeOnly);
 	const bool outOfModel = modelFit_.add(dShape);
-	PLOG(Tracker, Debug, "model fit frame %llu: shape D %.4f window mean ln D %.3f%s", (unsigned long long)frame_,
-	     double(dShape), modelFit_.meanLogDivergence(), outOfModel ? " OUT OF MODEL" : "");
+	PLOG(Tracker, Debug,
+	     "model fit frame %llu: shape D %.4f window mean ln D %.3f%s | q %.4f expl %.4f shp %.4f cost %.4f cand %d "
+	     "sup %d minD %.4f meanD %.4f ess %.1f restarts %llu switches %llu var %.5f",
+	     (unsigned long long)frame_, double(dShape), modelFit_.meanLogDivergence(),
+	     outOfModel ? " OUT OF MODEL" : "", double(ev_.fit.quality), double(ev_.fit.explained),
+	     double(ev_.fit.shape), double(ev_.fit.meanCost), ev_.fit.candidate, ev_.fit.supportedBlobs,
+	     double(e.minDivergence), double(e.meanDivergence), double(e.effectiveSampleSize),
+	     (unsigned long long)tracker_->counters().pfsaRestarts,
+	     (unsigned long long)tracker_->counters().prototypeSwitches, double(e.latentVariance));
 	body::Pose<float> p;
 	core::poseFromEstimate(e.pose, p);
 	body::forwardKinematics(body_, p, fk_);

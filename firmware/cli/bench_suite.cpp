@@ -27,6 +27,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <filesystem>
@@ -674,7 +675,7 @@ int benchSuite(int argc, char **argv)
 	}
 	const double cpu0 = processCpuSeconds();
 	FILE *log = stderr;
-	if (!s.verbose)
+	if (!s.verbose && !getenv("PIROUETTE_LOG"))
 		log::setAllLevels(log::Level::Warn); // the per-run replay/evidence info lines
 	try {
 		const learn::TrainConfig base = learn::loadTrainConfig(s.config);

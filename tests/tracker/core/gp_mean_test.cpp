@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -35,6 +36,60 @@ TEST(GpMean, MatchesDirectEquation2)
 		const double y = acc * gp.outputScale[d] + gp.outputMean[d];
 		EXPECT_NEAR(out[o], y, 1e-5 + 1e-5 * std::fabs(y)) << "output " << d;
 	}
+}
+
+// var(x) = alphaRbf + alphaBias + 1/beta - k(x, U) V k(U, x), k with the bias.
+TEST(GpVariance, MatchesTheDirectQuadraticForm)
+{
+	coretest::SyntheticModel sm(3, 30, 6);
+	GpPredictorView gp = sm.model.gp;
+	const int m = gp.pseudoCount;
+	// A symmetric V: Kuu^-1 would be the noise-free variance; any symmetric
+	// matrix checks the algebra.
+	std::vector<float> v(size_t(m) * m);
+	for (int i = 0; i < m; ++i)
+		for (int j = 0; j <= i; ++j)
+			v[size_t(i) * m + j] = v[size_t(j) * m + i] = 0.01f * float((i * 7 + j * 3) % 11) - 0.03f;
+	gp.varianceMatrix = v.data();
+	gp.beta = 20.f;
+	gp.alphaBias = 0.1f;
+	GpVariance var;
+	ASSERT_TRUE(var.init(gp));
+	ASSERT_TRUE(var.available());
+	const float x[3] = { 0.4f, -0.7f, 0.2f };
+	std::vector<double> k(static_cast<size_t>(m));
+	for (int j = 0; j < m; ++j) {
+		double d2 = 0;
+		for (int c = 0; c < 3; ++c) {
+			const double e = x[c] - gp.pseudoInputs[j * 3 + c];
+			d2 += e * e;
+		}
+		k[size_t(j)] = gp.alphaRbf * std::exp(-0.5 * gp.gamma * d2) + gp.alphaBias;
+	}
+	double quad = 0;
+	for (int i = 0; i < m; ++i)
+		for (int j = 0; j < m; ++j)
+			quad += k[size_t(i)] * v[size_t(i) * m + j] * k[size_t(j)];
+	const double want = gp.alphaRbf + gp.alphaBias + 1.0 / gp.beta - quad;
+	EXPECT_NEAR(var.evaluate(x), want, 1e-4 * (1 + std::fabs(want)));
+	// Far from every pseudo-input only the bias is left in k.
+	const float far[3] = { 1e3f, 1e3f, 1e3f };
+	double sumV = 0;
+	for (float e : v)
+		sumV += e;
+	EXPECT_NEAR(var.evaluate(far), gp.alphaRbf + gp.alphaBias + 1.0 / gp.beta - 0.01 * sumV, 1e-4);
+}
+
+TEST(GpVariance, OffWithoutAVarianceMatrix)
+{
+	coretest::SyntheticModel sm;
+	GpPredictorView gp = sm.model.gp;
+	gp.varianceMatrix = nullptr;
+	GpVariance var;
+	ASSERT_TRUE(var.init(gp));
+	EXPECT_FALSE(var.available());
+	const float x[3] = {};
+	EXPECT_TRUE(std::isnan(var.evaluate(x)));
 }
 
 TEST(GpMean, RejectsBadOutputs)

@@ -62,4 +62,49 @@ void GpMean::evaluate(const float *x, float *out) const
 		out[o] = (alphaRbf_ * acc[o] + biasOut_[o]) * scale_[o] + offset_[o];
 }
 
+Status GpVariance::init(const GpPredictorView &gp)
+{
+	q_ = m_ = 0;
+	if (!gp.varianceMatrix)
+		return Status::ok();
+	if (gp.latentDim < 1 || gp.latentDim > kMaxLatentDim || gp.pseudoCount < 1 || gp.pseudoCount > kMaxPseudoInputs)
+		return Status::error(-EINVAL, "GP variance: dimensions out of range");
+	q_ = gp.latentDim;
+	m_ = gp.pseudoCount;
+	alphaRbf_ = gp.alphaRbf;
+	halfGamma_ = 0.5f * gp.gamma;
+	// k(x, x) = alphaRbf + alphaBias (+ the noise 1/beta); the bias part of
+	// k(x, u) is constant and folded into V's sums below.
+	prior_ = gp.alphaRbf + gp.alphaBias + (gp.beta > 0.f ? 1.f / gp.beta : 0.f);
+	pseudo_.assign(gp.pseudoInputs, gp.pseudoInputs + size_t(m_) * q_);
+	variance_.assign(gp.varianceMatrix, gp.varianceMatrix + size_t(m_) * m_);
+	k_.assign(size_t(m_), 0.f);
+	biasK_ = gp.alphaBias;
+	return Status::ok();
+}
+
+float GpVariance::evaluate(const float *x)
+{
+	if (m_ == 0)
+		return NAN;
+	const float *u = pseudo_.data();
+	for (int j = 0; j < m_; ++j, u += q_) {
+		float d2 = 0.f;
+		for (int c = 0; c < q_; ++c) {
+			const float d = x[c] - u[c];
+			d2 += d * d;
+		}
+		k_[size_t(j)] = alphaRbf_ * std::exp(-halfGamma_ * d2) + biasK_;
+	}
+	double quad = 0.0;
+	const float *v = variance_.data();
+	for (int i = 0; i < m_; ++i, v += m_) {
+		float row = 0.f;
+		for (int j = 0; j < m_; ++j)
+			row += v[j] * k_[size_t(j)];
+		quad += double(k_[size_t(i)]) * double(row);
+	}
+	return float(double(prior_) - quad);
+}
+
 } // namespace pirouette::core

@@ -34,6 +34,8 @@ Status latentModelFromView(const model::ModelView &v, float trackingFps, LatentM
 	out.gp.alphaBias = v.kernel().alphaBias;
 	out.gp.outputMean = v.outputMean().data();
 	out.gp.outputScale = v.outputScale().data();
+	out.gp.varianceMatrix = v.varianceMatrix().size() ? v.varianceMatrix().data() : nullptr;
+	out.gp.beta = v.kernel().beta;
 	out.prototypes.count = int(d.prototypes);
 	out.prototypes.dim = int(d.augmentedDim());
 	out.prototypes.means = v.protoMeans().data();

@@ -329,6 +329,8 @@ Status LatentParticleFilter::init(const LatentModel &model, const FilterConfig &
 		return s;
 	if (Status s = refiner_.init(model, config.refine); !s)
 		return s;
+	if (Status s = gpVariance_.init(model.gp); !s)
+		return s;
 
 	const size_t N = size_t(n_);
 	p_.allocate(n_, dim_, true);
@@ -441,6 +443,23 @@ void LatentParticleFilter::computeEstimate(uint64_t frame)
 {
 	detail::estimateFromWeights(poses(), p_.weights.data(), p_.divergence.data(), p_.label.data(),
 				    int(labelMass_.size()), labelMass_.data(), frame, estimate_);
+	estimate_.latentVariance = -1.f;
+	if (!gpVariance_.available())
+		return;
+	float x[kMaxLatentDim] = {};
+	double sw = 0.0;
+	for (int i = 0; i < n_; ++i) {
+		const float w = p_.weights[size_t(i)];
+		const float *xi = p_.stateOf(i);
+		for (int c = 0; c < q_; ++c)
+			x[c] += w * xi[c];
+		sw += w;
+	}
+	if (!(sw > 0.0))
+		return;
+	for (int c = 0; c < q_; ++c)
+		x[c] = float(x[c] / sw);
+	estimate_.latentVariance = gpVariance_.evaluate(x);
 }
 
 // Local refinement (refine.h) of the particles with the smallest divergence,

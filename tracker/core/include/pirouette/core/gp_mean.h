@@ -36,4 +36,27 @@ private:
 	std::vector<float> biasOut_; // alphaBias * sum_j W_j, folded out of the loop
 };
 
+// The GP's predictive variance at a latent point (scaled feature units,
+// shared by every feature; GpPredictorView::varianceMatrix): small near the
+// training data, up to alphaRbf + alphaBias + 1/beta far from it (the back-
+// constrained GPLVM's "how far from what it was trained on", §4.1).
+class GpVariance
+{
+public:
+	// Disabled (available() false, evaluate() NaN) when the view has no
+	// variance matrix.
+	Status init(const GpPredictorView &gp);
+	bool available() const { return m_ > 0; }
+	// x: q values. Allocation-free (scratch sized in init()).
+	float evaluate(const float *x);
+
+private:
+	int q_ = 0;
+	int m_ = 0;
+	float alphaRbf_ = 1.f, halfGamma_ = 0.5f, prior_ = 1.f, biasK_ = 0.f;
+	std::vector<float> pseudo_;   // M x q
+	std::vector<float> variance_; // M x M
+	std::vector<float> k_;        // M, scratch
+};
+
 } // namespace pirouette::core

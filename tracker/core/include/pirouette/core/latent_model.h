@@ -25,6 +25,11 @@ struct GpPredictorView {
 	float alphaBias = 0.f;
 	const float *outputMean = nullptr;  // D, may be null (= 0)
 	const float *outputScale = nullptr; // D, may be null (= 1)
+	// Predictive variance (scaled units), when the image has it:
+	//   var(x) = alphaRbf + alphaBias + 1/beta - k(x, U) V k(U, x)
+	// with V the M x M variance matrix (model::ModelData::varianceMatrix).
+	const float *varianceMatrix = nullptr; // M x M, may be null (no variance)
+	float beta = 0.f;                      // noise precision (0: noise left out)
 };
 
 // Motion prototypes (§5.1): Gaussians in the augmented latent space [x, x_dot],

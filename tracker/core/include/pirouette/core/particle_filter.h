@@ -231,6 +231,7 @@ private:
 	LatentModel model_{};
 	FilterConfig config_{};
 	GpMean gp_;
+	GpVariance gpVariance_;
 	LocalRefiner refiner_;
 	int refineIdx_[LocalRefiner::kMaxRefined] = {};
 	int q_ = 0, dim_ = 0, joints_ = 0; // p_.state: N x 2q [x, x_dot]

@@ -48,6 +48,10 @@ struct PoseEstimate {
 	float minDivergence = 0.f;
 	float effectiveSampleSize = 0.f;
 	int32_t dominantPrototype = -1; // heaviest prototype label, -1 without one
+	// The latent-space trackers: the GP predictive variance (scaled units) at
+	// the particles' weighted mean latent point; -1 without one (pose-space
+	// trackers, an image without the variance matrix).
+	float latentVariance = -1.f;
 	uint64_t frame = 0;
 };
 
