@@ -162,8 +162,6 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	heading_.restart();
 	if (counters_.trackedFrames == 0)
 		modelFit_.restart();
-	else
-		modelFit_.pause();
 }
 
 // One frame of the front/back check (see PipelineConfig and
@@ -321,8 +319,13 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 			break;
 		counters_.lostFrames++;
 		// An empty scene (nothing occupied) counts towards the automatic re-learn.
-		emptyFrames_ = ev_.fit.volume < config_.evidence.fit.minVolume ? emptyFrames_ + 1 : 0;
+		const bool empty = ev_.fit.volume < config_.evidence.fit.minVolume;
+		emptyFrames_ = empty ? emptyFrames_ + 1 : 0;
 		out.status |= counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
+		// Someone is there but no pose of the model fits them: evidence for
+		// the out-of-model flag (a motion the model lacks is lost often).
+		if (!empty && modelFit_.addLost())
+			out.status |= hal::kPoseOutOfModel;
 		return Status::ok();
 	}
 	}

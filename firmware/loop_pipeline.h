@@ -71,7 +71,9 @@ struct PipelineConfig {
 	float headingTurnSpreadRad = 0.785f;
 	// Out-of-model flag (core::ModelFitMonitor): hal::kPoseOutOfModel and
 	// the confidence times modelFit.flaggedConfidence while the estimate's
-	// blob-shape KL stays high over a window. window 0 disables it.
+	// blob-shape KL, with lost frames counted as far off, stays high over a
+	// window (the bit is also set on lost frames while flagged). window 0
+	// disables it.
 	core::ModelFitMonitorConfig modelFit{};
 	int headingCheckPeriod = 1;
 	int headingHoldoff = 12;

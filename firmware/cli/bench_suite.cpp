@@ -153,6 +153,11 @@ struct Run {
 	bool ood = false;
 	double meanIn = 0, meanOut = 0;
 	int recallHit = 0, recallTotal = 0, flagged = 0, flaggedRight = 0;
+	// Every run: frames flagged out of model (on a held-out take of the
+	// config's own motion: false alarms). Out-of-model runs: labelled runs
+	// (onsets) and, of those flagged, the frames from the onset to the flag.
+	int onsets = 0, onsetsFlagged = 0;
+	double onsetDelaySum = 0;
 };
 
 struct Stat {
@@ -306,6 +311,8 @@ bool track(const Settings &s, const std::string &recording, const std::string &m
 				run.flagged++;
 				run.flaggedRight += after ? 1 : 0;
 			}
+		} else if (t.outOfModel) {
+			run.flagged++;
 		}
 		if (!t.tracked)
 			continue;
@@ -321,6 +328,27 @@ bool track(const Settings &s, const std::string &recording, const std::string &m
 			js[size_t(j)] += std::sqrt(d2);
 		}
 		n++;
+	}
+	if (oodLabel) {
+		// Frames to flag: from the first frame of each labelled run to the
+		// first flagged frame within it (a run never flagged: missed).
+		std::vector<int> flagAt(oodLabel->size(), 0);
+		for (const TrackedFrame &t : res.frames) {
+			const int k = int(t.frame) - bg;
+			if (k >= 0 && k < int(flagAt.size()) && t.outOfModel)
+				flagAt[size_t(k)] = 1;
+		}
+		for (int k = 0; k < int(oodLabel->size()); ++k) {
+			if (!(*oodLabel)[size_t(k)] || (k > 0 && (*oodLabel)[size_t(k - 1)]))
+				continue;
+			run.onsets++;
+			for (int d = k; d < int(oodLabel->size()) && (*oodLabel)[size_t(d)]; ++d)
+				if (flagAt[size_t(d)]) {
+					run.onsetsFlagged++;
+					run.onsetDelaySum += d - k;
+					break;
+				}
+		}
 	}
 	for (int j = 0; j < body::kNumEvalJoints; ++j)
 		run.joint[size_t(j)] = n ? js[size_t(j)] / n : NAN;
@@ -482,6 +510,29 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 				m << "\n";
 			}
 	}
+	// The out-of-model flag on the held-out takes of the config's own motion:
+	// every flagged frame is a false alarm.
+	if (anyIn) {
+		m << "\n### Out-of-model flag on the held-out takes (false alarms)\n\n"
+		  << "| rig | tracker | runs | frames | flagged frames | runs with a flag |\n"
+		  << "|---|---|---:|---:|---:|---:|\n";
+		for (const std::string &rig : s.rigs)
+			for (const std::string &t : s.trackers) {
+				int n = 0, frames = 0, flagged = 0, runsFlagged = 0;
+				for (const Run &r : runs)
+					if (!r.ood && r.rig == rig && r.tracker == t) {
+						n++;
+						frames += r.gtFrames;
+						flagged += r.flagged;
+						runsFlagged += r.flagged > 0 ? 1 : 0;
+					}
+				if (!n)
+					continue;
+				m << "| " << rig << " | " << t << " | " << n << " | " << frames << " | " << flagged
+				  << " (" << fmt("%.2f%%", frames ? 100.0 * flagged / frames : NAN) << ") | "
+				  << runsFlagged << " |\n";
+			}
+	}
 	// Out of model.
 	bool anyOod = false;
 	for (const Run &r : runs)
@@ -493,12 +544,14 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 			m << " " << a << "-" << b;
 		m << ", model of every take)\n\n"
 		  << "| rig | tracker | runs | mean mm in-model frames | mean mm out-of-model frames | > 150 mm | flagged "
-		     "frames | flag recall | flag precision |\n"
-		  << "|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
+		     "frames | flag recall | flag precision | onsets flagged | frames to flag (mean) |\n"
+		  << "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
 		for (const std::string &rig : s.rigs)
 			for (const std::string &t : s.trackers) {
 				Stat in, out, share;
-				int n = 0, hit = 0, total = 0, flagged = 0, right = 0, frames = 0;
+				int n = 0, hit = 0, total = 0, flagged = 0, right = 0, frames = 0, onsets = 0,
+				    onsetsFlagged = 0;
+				double delay = 0;
 				for (const Run &r : runs)
 					if (r.ood && r.rig == rig && r.tracker == t) {
 						n++;
@@ -510,6 +563,9 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 						right += r.flaggedRight;
 						flagged += r.flagged;
 						frames += r.gtFrames;
+						onsets += r.onsets;
+						onsetsFlagged += r.onsetsFlagged;
+						delay += r.onsetDelaySum;
 					}
 				if (!n)
 					continue;
@@ -517,7 +573,9 @@ std::string markdown(const Settings &settings, const std::vector<Run> &runs, dou
 				  << fmt("%.1f", out.mean()) << " | " << fmt("%.1f%%", share.mean()) << " | "
 				  << fmt("%.1f%%", frames ? 100.0 * flagged / frames : NAN) << " | "
 				  << (total ? fmt("%.2f", double(hit) / total) : "-") << " | "
-				  << (flagged ? fmt("%.2f", double(right) / flagged) : "- (never flagged)") << " |\n";
+				  << (flagged ? fmt("%.2f", double(right) / flagged) : "- (never flagged)") << " | "
+				  << onsetsFlagged << " of " << onsets << " | "
+				  << (onsetsFlagged ? fmt("%.1f", delay / onsetsFlagged) : "-") << " |\n";
 			}
 	}
 	return m.str();
@@ -554,7 +612,7 @@ std::string json(const Settings &s, const std::vector<Run> &runs, double cpuTota
 		  << ",\"evidence_floor_mm\":" << num(r.evidenceFloor) << ",\"model_floor_mm\":" << num(r.modelFloor)
 		  << ",\"cpu_ms_per_frame\":" << num(r.cpuMsPerFrame)
 		  << ",\"pipeline_ms_per_frame\":" << num(r.pipelineMs) << ",\"fps\":" << num(r.fps)
-		  << ",\"joint_error_mm\":[";
+		  << ",\"flagged_out_of_model\":" << r.flagged << ",\"joint_error_mm\":[";
 		for (int k = 0; k < body::kNumEvalJoints; ++k)
 			j << (k ? "," : "") << num(r.joint[size_t(k)]);
 		j << "]";
@@ -562,7 +620,9 @@ std::string json(const Settings &s, const std::vector<Run> &runs, double cpuTota
 			j << ",\"mean_error_in_model_mm\":" << num(r.meanIn)
 			  << ",\"mean_error_out_of_model_mm\":" << num(r.meanOut) << ",\"recall_hit\":" << r.recallHit
 			  << ",\"recall_total\":" << r.recallTotal << ",\"flagged\":" << r.flagged
-			  << ",\"flagged_right\":" << r.flaggedRight;
+			  << ",\"flagged_right\":" << r.flaggedRight << ",\"onsets\":" << r.onsets
+			  << ",\"onsets_flagged\":" << r.onsetsFlagged
+			  << ",\"onset_delay_sum\":" << num(r.onsetDelaySum);
 		j << "}";
 	}
 	j << "\n]}\n";
@@ -704,13 +764,14 @@ int benchSuite(int argc, char **argv)
 			std::ostringstream csv;
 			csv << "take,rig,tracker,seed,start_frame,mean_error_mm,share_over_150mm,heading_error_deg,"
 			       "reversed_frames,longest_reversed_run,lost_frames,reacquisition_frames,evidence_floor_mm,"
-			       "model_floor_mm,cpu_ms_per_frame\n";
+			       "model_floor_mm,cpu_ms_per_frame,flagged_out_of_model\n";
 			for (const Run &r : rs)
 				csv << r.take << "," << r.rig << "," << r.tracker << "," << r.seed << "," << r.start
 				    << "," << fmt("%.2f", r.mean) << "," << fmt("%.4f", r.share150) << ","
 				    << fmt("%.2f", r.headingDeg) << "," << r.reversed << "," << r.longestReversed << ","
 				    << r.lost << "," << r.reacq << "," << fmt("%.2f", r.evidenceFloor) << ","
-				    << fmt("%.2f", r.modelFloor) << "," << fmt("%.2f", r.cpuMsPerFrame) << "\n";
+				    << fmt("%.2f", r.modelFloor) << "," << fmt("%.2f", r.cpuMsPerFrame) << ","
+				    << r.flagged << "\n";
 			writeFile(s.out + "/runs.csv", csv.str());
 		};
 		auto rigPath = [&](const std::string &rig) {

@@ -67,17 +67,50 @@ TEST(ModelFitMonitor, RestartDropsTheFlagAndWarmsUpAgain)
 	EXPECT_TRUE(m.add(std::exp(3.f)));
 }
 
-TEST(ModelFitMonitor, PauseKeepsTheFlagAndSkipsTheTransient)
+// A frame without an estimate (lost, searching) adds lostLogDivergence: a
+// motion the model cannot follow is lost often, and those frames must not
+// hold the flag down. Before the first tracked frame and during the warm-up
+// they count for nothing.
+TEST(ModelFitMonitor, LostFramesCountAsFarOffOnceTheTrackStarted)
 {
 	ModelFitMonitor m;
-	ASSERT_TRUE(m.configure(config()));
-	for (int i = 0; i < 8; ++i)
-		m.add(std::exp(3.f));
-	ASSERT_TRUE(m.outOfModel());
-	m.pause();
-	EXPECT_TRUE(m.add(std::exp(0.f))); // skipped: still flagged
-	EXPECT_TRUE(m.add(std::exp(0.f)));
-	EXPECT_NEAR(m.meanLogDivergence(), 3.0, 1e-5);
+	ModelFitMonitorConfig c = config();
+	c.lostLogDivergence = 3.f;
+	ASSERT_TRUE(m.configure(c));
+	// No track yet (the scene before acquisition): ignored.
+	for (int i = 0; i < 10; ++i)
+		EXPECT_FALSE(m.addLost());
+	EXPECT_EQ(m.meanLogDivergence(), 0.0);
+	// First tracked frame, then lost within the warm-up: ignored too.
+	EXPECT_FALSE(m.add(std::exp(0.f)));
+	EXPECT_FALSE(m.addLost());
+	EXPECT_FALSE(m.add(std::exp(0.f))); // warm-up ends here (2 frames)
+	for (int i = 0; i < 4; ++i)
+		EXPECT_FALSE(m.add(std::exp(0.f)));
+	EXPECT_NEAR(m.meanLogDivergence(), 0.0, 1e-6);
+	// Tracked frames that fit, between lost ones: (0 + 3) / 2 > 1 on average.
+	int raisedAt = -1;
+	for (int i = 0; i < 8 && raisedAt < 0; ++i)
+		if (i % 2 ? m.add(std::exp(0.f)) : m.addLost())
+			raisedAt = i;
+	EXPECT_EQ(raisedAt, 2); // 3 / 4 = 0.75 after one lost frame; 6 / 4 > 1 after the second
+	EXPECT_NEAR(m.meanLogDivergence(), 1.5, 1e-5);
+}
+
+TEST(ModelFitMonitor, ReinitialisationsWithinTheTrackKeepTheWindow)
+{
+	// The pipeline calls restart() only on the first acquisition: a lost
+	// and re-acquired track keeps adding to the same window (and flag).
+	ModelFitMonitor m;
+	ModelFitMonitorConfig c = config();
+	c.lostLogDivergence = 3.f;
+	ASSERT_TRUE(m.configure(c));
+	for (int i = 0; i < 6; ++i)
+		m.add(std::exp(0.f));
+	for (int i = 0; i < 2; ++i)
+		m.addLost();
+	EXPECT_TRUE(m.add(std::exp(0.f))); // window 3, 3, 0, 0 after the 2 lost: mean 1.5
+	EXPECT_NEAR(m.meanLogDivergence(), 1.5, 1e-5);
 }
 
 TEST(ModelFitMonitor, NonFiniteCountsAsFarOffAndBadConfigsAreRefused)
@@ -96,4 +129,7 @@ TEST(ModelFitMonitor, NonFiniteCountsAsFarOffAndBadConfigsAreRefused)
 	c.window = 0;
 	ASSERT_TRUE(m.configure(c));
 	EXPECT_FALSE(m.add(INFINITY));
+	c = config();
+	c.lostLogDivergence = NAN;
+	EXPECT_FALSE(m.configure(c));
 }

@@ -10,8 +10,8 @@ bool ModelFitMonitor::configure(const ModelFitMonitorConfig &config)
 {
 	config_ = config;
 	const bool ok = config.window >= 0 && config.window <= kMaxWindow && config.warmup >= 0 &&
-			config.offLogDivergence <= config.onLogDivergence && config.flaggedConfidence >= 0.f &&
-			config.flaggedConfidence <= 1.f;
+			config.offLogDivergence <= config.onLogDivergence && std::isfinite(config.lostLogDivergence) &&
+			config.flaggedConfidence >= 0.f && config.flaggedConfidence <= 1.f;
 	if (!ok)
 		config_.window = 0;
 	restart();
@@ -20,7 +20,7 @@ bool ModelFitMonitor::configure(const ModelFitMonitorConfig &config)
 
 void ModelFitMonitor::restart()
 {
-	flagged_ = false;
+	flagged_ = started_ = false;
 	count_ = head_ = 0;
 	skip_ = config_.warmup;
 	sum_ = 0.0;
@@ -28,15 +28,27 @@ void ModelFitMonitor::restart()
 
 bool ModelFitMonitor::add(float divergence)
 {
-	const int w = config_.window;
-	if (w <= 0)
+	if (config_.window <= 0)
 		return false;
+	started_ = true;
 	if (skip_ > 0) {
 		skip_--;
 		return flagged_;
 	}
 	// A non-finite divergence counts as far off; 0 as a perfect fit.
-	const float v = !std::isfinite(divergence) ? 10.f : std::log(std::max(divergence, 1e-6f));
+	return push(!std::isfinite(divergence) ? 10.f : std::log(std::max(divergence, 1e-6f)));
+}
+
+bool ModelFitMonitor::addLost()
+{
+	if (config_.window <= 0 || !started_ || skip_ > 0)
+		return flagged_;
+	return push(config_.lostLogDivergence);
+}
+
+bool ModelFitMonitor::push(float v)
+{
+	const int w = config_.window;
 	if (count_ == w) {
 		sum_ -= values_[size_t(head_)];
 		count_--;
