@@ -16,6 +16,5 @@ excerpt() { # source.amc first last out.amc
 }
 excerpt "$SRC/amc/13_29.amc" 401 1140 "$DST/13_29_twist.amc"
 excerpt "$SRC/amc/14_14.amc" 3401 4653 "$DST/14_14_twist.amc"
-excerpt "$SRC/amc/14_14.amc" 1001 2400 "$DST/14_14_squat.amc"
 cp "$SRC/asf/13.asf" "$DST/13.asf"
 cp "$SRC/asf/14.asf" "$DST/14.asf"
