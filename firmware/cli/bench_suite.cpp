@@ -11,11 +11,13 @@
 //
 // Per run: the 15-joint error, frames > 150 mm, heading error (hip axis yaw,
 // estimate vs truth), frames reversed (> 90 degrees) and the longest reversed
-// run, lost frames, re-acquisition after a forced loss, CPU per frame, and
-// the error budget (cli/error_budget.h: evidence floor, model floor). With
+// run, lost frames, re-acquisition after a forced loss, CPU per frame,
+// the error budget (cli/error_budget.h: evidence floor, model floor) and the
+// frames flagged out of model (on these takes: false alarms). With
 // --ood-clip: a clip outside the config's motion, tracked on the model of
 // every take, scored separately on its labelled out-of-model frames, with
-// the precision and recall of the tracker's kPoseOutOfModel flag.
+// the precision, recall and frames to flag of the tracker's kPoseOutOfModel
+// flag.
 //
 // Cached in --out: models/without-<take>/ (keyed by the training inputs'
 // SHA-256) and rec/<take>-<rig>-s<seed>/ (keyed by every render setting), so
