@@ -162,8 +162,6 @@ void TrackingPipeline::seed(const core::RootHint &hint)
 	heading_.restart();
 	if (counters_.trackedFrames == 0)
 		modelFit_.restart();
-	else
-		modelFit_.pause();
 }
 
 // One frame of the front/back check (see PipelineConfig and
@@ -321,8 +319,13 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 			break;
 		counters_.lostFrames++;
 		// An empty scene (nothing occupied) counts towards the automatic re-learn.
-		emptyFrames_ = ev_.fit.volume < config_.evidence.fit.minVolume ? emptyFrames_ + 1 : 0;
+		const bool empty = ev_.fit.volume < config_.evidence.fit.minVolume;
+		emptyFrames_ = empty ? emptyFrames_ + 1 : 0;
 		out.status |= counters_.trackedFrames ? hal::kPoseReacquiring | hal::kPoseLost : hal::kPoseLost;
+		// Someone is there but no pose of the model fits them: evidence for
+		// the out-of-model flag (a motion the model lacks is lost often).
+		if (!empty && modelFit_.addLost())
+			out.status |= hal::kPoseOutOfModel;
 		return Status::ok();
 	}
 	}
@@ -358,8 +361,15 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 	shapeOnly.colourWeight = colourWeight;
 	scorer_.setConfig(shapeOnly);
 	const bool outOfModel = modelFit_.add(dShape);
-	PLOG(Tracker, Debug, "model fit frame %llu: shape D %.4f window mean ln D %.3f%s", (unsigned long long)frame_,
-	     double(dShape), modelFit_.meanLogDivergence(), outOfModel ? " OUT OF MODEL" : "");
+	PLOG(Tracker, Debug,
+	     "model fit frame %llu: shape D %.4f window mean ln D %.3f%s | q %.4f expl %.4f shp %.4f cost %.4f cand %d "
+	     "sup %d minD %.4f meanD %.4f ess %.1f restarts %llu switches %llu var %.5f",
+	     (unsigned long long)frame_, double(dShape), modelFit_.meanLogDivergence(),
+	     outOfModel ? " OUT OF MODEL" : "", double(ev_.fit.quality), double(ev_.fit.explained),
+	     double(ev_.fit.shape), double(ev_.fit.meanCost), ev_.fit.candidate, ev_.fit.supportedBlobs,
+	     double(e.minDivergence), double(e.meanDivergence), double(e.effectiveSampleSize),
+	     (unsigned long long)tracker_->counters().pfsaRestarts,
+	     (unsigned long long)tracker_->counters().prototypeSwitches, double(e.latentVariance));
 	body::Pose<float> p;
 	core::poseFromEstimate(e.pose, p);
 	body::forwardKinematics(body_, p, fk_);
