@@ -30,6 +30,13 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	if (rig.cameraCount() < 1 || rig.cameraCount() > kMaxCameras)
 		return Status::error(-EINVAL, "pipeline: camera count outside 1..kMaxCameras");
 	config_ = config;
+	if (config_.armSearch) {
+		const int16_t arms[2][3] = { { body::LUpperArm, body::LForearm, body::LHand },
+					     { body::RUpperArm, body::RForearm, body::RHand } };
+		for (int a = 0; a < 2; ++a)
+			for (int k = 0; k < 3; ++k)
+				config_.evidence.fit.armSearch.bones[a][k] = arms[a][k];
+	}
 	body_ = body;
 	cameras_ = rig.cameraCount();
 	if (Status s = appearance_.init(shapes, body::kNumSegments); !s)
@@ -276,6 +283,10 @@ Status TrackingPipeline::process(const FrameInput &in, hal::PoseMessage &out, St
 		const int np = tracker_->predictedPoses(predicted_.data(), int(predicted_.size()));
 		for (int i = 0; i < np && nc < evidence::kMaxCandidates; ++i)
 			generateFor(predicted_[size_t(i)], candidates_[size_t(nc++)]);
+		if (override_ && tracking_) {
+			candidates_[0] = *override_;
+			nc = 1;
+		}
 	}
 	const int64_t t1 = perf_->nowNs();
 	times.predictNs = t1 - t0;

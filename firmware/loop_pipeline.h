@@ -28,6 +28,9 @@ namespace pirouette::firmware {
 
 struct PipelineConfig {
 	evidence::EvidenceConfig evidence{};
+	// The blob fit's arm search (evidence::ArmSearchConfig) on the body's
+	// arms: init() sets evidence.fit.armSearch.bones when true.
+	bool armSearch = true;
 	core::BlobScorerConfig scorer{};
 	float colourLearnRate = 0.05f;      // AppearanceModel::updateColours while tracking
 	int colourWarmupFrames = 30;        // tracked frames before the colour term is used
@@ -117,6 +120,12 @@ public:
 	// and the front/back check restart from the search, as after a real
 	// loss of the subject.
 	void forceLoss() { forceLoss_ = true; }
+	// Evaluation oracle (error budget): while tracking, the next frame's fit
+	// starts from this mixture alone instead of the tracker's candidates
+	// (e.g. the true pose's blobs: what tracking gains from evidence as good
+	// as the evidence floor). nullptr = the candidates of §6.1. Not owned;
+	// must live until the next process().
+	void overrideCandidate(const evidence::BlobMixture *m) { override_ = m; }
 
 	// Background re-learn, from any thread: the next process() starts
 	// learning the background afresh (the scene should be empty).
@@ -157,6 +166,7 @@ private:
 	bool blind_ = false; // the particles were last scattered without a heading (no search)
 	bool haveEstimate_ = false;
 	bool forceLoss_ = false;
+	const evidence::BlobMixture *override_ = nullptr;
 	uint64_t lostSince_ = 0;
 	core::HeadingMonitor heading_;
 	core::ModelFitMonitor modelFit_;

@@ -42,6 +42,13 @@ public:
 	bool seedPending = false;
 	uint64_t seedFrame = 0;
 	core::RootHint seedHint;
+	// Fitted blob centres of every tracked frame, by recording frame
+	// (TrackRunOptions::blobErrors; evaluation only, outside the stage times).
+	bool keepFits = false;
+	// TrackRunOptions::oracleEvidence: the true blobs by frame - background.
+	const std::vector<evidence::BlobMixture> *oracle = nullptr;
+	int64_t backgroundFrames = 0;
+	std::unordered_map<uint64_t, std::array<Eigen::Vector3f, evidence::kMaxBlobs>> fits;
 	Status process(const firmware::FrameInput &in, hal::PoseMessage &out, firmware::StageTimes &t) override
 	{
 		auto it = seqToFrame->find(in.triggerSeq);
@@ -53,9 +60,37 @@ public:
 				seedPending = false;
 			}
 		}
-		return inner->process(in, out, t);
+		const evidence::BlobMixture *o = nullptr;
+		if (oracle && it != seqToFrame->end()) {
+			const int64_t k = int64_t(it->second) - backgroundFrames;
+			if (k >= 0 && k < int64_t(oracle->size()))
+				o = &(*oracle)[size_t(k)];
+		}
+		inner->overrideCandidate(o);
+		Status s = inner->process(in, out, t);
+		if (s && keepFits && it != seqToFrame->end() && (out.status & hal::kPoseTracking)) {
+			const evidence::BlobMixture &m = inner->evidence().fit.mixture;
+			auto &f = fits[it->second];
+			for (int j = 0; j < m.count && j < evidence::kMaxBlobs; ++j)
+				f[size_t(j)] = m.mean[size_t(j)];
+		}
+		return s;
 	}
 };
+
+// The blob centres of a pose on a body (what the fit is started from).
+void blobCentres(const body::BodyModelF &body, const body::Pose<float> &p, const evidence::AppearanceModel &app,
+		 evidence::BlobMixture &out)
+{
+	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+	body::boneFrames(body, p, bones);
+	std::array<evidence::BoneFrame, body::kNumSegments> eb;
+	for (int i = 0; i < body::kNumSegments; ++i) {
+		eb[size_t(i)].rotation = bones[size_t(i)].rotation;
+		eb[size_t(i)].origin = bones[size_t(i)].origin;
+	}
+	app.generate(eb, out);
+}
 
 double nowSeconds() { return double(common::monotonicNs()) * 1e-9; }
 
@@ -124,6 +159,90 @@ core::RootHint hintFromGroundTruth(const body::BodyModelF &body, const replay::G
 	h.yawSigmaRad = 0.1f;
 	return h;
 }
+
+namespace {
+
+// TrackRunOptions::blobErrors: the true blobs as the evidence floor has them
+// (groundtruth.bvh retargeted, default shapes on the rendered subject's
+// body), against the frame's fit and the estimate's blobs (the tracker's
+// body and blob shapes).
+// The true blobs of every ground-truth pose, as the evidence floor has them
+// (groundtruth.bvh retargeted, default shapes on the rendered subject's
+// body), index = recording frame - background frames.
+bool trueBlobs(const std::string &recordingDir, std::vector<evidence::BlobMixture> &out, std::string *error)
+{
+	mocap::Retargeted truth;
+	try {
+		mocap::LoadOptions lo;
+		lo.bvhUnitMm = 1.0; // written by `pirouette sim render` in mm
+		truth = mocap::retarget(mocap::loadBvh(recordingDir + "/groundtruth.bvh", lo));
+	} catch (const std::exception &e) {
+		*error = recordingDir + "/groundtruth.bvh: " + e.what();
+		return false;
+	}
+	const body::BodyModelF trueBody = truth.model.cast<float>();
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> trueShapes;
+	const int nb = core::defaultBlobShapes(trueBody, trueShapes);
+	evidence::AppearanceModel trueApp;
+	if (Status s = trueApp.init({ trueShapes.data(), size_t(nb) }, body::kNumSegments); !s) {
+		*error = std::string("blob shapes: ") + s.message();
+		return false;
+	}
+	out.resize(truth.poses.size());
+	for (size_t k = 0; k < truth.poses.size(); ++k)
+		blobCentres(trueBody, truth.poses[k].cast<float>(), trueApp, out[k]);
+	return true;
+}
+
+// TrackRunOptions::blobErrors: the true blobs against the frame's fit and the
+// estimate's blobs (the tracker's body and blob shapes).
+bool blobErrors(const replay::Recording &rec, const firmware::TrackerBundle &bundle,
+		const std::vector<evidence::BlobMixture> &truth, TrackRunResult &out,
+		const std::unordered_map<uint64_t, std::array<Eigen::Vector3f, evidence::kMaxBlobs>> &fits,
+		std::string *error)
+{
+	evidence::AppearanceModel estApp;
+	if (Status s = estApp.init(bundle.blobShapes(), body::kNumSegments); !s) {
+		*error = std::string("blob shapes: ") + s.message();
+		return false;
+	}
+	const int nb = truth.empty() ? 0 : truth.front().count;
+	if (estApp.blobCount() != nb) {
+		*error = "--blob-errors: the model's blobs are not one per segment";
+		return false;
+	}
+	out.blobErrors.assign(size_t(nb), BlobErrorRow{});
+	for (int j = 0; j < nb; ++j)
+		out.blobErrors[size_t(j)].segment = int(truth.front().bone[size_t(j)]);
+	const int bg = rec.backgroundFrames();
+	out.blobErrorFrames = 0;
+	for (const TrackedFrame &t : out.frames) {
+		const auto f = fits.find(t.frame);
+		const int k = int(t.frame) - bg;
+		if (!t.tracked || f == fits.end() || k < 0 || k >= int(truth.size()))
+			continue;
+		const evidence::BlobMixture &want = truth[size_t(k)];
+		evidence::BlobMixture est;
+		blobCentres(out.body, t.pose, estApp, est);
+		for (int j = 0; j < nb; ++j) {
+			const Eigen::Vector3f &fit = f->second[size_t(j)];
+			BlobErrorRow &r = out.blobErrors[size_t(j)];
+			r.fitMm += double((fit - want.mean[size_t(j)]).norm());
+			r.estimateMm += double((est.mean[size_t(j)] - want.mean[size_t(j)]).norm());
+			r.estimateToFitMm += double((est.mean[size_t(j)] - fit).norm());
+		}
+		out.blobErrorFrames++;
+	}
+	for (BlobErrorRow &r : out.blobErrors) {
+		const double n = std::max(1, out.blobErrorFrames);
+		r.fitMm /= n;
+		r.estimateMm /= n;
+		r.estimateToFitMm /= n;
+	}
+	return true;
+}
+
+} // namespace
 
 bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::string *error)
 {
@@ -248,6 +367,16 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 			}
 	forced.seqToFrame = &seqToFrame;
 	forced.frames = opt.forceLossFrames;
+	forced.keepFits = opt.blobErrors;
+	std::vector<evidence::BlobMixture> truthBlobs;
+	if ((opt.blobErrors || opt.oracleEvidence) && !trueBlobs(opt.recordingDir, truthBlobs, error))
+		return false;
+	if (opt.oracleEvidence) {
+		forced.oracle = &truthBlobs;
+		forced.backgroundFrames = rec.backgroundFrames();
+	}
+	if (opt.blobErrors)
+		forced.fits.reserve(rec.rows().size());
 
 	CollectSink sink;
 	sink.poses.reserve(rec.rows().size() + 8);
@@ -322,6 +451,8 @@ bool runTrackOnRecording(const TrackRunOptions &opt, TrackRunResult &out, std::s
 		out.frames.push_back(t);
 	}
 	summariseAccuracy(out, opt.forceLossFrames);
+	if (opt.blobErrors && !blobErrors(rec, bundle, truthBlobs, out, forced.fits, error))
+		return false;
 	return true;
 }
 

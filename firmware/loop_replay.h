@@ -35,7 +35,28 @@ struct TrackRunOptions {
 	bool bodyFromGroundTruth = false;
 	// The pipeline's visitor calibration (PipelineConfig::calibration).
 	firmware::VisitorCalibrationConfig calibration{};
+	// Per blob, on tracked frames with ground truth: the fitted blob centres
+	// of the frame's evidence and the estimate's blob centres against the
+	// true ones (TrackRunResult::blobErrors; `pirouette track --blob-errors`).
+	bool blobErrors = false;
+	// Oracle (error budget): while tracking, every frame's blob fit starts
+	// from the true pose's blobs (as the evidence floor) instead of the
+	// tracker's candidates: the tracking error with evidence as good as the
+	// evidence floor.
+	bool oracleEvidence = false;
 	bool verbose = false;
+};
+
+// One blob (body segment) of TrackRunResult::blobErrors, mean over frames, mm.
+// true = the true pose's blob on the rendered subject's body (default shapes,
+// as the evidence floor); fit = the frame's fitted blob (evidence in the loop,
+// started from the tracker's candidates); estimate = the published pose's
+// blob on the tracker's body.
+struct BlobErrorRow {
+	int segment = 0;
+	double fitMm = 0.0;           // |fit - true|
+	double estimateMm = 0.0;      // |estimate - true|
+	double estimateToFitMm = 0.0; // |estimate - fit|
 };
 
 struct GroundTruthRow {
@@ -87,6 +108,9 @@ struct TrackRunResult {
 	int outOfModelFrames = 0; // frames published with kPoseOutOfModel
 	// Error budget (optional, `pirouette track --budget`, the suite): < 0 = not measured.
 	double evidenceFloorMm = -1.0, modelFloorMm = -1.0;
+	// TrackRunOptions::blobErrors: per blob, over blobErrorFrames frames.
+	std::vector<BlobErrorRow> blobErrors;
+	int blobErrorFrames = 0;
 };
 
 // `name=value` into the visitor calibration's settings (the CLI's

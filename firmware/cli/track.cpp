@@ -53,6 +53,9 @@ void usage(FILE *out)
 		     "                    repeatable; loop_replay.h parseCalibrationParam)\n"
 		     "  --body-from-groundtruth  oracle: track with the rendered subject's own body (groundtruth.bvh)\n"
 		     "  --budget          also measure the error budget (evidence floor, model floor; summary.json)\n"
+		     "  --blob-errors     per blob: fitted (evidence in the loop) and estimated blob centres against\n"
+		     "                    the true ones (groundtruth.bvh)\n"
+		     "  --oracle-evidence oracle: while tracking, the blob fit starts from the true pose's blobs\n"
 		     "  --quiet           only the summary line (and warnings, errors)\n");
 }
 
@@ -92,6 +95,10 @@ int runTrackChecked(int argc, char **argv)
 			force = true;
 		else if (args.is("--budget"))
 			budget = true;
+		else if (args.is("--blob-errors"))
+			opt.blobErrors = true;
+		else if (args.is("--oracle-evidence"))
+			opt.oracleEvidence = true;
 		else if (args.is("--body-from-groundtruth"))
 			opt.bodyFromGroundTruth = true;
 		else if (args.is("--calibration")) {
@@ -165,6 +172,21 @@ int runTrackChecked(int argc, char **argv)
 	if (budget && (res.calibrationRounds > 0 || opt.bodyFromGroundTruth))
 		printf("model floor on the body tracked with at the end: %.1f mm (rendered subject's body: %.1f mm)\n",
 		       floors.freeGiven.meanMm, floors.freeTruth.meanMm);
+	if (!res.blobErrors.empty()) {
+		// Where a limb's error is: the evidence (fit far from the truth) or
+		// the filter (estimate far from a fit that is near the truth).
+		printf("| blob (segment), %d frames | fit - true mm | estimate - true mm | estimate - fit mm |\n"
+		       "|---|---:|---:|---:|\n",
+		       res.blobErrorFrames);
+		double f = 0, e = 0, d = 0;
+		for (const BlobErrorRow &r : res.blobErrors) {
+			printf("| %s | %.1f | %.1f | %.1f |\n", body::kSegments[size_t(r.segment)].name, r.fitMm,
+			       r.estimateMm, r.estimateToFitMm);
+			f += r.fitMm, e += r.estimateMm, d += r.estimateToFitMm;
+		}
+		const double n = double(res.blobErrors.size());
+		printf("| mean | %.1f | %.1f | %.1f |\n", f / n, e / n, d / n);
+	}
 	if (res.calibrationRounds > 0) {
 		printf("visitor calibration: %d rounds, length vs the rendered subject's:", res.calibrationRounds);
 		body::BodyModelF truth;

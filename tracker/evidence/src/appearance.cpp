@@ -74,6 +74,7 @@ void generate(std::span<const BlobShape> shapes, std::span<const BoneFrame> bone
 		out.colourVar[i] = s.colourVar;
 		out.weight[i] = s.weight;
 		out.bone[i] = int16_t(s.bone);
+		out.origin[i] = b.origin;
 	}
 }
 

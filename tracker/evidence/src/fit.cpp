@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Geometry>
+
 #include "pirouette/evidence/evidence.h"
 
 namespace pirouette::evidence {
@@ -15,8 +17,14 @@ Status BlobFitter::init(int maxPoints, const FitConfig &config)
 		return Status::error(-EINVAL, "fit: need at least one screening iteration");
 	if (!(config.gateSigma > 0.f) || !(config.colourVarFloor > 0.f))
 		return Status::error(-EINVAL, "fit: gateSigma and colourVarFloor must be > 0");
+	const ArmSearchConfig &as = config.armSearch;
+	if (as.abductions < 0 || as.abductions > kMaxArmTurns || as.flexions < 0 || as.flexions > kMaxArmTurns ||
+	    !(as.inflation > 0.f))
+		return Status::error(-EINVAL, "fit: arm search turn counts outside 0..kMaxArmTurns or inflation <= 0");
 	config_ = config;
 	capacity_ = maxPoints;
+	rest_.assign(size_t(maxPoints), 0.f);
+	trial_.assign(size_t(maxPoints), 0.f);
 	best_.assign(size_t(maxPoints), 0.f);
 	cost_.assign(size_t(maxPoints), 0.f);
 	label_.assign(size_t(maxPoints), 0);
@@ -176,12 +184,134 @@ void BlobFitter::update(const FitPoints &points, const BlobMixture &prior, BlobM
 		m.weight[size_t(j)] = float(m.weight[size_t(j)] / wsum);
 }
 
+void BlobFitter::minCost(const FitPoints &points, const BlobMixture &m, int j, float inflate, float *best) const
+{
+	const float ik = 1.f / inflate;
+	const Eigen::Matrix3f &A = m.covInv[size_t(j)];
+	const float a00 = ik * A(0, 0), a11 = ik * A(1, 1), a22 = ik * A(2, 2);
+	const float a01 = ik * 2.f * A(0, 1), a02 = ik * 2.f * A(0, 2), a12 = ik * 2.f * A(1, 2);
+	const float tr = a00 + a11 + a22;
+	const float mx = m.mean[size_t(j)].x(), my = m.mean[size_t(j)].y(), mz = m.mean[size_t(j)].z();
+	const float w = std::max(m.weight[size_t(j)], 1e-6f);
+	const float base = m.logDet[size_t(j)] + 3.f * std::log(inflate) - 2.f * std::log(w);
+	const float cv = std::max(m.colourVar[size_t(j)], config_.colourVarFloor);
+	const float ck = config_.colourWeight / cv;
+	const float cconst = config_.colourWeight * 3.f * std::log(cv);
+	const float cr = m.colour[size_t(j)].x(), cg = m.colour[size_t(j)].y(), cb = m.colour[size_t(j)].z();
+	const int n = points.count;
+	const float *__restrict px = points.x.data();
+	const float *__restrict py = points.y.data();
+	const float *__restrict pz = points.z.data();
+	const float *__restrict pv = points.var.data();
+	const float *__restrict pr = points.r.data();
+	const float *__restrict pg = points.g.data();
+	const float *__restrict pb = points.b.data();
+	const float *__restrict ph = points.hasColour.data();
+	for (int p = 0; p < n; p++) {
+		const float dx = px[p] - mx, dy = py[p] - my, dz = pz[p] - mz;
+		const float maha =
+			a00 * dx * dx + a11 * dy * dy + a22 * dz * dz + a01 * dx * dy + a02 * dx * dz + a12 * dy * dz;
+		const float er = pr[p] - cr, eg = pg[p] - cg, eb = pb[p] - cb;
+		const float col = ck * (er * er + eg * eg + eb * eb) + cconst;
+		best[p] = std::min(best[p], maha + pv[p] * tr + base + ph[p] * col);
+	}
+}
+
+// ArmSearchConfig. Each arm in turn, the other blobs as `m` has them (the
+// screened fit, with the arms already decided): the arm's candidate blobs
+// turned about the shoulder by each angle, scored by the volume-weighted sum
+// over all points of the least cost (E-step cost), the untouched candidate
+// arm included. The best turn replaces the arm's blobs in `m`.
+int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, BlobMixture &m)
+{
+	const ArmSearchConfig &as = config_.armSearch;
+	if (as.abductions + as.flexions == 0)
+		return 0;
+	// Blob indices of each arm's three bones (one blob per bone).
+	int idx[2][3];
+	for (int a = 0; a < 2; a++)
+		for (int k = 0; k < 3; k++) {
+			idx[a][k] = -1;
+			for (int j = 0; j < m.count && as.bones[a][k] >= 0; j++)
+				if (m.bone[size_t(j)] == as.bones[a][k])
+					idx[a][k] = j;
+			if (idx[a][k] < 0)
+				return 0;
+		}
+	// Body axes from the candidate: left-right through the shoulders,
+	// forward perpendicular to it and to the vertical (Y up).
+	const Eigen::Vector3f up(0.f, 1.f, 0.f);
+	const Eigen::Vector3f across = prior.origin[size_t(idx[0][0])] - prior.origin[size_t(idx[1][0])];
+	Eigen::Vector3f forward = across.cross(up);
+	if (!(forward.norm() > 1e-3f))
+		return 0;
+	forward.normalize();
+	const Eigen::Vector3f side = up.cross(forward); // horizontal left-right
+	const int n = points.count;
+	const float *w = points.weight.data();
+	int turned = 0;
+	for (int a = 0; a < 2; a++) {
+		float *rest = rest_.data();
+		std::fill(rest, rest + n, std::numeric_limits<float>::max());
+		for (int j = 0; j < m.count; j++)
+			if (j != idx[a][0] && j != idx[a][1] && j != idx[a][2])
+				minCost(points, m, j, 1.f, rest);
+		const Eigen::Vector3f pivot = prior.origin[size_t(idx[a][0])];
+		float bestCost = std::numeric_limits<float>::max();
+		int bestTurn = -1; // -1: the candidate's arm
+		for (int t = -1; t < as.abductions + as.flexions; t++) {
+			const bool abd = t < as.abductions;
+			const float deg = t < 0 ? 0.f : abd ? as.abductionDeg[t] : as.flexionDeg[t - as.abductions];
+			const Eigen::Matrix3f R =
+				Eigen::AngleAxisf(deg * float(M_PI / 180.0), abd ? forward : side).toRotationMatrix();
+			for (int k = 0; k < 3; k++) {
+				const size_t j = size_t(idx[a][k]);
+				trialMix_.mean[j] = pivot + R * (prior.mean[j] - pivot);
+				trialMix_.covInv[j] = R * prior.covInv[j] * R.transpose();
+				trialMix_.logDet[j] = prior.logDet[j];
+				trialMix_.weight[j] = prior.weight[j];
+				trialMix_.colour[j] = prior.colour[j];
+				trialMix_.colourVar[j] = prior.colourVar[j];
+			}
+			float *trial = trial_.data();
+			std::copy(rest, rest + n, trial);
+			for (int k = 0; k < 3; k++)
+				minCost(points, trialMix_, idx[a][k], as.inflation, trial);
+			double sum = 0;
+			for (int p = 0; p < n; p++)
+				sum += double(w[p]) * double(trial[p]);
+			if (float(sum) < bestCost) {
+				bestCost = float(sum);
+				bestTurn = t;
+			}
+		}
+		if (bestTurn < 0)
+			continue;
+		const bool abd = bestTurn < as.abductions;
+		const float deg = abd ? as.abductionDeg[bestTurn] : as.flexionDeg[bestTurn - as.abductions];
+		const Eigen::Matrix3f R =
+			Eigen::AngleAxisf(deg * float(M_PI / 180.0), abd ? forward : side).toRotationMatrix();
+		for (int k = 0; k < 3; k++) {
+			const size_t j = size_t(idx[a][k]);
+			m.mean[j] = pivot + R * (prior.mean[j] - pivot);
+			m.cov[j] = R * prior.cov[j] * R.transpose();
+			m.refresh(int(j));
+			m.weight[j] = prior.weight[j];
+			m.colour[j] = prior.colour[j];
+			m.colourVar[j] = prior.colourVar[j];
+		}
+		turned++;
+	}
+	return turned;
+}
+
 Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> candidates, FitResult &out)
 {
 	out.lost = true;
 	out.candidate = -1;
 	out.quality = 0.f;
 	out.supportedBlobs = 0;
+	out.armTurns = 0;
 	double volume = 0;
 	for (int p = 0; p < points.count; p++)
 		volume += points.weight[size_t(p)];
@@ -221,6 +351,7 @@ Status BlobFitter::fit(const FitPoints &points, std::span<const BlobMixture> can
 		}
 	}
 	const BlobMixture &prior = candidates[size_t(bestIdx)];
+	out.armTurns = searchArms(points, prior, bestMix_);
 	for (int it = 0; it < config_.iterations; it++) {
 		assign(points, bestMix_, 1.f, prior);
 		update(points, prior, bestMix_, false);

@@ -59,6 +59,7 @@ struct BlobMixture {
 	std::array<float, kMaxBlobs> colourVar;        // isotropic colour variance
 	std::array<float, kMaxBlobs> weight;           // α_i / β_i, sum to 1
 	std::array<int16_t, kMaxBlobs> bone;           // bone each blob belongs to
+	std::array<Eigen::Vector3f, kMaxBlobs> origin; // world origin of that bone (joint position), mm
 
 	// Recomputes covInv and logDet of blob i from cov (closed-form 3x3).
 	void refresh(int i);
@@ -69,7 +70,7 @@ struct BlobMixture {
 Status validateShapes(std::span<const BlobShape> shapes, int boneCount);
 
 // §6.1: the appearance of one pose. Writes shapes.size() blobs into `out`:
-// mean = R μ_b + o, cov = R Σ_b Rᵀ, colour/weight copied. Allocation-free.
+// mean = R μ_b + o, cov = R Σ_b Rᵀ, origin = o, colour/weight copied. Allocation-free.
 // The caller validated the shapes once (validateShapes / AppearanceModel::init).
 void generate(std::span<const BlobShape> shapes, std::span<const BoneFrame> bones, BlobMixture &out);
 

@@ -27,6 +27,29 @@
 namespace pirouette::evidence {
 
 inline constexpr int kMaxCandidates = 16;
+inline constexpr int kMaxArmTurns = 12;
+
+// Arm search of the blob fit: after the screening has chosen the best
+// candidate, each arm (the blobs of its upper arm, forearm and hand, turned
+// rigidly about the upper arm's bone origin, the shoulder) is tried at the
+// candidate's pose turned by each angle about the body's forward axis
+// (abduction, in the frontal plane) and about its left-right axis (flexion);
+// the turn that explains the points best (the same cost as the E-step, the
+// rest of the body fixed) starts the remaining EM iterations. The candidates
+// are the tracker's predictions, which carry the hands where the latent point
+// puts them, and a hand blob more than its own width from its voxels never
+// finds them (docs/evidence.md "Arms in the loop").
+struct ArmSearchConfig {
+	// Bones of the left and the right arm, shoulder first (upper arm,
+	// forearm, hand); -1 = no arm search (the default; the pipeline sets
+	// them from the body model).
+	int16_t bones[2][3] = { { -1, -1, -1 }, { -1, -1, -1 } };
+	int abductions = 6; // used entries of abductionDeg
+	float abductionDeg[kMaxArmTurns] = { -60.f, -40.f, -20.f, 20.f, 40.f, 60.f };
+	int flexions = 2; // used entries of flexionDeg
+	float flexionDeg[kMaxArmTurns] = { -30.f, 30.f };
+	float inflation = 4.f; // covariance scale of the tried arm blobs (as the first E-step's)
+};
 
 struct FitConfig {
 	int screenIterations = 2;      // EM iterations given to every candidate
@@ -51,6 +74,7 @@ struct FitConfig {
 	// default: 3 and 2 bring the fit from the true pose 4-8 mm closer to the
 	// truth but do not lower the tracking error, docs/evidence.md).
 	float anchorSigma = 0.f;
+	ArmSearchConfig armSearch;
 };
 
 struct FitResult {
@@ -62,6 +86,7 @@ struct FitResult {
 	float volume = 0.f;     // occupied volume seen, finest cells
 	int candidate = -1;     // index of the winning initialisation
 	int supportedBlobs = 0; // blobs with at least minSupport volume
+	int armTurns = 0;       // arms the arm search turned away from the candidate (0..2)
 	bool lost = true;
 };
 
@@ -78,14 +103,21 @@ public:
 private:
 	float assign(const FitPoints &points, const BlobMixture &m, float inflate, const BlobMixture &anchor);
 	void update(const FitPoints &points, const BlobMixture &prior, BlobMixture &m, bool final);
+	// best[p] = min(best[p], cost of point p under blob j of m) (the E-step's cost).
+	void minCost(const FitPoints &points, const BlobMixture &m, int j, float inflate, float *best) const;
+	// ArmSearchConfig: turns the arms of `m` (started from `prior`); returns the arms turned.
+	int searchArms(const FitPoints &points, const BlobMixture &prior, BlobMixture &m);
 
 	FitConfig config_;
 	int capacity_ = 0;
 	std::vector<float> best_;
 	std::vector<float> cost_;
 	std::vector<int32_t> label_;
+	std::vector<float> rest_; // arm search: per point, the least cost under the other blobs
+	std::vector<float> trial_;
 	BlobMixture work_;
 	BlobMixture bestMix_;
+	BlobMixture trialMix_; // arm search: the turned arm's blobs
 };
 
 struct EvidenceConfig {
