@@ -31,6 +31,11 @@ TEST(EvidenceNoAlloc, LongRun)
 	ASSERT_TRUE(model.init(makeShapes(renderer.parts()), kBones).isOk());
 	EvidenceConfig cfg;
 	cfg.silhouette.learnFrames = 3;
+	// The arm search on (upper arm and forearm blobs of the scene's arms).
+	cfg.fit.armSearch.bones[0][0] = 3;
+	cfg.fit.armSearch.bones[0][1] = 5;
+	cfg.fit.armSearch.bones[1][0] = 4;
+	cfg.fit.armSearch.bones[1][1] = 6;
 	EvidenceStage stage;
 	ASSERT_TRUE(stage.init(rig, model.blobCount(), cfg).isOk());
 

@@ -227,17 +227,24 @@ int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, Bl
 	const ArmSearchConfig &as = config_.armSearch;
 	if (as.abductions + as.flexions == 0)
 		return 0;
-	// Blob indices of each arm's three bones (one blob per bone).
-	int idx[2][3];
-	for (int a = 0; a < 2; a++)
-		for (int k = 0; k < 3; k++) {
+	// Blob indices of each arm's bones (one blob per bone; a chain ends at
+	// the first -1, e.g. a body without hand blobs).
+	int idx[2][3], len[2] = { 0, 0 };
+	for (int a = 0; a < 2; a++) {
+		for (int k = 0; k < 3 && as.bones[a][k] >= 0; k++) {
 			idx[a][k] = -1;
-			for (int j = 0; j < m.count && as.bones[a][k] >= 0; j++)
+			for (int j = 0; j < m.count; j++)
 				if (m.bone[size_t(j)] == as.bones[a][k])
 					idx[a][k] = j;
 			if (idx[a][k] < 0)
 				return 0;
+			len[a] = k + 1;
 		}
+		if (len[a] == 0)
+			return 0;
+		for (int k = len[a]; k < 3; k++)
+			idx[a][k] = -1;
+	}
 	// Body axes from the candidate: left-right through the shoulders,
 	// forward perpendicular to it and to the vertical (Y up).
 	const Eigen::Vector3f up(0.f, 1.f, 0.f);
@@ -264,7 +271,7 @@ int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, Bl
 			const float deg = t < 0 ? 0.f : abd ? as.abductionDeg[t] : as.flexionDeg[t - as.abductions];
 			const Eigen::Matrix3f R =
 				Eigen::AngleAxisf(deg * float(M_PI / 180.0), abd ? forward : side).toRotationMatrix();
-			for (int k = 0; k < 3; k++) {
+			for (int k = 0; k < len[a]; k++) {
 				const size_t j = size_t(idx[a][k]);
 				trialMix_.mean[j] = pivot + R * (prior.mean[j] - pivot);
 				trialMix_.covInv[j] = R * prior.covInv[j] * R.transpose();
@@ -275,7 +282,7 @@ int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, Bl
 			}
 			float *trial = trial_.data();
 			std::copy(rest, rest + n, trial);
-			for (int k = 0; k < 3; k++)
+			for (int k = 0; k < len[a]; k++)
 				minCost(points, trialMix_, idx[a][k], as.inflation, trial);
 			double sum = 0;
 			for (int p = 0; p < n; p++)
@@ -291,7 +298,7 @@ int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, Bl
 		const float deg = abd ? as.abductionDeg[bestTurn] : as.flexionDeg[bestTurn - as.abductions];
 		const Eigen::Matrix3f R =
 			Eigen::AngleAxisf(deg * float(M_PI / 180.0), abd ? forward : side).toRotationMatrix();
-		for (int k = 0; k < 3; k++) {
+		for (int k = 0; k < len[a]; k++) {
 			const size_t j = size_t(idx[a][k]);
 			m.mean[j] = pivot + R * (prior.mean[j] - pivot);
 			m.cov[j] = R * prior.cov[j] * R.transpose();

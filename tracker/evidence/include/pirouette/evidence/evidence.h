@@ -41,8 +41,8 @@ inline constexpr int kMaxArmTurns = 12;
 // finds them (docs/evidence.md "Arms in the loop").
 struct ArmSearchConfig {
 	// Bones of the left and the right arm, shoulder first (upper arm,
-	// forearm, hand); -1 = no arm search (the default; the pipeline sets
-	// them from the body model).
+	// forearm, hand; a chain ends at the first -1); bones[a][0] = -1: no arm
+	// search (the default; the pipeline sets them from the body model).
 	int16_t bones[2][3] = { { -1, -1, -1 }, { -1, -1, -1 } };
 	int abductions = 6; // used entries of abductionDeg
 	float abductionDeg[kMaxArmTurns] = { -60.f, -40.f, -20.f, 20.f, 40.f, 60.f };
