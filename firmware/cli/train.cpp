@@ -72,6 +72,8 @@ int runBench(int argc, char **argv)
 			o.initKernel.beta = std::atof(v);
 		else if (a == "--bc-ridge" && (v = next()))
 			o.bcRidge = std::atof(v);
+		else if (a == "--bc-precondition" && (v = next()))
+			o.bcPrecondition = std::atoi(v) != 0;
 		else if (a == "--select")
 			select = true;
 		else if (a == "--jitter" && (v = next()))

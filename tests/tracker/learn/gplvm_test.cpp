@@ -259,3 +259,57 @@ TEST(Gplvm, FullGpObjectiveMatchesDenseAndGradient)
 		EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
 	}
 }
+
+// The preconditioned back-constraint hands the objectives P = K_bc L^-T, which
+// is not symmetric: the gradient must use P^T (a symmetric K_bc cannot tell).
+TEST(Gplvm, GradientNonSymmetricBackConstraint)
+{
+	const int n = 14, d = 5, q = 2, m = 5;
+	const MatrixXd Y = randomMatrix(n, d, 61);
+	const MatrixXd P = rbf(Y, Y, 0.1) + randomMatrix(n, n, 62, 0.2);
+	const DtcObjective dtc(Y, &P, q, m);
+	checkGradient(dtc, dtc.pack(randomMatrix(n, q, 63, 0.3), randomMatrix(m, q, 64), { 0.9, 1.5, 0.02, 40.0 }));
+	const FullGpObjective full(Y, &P, q, 1e-8);
+	VectorXd theta(full.size());
+	theta.head(n * q) = Eigen::Map<const VectorXd>(randomMatrix(n, q, 65, 0.3).data(), n * q);
+	theta.tail(4) << std::log(1.1), std::log(0.7), std::log(0.05), std::log(30.0);
+	VectorXd g;
+	ASSERT_TRUE(std::isfinite(full.evaluate(theta, &g)));
+	for (int i = 0; i < full.size(); ++i) {
+		const double h = 1e-5 * std::max(1.0, std::abs(theta[i]));
+		VectorXd tp = theta, tm = theta;
+		tp[i] += h;
+		tm[i] -= h;
+		const double fd = (full.evaluate(tp, nullptr) - full.evaluate(tm, nullptr)) / (2 * h);
+		EXPECT_NEAR(g[i], fd, 1e-5 * std::max(1.0, std::abs(fd))) << "parameter " << i;
+	}
+}
+
+// Training in the preconditioned coordinates Z = L^T A gives a model whose
+// back-mapping reproduces its training latent points (A = L^-T Z), with the
+// DTC phase and with the exact-GP phase.
+TEST(Gplvm, PreconditionedBackConstraintIsTheSameModel)
+{
+	const int n = 60, d = 6;
+	MatrixXd Y = randomMatrix(n, d, 71, 0.02);
+	for (int i = 0; i < n; ++i) {
+		const double t = 2.0 * M_PI * i / n;
+		Y.row(i) += (Eigen::Matrix<double, 1, 6>() << std::sin(t), std::cos(t), std::sin(2 * t),
+			     0.5 * std::cos(2 * t), t / 3, 0.1 * std::sin(3 * t))
+				    .finished();
+	}
+	for (const int polish : { 0, 30 }) {
+		GplvmOptions o;
+		o.latentDim = 2;
+		o.numInducing = 15;
+		o.maxIterations = 60;
+		o.polishIterations = polish;
+		o.bcPrecondition = true;
+		const GplvmModel model = trainGplvm(Y, o);
+		EXPECT_EQ(model.fullGp, polish > 0);
+		EXPECT_LT(model.objectiveTrace.back(), model.objectiveTrace.front());
+		EXPECT_LT((model.backMap(Y) - model.X).norm(), 1e-6 * std::max(1.0, model.X.norm())) << polish;
+		const double rmse = std::sqrt((model.predictMean(model.X) - Y).squaredNorm() / (n * d));
+		EXPECT_LT(rmse, 0.05) << polish;
+	}
+}

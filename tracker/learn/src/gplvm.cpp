@@ -66,6 +66,13 @@ void trsmRightLower(const MatrixXd &Lm, MatrixXd &B)
 		    blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(), blasInt(B.rows()));
 }
 
+// B = B L^-T, L the lower triangle of Lm.
+void trsmRightLowerTrans(const MatrixXd &Lm, MatrixXd &B)
+{
+	cblas_dtrsm(CblasColMajor, CblasRight, CblasLower, CblasTrans, CblasNonUnit, blasInt(B.rows()),
+		    blasInt(B.cols()), 1.0, Lm.data(), blasInt(Lm.rows()), B.data(), blasInt(B.rows()));
+}
+
 template<typename A, typename B>
 void squaredDistancesInto(const A &a, const B &b, MatrixXd &r)
 {
@@ -522,14 +529,38 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 
 	MatrixXd Kbc;
 	MatrixXd free = X0;
+	// Preconditioned back-constraint: with L L^T = K_bc + ridge I the free
+	// parameters are Z = L^T A, so X = K_bc A = P Z with P = K_bc L^-T. The
+	// model is the same (A = L^-T Z); only the optimiser's metric changes:
+	// the Hessian in A is K_bc H_X K_bc, in Z about L^T H_X L, the square
+	// root of the condition number. Kbc below then holds P, which the
+	// objectives use as they use K_bc (X = P free, gradient P^T dX).
+	MatrixXd bcL;
 	if (opt.backConstrained) {
 		model.bcGamma = opt.bcGamma > 0 ? opt.bcGamma : opt.bcGammaScale / medianSquaredDistance(Yc);
 		Kbc = rbf(Yc, Yc, model.bcGamma);
 		// A such that Kbc A ~ X0 (ridge-regularised).
-		MatrixXd Kr = Kbc;
-		Kr.diagonal().array() += opt.bcRidge;
-		free = Kr.llt().solve(X0);
+		bcL = Kbc;
+		bcL.diagonal().array() += opt.bcRidge;
+		if (!potrfLower(bcL))
+			throw std::runtime_error("back-constraint kernel not positive definite (raise bcRidge)");
+		free = X0;
+		trsmLower(bcL, false, free); // L^-1 X0
+		if (opt.bcPrecondition) {
+			trsmRightLowerTrans(bcL, Kbc); // P = K_bc L^-T
+		} else {
+			trsmLower(bcL, true, free); // A = (K_bc + ridge I)^-1 X0
+			bcL.resize(0, 0);
+		}
 	}
+	// A from the free parameters (identity unless preconditioned).
+	auto bcWeightsOf = [&](const MatrixXd &f) {
+		if (bcL.size() == 0)
+			return f;
+		MatrixXd a = f;
+		trsmLower(bcL, true, a);
+		return a;
+	};
 	// Pseudo-inputs: k-means centres of the initial latent points, started
 	// from evenly spaced training points (the rows are time-ordered, so these
 	// spread along the trajectories). The centres follow the density of the
@@ -646,7 +677,7 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		model.kernel = { std::exp(h[0]), std::exp(h[1]), std::exp(h[2]), std::exp(h[3]) };
 		model.X = opt.backConstrained ? MatrixXd(Kbc * free) : free;
 		if (opt.backConstrained)
-			model.bcWeights = free;
+			model.bcWeights = bcWeightsOf(free);
 		model.U = model.X;
 		model.jitter = opt.jitter * (model.kernel.alpha + model.kernel.bias);
 		// Exact GP predictor: mean = k(x, X) K^-1 Y, var = k** - k K^-1 k^T
@@ -661,7 +692,7 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 	}
 	model.X = obj.latent(theta);
 	if (opt.backConstrained)
-		model.bcWeights = free;
+		model.bcWeights = bcWeightsOf(free);
 	// The predictor uses the jitter the objective used at the optimum.
 	obj.evaluate(theta, nullptr);
 	model.jitter = obj.lastJitter();

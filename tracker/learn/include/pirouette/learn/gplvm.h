@@ -110,6 +110,9 @@ struct GplvmOptions {
 	double bcGammaScale = 2.0;
 	double bcGamma = 0;
 	double bcRidge = 1e-3; // A starts at (K_bc + bcRidge I)^-1 X_PCA
+	// Optimise Z = L^T A (L L^T = K_bc + bcRidge I) instead of A: the same
+	// model, a better-conditioned problem for L-BFGS (trainGplvm).
+	bool bcPrecondition = false;
 	int maxIterations = 1000;
 	double gradTolerance = 1e-6;
 	double relTolerance = 1e-12;
