@@ -22,10 +22,12 @@
 
 namespace {
 
-const char kUsage[] = "usage: pirouette train CONFIG.yaml --out DIR   (progress on stderr)\n"
-		      "       pirouette train --bench MATRIX.csv [--q 3] [--m 100] [--iterations 500] [--polish 200]\n"
-		      "                       [--full-gp-max-n 1000] [--bc-gamma-scale 2] [--scaling global|per_dim]\n"
-		      "                       [--threads 1] [--jitter 1e-6] [--select]\n";
+const char kUsage[] =
+	"usage: pirouette train CONFIG.yaml --out DIR   (progress on stderr)\n"
+	"       pirouette train --bench MATRIX.csv [--q 4] [--m 100] [--iterations 0 (N <= 1000) or 500]\n"
+	"                       [--polish 300] [--full-gp-max-n 1000] [--bc-gamma-scale 2]\n"
+	"                       [--bc-precondition 1] [--bc-ridge 0.1] [--bc-penalty 0]\n"
+	"                       [--scaling global|per_dim] [--threads 1] [--jitter 1e-6] [--select]\n";
 
 // A usage error: one line, exit 2.
 int usage(const std::string &what)
@@ -39,12 +41,19 @@ int runBench(int argc, char **argv)
 	std::string csv;
 	bool select = false;
 	pirouette::learn::GplvmOptions o;
-	o.latentDim = 3;
+	o.latentDim = 4;
 	// The bench defaults (docs/learning.md, "GPy side-by-side"): chosen with
 	// --select on the training rows of the four shared matrices.
+	// q = 4 (GPy's reference uses 3; 4 was better on every --select figure).
+	// Exact GP (FullGpObjective) from the PCA start when the training rows
+	// are at most fullGpMaxN, else 500 DTC iterations with M = 100 first; the
+	// back-constraint preconditioned (Z = L^T A, L L^T = K_bc + 0.1 I).
 	o.numInducing = 100;
-	o.maxIterations = 500;
-	o.polishIterations = 200;
+	o.maxIterations = -1; // set after reading the matrix unless --iterations
+	o.polishIterations = 300;
+	o.bcGammaScale = 2.0;
+	o.bcPrecondition = true;
+	o.bcRidge = 0.1;
 	o.threads = 1;
 	for (int i = 1; i < argc; ++i) {
 		const std::string a = argv[i];
@@ -74,6 +83,8 @@ int runBench(int argc, char **argv)
 			o.bcRidge = std::atof(v);
 		else if (a == "--bc-precondition" && (v = next()))
 			o.bcPrecondition = std::atoi(v) != 0;
+		else if (a == "--bc-penalty" && (v = next()))
+			o.bcPenalty = std::atof(v);
 		else if (a == "--select")
 			select = true;
 		else if (a == "--jitter" && (v = next()))
@@ -101,6 +112,10 @@ int runBench(int argc, char **argv)
 					keep.push_back(i);
 			Y = Eigen::MatrixXd(Y(keep, Eigen::all));
 			std::printf("--select: %ld training rows only (rows i %% 10 == 0 removed)\n", long(Y.rows()));
+		}
+		if (o.maxIterations < 0) {
+			const Eigen::Index nTrain = Y.rows() - (Y.rows() + 9) / 10;
+			o.maxIterations = nTrain <= o.fullGpMaxN && o.polishIterations > 0 ? 0 : 500;
 		}
 		std::printf("matrix %s: %ld x %ld, q=%d M=%d iterations=%d\n", csv.c_str(), long(Y.rows()),
 			    long(Y.cols()), o.latentDim, o.numInducing, o.maxIterations);

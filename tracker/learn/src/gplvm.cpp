@@ -302,43 +302,89 @@ double FullGpObjective::evaluate(const VectorXd &theta, VectorXd *grad) const
 	else
 		w.X = free;
 	const MatrixXd &X = w.X;
+	const Eigen::Index n = n_;
 	const double N = static_cast<double>(n_), D = static_cast<double>(d_);
 	const double s2 = 1.0 / k.beta;
+	// Every N x N matrix is symmetric and only its lower triangle is
+	// computed and read (LAPACK/BLAS with uplo = L): half the exponentials
+	// and elementwise passes, no transposed copies.
 	squaredDistancesInto(X, X, w.R2);
-	w.Kr = (w.R2 * (-0.5 * k.gamma)).array().exp() * k.alpha;
 	// eq. (2): K = alpha k_rbf + bias + I/beta (+ a jitter relative to alpha + bias).
 	const double jitter = jitter_ * (k.alpha + k.bias);
-	w.L = w.Kr.array() + k.bias;
+	w.Kr.resize(n, n);
+	w.L.resize(n, n);
+	for (Eigen::Index c = 0; c < n; ++c) {
+		const Eigen::Index len = n - c;
+		w.Kr.col(c).tail(len) = (w.R2.col(c).tail(len) * (-0.5 * k.gamma)).array().exp() * k.alpha;
+		w.L.col(c).tail(len) = w.Kr.col(c).tail(len).array() + k.bias;
+	}
 	w.L.diagonal().array() += s2 + jitter;
-	if (!potrfLower(w.L))
+	const blasint nb = blasInt(n);
+	blasint info = 0;
+	dpotrf_("L", &nb, w.L.data(), &nb, &info, 1);
+	if (info != 0)
 		return kInf;
 	const double logdetK = 2.0 * w.L.diagonal().array().log().sum();
+	// K^-1 (lower triangle) from the factor: L^-1, then L^-T L^-1.
 	w.Kinv = w.L;
-	trtriLower(w.Kinv);
-	lauumLower(w.Kinv);                                // K^-1 = L^-T L^-1
-	gemm(1.0, w.Kinv, false, Y_, false, 0.0, w.Alpha); // K^-1 Y
+	dtrtri_("L", "N", &nb, w.Kinv.data(), &nb, &info, 1, 1);
+	dlauum_("L", &nb, w.Kinv.data(), &nb, &info, 1);
+	w.Alpha.resize(n, d_); // K^-1 Y
+	cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, nb, blasInt(d_), 1.0, w.Kinv.data(), nb, Y_.data(), nb, 0.0,
+		    w.Alpha.data(), nb);
 	// eq. (1): D/2 ln|K| + 1/2 tr(K^-1 Y Y^T) + ND/2 ln 2 pi + 1/2 sum |x|^2.
 	const double f = 0.5 * D * logdetK + 0.5 * Y_.cwiseProduct(w.Alpha).sum() + 0.5 * N * D * std::log(2.0 * M_PI) +
 			 0.5 * X.squaredNorm();
 	if (!grad)
 		return f;
-	// G = dL/dK = 1/2 (D K^-1 - K^-1 Y Y^T K^-1).
-	syrk(-0.5, w.Alpha, false, w.G);
-	w.G += (0.5 * D) * w.Kinv;
+	// G = dL/dK = 1/2 (D K^-1 - K^-1 Y Y^T K^-1) (lower triangle), then in
+	// one pass over it: sum G, tr G, T = G o alpha k_rbf (stored in G), sum T,
+	// sum T o R2 and the row sums of the symmetric T.
+	w.G.resize(n, n);
+	cblas_dsyrk(CblasColMajor, CblasLower, CblasNoTrans, nb, blasInt(d_), -0.5, w.Alpha.data(), nb, 0.0, w.G.data(),
+		    nb);
+	w.rowT.setZero(n);
+	double sumG = 0, sumT = 0, sumTR2 = 0, trG = 0;
+	for (Eigen::Index c = 0; c < n; ++c) {
+		double *g = w.G.col(c).data();
+		const double *kinv = w.Kinv.col(c).data(), *kr = w.Kr.col(c).data(), *r2 = w.R2.col(c).data();
+		const double gd = g[c] + 0.5 * D * kinv[c];
+		trG += gd;
+		sumG += gd;
+		const double td = gd * kr[c];
+		g[c] = td;
+		sumT += td;
+		sumTR2 += td * r2[c];
+		double colT = td, cG = 0, cT = 0, cTR2 = 0;
+		for (Eigen::Index r = c + 1; r < n; ++r) {
+			const double gv = g[r] + 0.5 * D * kinv[r];
+			const double t = gv * kr[r];
+			g[r] = t;
+			cG += gv;
+			cT += t;
+			cTR2 += t * r2[r];
+			w.rowT[r] += t;
+		}
+		colT += cT;
+		w.rowT[c] += colT;
+		sumG += 2.0 * cG;
+		sumT += 2.0 * cT;
+		sumTR2 += 2.0 * cTR2;
+	}
 	grad->resize(size());
-	VectorXd &g = *grad;
-	auto h = g.tail(4);
-	const double trG = w.G.trace();
-	h[2] = k.bias * (w.G.sum() + trG * jitter_);
+	VectorXd &gv = *grad;
+	auto h = gv.tail(4);
+	h[2] = k.bias * (sumG + trG * jitter_);
 	h[3] = -s2 * trG;
-	w.G.array() *= w.Kr.array(); // T = G o alpha k_rbf
-	h[0] = w.G.sum() + k.alpha * jitter_ * trG;
-	h[1] = -0.5 * k.gamma * w.G.cwiseProduct(w.R2).sum();
+	h[0] = sumT + k.alpha * jitter_ * trG;
+	h[1] = -0.5 * k.gamma * sumTR2;
 	// dL/dx_i = sum_j 2 T_ij (-gamma)(x_i - x_j) + x_i (T symmetric).
-	gemm(2.0 * k.gamma, w.G, false, X, false, 0.0, w.dX);
-	w.dX -= (2.0 * k.gamma) * (w.G.rowwise().sum().asDiagonal() * X);
+	w.dX.resize(n, q_);
+	cblas_dsymm(CblasColMajor, CblasLeft, CblasLower, nb, blasInt(q_), 2.0 * k.gamma, w.G.data(), nb, X.data(), nb,
+		    0.0, w.dX.data(), nb);
+	w.dX -= (2.0 * k.gamma) * (w.rowT.asDiagonal() * X);
 	w.dX += X;
-	Eigen::Map<MatrixXd> gFree(g.data(), n_, q_);
+	Eigen::Map<MatrixXd> gFree(gv.data(), n_, q_);
 	if (Kbc_) {
 		gemm(1.0, *Kbc_, true, w.dX, false, 0.0, w.gA);
 		gFree = w.gA;
@@ -497,6 +543,8 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		throw std::invalid_argument("latent dimension must be in [1, D)");
 	if (m < 1 || m > n)
 		throw std::invalid_argument("number of pseudo-inputs must be in [1, N]");
+	if (opt.bcPenalty != 0 && !(opt.backConstrained && opt.bcPrecondition && opt.bcPenalty > 0))
+		throw std::invalid_argument("bcPenalty needs a preconditioned back-constraint and must be >= 0");
 #ifdef PIROUETTE_LEARN_OPENMP
 	if (opt.threads > 0) {
 		omp_set_num_threads(opt.threads);
@@ -602,8 +650,18 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 	LbfgsOptions lo;
 	lo.gradTolerance = opt.gradTolerance;
 	lo.relTolerance = opt.relTolerance;
+	// The back-constraint's norm (GplvmOptions::bcPenalty): 1/2 lambda |Z|^2
+	// = 1/2 lambda tr(A^T (K_bc + ridge I) A) on the free coordinates.
+	const double lambda = opt.backConstrained && opt.bcPrecondition ? opt.bcPenalty : 0.0;
+	auto penalised = [&](double f, const VectorXd &t, VectorXd &g) {
+		if (lambda > 0 && std::isfinite(f)) {
+			f += 0.5 * lambda * t.head(nq).squaredNorm();
+			g.head(nq) += lambda * t.head(nq);
+		}
+		return f;
+	};
 	auto fn = [&](const VectorXd &t, VectorXd &g) {
-		return obj.evaluate(t, &g);
+		return penalised(obj.evaluate(t, &g), t, g);
 	};
 	int itDone = 0;
 	bool collapsed = false;
@@ -618,7 +676,10 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		return true;
 	};
 	LbfgsResult r;
-	for (int round = 0;; ++round) {
+	// maxIterations == 0: no DTC phase (the exact GP from the start when
+	// the polish runs).
+	r.stopReason = "no DTC iterations";
+	for (int round = 0; opt.maxIterations > 0; ++round) {
 		lo.maxIterations = opt.maxIterations - itDone;
 		lo.maxEvaluations = std::max(1, 4 * opt.maxIterations - model.evaluations);
 		collapsed = false;
@@ -657,7 +718,7 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		po.relTolerance = opt.relTolerance;
 		po.maxIterations = opt.polishIterations;
 		auto ffn = [&](const VectorXd &t, VectorXd &g) {
-			return full.evaluate(t, &g);
+			return penalised(full.evaluate(t, &g), t, g);
 		};
 		auto fcb = [&](int it, double f, const VectorXd &) {
 			model.objectiveTrace.push_back(f);
@@ -669,7 +730,8 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		model.polishIterations = pr.iterations;
 		model.evaluations += pr.evaluations;
 		model.restarts += pr.restarts;
-		model.stopReason = r.stopReason + "; full-GP polish: " + pr.stopReason;
+		model.stopReason =
+			(opt.maxIterations > 0 ? r.stopReason + "; full-GP polish: " : "full GP: ") + pr.stopReason;
 		model.gradInfNorm = pr.gradInfNorm;
 		model.fullGp = true;
 		free = Eigen::Map<const MatrixXd>(tf.data(), n, q);
