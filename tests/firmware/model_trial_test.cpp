@@ -18,6 +18,7 @@
 
 #include <gtest/gtest.h>
 
+#include "pirouette/image/buffer.h"
 #include "pirouette/image/slots.h"
 #include "pirouette/model/model.h"
 
@@ -61,15 +62,22 @@ protected:
 		if (!write(img, created))
 			return -1;
 		std::ifstream in(img, std::ios::binary);
-		std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+		// An ImageBuffer, as `pirouette model install` reads it: a plain
+		// vector is only 8-byte aligned on armhf, and the image needs 16.
+		const std::vector<char> raw((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+		image::ImageBuffer bytes(raw.begin(), raw.end());
 		int slot = -1;
 		image::Diagnostic why;
 		if (!image::installImage(bytes, a_.c_str(), b_.c_str(), model::slotValidator({}), &slot,
-					 image::systemFileIo(), &why))
+					 image::systemFileIo(), &why)) {
+			ADD_FAILURE() << "install: " << why.message();
 			return -1;
+		}
 		std::string err;
-		if (!firmware::writeTrialMark(slot == 0 ? a_ : b_, firmware::TrialMark::Installed, &err))
+		if (!firmware::writeTrialMark(slot == 0 ? a_ : b_, firmware::TrialMark::Installed, &err)) {
+			ADD_FAILURE() << "trial mark: " << err;
 			return -1;
+		}
 		return slot;
 	}
 	bool run(uint64_t frames, uint32_t trialFrames, firmware::RunReport &rep, std::string &err)
