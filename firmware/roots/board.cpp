@@ -124,32 +124,42 @@ bool loadModel(const FirmwareConfig &cfg, const RunOptions &opts, TrackerBundle 
 	return true;
 }
 
-// The tracker of the loaded model.
-bool buildTracker(const FirmwareConfig &cfg, const common::Rig &rig, TrackerBundle &bundle, RunReport &rep,
-		  std::string *error)
+// The tracker of the loaded model and the pipeline around it: either can
+// refuse an image that verified (the tracker its defaults, the pipeline its
+// blob shapes, e.g. fewer than the visitor calibration's two anchors).
+bool startTracker(const FirmwareConfig &cfg, const common::Rig &rig, TrackerBundle &bundle, TrackingPipeline &pipeline,
+		  hal::Clock &perfClock, RunReport &rep, std::string *error)
 {
 	TrackerOptions to;
 	to.particles = cfg.tracker.particles;
 	to.seed = cfg.tracker.seed;
 	if (Status s = bundle.buildLoaded(float(rig.frameRateHz), to, error); !s)
 		return false;
+	PipelineConfig pc;
+	pc.scorer = bundle.scorer;
+	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, perfClock, pc); !s) {
+		*error = bundle.loaded.path() + ": tracking pipeline: " + s.message();
+		return false;
+	}
 	rep.tracker = bundle.tracker->name();
 	rep.particles = bundle.tracker->particleCount();
 	return true;
 }
 
-// The model and its tracker. With A/B slots (docs/deployment.md, "Update
+// The model, its tracker and the pipeline. With A/B slots (docs/deployment.md, "Update
 // the model"): a slot whose trial run never confirmed is rejected first; the
 // chosen slot, when on trial, is marked started; a chosen slot the tracker
 // refuses is rejected when on trial, and the other slot is started instead.
 // rep.modelState says whether the box runs on a fallback.
 bool startModel(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts,
-		std::unique_ptr<TrackerBundle> &bundle, ModelTrial &trial, RunReport &rep, std::string *error)
+		std::unique_ptr<TrackerBundle> &bundle, TrackingPipeline &pipeline, hal::Clock &perfClock,
+		ModelTrial &trial, RunReport &rep, std::string *error)
 {
 	bundle = std::make_unique<TrackerBundle>();
 	const bool slots = opts.modelPath.empty() && !cfg.tracker.slotA.empty();
 	if (!slots)
-		return loadModel(cfg, opts, *bundle, rep, error) && buildTracker(cfg, rig, *bundle, rep, error);
+		return loadModel(cfg, opts, *bundle, rep, error) &&
+		       startTracker(cfg, rig, *bundle, pipeline, perfClock, rep, error);
 	const std::string path[2] = { cfg.tracker.slotA, cfg.tracker.slotB };
 	bool fallback = false;
 	for (int i = 0; i < 2; ++i)
@@ -176,7 +186,7 @@ bool startModel(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpti
 	if (onTrial && !trial.begin(path[active], cfg.tracker.trialFrames, error))
 		return false;
 	std::string why;
-	if (buildTracker(cfg, rig, *bundle, rep, &why)) {
+	if (startTracker(cfg, rig, *bundle, pipeline, perfClock, rep, &why)) {
 		rep.modelState = fallback ? 2 : onTrial ? 1 : 0;
 		return true;
 	}
@@ -195,7 +205,8 @@ bool startModel(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpti
 	bundle = std::make_unique<TrackerBundle>();
 	RunOptions one = opts;
 	one.modelPath = path[other];
-	if (!loadModel(cfg, one, *bundle, rep, error) || !buildTracker(cfg, rig, *bundle, rep, error))
+	if (!loadModel(cfg, one, *bundle, rep, error) ||
+	    !startTracker(cfg, rig, *bundle, pipeline, perfClock, rep, error))
 		return false;
 	rep.slotLetter = char('A' + other);
 	rep.modelSlot = std::string("slot ") + rep.slotLetter + " (fallback: slot " + char('A' + active) +
@@ -381,20 +392,13 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		 std::string *error)
 {
 	rep.deadlineMs = cfg.tracker.deadlineMs;
-	std::unique_ptr<TrackerBundle> bundlePtr;
+	std::unique_ptr<TrackerBundle> bundle;
+	TrackingPipeline pipeline;
 	ModelTrial trial;
-	if (!startModel(cfg, rig, opts, bundlePtr, trial, rep, error))
+	if (!startModel(cfg, rig, opts, bundle, pipeline, *io.perfClock, trial, rep, error))
 		return false;
 	for (const std::string &n : rep.modelNotes)
 		PLOG(Image, Warn, "model: %s", n.c_str());
-	TrackerBundle &bundle = *bundlePtr;
-	TrackingPipeline pipeline;
-	PipelineConfig pc;
-	pc.scorer = bundle.scorer;
-	if (Status s = pipeline.init(rig, bundle.body, bundle.blobShapes(), *bundle.tracker, *io.perfClock, pc); !s) {
-		*error = std::string("tracking pipeline: ") + s.message();
-		return false;
-	}
 	Outputs outs;
 	if (!buildOutputs(cfg, *io.clock, io, outs, error))
 		return false;

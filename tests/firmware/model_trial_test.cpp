@@ -5,7 +5,9 @@
 // tracker.trial_frames good frame sets; a clean stop before that keeps it on
 // trial; a trial run that never confirmed (crash, watchdog) makes the next
 // start reject the slot and run the other one; the next install then writes
-// the rejected slot, not the good one.
+// the rejected slot, not the good one; a slot that verifies but that the
+// tracking pipeline refuses at start is rejected and the other slot runs in
+// the same start.
 #include "roots/model_trial.h"
 
 #include <sys/stat.h>
@@ -47,18 +49,22 @@ protected:
 			::unlink(p.c_str());
 		::rmdir(dir_.c_str());
 	}
-	static bool write(const std::string &path, uint64_t created)
+	// blobs: keep this many of the example's appearance blobs (0: all).
+	static bool write(const std::string &path, uint64_t created, size_t blobs = 0)
 	{
 		model::WriteOptions o;
 		o.createdUnixSeconds = created;
+		model::ModelData m = model::exampleModel();
+		if (blobs)
+			m.blobs.resize(blobs);
 		image::Diagnostic why;
-		return model::writeModelImage(model::exampleModel(), path, o, &why).isOk();
+		return model::writeModelImage(m, path, o, &why).isOk();
 	}
 	// What `pirouette model install` does: the inactive slot, then the trial mark.
-	int install(uint64_t created)
+	int install(uint64_t created, size_t blobs = 0)
 	{
 		const std::string img = dir_ + "/new.pmdl";
-		if (!write(img, created))
+		if (!write(img, created, blobs))
 			return -1;
 		std::ifstream in(img, std::ios::binary);
 		std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -197,6 +203,60 @@ TEST_F(Trial, TrialRunThatNeverConfirmedIsRejectedAtTheNextStart)
 	ASSERT_TRUE(run(3, 300, rep2, err)) << err;
 	EXPECT_EQ(rep2.slotLetter, 'B');
 	EXPECT_EQ(rep2.modelState, 1);
+}
+
+TEST_F(Trial, SlotThatVerifiesButIsRefusedAtStartIsRejectedAndTheOtherSlotRuns)
+{
+	ASSERT_TRUE(write(a_, 1000));
+	// One appearance blob: the image verifies (the loader takes 1..kMaxBlobs
+	// blobs) but the pipeline's visitor calibration needs two anchors, so
+	// the start refuses it.
+	ASSERT_EQ(install(2000, 1), 1);
+	{
+		image::SlotReport sr;
+		model::LoadedModel m;
+		ASSERT_TRUE(model::loadModelFromSlots(a_.c_str(), b_.c_str(), {}, m, &sr).isOk()) << sr.reason;
+		ASSERT_EQ(sr.active, 1) << "B verifies and is the newer: the slot the start picks";
+	}
+
+	firmware::RunReport rep;
+	std::string err;
+	ASSERT_TRUE(run(3, 300, rep, err)) << err;
+	EXPECT_EQ(rep.slotLetter, 'A') << "started from the other slot";
+	EXPECT_EQ(rep.frames, 3u);
+	EXPECT_EQ(rep.modelState, 2) << "fallback";
+	EXPECT_NE(rep.modelSlot.find("fallback: slot B was refused at start"), std::string::npos) << rep.modelSlot;
+	ASSERT_FALSE(rep.modelNotes.empty());
+	EXPECT_NE(rep.modelNotes.back().find("slot B refused at start"), std::string::npos) << rep.modelNotes.back();
+	EXPECT_NE(rep.modelNotes.back().find("anchor count"), std::string::npos) << rep.modelNotes.back();
+	EXPECT_NE(firmware::formatReport(rep).find("model: slot B refused at start"), std::string::npos);
+	EXPECT_FALSE(exists(b_)) << "on trial: moved aside";
+	EXPECT_TRUE(exists(b_ + ".rejected"));
+	EXPECT_EQ(firmware::readTrialMark(b_), firmware::TrialMark::None);
+	ASSERT_FALSE(records_.empty());
+	EXPECT_EQ(records_.back().modelSlot, 'A');
+	EXPECT_EQ(records_.back().modelState, 2);
+	char json[hal::kStatusJsonMax];
+	ASSERT_GT(hal::formatStatusJson(records_.back(), "box", json, sizeof(json)), 0);
+	EXPECT_NE(std::string(json).find("\"slot\":\"A\""), std::string::npos) << json;
+	EXPECT_NE(std::string(json).find("\"state\":\"fallback\""), std::string::npos) << json;
+
+	// Both slots refused: the run ends with a reason naming both.
+	ASSERT_TRUE(write(a_, 3000, 1));
+	ASSERT_TRUE(write(b_, 1000));
+	{
+		FILE *f = std::fopen(b_.c_str(), "r+b");
+		ASSERT_NE(f, nullptr);
+		std::fseek(f, 100, SEEK_SET);
+		const int c = std::fgetc(f);
+		std::fseek(f, 100, SEEK_SET);
+		std::fputc(c ^ 0x5a, f);
+		std::fclose(f);
+	}
+	firmware::RunReport rep2;
+	EXPECT_FALSE(run(3, 300, rep2, err));
+	EXPECT_NE(err.find("anchor count"), std::string::npos) << err;
+	EXPECT_NE(err.find("slot B is not usable"), std::string::npos) << err;
 }
 
 } // namespace
