@@ -66,6 +66,8 @@ Status FrameLoop::init(hal::Trigger &trigger, hal::Camera *const *cameras, int c
 		r.cap = config.samples;
 		r.next = 0;
 	}
+	for (StageHistogram &h : histograms_)
+		h.clear();
 	return Status::ok();
 }
 
@@ -111,6 +113,7 @@ void FrameLoop::addStage(Stage st, int64_t ns)
 {
 	counters_.stage[size_t(st)].add(ns, kStageBudgets[size_t(st)].budgetNs);
 	samples_[size_t(st)].add(ns);
+	histograms_[size_t(st)].add(ns);
 }
 
 Status FrameLoop::acquire(frameset::FrameSet &set)
@@ -206,6 +209,7 @@ void FrameLoop::process(const frameset::FrameSet &set)
 	addStage(Stage::Publish, t4 - t3);
 	counters_.frame.add(t4 - t2, config_.frameBudgetNs);
 	samples_[size_t(Series::Frame)].add(t4 - t2);
+	histograms_[size_t(Stage::Count)].add(t4 - t2);
 	samples_[size_t(Series::TriggerToPublish)].add(pose.publishNs - pose.triggerNs);
 	counters_.frames++;
 	framesDone_.fetch_add(1, std::memory_order_relaxed);

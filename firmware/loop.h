@@ -34,6 +34,7 @@
 #include "loop_queue.h"
 #include "pacer.h"
 #include "realtime.h"
+#include "stage_histogram.h"
 
 namespace pirouette::firmware {
 
@@ -209,6 +210,11 @@ public:
 	const std::vector<int64_t> &samples(Series s) const { return samples_[size_t(s)].v; }
 	const LoopConfig &config() const { return config_; }
 	hal::Clock &clock() const { return *clock_; }
+	// The stage times for the 1 Hz status (p50 / p99 per period): the
+	// stages of kStageBudgets, then the frame (predict .. publish). Safe to
+	// read from any thread while the loop runs.
+	static constexpr int kHistograms = int(Stage::Count) + 1;
+	const StageHistogram &stageHistogram(int i) const { return histograms_[size_t(i)]; }
 
 private:
 	struct SampleRing {
@@ -242,6 +248,7 @@ private:
 	std::atomic<bool> triggerLost_{ false };
 	std::atomic<uint64_t> framesDone_{ 0 };
 	std::array<SampleRing, size_t(Series::Count)> samples_{};
+	std::array<StageHistogram, size_t(kHistograms)> histograms_{};
 };
 
 // What LoopRunner counts besides the loop's own counters.

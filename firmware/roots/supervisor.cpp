@@ -18,6 +18,8 @@ namespace pirouette::firmware {
 
 namespace {
 constexpr int64_t kStatusPeriodNs = 1'000'000'000;
+static_assert(FrameLoop::kHistograms == hal::StatusRecord::kStages,
+	      "the status record's stages are the loop's: acquire .. publish, frame");
 } // namespace
 
 Supervisor::Supervisor() = default;
@@ -125,6 +127,16 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 	r.droppedSets = c.droppedSets;
 	r.lostFrames = pipeline.counters().lostFrames;
 	r.sinkErrors = c.sinkErrors;
+	// Per stage: p50 / p99 of this period's samples (0 when none came, e.g.
+	// without a trigger).
+	for (int i = 0; i < hal::StatusRecord::kStages; ++i) {
+		loop.stageHistogram(i).snapshot(stagesNow_[size_t(i)]);
+		const StageHistogram::Period p =
+			StageHistogram::period(stagesBefore_[size_t(i)], stagesNow_[size_t(i)]);
+		r.stages[i].p50Ms = float(double(p.p50Ns) * 1e-6);
+		r.stages[i].p99Ms = float(double(p.p99Ns) * 1e-6);
+		stagesBefore_[size_t(i)] = stagesNow_[size_t(i)];
+	}
 	const frameset::FrameSetStats &fs = loop.frameSetStats();
 	r.skippedTriggerSlots = fs.triggerGaps;
 	// A camera is present when it delivered at least half of this period's

@@ -5,9 +5,11 @@
 // the service manager's notifications (READY=1 after the first processed
 // frame set, WATCHDOG=1 while the loop makes progress, STATUS= once per
 // second) and the 1 Hz health record (hal::StatusRecord) to MQTT (when
-// configured) and as the CAN PIR_STATUS frame. tick() is called every few
-// ms of the run; it reads the loop's counters (plain 64-bit loads while the
-// loop thread writes them: a status figure may be one frame old).
+// configured), OSC and as the CAN PIR_STATUS frame. tick() is called every
+// few ms of the run; it reads the loop's counters (plain 64-bit loads while
+// the loop thread writes them: a status figure may be one frame old) and its
+// stage histograms (the per-stage p50 / p99 of the period since the last
+// record).
 
 #include <array>
 #include <atomic>
@@ -19,6 +21,7 @@
 
 #include "config.h"
 #include "service_notify.h"
+#include "stage_histogram.h"
 
 namespace pirouette::udp {
 class OscSink;
@@ -90,6 +93,9 @@ private:
 	int64_t startNs_ = 0, lastStatusNs_ = 0;
 	uint64_t lastFrames_ = 0, lastProgress_ = 0, records_ = 0, lastSets_ = 0;
 	std::array<uint64_t, hal::StatusRecord::kMaxCameras> lastMissing_{};
+	// The loop's stage histograms at the last record: the next record's
+	// p50 / p99 are over what was added since.
+	std::array<StageHistogram::Snapshot, hal::StatusRecord::kStages> stagesBefore_{}, stagesNow_{};
 	bool ready_ = false;
 	char text_[160] = {};
 };

@@ -2,6 +2,8 @@
 # The firmware frame loop (core engineer).
 if(TARGET firmware_loop AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_loop_test SOURCES loop_test.cpp LIBS firmware_loop hal_sim)
+  # The status record's per-stage p50 / p99 histogram.
+  pirouette_add_test(NAME firmware_stage_histogram_test SOURCES stage_histogram_test.cpp LIBS firmware_loop)
 endif()
 if(TARGET firmware_loop AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_pipeline_test SOURCES pipeline_test.cpp LIBS firmware_loop hal_sim LABELS integration)

@@ -6,11 +6,13 @@
 // Mid-run one camera and the CAN interface vanish: the 1 Hz status says so
 // (camera "reconnecting", CAN "down", state degraded) while poses keep
 // coming; when they return the status shows them back, reconnected once.
+// Every record that saw frames carries the period's stage times.
 #include <linux/videodev2.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
@@ -262,6 +264,34 @@ TEST(Degraded, CameraAndCanVanishMidRunPosesKeepFlowingStatusShowsItAndTheRecove
 		EXPECT_GT(r.frames, recs[k - 1].frames) << show(k);
 	}
 	EXPECT_GT(headersAt.back(), headersAt[8]) << "poses reach the CAN bus again";
+	// The per-stage times of each period (the loop's histograms): a record
+	// that saw frames has an acquire, evidence and frame time; the frame
+	// (predict .. publish) holds the evidence stage, so its median is not
+	// below the evidence median; p99 never below p50.
+	for (size_t k = 1; k < recs.size(); ++k) {
+		const hal::StatusRecord &r = recs[k];
+		if (r.frames == recs[k - 1].frames)
+			continue;
+		const hal::StageHealth &acq = r.stages[0], &ev = r.stages[2], &frame = r.stages[5];
+		std::printf("record %zu: acquire %.3f/%.3f evidence %.3f/%.3f frame %.3f/%.3f ms (p50/p99)\n", k,
+			    double(acq.p50Ms), double(acq.p99Ms), double(ev.p50Ms), double(ev.p99Ms),
+			    double(frame.p50Ms), double(frame.p99Ms));
+		EXPECT_GT(acq.p50Ms, 0.f) << show(k);
+		EXPECT_GT(ev.p50Ms, 0.f) << show(k);
+		EXPECT_GT(frame.p50Ms, 0.f) << show(k);
+		EXPECT_GE(frame.p50Ms, ev.p50Ms) << show(k);
+		for (int i = 0; i < hal::StatusRecord::kStages; ++i)
+			EXPECT_GE(r.stages[i].p99Ms, r.stages[i].p50Ms) << hal::kStageNames[i] << ", " << show(k);
+	}
+	{
+		char json[hal::kStatusJsonMax];
+		ASSERT_GT(hal::formatStatusJson(recs.back(), "box", json, sizeof(json)), 0);
+		const std::string j = json;
+		const std::string key = "\"frame\":{\"p50\":";
+		const size_t at = j.find(key);
+		ASSERT_NE(at, std::string::npos) << j;
+		EXPECT_GT(std::atof(j.c_str() + at + key.size()), 0.0) << "JSON frame p50: " << j.substr(at, 40);
+	}
 	EXPECT_EQ(rep.cameraLosses, 1u);
 	EXPECT_EQ(rep.cameraReconnects, 1u);
 	EXPECT_GE(can.opens.load(), 2u) << "the interface was reopened";
