@@ -151,6 +151,7 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 		h.present =
 			h.device == hal::DeviceState::Ok && sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
 		h.dropped = missing;
+		h.late = fs.stale[size_t(i)];
 		h.delivered = fs.sets > missing ? fs.sets - missing : 0;
 		lastMissing_[size_t(i)] = missing;
 		degraded = degraded || h.device != hal::DeviceState::Ok || (sets > 0 && !h.present);

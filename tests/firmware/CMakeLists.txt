@@ -104,6 +104,10 @@ endif()
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_model_trial_test SOURCES model_trial_test.cpp LIBS firmware_board hal_sim)
 endif()
+# The health record's per-camera late frames and stage times (sim board, ~1.5 s).
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_status_record_test SOURCES status_record_test.cpp LIBS firmware_board hal_sim)
+endif()
 # Background re-learn on command and after an empty scene (sim board).
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_relearn_test SOURCES relearn_test.cpp LIBS firmware_board hal_sim)

@@ -64,6 +64,7 @@ void FrameSetAssembler::gather(uint32_t i, FrameSet &out, int64_t deadline)
 		case Match::Stale:
 			heldMask_ &= ~(1u << i);
 			++stats_.staleFrames;
+			++stats_.stale[i];
 			if (!cam.release(f))
 				++stats_.errors[i];
 			break;
@@ -92,6 +93,7 @@ void FrameSetAssembler::gather(uint32_t i, FrameSet &out, int64_t deadline)
 			return;
 		case Match::Stale:
 			++stats_.staleFrames;
+			++stats_.stale[i];
 			if (!cam.release(f))
 				++stats_.errors[i];
 			continue;

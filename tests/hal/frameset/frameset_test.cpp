@@ -195,6 +195,8 @@ TEST_F(FrameSetTest, LateFrameIsDroppedFromTheNextSet)
 	EXPECT_FALSE(set.partial) << "the stale frame of edge 0 is skipped";
 	EXPECT_EQ(set.frames[1].exposureMidNs, kT0 + 36 * kMs);
 	EXPECT_EQ(fs.stats().staleFrames, 1u);
+	EXPECT_EQ(fs.stats().stale[1], 1u) << "counted on the camera that was late";
+	EXPECT_EQ(fs.stats().stale[0], 0u);
 	ASSERT_TRUE(fs.release(set));
 	EXPECT_EQ(c1.lent, 0);
 }

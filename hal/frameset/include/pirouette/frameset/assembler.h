@@ -55,6 +55,7 @@ struct FrameSetStats {
 	uint64_t heldFrames = 0;                     // early frames kept for the next set
 	std::array<uint64_t, kMaxCameras> missing{}; // per camera
 	std::array<uint64_t, kMaxCameras> errors{};  // per camera: dequeue errors other than timeout
+	std::array<uint64_t, kMaxCameras> stale{};   // per camera: frames that came after their set closed
 };
 
 // Gathers one frame per camera for each trigger edge. Single-threaded and
