@@ -7,8 +7,11 @@
 #   toolchain/package.sh --check           + the unit checks (systemd-analyze verify and
 #                                          security <= 2.0) and the install test: a clean
 #                                          Debian 12 chroot (mmdebstrap, the machine's apt
-#                                          sources) installs the amd64 .deb with apt, and the
-#                                          installed binary runs from the installed files
+#                                          sources) installs the amd64 .deb with apt; the
+#                                          installed binary refuses to start without a model,
+#                                          installs a signed model with its own tools, runs
+#                                          the installed config on the replay board
+#                                          (tests/data/replay/jj4), then a model update
 #   --no-deps                              skip apt (toolchain/setup-deps.sh)
 # Exits non-zero naming the step that failed.
 set -euo pipefail
@@ -23,7 +26,7 @@ while [ $# -gt 0 ]; do
 	--arch) archs=$(echo "${2:?--arch: expected amd64,arm64,armhf}" | tr ',' ' '); shift ;;
 	--check) check=1 ;;
 	--no-deps) deps=0 ;;
-	-h | --help) sed -n '3,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+	-h | --help) sed -n '3,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
 	*) echo "package.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
 	esac
 	shift
@@ -105,14 +108,58 @@ set -e
 echo "$msg" | sed 's/^/   firmware: /'
 [ "$rc" -ne 0 ] || fail "firmware ran without cameras, trigger or model"
 [ "$rc" -lt 128 ] || fail "firmware died of a signal ($rc)"
+
+# docs/deployment.md steps 2, 4 and 7 with the package's own tools: a site key,
+# a signed model installed into a slot on trial, the rig, then the installed
+# config run by the service user on the replay board (the recording of
+# tests/data/replay/jj4: 40 frame sets, 4 cameras), CAN into a candump log
+# (the chroot has no can0; everything else as installed).
+slots="--slot-a /var/lib/pirouette/slots/model.a --slot-b /var/lib/pirouette/slots/model.b"
+cd /tmp
+pirouette model keygen /tmp/site >/dev/null
+install -m 0644 /tmp/site.pub /etc/pirouette/model.pub
+cp /tmp/jj13.pmdl /tmp/model.bin
+pirouette model sign /tmp/model.bin --key /tmp/site.key >/dev/null
+pirouette model install /tmp/model.bin $slots --pubkey /etc/pirouette/model.pub | sed 's/^/   install: /'
+chown pirouette: /var/lib/pirouette/slots/model.*
+install -m 0644 /tmp/jj4/rig.yaml /etc/pirouette/rig.yaml
+sed -e 's/^    mode: socketcan$/    mode: candump/' \
+	-e 's|^    interface: can0$|&\n    log_path: "/tmp/poses.candump"|' /etc/pirouette/firmware.yaml >/tmp/firmware.yaml
+grep -q 'log_path: "/tmp/poses.candump"' /tmp/firmware.yaml || fail "could not point the CAN output at a candump log"
+run() { # $1: what the report must say about the model
+	rm -f /tmp/poses.candump
+	set +e
+	report=$(runuser -u pirouette -- pirouette firmware --config /tmp/firmware.yaml --board replay \
+		--recording /tmp/jj4 --frames 40 2>/tmp/firmware.log)
+	rc=$?
+	set -e
+	echo "$report" | sed 's/^/   firmware: /'
+	[ "$rc" -eq 0 ] || { cat /tmp/firmware.log >&2; fail "firmware on the replay board exited $rc"; }
+	echo "$report" | grep -q "^frames 40, poses 40 " || fail "not 40 poses"
+	echo "$report" | grep -q "$1" || fail "the report does not say '$1'"
+	# 40 poses of 26 frames (PIR_POSE_HEADER 0x300 .. 0x32E) and the 1 Hz status.
+	[ "$(grep -c ' 300#' /tmp/poses.candump)" -eq 40 ] || fail "not 40 pose headers on CAN"
+	[ "$(grep -c ' 3[0-2][0-9A-F]#' /tmp/poses.candump)" -eq 1040 ] || fail "not 40 x 26 pose frames on CAN"
+	grep -q ' 340#' /tmp/poses.candump || fail "no PIR_STATUS frame"
+}
+run "(signature ok), slot A"
+[ "$(cat /var/lib/pirouette/slots/model.a.trial)" = installed ] || fail "slot A is not back on trial after a short run"
+# Update (step 7): a newer signed image goes into slot B on trial and is the
+# one the next start runs.
+sleep 1 # a newer creation time than the first image
+pirouette model example /tmp/update.bin --key /tmp/site.key >/dev/null
+pirouette model install /tmp/update.bin $slots --pubkey /etc/pirouette/model.pub | sed 's/^/   install: /'
+chown pirouette: /var/lib/pirouette/slots/model.*
+run "(signature ok), slot B"
+pirouette model slots $slots --pubkey /etc/pirouette/model.pub | sed 's/^/   slots: /'
 echo "install test: ok"
 CHECK
 cp "$deb" "$stage/pirouette.deb"
 mmdebstrap --variant=minbase \
-	--customize-hook="copy-in $stage/check.sh $stage/pirouette.deb /tmp" \
+	--customize-hook="copy-in $stage/check.sh $stage/pirouette.deb $root/tests/data/replay/jj13.pmdl $root/tests/data/replay/jj4 /tmp" \
 	--customize-hook='chroot "$1" env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends /tmp/pirouette.deb' \
 	--customize-hook='chroot "$1" sh /tmp/check.sh' \
 	bookworm "$chroot_dir" "$sources" >"$out/install-test.log" 2>&1 ||
 	{ tail -n 40 "$out/install-test.log"; echo "package.sh: install test failed (log: $out/install-test.log)" >&2; exit 1; }
-grep -E "install test|firmware:|pirouette [0-9]" "$out/install-test.log" || true
+grep -E "install test|firmware:|install:|slots:|pirouette [0-9]" "$out/install-test.log" || true
 echo "package.sh: ok"
