@@ -47,6 +47,16 @@ tracker:
   deadline_ms: 33.3
   trial_frames: 300    # a newly installed slot is confirmed after this many good frame sets (10 s)
   relearn_empty_s: 120 # learn the background again after 2 min of empty scene (0 = only on command)
+realtime:              # the frame loop's threads: SCHED_FIFO within the unit's LimitRTPRIO=90, memory locked
+  enabled: 1
+  lock_memory: 1
+  prefault_stack_kib: 256
+  trigger_priority: 80
+  acquire_priority: 70
+  process_priority: 60
+  trigger_cpu: -1      # pin each thread to a core (e.g. 1, 2, 3 on a 4-core board); -1 = any
+  acquire_cpu: -1
+  process_cpu: -1
 devices:               # a camera, CAN interface or GPIO chip missing or lost: reconnected with back-off
   retry_initial_ms: 500
   retry_max_ms: 8000

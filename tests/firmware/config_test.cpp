@@ -58,6 +58,30 @@ TEST(FirmwareConfig, ShippedConfigsRoundTrip)
 	}
 }
 
+// The installed config asks for real time within what the unit grants:
+// SCHED_FIFO priorities up to LimitRTPRIO, locked memory with
+// LimitMEMLOCK=infinity.
+TEST(FirmwareConfig, PackagedConfigRealtimeFitsTheUnitsLimits)
+{
+	FirmwareConfig c;
+	std::string err;
+	ASSERT_TRUE(loadFirmwareConfig(src("packaging/firmware.yaml"), c, &err)) << err;
+	std::ifstream unit(src("packaging/pirouette.service"));
+	ASSERT_TRUE(unit.good());
+	int rtprio = -1;
+	bool memlock = false;
+	for (std::string line; std::getline(unit, line);) {
+		if (line.rfind("LimitRTPRIO=", 0) == 0)
+			rtprio = std::stoi(line.substr(12));
+		memlock = memlock || line == "LimitMEMLOCK=infinity";
+	}
+	EXPECT_TRUE(c.realtime.enabled) << "the unit's real-time limits are for the config's real-time threads";
+	ASSERT_GT(rtprio, 0);
+	for (const firmware::ThreadRealtime *t : { &c.realtime.trigger, &c.realtime.acquire, &c.realtime.process })
+		EXPECT_LE(t->priority, rtprio) << "a SCHED_FIFO priority above the unit's LimitRTPRIO is refused";
+	EXPECT_TRUE(!c.realtime.lockMemory || memlock) << "mlockall needs LimitMEMLOCK=infinity";
+}
+
 // One CAN story: every shipped firmware config uses the DBC's bitrate, and
 // its trigger rate is the DBC's cycle time (within the 1 ms the attribute
 // can express).
@@ -66,7 +90,8 @@ TEST(FirmwareConfig, ShippedConfigsAgreeWithTheDbc)
 	const auto dbc = socketcan::test::Dbc::load(src("config/can/pirouette.dbc"));
 	ASSERT_TRUE(dbc.attributes().count("Baudrate"));
 	const unsigned long baud = std::stoul(dbc.attributes().at("Baudrate"));
-	for (const char *rel : { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml" }) {
+	for (const char *rel :
+	     { "config/firmware/sim.yaml", "config/firmware/linux-example.yaml", "packaging/firmware.yaml" }) {
 		FirmwareConfig c;
 		std::string err;
 		ASSERT_TRUE(loadFirmwareConfig(src(rel), c, &err)) << err;
