@@ -443,6 +443,8 @@ bool runFirmware(const FirmwareConfig &cfg, const common::Rig &rig, const RunOpt
 		return false;
 	sup.watchDevices(io.retrying.data(), io.cameraCount, io.triggerState);
 	sup.watchModel(&trial, rep.modelState);
+	const model::ImageInfo &image = bundle->loaded.view().info();
+	sup.modelImage(image.schemaVersion, image.imageSha256.data(), image.createdUnixSeconds);
 	sup.sendOsc(outs.osc.get());
 	sup.relearnFlag(opts.relearn);
 	pipeline.setAutoRelearn(uint64_t(cfg.tracker.relearnEmptyS * rig.frameRateHz + 0.5));

@@ -65,6 +65,14 @@ bool Supervisor::init(const FirmwareConfig &cfg, int64_t nowNs, const std::strin
 	return true;
 }
 
+void Supervisor::modelImage(uint32_t schemaVersion, const uint8_t sha256[32], uint64_t createdUnixS)
+{
+	record_.modelVersion = schemaVersion;
+	record_.modelCreatedS = createdUnixS;
+	for (int i = 0; i < 8; ++i)
+		std::snprintf(record_.modelId + 2 * i, 3, "%02x", sha256[i]);
+}
+
 void Supervisor::watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger)
 {
 	for (int i = 0; i < n && i < hal::StatusRecord::kMaxCameras; ++i)

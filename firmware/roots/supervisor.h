@@ -63,6 +63,8 @@ public:
 		trial_ = trial;
 		record_.modelState = modelState;
 	}
+	// Which image runs: its schema version, SHA-256 and creation time.
+	void modelImage(uint32_t schemaVersion, const uint8_t sha256[32], uint64_t createdUnixS);
 	// The OSC sink that also carries the record (<root>/status bundle).
 	void sendOsc(udp::OscSink *osc) { osc_ = osc; }
 	// Called with each record after it is sent.

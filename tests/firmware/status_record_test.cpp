@@ -3,9 +3,11 @@
 // synchronous loop, stage times on the real clock): one camera delivers
 // frames after their set closed -- counted as that camera's "late" (and
 // "dropped" from those sets), not the other's -- and the record's
-// per-stage p50 / p99 come from the loop's stage times, also in the JSON.
+// per-stage p50 / p99 come from the loop's stage times, also in the JSON;
+// the record names the image that runs (schema version, SHA-256, created).
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -73,6 +75,8 @@ TEST(StatusRecord, LateFramesPerCameraAndStageTimes)
 	} slow;
 	opts.observer = &slow;
 	ASSERT_TRUE(firmware::runFirmware(cfg, rig, opts, io, rep, &err)) << err;
+	model::LoadedModel image;
+	ASSERT_TRUE(model::loadModel(cfg.tracker.model.c_str(), {}, image, &why)) << why.message();
 	::unlink(cfg.tracker.model.c_str());
 	ASSERT_GE(recs.size(), 2u) << "a record at the first set and one a second later";
 	const hal::StatusRecord &r = recs.back();
@@ -96,6 +100,16 @@ TEST(StatusRecord, LateFramesPerCameraAndStageTimes)
 	EXPECT_GE(frame.p50Ms, pub.p50Ms);
 	for (int i = 0; i < hal::StatusRecord::kStages; ++i)
 		EXPECT_GE(r.stages[i].p99Ms, r.stages[i].p50Ms) << hal::kStageNames[i];
+	// Which image runs: schema version, SHA-256 prefix, creation time.
+	const model::ImageInfo &info = image.view().info();
+	char id[17];
+	for (int i = 0; i < 8; ++i)
+		std::snprintf(id + 2 * i, 3, "%02x", info.imageSha256[size_t(i)]);
+	EXPECT_EQ(r.modelVersion, info.schemaVersion);
+	EXPECT_GT(r.modelVersion, 0u);
+	EXPECT_STREQ(r.modelId, id);
+	EXPECT_EQ(r.modelCreatedS, info.createdUnixSeconds);
+	EXPECT_GT(r.modelCreatedS, 0u);
 	char json[hal::kStatusJsonMax];
 	ASSERT_GT(hal::formatStatusJson(r, "box", json, sizeof(json)), 0);
 	const std::string j = json;
@@ -104,6 +118,7 @@ TEST(StatusRecord, LateFramesPerCameraAndStageTimes)
 	const size_t cam1 = j.find("\"name\":\"" + std::string(r.cameras[1].name) + "\"");
 	ASSERT_NE(cam1, std::string::npos) << j;
 	EXPECT_EQ(jsonNumber(j, "\"late\":", cam1), double(r.cameras[1].late)) << j;
+	EXPECT_NE(j.find("\"id\":\"" + std::string(id) + "\""), std::string::npos) << j;
 }
 
 } // namespace

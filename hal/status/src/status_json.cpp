@@ -136,8 +136,13 @@ int formatStatusJson(const StatusRecord &r, const char *boxId, char *out, int n)
 	o.put("\"model\":{");
 	o.str("slot", slot);
 	static const char *const kModel[] = { "ok", "trial", "fallback" };
-	o.put("\"version\":%u,\"signature\":\"%s\",\"state\":\"%s\"}}", r.modelVersion,
-	      r.signatureState == 1 ? "verified" : "unchecked", kModel[r.modelState > 2 ? 0 : r.modelState]);
+	o.put("\"version\":%u,", r.modelVersion);
+	char id[sizeof(r.modelId)];
+	std::snprintf(id, sizeof(id), "%s", r.modelId);
+	o.str("id", id);
+	o.put("\"created\":%llu,\"signature\":\"%s\",\"state\":\"%s\"}}",
+	      static_cast<unsigned long long>(r.modelCreatedS), r.signatureState == 1 ? "verified" : "unchecked",
+	      kModel[r.modelState > 2 ? 0 : r.modelState]);
 	return o.over ? -1 : o.len;
 }
 

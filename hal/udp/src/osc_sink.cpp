@@ -326,11 +326,15 @@ size_t OscSink::encodeStatus(const hal::StatusRecord &r, uint8_t *buf, size_t ca
 	w.endMessage();
 	static const char *const kModel[] = { "ok", "trial", "fallback" };
 	const char slot[2] = { r.modelSlot, 0 };
-	w.beginMessage(at("/model"), "siss");
+	char id[sizeof(r.modelId)];
+	std::snprintf(id, sizeof(id), "%s", r.modelId);
+	w.beginMessage(at("/model"), "sisssh");
 	w.s(slot);
 	w.i(int32_t(r.modelVersion));
 	w.s(r.signatureState == 1 ? "verified" : "unchecked");
 	w.s(kModel[r.modelState > 2 ? 0 : r.modelState]);
+	w.s(id);
+	w.h(int64_t(r.modelCreatedS));
 	w.endMessage();
 	return w.ok() ? w.size() : 0;
 }

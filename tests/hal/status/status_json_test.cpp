@@ -35,6 +35,8 @@ StatusRecord sample()
 	r.canState = 2;
 	r.modelSlot = 'B';
 	r.modelVersion = 3;
+	std::strcpy(r.modelId, "1e7f7f858a4ca028");
+	r.modelCreatedS = 1797922196;
 	r.signatureState = 1;
 	return r;
 }
@@ -55,7 +57,8 @@ TEST(StatusJson, Fields)
 	       "\"name\":\"office0\",\"present\":true,\"device\":\"ok\",\"reconnects\":0,\"delivered\":107892",
 	       "\"name\":\"we\\\"ird\\\\\",\"present\":false,\"device\":\"reconnecting\",\"reconnects\":2",
 	       "\"trigger\":\"reconnecting\"", "\"can\":{\"state\":\"bus_off\"",
-	       "\"model\":{\"slot\":\"B\",\"version\":3,\"signature\":\"verified\",\"state\":\"trial\"}" })
+	       "\"model\":{\"slot\":\"B\",\"version\":3,\"id\":\"1e7f7f858a4ca028\",\"created\":1797922196,"
+	       "\"signature\":\"verified\",\"state\":\"trial\"}" })
 		EXPECT_NE(s.find(want), std::string::npos) << want << "\n" << s;
 }
 

@@ -333,6 +333,8 @@ TEST(OscLiblo, StatusBundleDecodes)
 	r.canState = 4;
 	r.modelSlot = 'B';
 	r.modelVersion = 3;
+	std::strcpy(r.modelId, "1e7f7f858a4ca028");
+	r.modelCreatedS = 1797922196;
 	r.signatureState = 1;
 	r.modelState = 1;
 	ASSERT_TRUE(sink.publishStatus(r));
@@ -375,10 +377,13 @@ TEST(OscLiblo, StatusBundleDecodes)
 	EXPECT_EQ(dev.str[0], "ok");
 	EXPECT_EQ(dev.str[1], "down");
 	const Decoded &model = m.find("/pirouette/status/model")->second;
-	EXPECT_EQ(model.types, "siss");
+	EXPECT_EQ(model.types, "sisssh");
 	EXPECT_EQ(model.str[0], "B");
 	EXPECT_EQ(model.str[1], "verified");
 	EXPECT_EQ(model.str[2], "trial");
+	EXPECT_EQ(model.str[3], std::string(r.modelId));
+	ASSERT_EQ(model.num.size(), 2u);
+	EXPECT_EQ(model.num[1], double(r.modelCreatedS));
 	EXPECT_EQ(sink.statusSent(), 1u);
 }
 

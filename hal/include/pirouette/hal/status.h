@@ -61,8 +61,13 @@ struct StatusRecord {
 	// (reconnecting; the CAN frame cannot say it and carries 3)
 	uint8_t canState = 0;
 	uint64_t canDrops = 0, sinkErrors = 0;
-	char modelSlot = '-';       // 'A', 'B', or 'F' (a single file), '-' none
-	uint32_t modelVersion = 0;  // the image's schema version
+	char modelSlot = '-';      // 'A', 'B', or 'F' (a single file), '-' none
+	uint32_t modelVersion = 0; // the image's schema version
+	// Which image: the first 16 hex digits of its SHA-256 (as `pirouette
+	// model inspect` / `verify` print it) and its creation time (unix s, the
+	// time the A/B slots compare).
+	char modelId[17] = {};
+	uint64_t modelCreatedS = 0;
 	uint8_t signatureState = 0; // 0 unsigned/unchecked, 1 verified
 	// 0 ok (confirmed, or a single file), 1 trial (installed, not yet
 	// confirmed), 2 fallback (running on the other slot: this one was
