@@ -18,6 +18,8 @@ namespace pirouette::firmware {
 
 namespace {
 constexpr int64_t kStatusPeriodNs = 1'000'000'000;
+static_assert(FrameLoop::kHistograms == hal::StatusRecord::kStages,
+	      "the status record's stages are the loop's: acquire .. publish, frame");
 } // namespace
 
 Supervisor::Supervisor() = default;
@@ -61,6 +63,14 @@ bool Supervisor::init(const FirmwareConfig &cfg, int64_t nowNs, const std::strin
 		PLOG(Loop, Info, "status: MQTT %s on %s:%d", mqtt_->statusTopic().c_str(), mc.host.c_str(), mc.port);
 	}
 	return true;
+}
+
+void Supervisor::modelImage(uint32_t schemaVersion, const uint8_t sha256[32], uint64_t createdUnixS)
+{
+	record_.modelVersion = schemaVersion;
+	record_.modelCreatedS = createdUnixS;
+	for (int i = 0; i < 8; ++i)
+		std::snprintf(record_.modelId + 2 * i, 3, "%02x", sha256[i]);
 }
 
 void Supervisor::watchDevices(RetryingCamera *const *cams, int n, std::function<hal::DeviceState()> trigger)
@@ -125,6 +135,16 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 	r.droppedSets = c.droppedSets;
 	r.lostFrames = pipeline.counters().lostFrames;
 	r.sinkErrors = c.sinkErrors;
+	// Per stage: p50 / p99 of this period's samples (0 when none came, e.g.
+	// without a trigger).
+	for (int i = 0; i < hal::StatusRecord::kStages; ++i) {
+		loop.stageHistogram(i).snapshot(stagesNow_[size_t(i)]);
+		const StageHistogram::Period p =
+			StageHistogram::period(stagesBefore_[size_t(i)], stagesNow_[size_t(i)]);
+		r.stages[i].p50Ms = float(double(p.p50Ns) * 1e-6);
+		r.stages[i].p99Ms = float(double(p.p99Ns) * 1e-6);
+		stagesBefore_[size_t(i)] = stagesNow_[size_t(i)];
+	}
 	const frameset::FrameSetStats &fs = loop.frameSetStats();
 	r.skippedTriggerSlots = fs.triggerGaps;
 	// A camera is present when it delivered at least half of this period's
@@ -139,6 +159,7 @@ void Supervisor::publish(int64_t nowNs, const FrameLoop &loop, const TrackingPip
 		h.present =
 			h.device == hal::DeviceState::Ok && sets > 0 && 2 * (missing - lastMissing_[size_t(i)]) <= sets;
 		h.dropped = missing;
+		h.late = fs.stale[size_t(i)];
 		h.delivered = fs.sets > missing ? fs.sets - missing : 0;
 		lastMissing_[size_t(i)] = missing;
 		degraded = degraded || h.device != hal::DeviceState::Ok || (sets > 0 && !h.present);

@@ -2,6 +2,8 @@
 # The firmware frame loop (core engineer).
 if(TARGET firmware_loop AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_loop_test SOURCES loop_test.cpp LIBS firmware_loop hal_sim)
+  # The status record's per-stage p50 / p99 histogram.
+  pirouette_add_test(NAME firmware_stage_histogram_test SOURCES stage_histogram_test.cpp LIBS firmware_loop)
 endif()
 if(TARGET firmware_loop AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_pipeline_test SOURCES pipeline_test.cpp LIBS firmware_loop hal_sim LABELS integration)
@@ -101,6 +103,10 @@ endif()
 # Safe model updates: trial, confirmation, fallback (sim board, a few seconds).
 if(TARGET firmware_board AND TARGET hal_sim)
   pirouette_add_test(NAME firmware_model_trial_test SOURCES model_trial_test.cpp LIBS firmware_board hal_sim)
+endif()
+# The health record's per-camera late frames and stage times (sim board, ~1.5 s).
+if(TARGET firmware_board AND TARGET hal_sim)
+  pirouette_add_test(NAME firmware_status_record_test SOURCES status_record_test.cpp LIBS firmware_board hal_sim)
 endif()
 # Background re-learn on command and after an empty scene (sim board).
 if(TARGET firmware_board AND TARGET hal_sim)
