@@ -276,3 +276,160 @@ TEST(Refine, DisabledLeavesTheParticle)
 	EXPECT_EQ(pt.pos[0], 10.f);
 	EXPECT_EQ(p.divergence, 1.f);
 }
+
+namespace {
+
+// The root's up vector R(q) (0, 1, 0).
+void upOf(const float *q, double *up)
+{
+	const double w = q[0], x = q[1], y = q[2], z = q[3];
+	up[0] = 2.0 * (x * y - w * z);
+	up[1] = 1.0 - 2.0 * (x * x + z * z);
+	up[2] = 2.0 * (y * z + w * x);
+}
+
+// D = 1 + (up_x^2 + up_z^2) / st^2: only the root's tilt counts.
+class TiltScorer : public Scorer
+{
+public:
+	float st = 0.1f;
+	Status score(const PoseBatch &b, float *divergence) override
+	{
+		for (int i = 0; i < b.count; ++i) {
+			double up[3];
+			upOf(b.rootQuat + size_t(i) * 4, up);
+			divergence[i] = float(1.0 + (up[0] * up[0] + up[2] * up[2]) / (st * st));
+		}
+		return Status::ok();
+	}
+};
+
+} // namespace
+
+// With tiltScaleRad > 0 the refiner has two more parameters, world-frame
+// rotations about X and Z applied before the particle's orientation: their
+// forward differences match the analytic gradient of the tilt (d up = v x up).
+TEST(Refine, TiltGradientMatchesTheAnalyticGradient)
+{
+	coretest::SyntheticModel m(3);
+	LocalRefiner r;
+	RefineConfig rc;
+	rc.particles = 1;
+	rc.tiltScaleRad = 0.05f;
+	rc.diffScale = 0.002f;
+	ASSERT_TRUE(r.init(m.model, rc));
+	ASSERT_EQ(r.paramCount(), 3 + 6);
+	RefineConfig noTilt = rc;
+	noTilt.tiltScaleRad = 0.f;
+	r.setConfig(noTilt);
+	EXPECT_EQ(r.paramCount(), 3 + 4);
+	r.setConfig(rc);
+
+	TiltScorer sc;
+	Particle pt;
+	pt.x[0] = 0.6f;
+	pt.x[1] = 0.7f;
+	// Tilted by (0.12, 0, -0.07) after a yaw of 0.4.
+	const float v[3] = { 0.12f, 0.f, -0.07f }, yaw = 0.4f;
+	float qt[4], qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+	detail::expMapToQuat(v, qt);
+	detail::quatMul(qt, qy, pt.quat);
+	double up[3];
+	upOf(pt.quat, up);
+	const double D = 1.0 + (up[0] * up[0] + up[2] * up[2]) / (sc.st * sc.st);
+	const double inv = 1.0 / (D + rc.eps) / (sc.st * sc.st);
+	// d up = w x up for a world rotation w: d up_x = w_y up_z - w_z up_y,
+	// d up_z = w_x up_y - w_y up_x.
+	const double gx = inv * 2.0 * up[2] * up[1];
+	const double gz = inv * -2.0 * up[0] * up[1];
+	const double gy = inv * 2.0 * (up[0] * up[2] - up[2] * up[0]); // 0: yaw keeps the tilt
+
+	float numeric[3 + 6];
+	RefineParticle p = pt.view();
+	ASSERT_TRUE(r.gradient(sc, p, numeric));
+	EXPECT_NEAR(numeric[3 + 3], gy, 0.05 * std::abs(gx) + 1e-3);
+	EXPECT_NEAR(numeric[3 + 4], gx, 0.03 * std::abs(gx) + 1e-3);
+	EXPECT_NEAR(numeric[3 + 5], gz, 0.03 * std::abs(gz) + 1e-3);
+	for (int k = 0; k < 6; ++k)
+		EXPECT_NEAR(numeric[k], 0.0, 1e-3) << "parameter " << k; // latent and position: no effect
+}
+
+// The blob KL of a pose whose root is tilted against the generating one:
+// the refinement with the tilt recovers it and lowers the divergence more
+// than the refinement without it.
+TEST(Refine, TiltRefinementRecoversATiltedRoot)
+{
+	coretest::SyntheticModel m(3);
+	const body::BodyModelF body = body::defaultBodyModel().cast<float>();
+	std::array<evidence::BlobShape, evidence::kMaxBlobs> shapes{};
+	const int nb = defaultBlobShapes(body, shapes);
+	evidence::AppearanceModel appearance;
+	ASSERT_TRUE(appearance.init({ shapes.data(), size_t(nb) }, body::kNumSegments));
+	BlobKlScorer scorer;
+	ASSERT_TRUE(scorer.init(body, appearance));
+	GpMean gp;
+	int outputs[kMaxJointAngles];
+	const int J = m.model.layout.thetaCount;
+	for (int j = 0; j < J; ++j)
+		outputs[j] = m.model.layout.thetaOffset + j;
+	ASSERT_TRUE(gp.init(m.model.gp, outputs, J));
+
+	// Truth: latent (0.8, 0.6, 0), root at (0, 950, 0), yaw 0.3, then
+	// pitched by 0.15 rad about the world X axis.
+	Pose truth;
+	truth.jointAngleCount = J;
+	const float xt[3] = { 0.8f, 0.6f, 0.f };
+	gp.evaluate(xt, truth.jointAngles);
+	truth.rootPos[1] = 950.f;
+	const float tilt[3] = { 0.15f, 0.f, 0.f };
+	const float qy[4] = { std::cos(0.15f), 0.f, std::sin(0.15f), 0.f };
+	float qt[4];
+	detail::expMapToQuat(tilt, qt);
+	detail::quatMul(qt, qy, truth.rootQuat);
+	std::array<body::BoneFrame<float>, body::kNumSegments> bones;
+	body::Pose<float> bp;
+	poseFromEstimate(truth, bp);
+	body::boneFrames(body, bp, bones);
+	std::array<evidence::BoneFrame, body::kNumSegments> eb;
+	for (int i = 0; i < body::kNumSegments; ++i) {
+		eb[size_t(i)].rotation = bones[size_t(i)].rotation;
+		eb[size_t(i)].origin = bones[size_t(i)].origin;
+	}
+	evidence::BlobMixture g;
+	appearance.generate(eb, g);
+	scorer.setEvidence(g);
+
+	double upT[3];
+	upOf(truth.rootQuat, upT);
+	float result[2] = {};
+	double upErr[2] = {};
+	for (int withTilt = 0; withTilt < 2; ++withTilt) {
+		LocalRefiner r;
+		RefineConfig rc;
+		rc.particles = 1;
+		rc.iterations = 8;
+		rc.tiltScaleRad = withTilt ? 0.05f : 0.f;
+		ASSERT_TRUE(r.init(m.model, rc));
+		// Start: the true latent point and root position, upright at the true yaw.
+		Particle pt;
+		std::copy_n(xt, 3, pt.x);
+		std::copy_n(truth.jointAngles, J, pt.joints);
+		pt.pos[1] = 950.f;
+		std::copy_n(qy, 4, pt.quat);
+		Pose start;
+		start.jointAngleCount = J;
+		std::copy_n(pt.joints, J, start.jointAngles);
+		std::copy_n(pt.pos, 3, start.rootPos);
+		std::copy_n(pt.quat, 4, start.rootQuat);
+		RefineParticle p = pt.view();
+		p.divergence = scorer.scorePose(start);
+		ASSERT_GT(r.refine(scorer, p), 0);
+		result[withTilt] = p.divergence;
+		double up[3];
+		upOf(pt.quat, up);
+		upErr[withTilt] = std::acos(std::min(1.0, up[0] * upT[0] + up[1] * upT[1] + up[2] * upT[2]));
+	}
+	EXPECT_GT(upErr[0], 0.1);  // without the tilt: still tilted
+	EXPECT_LT(upErr[1], 0.05); // with it: within 3 degrees
+	EXPECT_LT(result[1], 0.5f * result[0]);
+}
