@@ -151,7 +151,7 @@ const char kTrackerOptionsUsage[] =
 	"  --param NAME=V    override a tracker parameter of the model image (lambda,\n"
 	"                    root_pos_sigma_mm, root_rot_sigma_rad, weight_power, switch_keep_gate,\n"
 	"                    refine_particles, refine_iterations, refine_step, refine_latent_scale,\n"
-	"                    refine_tilt_scale, refine_pos_scale, blob_weight_exponent)\n";
+	"                    blob_weight_exponent)\n";
 
 bool trackerOption(ArgReader &args, firmware::TrackerOptions &opts)
 {

@@ -52,8 +52,6 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 					      "refine_iterations",
 					      "refine_step",
 					      "refine_latent_scale",
-					      "refine_tilt_scale",
-					      "refine_pos_scale",
 					      "blob_weight_exponent" };
 	const std::string t = text;
 	const size_t eq = t.find('=');
@@ -65,7 +63,7 @@ bool parseTrackerParam(const char *text, TrackerOptions &opts, std::string *erro
 		*error = "--param " + t +
 			 ": expected name=value with name one of lambda, root_pos_sigma_mm, "
 			 "root_rot_sigma_rad, weight_power, switch_keep_gate, refine_particles, refine_iterations, "
-			 "refine_step, refine_latent_scale, refine_tilt_scale, refine_pos_scale, blob_weight_exponent";
+			 "refine_step, refine_latent_scale, blob_weight_exponent";
 		return false;
 	}
 	char *end = nullptr;
@@ -132,10 +130,6 @@ Status TrackerBundle::buildLoaded(float trackingFps, const TrackerOptions &opts,
 			fc.refine.stepScale = value;
 		else if (name == "refine_latent_scale")
 			fc.refine.latentScale = value;
-		else if (name == "refine_tilt_scale")
-			fc.refine.tiltScaleRad = value;
-		else if (name == "refine_pos_scale")
-			fc.refine.posScaleMm = value;
 		else if (name == "blob_weight_exponent")
 			scorer.blobWeightExponent = value;
 	}

@@ -33,8 +33,7 @@ struct TrackerOptions {
 	// names (lambda, root_pos_sigma_mm, root_rot_sigma_rad,
 	// weight_power, switch_keep_gate), of the local refinement
 	// (refine_particles, refine_iterations, refine_step,
-	// refine_latent_scale, refine_tilt_scale, refine_pos_scale;
-	// core::RefineConfig) and of the likelihood
+	// refine_latent_scale; core::RefineConfig) and of the likelihood
 	// (blob_weight_exponent; core::BlobScorerConfig): `--param name=value`
 	// on the CLI (the particle count has its own option, `particles`).
 	std::vector<std::pair<std::string, float>> params;

@@ -66,8 +66,6 @@ void filterConfigFromView(const model::ModelView &v, FilterConfig &c)
 	c.refine.iterations = int(v.param("refine_iterations", float(c.refine.iterations)));
 	c.refine.stepScale = v.param("refine_step", c.refine.stepScale);
 	c.refine.latentScale = v.param("refine_latent_scale", c.refine.latentScale);
-	c.refine.tiltScaleRad = v.param("refine_tilt_scale", c.refine.tiltScaleRad);
-	c.refine.posScaleMm = v.param("refine_pos_scale", c.refine.posScaleMm);
 }
 
 void scorerConfigFromView(const model::ModelView &v, BlobScorerConfig &c)

@@ -21,9 +21,9 @@ Status LocalRefiner::init(const LatentModel &model, const RefineConfig &config)
 	if (Status s = gp_.init(model.gp, outputs, joints_); !s)
 		return s;
 	if (!(config.latentScale > 0.f) || !(config.posScaleMm > 0.f) || !(config.yawScaleRad > 0.f) ||
-	    !(config.stepScale > 0.f) || !(config.diffScale > 0.f) || !(config.tiltScaleRad >= 0.f) ||
-	    config.iterations < 0 || config.backtracks < 0 || config.particles < 0)
-		return Status::error(-EINVAL, "refiner: scales must be > 0 (tilt >= 0), counts >= 0");
+	    !(config.stepScale > 0.f) || !(config.diffScale > 0.f) || config.iterations < 0 || config.backtracks < 0 ||
+	    config.particles < 0)
+		return Status::error(-EINVAL, "refiner: scales must be > 0, counts >= 0");
 	// Latent scale per dimension: the spread of the pseudo-inputs (where the
 	// GP mean has support), times latentScale.
 	const int m = model.gp.pseudoCount;
@@ -51,9 +51,6 @@ void LocalRefiner::setConfig(const RefineConfig &c)
 		scale_[k] = latentSd_[k] * config_.latentScale;
 	scale_[q_ + 0] = scale_[q_ + 1] = scale_[q_ + 2] = config_.posScaleMm;
 	scale_[q_ + 3] = config_.yawScaleRad;
-	const bool tilt = config_.tiltScaleRad > 0.f;
-	scale_[q_ + 4] = scale_[q_ + 5] = tilt ? config_.tiltScaleRad : 0.f;
-	n_ = q_ + (tilt ? 6 : 4);
 }
 
 void LocalRefiner::apply(const RefineParticle &p, const float *u, Pose &out) const
@@ -66,17 +63,8 @@ void LocalRefiner::apply(const RefineParticle &p, const float *u, Pose &out) con
 	for (int c = 0; c < 3; ++c)
 		out.rootPos[c] = p.pos[c] + u[q_ + c] * scale_[q_ + c];
 	const float yaw = u[q_ + 3] * scale_[q_ + 3];
-	if (n_ == q_ + 4) {
-		const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
-		detail::quatMul(qy, p.quat, out.rootQuat);
-	} else {
-		// Yaw and tilt as one world-frame rotation vector (X, Y up, Z),
-		// applied before the particle's orientation like the yaw alone.
-		const float v[3] = { u[q_ + 4] * scale_[q_ + 4], yaw, u[q_ + 5] * scale_[q_ + 5] };
-		float dq[4];
-		detail::expMapToQuat(v, dq);
-		detail::quatMul(dq, p.quat, out.rootQuat);
-	}
+	const float qy[4] = { std::cos(0.5f * yaw), 0.f, std::sin(0.5f * yaw), 0.f };
+	detail::quatMul(qy, p.quat, out.rootQuat);
 	detail::quatNormalise(out.rootQuat);
 }
 
@@ -101,7 +89,7 @@ bool LocalRefiner::gradient(Scorer &scorer, const RefineParticle &p, float *grad
 {
 	if (!initialised_)
 		return false;
-	const int n = n_;
+	const int n = q_ + 4;
 	float u[kMaxParams] = {};
 	bool ok = true;
 	const float f0 = evaluate(scorer, p, u, ok);
@@ -119,7 +107,7 @@ int LocalRefiner::refine(Scorer &scorer, RefineParticle &p)
 {
 	if (!enabled())
 		return 0;
-	const int n = n_;
+	const int n = q_ + 4;
 	float u[kMaxParams] = {}, trial[kMaxParams], g[kMaxParams];
 	bool ok = true;
 	int calls = 0;

@@ -112,8 +112,6 @@ constexpr ParamRange kParamRanges[] = {
 	{ "refine_iterations", 0.f, 50.f, true },
 	{ "refine_step", 1e-3f, 100.f, false },
 	{ "refine_latent_scale", 1e-4f, 10.f, false },
-	{ "refine_tilt_scale", 0.f, 1.f, false },
-	{ "refine_pos_scale", 1e-2f, 1e3f, false },
 };
 
 // The smaller of the caller's limits and the compiled ones, field by field.

@@ -27,8 +27,7 @@ namespace pirouette::core {
 //                               when per frame, as §5.4 writes it.
 //   particles, lambda, root_pos_sigma_mm, root_rot_sigma_rad, weight_power,
 //   switch_keep_gate, refine_particles, refine_iterations, refine_step,
-//   refine_latent_scale, refine_tilt_scale, refine_pos_scale
-//                               FilterConfig fields (filterConfigFromView).
+//   refine_latent_scale         FilterConfig fields (filterConfigFromView).
 //   blob_weight_exponent        BlobScorerConfig::blobWeightExponent
 //                               (scorerConfigFromView).
 Status latentModelFromView(const model::ModelView &view, float trackingFps, LatentModel &out);

@@ -6,19 +6,18 @@
 // take some descent steps on ln D_KL(F || G) (eq. (6), the blob KL, with the
 // per-blob closed form of eq. (7) as in kl.h) over their latent point x (the
 // pose theta = GP mean at x, eq. (2)), root position and heading (yaw about
-// the vertical) and, with tiltScaleRad > 0, the root's tilt (rotations about
-// the two horizontal world axes). The particle filter alone moves by random proposals; the
+// the vertical). The particle filter alone moves by random proposals; the
 // likelihood is sharp (weights ∝ D^-3) and the latent space smooth, so a few
 // deterministic steps from the best proposals reach poses the proposals
 // would need many more particles to hit.
 //
 // Each step: the gradient of f = ln(D + eps) by forward differences in
 // scaled coordinates (latent dims scaled by the pseudo-inputs' spread, the
-// root position in mm, the yaw and tilt in rad, each by its own scale), then a move
+// root position in mm, the yaw in rad, each by its own scale), then a move
 // of `stepScale` scaled units against it, halved until f decreases (at most
 // `backtracks` times; no decrease: the particle keeps its last point). The
-// parameter count n is q + 4 (q + 6 with the tilt), so a step costs n + 1 to
-// n + 1 + backtracks scorer calls of one pose. Allocation-free after init().
+// parameter count is q + 4, so a step costs q + 5 to q + 5 + backtracks
+// scorer calls of one pose. Allocation-free after init().
 
 #include "pirouette/common/status.h"
 #include "pirouette/core/gp_mean.h"
@@ -36,13 +35,10 @@ struct RefineConfig {
 	float latentScale = 0.05f; // latent unit scale, times the pseudo-inputs' per-dim sd
 	float posScaleMm = 20.f;   // root position scale
 	float yawScaleRad = 0.05f; // heading scale
-	// Root tilt scale (rotations about the world's horizontal X and Z axes);
-	// 0: the tilt is not refined (q + 4 parameters), > 0: q + 6.
-	float tiltScaleRad = 0.f;
-	float stepScale = 1.f;   // first trial move, in scaled units (the gradient's direction)
-	float diffScale = 0.05f; // forward-difference step, in scaled units
-	int backtracks = 3;      // halvings of a move that does not decrease f
-	float eps = 1e-3f;       // f = ln(D + eps)
+	float stepScale = 1.f;     // first trial move, in scaled units (the gradient's direction)
+	float diffScale = 0.05f;   // forward-difference step, in scaled units
+	int backtracks = 3;        // halvings of a move that does not decrease f
+	float eps = 1e-3f;         // f = ln(D + eps)
 };
 
 // One particle's refinable state, pointing into the filter's arrays.
@@ -58,14 +54,13 @@ class LocalRefiner
 {
 public:
 	static constexpr int kMaxRefined = 64;
-	static constexpr int kMaxParams = kMaxLatentDim + 6;
+	static constexpr int kMaxParams = kMaxLatentDim + 4;
 
 	Status init(const LatentModel &model, const RefineConfig &config);
 	const RefineConfig &config() const { return config_; }
 	void setConfig(const RefineConfig &c); // clamps particles to kMaxRefined
 	bool enabled() const { return initialised_ && config_.particles > 0; }
 	int latentDim() const { return q_; }
-	int paramCount() const { return n_; } // q + 4, or q + 6 with the tilt
 	int jointCount() const { return joints_; }
 
 	// Refines p in place against scorer (its evidence set by the caller).
@@ -77,18 +72,17 @@ public:
 	static int selectBest(const float *d, int n, int count, int *out);
 
 	// The refined objective's gradient at p, in the parameters' own units
-	// (latent, mm, rad; paramCount() values: x, root position, yaw, then
-	// the tilt about world X and Z), by forward differences (for tests).
+	// (latent, mm, rad; q + 4 values), by forward differences (for tests).
 	bool gradient(Scorer &scorer, const RefineParticle &p, float *grad);
 
 private:
-	// f at the particle's point moved by u (scaled units, paramCount() values).
+	// f at the particle's point moved by u (scaled units, q + 4 values).
 	float evaluate(Scorer &scorer, const RefineParticle &p, const float *u, bool &ok);
 	void apply(const RefineParticle &p, const float *u, Pose &out) const;
 
 	RefineConfig config_{};
 	GpMean gp_;
-	int q_ = 0, n_ = 0, joints_ = 0;
+	int q_ = 0, joints_ = 0;
 	bool initialised_ = false;
 	float latentSd_[kMaxLatentDim] = {};
 	float scale_[kMaxParams] = {};
