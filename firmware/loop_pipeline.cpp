@@ -50,6 +50,8 @@ Status TrackingPipeline::init(const common::Rig &rig, const body::BodyModelF &bo
 	hc.period = config_.headingCheckPeriod;
 	hc.steadyMaxLogRatio = config_.headingSteadyMaxLogRatio;
 	hc.holdoff = config_.headingHoldoff;
+	hc.earlyChecks = config_.headingEarlyChecks;
+	hc.earlyMargin = config_.headingEarlyMargin;
 	if (!heading_.configure(hc))
 		return Status::error(-EINVAL,
 				     "pipeline: heading check window outside 0..64, period < 1 or holdoff < 0");

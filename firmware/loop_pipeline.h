@@ -66,6 +66,11 @@ struct PipelineConfig {
 	float headingFlipMaxLogRatio = 0.3f;
 	float headingSteadyMargin = 0.01f;
 	float headingSteadyMaxLogRatio = 0.3f;
+	// Acquisition phase: turn early, from headingEarlyChecks checks on, when
+	// the mean gain so far exceeds headingEarlyMargin (0 checks: off;
+	// core::HeadingMonitorConfig::earlyChecks).
+	int headingEarlyChecks = 4;
+	float headingEarlyMargin = 0.02f;
 	// The turned hypothesis is fitted from 180 degrees and 180 -+ this
 	// (the best of the three fits is compared); 0: 180 degrees only.
 	float headingTurnSpreadRad = 0.785f;

@@ -140,3 +140,46 @@ TEST(HeadingMonitor, AcquisitionAgreementBound)
 		EXPECT_EQ(turned, bound > 0.2f) << "bound " << bound;
 	}
 }
+
+// The early turn of the acquisition phase: from earlyChecks checks on, a mean
+// gain above earlyMargin turns before the window is full; a gain between the
+// two margins waits for the full window; the agreement bound holds for the
+// early turn too; the steady phase never turns early.
+TEST(HeadingMonitor, EarlyTurnOnAClearGainOnlyInTheAcquisition)
+{
+	HeadingMonitorConfig c = config();
+	c.window = 8;
+	c.earlyChecks = 3;
+	c.earlyMargin = 0.03f;
+	HeadingMonitor m;
+	ASSERT_TRUE(m.configure(c));
+
+	m.restart();
+	EXPECT_FALSE(frame(m, 0.05f, -0.2f));
+	EXPECT_FALSE(frame(m, 0.05f, -0.2f)); // 2 checks: too few even for a clear gain
+	EXPECT_TRUE(frame(m, 0.05f, -0.2f));  // 3rd: mean 0.05 > 0.03, turn
+	m.turned();
+
+	m.restart();
+	int turnedAt = -1;
+	for (int i = 0; i < 8 && turnedAt < 0; ++i)
+		if (frame(m, 0.02f, -0.2f)) // above the acquisition margin, below the early one
+			turnedAt = i;
+	EXPECT_EQ(turnedAt, 7); // at the full window only
+
+	m.restart();
+	for (int i = 0; i < 7; ++i)
+		EXPECT_FALSE(frame(m, 0.05f, 0.5f)); // clear gain but the turned pose disagrees with its fit
+	EXPECT_FALSE(frame(m, 0.05f, 0.5f));
+	EXPECT_EQ(m.phase(), HeadingMonitor::Phase::Steady);
+	// Steady, its window empty: clear checks turn only once it is full.
+	turnedAt = -1;
+	for (int i = 0; i < 8 && turnedAt < 0; ++i)
+		if (frame(m, 0.2f, -0.3f))
+			turnedAt = i;
+	EXPECT_EQ(turnedAt, 7);
+
+	HeadingMonitorConfig bad = c;
+	bad.earlyChecks = -1;
+	EXPECT_FALSE(m.configure(bad));
+}

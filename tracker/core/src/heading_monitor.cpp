@@ -8,7 +8,8 @@ bool HeadingMonitor::configure(const HeadingMonitorConfig &config)
 	phase_ = Phase::Off;
 	count_ = head_ = wait_ = 0;
 	sumGain_ = sumRatio_ = 0.0;
-	if (config.window < 0 || config.window > kMaxWindow || config.period < 1 || config.holdoff < 0) {
+	if (config.window < 0 || config.window > kMaxWindow || config.period < 1 || config.holdoff < 0 ||
+	    config.earlyChecks < 0) {
 		config_ = HeadingMonitorConfig{};
 		config_.window = 0;
 		return false;
@@ -63,8 +64,14 @@ bool HeadingMonitor::add(float gain, float logRatio)
 	sumRatio_ += logRatio;
 	count_++;
 	head_ = (head_ + 1) % w;
-	if (count_ < w)
-		return false;
+	if (count_ < w) {
+		// Early turn of the acquisition phase: a clear gain before the
+		// window is full.
+		const bool early = phase_ == Phase::Acquisition && config_.earlyChecks > 0 &&
+				   count_ >= config_.earlyChecks && meanGain() > double(config_.earlyMargin) &&
+				   meanLogRatio() < double(config_.acquireMaxLogRatio);
+		return early;
+	}
 	const float margin = phase_ == Phase::Acquisition ? config_.acquireMargin : config_.steadyMargin;
 	const double maxRatio =
 		double(phase_ == Phase::Acquisition ? config_.acquireMaxLogRatio : config_.steadyMaxLogRatio);

@@ -23,7 +23,11 @@
 //
 // Two phases:
 //  - acquisition (after every (re)initialisation): one decision after
-//    `window` checked frames, margin `acquireMargin`;
+//    `window` checked frames, margin `acquireMargin`; before that, from
+//    `earlyChecks` checks on, an early turn when the mean gain over the
+//    checks so far exceeds the larger `earlyMargin` (a reversed start
+//    publishes a pose ~450 mm off on every frame it waits; a clear gain
+//    needs no full window, an unclear one still gets it);
 //  - steady (afterwards, for as long as the track lasts): a sliding window
 //    over the last `window` checks, evaluated on every check, with the
 //    stricter `steadyMargin` (hysteresis: a track that passed the
@@ -43,6 +47,8 @@ struct HeadingMonitorConfig {
 	int window = 12;                 // checked frames per decision (1..kMaxWindow); 0 disables the monitor
 	float acquireMargin = 0.005f;    // mean quality gain needed in the acquisition phase
 	float acquireMaxLogRatio = 0.3f; // acquisition phase: mean logRatio must be below this
+	int earlyChecks = 0;             // acquisition: early turn from this many checks on (0: off)
+	float earlyMargin = 0.03f;       // ... when the mean gain so far exceeds this
 	float steadyMargin = 0.01f;      // ... in the steady phase; < 0 disables the steady phase
 	float steadyMaxLogRatio = 0.3f;  // steady phase: mean logRatio must be below this
 	int period = 1;                  // steady phase: check every period-th tracked frame
