@@ -81,7 +81,7 @@ endif()
 # renders a mocap clip live).
 if(TARGET firmware_loop AND TARGET hal_v4l2 AND TARGET hal_gpiod AND TARGET hal_socketcan AND TARGET hal_udp)
   pirouette_component(NAME firmware_board
-    SOURCES config.cpp service_notify.cpp roots/board.cpp roots/supervisor.cpp roots/device_retry.cpp roots/model_trial.cpp roots/board_linux.cpp roots/rgb_camera.cpp
+    SOURCES config.cpp service_notify.cpp roots/board.cpp roots/supervisor.cpp roots/device_retry.cpp roots/model_trial.cpp roots/board_linux.cpp roots/rgb_camera.cpp roots/virtual_rig.cpp
     PUBLIC_LIBS firmware_loop hal_socketcan hal_udp hal_v4l2 hal_gpiod hal_mqtt OpenCV::runtime)
   if(TARGET hal_replay AND TARGET firmware_sim_motion)
     pirouette_component(NAME firmware_board_sim

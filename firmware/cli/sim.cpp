@@ -238,8 +238,8 @@ int play(int argc, char **argv)
 	replay::ReplaySession session(rec, clock,
 				      timing == "fast" ? replay::Timing::AsFastAsPossible : replay::Timing::Recorded);
 	const int n = session.cameraCount();
-	if (!session.trigger().start())
-		throw std::runtime_error("replay trigger: start failed");
+	if (!session.trigger().configure(hal::TriggerConfig{}) || !session.trigger().start())
+		throw std::runtime_error("replay trigger: configure/start failed");
 	for (int i = 0; i < n; ++i) {
 		hal::CameraConfig cc;
 		cc.width = static_cast<uint32_t>(rec.rig().cameras[static_cast<size_t>(i)].imageWidth);

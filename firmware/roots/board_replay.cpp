@@ -2,8 +2,8 @@
 // Replay board composition root: a recording (`pirouette sim render`, or
 // captured on a box) replayed through the replay Trigger/Cameras (hal_replay,
 // PNGs decoded by libspng) at its recorded timing on a virtual clock
-// (sim::SimClock-like: rig time runs as fast as the tracker does, every run
-// is the same). In every build, the cross builds included: `pirouette
+// (hal::VirtualClock, as the sim world's: rig time runs as fast as the
+// tracker does, every run is the same). In every build, the cross builds included: `pirouette
 // firmware --board replay --recording DIR` runs a recording end to end on
 // the box's architecture. The sim board's --recording mode is this board.
 #include <cerrno>
@@ -12,41 +12,24 @@
 #include "pirouette/replay/replay.h"
 
 #include "roots/board.h"
+#include "roots/virtual_rig.h"
 
 namespace pirouette::firmware {
 
 namespace {
 
-// Virtual rig time: sleeping advances it at once (no waiting).
-class VirtualClock final : public hal::Clock
-{
-public:
-	explicit VirtualClock(int64_t startNs) : now_(startNs) {}
-	int64_t nowNs() const override { return now_; }
-	void sleepUntilNs(int64_t t) override
-	{
-		if (t > now_)
-			now_ = t;
-	}
-
-private:
-	int64_t now_;
-};
-
-class ReplayBoard final : public BoardRoot
+class ReplayBoard final : public VirtualRigBoard
 {
 public:
 	const char *name() const override { return "replay"; }
-	Status build(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
-		     std::string *error) override
+
+private:
+	Status buildRig(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
+			std::string *error) override
 	{
 		if (opts.recordingDir.empty()) {
 			*error = "no recording: pass --recording DIR (made by `pirouette sim render`)";
 			return Status::error(-EINVAL, "no recording");
-		}
-		if (rig.cameraCount() > kMaxCameras) {
-			*error = "the rig has more cameras than the frame loop supports";
-			return Status::error(-EINVAL, "too many cameras");
 		}
 		if (Status s = rec_.open(opts.recordingDir, error); !s)
 			return s;
@@ -65,44 +48,18 @@ public:
 				return Status::error(-EINVAL, "rig mismatch");
 			}
 		session_ = std::make_unique<replay::ReplaySession>(rec_, clock_, replay::Timing::Recorded);
-		hal::TriggerConfig tc;
-		tc.rateNum = cfg.trigger.rateNum;
-		tc.rateDen = cfg.trigger.rateDen;
-		tc.pulseWidthUs = cfg.trigger.pulseWidthUs;
-		(void)session_->trigger().configure(tc);
-		for (int c = 0; c < rig.cameraCount(); ++c) {
-			hal::Camera &cam = session_->camera(c);
-			hal::CameraConfig cc;
-			cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
-			cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
-			cc.format = hal::PixelFormat::Rgb24;
-			cc.fpsNum = cfg.trigger.rateNum;
-			cc.fpsDen = cfg.trigger.rateDen;
-			Status s = cam.configure(cc);
-			if (s)
-				s = cam.start();
-			if (!s) {
-				*error = std::string("replay camera ") + rig.cameras[size_t(c)].name + ": " +
-					 s.message();
-				return s;
-			}
-			io.cameras[size_t(c)] = &cam;
-			io.cameraNames[size_t(c)] = rig.cameras[size_t(c)].name + "=replay";
-		}
-		if (Status s = session_->trigger().start(); !s) {
-			*error = std::string("replay trigger: ") + s.message();
-			return s;
-		}
-		io.cameraCount = rig.cameraCount();
-		io.trigger = &session_->trigger();
-		io.clock = &clock_;
-		io.perfClock = &perf_;
-		return Status::ok();
+		VirtualRig v;
+		v.source = "replay";
+		v.trigger = &session_->trigger();
+		for (int c = 0; c < rig.cameraCount(); ++c)
+			v.cameras[size_t(c)] = &session_->camera(c);
+		v.clock = &clock_;
+		v.perfClock = &perf_;
+		return startRig(cfg, rig, v, io, error);
 	}
 
-private:
 	replay::Recording rec_;
-	VirtualClock clock_{ 1'000'000'000 }; // 1 s, like the sim world (0 is "no time")
+	hal::VirtualClock clock_{ hal::kVirtualRigStartNs };
 	hal::MonotonicClock perf_;
 	std::unique_ptr<replay::ReplaySession> session_;
 };

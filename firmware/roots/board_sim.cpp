@@ -17,23 +17,22 @@
 #include "pirouette/sim/world.h"
 
 #include "roots/board.h"
+#include "roots/virtual_rig.h"
 #include "sim_motion.h"
 
 namespace pirouette::firmware {
 
 namespace {
 
-class SimBoard final : public BoardRoot
+class SimBoard final : public VirtualRigBoard
 {
 public:
 	const char *name() const override { return "sim"; }
-	Status build(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
-		     std::string *error) override
+
+private:
+	Status buildRig(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
+			std::string *error) override
 	{
-		if (rig.cameraCount() > kMaxCameras) {
-			*error = "sim board: the rig has more cameras than the frame loop supports";
-			return Status::error(-EINVAL, "too many cameras");
-		}
 		if (!opts.recordingDir.empty())
 			return buildReplay(cfg, rig, opts, io, error);
 		if (!cfg.sim.clip.empty())
@@ -43,7 +42,6 @@ public:
 		return Status::error(-EINVAL, "no source");
 	}
 
-private:
 	// A recording: the replay board (roots/board_replay.cpp), the same in
 	// host and cross builds.
 	Status buildReplay(const FirmwareConfig &cfg, const common::Rig &rig, const RunOptions &opts, BoardIo &io,
@@ -95,52 +93,21 @@ private:
 			*error = std::string("sim world: ") + s.message();
 			return s;
 		}
-		hal::TriggerConfig tc;
-		tc.rateNum = cfg.trigger.rateNum;
-		tc.rateDen = cfg.trigger.rateDen;
-		tc.pulseWidthUs = cfg.trigger.pulseWidthUs;
-		if (Status s = world_->trigger().configure(tc); !s) {
-			*error = std::string("sim trigger: ") + s.message();
+		VirtualRig v;
+		v.source = "sim";
+		v.trigger = &world_->trigger();
+		for (int c = 0; c < rig.cameraCount(); ++c)
+			v.cameras[size_t(c)] = &world_->camera(c);
+		v.clock = &world_->clock();
+		v.perfClock = &perf_;
+		if (Status s = startRig(cfg, rig, v, io, error); !s)
 			return s;
-		}
-		for (int c = 0; c < rig.cameraCount(); ++c) {
-			if (Status s = startCamera(world_->camera(c), rig, c, cfg, error); !s)
-				return s;
-			io.cameras[size_t(c)] = &world_->camera(c);
-			io.cameraNames[size_t(c)] = rig.cameras[size_t(c)].name + "=sim";
-		}
-		if (Status s = world_->trigger().start(); !s) {
-			*error = std::string("sim trigger: ") + s.message();
-			return s;
-		}
 		// Slot 0 fires at 1 s of rig time: start just before it, not with a
 		// second of edge timeouts.
 		world_->clock().sleepUntilNs(sim::SimWorld::kFirstSlotNs - 1'000'000);
-		io.cameraCount = rig.cameraCount();
-		io.trigger = &world_->trigger();
-		io.clock = &world_->clock();
-		io.perfClock = &perf_;
 		// The clip's end ends the run (the subject would only hold its last pose).
 		io.streamFrames = motion_.background + motion_.frames;
 		return Status::ok();
-	}
-
-	static Status startCamera(hal::Camera &cam, const common::Rig &rig, int c, const FirmwareConfig &cfg,
-				  std::string *error)
-	{
-		hal::CameraConfig cc;
-		cc.width = uint32_t(rig.cameras[size_t(c)].imageWidth);
-		cc.height = uint32_t(rig.cameras[size_t(c)].imageHeight);
-		cc.format = hal::PixelFormat::Rgb24;
-		cc.fpsNum = cfg.trigger.rateNum;
-		cc.fpsDen = cfg.trigger.rateDen;
-		Status s = cam.configure(cc);
-		if (s)
-			s = cam.start();
-		if (!s)
-			*error =
-				std::string(cam.name()) + " camera " + rig.cameras[size_t(c)].name + ": " + s.message();
-		return s;
 	}
 
 	std::unique_ptr<BoardRoot> replay_;

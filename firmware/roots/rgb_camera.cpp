@@ -15,23 +15,19 @@ Status YuyvToRgbCamera::configure(const hal::CameraConfig &config)
 		return s;
 	width_ = config.width;
 	height_ = config.height;
-	slots_.assign(config.bufferCount, Slot{});
-	for (Slot &s : slots_)
-		s.rgb.resize(size_t(width_) * height_ * 3);
+	rgb_.allocate(config.bufferCount, size_t(width_) * height_ * 3);
 	return Status::ok();
 }
 
 Status YuyvToRgbCamera::start()
 {
-	for (Slot &s : slots_)
-		s.lent = false;
+	rgb_.freeAll();
 	return inner_.start();
 }
 
 Status YuyvToRgbCamera::stop()
 {
-	for (Slot &s : slots_)
-		s.lent = false;
+	rgb_.freeAll();
 	return inner_.stop();
 }
 
@@ -40,38 +36,28 @@ Status YuyvToRgbCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	hal::FrameBuffer f;
 	if (Status s = inner_.dequeue(f, timeoutNs); !s)
 		return s;
-	size_t i = 0;
-	while (i < slots_.size() && slots_[i].lent)
-		++i;
+	const int i = rgb_.firstFree();
 	const bool sizeOk = f.format == hal::PixelFormat::Yuyv && f.width == width_ && f.height == height_ &&
 			    f.stride >= width_ * 2 && f.bytes >= size_t(f.stride) * (height_ - 1) + width_ * 2;
-	if (i == slots_.size() || !sizeOk) {
+	if (i < 0 || !sizeOk) {
 		(void)inner_.release(f);
-		return i == slots_.size()
-			       ? Status::error(-ENOBUFS, "yuyv->rgb camera: every RGB buffer is lent")
-			       : Status::error(-EIO, "yuyv->rgb camera: frame is not the configured YUYV size");
+		return i < 0 ? Status::error(-ENOBUFS, "yuyv->rgb camera: every RGB buffer is lent")
+			     : Status::error(-EIO, "yuyv->rgb camera: frame is not the configured YUYV size");
 	}
-	Slot &slot = slots_[i];
-	v4l2::yuyvToRgb(f.data, width_, height_, f.stride, slot.rgb.data());
+	v4l2::yuyvToRgb(f.data, width_, height_, f.stride, rgb_.data(i));
 	if (Status s = inner_.release(f); !s)
 		return s;
 	out = f;
-	out.data = slot.rgb.data();
-	out.bytes = slot.rgb.size();
+	out.data = rgb_.data(i);
+	out.bytes = rgb_.bytes();
 	out.stride = width_ * 3;
 	out.format = hal::PixelFormat::Rgb24;
 	out.bufferIndex = uint32_t(i);
-	slot.lent = true;
+	rgb_.setUse(i, hal::BufferPool::Use::Lent);
 	converted_++;
 	return Status::ok();
 }
 
-Status YuyvToRgbCamera::release(const hal::FrameBuffer &frame)
-{
-	if (frame.bufferIndex >= slots_.size() || !slots_[frame.bufferIndex].lent)
-		return Status::error(-EINVAL, "yuyv->rgb camera: release of a buffer that is not lent");
-	slots_[frame.bufferIndex].lent = false;
-	return Status::ok();
-}
+Status YuyvToRgbCamera::release(const hal::FrameBuffer &frame) { return rgb_.release(frame); }
 
 } // namespace pirouette::firmware

@@ -9,8 +9,8 @@
 // allocates once streaming.
 
 #include <cstdint>
-#include <vector>
 
+#include "pirouette/hal/buffer_pool.h"
 #include "pirouette/hal/camera.h"
 
 namespace pirouette::firmware {
@@ -33,12 +33,8 @@ public:
 	uint64_t convertedFrames() const { return converted_; }
 
 private:
-	struct Slot {
-		std::vector<uint8_t> rgb;
-		bool lent = false;
-	};
 	hal::Camera &inner_;
-	std::vector<Slot> slots_;
+	hal::BufferPool rgb_;
 	uint32_t width_ = 0, height_ = 0;
 	uint64_t converted_ = 0;
 };

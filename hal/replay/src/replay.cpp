@@ -39,25 +39,10 @@ bool ReplaySession::waitUntil(int64_t t, int64_t timeoutNs)
 	return hal::sleepTowards(clock_, t, hal::deadlineAfter(clock_, timeoutNs));
 }
 
-Status ReplayTrigger::configure(const hal::TriggerConfig &) { return Status::ok(); }
+void ReplayTrigger::onStart() { session_->ensureOrigin(); }
 
-Status ReplayTrigger::start()
+Status ReplayTrigger::nextEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 {
-	session_->ensureOrigin();
-	running_ = true;
-	return Status::ok();
-}
-
-Status ReplayTrigger::stop()
-{
-	running_ = false;
-	return Status::ok();
-}
-
-Status ReplayTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
-{
-	if (!running_)
-		return Status::error(-EINVAL, "replay trigger: not started");
 	const auto &rows = session_->rec_.rows();
 	if (cursor_ >= rows.size())
 		return Status::error(-ENODATA, "replay trigger: end of recording");
@@ -77,10 +62,7 @@ Status ReplayCamera::configure(const hal::CameraConfig &config)
 	if (Status s = checkConfigure(config, cal.imageWidth, cal.imageHeight); !s)
 		return s;
 	config_ = config;
-	const size_t ch = config.format == hal::PixelFormat::Grey ? 1 : 3;
-	slots_.assign(config.bufferCount, Slot{});
-	for (Slot &s : slots_)
-		s.pixels.assign(static_cast<size_t>(config.width) * config.height * ch, 0);
+	allocateBuffers();
 	if (Status s = png_.init(static_cast<int>(config.width), static_cast<int>(config.height)); !s)
 		return s;
 	decoded_.assign(static_cast<size_t>(config.width) * config.height * 3, 0);
@@ -93,12 +75,6 @@ hal::CameraState ReplayCamera::onStart()
 {
 	session_->ensureOrigin();
 	return hal::CameraState::Streaming;
-}
-
-void ReplayCamera::onStop()
-{
-	for (Slot &s : slots_)
-		s.lent = false;
 }
 
 Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
@@ -118,12 +94,7 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	const int64_t t = session_->mapNs(r.camNs[i]);
 	if (!session_->waitUntil(t, timeoutNs))
 		return Status::error(-EAGAIN, "replay camera: timeout");
-	int free = -1;
-	for (size_t k = 0; k < slots_.size(); ++k)
-		if (!slots_[k].lent) {
-			free = static_cast<int>(k);
-			break;
-		}
+	const int free = buffers_.firstFree();
 	if (free < 0)
 		return Status::error(-ENOBUFS, "replay camera: all buffers lent out");
 	int channels = 0;
@@ -144,10 +115,9 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 		return Status::error(-EIO, "replay camera: missing or bad PNG");
 	}
 	++goodImages_;
-	Slot &slot = slots_[static_cast<size_t>(free)];
 	const bool grey = config_.format == hal::PixelFormat::Grey;
 	const size_t pixels = static_cast<size_t>(config_.width) * config_.height;
-	uint8_t *dst = slot.pixels.data();
+	uint8_t *dst = buffers_.data(free);
 	const uint8_t *src = decoded_.data();
 	if (channels == 1) {
 		if (grey)
@@ -166,16 +136,8 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 			dst[3 * p + 2] = src[3 * p];
 		}
 	}
-	slot.lent = true;
-	out = hal::FrameBuffer{};
-	out.data = slot.pixels.data();
-	out.bytes = slot.pixels.size();
-	out.width = config_.width;
-	out.height = config_.height;
-	out.stride = config_.width * (grey ? 1 : 3);
-	out.format = config_.format;
-	out.camera = static_cast<uint32_t>(index_);
-	out.bufferIndex = static_cast<uint32_t>(free);
+	buffers_.setUse(free, hal::BufferPool::Use::Lent);
+	out = describe(free);
 	out.sequence = sequence_++;
 	out.triggerSeq = r.triggerSeq;
 	out.exposureMidNs = t;
@@ -184,14 +146,6 @@ Status ReplayCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 	gap_ = false;
 	lastRow_ = cursor_;
 	++cursor_;
-	return Status::ok();
-}
-
-Status ReplayCamera::release(const hal::FrameBuffer &frame)
-{
-	if (frame.bufferIndex >= slots_.size() || !slots_[frame.bufferIndex].lent)
-		return Status::error(-EINVAL, "replay camera: release of a buffer not lent out");
-	slots_[frame.bufferIndex].lent = false;
 	return Status::ok();
 }
 

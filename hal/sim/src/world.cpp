@@ -30,10 +30,8 @@ bool listed(const std::vector<uint64_t> &sorted, uint64_t k)
 
 // ---- SimTrigger ----
 
-Status SimTrigger::configure(const hal::TriggerConfig &config)
+Status SimTrigger::onConfigure(const hal::TriggerConfig &config)
 {
-	if (running_)
-		return Status::error(-EBUSY, "sim trigger: configure while running");
 	if (!world_)
 		return Status::error(-ENODEV, "sim trigger: not part of a world");
 	if (config.rateNum == 0 || config.rateDen == 0)
@@ -41,31 +39,20 @@ Status SimTrigger::configure(const hal::TriggerConfig &config)
 	const double rate = static_cast<double>(config.rateNum) / config.rateDen;
 	if (std::fabs(rate - world_->rig().frameRateHz) > 1e-6 * world_->rig().frameRateHz)
 		return Status::error(-EINVAL, "sim trigger: rate must equal the rig's frame_rate");
-	configured_ = true;
 	return Status::ok();
 }
 
-Status SimTrigger::start()
+// The slots that passed while stopped produce no edges.
+void SimTrigger::onStart()
 {
-	if (!configured_)
-		return Status::error(-EINVAL, "sim trigger: start before configure");
 	world_->pump();
-	running_ = true;
 	head_ = count_ = 0;
-	return Status::ok();
 }
 
-Status SimTrigger::stop()
-{
-	running_ = false;
-	head_ = count_ = 0;
-	return Status::ok();
-}
+void SimTrigger::onStop() { head_ = count_ = 0; }
 
-Status SimTrigger::waitEdge(hal::TriggerEdge &out, int64_t timeoutNs)
+Status SimTrigger::nextEdge(hal::TriggerEdge &out, int64_t timeoutNs)
 {
-	if (!running_)
-		return Status::error(-EINVAL, "sim trigger: waitEdge while stopped");
 	SimClock &clock = world_->clock();
 	world_->pump();
 	const int64_t deadline = hal::deadlineAfter(clock, timeoutNs);
@@ -100,12 +87,10 @@ Status SimCamera::configure(const hal::CameraConfig &config)
 		return Status::error(-EINVAL, "sim camera: fps must equal the rig's frame_rate");
 	config_ = config;
 	const size_t px = static_cast<size_t>(config.width) * config.height;
-	const size_t channels = config.format == hal::PixelFormat::Grey ? 1 : 3;
+	allocateBuffers();
 	slots_.assign(config.bufferCount, Slot{});
-	for (size_t i = 0; i < slots_.size(); ++i) {
-		slots_[i].pixels.assign(px * channels, 0);
-		slots_[i].mask.assign(px, 0);
-	}
+	for (Slot &slot : slots_)
+		slot.mask.assign(px, 0);
 	rgbScratch_.assign(px * 3, 0);
 	queue_.assign(config.bufferCount, -1);
 	qHead_ = qCount_ = 0;
@@ -116,23 +101,17 @@ Status SimCamera::configure(const hal::CameraConfig &config)
 hal::CameraState SimCamera::onStart()
 {
 	world_->pump();
-	for (Slot &s : slots_)
-		s.use = Slot::Use::Free;
+	buffers_.freeAll();
 	qHead_ = qCount_ = 0;
 	return dead_ ? hal::CameraState::Recovering : hal::CameraState::Streaming;
 }
 
-void SimCamera::onStop()
-{
-	flushQueue();
-	for (Slot &s : slots_)
-		s.use = Slot::Use::Free;
-}
+void SimCamera::onStop() { flushQueue(); }
 
 void SimCamera::flushQueue()
 {
 	while (qCount_ > 0) {
-		slots_[static_cast<size_t>(queue_[qHead_])].use = Slot::Use::Free;
+		buffers_.setUse(queue_[qHead_], hal::BufferPool::Use::Free);
 		qHead_ = (qHead_ + 1) % queue_.size();
 		--qCount_;
 	}
@@ -157,9 +136,8 @@ Status SimCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 			const int s = queue_[qHead_];
 			qHead_ = (qHead_ + 1) % queue_.size();
 			--qCount_;
-			Slot &slot = slots_[static_cast<size_t>(s)];
-			slot.use = Slot::Use::Lent;
-			out = slot.frame;
+			buffers_.setUse(s, hal::BufferPool::Use::Lent);
+			out = slots_[static_cast<size_t>(s)].frame;
 			out.dequeueNs = clock.nowNs();
 			++counters_.delivered;
 			return Status::ok();
@@ -170,14 +148,6 @@ Status SimCamera::dequeue(hal::FrameBuffer &out, int64_t timeoutNs)
 		if (!hal::sleepTowards(clock, t, deadline) && !(qCount_ > 0 && nextReadyNs() <= clock.nowNs()))
 			return Status::error(-EAGAIN, "sim camera: timeout");
 	}
-}
-
-Status SimCamera::release(const hal::FrameBuffer &frame)
-{
-	if (frame.bufferIndex >= slots_.size() || slots_[frame.bufferIndex].use != Slot::Use::Lent)
-		return Status::error(-EINVAL, "sim camera: release of a buffer not lent out");
-	slots_[frame.bufferIndex].use = Slot::Use::Free;
-	return Status::ok();
 }
 
 const uint8_t *SimCamera::maskOf(const hal::FrameBuffer &frame) const
@@ -201,12 +171,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 		gapPending_ = true;
 		return;
 	}
-	int free = -1;
-	for (size_t i = 0; i < slots_.size(); ++i)
-		if (slots_[i].use == Slot::Use::Free) {
-			free = static_cast<int>(i);
-			break;
-		}
+	const int free = buffers_.firstFree();
 	if (free < 0) {
 		// All buffers queued or lent: the sensor has nowhere to write (V4L2 drops too).
 		++counters_.overflow;
@@ -230,7 +195,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 		sigma *= cc.noiseBurstFactor;
 	uint8_t *mask = world_->renderMasks() ? slot.mask.data() : nullptr;
 	const bool direct = config_.format != hal::PixelFormat::Grey;
-	uint8_t *rgb = direct ? slot.pixels.data() : rgbScratch_.data();
+	uint8_t *rgb = direct ? buffers_.data(free) : rgbScratch_.data();
 	renderer_.render(scene, rgb, mask, static_cast<float>(gain), static_cast<float>(sigma),
 			 hashKey(cfg.seed, kStreamNoise, cam, k), shadow);
 	const size_t px = static_cast<size_t>(config_.width) * config_.height;
@@ -238,7 +203,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 		for (size_t i = 0; i < px; ++i)
 			std::swap(rgb[3 * i], rgb[3 * i + 2]);
 	} else if (config_.format == hal::PixelFormat::Grey) {
-		uint8_t *g = slot.pixels.data();
+		uint8_t *g = buffers_.data(free);
 		for (size_t i = 0; i < px; ++i)
 			g[i] = static_cast<uint8_t>((77 * rgb[3 * i] + 150 * rgb[3 * i + 1] + 29 * rgb[3 * i + 2]) >>
 						    8);
@@ -253,14 +218,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 		++counters_.late;
 	}
 	hal::FrameBuffer &f = slot.frame;
-	f.data = slot.pixels.data();
-	f.bytes = slot.pixels.size();
-	f.width = config_.width;
-	f.height = config_.height;
-	f.stride = config_.width * (direct ? 3 : 1);
-	f.format = config_.format;
-	f.camera = static_cast<uint32_t>(index_);
-	f.bufferIndex = static_cast<uint32_t>(free);
+	f = describe(free);
 	f.sequence = seq;
 	f.triggerSeq = k;
 	f.exposureMidNs = startNs + exposureNs / 2;
@@ -276,7 +234,7 @@ void SimCamera::expose(uint64_t k, int64_t slotNs, const Scene &scene, const Sha
 		f.flags |= kSimBackground;
 	gapPending_ = false;
 	slot.readyNs = ready;
-	slot.use = Slot::Use::Queued;
+	buffers_.setUse(free, hal::BufferPool::Use::Queued);
 	queue_[(qHead_ + qCount_) % queue_.size()] = free;
 	++qCount_;
 }
@@ -340,7 +298,7 @@ void SimWorld::processSlot(uint64_t k)
 {
 	const int64_t t = slotTimeNs(k);
 	const bool missed = pulseMissed(k);
-	if (trigger_.running_) {
+	if (trigger_.running()) {
 		if (missed) {
 			++trigger_.missed_;
 		} else {
@@ -382,7 +340,8 @@ void SimWorld::processSlot(uint64_t k)
 			cam.state_ = hal::CameraState::Streaming;
 			cam.gapPending_ = true;
 		}
-		const bool exposes = cam.config_.trigger == hal::TriggerMode::FreeRun || (trigger_.running_ && !missed);
+		const bool exposes =
+			cam.config_.trigger == hal::TriggerMode::FreeRun || (trigger_.running() && !missed);
 		if (!exposes)
 			continue;
 		if (!sceneBuilt) {

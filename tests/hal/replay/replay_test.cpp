@@ -108,6 +108,7 @@ TEST(Replay, RoundTripThroughFilesAndHal)
 
 	hal::VirtualClock clock;
 	replay::ReplaySession session(rec, clock, replay::Timing::AsFastAsPossible);
+	ASSERT_TRUE(session.trigger().configure(hal::TriggerConfig{}).isOk());
 	ASSERT_TRUE(session.trigger().start().isOk());
 	for (int i = 0; i < 2; ++i) {
 		hal::CameraConfig cc;
@@ -165,6 +166,7 @@ TEST(Replay, RecordedTimingSleepsOnTheClock)
 	ASSERT_TRUE(rec.open(dir).isOk());
 	hal::VirtualClock clock(5'000'000'000);
 	replay::ReplaySession session(rec, clock, replay::Timing::Recorded);
+	ASSERT_TRUE(session.trigger().configure(hal::TriggerConfig{}).isOk());
 	ASSERT_TRUE(session.trigger().start().isOk());
 	hal::CameraConfig cc;
 	cc.width = 40;

@@ -45,11 +45,10 @@ Status PoseSpaceVlmmFilter::init(const LatentModel &model, const PoseSpaceConfig
 {
 	if (Status s = validate(model); !s)
 		return s;
-	if (config.particles < 1 || config.particles > kMaxParticles)
-		return Status::error(-EINVAL, "pose-space VLMM: particle count outside 1..kMaxParticles");
+	if (Status s = setParticleCount(config.particles); !s)
+		return s;
 	model_ = model;
 	config_ = config;
-	n_ = config.particles;
 	J_ = model.layout.thetaCount;
 	dim_ = 2 * J_;
 	K_ = model.prototypes.count;
@@ -209,8 +208,8 @@ Status PoseSpaceVlmmFilter::update(Scorer &scorer)
 
 Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &config)
 {
-	if (config.particles < 1 || config.particles > kMaxParticles)
-		return Status::error(-EINVAL, "APF: particle count outside 1..kMaxParticles");
+	if (Status s = setParticleCount(config.particles); !s)
+		return s;
 	if (config.layers < 1 || config.layers > kMaxAnnealingLayers)
 		return Status::error(-EINVAL, "APF: layer count outside 1..kMaxAnnealingLayers");
 	if (jointAngleCount < 1 || jointAngleCount > kMaxJointAngles)
@@ -218,7 +217,6 @@ Status AnnealedParticleFilter::init(int jointAngleCount, const AnnealingConfig &
 	if (!(config.survivalRate > 0.f && config.survivalRate < 1.f))
 		return Status::error(-EINVAL, "APF: survival rate must be in (0, 1)");
 	config_ = config;
-	n_ = config.particles;
 	J_ = jointAngleCount;
 	p_.allocate(n_, J_, false);
 	rng_.reseed(config.seed);

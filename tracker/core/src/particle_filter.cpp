@@ -301,21 +301,28 @@ bool divergenceToWeights(const float *divergence, int n, float power, float eps,
 	return true;
 }
 
+Status ParticleTracker::setParticleCount(int particles)
+{
+	if (particles < 1 || particles > kMaxParticles) {
+		PLOG(Tracker, Error, "%s: particle count %d outside 1..%d", name(), particles, kMaxParticles);
+		return Status::error(-EINVAL, "particle count outside 1..kMaxParticles");
+	}
+	n_ = particles;
+	return Status::ok();
+}
+
 Status LatentParticleFilter::init(const LatentModel &model, const FilterConfig &config, const char *name)
 {
 	initialised_ = false;
+	name_ = name;
 	if (Status s = validate(model); !s)
 		return s;
-	if (config.particles < 1 || config.particles > kMaxParticles) {
-		PLOG(Tracker, Error, "particle count %d outside 1..%d", config.particles, kMaxParticles);
-		return Status::error(-EINVAL, "particle count outside 1..kMaxParticles");
-	}
+	if (Status s = setParticleCount(config.particles); !s)
+		return s;
 	if (config.predictedPoses < 0 || config.predictedPoses > kMaxPredictedPoses)
 		return Status::error(-EINVAL, "predicted pose count outside 0..kMaxPredictedPoses");
-	name_ = name;
 	model_ = model;
 	config_ = config;
-	n_ = config.particles;
 	q_ = model.gp.latentDim;
 	dim_ = 2 * q_;
 	joints_ = model.layout.thetaCount;

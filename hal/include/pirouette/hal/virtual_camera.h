@@ -2,11 +2,13 @@
 #pragma once
 
 // What the cameras of the virtual backends (hal/replay, hal/sim) share: the
-// name, the lifecycle state and the checks of configure(). Each backend adds
-// its own source of frames.
+// name and rig index, the lifecycle state, the checks of configure() and the
+// buffers it allocates (lent out until release()). Each backend adds its own
+// source of frames.
 
 #include <string>
 
+#include "pirouette/hal/buffer_pool.h"
 #include "pirouette/hal/camera.h"
 
 namespace pirouette::hal {
@@ -25,21 +27,25 @@ public:
 		state_ = onStart();
 		return Status::ok();
 	}
-	// Streaming or Recovering -> Configured, every buffer back (onStop());
-	// -EBUSY in any other state.
+	// Streaming or Recovering -> Configured, every buffer back (after
+	// onStop()); -EBUSY in any other state.
 	Status stop() final
 	{
 		if (state_ != CameraState::Streaming && state_ != CameraState::Recovering)
 			return Status::error(-EBUSY, "virtual camera: not streaming");
 		onStop();
+		buffers_.freeAll();
 		state_ = CameraState::Configured;
 		return Status::ok();
 	}
+	// A dequeued buffer back: Lent -> Free (-EINVAL for one not lent out).
+	Status release(const FrameBuffer &frame) final { return buffers_.release(frame); }
 
 protected:
 	explicit VirtualCamera(CameraState initial) : state_(initial) {}
 	virtual CameraState onStart() = 0;
-	virtual void onStop() = 0;
+	// Before stop() takes every buffer back (default: nothing more).
+	virtual void onStop() {}
 
 	// configure() is allowed in Opened or Configured (-EBUSY), for an image
 	// of exactly width x height, in Rgb24, Bgr24 or Grey, with 1..32
@@ -57,10 +63,35 @@ protected:
 			return Status::error(-EINVAL, "virtual camera: bufferCount must be 1..32");
 		return Status::ok();
 	}
+	// config_.bufferCount buffers of one image in config_'s size and format
+	// (configure time: allocates).
+	void allocateBuffers()
+	{
+		buffers_.allocate(config_.bufferCount, static_cast<size_t>(config_.height) * strideBytes());
+	}
+	// The FrameBuffer of buffer i as far as the configuration and the pool
+	// fix it (pixels, size, format, camera, buffer index); the backend adds
+	// the sequence numbers, times and flags.
+	FrameBuffer describe(int i)
+	{
+		FrameBuffer f;
+		f.data = buffers_.data(i);
+		f.bytes = buffers_.bytes();
+		f.width = config_.width;
+		f.height = config_.height;
+		f.stride = strideBytes();
+		f.format = config_.format;
+		f.camera = static_cast<uint32_t>(index_);
+		f.bufferIndex = static_cast<uint32_t>(i);
+		return f;
+	}
+	uint32_t strideBytes() const { return config_.width * (config_.format == PixelFormat::Grey ? 1u : 3u); }
 
 	std::string name_;
+	int index_ = 0; // in the rig
 	CameraState state_;
 	CameraConfig config_;
+	BufferPool buffers_;
 };
 
 } // namespace pirouette::hal

@@ -13,6 +13,10 @@
 
 namespace pirouette::hal {
 
+// Where a virtual rig's time starts (0 reads as "no time"): the sim world's
+// first trigger slot, the replay board's first recorded edge.
+inline constexpr int64_t kVirtualRigStartNs = 1'000'000'000;
+
 class VirtualClock : public Clock
 {
 public:

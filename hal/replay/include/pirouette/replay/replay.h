@@ -23,6 +23,7 @@
 #include "pirouette/hal/trigger.h"
 #include "pirouette/hal/virtual_camera.h"
 #include "pirouette/hal/virtual_clock.h"
+#include "pirouette/hal/virtual_trigger.h"
 #include "pirouette/replay/image_file.h"
 
 namespace pirouette::replay {
@@ -77,20 +78,16 @@ enum class Timing : uint8_t {
 
 class ReplaySession;
 
-class ReplayTrigger : public hal::Trigger
+// The recorded edges, in order (any TriggerConfig is accepted: the recording
+// fixes the rate); waitEdge() gives -ENODATA at the end of the recording.
+class ReplayTrigger : public hal::VirtualTrigger
 {
-public:
-	Status configure(const hal::TriggerConfig &config) override;
-	Status start() override;
-	Status stop() override;
-	// -ENODATA at the end of the recording.
-	Status waitEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
-
 private:
 	friend class ReplaySession;
+	void onStart() override;
+	Status nextEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
 	ReplaySession *session_ = nullptr;
 	size_t cursor_ = 0;
-	bool running_ = false;
 };
 
 class ReplayCamera : public hal::VirtualCamera
@@ -103,7 +100,6 @@ public:
 	// -EIO when the PNG is missing, not a regular file, has the wrong size
 	// or does not decode (replay::PngReader; the reason is logged).
 	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
-	Status release(const hal::FrameBuffer &frame) override;
 
 	// Recording row of the last dequeued frame.
 	size_t lastRow() const { return lastRow_; }
@@ -115,15 +111,8 @@ public:
 
 private:
 	friend class ReplaySession;
-	struct Slot {
-		std::vector<uint8_t> pixels;
-		bool lent = false;
-	};
 	hal::CameraState onStart() override;
-	void onStop() override;
 	ReplaySession *session_ = nullptr;
-	int index_ = 0;
-	std::vector<Slot> slots_;
 	PngReader png_;
 	std::vector<uint8_t> decoded_; // width x height x 3: the decoder's output
 	std::vector<char> path_;       // the image path, built per frame

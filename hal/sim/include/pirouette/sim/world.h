@@ -24,6 +24,7 @@
 #include "pirouette/hal/trigger.h"
 #include "pirouette/hal/virtual_camera.h"
 #include "pirouette/hal/virtual_clock.h"
+#include "pirouette/hal/virtual_trigger.h"
 #include "pirouette/sim/config.h"
 #include "pirouette/sim/renderer.h"
 #include "pirouette/sim/scene.h"
@@ -54,15 +55,12 @@ public:
 	virtual void sceneAt(uint64_t slot, int64_t slotNs, bool background, Scene &scene) = 0;
 };
 
-class SimTrigger : public hal::Trigger
+// The pulse train of the world's trigger slots. configure() needs the rig's
+// frame rate; edges of slots that pass while nobody waits queue up (64,
+// then the oldest is dropped: overflows()).
+class SimTrigger : public hal::VirtualTrigger
 {
 public:
-	Status configure(const hal::TriggerConfig &config) override;
-	Status start() override;
-	Status stop() override;
-	Status waitEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
-
-	bool running() const { return running_; }
 	uint64_t missedPulses() const { return missed_; }
 	uint64_t skippedSlots() const override { return missed_; }
 	uint64_t overflows() const { return overflows_; }
@@ -70,9 +68,11 @@ public:
 private:
 	friend class SimWorld;
 	static constexpr int kRing = 64;
+	Status onConfigure(const hal::TriggerConfig &config) override;
+	void onStart() override;
+	void onStop() override;
+	Status nextEdge(hal::TriggerEdge &out, int64_t timeoutNs) override;
 	SimWorld *world_ = nullptr;
-	bool configured_ = false;
-	bool running_ = false;
 	std::array<hal::TriggerEdge, kRing> ring_{};
 	int head_ = 0, count_ = 0;
 	uint64_t missed_ = 0, overflows_ = 0;
@@ -84,7 +84,6 @@ public:
 	SimCamera() : VirtualCamera(hal::CameraState::Closed) {}
 	Status configure(const hal::CameraConfig &config) override;
 	Status dequeue(hal::FrameBuffer &out, int64_t timeoutNs) override;
-	Status release(const hal::FrameBuffer &frame) override;
 
 	// Opens the (virtual) device: Closed -> Opened. SimWorld::init opens all.
 	Status open();
@@ -99,12 +98,11 @@ public:
 
 private:
 	friend class SimWorld;
+	// What the simulator keeps beside each buffer of buffers_ (same index).
 	struct Slot {
-		std::vector<uint8_t> pixels;
 		std::vector<uint8_t> mask;
-		hal::FrameBuffer frame;
-		int64_t readyNs = 0;
-		enum class Use : uint8_t { Free, Queued, Lent } use = Use::Free;
+		hal::FrameBuffer frame; // as exposed, handed out by dequeue()
+		int64_t readyNs = 0;    // when the readout completes
 	};
 	void expose(uint64_t slot, int64_t slotNs, const Scene &scene, const ShadowMap *shadow, bool background,
 		    bool occluder);
@@ -114,7 +112,6 @@ private:
 	int64_t nextReadyNs() const;
 
 	SimWorld *world_ = nullptr;
-	int index_ = 0;
 	CameraRenderer renderer_;
 	std::vector<Slot> slots_;
 	std::vector<uint8_t> rgbScratch_;
@@ -129,7 +126,7 @@ private:
 class SimWorld final : private hal::VirtualClock::Listener
 {
 public:
-	static constexpr int64_t kFirstSlotNs = 1'000'000'000; // slot 0 fires at 1 s
+	static constexpr int64_t kFirstSlotNs = hal::kVirtualRigStartNs; // slot 0 fires at 1 s
 
 	SimWorld();
 	~SimWorld();

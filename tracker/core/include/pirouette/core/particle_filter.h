@@ -180,6 +180,10 @@ public:
 	int particleCount() const final { return n_; }
 
 protected:
+	// What every tracker's init() does first: n_ = particles when it is in
+	// 1..kMaxParticles, else -EINVAL (logged with name() and the count).
+	Status setParticleCount(int particles);
+
 	detail::ParticleSet p_;
 	Rng rng_;
 	int n_ = 0;
