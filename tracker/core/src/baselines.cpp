@@ -46,11 +46,10 @@ Status PoseSpaceVlmmFilter::init(const LatentModel &model, const PoseSpaceConfig
 {
 	if (Status s = validate(model); !s)
 		return s;
-	if (config.particles < 1 || config.particles > kMaxParticles)
-		return Status::error(-EINVAL, "pose-space VLMM: particle count outside 1..kMaxParticles");
+	if (Status s = setParticleCount(config.particles); !s)
+		return s;
 	model_ = model;
 	config_ = config;
-	n_ = config.particles;
 	J_ = model.layout.thetaCount;
 	dim_ = 2 * J_;
 	K_ = model.prototypes.count;
@@ -208,10 +207,10 @@ Status PoseSpaceVlmmFilter::update(Scorer &scorer)
 // ---------------------------------------------------------------------------
 // (c), (d) Annealed particle filter in the pose space or the latent space
 
-Status AnnealedParticleFilter::checkConfig(const AnnealingConfig &config) const
+Status AnnealedParticleFilter::checkConfig(const AnnealingConfig &config)
 {
-	if (config.particles < 1 || config.particles > kMaxParticles)
-		return Status::error(-EINVAL, "APF: particle count outside 1..kMaxParticles");
+	if (Status s = setParticleCount(config.particles); !s)
+		return s;
 	if (config.layers < 1 || config.layers > kMaxAnnealingLayers)
 		return Status::error(-EINVAL, "APF: layer count outside 1..kMaxAnnealingLayers");
 	if (!(config.survivalRate > 0.f && config.survivalRate < 1.f))
@@ -223,7 +222,6 @@ Status AnnealedParticleFilter::checkConfig(const AnnealingConfig &config) const
 
 void AnnealedParticleFilter::allocate(int stateDim)
 {
-	n_ = config_.particles;
 	p_.allocate(n_, stateDim, false);
 	rng_.reseed(config_.seed);
 	initialPose_.jointAngleCount = J_;

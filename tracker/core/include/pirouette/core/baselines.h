@@ -138,7 +138,7 @@ public:
 	const float *particleState(int i) const { return &p_.state[size_t(i) * size_t(p_.dim)]; }
 
 private:
-	Status checkConfig(const AnnealingConfig &config) const;
+	Status checkConfig(const AnnealingConfig &config); // sets n_ (setParticleCount)
 	void allocate(int stateDim);
 	void jointsFromState(int i);
 	void diffuse(float scale);
