@@ -81,7 +81,7 @@ private:
 class PulsedCamera : public hal::Camera
 {
 public:
-	static constexpr int kBuffers = 4;
+	static constexpr int kBuffers = 8; // LoopConfig::queueDepth up to kMaxQueueDepth needs queueDepth + 3
 	PulsedCamera(PulseBoard &b, uint32_t index, int64_t offsetNs) : board_(b), index_(index), offsetNs_(offsetNs) {}
 	int64_t exposureNs = 8'000'000, readoutNs = 4'000'000;
 	const char *name() const override { return "pulsed"; }

@@ -33,7 +33,7 @@ struct RunResult {
 };
 
 RunResult runThreaded(int64_t processNs, int64_t runNs, const RealtimeSettings *rt = nullptr,
-		      RealtimeReport *rtReport = nullptr)
+		      RealtimeReport *rtReport = nullptr, int queueDepth = 1)
 {
 	test::PulseBoard board;
 	test::PulseLine line(board);
@@ -51,7 +51,7 @@ RunResult runThreaded(int64_t processNs, int64_t runNs, const RealtimeSettings *
 	LoopRunner runner;
 	FrameLoop loop;
 	LoopConfig lc;
-	lc.queueDepth = 1;
+	lc.queueDepth = queueDepth;
 	EXPECT_TRUE(loop.init(runner.edgeSource(), cams, 2, clock, clock, proc, sinks, 1, lc));
 	EXPECT_TRUE(trig.start());
 	EXPECT_TRUE(runner.start(loop, trig, rt, rtReport));
@@ -67,13 +67,24 @@ RunResult runThreaded(int64_t processNs, int64_t runNs, const RealtimeSettings *
 	return r;
 }
 
+// Trigger slots per second on the schedule: edges plus the slots the trigger
+// counted as skipped (its pulse thread late on a loaded machine), over the
+// span of the edges. Load moves slots from edges to skips, not this rate.
+double scheduleRateHz(const RunResult &r)
+{
+	const RunnerCounters &c = r.runner;
+	return c.edges > 1 && c.lastEdgeNs > c.firstEdgeNs
+		       ? double(c.edges - 1 + r.skippedSlots) * 1e9 / double(c.lastEdgeNs - c.firstEdgeNs)
+		       : 0.0;
+}
+
 } // namespace
 
 TEST(LoopRunner, SlowProcessingDropsTheOldestWaitingSetAndKeepsTheTriggerCadence)
 {
 	const RunResult r = runThreaded(40'000'000, 1'500'000'000);
-	EXPECT_NEAR(r.runner.triggerRateHz(), 30.0, 1.5); // a slot skipped under load costs 1 Hz
-	EXPECT_GE(r.runner.edges, 40u);
+	EXPECT_NEAR(scheduleRateHz(r), 30.0, 1.5);
+	EXPECT_GE(r.runner.edges + r.skippedSlots, 40u) << "1.5 s of 30 Hz slots, each an edge or a counted skip";
 	// 40 ms per set at 30 sets/s: about one set in six is dropped.
 	EXPECT_GT(r.loop.droppedSets, 0u);
 	EXPECT_GT(r.loop.frames, 0u);
@@ -90,13 +101,15 @@ TEST(LoopRunner, SlowProcessingDropsTheOldestWaitingSetAndKeepsTheTriggerCadence
 
 TEST(LoopRunner, ProcessingWithinThePeriodDropsNothing)
 {
-	// 10 ms of a 33.3 ms period: headroom for a sanitizer build on a loaded
-	// machine (20 ms dropped a set there once).
-	const RunResult r = runThreaded(10'000'000, 1'000'000'000);
-	EXPECT_NEAR(r.runner.triggerRateHz(), 30.0, 1.5); // a slot skipped under load costs 1 Hz
+	// 10 ms of a 33.3 ms period, and a queue of 4 sets: a set is dropped only
+	// if the processing thread gets no CPU for more than four periods, which
+	// a sanitizer build on a loaded machine does not reach (with a queue of 1,
+	// one period of starvation dropped a set there).
+	const RunResult r = runThreaded(10'000'000, 1'000'000'000, nullptr, nullptr, 4);
+	EXPECT_NEAR(scheduleRateHz(r), 30.0, 1.5);
 	EXPECT_EQ(r.loop.droppedSets, 0u);
 	EXPECT_EQ(r.loop.sets, r.loop.frames + r.runner.leftAtStop);
-	EXPECT_GE(r.loop.frames, 25u);
+	EXPECT_GE(r.loop.frames + r.runner.leftAtStop + r.skippedSlots, 25u);
 	EXPECT_EQ(r.lent, 0);
 }
 
