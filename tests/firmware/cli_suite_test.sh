@@ -49,7 +49,8 @@ for f in suite.md suite.json runs.csv models/without-13_30_jj/model.bin; do
 	check "suite wrote $f" test -s "$T/suite/$f"
 done
 check "runs.csv: header + 3 runs" test "$(lines "$T/suite/runs.csv")" -eq 4
-check "suite.md: a summary row per tracker" test "$(grep -cE '^\| sim4 \| (ours|apf|latent-apf) \| 1 \|' "$T/suite/suite.md")" -eq 3
+summary=$(awk '/^### Summary/{p=1; next} /^### /{p=0} p' "$T/suite/suite.md")
+check "suite.md: a summary row per tracker" test "$(grep -cE '^\| sim4 \| (ours|apf|latent-apf) \| 1 \|' <<<"$summary")" -eq 3
 check "suite.md: per-take rows" test "$(grep -c '^| 13_30_jj | sim4 |' "$T/suite/suite.md")" -eq 3
 check "suite.json: every run, with the floors" test "$(grep -o '"model_floor_mm":[0-9]' "$T/suite/suite.json" | wc -l)" -eq 3
 check "suite trained the model" grep -q "trained" "$T/err"

@@ -114,7 +114,7 @@ struct PipelineRun {
 // with a filter of `particles` particles seeded with `seed`.
 // refined: the local refinement's particle count (core::RefineConfig; -1:
 // the default).
-void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run, int refined = -1)
+void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run, int refined = -1, bool armSearch = true)
 {
 	core::coretest::SyntheticModel sm(3, 40, 8);
 	const model::ModelData data = modelFrom(sm);
@@ -151,7 +151,9 @@ void runPipeline(int frames, int particles, uint64_t seed, PipelineRun &run, int
 	core::LatentParticleFilter pf;
 	ASSERT_TRUE(pf.init(latent, fc));
 	TrackingPipeline pipeline;
-	ASSERT_TRUE(pipeline.init(rig, view.body(), { shapes.data(), size_t(nb) }, pf, world.clock()));
+	PipelineConfig pcfg;
+	pcfg.armSearch = armSearch;
+	ASSERT_TRUE(pipeline.init(rig, view.body(), { shapes.data(), size_t(nb) }, pf, world.clock(), pcfg));
 	hal::PoseSink *sinks[1] = { &run.sink };
 	FrameLoop loop;
 	ASSERT_TRUE(loop.init(world.trigger(), cams.data(), world.cameraCount(), world.clock(), world.clock(), pipeline,
@@ -190,7 +192,11 @@ TEST(Pipeline, SimRigThroughEvidenceAndTracker)
 // placed by the blob likelihood alone, with the local refinement off: the
 // refinement fits the latent point to the evidence, and a latent point of
 // this model cannot pose the walker's limbs, so the refined root moves to
-// make up for them. The model supports 5-8 of the 15 blobs, so the fit
+// make up for them. The arm search of the blob fit is off for the same
+// reason: it turns arms this model does not have, which lifts the fit
+// quality over the lost threshold on frames whose root is poor (with it,
+// 23 and 35 frames tracked at 134.5 and 79.1 mm, pooled 101 mm).
+// The model supports 5-8 of the 15 blobs, so the fit
 // quality sits near the lost threshold and only 9-10 frames of a run are
 // tracked; 60 frame sets left 4-5 after the floor-only shadow band of the
 // silhouettes. Measured (host-release, 90 sets): seeds 1 and 2 73 and 87 mm
@@ -202,7 +208,7 @@ TEST(Pipeline, PelvisErrorOnTheRenderedWalker)
 	int n = 0;
 	for (uint64_t seed : { 1u, 2u }) {
 		PipelineRun run;
-		runPipeline(90, 200, seed, run, 0);
+		runPipeline(90, 200, seed, run, 0, false);
 		ASSERT_GT(run.sink.pelvisFrames, 5) << "seed " << seed;
 		printf("seed %d: pelvis error %.1f mm over %d tracked frames\n", int(seed),
 		       run.sink.pelvisErrorSum / run.sink.pelvisFrames, run.sink.pelvisFrames);
