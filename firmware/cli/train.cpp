@@ -26,7 +26,7 @@ const char kUsage[] =
 	"usage: pirouette train CONFIG.yaml --out DIR   (progress on stderr)\n"
 	"       pirouette train --bench MATRIX.csv [--q 4] [--m 100] [--iterations 0 (N <= 1000) or 500]\n"
 	"                       [--polish 300] [--full-gp-max-n 1000] [--bc-gamma-scale 2]\n"
-	"                       [--bc-precondition 1] [--bc-ridge 0.1] [--bc-penalty 0]\n"
+	"                       [--bc-precondition 1] [--bc-ridge 0.1]\n"
 	"                       [--scaling global|per_dim] [--threads 1] [--jitter 1e-6] [--select]\n";
 
 // A usage error: one line, exit 2.
@@ -83,8 +83,6 @@ int runBench(int argc, char **argv)
 			o.bcRidge = std::atof(v);
 		else if (a == "--bc-precondition" && (v = next()))
 			o.bcPrecondition = std::atoi(v) != 0;
-		else if (a == "--bc-penalty" && (v = next()))
-			o.bcPenalty = std::atof(v);
 		else if (a == "--select")
 			select = true;
 		else if (a == "--jitter" && (v = next()))

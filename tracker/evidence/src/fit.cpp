@@ -266,6 +266,7 @@ int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, Bl
 		const Eigen::Vector3f pivot = prior.origin[size_t(idx[a][0])];
 		float bestCost = std::numeric_limits<float>::max();
 		int bestTurn = -1; // -1: the candidate's arm
+		Eigen::Matrix3f bestR = Eigen::Matrix3f::Identity();
 		for (int t = -1; t < as.abductions + as.flexions; t++) {
 			const bool abd = t < as.abductions;
 			const float deg = t < 0 ? 0.f : abd ? as.abductionDeg[t] : as.flexionDeg[t - as.abductions];
@@ -290,14 +291,12 @@ int BlobFitter::searchArms(const FitPoints &points, const BlobMixture &prior, Bl
 			if (float(sum) < bestCost) {
 				bestCost = float(sum);
 				bestTurn = t;
+				bestR = R;
 			}
 		}
 		if (bestTurn < 0)
 			continue;
-		const bool abd = bestTurn < as.abductions;
-		const float deg = abd ? as.abductionDeg[bestTurn] : as.flexionDeg[bestTurn - as.abductions];
-		const Eigen::Matrix3f R =
-			Eigen::AngleAxisf(deg * float(M_PI / 180.0), abd ? forward : side).toRotationMatrix();
+		const Eigen::Matrix3f &R = bestR;
 		for (int k = 0; k < len[a]; k++) {
 			const size_t j = size_t(idx[a][k]);
 			m.mean[j] = pivot + R * (prior.mean[j] - pivot);

@@ -543,8 +543,6 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		throw std::invalid_argument("latent dimension must be in [1, D)");
 	if (m < 1 || m > n)
 		throw std::invalid_argument("number of pseudo-inputs must be in [1, N]");
-	if (opt.bcPenalty != 0 && !(opt.backConstrained && opt.bcPrecondition && opt.bcPenalty > 0))
-		throw std::invalid_argument("bcPenalty needs a preconditioned back-constraint and must be >= 0");
 #ifdef PIROUETTE_LEARN_OPENMP
 	if (opt.threads > 0) {
 		omp_set_num_threads(opt.threads);
@@ -650,18 +648,8 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 	LbfgsOptions lo;
 	lo.gradTolerance = opt.gradTolerance;
 	lo.relTolerance = opt.relTolerance;
-	// The back-constraint's norm (GplvmOptions::bcPenalty): 1/2 lambda |Z|^2
-	// = 1/2 lambda tr(A^T (K_bc + ridge I) A) on the free coordinates.
-	const double lambda = opt.backConstrained && opt.bcPrecondition ? opt.bcPenalty : 0.0;
-	auto penalised = [&](double f, const VectorXd &t, VectorXd &g) {
-		if (lambda > 0 && std::isfinite(f)) {
-			f += 0.5 * lambda * t.head(nq).squaredNorm();
-			g.head(nq) += lambda * t.head(nq);
-		}
-		return f;
-	};
 	auto fn = [&](const VectorXd &t, VectorXd &g) {
-		return penalised(obj.evaluate(t, &g), t, g);
+		return obj.evaluate(t, &g);
 	};
 	int itDone = 0;
 	bool collapsed = false;
@@ -718,7 +706,7 @@ GplvmModel trainGplvm(const MatrixXd &Yraw, const GplvmOptions &opt, const Gplvm
 		po.relTolerance = opt.relTolerance;
 		po.maxIterations = opt.polishIterations;
 		auto ffn = [&](const VectorXd &t, VectorXd &g) {
-			return penalised(full.evaluate(t, &g), t, g);
+			return full.evaluate(t, &g);
 		};
 		auto fcb = [&](int it, double f, const VectorXd &) {
 			model.objectiveTrace.push_back(f);

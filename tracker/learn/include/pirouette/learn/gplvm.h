@@ -114,10 +114,6 @@ struct GplvmOptions {
 	// Optimise Z = L^T A (L L^T = K_bc + bcRidge I) instead of A: the same
 	// model, a better-conditioned problem for L-BFGS (trainGplvm).
 	bool bcPrecondition = false;
-	// With bcPrecondition: adds 1/2 bcPenalty |Z|^2 = 1/2 bcPenalty
-	// tr(A^T (K_bc + bcRidge I) A) to the objective, the RKHS norm of the
-	// back-mapping g (plus a ridge): a smoothness prior on g.
-	double bcPenalty = 0;
 	int maxIterations = 1000;
 	double gradTolerance = 1e-6;
 	double relTolerance = 1e-12;
